@@ -1,0 +1,64 @@
+//! The library's typed errors. Every variant names what went wrong and where (a file, a
+//! vertex, an edge pair, a flag), so the binary can print one line and exit non-zero.
+
+use std::path::PathBuf;
+
+/// A fault in a polygon, located on its vertices or edges (indices as in the input file,
+/// counted from 0).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PartFault {
+    #[error("vertex {index} has a non-finite coordinate ({x}, {y})")]
+    NonFinite { index: usize, x: f64, y: f64 },
+    #[error("only {count} distinct vertices; a polygon needs at least 3")]
+    TooFewVertices { count: usize },
+    #[error("zero area (the vertices are collinear or the polygon folds onto itself)")]
+    ZeroArea,
+    #[error("edges {a} and {b} cross at ({x:.6}, {y:.6})")]
+    EdgesCross { a: usize, b: usize, x: f64, y: f64 },
+    #[error("edges {a} and {b} touch at ({x:.6}, {y:.6})")]
+    EdgesTouch { a: usize, b: usize, x: f64, y: f64 },
+    #[error("edges {a} and {b} overlap along a segment from ({x:.6}, {y:.6})")]
+    EdgesOverlap { a: usize, b: usize, x: f64, y: f64 },
+}
+
+/// Everything the library can refuse or fail at.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Format { path: PathBuf, message: String },
+    #[error("{}: invalid polygon: {fault}", display_path(.path))]
+    InvalidPart {
+        path: Option<PathBuf>,
+        fault: PartFault,
+    },
+    #[error("invalid gripper: {0}")]
+    InvalidGripper(String),
+    #[error("invalid grid: {0}")]
+    InvalidGrid(String),
+    #[error("grid {nx} x {ntheta} needs {needed_mib} MiB but only {available_mib} MiB of memory is available")]
+    GridTooLarge {
+        nx: usize,
+        ntheta: usize,
+        needed_mib: u64,
+        available_mib: u64,
+    },
+    #[error("GPU: {0}")]
+    Gpu(String),
+    #[error("{0}")]
+    Invalid(String),
+}
+
+fn display_path(p: &Option<PathBuf>) -> String {
+    match p {
+        Some(p) => p.display().to_string(),
+        None => "<polygon>".to_string(),
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,143 @@
+//! The fast CPU evaluator: rows in parallel (rayon); per row, the host stage of
+//! profile.rs builds each finger's slabs, and the cells are swept through them in one
+//! pass. The CPU twin of shaders/eval.wgsl: `prim_value`, `finger_height` and `combine`
+//! are the same steps under the same names, in f32 with the same anchored formulas.
+
+use rayon::prelude::*;
+
+use crate::model::{GridAxes, Gripper, Part};
+
+use super::params::{EvalParams, Prim, Slab, FLAG_HAS_D_MAX, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE};
+use super::profile::{RowProfiles, RowScratch};
+use super::Surface;
+
+/// The parameters of a dispatch over rows [row0, row0 + rows) of `axes`.
+pub fn params_for(gripper: &Gripper, axes: &GridAxes, row0: usize, rows: usize) -> EvalParams {
+    let has_max = gripper.stroke.max.is_finite();
+    EvalParams {
+        nx: axes.nx as u32,
+        rows: rows as u32,
+        row0: row0 as u32,
+        flags: if has_max { FLAG_HAS_D_MAX } else { 0 },
+        dx: axes.dx() as f32,
+        d_min: gripper.stroke.min as f32,
+        d_max: if has_max { gripper.stroke.max as f32 } else { f32::MAX },
+        _pad: 0,
+    }
+}
+
+/// Value of one primitive at cell i of a slab.
+#[inline(always)]
+pub fn prim_value(p: &Prim, slab: &Slab, i: u32, dx: f32) -> f32 {
+    let s = (i - slab.start) as f32;
+    match p.kind {
+        PRIM_LINE => p.a + p.b * s,
+        PRIM_ARC_UP | PRIM_ARC_DOWN => {
+            let t = (slab.end - 1 - i) as f32;
+            let h = ((p.b + s * dx) * (p.c + t * dx)).max(0.0).sqrt();
+            if p.kind == PRIM_ARC_UP {
+                p.a + h
+            } else {
+                p.a - h
+            }
+        }
+        _ => f32::NAN,
+    }
+}
+
+/// Height seen by finger k (0, 1: upper plate, max of its primitives; 2, 3: lower plate,
+/// min) at cell i of `slab`; -inf / +inf where the finger misses.
+#[inline(always)]
+pub fn finger_height(k: usize, slab: &Slab, prims: &[Prim], i: u32, dx: f32) -> f32 {
+    let ps = &prims[slab.prim_start as usize..(slab.prim_start + slab.prim_count) as usize];
+    if k < 2 {
+        ps.iter().fold(f32::NEG_INFINITY, |m, p| m.max(prim_value(p, slab, i, dx)))
+    } else {
+        ps.iter().fold(f32::INFINITY, |m, p| m.min(prim_value(p, slab, i, dx)))
+    }
+}
+
+/// G from the four heights (SPEC.md section 2).
+#[inline(always)]
+pub fn combine(t1: f32, t2: f32, b3: f32, b4: f32, params: &EvalParams) -> f32 {
+    let upper = t1.max(t2);
+    let lower = b3.min(b4);
+    let g = upper - lower;
+    let escape = upper == f32::NEG_INFINITY
+        || lower == f32::INFINITY
+        || (params.flags & FLAG_HAS_D_MAX != 0 && g > params.d_max);
+    if escape {
+        f32::INFINITY
+    } else {
+        g.max(params.d_min)
+    }
+}
+
+/// Evaluates band row r of `rp` into `out` (one row of nx cells).
+pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
+    let nx = params.nx;
+    let dx = params.dx;
+    let fingers: [&[Slab]; 4] = std::array::from_fn(|k| rp.finger(r, k));
+    let mut at = [0usize; 4];
+    let mut i = 0u32;
+    while i < nx {
+        let slab: [&Slab; 4] = std::array::from_fn(|k| &fingers[k][at[k]]);
+        let end = slab.iter().map(|s| s.end).min().unwrap();
+        let simple = slab
+            .iter()
+            .all(|s| s.prim_count == 0 || (s.prim_count == 1 && rp.prims[s.prim_start as usize].kind == PRIM_LINE));
+        if simple {
+            // The common case (point fingers): every finger on at most one line. The loop
+            // below is branch-free and vectorises.
+            let mut a = [0f32; 4];
+            let mut b = [0f32; 4];
+            let mut s0 = [0f32; 4];
+            for k in 0..4 {
+                let s = slab[k];
+                if s.prim_count == 0 {
+                    a[k] = if k < 2 { f32::NEG_INFINITY } else { f32::INFINITY };
+                    b[k] = 0.0;
+                } else {
+                    let p = &rp.prims[s.prim_start as usize];
+                    a[k] = p.a;
+                    b[k] = p.b;
+                }
+                s0[k] = (i - s.start) as f32;
+            }
+            let seg = &mut out[i as usize..end as usize];
+            for (n, o) in seg.iter_mut().enumerate() {
+                let n = n as f32;
+                // An empty slab has b = 0, so a + 0 * s keeps its infinity.
+                let h: [f32; 4] = std::array::from_fn(|k| a[k] + b[k] * (s0[k] + n));
+                *o = combine(h[0], h[1], h[2], h[3], params);
+            }
+        } else {
+            for c in i..end {
+                let h: [f32; 4] = std::array::from_fn(|k| finger_height(k, slab[k], &rp.prims, c, dx));
+                out[c as usize] = combine(h[0], h[1], h[2], h[3], params);
+            }
+        }
+        for k in 0..4 {
+            if slab[k].end == end {
+                at[k] += 1;
+            }
+        }
+        i = end;
+    }
+}
+
+/// The whole grid, rows in parallel; memory beyond the output is one row's profiles per
+/// thread.
+pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
+    let mut data = vec![0f32; axes.cells()];
+    let params = params_for(gripper, axes, 0, axes.ntheta);
+    data.par_chunks_mut(axes.nx).enumerate().for_each_init(
+        || (RowScratch::default(), RowProfiles::default()),
+        |(scratch, rp), (j, row)| {
+            rp.clear();
+            rp.push_row(part, gripper, axes, j, scratch);
+            eval_row(rp, 0, &params, row);
+        },
+    );
+    Surface { axes: *axes, data }
+}

@@ -1,0 +1,364 @@
+//! Row profiles, the host stage shared by the CPU evaluator (cpu.rs) and the GPU one
+//! (gpu.rs, shaders/eval.wgsl).
+//!
+//! For one theta row the part is rotated once; `top(u)` (the height at which a finger on
+//! the line x = u first touches it from above, object at x = 0) is a piecewise function of
+//! u with breakpoints at the vertices (r = 0) or at the ends of the disc-swept pieces
+//! (r > 0). A finger at f sees, at cell i, u_i = f - x_i, so each finger's profile becomes a
+//! list of slabs in cell-index space, each with its primitives anchored at the slab so that
+//! an f32 evaluation keeps the accuracy of these f64 values (a steep edge changes by at
+//! most its own height inside a slab; an arc near its vertical tangent is written as a
+//! product of two non-negative terms that are each exact near zero).
+//!
+//! Cost per row: O(N log N) to sort the breakpoints, O(N k) for the sweep (k = the most
+//! pieces one vertical line meets: 2 for a convex part with point fingers), O(N) slabs per
+//! finger. The cells are then swept through the slabs in O(n_x) by the evaluators.
+
+use crate::model::{GridAxes, Gripper, Part};
+
+use super::params::{Prim, Slab, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE};
+
+/// A piece of the upper envelope in u-space (f64), in the "top" sense.
+#[derive(Debug, Clone, Copy)]
+enum Piece {
+    /// The segment from (u0, y0) to (u1, y1), u0 < u1.
+    Line { u0: f64, y0: f64, u1: f64, y1: f64 },
+    /// The upper half of the circle of radius r about (cx, cy).
+    Arc { cx: f64, cy: f64 },
+}
+
+impl Piece {
+    fn range(&self, r: f64) -> (f64, f64) {
+        match *self {
+            Piece::Line { u0, u1, .. } => (u0, u1),
+            Piece::Arc { cx, .. } => (cx - r, cx + r),
+        }
+    }
+
+    fn at(&self, u: f64, r: f64) -> f64 {
+        match *self {
+            Piece::Line { u0, y0, u1, y1 } => y0 + (u - u0) * ((y1 - y0) / (u1 - u0)),
+            Piece::Arc { cx, cy } => {
+                let w = u - cx;
+                cy + (r * r - w * w).max(0.0).sqrt()
+            }
+        }
+    }
+}
+
+/// The upper envelope of one side of a rotated part: slab s spans
+/// [breaks[s], breaks[s+1]] and holds pieces members[starts[s]..starts[s+1]].
+#[derive(Debug, Default, Clone)]
+pub struct UProfile {
+    pieces: Vec<Piece>,
+    breaks: Vec<f64>,
+    starts: Vec<u32>,
+    members: Vec<u32>,
+    r: f64,
+    // Sweep scratch, kept to avoid allocating per row.
+    order: Vec<u32>,
+    active: Vec<u32>,
+}
+
+impl UProfile {
+    /// Rebuilds the profile as the top of `poly` (already rotated, object at x = 0) swept
+    /// by a disc of radius r.
+    pub fn build_top(&mut self, poly: &[[f64; 2]], r: f64) {
+        self.pieces.clear();
+        self.breaks.clear();
+        self.starts.clear();
+        self.members.clear();
+        self.r = r;
+        let n = poly.len();
+        for k in 0..n {
+            let (a, b) = (poly[k], poly[(k + 1) % n]);
+            if a[0] == b[0] {
+                // A vertical edge adds nothing between breakpoints, and at its own x the
+                // point value is taken as the max of the neighbouring slabs (see emit).
+                continue;
+            }
+            let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
+            if r == 0.0 {
+                self.pieces.push(Piece::Line {
+                    u0: a[0],
+                    y0: a[1],
+                    u1: b[0],
+                    y1: b[1],
+                });
+            } else {
+                // The segment offset by r along its upward normal; the arcs at the vertices
+                // cover the rest of the capsule's top.
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let len = dx.hypot(dy);
+                let (nx, ny) = (-dy / len * r, dx / len * r);
+                let (u0, u1) = (a[0] + nx, b[0] + nx);
+                if u0 < u1 {
+                    self.pieces.push(Piece::Line {
+                        u0,
+                        y0: a[1] + ny,
+                        u1,
+                        y1: b[1] + ny,
+                    });
+                }
+            }
+        }
+        if r > 0.0 {
+            for p in poly {
+                self.pieces.push(Piece::Arc { cx: p[0], cy: p[1] });
+            }
+        }
+        for p in &self.pieces {
+            let (lo, hi) = p.range(r);
+            self.breaks.push(lo);
+            self.breaks.push(hi);
+        }
+        if r == 0.0 {
+            // Vertices of vertical edges are breakpoints too (the part's extent may end
+            // on one).
+            for p in poly {
+                self.breaks.push(p[0]);
+            }
+        }
+        self.breaks.sort_by(f64::total_cmp);
+        self.breaks.dedup();
+
+        // Sweep the slabs left to right with the set of pieces spanning each.
+        self.order.clear();
+        self.order.extend(0..self.pieces.len() as u32);
+        let pieces = &self.pieces;
+        self.order
+            .sort_by(|&a, &b| pieces[a as usize].range(r).0.total_cmp(&pieces[b as usize].range(r).0));
+        self.active.clear();
+        let mut next = 0;
+        self.starts.push(0);
+        for s in 0..self.breaks.len().saturating_sub(1) {
+            let (lo, hi) = (self.breaks[s], self.breaks[s + 1]);
+            while next < self.order.len() && pieces[self.order[next] as usize].range(r).0 <= lo {
+                self.active.push(self.order[next]);
+                next += 1;
+            }
+            self.active.retain(|&p| pieces[p as usize].range(r).1 > lo);
+            if r == 0.0 {
+                // Edges of a simple polygon do not cross, so the edge highest at the
+                // slab's middle is highest across the slab.
+                let mid = 0.5 * (lo + hi);
+                if let Some(&best) = self.active.iter().max_by(|&&a, &&b| {
+                    pieces[a as usize]
+                        .at(mid, r)
+                        .total_cmp(&pieces[b as usize].at(mid, r))
+                }) {
+                    self.members.push(best);
+                }
+            } else {
+                // Disc-swept pieces of different edges may cross: keep them all.
+                self.members.extend_from_slice(&self.active);
+            }
+            self.starts.push(self.members.len() as u32);
+        }
+    }
+
+    fn slab_value(&self, s: usize, u: f64) -> f64 {
+        let (a, b) = (self.starts[s] as usize, self.starts[s + 1] as usize);
+        self.members[a..b]
+            .iter()
+            .map(|&p| self.pieces[p as usize].at(u, self.r))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The value at a breakpoint: the max of the slabs on either side (top is upper
+    /// semicontinuous: a line through a vertex touches it).
+    fn point_value(&self, s: usize) -> f64 {
+        let u = self.breaks[s];
+        let mut v = f64::NEG_INFINITY;
+        if s > 0 {
+            v = v.max(self.slab_value(s - 1, u));
+        }
+        if s + 1 < self.breaks.len() {
+            v = v.max(self.slab_value(s, u));
+        }
+        v
+    }
+
+    /// The profile's value at u in f64 (a test hook: it must equal reference::top).
+    pub fn value(&self, u: f64) -> f64 {
+        let b = &self.breaks;
+        if b.is_empty() || u < b[0] || u > b[b.len() - 1] {
+            return f64::NEG_INFINITY;
+        }
+        match b.binary_search_by(|x| x.total_cmp(&u)) {
+            Ok(s) => self.point_value(s),
+            Err(s) => self.slab_value(s - 1, u),
+        }
+    }
+
+    /// Appends the slabs and primitives a finger at x = f sees along a row of `axes`.
+    /// `sign` is +1 for an upper-plate finger (profile = top) and -1 for a lower-plate one
+    /// (the profile was built from the part mirrored in y, and its values are negated).
+    /// Slabs are in increasing cell index and cover 0..nx exactly.
+    pub fn emit(&self, axes: &GridAxes, f: f64, sign: f64, slabs: &mut Vec<Slab>, prims: &mut Vec<Prim>) {
+        let nx = axes.nx;
+        let u = |i: usize| f - axes.x(i);
+        // Smallest i >= from with u(i) <= b (or < b when strict); u decreases with i.
+        let first = |from: usize, b: f64, strict: bool| -> usize {
+            let pass = |i: usize| if strict { u(i) < b } else { u(i) <= b };
+            let est = ((f - b - axes.x_min) / axes.dx()).floor();
+            let mut i = if est.is_finite() { est.clamp(from as f64, nx as f64) as usize } else { from };
+            while i > from && pass(i - 1) {
+                i -= 1;
+            }
+            while i < nx && !pass(i) {
+                i += 1;
+            }
+            i
+        };
+        let dx = axes.dx();
+        let r = self.r;
+        let mut push = |slabs: &mut Vec<Slab>, start: usize, end: usize, ps: &[Prim]| {
+            if end > start {
+                slabs.push(Slab {
+                    start: start as u32,
+                    end: end as u32,
+                    prim_start: prims.len() as u32,
+                    prim_count: ps.len() as u32,
+                });
+                prims.extend_from_slice(ps);
+            }
+        };
+        let mut tmp: Vec<Prim> = Vec::new();
+        let b = &self.breaks;
+        let mut cur = 0;
+        if !b.is_empty() {
+            let m = b.len() - 1;
+            let end = first(cur, b[m], false);
+            push(slabs, cur, end, &[]);
+            cur = end;
+            for s in (0..=m).rev() {
+                let end = first(cur, b[s], true);
+                if end > cur {
+                    let v = sign * self.point_value(s);
+                    push(slabs, cur, end, &[Prim { kind: PRIM_LINE, a: v as f32, b: 0.0, c: 0.0 }]);
+                }
+                cur = end;
+                if s == 0 {
+                    break;
+                }
+                let end = first(cur, b[s - 1], false);
+                if end > cur {
+                    tmp.clear();
+                    let (ia, ib) = (cur, end - 1);
+                    let (ua, ub) = (u(ia), u(ib));
+                    let (p0, p1) = (self.starts[s - 1] as usize, self.starts[s] as usize);
+                    for &pi in &self.members[p0..p1] {
+                        let piece = self.pieces[pi as usize];
+                        tmp.push(match piece {
+                            Piece::Line { u0, y0, u1, y1 } => {
+                                let slope_u = (y1 - y0) / (u1 - u0);
+                                Prim {
+                                    kind: PRIM_LINE,
+                                    a: (sign * piece.at(ua, r)) as f32,
+                                    b: (-sign * slope_u * dx) as f32,
+                                    c: 0.0,
+                                }
+                            }
+                            Piece::Arc { cx, cy } => Prim {
+                                kind: if sign > 0.0 { PRIM_ARC_UP } else { PRIM_ARC_DOWN },
+                                a: (sign * cy) as f32,
+                                b: (r - (ua - cx)).max(0.0) as f32,
+                                c: (r + (ub - cx)).max(0.0) as f32,
+                            },
+                        });
+                    }
+                    push(slabs, cur, end, &tmp);
+                }
+                cur = end;
+            }
+        }
+        push(slabs, cur, nx, &[]);
+    }
+}
+
+/// The four fingers' slab lists for a band of rows, flattened for upload: row r of the
+/// band, finger k, owns slabs[offsets[4 r + k] .. offsets[4 r + k + 1]].
+#[derive(Debug, Default, Clone)]
+pub struct RowProfiles {
+    pub offsets: Vec<u32>,
+    pub slabs: Vec<Slab>,
+    pub prims: Vec<Prim>,
+}
+
+/// Reusable per-thread scratch for building rows.
+#[derive(Debug, Default)]
+pub struct RowScratch {
+    rotated: Vec<[f64; 2]>,
+    mirrored: Vec<[f64; 2]>,
+    top: UProfile,
+    bot: UProfile,
+}
+
+impl RowProfiles {
+    pub fn clear(&mut self) {
+        self.offsets.clear();
+        self.slabs.clear();
+        self.prims.clear();
+    }
+
+    /// Appends grid row j (all four fingers).
+    pub fn push_row(&mut self, part: &Part, gripper: &Gripper, axes: &GridAxes, j: usize, scratch: &mut RowScratch) {
+        if self.offsets.is_empty() {
+            self.offsets.push(0);
+        }
+        let (s, c) = axes.theta(j).sin_cos();
+        scratch.rotated.clear();
+        scratch.mirrored.clear();
+        for p in &part.vertices {
+            let q = [c * p[0] - s * p[1], s * p[0] + c * p[1]];
+            scratch.rotated.push(q);
+            scratch.mirrored.push([q[0], -q[1]]);
+        }
+        let r = gripper.finger_radius;
+        scratch.top.build_top(&scratch.rotated, r);
+        scratch.bot.build_top(&scratch.mirrored, r);
+        for (k, &f) in gripper.fingers.iter().enumerate() {
+            if k < 2 {
+                scratch.top.emit(axes, f, 1.0, &mut self.slabs, &mut self.prims);
+            } else {
+                scratch.bot.emit(axes, f, -1.0, &mut self.slabs, &mut self.prims);
+            }
+            self.offsets.push(self.slabs.len() as u32);
+        }
+    }
+
+    /// Builds rows [j0, j1) in parallel and concatenates them.
+    pub fn build(part: &Part, gripper: &Gripper, axes: &GridAxes, j0: usize, j1: usize) -> RowProfiles {
+        use rayon::prelude::*;
+        let chunk = ((j1 - j0) / (4 * rayon::current_num_threads()).max(1)).max(1);
+        let parts: Vec<RowProfiles> = (j0..j1)
+            .collect::<Vec<_>>()
+            .par_chunks(chunk)
+            .map_init(RowScratch::default, |scratch, rows| {
+                let mut rp = RowProfiles::default();
+                for &j in rows {
+                    rp.push_row(part, gripper, axes, j, scratch);
+                }
+                rp
+            })
+            .collect();
+        let mut out = RowProfiles::default();
+        out.offsets.push(0);
+        for p in parts {
+            let (sb, pb) = (out.slabs.len() as u32, out.prims.len() as u32);
+            out.offsets.extend(p.offsets[1..].iter().map(|o| o + sb));
+            out.slabs.extend(p.slabs.iter().map(|s| Slab {
+                prim_start: s.prim_start + pb,
+                ..*s
+            }));
+            out.prims.extend_from_slice(&p.prims);
+        }
+        out
+    }
+
+    /// The slabs of band row r, finger k.
+    pub fn finger(&self, r: usize, k: usize) -> &[Slab] {
+        &self.slabs[self.offsets[4 * r + k] as usize..self.offsets[4 * r + k + 1] as usize]
+    }
+}

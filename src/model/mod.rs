@@ -1,0 +1,11 @@
+//! The model: the part (a validated simple polygon), the gripper (four fingers on two
+//! plates, disc radius, stroke) and the grid axes. Imports nothing else of the crate but
+//! its error types.
+
+pub mod grid;
+pub mod gripper;
+pub mod part;
+
+pub use grid::GridAxes;
+pub use gripper::{Gripper, Stroke};
+pub use part::{Origin, Part};

@@ -1,0 +1,424 @@
+//! A part: a simple polygon in its own frame, validated per SPEC.md section 1, with faults
+//! located on the input's vertex and edge indices.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, PartFault, Result};
+
+/// Where the object frame's origin sits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Origin {
+    /// The polygon's area centroid (the paper's C_B): the default.
+    #[default]
+    Centroid,
+    /// Keep the file's own origin.
+    File,
+}
+
+/// A validated simple polygon, counter-clockwise, in the object frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Part {
+    pub name: String,
+    pub units: String,
+    /// Vertices as used: counter-clockwise, repeated consecutive vertices dropped, the
+    /// origin shift applied (vertex = file vertex - origin_shift).
+    pub vertices: Vec<[f64; 2]>,
+    /// The point of the file's frame that became the origin.
+    pub origin_shift: [f64; 2],
+    /// True when the file listed the vertices clockwise and they were reversed.
+    pub reversed: bool,
+    /// Notes about the input that did not stop it (dropped duplicates...).
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub warnings: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartFile {
+    name: Option<String>,
+    units: Option<String>,
+    vertices: Vec<[f64; 2]>,
+}
+
+impl Part {
+    /// Validates raw vertices (in file order) and builds the part.
+    pub fn from_vertices(
+        name: impl Into<String>,
+        units: impl Into<String>,
+        raw: &[[f64; 2]],
+        origin: Origin,
+    ) -> std::result::Result<Part, PartFault> {
+        for (index, p) in raw.iter().enumerate() {
+            if !p[0].is_finite() || !p[1].is_finite() {
+                return Err(PartFault::NonFinite {
+                    index,
+                    x: p[0],
+                    y: p[1],
+                });
+            }
+        }
+        // Drop repeated consecutive vertices (and a closing vertex equal to the first),
+        // keeping the index map so faults name the file's own indices.
+        let mut warnings = Vec::new();
+        let mut kept: Vec<([f64; 2], usize)> = Vec::with_capacity(raw.len());
+        for (i, &p) in raw.iter().enumerate() {
+            if kept.last().is_some_and(|&(q, _)| q == p) {
+                warnings.push(format!("vertex {i} repeats vertex {} and was dropped", i - 1));
+                continue;
+            }
+            kept.push((p, i));
+        }
+        while kept.len() > 1 && kept[0].0 == kept[kept.len() - 1].0 {
+            let (_, i) = kept.pop().unwrap();
+            warnings.push(format!("vertex {i} repeats vertex 0 and was dropped"));
+        }
+        if kept.len() < 3 {
+            return Err(PartFault::TooFewVertices { count: kept.len() });
+        }
+        let pts: Vec<[f64; 2]> = kept.iter().map(|k| k.0).collect();
+        let idx: Vec<usize> = kept.iter().map(|k| k.1).collect();
+
+        // All-collinear first (its folds are not the useful message), then simplicity (a
+        // bow-tie has zero signed area, but the useful message is the crossing), then area.
+        let (lo, hi) = bbox(&pts);
+        let span = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        let far = pts
+            .iter()
+            .copied()
+            .max_by(|a, b| dist2(pts[0], *a).total_cmp(&dist2(pts[0], *b)))
+            .unwrap();
+        let off_line = pts
+            .iter()
+            .map(|&q| orient(pts[0], far, q).abs())
+            .fold(0.0, f64::max)
+            / dist2(pts[0], far).sqrt().max(f64::MIN_POSITIVE);
+        if !(off_line > 1e-12 * span) {
+            return Err(PartFault::ZeroArea);
+        }
+        check_simple(&pts, &idx)?;
+        let (area, centroid) = area_centroid(&pts);
+        if !(area.abs() > 1e-12 * span * span) {
+            return Err(PartFault::ZeroArea);
+        }
+        let reversed = area < 0.0;
+        let mut pts = pts;
+        if reversed {
+            pts.reverse();
+        }
+        let shift = match origin {
+            Origin::Centroid => centroid,
+            Origin::File => [0.0, 0.0],
+        };
+        let vertices = pts
+            .iter()
+            .map(|p| [p[0] - shift[0], p[1] - shift[1]])
+            .collect();
+        Ok(Part {
+            name: name.into(),
+            units: units.into(),
+            vertices,
+            origin_shift: shift,
+            reversed,
+            warnings,
+        })
+    }
+
+    /// Reads and validates a part file `{"name": ..., "units": ..., "vertices": [[x, y], ...]}`.
+    pub fn load(path: &Path, origin: Origin) -> Result<Part> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(&text, path, origin)
+    }
+
+    /// Parses part JSON; `path` names the source in errors.
+    pub fn parse(text: &str, path: &Path, origin: Origin) -> Result<Part> {
+        if text.trim().is_empty() {
+            return Err(Error::Format {
+                path: path.to_path_buf(),
+                message: "the file is empty".into(),
+            });
+        }
+        let file: PartFile = serde_json::from_str(text).map_err(|e| Error::Format {
+            path: path.to_path_buf(),
+            message: format!("not a part file: {e}"),
+        })?;
+        let default_name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "part".into());
+        Part::from_vertices(
+            file.name.unwrap_or(default_name),
+            file.units.unwrap_or_else(|| "mm".into()),
+            &file.vertices,
+            origin,
+        )
+        .map_err(|fault| Error::InvalidPart {
+            path: Some(PathBuf::from(path)),
+            fault,
+        })
+    }
+
+    /// Signed area (positive: the vertices are counter-clockwise, as stored).
+    pub fn area(&self) -> f64 {
+        area_centroid(&self.vertices).0
+    }
+
+    /// Largest distance between two vertices.
+    pub fn diameter(&self) -> f64 {
+        let v = &self.vertices;
+        let mut d2: f64 = 0.0;
+        for i in 0..v.len() {
+            for j in i + 1..v.len() {
+                d2 = d2.max((v[i][0] - v[j][0]).powi(2) + (v[i][1] - v[j][1]).powi(2));
+            }
+        }
+        d2.sqrt()
+    }
+
+    /// The object's radius about its origin (rho of SPEC.md section 4): max |p|.
+    pub fn radius(&self) -> f64 {
+        self.vertices
+            .iter()
+            .map(|p| p[0].hypot(p[1]))
+            .fold(0.0, f64::max)
+    }
+
+    /// The part scaled by `s` about its origin (a test and design helper).
+    pub fn scaled(&self, s: f64) -> Part {
+        let mut p = self.clone();
+        for v in &mut p.vertices {
+            v[0] *= s;
+            v[1] *= s;
+        }
+        p
+    }
+}
+
+/// Signed area and area centroid of a closed polygon (shoelace).
+pub fn area_centroid(p: &[[f64; 2]]) -> (f64, [f64; 2]) {
+    // Shift by the first vertex to keep the cross products well conditioned.
+    let o = p[0];
+    let (mut a2, mut cx, mut cy) = (0.0, 0.0, 0.0);
+    for i in 0..p.len() {
+        let a = [p[i][0] - o[0], p[i][1] - o[1]];
+        let b = p[(i + 1) % p.len()];
+        let b = [b[0] - o[0], b[1] - o[1]];
+        let c = a[0] * b[1] - b[0] * a[1];
+        a2 += c;
+        cx += (a[0] + b[0]) * c;
+        cy += (a[1] + b[1]) * c;
+    }
+    if a2 == 0.0 {
+        return (0.0, o);
+    }
+    (a2 / 2.0, [o[0] + cx / (3.0 * a2), o[1] + cy / (3.0 * a2)])
+}
+
+fn bbox(p: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+    let mut lo = [f64::INFINITY; 2];
+    let mut hi = [f64::NEG_INFINITY; 2];
+    for q in p {
+        for k in 0..2 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    (lo, hi)
+}
+
+fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
+}
+
+fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
+    p[0] >= a[0].min(b[0])
+        && p[0] <= a[0].max(b[0])
+        && p[1] >= a[1].min(b[1])
+        && p[1] <= a[1].max(b[1])
+}
+
+/// Checks that no two edges meet except neighbours at their shared vertex. Edge k runs
+/// from vertex k to vertex k+1; `idx` maps kept vertices back to the file's indices.
+fn check_simple(p: &[[f64; 2]], idx: &[usize]) -> std::result::Result<(), PartFault> {
+    let n = p.len();
+    let edge = |k: usize| (p[k], p[(k + 1) % n]);
+    let name = |k: usize| idx[k];
+    // Neighbours may only share their vertex: folding back along the same line overlaps.
+    for k in 0..n {
+        let (a, b) = edge(k);
+        let c = p[(k + 2) % n];
+        if orient(a, b, c) == 0.0 {
+            let d1 = [b[0] - a[0], b[1] - a[1]];
+            let d2 = [c[0] - b[0], c[1] - b[1]];
+            if d1[0] * d2[0] + d1[1] * d2[1] < 0.0 {
+                return Err(PartFault::EdgesOverlap {
+                    a: name(k),
+                    b: name((k + 1) % n),
+                    x: b[0],
+                    y: b[1],
+                });
+            }
+        }
+    }
+    // Bounding-box sweep over edges sorted by min x keeps this near O(n log n) for the
+    // usual parts, O(n^2) at worst.
+    let mut order: Vec<usize> = (0..n).collect();
+    let minx = |k: usize| edge(k).0[0].min(edge(k).1[0]);
+    let maxx = |k: usize| edge(k).0[0].max(edge(k).1[0]);
+    order.sort_by(|&a, &b| minx(a).total_cmp(&minx(b)));
+    let mut active: Vec<usize> = Vec::new();
+    let mut first: Option<(usize, usize, PartFault)> = None;
+    for &k in &order {
+        active.retain(|&m| maxx(m) >= minx(k));
+        for &m in &active {
+            let (i, j) = (k.min(m), k.max(m));
+            if j == i + 1 || (i == 0 && j == n - 1) {
+                continue;
+            }
+            if let Some(f) = segment_fault(edge(i), edge(j), name(i), name(j)) {
+                // Report the lowest-numbered pair, independent of sweep order.
+                if first.as_ref().is_none_or(|(a, b, _)| (i, j) < (*a, *b)) {
+                    first = Some((i, j, f));
+                }
+            }
+        }
+        active.push(k);
+    }
+    match first {
+        Some((_, _, f)) => Err(f),
+        None => Ok(()),
+    }
+}
+
+fn segment_fault(
+    (a, b): ([f64; 2], [f64; 2]),
+    (c, d): ([f64; 2], [f64; 2]),
+    ea: usize,
+    eb: usize,
+) -> Option<PartFault> {
+    let o1 = orient(a, b, c);
+    let o2 = orient(a, b, d);
+    let o3 = orient(c, d, a);
+    let o4 = orient(c, d, b);
+    if o1 == 0.0 && o2 == 0.0 {
+        // Collinear: overlap or touch if the projections meet.
+        for &p in &[c, d] {
+            if on_segment(a, b, p) {
+                return Some(PartFault::EdgesOverlap {
+                    a: ea,
+                    b: eb,
+                    x: p[0],
+                    y: p[1],
+                });
+            }
+        }
+        for &p in &[a, b] {
+            if on_segment(c, d, p) {
+                return Some(PartFault::EdgesOverlap {
+                    a: ea,
+                    b: eb,
+                    x: p[0],
+                    y: p[1],
+                });
+            }
+        }
+        return None;
+    }
+    let touch = |p: [f64; 2]| PartFault::EdgesTouch {
+        a: ea,
+        b: eb,
+        x: p[0],
+        y: p[1],
+    };
+    if o1 == 0.0 && on_segment(a, b, c) {
+        return Some(touch(c));
+    }
+    if o2 == 0.0 && on_segment(a, b, d) {
+        return Some(touch(d));
+    }
+    if o3 == 0.0 && on_segment(c, d, a) {
+        return Some(touch(a));
+    }
+    if o4 == 0.0 && on_segment(c, d, b) {
+        return Some(touch(b));
+    }
+    if (o1 > 0.0) != (o2 > 0.0) && (o3 > 0.0) != (o4 > 0.0) {
+        let t = o3 / (o3 - o4);
+        return Some(PartFault::EdgesCross {
+            a: ea,
+            b: eb,
+            x: a[0] + t * (b[0] - a[0]),
+            y: a[1] + t * (b[1] - a[1]),
+        });
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mk(v: &[[f64; 2]]) -> std::result::Result<Part, PartFault> {
+        Part::from_vertices("t", "mm", v, Origin::Centroid)
+    }
+
+    #[test]
+    fn square_is_normalised_and_centred() {
+        let p = mk(&[[0.0, 0.0], [0.0, 2.0], [2.0, 2.0], [2.0, 0.0]]).unwrap();
+        assert!(p.reversed);
+        assert!(p.area() > 0.0);
+        assert_eq!(p.origin_shift, [1.0, 1.0]);
+        assert!((p.radius() - 2f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bow_tie_names_the_crossing() {
+        let e = mk(&[[0.0, 0.0], [1.0, 1.0], [1.0, 0.0], [0.0, 1.0]]).unwrap_err();
+        assert_eq!(
+            e,
+            PartFault::EdgesCross {
+                a: 0,
+                b: 2,
+                x: 0.5,
+                y: 0.5
+            }
+        );
+    }
+
+    #[test]
+    fn duplicates_are_dropped_with_a_warning() {
+        let p = mk(&[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 0.0]]).unwrap();
+        assert_eq!(p.vertices.len(), 3);
+        assert_eq!(p.warnings.len(), 2);
+    }
+
+    #[test]
+    fn degenerate_inputs() {
+        assert_eq!(
+            mk(&[[0.0, 0.0], [1.0, 1.0], [2.0, 2.0]]).unwrap_err(),
+            PartFault::ZeroArea
+        );
+        assert_eq!(
+            mk(&[[0.0, 0.0], [1.0, 1.0]]).unwrap_err(),
+            PartFault::TooFewVertices { count: 2 }
+        );
+        assert!(matches!(
+            mk(&[[0.0, 0.0], [f64::NAN, 1.0], [1.0, 0.0]]).unwrap_err(),
+            PartFault::NonFinite { index: 1, .. }
+        ));
+        // A vertex touching a non-adjacent edge.
+        assert!(matches!(
+            mk(&[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [2.0, 0.0], [0.0, 4.0]]).unwrap_err(),
+            PartFault::EdgesTouch { .. }
+        ));
+    }
+}

@@ -1,0 +1,1 @@
+//! Outputs: the .npy surface, surface.json, heightmap PNGs, all written atomically.
