@@ -8,6 +8,7 @@ pub mod error;
 pub mod eval;
 pub mod model;
 pub mod output;
+pub mod pipeline;
 
 pub use error::{Error, PartFault, Result};
 pub use eval::{Backend, Surface};

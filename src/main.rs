@@ -1,1 +1,247 @@
-fn main() {}
+//! The `formcage` command line: parses flags, calls the library, prints, and turns errors
+//! into one line on stderr and a non-zero exit.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand};
+
+use formcage::pipeline::{self, BackendChoice, GpuSettings};
+use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
+
+#[derive(Parser)]
+#[command(name = "formcage", version, about = "Form-closure caging grasps of polygons with a four-finger parallel-jaw gripper")]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Run the whole job on a bundled example part (no arguments needed).
+    Demo(DemoArgs),
+    /// Evaluate G(x, theta) over a grid and write surface.npy, surface.json and heightmaps.
+    Surface(SurfaceArgs),
+    /// List the bundled example parts.
+    Parts,
+}
+
+#[derive(Args, Clone)]
+struct PartArgs {
+    /// Part file: {"name": ..., "units": "mm", "vertices": [[x, y], ...]}.
+    #[arg(long, value_name = "PART.json")]
+    object: PathBuf,
+    /// Gripper file (TOML or JSON): fingers = [F1, F2, F3, F4], finger_radius, stroke.
+    #[arg(long, value_name = "FILE")]
+    gripper: Option<PathBuf>,
+    /// Finger positions F1,F2 (upper plate),F3,F4 (lower plate); overrides the file.
+    #[arg(long, value_name = "F1,F2,F3,F4", allow_hyphen_values = true)]
+    fingers: Option<String>,
+    /// Finger disc radius (0: point fingers); overrides the file.
+    #[arg(long, value_name = "R", allow_hyphen_values = true)]
+    finger_radius: Option<f64>,
+    /// The plates' stroke MIN:MAX (G never below MIN; above MAX is escape).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    stroke: Option<String>,
+    /// Object frame origin: the area centroid, or the file's own origin.
+    #[arg(long, default_value = "centroid", value_parser = ["centroid", "file"])]
+    origin: String,
+}
+
+#[derive(Args, Clone)]
+struct GridArgs {
+    /// x range MIN:MAX (default: wide enough to reach escape on both sides).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    x_range: Option<String>,
+    /// Samples along x (inclusive of both ends).
+    #[arg(long, default_value_t = 512)]
+    nx: usize,
+    /// Samples along theta over one turn (periodic).
+    #[arg(long, default_value_t = 720)]
+    ntheta: usize,
+    /// auto (a hardware GPU if there is one, else CPU), cpu, gpu, or reference (slow f64).
+    #[arg(long, default_value = "auto")]
+    backend: String,
+    /// Use the GPU adapter whose name contains this text.
+    #[arg(long, value_name = "NAME")]
+    adapter: Option<String>,
+    /// Force GPU tiles of at most this many cells (testing, debugging).
+    #[arg(long, value_name = "N")]
+    max_tile_cells: Option<usize>,
+}
+
+#[derive(Args)]
+struct SurfaceArgs {
+    #[command(flatten)]
+    part: PartArgs,
+    #[command(flatten)]
+    grid: GridArgs,
+    /// Output folder (default: out/<part name>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct DemoArgs {
+    /// Which bundled part (see `formcage parts`).
+    #[arg(long, default_value = "convex39")]
+    part: String,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "out/demo")]
+    out: PathBuf,
+    /// auto, cpu, gpu or reference.
+    #[arg(long, default_value = "auto")]
+    backend: String,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_env("FORMCAGE_LOG"))
+        .with_writer(std::io::stderr)
+        .init();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // One line: the chain of contexts joined by ': '.
+            eprintln!("formcage: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.cmd {
+        Cmd::Surface(a) => cmd_surface(a),
+        Cmd::Demo(a) => cmd_demo(a),
+        Cmd::Parts => {
+            for (name, pj, _) in pipeline::bundled::PARTS {
+                let desc = serde_json::from_str::<serde_json::Value>(pj)
+                    .ok()
+                    .and_then(|v| v["description"].as_str().map(String::from))
+                    .unwrap_or_default();
+                println!("{name:<10} {desc}");
+            }
+            Ok(())
+        }
+    }
+}
+
+fn parse_range(s: &str, what: &str) -> Result<(f64, f64)> {
+    let (a, b) = s
+        .split_once(':')
+        .with_context(|| format!("{what} '{s}' is not MIN:MAX"))?;
+    let a: f64 = a.trim().parse().with_context(|| format!("{what} '{s}': '{a}' is not a number"))?;
+    let b: f64 = b.trim().parse().with_context(|| format!("{what} '{s}': '{b}' is not a number"))?;
+    if !(a.is_finite() && b.is_finite() && a < b) {
+        bail!("{what} '{s}' must be finite with MIN < MAX");
+    }
+    Ok((a, b))
+}
+
+fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {
+    let origin = if a.origin == "file" { Origin::File } else { Origin::Centroid };
+    let part = Part::load(&a.object, origin)?;
+    for w in &part.warnings {
+        eprintln!("warning: {}: {w}", a.object.display());
+    }
+    let mut gripper = match &a.gripper {
+        Some(p) => Gripper::load(p)?,
+        None => Gripper {
+            fingers: [0.0; 4],
+            finger_radius: 0.0,
+            stroke: Stroke::default(),
+        },
+    };
+    match (&a.fingers, &a.gripper) {
+        (Some(f), _) => gripper.fingers = Gripper::parse_fingers(f)?,
+        (None, None) => bail!("give the fingers with --fingers F1,F2,F3,F4 or a --gripper file"),
+        _ => {}
+    }
+    if let Some(r) = a.finger_radius {
+        gripper.finger_radius = r;
+    }
+    if let Some(s) = &a.stroke {
+        gripper.stroke = Stroke::parse(s)?;
+    }
+    gripper.validate()?;
+    Ok((part, gripper))
+}
+
+fn grid_from(g: &GridArgs, part: &Part, gripper: &Gripper) -> Result<(GridAxes, BackendChoice, GpuSettings)> {
+    let (lo, hi) = match &g.x_range {
+        Some(s) => parse_range(s, "--x-range")?,
+        None => pipeline::default_x_range(part, gripper),
+    };
+    let axes = GridAxes::new(lo, hi, g.nx, g.ntheta)?;
+    axes.check_memory(4)?;
+    let choice: BackendChoice = g.backend.parse()?;
+    if g.max_tile_cells == Some(0) {
+        bail!("--max-tile-cells must be at least 1");
+    }
+    Ok((
+        axes,
+        choice,
+        GpuSettings {
+            adapter: g.adapter.clone(),
+            max_tile_cells: g.max_tile_cells,
+        },
+    ))
+}
+
+fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) {
+    let s = &run.surface;
+    let range = s
+        .finite_range()
+        .map(|(a, b)| format!("G from {a:.4} to {b:.4} {}", part.units))
+        .unwrap_or_else(|| "every cell is escape".into());
+    let pts = s.axes.cells() as f64;
+    eprintln!(
+        "{}: {} x {} grid (x {:.3}..{:.3} {}, theta over one turn) on {:?}{} in {:.3} s ({:.1} M points/s); {}; {} escape cells",
+        part.name,
+        s.axes.nx,
+        s.axes.ntheta,
+        s.axes.x_min,
+        s.axes.x_max,
+        part.units,
+        run.backend.backend,
+        run.backend.adapter.as_deref().map(|a| format!(" ({a})")).unwrap_or_default(),
+        run.evaluate_s,
+        pts / run.evaluate_s.max(1e-9) / 1e6,
+        range,
+        s.escape_cells(),
+    );
+    if let Some(n) = &run.backend.note {
+        eprintln!("note: {n}");
+    }
+    println!("wrote {}/", out.display());
+    for f in &run.files {
+        println!("  {}", f.file_name().unwrap().to_string_lossy());
+    }
+}
+
+fn cmd_surface(a: SurfaceArgs) -> Result<()> {
+    let (part, gripper) = load_inputs(&a.part)?;
+    let (axes, choice, gpu) = grid_from(&a.grid, &part, &gripper)?;
+    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&part.name));
+    let run = pipeline::surface_job(&part, &gripper, &axes, choice, &gpu, &out)?;
+    print_surface_summary(&part, &run, &out);
+    Ok(())
+}
+
+fn cmd_demo(a: DemoArgs) -> Result<()> {
+    let (part, gripper) = pipeline::bundled_part(&a.part, Origin::Centroid)?;
+    let (lo, hi) = pipeline::default_x_range(&part, &gripper);
+    let axes = GridAxes::new(lo, hi, 512, 720)?;
+    let choice: BackendChoice = a.backend.parse()?;
+    eprintln!(
+        "demo: bundled part '{}' ({} vertices), fingers {:?}",
+        part.name,
+        part.vertices.len(),
+        gripper.fingers
+    );
+    let run = pipeline::surface_job(&part, &gripper, &axes, choice, &GpuSettings::default(), &a.out)?;
+    print_surface_summary(&part, &run, &a.out);
+    Ok(())
+}

@@ -145,6 +145,16 @@ impl Gripper {
             path: path.to_path_buf(),
             source,
         })?;
+        let is_toml = path.extension().is_some_and(|e| e == "toml");
+        Self::parse_text(&text, path, is_toml)
+    }
+
+    /// Parses gripper TOML; `path` names the source in errors.
+    pub fn parse_toml(text: &str, path: &Path) -> Result<Gripper> {
+        Self::parse_text(text, path, true)
+    }
+
+    fn parse_text(text: &str, path: &Path, is_toml: bool) -> Result<Gripper> {
         let fmt = |message: String| Error::Format {
             path: path.to_path_buf(),
             message,
@@ -152,11 +162,10 @@ impl Gripper {
         if text.trim().is_empty() {
             return Err(fmt("the file is empty".into()));
         }
-        let is_toml = path.extension().is_some_and(|e| e == "toml");
         let file: GripperFile = if is_toml {
-            toml::from_str(&text).map_err(|e| fmt(format!("not a gripper file: {e}")))?
+            toml::from_str(text).map_err(|e| fmt(format!("not a gripper file: {e}")))?
         } else {
-            serde_json::from_str(&text).map_err(|e| fmt(format!("not a gripper file: {e}")))?
+            serde_json::from_str(text).map_err(|e| fmt(format!("not a gripper file: {e}")))?
         };
         if file.fingers.len() != 4 {
             return Err(fmt(format!(

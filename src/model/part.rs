@@ -40,6 +40,9 @@ pub struct Part {
 struct PartFile {
     name: Option<String>,
     units: Option<String>,
+    /// Free text, ignored.
+    #[allow(dead_code)]
+    description: Option<String>,
     vertices: Vec<[f64; 2]>,
 }
 

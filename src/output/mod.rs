@@ -1,1 +1,74 @@
-//! Outputs: the .npy surface, surface.json, heightmap PNGs, all written atomically.
+//! Outputs: the .npy surface, surface.json, the heightmap PNGs. Every file is written
+//! under a temporary name in its folder and renamed into place, so a failure leaves the
+//! old file or nothing, never half a file.
+
+pub mod atomic;
+pub mod colormap;
+pub mod npy;
+pub mod png;
+pub mod surface_json;
+
+pub use atomic::{write_atomic, AtomicDir};
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use crate::error::{Error, Result};
+use crate::eval::{BackendInfo, Surface};
+use crate::model::{Gripper, Part};
+
+/// Writes a surface folder: surface.npy, both heightmaps, then surface.json, staged and
+/// renamed together. Returns the paths written.
+pub fn write_surface_dir(
+    dir: &Path,
+    surface: &Surface,
+    part: &Part,
+    gripper: &Gripper,
+    backend: &BackendInfo,
+    evaluate_s: f64,
+) -> Result<Vec<PathBuf>> {
+    let t0 = Instant::now();
+    let mut set = AtomicDir::new(dir)?;
+    let shape = (surface.axes.ntheta, surface.axes.nx);
+    set.stage(surface_json::NPY, |w| npy::write_f32(w, shape, &surface.data))?;
+    let (gray, range) = png::gray16_image(surface);
+    set.stage(surface_json::GRAY_PNG, |w| png::encode_png(&gray, w))?;
+    drop(gray);
+    let colour = png::colour_image(surface);
+    set.stage(surface_json::COLOUR_PNG, |w| png::encode_png(&colour, w))?;
+    drop(colour);
+    let meta = surface_json::SurfaceMeta::new(
+        &surface.axes,
+        gripper,
+        part,
+        backend,
+        surface_json::Timing {
+            evaluate_s,
+            write_s: t0.elapsed().as_secs_f64(),
+        },
+        surface.escape_cells(),
+        range,
+    );
+    set.stage(surface_json::JSON, |w| {
+        serde_json::to_writer_pretty(&mut *w, &meta).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })?;
+    set.commit()
+}
+
+/// Reads a surface folder back (surface.json + surface.npy), checking that they agree.
+pub fn read_surface_dir(dir: &Path) -> Result<(Surface, surface_json::SurfaceMeta)> {
+    let meta = surface_json::SurfaceMeta::load(&dir.join(surface_json::JSON))?;
+    let npy_path = dir.join(surface_json::NPY);
+    let (shape, data) = npy::read_f32(&npy_path)?;
+    if shape != (meta.axes.ntheta, meta.axes.nx) {
+        return Err(Error::Format {
+            path: npy_path,
+            message: format!(
+                "shape {shape:?} does not match surface.json's ({}, {})",
+                meta.axes.ntheta, meta.axes.nx
+            ),
+        });
+    }
+    Ok((Surface { axes: meta.axes, data }, meta))
+}

@@ -1,0 +1,103 @@
+//! surface.json: everything needed to read surface.npy back without this program: the
+//! axes, the gripper, the part as used, the backend that computed it and the time taken.
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::eval::BackendInfo;
+use crate::model::{GridAxes, Gripper, Part};
+
+/// The file names of a surface folder.
+pub const NPY: &str = "surface.npy";
+pub const JSON: &str = "surface.json";
+pub const GRAY_PNG: &str = "surface_gray16.png";
+pub const COLOUR_PNG: &str = "surface.png";
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Timing {
+    pub evaluate_s: f64,
+    pub write_s: f64,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Heightmap {
+    /// 16-bit grayscale PNG: 0 = escape, 1..=65535 linear from g_min to g_max.
+    pub gray16: String,
+    /// Colour PNG for people: viridis, escape transparent.
+    pub colour: String,
+    /// G of code 1 and of code 65535 (null when every cell is escape).
+    pub g_min: Option<f32>,
+    pub g_max: Option<f32>,
+    /// Image row 0 is the largest theta; x runs right.
+    pub row0: String,
+}
+
+/// The contents of surface.json.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SurfaceMeta {
+    pub schema_version: u32,
+    pub formcage_version: String,
+    /// surface.npy: float32, shape (n_theta, n_x), row j = theta_j, column i = x_i,
+    /// +inf = escape.
+    pub npy: String,
+    pub shape: [usize; 2],
+    pub axes: GridAxes,
+    pub dx: f64,
+    pub dtheta: f64,
+    pub gripper: Gripper,
+    pub object: Part,
+    pub backend: serde_json::Value,
+    pub timing: Timing,
+    pub cells: usize,
+    pub escape_cells: usize,
+    pub heightmap: Heightmap,
+}
+
+impl SurfaceMeta {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        axes: &GridAxes,
+        gripper: &Gripper,
+        part: &Part,
+        backend: &BackendInfo,
+        timing: Timing,
+        escape_cells: usize,
+        range: Option<(f32, f32)>,
+    ) -> SurfaceMeta {
+        SurfaceMeta {
+            schema_version: 1,
+            formcage_version: env!("CARGO_PKG_VERSION").into(),
+            npy: NPY.into(),
+            shape: [axes.ntheta, axes.nx],
+            axes: *axes,
+            dx: axes.dx(),
+            dtheta: axes.dtheta(),
+            gripper: gripper.clone(),
+            object: part.clone(),
+            backend: serde_json::to_value(backend).unwrap_or_default(),
+            timing,
+            cells: axes.cells(),
+            escape_cells,
+            heightmap: Heightmap {
+                gray16: GRAY_PNG.into(),
+                colour: COLOUR_PNG.into(),
+                g_min: range.map(|r| r.0),
+                g_max: range.map(|r| r.1),
+                row0: "largest theta".into(),
+            },
+        }
+    }
+
+    pub fn load(path: &Path) -> Result<SurfaceMeta> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        serde_json::from_str(&text).map_err(|e| Error::Format {
+            path: path.to_path_buf(),
+            message: format!("not a surface.json: {e}"),
+        })
+    }
+}
