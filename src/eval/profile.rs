@@ -21,8 +21,8 @@ use super::params::{Prim, Slab, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE};
 /// A piece of the upper envelope in u-space (f64), in the "top" sense.
 #[derive(Debug, Clone, Copy)]
 enum Piece {
-    /// The segment from (u0, y0) to (u1, y1), u0 < u1.
-    Line { u0: f64, y0: f64, u1: f64, y1: f64 },
+    /// The segment from (u0, y0) to (u1, y0 + slope (u1 - u0)), u0 < u1.
+    Line { u0: f64, y0: f64, u1: f64, slope: f64 },
     /// The upper half of the circle of radius r about (cx, cy).
     Arc { cx: f64, cy: f64 },
 }
@@ -37,7 +37,7 @@ impl Piece {
 
     fn at(&self, u: f64, r: f64) -> f64 {
         match *self {
-            Piece::Line { u0, y0, u1, y1 } => y0 + (u - u0) * ((y1 - y0) / (u1 - u0)),
+            Piece::Line { u0, y0, slope, .. } => y0 + (u - u0) * slope,
             Piece::Arc { cx, cy } => {
                 let w = u - cx;
                 cy + (r * r - w * w).max(0.0).sqrt()
@@ -57,7 +57,9 @@ pub struct UProfile {
     r: f64,
     // Sweep scratch, kept to avoid allocating per row.
     order: Vec<u32>,
+    ranges: Vec<(f64, f64)>,
     active: Vec<u32>,
+    tmp: std::cell::RefCell<Vec<Prim>>,
 }
 
 impl UProfile {
@@ -83,7 +85,7 @@ impl UProfile {
                     u0: a[0],
                     y0: a[1],
                     u1: b[0],
-                    y1: b[1],
+                    slope: (b[1] - a[1]) / (b[0] - a[0]),
                 });
             } else {
                 // The segment offset by r along its upward normal; the arcs at the vertices
@@ -97,7 +99,7 @@ impl UProfile {
                         u0,
                         y0: a[1] + ny,
                         u1,
-                        y1: b[1] + ny,
+                        slope: (b[1] - a[1]) / (b[0] - a[0]),
                     });
                 }
             }
@@ -107,37 +109,39 @@ impl UProfile {
                 self.pieces.push(Piece::Arc { cx: p[0], cy: p[1] });
             }
         }
-        for p in &self.pieces {
-            let (lo, hi) = p.range(r);
-            self.breaks.push(lo);
-            self.breaks.push(hi);
-        }
         if r == 0.0 {
-            // Vertices of vertical edges are breakpoints too (the part's extent may end
-            // on one).
-            for p in poly {
-                self.breaks.push(p[0]);
+            // Every piece starts and ends at a vertex, and the vertices of vertical edges
+            // are breakpoints too (the part's extent may end on one).
+            self.breaks.extend(poly.iter().map(|p| p[0]));
+        } else {
+            for p in &self.pieces {
+                let (lo, hi) = p.range(r);
+                self.breaks.push(lo);
+                self.breaks.push(hi);
             }
         }
-        self.breaks.sort_by(f64::total_cmp);
+        self.breaks.sort_unstable_by(f64::total_cmp);
         self.breaks.dedup();
 
         // Sweep the slabs left to right with the set of pieces spanning each.
         self.order.clear();
         self.order.extend(0..self.pieces.len() as u32);
         let pieces = &self.pieces;
+        self.ranges.clear();
+        self.ranges.extend(pieces.iter().map(|p| p.range(r)));
+        let ranges = &self.ranges;
         self.order
-            .sort_by(|&a, &b| pieces[a as usize].range(r).0.total_cmp(&pieces[b as usize].range(r).0));
+            .sort_unstable_by(|&a, &b| ranges[a as usize].0.total_cmp(&ranges[b as usize].0));
         self.active.clear();
         let mut next = 0;
         self.starts.push(0);
         for s in 0..self.breaks.len().saturating_sub(1) {
             let (lo, hi) = (self.breaks[s], self.breaks[s + 1]);
-            while next < self.order.len() && pieces[self.order[next] as usize].range(r).0 <= lo {
+            while next < self.order.len() && ranges[self.order[next] as usize].0 <= lo {
                 self.active.push(self.order[next]);
                 next += 1;
             }
-            self.active.retain(|&p| pieces[p as usize].range(r).1 > lo);
+            self.active.retain(|&p| ranges[p as usize].1 > lo);
             if r == 0.0 {
                 // Edges of a simple polygon do not cross, so the edge highest at the
                 // slab's middle is highest across the slab.
@@ -197,12 +201,17 @@ impl UProfile {
     /// Slabs are in increasing cell index and cover 0..nx exactly.
     pub fn emit(&self, axes: &GridAxes, f: f64, sign: f64, slabs: &mut Vec<Slab>, prims: &mut Vec<Prim>) {
         let nx = axes.nx;
-        let u = |i: usize| f - axes.x(i);
+        let dx = axes.dx();
+        let inv_dx = 1.0 / dx;
+        // The same arithmetic as GridAxes::x, so the samples match the reference's.
+        let u = |i: usize| f - (axes.x_min + i as f64 * dx);
         // Smallest i >= from with u(i) <= b (or < b when strict); u decreases with i.
         let first = |from: usize, b: f64, strict: bool| -> usize {
             let pass = |i: usize| if strict { u(i) < b } else { u(i) <= b };
-            let est = ((f - b - axes.x_min) / axes.dx()).floor();
-            let mut i = if est.is_finite() { est.clamp(from as f64, nx as f64) as usize } else { from };
+            // A truncating cast (saturating, NaN to 0) is within one of the answer; the
+            // loops below settle it.
+            let est = ((f - b - axes.x_min) * inv_dx) as i64;
+            let mut i = est.clamp(from as i64, nx as i64) as usize;
             while i > from && pass(i - 1) {
                 i -= 1;
             }
@@ -211,7 +220,6 @@ impl UProfile {
             }
             i
         };
-        let dx = axes.dx();
         let r = self.r;
         let mut push = |slabs: &mut Vec<Slab>, start: usize, end: usize, ps: &[Prim]| {
             if end > start {
@@ -224,7 +232,7 @@ impl UProfile {
                 prims.extend_from_slice(ps);
             }
         };
-        let mut tmp: Vec<Prim> = Vec::new();
+        let mut tmp = std::mem::take(&mut *self.tmp.borrow_mut());
         let b = &self.breaks;
         let mut cur = 0;
         if !b.is_empty() {
@@ -251,15 +259,12 @@ impl UProfile {
                     for &pi in &self.members[p0..p1] {
                         let piece = self.pieces[pi as usize];
                         tmp.push(match piece {
-                            Piece::Line { u0, y0, u1, y1 } => {
-                                let slope_u = (y1 - y0) / (u1 - u0);
-                                Prim {
-                                    kind: PRIM_LINE,
-                                    a: (sign * piece.at(ua, r)) as f32,
-                                    b: (-sign * slope_u * dx) as f32,
-                                    c: 0.0,
-                                }
-                            }
+                            Piece::Line { slope, .. } => Prim {
+                                kind: PRIM_LINE,
+                                a: (sign * piece.at(ua, r)) as f32,
+                                b: (-sign * slope * dx) as f32,
+                                c: 0.0,
+                            },
                             Piece::Arc { cx, cy } => Prim {
                                 kind: if sign > 0.0 { PRIM_ARC_UP } else { PRIM_ARC_DOWN },
                                 a: (sign * cy) as f32,
@@ -274,6 +279,8 @@ impl UProfile {
             }
         }
         push(slabs, cur, nx, &[]);
+        tmp.clear();
+        *self.tmp.borrow_mut() = tmp;
     }
 }
 

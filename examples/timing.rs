@@ -1,0 +1,27 @@
+//! Splits the CPU evaluator's time into its two stages on one thread (a development aid).
+use formcage::eval::{cpu, profile::{RowProfiles, RowScratch}};
+use formcage::{pipeline, GridAxes, Origin};
+use std::time::Instant;
+
+fn main() {
+    let name = std::env::args().nth(1).unwrap_or_else(|| "convex39".into());
+    let n: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(4096);
+    let (part, gripper) = pipeline::bundled_part(&name, Origin::Centroid).unwrap();
+    let (lo, hi) = pipeline::default_x_range(&part, &gripper);
+    let axes = GridAxes::new(lo, hi, n, n).unwrap();
+    let params = cpu::params_for(&gripper, &axes, 0, n);
+    let mut scratch = RowScratch::default();
+    let mut rp = RowProfiles::default();
+    let mut row = vec![0f32; n];
+    let (mut tb, mut te) = (0.0, 0.0);
+    for j in 0..n {
+        let t0 = Instant::now();
+        rp.clear();
+        rp.push_row(&part, &gripper, &axes, j, &mut scratch);
+        let t1 = Instant::now();
+        cpu::eval_row(&rp, 0, &params, &mut row);
+        te += t1.elapsed().as_secs_f64();
+        tb += (t1 - t0).as_secs_f64();
+    }
+    println!("{name} {n}^2 one thread: build {:.1} ms ({:.2} us/row), eval {:.1} ms ({:.2} ns/cell); slabs/row {}", tb * 1e3, tb * 1e6 / n as f64, te * 1e3, te * 1e9 / (n * n) as f64, rp.slabs.len());
+}
