@@ -27,7 +27,10 @@ fn bench(c: &mut Criterion) {
         // The reference is O(N n_x n_theta): measured on a band of rows and scaled by
         // criterion's per-element throughput (the cost per point does not depend on n).
         if n <= 1024 {
-            let band = GridAxes { ntheta: 8.min(n), ..axes };
+            let band = GridAxes {
+                ntheta: 8.min(n),
+                ..axes
+            };
             g.throughput(Throughput::Elements((band.cells()) as u64));
             g.bench_with_input(BenchmarkId::new("reference", n), &band, |b, a| {
                 b.iter(|| reference::evaluate(&part, &gripper, a))

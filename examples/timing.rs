@@ -1,11 +1,17 @@
 //! Splits the CPU evaluator's time into its two stages on one thread (a development aid).
-use formcage::eval::{cpu, profile::{RowProfiles, RowScratch}};
+use formcage::eval::{
+    cpu,
+    profile::{RowProfiles, RowScratch},
+};
 use formcage::{pipeline, GridAxes, Origin};
 use std::time::Instant;
 
 fn main() {
     let name = std::env::args().nth(1).unwrap_or_else(|| "convex39".into());
-    let n: usize = std::env::args().nth(2).and_then(|s| s.parse().ok()).unwrap_or(4096);
+    let n: usize = std::env::args()
+        .nth(2)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(4096);
     let (part, gripper) = pipeline::bundled_part(&name, Origin::Centroid).unwrap();
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
     let axes = GridAxes::new(lo, hi, n, n).unwrap();

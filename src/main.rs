@@ -11,7 +11,12 @@ use formcage::pipeline::{self, BackendChoice, GpuSettings};
 use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
 
 #[derive(Parser)]
-#[command(name = "formcage", version, about = "Form-closure caging grasps of polygons with a four-finger parallel-jaw gripper")]
+#[command(
+    name = "formcage",
+    version,
+    args_override_self = true,
+    about = "Form-closure caging grasps of polygons with a four-finger parallel-jaw gripper"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -132,8 +137,14 @@ fn parse_range(s: &str, what: &str) -> Result<(f64, f64)> {
     let (a, b) = s
         .split_once(':')
         .with_context(|| format!("{what} '{s}' is not MIN:MAX"))?;
-    let a: f64 = a.trim().parse().with_context(|| format!("{what} '{s}': '{a}' is not a number"))?;
-    let b: f64 = b.trim().parse().with_context(|| format!("{what} '{s}': '{b}' is not a number"))?;
+    let a: f64 = a
+        .trim()
+        .parse()
+        .with_context(|| format!("{what} '{s}': '{a}' is not a number"))?;
+    let b: f64 = b
+        .trim()
+        .parse()
+        .with_context(|| format!("{what} '{s}': '{b}' is not a number"))?;
     if !(a.is_finite() && b.is_finite() && a < b) {
         bail!("{what} '{s}' must be finite with MIN < MAX");
     }
@@ -141,7 +152,11 @@ fn parse_range(s: &str, what: &str) -> Result<(f64, f64)> {
 }
 
 fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {
-    let origin = if a.origin == "file" { Origin::File } else { Origin::Centroid };
+    let origin = if a.origin == "file" {
+        Origin::File
+    } else {
+        Origin::Centroid
+    };
     let part = Part::load(&a.object, origin)?;
     for w in &part.warnings {
         eprintln!("warning: {}: {w}", a.object.display());
@@ -169,7 +184,11 @@ fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {
     Ok((part, gripper))
 }
 
-fn grid_from(g: &GridArgs, part: &Part, gripper: &Gripper) -> Result<(GridAxes, BackendChoice, GpuSettings)> {
+fn grid_from(
+    g: &GridArgs,
+    part: &Part,
+    gripper: &Gripper,
+) -> Result<(GridAxes, BackendChoice, GpuSettings)> {
     let (lo, hi) = match &g.x_range {
         Some(s) => parse_range(s, "--x-range")?,
         None => pipeline::default_x_range(part, gripper),
@@ -224,7 +243,9 @@ fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) {
 fn cmd_surface(a: SurfaceArgs) -> Result<()> {
     let (part, gripper) = load_inputs(&a.part)?;
     let (axes, choice, gpu) = grid_from(&a.grid, &part, &gripper)?;
-    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&part.name));
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(&part.name));
     let run = pipeline::surface_job(&part, &gripper, &axes, choice, &gpu, &out)?;
     print_surface_summary(&part, &run, &out);
     Ok(())
@@ -241,7 +262,14 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         part.vertices.len(),
         gripper.fingers
     );
-    let run = pipeline::surface_job(&part, &gripper, &axes, choice, &GpuSettings::default(), &a.out)?;
+    let run = pipeline::surface_job(
+        &part,
+        &gripper,
+        &axes,
+        choice,
+        &GpuSettings::default(),
+        &a.out,
+    )?;
     print_surface_summary(&part, &run, &a.out);
     Ok(())
 }

@@ -47,8 +47,16 @@ pub struct GpuSettings {
 /// finger line misses the part at any angle), with a 5 % margin.
 pub fn default_x_range(part: &Part, gripper: &Gripper) -> (f64, f64) {
     let reach = (part.radius() + gripper.finger_radius) * 1.05;
-    let lo = gripper.fingers.iter().cloned().fold(f64::INFINITY, f64::min);
-    let hi = gripper.fingers.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    let lo = gripper
+        .fingers
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min);
+    let hi = gripper
+        .fingers
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max);
     (lo - reach, hi + reach)
 }
 

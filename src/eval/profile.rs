@@ -22,7 +22,12 @@ use super::params::{Prim, Slab, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE};
 #[derive(Debug, Clone, Copy)]
 enum Piece {
     /// The segment from (u0, y0) to (u1, y0 + slope (u1 - u0)), u0 < u1.
-    Line { u0: f64, y0: f64, u1: f64, slope: f64 },
+    Line {
+        u0: f64,
+        y0: f64,
+        u1: f64,
+        slope: f64,
+    },
     /// The upper half of the circle of radius r about (cx, cy).
     Arc { cx: f64, cy: f64 },
 }
@@ -199,7 +204,14 @@ impl UProfile {
     /// `sign` is +1 for an upper-plate finger (profile = top) and -1 for a lower-plate one
     /// (the profile was built from the part mirrored in y, and its values are negated).
     /// Slabs are in increasing cell index and cover 0..nx exactly.
-    pub fn emit(&self, axes: &GridAxes, f: f64, sign: f64, slabs: &mut Vec<Slab>, prims: &mut Vec<Prim>) {
+    pub fn emit(
+        &self,
+        axes: &GridAxes,
+        f: f64,
+        sign: f64,
+        slabs: &mut Vec<Slab>,
+        prims: &mut Vec<Prim>,
+    ) {
         let nx = axes.nx;
         let dx = axes.dx();
         let inv_dx = 1.0 / dx;
@@ -244,7 +256,17 @@ impl UProfile {
                 let end = first(cur, b[s], true);
                 if end > cur {
                     let v = sign * self.point_value(s);
-                    push(slabs, cur, end, &[Prim { kind: PRIM_LINE, a: v as f32, b: 0.0, c: 0.0 }]);
+                    push(
+                        slabs,
+                        cur,
+                        end,
+                        &[Prim {
+                            kind: PRIM_LINE,
+                            a: v as f32,
+                            b: 0.0,
+                            c: 0.0,
+                        }],
+                    );
                 }
                 cur = end;
                 if s == 0 {
@@ -266,7 +288,11 @@ impl UProfile {
                                 c: 0.0,
                             },
                             Piece::Arc { cx, cy } => Prim {
-                                kind: if sign > 0.0 { PRIM_ARC_UP } else { PRIM_ARC_DOWN },
+                                kind: if sign > 0.0 {
+                                    PRIM_ARC_UP
+                                } else {
+                                    PRIM_ARC_DOWN
+                                },
                                 a: (sign * cy) as f32,
                                 b: (r - (ua - cx)).max(0.0) as f32,
                                 c: (r + (ub - cx)).max(0.0) as f32,
@@ -310,7 +336,14 @@ impl RowProfiles {
     }
 
     /// Appends grid row j (all four fingers).
-    pub fn push_row(&mut self, part: &Part, gripper: &Gripper, axes: &GridAxes, j: usize, scratch: &mut RowScratch) {
+    pub fn push_row(
+        &mut self,
+        part: &Part,
+        gripper: &Gripper,
+        axes: &GridAxes,
+        j: usize,
+        scratch: &mut RowScratch,
+    ) {
         if self.offsets.is_empty() {
             self.offsets.push(0);
         }
@@ -327,16 +360,26 @@ impl RowProfiles {
         scratch.bot.build_top(&scratch.mirrored, r);
         for (k, &f) in gripper.fingers.iter().enumerate() {
             if k < 2 {
-                scratch.top.emit(axes, f, 1.0, &mut self.slabs, &mut self.prims);
+                scratch
+                    .top
+                    .emit(axes, f, 1.0, &mut self.slabs, &mut self.prims);
             } else {
-                scratch.bot.emit(axes, f, -1.0, &mut self.slabs, &mut self.prims);
+                scratch
+                    .bot
+                    .emit(axes, f, -1.0, &mut self.slabs, &mut self.prims);
             }
             self.offsets.push(self.slabs.len() as u32);
         }
     }
 
     /// Builds rows [j0, j1) in parallel and concatenates them.
-    pub fn build(part: &Part, gripper: &Gripper, axes: &GridAxes, j0: usize, j1: usize) -> RowProfiles {
+    pub fn build(
+        part: &Part,
+        gripper: &Gripper,
+        axes: &GridAxes,
+        j0: usize,
+        j1: usize,
+    ) -> RowProfiles {
         use rayon::prelude::*;
         let chunk = ((j1 - j0) / (4 * rayon::current_num_threads()).max(1)).max(1);
         let parts: Vec<RowProfiles> = (j0..j1)

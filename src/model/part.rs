@@ -69,7 +69,10 @@ impl Part {
         let mut kept: Vec<([f64; 2], usize)> = Vec::with_capacity(raw.len());
         for (i, &p) in raw.iter().enumerate() {
             if kept.last().is_some_and(|&(q, _)| q == p) {
-                warnings.push(format!("vertex {i} repeats vertex {} and was dropped", i - 1));
+                warnings.push(format!(
+                    "vertex {i} repeats vertex {} and was dropped",
+                    i - 1
+                ));
                 continue;
             }
             kept.push((p, i));
@@ -98,12 +101,12 @@ impl Part {
             .map(|&q| orient(pts[0], far, q).abs())
             .fold(0.0, f64::max)
             / dist2(pts[0], far).sqrt().max(f64::MIN_POSITIVE);
-        if !(off_line > 1e-12 * span) {
+        if off_line.is_nan() || off_line <= 1e-12 * span {
             return Err(PartFault::ZeroArea);
         }
         check_simple(&pts, &idx)?;
         let (area, centroid) = area_centroid(&pts);
-        if !(area.abs() > 1e-12 * span * span) {
+        if area.is_nan() || area.abs() <= 1e-12 * span * span {
             return Err(PartFault::ZeroArea);
         }
         let reversed = area < 0.0;

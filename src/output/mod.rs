@@ -30,7 +30,9 @@ pub fn write_surface_dir(
     let t0 = Instant::now();
     let mut set = AtomicDir::new(dir)?;
     let shape = (surface.axes.ntheta, surface.axes.nx);
-    set.stage(surface_json::NPY, |w| npy::write_f32(w, shape, &surface.data))?;
+    set.stage(surface_json::NPY, |w| {
+        npy::write_f32(w, shape, &surface.data)
+    })?;
     let (gray, range) = png::gray16_image(surface);
     set.stage(surface_json::GRAY_PNG, |w| png::encode_png(&gray, w))?;
     drop(gray);
@@ -70,5 +72,11 @@ pub fn read_surface_dir(dir: &Path) -> Result<(Surface, surface_json::SurfaceMet
             ),
         });
     }
-    Ok((Surface { axes: meta.axes, data }, meta))
+    Ok((
+        Surface {
+            axes: meta.axes,
+            data,
+        },
+        meta,
+    ))
 }

@@ -8,7 +8,10 @@ use crate::error::{Error, Result};
 /// Writes a 2-D float32 array.
 pub fn write_f32(w: &mut dyn Write, shape: (usize, usize), data: &[f32]) -> std::io::Result<()> {
     assert_eq!(shape.0 * shape.1, data.len());
-    let dict = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}), }}", shape.0, shape.1);
+    let dict = format!(
+        "{{'descr': '<f4', 'fortran_order': False, 'shape': ({}, {}), }}",
+        shape.0, shape.1
+    );
     // Magic (6) + version (2) + header length (2) + header, padded with spaces and a
     // newline to a multiple of 64 bytes.
     let unpadded = 10 + dict.len() + 1;
@@ -53,12 +56,19 @@ pub fn read_f32(path: &Path) -> Result<((usize, usize), Vec<f32>)> {
             if bytes.len() < 12 {
                 return Err(bad("truncated .npy header"));
             }
-            (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
+            (
+                u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+                12,
+            )
         }
         _ => return Err(bad("unsupported .npy version")),
     };
-    let header = std::str::from_utf8(bytes.get(hstart..hstart + hlen).ok_or_else(|| bad("truncated .npy header"))?)
-        .map_err(|_| bad("bad .npy header"))?;
+    let header = std::str::from_utf8(
+        bytes
+            .get(hstart..hstart + hlen)
+            .ok_or_else(|| bad("truncated .npy header"))?,
+    )
+    .map_err(|_| bad("bad .npy header"))?;
     if !header.contains("'<f4'") {
         return Err(bad("expected little-endian float32 ('<f4')"));
     }
@@ -75,7 +85,10 @@ pub fn read_f32(path: &Path) -> Result<((usize, usize), Vec<f32>)> {
         .split(',')
         .map(str::trim)
         .filter(|s| !s.is_empty())
-        .map(|s| s.parse::<usize>().map_err(|_| bad("bad shape in .npy header")))
+        .map(|s| {
+            s.parse::<usize>()
+                .map_err(|_| bad("bad shape in .npy header"))
+        })
         .collect::<Result<_>>()?;
     if dims.len() != 2 {
         return Err(bad("expected a 2-D array"));
@@ -95,7 +108,11 @@ pub fn read_f32(path: &Path) -> Result<((usize, usize), Vec<f32>)> {
 mod tests {
     #[test]
     fn header_is_aligned_and_round_trips() {
-        let data: Vec<f32> = (0..12).map(|v| v as f32 * 0.5).chain([f32::INFINITY]).take(12).collect();
+        let data: Vec<f32> = (0..12)
+            .map(|v| v as f32 * 0.5)
+            .chain([f32::INFINITY])
+            .take(12)
+            .collect();
         let mut buf = Vec::new();
         super::write_f32(&mut buf, (3, 4), &data).unwrap();
         let hlen = u16::from_le_bytes([buf[8], buf[9]]) as usize;

@@ -23,8 +23,11 @@ pub fn gray16_code(v: f32, lo: f32, hi: f32) -> u16 {
     1 + (t * 65534.0).round() as u16
 }
 
+/// A 16-bit grayscale image.
+pub type Gray16Image = ImageBuffer<Luma<u16>, Vec<u16>>;
+
 /// The grayscale heightmap, and the (G_min, G_max) it maps from (None: all escape).
-pub fn gray16_image(s: &Surface) -> (ImageBuffer<Luma<u16>, Vec<u16>>, Option<(f32, f32)>) {
+pub fn gray16_image(s: &Surface) -> (Gray16Image, Option<(f32, f32)>) {
     let (nx, nt) = (s.axes.nx, s.axes.ntheta);
     let range = s.finite_range();
     let (lo, hi) = range.unwrap_or((0.0, 0.0));
@@ -72,7 +75,7 @@ where
         image::EncodableLayout::as_bytes(img.as_raw().deref_slice()),
         img.width(),
         img.height(),
-        P::COLOR_TYPE.into(),
+        P::COLOR_TYPE,
     )
     .map_err(std::io::Error::other)
 }

@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The test command: installs the software Vulkan driver if needed, then runs every test.
+# Set FORMCAGE_REQUIRE_GPU=1 to make the GPU tests fail (not skip) when no adapter is found.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+cargo test --all-targets "$@"
+cargo test --doc
