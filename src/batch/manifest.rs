@@ -1,0 +1,317 @@
+//! The batch manifest (TOML): parts, grippers, jobs and grid settings. Its format is
+//! documented in the README; `assets/batch.toml` is an example.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::Job;
+use crate::error::{Error, Result};
+use crate::model::{GridAxes, Gripper, Origin, Part, Stroke};
+
+use crate::pipeline::{self, BackendChoice};
+
+/// The kinds of job a manifest can ask for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobKind {
+    Surface,
+}
+
+impl JobKind {
+    pub fn name(&self) -> &'static str {
+        match self {
+            JobKind::Surface => "surface",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<JobKind> {
+        match s {
+            "surface" => Ok(JobKind::Surface),
+            _ => Err(Error::Invalid(format!("unknown job '{s}' (surface)"))),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GridSpec {
+    nx: Option<usize>,
+    ntheta: Option<usize>,
+    /// [MIN, MAX]; default: per part and gripper, wide enough to reach escape.
+    x_range: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PartEntry {
+    file: String,
+    name: Option<String>,
+    /// Restrict this part to these grippers (default: all).
+    grippers: Option<Vec<String>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GripperEntry {
+    name: String,
+    file: Option<String>,
+    fingers: Option<[f64; 4]>,
+    finger_radius: Option<f64>,
+    stroke: Option<Vec<Option<f64>>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ManifestFile {
+    out: Option<String>,
+    jobs: Option<Vec<String>>,
+    backend: Option<String>,
+    grid: Option<GridSpec>,
+    #[serde(default)]
+    parts: Vec<PartEntry>,
+    #[serde(default)]
+    grippers: Vec<GripperEntry>,
+}
+
+/// A parsed manifest; paths in it are relative to its own folder.
+#[derive(Debug, Clone)]
+pub struct Manifest {
+    pub path: PathBuf,
+    pub out: PathBuf,
+    file: ManifestFile,
+    kinds: Vec<JobKind>,
+    backend: BackendChoice,
+}
+
+fn safe_name(s: &str) -> bool {
+    !s.is_empty()
+        && s != "."
+        && s != ".."
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c))
+}
+
+impl Manifest {
+    pub fn load(path: &Path) -> Result<Manifest> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let bad = |message: String| Error::Format {
+            path: path.to_path_buf(),
+            message,
+        };
+        if text.trim().is_empty() {
+            return Err(bad("the manifest is empty".into()));
+        }
+        let file: ManifestFile =
+            toml::from_str(&text).map_err(|e| bad(format!("not a manifest: {e}")))?;
+        if file.parts.is_empty() {
+            return Err(bad("no [[parts]]".into()));
+        }
+        if file.grippers.is_empty() {
+            return Err(bad("no [[grippers]]".into()));
+        }
+        let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let out = base.join(file.out.as_deref().unwrap_or("batch-out"));
+        let kinds = file
+            .jobs
+            .clone()
+            .unwrap_or_else(|| vec!["surface".into()])
+            .iter()
+            .map(|k| JobKind::parse(k))
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| bad(e.to_string()))?;
+        let backend: BackendChoice = file
+            .backend
+            .as_deref()
+            .unwrap_or("auto")
+            .parse()
+            .map_err(|e: Error| bad(e.to_string()))?;
+        let mut seen = std::collections::HashSet::new();
+        for g in &file.grippers {
+            if !safe_name(&g.name) {
+                return Err(bad(format!(
+                    "gripper name '{}' must be letters, digits, '_', '-', '.'",
+                    g.name
+                )));
+            }
+            if !seen.insert(g.name.clone()) {
+                return Err(bad(format!("gripper name '{}' appears twice", g.name)));
+            }
+            if g.file.is_none() && g.fingers.is_none() {
+                return Err(bad(format!("gripper '{}' needs a file or fingers", g.name)));
+            }
+        }
+        let mut seen_parts = std::collections::HashSet::new();
+        for p in &file.parts {
+            let name = part_name(p);
+            if !safe_name(&name) {
+                return Err(bad(format!(
+                    "part name '{name}' must be letters, digits, '_', '-', '.'"
+                )));
+            }
+            if !seen_parts.insert(name.clone()) {
+                return Err(bad(format!("part name '{name}' appears twice")));
+            }
+            for g in p.grippers.iter().flatten() {
+                if !seen.contains(g) {
+                    return Err(bad(format!("part '{name}' names unknown gripper '{g}'")));
+                }
+            }
+        }
+        Ok(Manifest {
+            path: path.to_path_buf(),
+            out,
+            file,
+            kinds,
+            backend,
+        })
+    }
+
+    fn base(&self) -> PathBuf {
+        self.path.parent().unwrap_or(Path::new(".")).to_path_buf()
+    }
+
+    /// Every job in canonical order (parts, then grippers, then job kinds, as listed):
+    /// the order shards slice.
+    pub fn jobs(&self) -> Result<Vec<Job>> {
+        let base = self.base();
+        let mut jobs = Vec::new();
+        for p in &self.file.parts {
+            let pname = part_name(p);
+            let ppath = base.join(&p.file);
+            let part_bytes = std::fs::read(&ppath).unwrap_or_default();
+            let part = Part::load(&ppath, Origin::Centroid);
+            for g in &self.file.grippers {
+                if p.grippers
+                    .as_ref()
+                    .is_some_and(|list| !list.contains(&g.name))
+                {
+                    continue;
+                }
+                let (gripper, gripper_src) = self.gripper(g, &base);
+                for &kind in &self.kinds {
+                    let mut h = Fnv::default();
+                    h.write(b"formcage-batch-v1");
+                    h.write(&part_bytes);
+                    h.write(gripper_src.as_bytes());
+                    h.write(
+                        format!(
+                            "{:?}",
+                            self.file.grid.as_ref().map(|g| (g.nx, g.ntheta, g.x_range))
+                        )
+                        .as_bytes(),
+                    );
+                    h.write(kind.name().as_bytes());
+                    let inputs = match (&part, &gripper) {
+                        (Ok(p), Ok(g)) => self
+                            .axes(p, g)
+                            .map(|a| (p.clone(), g.clone(), a))
+                            .map_err(|e| e.to_string()),
+                        (Err(e), _) => Err(e.to_string()),
+                        (_, Err(e)) => Err(e.clone()),
+                    };
+                    jobs.push(Job {
+                        part_name: pname.clone(),
+                        gripper_name: g.name.clone(),
+                        kind,
+                        inputs,
+                        backend: self.backend,
+                        dir: self.out.join(&pname).join(&g.name).join(kind.name()),
+                        input_hash: format!("{:016x}", h.0),
+                    });
+                }
+            }
+        }
+        Ok(jobs)
+    }
+
+    fn axes(&self, part: &Part, gripper: &Gripper) -> Result<GridAxes> {
+        let spec = self.file.grid.clone().unwrap_or(GridSpec {
+            nx: None,
+            ntheta: None,
+            x_range: None,
+        });
+        let (lo, hi) = match spec.x_range {
+            Some([a, b]) => (a, b),
+            None => pipeline::default_x_range(part, gripper),
+        };
+        GridAxes::new(lo, hi, spec.nx.unwrap_or(256), spec.ntheta.unwrap_or(360))
+    }
+
+    /// The gripper of an entry, and the text its result depends on (for the hash).
+    fn gripper(
+        &self,
+        g: &GripperEntry,
+        base: &Path,
+    ) -> (std::result::Result<Gripper, String>, String) {
+        let mut src = format!("{:?}{:?}{:?}", g.fingers, g.finger_radius, g.stroke);
+        let mut gr = match &g.file {
+            Some(f) => {
+                let p = base.join(f);
+                src.push_str(&std::fs::read_to_string(&p).unwrap_or_default());
+                match Gripper::load(&p) {
+                    Ok(g) => g,
+                    Err(e) => return (Err(e.to_string()), src),
+                }
+            }
+            None => Gripper {
+                fingers: [0.0; 4],
+                finger_radius: 0.0,
+                stroke: Stroke::default(),
+            },
+        };
+        if let Some(f) = g.fingers {
+            gr.fingers = f;
+        }
+        if let Some(r) = g.finger_radius {
+            gr.finger_radius = r;
+        }
+        if let Some(s) = &g.stroke {
+            if s.len() != 2 {
+                return (
+                    Err(format!("gripper '{}': stroke needs [MIN, MAX]", g.name)),
+                    src,
+                );
+            }
+            gr.stroke = Stroke {
+                min: s[0].unwrap_or(0.0),
+                max: s[1].unwrap_or(f64::INFINITY),
+            };
+        }
+        match gr.validate() {
+            Ok(()) => (Ok(gr), src),
+            Err(e) => (Err(format!("gripper '{}': {e}", g.name)), src),
+        }
+    }
+}
+
+fn part_name(p: &PartEntry) -> String {
+    p.name.clone().unwrap_or_else(|| {
+        Path::new(&p.file)
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "part".into())
+    })
+}
+
+/// FNV-1a, 64 bit: a stable hash of a job's inputs (std's hasher is not stable across
+/// releases, and resume must survive an upgrade of the toolchain).
+#[derive(Default)]
+struct Fnv(u64);
+
+impl Fnv {
+    fn write(&mut self, b: &[u8]) {
+        if self.0 == 0 {
+            self.0 = 0xcbf29ce484222325;
+        }
+        for &x in b {
+            self.0 ^= x as u64;
+            self.0 = self.0.wrapping_mul(0x100000001b3);
+        }
+        // Separate fields so ("ab", "c") and ("a", "bc") differ.
+        self.0 ^= 0xff;
+        self.0 = self.0.wrapping_mul(0x100000001b3);
+    }
+}

@@ -1,0 +1,260 @@
+//! Batch runs: many parts x grippers x jobs from one manifest, with progress, resume
+//! (a job whose `done.json` matches its inputs is skipped), disjoint shards for cluster
+//! array jobs, and a summary (CSV, JSON, an HTML gallery of every picture).
+//!
+//! Layout of the output folder: `<out>/<part>/<gripper>/<job>/` holds the job's files and,
+//! written last and atomically, `done.json` (or `failed.json`). A job is complete when its
+//! `done.json` exists and records the same input hash.
+
+pub mod manifest;
+pub mod summary;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::model::{GridAxes, Gripper, Part};
+use crate::output::write_atomic;
+use crate::pipeline::{self, BackendChoice, GpuSettings};
+
+pub use manifest::{JobKind, Manifest};
+
+/// One unit of work.
+#[derive(Debug, Clone)]
+pub struct Job {
+    pub part_name: String,
+    pub gripper_name: String,
+    pub kind: JobKind,
+    /// The loaded part, gripper and grid, or why they could not be loaded (the job then
+    /// fails on its own; the others go on).
+    pub inputs: std::result::Result<(Part, Gripper, GridAxes), String>,
+    pub backend: BackendChoice,
+    pub dir: PathBuf,
+    /// FNV-1a of everything the result depends on.
+    pub input_hash: String,
+}
+
+impl Job {
+    pub fn key(&self) -> String {
+        format!(
+            "{}/{}/{}",
+            self.part_name,
+            self.gripper_name,
+            self.kind.name()
+        )
+    }
+}
+
+/// What a finished job records in done.json.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct JobRecord {
+    pub key: String,
+    pub part: String,
+    pub gripper: String,
+    pub job: String,
+    pub input_hash: String,
+    pub status: String,
+    pub seconds: f64,
+    /// Key numbers for the summary (e.g. g_min, basins, deepest depth, bottom).
+    pub numbers: serde_json::Map<String, serde_json::Value>,
+    /// Pictures relative to the job folder.
+    pub pictures: Vec<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
+}
+
+pub const DONE: &str = "done.json";
+pub const FAILED: &str = "failed.json";
+
+/// A shard I of N (0 <= I < N): job k belongs to it when k mod N == I.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub const ALL: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `I/N`.
+    pub fn parse(s: &str) -> Result<Shard> {
+        let bad = || Error::Invalid(format!("--shard '{s}' must be I/N with 0 <= I < N"));
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = i.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+
+    pub fn owns(&self, k: usize) -> bool {
+        k % self.count == self.index
+    }
+}
+
+/// How a run reports progress.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Progress {
+    /// A progress bar (a terminal).
+    Bar,
+    /// One line per job (a pipe or a log).
+    Lines,
+    Quiet,
+}
+
+/// The outcome of a run.
+#[derive(Debug, Default)]
+pub struct RunReport {
+    pub done: Vec<String>,
+    pub skipped: Vec<String>,
+    pub failed: Vec<(String, String)>,
+}
+
+/// Whether a job's done.json exists and matches its inputs.
+pub fn is_complete(job: &Job) -> bool {
+    std::fs::read_to_string(job.dir.join(DONE))
+        .ok()
+        .and_then(|t| serde_json::from_str::<JobRecord>(&t).ok())
+        .is_some_and(|r| r.input_hash == job.input_hash && r.status == "done")
+}
+
+/// Runs one job into its folder; returns the record to write as done.json.
+fn run_job(job: &Job) -> Result<JobRecord> {
+    let t0 = Instant::now();
+    let gpu = GpuSettings::default();
+    let (part, gripper, axes) = job.inputs.as_ref().map_err(|e| Error::Invalid(e.clone()))?;
+    let mut numbers = serde_json::Map::new();
+    let mut pictures = Vec::new();
+    match job.kind {
+        JobKind::Surface => {
+            let run = pipeline::surface_job(part, gripper, axes, job.backend, &gpu, &job.dir)?;
+            if let Some((lo, hi)) = run.surface.finite_range() {
+                numbers.insert("g_min".into(), lo.into());
+                numbers.insert("g_max".into(), hi.into());
+            }
+            numbers.insert("escape_cells".into(), run.surface.escape_cells().into());
+            numbers.insert("evaluate_s".into(), run.evaluate_s.into());
+            numbers.insert(
+                "backend".into(),
+                serde_json::to_value(run.backend.backend).unwrap_or_default(),
+            );
+            pictures.push(crate::output::surface_json::COLOUR_PNG.to_string());
+        }
+    }
+    Ok(JobRecord {
+        key: job.key(),
+        part: job.part_name.clone(),
+        gripper: job.gripper_name.clone(),
+        job: job.kind.name().into(),
+        input_hash: job.input_hash.clone(),
+        status: "done".into(),
+        seconds: t0.elapsed().as_secs_f64(),
+        numbers,
+        pictures,
+        error: None,
+    })
+}
+
+fn write_record(path: &Path, rec: &JobRecord) -> Result<()> {
+    write_atomic(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, rec).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })
+}
+
+/// Runs the manifest's jobs of one shard, skipping complete ones; a failed job is recorded
+/// and the others go on. Writes the summary of every complete job at the end.
+pub fn run(manifest: &Manifest, shard: Shard, progress: Progress) -> Result<RunReport> {
+    let jobs = manifest.jobs()?;
+    let mine: Vec<&Job> = jobs
+        .iter()
+        .enumerate()
+        .filter(|(k, _)| shard.owns(*k))
+        .map(|(_, j)| j)
+        .collect();
+    let mut report = RunReport::default();
+    let bar = match progress {
+        Progress::Bar => {
+            let b = indicatif::ProgressBar::new(mine.len() as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} jobs, {elapsed} elapsed, eta {eta} {msg}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            Some(b)
+        }
+        _ => None,
+    };
+    for (n, job) in mine.iter().enumerate() {
+        let key = job.key();
+        if let Some(b) = &bar {
+            b.set_message(key.clone());
+        }
+        if is_complete(job) {
+            if progress == Progress::Lines {
+                eprintln!("[{}/{}] {key}: complete, skipped", n + 1, mine.len());
+            }
+            report.skipped.push(key);
+        } else {
+            let _ = std::fs::remove_file(job.dir.join(FAILED));
+            let t0 = Instant::now();
+            match std::fs::create_dir_all(&job.dir)
+                .map_err(|source| Error::Io {
+                    path: job.dir.clone(),
+                    source,
+                })
+                .and_then(|_| run_job(job))
+            {
+                Ok(rec) => {
+                    write_record(&job.dir.join(DONE), &rec)?;
+                    if progress == Progress::Lines {
+                        eprintln!(
+                            "[{}/{}] {key}: done in {:.2} s",
+                            n + 1,
+                            mine.len(),
+                            rec.seconds
+                        );
+                    }
+                    report.done.push(key);
+                }
+                Err(e) => {
+                    let msg = e.to_string();
+                    let rec = JobRecord {
+                        key: key.clone(),
+                        part: job.part_name.clone(),
+                        gripper: job.gripper_name.clone(),
+                        job: job.kind.name().into(),
+                        input_hash: job.input_hash.clone(),
+                        status: "failed".into(),
+                        seconds: t0.elapsed().as_secs_f64(),
+                        numbers: Default::default(),
+                        pictures: vec![],
+                        error: Some(msg.clone()),
+                    };
+                    let _ = std::fs::create_dir_all(&job.dir);
+                    let _ = write_record(&job.dir.join(FAILED), &rec);
+                    if progress != Progress::Quiet {
+                        let line = format!("[{}/{}] {key}: FAILED: {msg}", n + 1, mine.len());
+                        match &bar {
+                            Some(b) => b.println(line),
+                            None => eprintln!("{line}"),
+                        }
+                    }
+                    report.failed.push((key, msg));
+                }
+            }
+        }
+        if let Some(b) = &bar {
+            b.inc(1);
+        }
+    }
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    summary::write(manifest, &jobs)?;
+    Ok(report)
+}
