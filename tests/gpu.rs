@@ -1,0 +1,314 @@
+//! The WGSL path (shaders/eval.wgsl through wgpu) against the f64 reference and the CPU
+//! twin, tiling and batching equality, and the backend choice with its fallbacks.
+//!
+//! Without an adapter these tests print "skipping: no GPU adapter" and pass, unless
+//! FORMCAGE_REQUIRE_GPU=1 (CI sets it, with lavapipe installed), where they fail.
+
+mod common;
+
+use common::*;
+use formcage::eval::gpu::{self, BackendChoice, GpuEvaluator, GpuOptions};
+use formcage::eval::{cpu, Backend};
+use formcage::{Gripper, Part, Stroke};
+
+fn require_gpu() -> bool {
+    std::env::var("FORMCAGE_REQUIRE_GPU")
+        .map(|v| v == "1")
+        .unwrap_or(false)
+}
+
+fn opts(max_tile_cells: Option<usize>) -> GpuOptions {
+    GpuOptions {
+        adapter: None,
+        allow_software: true,
+        max_tile_cells,
+    }
+}
+
+/// The evaluator on any adapter (software included), or None (skip) when there is none.
+fn evaluator(max_tile_cells: Option<usize>) -> Option<GpuEvaluator> {
+    if gpu::list_adapters().is_empty() {
+        assert!(
+            !require_gpu(),
+            "FORMCAGE_REQUIRE_GPU=1 but wgpu found no GPU adapter (install mesa-vulkan-drivers for lavapipe, or check WGPU_BACKEND)"
+        );
+        eprintln!("skipping: no GPU adapter");
+        return None;
+    }
+    Some(
+        GpuEvaluator::new(&opts(max_tile_cells))
+            .expect("an adapter is present but the GPU evaluator failed"),
+    )
+}
+
+fn case(seed: u64, n: usize, rmin: f64, radius: f64) -> (Part, Gripper) {
+    let mut rng = Rng(seed);
+    let scale = rng.range(0.5, 50.0);
+    let part = star(&mut rng, n, rmin, scale);
+    let g = random_gripper(&mut rng, scale, radius * scale);
+    (part, g)
+}
+
+fn check(ev: &GpuEvaluator, seed: u64, n: usize, rmin: f64, radius: f64) {
+    let (part, g) = case(seed, n, rmin, radius);
+    let axes = axes_for(&part, &g, 61, 47);
+    let (s, _) = ev.evaluate(&part, &g, &axes).unwrap();
+    let bad = compare(&part, &g, &s);
+    assert!(
+        bad.is_empty(),
+        "seed {seed}: {} mismatches:\n{}",
+        bad.len(),
+        bad.join("\n")
+    );
+    assert!(s.escape_cells() < s.data.len(), "seed {seed}: all escape");
+    assert!(s.escape_cells() > 0, "seed {seed}: no escape");
+    // The CPU twin: same escapes, values within float rounding (FMA contraction on the
+    // GPU may change the last bit).
+    let c = cpu::evaluate(&part, &g, &axes);
+    let tol = 1e-6 * part.diameter();
+    for (k, (a, b)) in s.data.iter().zip(&c.data).enumerate() {
+        assert_eq!(
+            a.is_finite(),
+            b.is_finite(),
+            "seed {seed} cell {k}: gpu {a} vs cpu {b}"
+        );
+        if a.is_finite() {
+            assert!(
+                ((a - b) as f64).abs() <= tol,
+                "seed {seed} cell {k}: gpu {a} vs cpu {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn convex_point_fingers() {
+    let Some(ev) = evaluator(None) else { return };
+    for seed in 0..25 {
+        check(&ev, seed, 3 + (seed as usize % 20), 1.0, 0.0);
+    }
+}
+
+#[test]
+fn concave_point_fingers() {
+    let Some(ev) = evaluator(None) else { return };
+    for seed in 100..125 {
+        check(&ev, seed, 5 + (seed as usize % 30), 0.3, 0.0);
+    }
+}
+
+#[test]
+fn convex_disc_fingers() {
+    let Some(ev) = evaluator(None) else { return };
+    for seed in 200..220 {
+        check(
+            &ev,
+            seed,
+            3 + (seed as usize % 15),
+            1.0,
+            0.05 + 0.01 * (seed % 10) as f64,
+        );
+    }
+}
+
+#[test]
+fn concave_disc_fingers() {
+    let Some(ev) = evaluator(None) else { return };
+    for seed in 300..320 {
+        check(
+            &ev,
+            seed,
+            5 + (seed as usize % 25),
+            0.3,
+            0.02 + 0.02 * (seed % 10) as f64,
+        );
+    }
+}
+
+#[test]
+fn stroke_limits() {
+    let Some(ev) = evaluator(None) else { return };
+    for seed in 400..410 {
+        let (part, g) = case(seed, 8, 0.5, 0.0);
+        let d = part.diameter();
+        let g = Gripper::new(
+            g.fingers,
+            0.02 * d,
+            Stroke {
+                min: 0.3 * d,
+                max: 0.8 * d,
+            },
+        )
+        .unwrap();
+        let axes = axes_for(&part, &g, 53, 41);
+        let (s, _) = ev.evaluate(&part, &g, &axes).unwrap();
+        let bad = compare(&part, &g, &s);
+        assert!(
+            bad.is_empty(),
+            "seed {seed}: {} mismatches:\n{}",
+            bad.len(),
+            bad.join("\n")
+        );
+    }
+}
+
+#[test]
+fn tiled_equals_untiled_bit_for_bit() {
+    let Some(whole) = evaluator(None) else { return };
+    for (seed, radius, nx, ntheta) in [
+        (7u64, 0.0, 97usize, 83usize),
+        (8, 0.07, 64, 50),
+        (9, 0.0, 300, 7),
+    ] {
+        let (part, g) = case(seed, 12, 0.4, radius);
+        let axes = axes_for(&part, &g, nx, ntheta);
+        let (a, _) = whole.evaluate(&part, &g, &axes).unwrap();
+        // Tiles of 1 row, 3 rows (odd sizes leave a short last tile) and 10 rows.
+        for cells in [1, 3 * nx, 10 * nx + 5] {
+            let tiled = GpuEvaluator::new(&opts(Some(cells))).unwrap();
+            let (b, _) = tiled.evaluate(&part, &g, &axes).unwrap();
+            let same = a
+                .data
+                .iter()
+                .zip(&b.data)
+                .all(|(x, y)| x.to_bits() == y.to_bits());
+            assert!(
+                same,
+                "seed {seed}: tiles of {cells} cells differ from the untiled grid"
+            );
+        }
+    }
+}
+
+#[test]
+fn batch_equals_individual() {
+    let Some(ev) = evaluator(None) else { return };
+    let jobs: Vec<(Part, Gripper)> = (0..9u64)
+        .map(|s| {
+            case(
+                500 + s,
+                4 + s as usize,
+                if s % 2 == 0 { 1.0 } else { 0.35 },
+                if s % 3 == 0 { 0.05 } else { 0.0 },
+            )
+        })
+        .collect();
+    // One grid shape for every pair, wide enough for all of them.
+    let axes = formcage::GridAxes::new(-120.0, 120.0, 73, 59).unwrap();
+    let batch = ev.evaluate_batch(&jobs, &axes).unwrap();
+    assert_eq!(batch.len(), jobs.len());
+    for (k, (p, g)) in jobs.iter().enumerate() {
+        let (one, _) = ev.evaluate(p, g, &axes).unwrap();
+        let same = one
+            .data
+            .iter()
+            .zip(&batch[k].data)
+            .all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(same, "batch job {k} differs from its individual evaluation");
+    }
+    // A batch with small tiles is still the same.
+    let tiled = GpuEvaluator::new(&opts(Some(5 * 73))).unwrap();
+    let tb = tiled.evaluate_batch(&jobs, &axes).unwrap();
+    for k in 0..jobs.len() {
+        assert!(tb[k]
+            .data
+            .iter()
+            .zip(&batch[k].data)
+            .all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+}
+
+#[test]
+fn auto_with_unknown_adapter_falls_back_to_cpu() {
+    let (part, g) = case(600, 9, 0.5, 0.0);
+    let axes = axes_for(&part, &g, 40, 30);
+    let o = GpuOptions {
+        adapter: Some("no-such-adapter-xyz".into()),
+        ..Default::default()
+    };
+    let (s, info) = gpu::evaluate_with_choice(&part, &g, &axes, BackendChoice::Auto, &o).unwrap();
+    assert_eq!(info.backend, Backend::Cpu);
+    let note = info.note.expect("a fallback records why");
+    assert!(note.contains("no-such-adapter-xyz"), "note: {note}");
+    assert_eq!(s.data, cpu::evaluate(&part, &g, &axes).data);
+}
+
+#[test]
+fn gpu_with_unknown_adapter_is_an_error() {
+    let (part, g) = case(601, 9, 0.5, 0.0);
+    let axes = axes_for(&part, &g, 40, 30);
+    let o = GpuOptions {
+        adapter: Some("no-such-adapter-xyz".into()),
+        ..Default::default()
+    };
+    let e = gpu::evaluate_with_choice(&part, &g, &axes, BackendChoice::Gpu, &o).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, formcage::Error::Gpu(_)), "{msg}");
+    assert!(msg.contains("no-such-adapter-xyz"), "{msg}");
+}
+
+#[test]
+fn gpu_choice_uses_the_gpu() {
+    if evaluator(None).is_none() {
+        return;
+    }
+    let (part, g) = case(602, 9, 0.5, 0.0);
+    let axes = axes_for(&part, &g, 40, 30);
+    let (s, info) =
+        gpu::evaluate_with_choice(&part, &g, &axes, BackendChoice::Gpu, &GpuOptions::default())
+            .unwrap();
+    assert_eq!(info.backend, Backend::Gpu);
+    assert!(info.adapter.is_some());
+    assert!(compare(&part, &g, &s).is_empty());
+}
+
+#[test]
+fn auto_without_hardware_gpu_uses_cpu_quietly() {
+    // On a machine with only a software adapter (CI's lavapipe), auto takes the CPU path
+    // and says why; with a hardware GPU it takes the GPU.
+    let (part, g) = case(603, 9, 0.5, 0.0);
+    let axes = axes_for(&part, &g, 40, 30);
+    let (_, info) = gpu::evaluate_with_choice(
+        &part,
+        &g,
+        &axes,
+        BackendChoice::Auto,
+        &GpuOptions::default(),
+    )
+    .unwrap();
+    let hardware = gpu::list_adapters().iter().any(|a| !a.software);
+    if hardware {
+        assert_eq!(info.backend, Backend::Gpu);
+    } else {
+        assert_eq!(info.backend, Backend::Cpu);
+        assert!(info.note.is_some());
+    }
+}
+
+#[test]
+fn bad_input_is_an_input_error_not_a_fallback() {
+    let (part, mut g) = case(604, 9, 0.5, 0.0);
+    let axes = axes_for(&part, &g, 40, 30);
+    g.finger_radius = -1.0;
+    let e = gpu::evaluate_with_choice(
+        &part,
+        &g,
+        &axes,
+        BackendChoice::Auto,
+        &GpuOptions::default(),
+    )
+    .unwrap_err();
+    assert!(!matches!(e, formcage::Error::Gpu(_)), "{e}");
+}
+
+#[test]
+fn gpu_info_lists_adapters() {
+    let text = gpu::gpu_info_text();
+    assert!(text.starts_with("backends:"), "{text}");
+    for a in gpu::list_adapters() {
+        assert!(text.contains(&a.name));
+        assert!(serde_json::to_string(&a)
+            .unwrap()
+            .contains("max_storage_buffer_binding_size"));
+    }
+}
