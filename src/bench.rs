@@ -1,0 +1,449 @@
+//! The grid-resolution benchmark behind `formcage bench`: backends (reference, cpu, gpu)
+//! x square grids n x n on one part; a table, a JSON report and a log-log plot of grid
+//! points per second against grid points.
+//!
+//! `points_per_s` is end to end: grid points over `total_s`, the time from the call to the
+//! surface in host memory. `kernel_s` is the evaluation alone (GPU: timestamp queries where
+//! the adapter has them), `transfer_s` the GPU upload plus readback (0 on the CPU paths).
+
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::eval::gpu::{GpuEvaluator, GpuOptions};
+use crate::eval::{cpu, reference};
+use crate::model::{GridAxes, Gripper, Part};
+
+/// The reference evaluator is O(N) per cell in f64: it runs only up to this n (n x n).
+pub const REFERENCE_MAX_N: usize = 512;
+/// A software adapter (lavapipe) is slower than the CPU path: default sizes stop here.
+pub const SOFTWARE_GPU_MAX_N: usize = 4096;
+/// Default largest n on a hardware GPU (bounded further by host memory).
+pub const HARDWARE_GPU_MAX_N: usize = 32768;
+/// Default largest n on the CPU path.
+pub const CPU_MAX_N: usize = 16384;
+
+/// What to run.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// Square grid sizes n (n x n); empty: 256 doubling up to the largest that fits.
+    pub sizes: Vec<usize>,
+    /// Any of "reference", "cpu", "gpu"; empty: all three.
+    pub backends: Vec<String>,
+    /// Small sizes and one repetition: under a minute on a 2-core CPU with lavapipe.
+    pub quick: bool,
+    pub part: Part,
+    pub gripper: Gripper,
+    pub gpu: GpuOptions,
+}
+
+/// One (backend, grid) measurement. The JSON field names are a contract.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchResult {
+    pub backend: String,
+    pub adapter: Option<String>,
+    pub nx: usize,
+    pub ntheta: usize,
+    pub points_per_s: f64,
+    pub kernel_s: f64,
+    pub transfer_s: f64,
+    pub total_s: f64,
+}
+
+/// `{"results": [...]}`; the notes (skipped sizes, kernel-time source) go to the table.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct BenchReport {
+    pub results: Vec<BenchResult>,
+    #[serde(skip)]
+    pub notes: Vec<String>,
+}
+
+/// The grid for n x n: x over the fingers' span widened by the part's radius (so both
+/// sides reach escape), theta over the full turn.
+pub fn bench_axes(part: &Part, gripper: &Gripper, n: usize) -> Result<GridAxes> {
+    let rho = part.radius() + gripper.finger_radius;
+    let lo = gripper
+        .fingers
+        .iter()
+        .cloned()
+        .fold(f64::INFINITY, f64::min)
+        - 1.1 * rho;
+    let hi = gripper
+        .fingers
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max)
+        + 1.1 * rho;
+    GridAxes::new(lo, hi, n, n)
+}
+
+fn fits_in_memory(n: usize) -> bool {
+    let axes = GridAxes {
+        x_min: 0.0,
+        x_max: 1.0,
+        nx: n,
+        theta_0: 0.0,
+        ntheta: n,
+    };
+    // The surface plus the CPU comparison copy a caller may hold.
+    axes.check_memory(8).is_ok()
+}
+
+fn doubling(max_n: usize) -> Vec<usize> {
+    let mut v = Vec::new();
+    let mut n = 256;
+    while n <= max_n && fits_in_memory(n) {
+        v.push(n);
+        n *= 2;
+    }
+    v
+}
+
+/// Runs the benchmark. A backend that cannot run (no GPU adapter) is skipped with a
+/// note; a failure while running is an error.
+pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
+    let mut report = BenchReport::default();
+    let backends: Vec<String> = if opts.backends.is_empty() {
+        vec!["reference".into(), "cpu".into(), "gpu".into()]
+    } else {
+        opts.backends
+            .iter()
+            .map(|b| b.trim().to_lowercase())
+            .collect()
+    };
+    for b in &backends {
+        if !matches!(b.as_str(), "reference" | "cpu" | "gpu") {
+            return Err(Error::Invalid(format!(
+                "bench backend '{b}': expected reference, cpu or gpu"
+            )));
+        }
+    }
+    for &n in &opts.sizes {
+        if n < 2 {
+            return Err(Error::Invalid(format!("bench size {n}: needs n >= 2")));
+        }
+    }
+    let gpu = if backends.iter().any(|b| b == "gpu") {
+        let o = GpuOptions {
+            allow_software: true,
+            ..opts.gpu.clone()
+        };
+        match GpuEvaluator::new(&o) {
+            Ok(ev) => Some(ev),
+            Err(e) => {
+                report.notes.push(format!("gpu skipped: {e}"));
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let reps = |cells: usize| {
+        if opts.quick || cells > 2048 * 2048 {
+            1
+        } else {
+            3
+        }
+    };
+    for b in &backends {
+        let sizes: Vec<usize> = if !opts.sizes.is_empty() {
+            opts.sizes.clone()
+        } else {
+            let max_n = match b.as_str() {
+                "reference" => REFERENCE_MAX_N.min(if opts.quick { 256 } else { REFERENCE_MAX_N }),
+                "cpu" => {
+                    if opts.quick {
+                        1024
+                    } else {
+                        CPU_MAX_N
+                    }
+                }
+                _ => match &gpu {
+                    None => continue,
+                    Some(ev) if ev.info().software => {
+                        if opts.quick {
+                            1024
+                        } else {
+                            SOFTWARE_GPU_MAX_N
+                        }
+                    }
+                    Some(_) => {
+                        if opts.quick {
+                            4096
+                        } else {
+                            HARDWARE_GPU_MAX_N
+                        }
+                    }
+                },
+            };
+            doubling(max_n)
+        };
+        for n in sizes {
+            let axes = bench_axes(&opts.part, &opts.gripper, n)?;
+            let cells = axes.cells() as f64;
+            match b.as_str() {
+                "reference" => {
+                    if n > REFERENCE_MAX_N {
+                        report.notes.push(format!(
+                            "reference skipped at {n}^2 (capped at {REFERENCE_MAX_N}^2: it is O(N) per cell in f64)"
+                        ));
+                        continue;
+                    }
+                    let mut best = f64::INFINITY;
+                    for _ in 0..reps(axes.cells()) {
+                        let t = Instant::now();
+                        let s = reference::evaluate(&opts.part, &opts.gripper, &axes);
+                        best = best.min(t.elapsed().as_secs_f64());
+                        drop(s);
+                    }
+                    report.results.push(BenchResult {
+                        backend: "reference".into(),
+                        adapter: None,
+                        nx: n,
+                        ntheta: n,
+                        points_per_s: cells / best,
+                        kernel_s: best,
+                        transfer_s: 0.0,
+                        total_s: best,
+                    });
+                }
+                "cpu" => {
+                    axes.check_memory(4)?;
+                    let mut best = f64::INFINITY;
+                    for _ in 0..reps(axes.cells()) {
+                        let t = Instant::now();
+                        let s = cpu::evaluate(&opts.part, &opts.gripper, &axes);
+                        best = best.min(t.elapsed().as_secs_f64());
+                        drop(s);
+                    }
+                    report.results.push(BenchResult {
+                        backend: "cpu".into(),
+                        adapter: None,
+                        nx: n,
+                        ntheta: n,
+                        points_per_s: cells / best,
+                        kernel_s: best,
+                        transfer_s: 0.0,
+                        total_s: best,
+                    });
+                }
+                _ => {
+                    let Some(ev) = &gpu else { continue };
+                    // Warm-up: the first dispatch may compile the pipeline.
+                    if report.results.iter().all(|r| r.backend != "gpu") {
+                        let small = bench_axes(&opts.part, &opts.gripper, 64)?;
+                        ev.evaluate(&opts.part, &opts.gripper, &small)?;
+                    }
+                    let mut best: Option<crate::eval::gpu::GpuTiming> = None;
+                    for _ in 0..reps(axes.cells()) {
+                        let (s, t) = ev.evaluate(&opts.part, &opts.gripper, &axes)?;
+                        drop(s);
+                        if best.is_none_or(|b| t.total_s < b.total_s) {
+                            best = Some(t);
+                        }
+                    }
+                    let t = best.unwrap();
+                    if !t.kernel_from_timestamps
+                        && !report.notes.iter().any(|n| n.starts_with("gpu kernel"))
+                    {
+                        report.notes.push(
+                            "gpu kernel_s is submit-to-done wall time (no timestamp queries on this adapter)".into(),
+                        );
+                    }
+                    report.results.push(BenchResult {
+                        backend: "gpu".into(),
+                        adapter: Some(ev.info().name.clone()),
+                        nx: n,
+                        ntheta: n,
+                        points_per_s: cells / t.total_s,
+                        kernel_s: t.kernel_s,
+                        transfer_s: t.upload_s + t.readback_s,
+                        total_s: t.total_s,
+                    });
+                }
+            }
+        }
+    }
+    Ok(report)
+}
+
+fn si(v: f64) -> String {
+    let (d, s) = if v >= 1e9 {
+        (1e9, "G")
+    } else if v >= 1e6 {
+        (1e6, "M")
+    } else if v >= 1e3 {
+        (1e3, "k")
+    } else {
+        (1.0, "")
+    };
+    format!("{:.2} {s}", v / d)
+}
+
+/// An axis label: 1 significant figure and an SI prefix ("300k", "2G").
+fn short(v: f64) -> String {
+    let (d, s) = if v >= 1e9 {
+        (1e9, "G")
+    } else if v >= 1e6 {
+        (1e6, "M")
+    } else if v >= 1e3 {
+        (1e3, "k")
+    } else {
+        (1.0, "")
+    };
+    format!("{}{s}", (v / d * 10.0).round() / 10.0)
+}
+
+impl BenchReport {
+    /// The human table (points/s end to end, and of the kernel alone).
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "{:<10} {:>12} {:>14} {:>14} {:>11} {:>11} {:>11}  {}\n",
+            "backend",
+            "grid",
+            "points/s",
+            "kernel pts/s",
+            "kernel s",
+            "transfer s",
+            "total s",
+            "adapter"
+        );
+        for r in &self.results {
+            let pts = (r.nx * r.ntheta) as f64;
+            s.push_str(&format!(
+                "{:<10} {:>12} {:>14} {:>14} {:>11.5} {:>11.5} {:>11.5}  {}\n",
+                r.backend,
+                format!("{}x{}", r.nx, r.ntheta),
+                si(r.points_per_s),
+                si(pts / r.kernel_s.max(1e-12)),
+                r.kernel_s,
+                r.transfer_s,
+                r.total_s,
+                r.adapter.as_deref().unwrap_or("-")
+            ));
+        }
+        for n in &self.notes {
+            s.push_str(&format!("note: {n}\n"));
+        }
+        s
+    }
+
+    /// A log-log PNG of points/s against grid points, one line per backend (and the GPU
+    /// kernel alone, dashed). Written under a temporary name, then renamed.
+    pub fn write_plot(&self, path: &Path) -> Result<()> {
+        use plotters::prelude::*;
+        register_font();
+        // The bitmap encoder picks the format from the extension: keep ".png" last.
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("plot.png");
+        let tmp = path.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
+        let io = |e: String| Error::Invalid(format!("writing the plot {}: {e}", path.display()));
+        // (name, points, dashed)
+        type Series = (String, Vec<(f64, f64)>, bool);
+        let mut series: Vec<Series> = Vec::new();
+        for r in &self.results {
+            let pts = (r.nx * r.ntheta) as f64;
+            let mut add = |name: String, y: f64, dashed: bool| {
+                if let Some(s) = series.iter_mut().find(|s| s.0 == name) {
+                    s.1.push((pts, y));
+                } else {
+                    series.push((name, vec![(pts, y)], dashed));
+                }
+            };
+            add(r.backend.clone(), r.points_per_s, false);
+            if r.backend == "gpu" {
+                add("gpu kernel".into(), pts / r.kernel_s.max(1e-12), true);
+            }
+        }
+        let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
+        let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
+        let (x0, x1) = xs.fold((f64::INFINITY, 0f64), |(a, b), v| (a.min(v), b.max(v)));
+        let (y0, y1) = ys.fold((f64::INFINITY, 0f64), |(a, b), v| (a.min(v), b.max(v)));
+        let (x0, x1, y0, y1) = if x0.is_finite() && y0.is_finite() {
+            (x0 / 2.0, x1 * 2.0, y0 / 3.0, y1 * 3.0)
+        } else {
+            (1e4, 1e9, 1e5, 1e10)
+        };
+        {
+            let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
+            root.fill(&WHITE).map_err(|e| io(e.to_string()))?;
+            let mut chart = ChartBuilder::on(&root)
+                .caption("formcage: grid points per second", ("sans-serif", 24))
+                .margin(15)
+                .x_label_area_size(45)
+                .y_label_area_size(70)
+                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+                .map_err(|e| io(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .x_labels(8)
+                .y_labels(8)
+                .x_desc("grid points (n x n)")
+                .y_desc("points / s")
+                .x_label_formatter(&|v| short(*v))
+                .y_label_formatter(&|v| short(*v))
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| io(e.to_string()))?;
+            let colors = [
+                RGBColor(31, 119, 180),
+                RGBColor(255, 127, 14),
+                RGBColor(44, 160, 44),
+                RGBColor(214, 39, 40),
+            ];
+            for (k, (name, pts, dashed)) in series.iter().enumerate() {
+                let c = colors[k % colors.len()];
+                let style = ShapeStyle::from(&c).stroke_width(2);
+                if *dashed {
+                    chart
+                        .draw_series(DashedLineSeries::new(pts.iter().cloned(), 8, 5, style))
+                        .map_err(|e| io(e.to_string()))?
+                        .label(name.as_str())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
+                } else {
+                    chart
+                        .draw_series(LineSeries::new(pts.iter().cloned(), style))
+                        .map_err(|e| io(e.to_string()))?
+                        .label(name.as_str())
+                        .legend(move |(x, y)| {
+                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                        });
+                }
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
+                    .map_err(|e| io(e.to_string()))?;
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(|e| io(e.to_string()))?;
+            root.present().map_err(|e| io(e.to_string()))?;
+        }
+        std::fs::rename(&tmp, path).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            io(e.to_string())
+        })
+    }
+}
+
+/// DejaVu Sans (Bitstream Vera license, see assets/fonts/LICENSE-DejaVu.txt), bundled so
+/// plots render without system font libraries.
+static DEJAVU_SANS: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            plotters::style::FontStyle::Normal,
+            DEJAVU_SANS,
+        );
+    });
+}
