@@ -13,12 +13,7 @@ fn check(seed: u64, n: usize, rmin: f64, radius: f64) {
     let axes = axes_for(&part, &g, 61, 47);
     let s = cpu::evaluate(&part, &g, &axes);
     let bad = compare(&part, &g, &s);
-    assert!(
-        bad.is_empty(),
-        "seed {seed}: {} mismatches:\n{}",
-        bad.len(),
-        bad.join("\n")
-    );
+    assert!(bad.is_empty(), "seed {seed}: {} mismatches:\n{}", bad.len(), bad.join("\n"));
     assert!(s.escape_cells() < s.data.len(), "seed {seed}: all escape");
     assert!(s.escape_cells() > 0, "seed {seed}: no escape");
 }
@@ -40,23 +35,13 @@ fn concave_point_fingers() {
 #[test]
 fn convex_disc_fingers() {
     for seed in 200..230 {
-        check(
-            seed,
-            3 + (seed as usize % 15),
-            1.0,
-            0.05 + 0.01 * (seed % 10) as f64,
-        );
+        check(seed, 3 + (seed as usize % 15), 1.0, 0.05 + 0.01 * (seed % 10) as f64);
     }
 }
 
 #[test]
 fn concave_disc_fingers() {
     for seed in 300..330 {
-        check(
-            seed,
-            5 + (seed as usize % 25),
-            0.3,
-            0.02 + 0.02 * (seed % 10) as f64,
-        );
+        check(seed, 5 + (seed as usize % 25), 0.3, 0.02 + 0.02 * (seed % 10) as f64);
     }
 }

@@ -7,9 +7,7 @@ use rayon::prelude::*;
 
 use crate::model::{GridAxes, Gripper, Part};
 
-use super::params::{
-    EvalParams, Prim, Slab, FLAG_HAS_D_MAX, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE,
-};
+use super::params::{EvalParams, Prim, Slab, FLAG_HAS_D_MAX, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE};
 use super::profile::{RowProfiles, RowScratch};
 use super::Surface;
 
@@ -23,11 +21,7 @@ pub fn params_for(gripper: &Gripper, axes: &GridAxes, row0: usize, rows: usize) 
         flags: if has_max { FLAG_HAS_D_MAX } else { 0 },
         dx: axes.dx() as f32,
         d_min: gripper.stroke.min as f32,
-        d_max: if has_max {
-            gripper.stroke.max as f32
-        } else {
-            f32::MAX
-        },
+        d_max: if has_max { gripper.stroke.max as f32 } else { f32::MAX },
         _pad: 0,
     }
 }
@@ -57,11 +51,9 @@ pub fn prim_value(p: &Prim, slab: &Slab, i: u32, dx: f32) -> f32 {
 pub fn finger_height(k: usize, slab: &Slab, prims: &[Prim], i: u32, dx: f32) -> f32 {
     let ps = &prims[slab.prim_start as usize..(slab.prim_start + slab.prim_count) as usize];
     if k < 2 {
-        ps.iter()
-            .fold(f32::NEG_INFINITY, |m, p| m.max(prim_value(p, slab, i, dx)))
+        ps.iter().fold(f32::NEG_INFINITY, |m, p| m.max(prim_value(p, slab, i, dx)))
     } else {
-        ps.iter()
-            .fold(f32::INFINITY, |m, p| m.min(prim_value(p, slab, i, dx)))
+        ps.iter().fold(f32::INFINITY, |m, p| m.min(prim_value(p, slab, i, dx)))
     }
 }
 
@@ -91,10 +83,9 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
     while i < nx {
         let slab: [&Slab; 4] = std::array::from_fn(|k| &fingers[k][at[k]]);
         let end = slab.iter().map(|s| s.end).min().unwrap();
-        let simple = slab.iter().all(|s| {
-            s.prim_count == 0
-                || (s.prim_count == 1 && rp.prims[s.prim_start as usize].kind == PRIM_LINE)
-        });
+        let simple = slab
+            .iter()
+            .all(|s| s.prim_count == 0 || (s.prim_count == 1 && rp.prims[s.prim_start as usize].kind == PRIM_LINE));
         if simple {
             // The common case (point fingers): every finger on at most one line. The loop
             // below is branch-free and vectorises.
@@ -104,11 +95,7 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
             for k in 0..4 {
                 let s = slab[k];
                 if s.prim_count == 0 {
-                    a[k] = if k < 2 {
-                        f32::NEG_INFINITY
-                    } else {
-                        f32::INFINITY
-                    };
+                    a[k] = if k < 2 { f32::NEG_INFINITY } else { f32::INFINITY };
                     b[k] = 0.0;
                 } else {
                     let p = &rp.prims[s.prim_start as usize];
@@ -126,8 +113,7 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
             }
         } else {
             for c in i..end {
-                let h: [f32; 4] =
-                    std::array::from_fn(|k| finger_height(k, slab[k], &rp.prims, c, dx));
+                let h: [f32; 4] = std::array::from_fn(|k| finger_height(k, slab[k], &rp.prims, c, dx));
                 out[c as usize] = combine(h[0], h[1], h[2], h[3], params);
             }
         }

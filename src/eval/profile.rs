@@ -126,12 +126,8 @@ impl UProfile {
         self.order.clear();
         self.order.extend(0..self.pieces.len() as u32);
         let pieces = &self.pieces;
-        self.order.sort_by(|&a, &b| {
-            pieces[a as usize]
-                .range(r)
-                .0
-                .total_cmp(&pieces[b as usize].range(r).0)
-        });
+        self.order
+            .sort_by(|&a, &b| pieces[a as usize].range(r).0.total_cmp(&pieces[b as usize].range(r).0));
         self.active.clear();
         let mut next = 0;
         self.starts.push(0);
@@ -199,25 +195,14 @@ impl UProfile {
     /// `sign` is +1 for an upper-plate finger (profile = top) and -1 for a lower-plate one
     /// (the profile was built from the part mirrored in y, and its values are negated).
     /// Slabs are in increasing cell index and cover 0..nx exactly.
-    pub fn emit(
-        &self,
-        axes: &GridAxes,
-        f: f64,
-        sign: f64,
-        slabs: &mut Vec<Slab>,
-        prims: &mut Vec<Prim>,
-    ) {
+    pub fn emit(&self, axes: &GridAxes, f: f64, sign: f64, slabs: &mut Vec<Slab>, prims: &mut Vec<Prim>) {
         let nx = axes.nx;
         let u = |i: usize| f - axes.x(i);
         // Smallest i >= from with u(i) <= b (or < b when strict); u decreases with i.
         let first = |from: usize, b: f64, strict: bool| -> usize {
             let pass = |i: usize| if strict { u(i) < b } else { u(i) <= b };
             let est = ((f - b - axes.x_min) / axes.dx()).floor();
-            let mut i = if est.is_finite() {
-                est.clamp(from as f64, nx as f64) as usize
-            } else {
-                from
-            };
+            let mut i = if est.is_finite() { est.clamp(from as f64, nx as f64) as usize } else { from };
             while i > from && pass(i - 1) {
                 i -= 1;
             }
@@ -251,17 +236,7 @@ impl UProfile {
                 let end = first(cur, b[s], true);
                 if end > cur {
                     let v = sign * self.point_value(s);
-                    push(
-                        slabs,
-                        cur,
-                        end,
-                        &[Prim {
-                            kind: PRIM_LINE,
-                            a: v as f32,
-                            b: 0.0,
-                            c: 0.0,
-                        }],
-                    );
+                    push(slabs, cur, end, &[Prim { kind: PRIM_LINE, a: v as f32, b: 0.0, c: 0.0 }]);
                 }
                 cur = end;
                 if s == 0 {
@@ -286,11 +261,7 @@ impl UProfile {
                                 }
                             }
                             Piece::Arc { cx, cy } => Prim {
-                                kind: if sign > 0.0 {
-                                    PRIM_ARC_UP
-                                } else {
-                                    PRIM_ARC_DOWN
-                                },
+                                kind: if sign > 0.0 { PRIM_ARC_UP } else { PRIM_ARC_DOWN },
                                 a: (sign * cy) as f32,
                                 b: (r - (ua - cx)).max(0.0) as f32,
                                 c: (r + (ub - cx)).max(0.0) as f32,
@@ -332,14 +303,7 @@ impl RowProfiles {
     }
 
     /// Appends grid row j (all four fingers).
-    pub fn push_row(
-        &mut self,
-        part: &Part,
-        gripper: &Gripper,
-        axes: &GridAxes,
-        j: usize,
-        scratch: &mut RowScratch,
-    ) {
+    pub fn push_row(&mut self, part: &Part, gripper: &Gripper, axes: &GridAxes, j: usize, scratch: &mut RowScratch) {
         if self.offsets.is_empty() {
             self.offsets.push(0);
         }
@@ -356,26 +320,16 @@ impl RowProfiles {
         scratch.bot.build_top(&scratch.mirrored, r);
         for (k, &f) in gripper.fingers.iter().enumerate() {
             if k < 2 {
-                scratch
-                    .top
-                    .emit(axes, f, 1.0, &mut self.slabs, &mut self.prims);
+                scratch.top.emit(axes, f, 1.0, &mut self.slabs, &mut self.prims);
             } else {
-                scratch
-                    .bot
-                    .emit(axes, f, -1.0, &mut self.slabs, &mut self.prims);
+                scratch.bot.emit(axes, f, -1.0, &mut self.slabs, &mut self.prims);
             }
             self.offsets.push(self.slabs.len() as u32);
         }
     }
 
     /// Builds rows [j0, j1) in parallel and concatenates them.
-    pub fn build(
-        part: &Part,
-        gripper: &Gripper,
-        axes: &GridAxes,
-        j0: usize,
-        j1: usize,
-    ) -> RowProfiles {
+    pub fn build(part: &Part, gripper: &Gripper, axes: &GridAxes, j0: usize, j1: usize) -> RowProfiles {
         use rayon::prelude::*;
         let chunk = ((j1 - j0) / (4 * rayon::current_num_threads()).max(1)).max(1);
         let parts: Vec<RowProfiles> = (j0..j1)

@@ -51,11 +51,7 @@ fn capsule_top(a: [f64; 2], b: [f64; 2], f: f64, r: f64) -> f64 {
         let (nx, ny) = (-dy / len, dx / len);
         for s in [1.0, -1.0] {
             let (ox, oy) = (s * r * nx, s * r * ny);
-            best = best.max(segment_at(
-                [a[0] + ox, a[1] + oy],
-                [b[0] + ox, b[1] + oy],
-                f,
-            ));
+            best = best.max(segment_at([a[0] + ox, a[1] + oy], [b[0] + ox, b[1] + oy], f));
         }
     }
     best

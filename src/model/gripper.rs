@@ -170,20 +170,10 @@ impl Gripper {
                 min: v[0].unwrap_or(0.0),
                 max: v[1].unwrap_or(f64::INFINITY),
             },
-            Some(v) => {
-                return Err(fmt(format!(
-                    "stroke needs [MIN, MAX], got {} values",
-                    v.len()
-                )))
-            }
+            Some(v) => return Err(fmt(format!("stroke needs [MIN, MAX], got {} values", v.len()))),
         };
         let g = Gripper {
-            fingers: [
-                file.fingers[0],
-                file.fingers[1],
-                file.fingers[2],
-                file.fingers[3],
-            ],
+            fingers: [file.fingers[0], file.fingers[1], file.fingers[2], file.fingers[3]],
             finger_radius: file.finger_radius,
             stroke,
         };

@@ -66,10 +66,7 @@ impl Part {
         let mut kept: Vec<([f64; 2], usize)> = Vec::with_capacity(raw.len());
         for (i, &p) in raw.iter().enumerate() {
             if kept.last().is_some_and(|&(q, _)| q == p) {
-                warnings.push(format!(
-                    "vertex {i} repeats vertex {} and was dropped",
-                    i - 1
-                ));
+                warnings.push(format!("vertex {i} repeats vertex {} and was dropped", i - 1));
                 continue;
             }
             kept.push((p, i));

@@ -30,9 +30,7 @@ impl Rng {
 /// concave parts.
 pub fn star(rng: &mut Rng, n: usize, rmin: f64, scale: f64) -> Part {
     loop {
-        let mut ang: Vec<f64> = (0..n)
-            .map(|_| rng.range(0.0, std::f64::consts::TAU))
-            .collect();
+        let mut ang: Vec<f64> = (0..n).map(|_| rng.range(0.0, std::f64::consts::TAU)).collect();
         ang.sort_by(f64::total_cmp);
         let off = [rng.range(-0.5, 0.5), rng.range(-0.5, 0.5)];
         let v: Vec<[f64; 2]> = ang
@@ -98,8 +96,7 @@ pub fn compare(part: &Part, g: &Gripper, fast: &Surface) -> Vec<String> {
             } else if want.is_finite() != got.is_finite() {
                 let near_edge = g.fingers.iter().any(|&f| {
                     let u = f - x;
-                    (u - umin).abs() <= ESCAPE_SLACK_FRACTION * d
-                        || (u - umax).abs() <= ESCAPE_SLACK_FRACTION * d
+                    (u - umin).abs() <= ESCAPE_SLACK_FRACTION * d || (u - umax).abs() <= ESCAPE_SLACK_FRACTION * d
                 });
                 let near_max = want.is_finite() && (want - g.stroke.max).abs() <= tol
                     || got.is_finite() && (got - g.stroke.max).abs() <= tol;
@@ -108,9 +105,7 @@ pub fn compare(part: &Part, g: &Gripper, fast: &Surface) -> Vec<String> {
                 true
             };
             if !ok && bad.len() < 8 {
-                bad.push(format!(
-                    "cell (i={i}, j={j}) x={x} theta={th}: reference {want}, fast {got}"
-                ));
+                bad.push(format!("cell (i={i}, j={j}) x={x} theta={th}: reference {want}, fast {got}"));
             }
         }
     }
