@@ -87,12 +87,7 @@ impl BackendInfo {
 
 /// Evaluates on the CPU paths (the reference or the fast one); the GPU path has its own
 /// entry in `gpu` with its adapter choice and fallbacks.
-pub fn evaluate_cpu(
-    part: &Part,
-    gripper: &Gripper,
-    axes: &GridAxes,
-    reference: bool,
-) -> Result<Surface> {
+pub fn evaluate_cpu(part: &Part, gripper: &Gripper, axes: &GridAxes, reference: bool) -> Result<Surface> {
     axes.validate()?;
     gripper.validate()?;
     axes.check_memory(4)?;
