@@ -1,9 +1,11 @@
 // formcage: the attractive function G(x, theta) on the GPU, the twin of src/eval/cpu.rs.
 //
 // One invocation evaluates one cell (column i, row r of the tile). Per finger it finds the
-// slab of that row holding i by binary search, evaluates the slab's primitives (max for the
-// upper-plate fingers 0 and 1, min for the lower-plate fingers 2 and 3) with `prim_value`
-// and `finger_height`, and joins the four heights with `combine`: the same steps under the
+// slab of that row holding i by binary search (narrowed to the slabs between those of the
+// workgroup's first and last cells, which eight invocations find first), evaluates the
+// slab's primitives (max for the upper-plate fingers 0 and 1, min for the lower-plate
+// fingers 2 and 3) with `prim_value` and `finger_height`, and joins the four heights with
+// `combine`: the same steps under the
 // same names and with the same f32 formulas as the CPU path. No sine or cosine is taken
 // here: the host builds the row profiles in f64 (src/eval/profile.rs).
 //
@@ -73,6 +75,10 @@ struct Height {
 
 const WORKGROUP: u32 = 256u;
 
+// Per finger k: bounds[k] is the slab of the workgroup's first cell, bounds[4 + k] that
+// of its last cell.
+var<workgroup> bounds: array<u32, 8>;
+
 // Value of one primitive at cell i of a slab (cpu.rs `prim_value`).
 fn prim_value(p: Prim, slab: Slab, i: u32, dx: f32) -> f32 {
     let s = f32(i - slab.start);
@@ -90,11 +96,11 @@ fn prim_value(p: Prim, slab: Slab, i: u32, dx: f32) -> f32 {
     return bitcast<f32>(NAN_BITS);
 }
 
-// The slab of profile row q, finger k that holds cell i: the last one with start <= i
-// (a row's slabs are sorted by start, contiguous, and cover 0..nx).
-fn find_slab(q: u32, k: u32, i: u32) -> Slab {
-    var lo = offsets[4u * q + k];
-    var hi = offsets[4u * q + k + 1u];
+// Index of the slab holding cell i among slabs[lo..hi) (sorted by start, contiguous):
+// the last one with start <= i.
+fn slab_index(lo0: u32, hi0: u32, i: u32) -> u32 {
+    var lo = lo0;
+    var hi = hi0;
     while hi - lo > 1u {
         let mid = lo + (hi - lo) / 2u;
         if slabs[mid].start <= i {
@@ -103,7 +109,14 @@ fn find_slab(q: u32, k: u32, i: u32) -> Slab {
             hi = mid;
         }
     }
-    return slabs[lo];
+    return lo;
+}
+
+// The slab of profile row q, finger k that holds cell i, searched among the slabs that
+// hold the workgroup's first and last cells (`bounds`, found once per workgroup): a row's
+// slabs are sorted by start, contiguous, and cover 0..nx, so cell i's slab lies between.
+fn find_slab(k: u32, i: u32) -> Slab {
+    return slabs[slab_index(bounds[k], bounds[4u + k] + 1u, i)];
 }
 
 // Height seen by finger k (0, 1: upper plate, max of its primitives; 2, 3: lower plate,
@@ -155,19 +168,29 @@ fn main(
     @builtin(local_invocation_index) lid: u32,
 ) {
     // The dispatch is (groups per row x rows) workgroups folded into two dimensions to
-    // stay under the 65535-per-dimension limit.
+    // stay under the 65535-per-dimension limit. r and i0 are uniform in the workgroup.
     let per_row = (params.nx + WORKGROUP - 1u) / WORKGROUP;
     let group = wg.x + wg.y * nwg.x;
     let r = group / per_row;
-    let i = (group - r * per_row) * WORKGROUP + lid;
+    let i0 = (group - r * per_row) * WORKGROUP;
+    let q = params.row0 + r;
+    if lid < 8u && r < params.rows {
+        let k = lid & 3u;
+        var edge = i0;
+        if lid >= 4u {
+            edge = min(i0 + WORKGROUP - 1u, params.nx - 1u);
+        }
+        bounds[lid] = slab_index(offsets[4u * q + k], offsets[4u * q + k + 1u], edge);
+    }
+    workgroupBarrier();
+    let i = i0 + lid;
     if r >= params.rows || i >= params.nx {
         return;
     }
-    let q = params.row0 + r;
     let dx = params.dx;
-    let t1 = finger_height(0u, find_slab(q, 0u, i), i, dx);
-    let t2 = finger_height(1u, find_slab(q, 1u, i), i, dx);
-    let b3 = finger_height(2u, find_slab(q, 2u, i), i, dx);
-    let b4 = finger_height(3u, find_slab(q, 3u, i), i, dx);
+    let t1 = finger_height(0u, find_slab(0u, i), i, dx);
+    let t2 = finger_height(1u, find_slab(1u, i), i, dx);
+    let b3 = finger_height(2u, find_slab(2u, i), i, dx);
+    let b4 = finger_height(3u, find_slab(3u, i), i, dx);
     out_bits[r * params.nx + i] = combine(t1, t2, b3, b4);
 }
