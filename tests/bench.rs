@@ -21,7 +21,13 @@ fn small_bench_reports_and_plots() {
     };
     let r = bench::run(&opts).unwrap();
     assert!(r.results.iter().filter(|x| x.backend == "cpu").count() == 2);
-    assert!(r.results.iter().filter(|x| x.backend == "reference").count() == 2);
+    assert!(
+        r.results
+            .iter()
+            .filter(|x| x.backend == "reference")
+            .count()
+            == 2
+    );
     let v: serde_json::Value = serde_json::to_value(&r).unwrap();
     let obj = v.as_object().unwrap();
     assert_eq!(obj.keys().collect::<Vec<_>>(), ["results"]);
@@ -30,13 +36,25 @@ fn small_bench_reports_and_plots() {
     keys.sort();
     assert_eq!(
         keys,
-        ["adapter", "backend", "kernel_s", "ntheta", "nx", "points_per_s", "total_s", "transfer_s"]
+        [
+            "adapter",
+            "backend",
+            "kernel_s",
+            "ntheta",
+            "nx",
+            "points_per_s",
+            "total_s",
+            "transfer_s"
+        ]
     );
     for x in &r.results {
         assert!(x.points_per_s > 0.0 && x.total_s > 0.0, "{x:?}");
     }
     let table = r.table();
-    assert!(table.contains("cpu") && table.contains("128x128"), "{table}");
+    assert!(
+        table.contains("cpu") && table.contains("128x128"),
+        "{table}"
+    );
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("bench.png");
     r.write_plot(&path).unwrap();

@@ -54,7 +54,8 @@ pub struct GpuOptions {
     /// adapter picked by name is taken whatever its type.
     pub allow_software: bool,
     /// Upper bound on the cells of one tile (forces small tiles for tests and
-    /// debugging); a tile always holds at least one whole row.
+    /// debugging); a tile always holds at least one whole row. It also caps a submission
+    /// at four such tiles.
     pub max_tile_cells: Option<usize>,
 }
 
@@ -549,7 +550,13 @@ impl GpuEvaluator {
         };
         // Group tiles into chunks of at most CHUNK_BYTES of output (at least one tile).
         let align = (self.limits.min_storage_buffer_offset_alignment as u64).max(256);
-        let budget = CHUNK_BYTES.min(self.limits.max_buffer_size);
+        // Forced small tiles make small chunks too (four tiles each), so tests exercise
+        // the streaming over several submissions.
+        let budget = match self.max_tile_cells {
+            Some(m) => CHUNK_BYTES.min(16 * m.max(nx) as u64),
+            None => CHUNK_BYTES,
+        }
+        .min(self.limits.max_buffer_size);
         let mut k = 0;
         while k < tiles.len() {
             let mut end = k;
