@@ -5,9 +5,9 @@
 // workgroup's first and last cells, which eight invocations find first), evaluates the
 // slab's primitives (max for the upper-plate fingers 0 and 1, min for the lower-plate
 // fingers 2 and 3) with `prim_value` and `finger_height`, and joins the four heights with
-// `combine`: the same steps under the
-// same names and with the same f32 formulas as the CPU path. No sine or cosine is taken
-// here: the host builds the row profiles in f64 (src/eval/profile.rs).
+// `combine`: the same steps under the same names and with the same f32 formulas as the
+// CPU path. No sine or cosine is taken here: the host builds the row profiles in f64
+// (src/eval/profile.rs).
 //
 // WGSL lets an implementation assume that no infinity or NaN occurs, so this shader never
 // computes with infinities: a finger that misses is a `hit = false` flag, and an escape
