@@ -5,6 +5,7 @@
 //! repository for the model and the conventions.
 
 pub mod batch;
+pub mod bench;
 pub mod error;
 pub mod eval;
 pub mod model;

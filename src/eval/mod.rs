@@ -3,6 +3,7 @@
 //! fill a [`Surface`] with the same layout and the same conventions.
 
 pub mod cpu;
+pub mod gpu;
 pub mod params;
 pub mod profile;
 pub mod reference;
