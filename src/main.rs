@@ -30,6 +30,50 @@ enum Cmd {
     Surface(SurfaceArgs),
     /// List the bundled example parts.
     Parts,
+    /// List the GPU adapters with their type, driver and the limits that matter.
+    GpuInfo,
+    /// The grid-resolution benchmark: grid points per second per backend and grid size.
+    Bench(BenchArgs),
+    /// Run a batch manifest: parts x grippers x jobs, resumable, shardable.
+    Batch(BatchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Backends to time, comma-separated: reference, cpu, gpu.
+    #[arg(long, default_value = "reference,cpu,gpu")]
+    backend: String,
+    /// Square grid sizes n (n x n), comma-separated (default: 256 doubling to the largest
+    /// that fits in memory, capped at 4096 on the CPU and 16384 on a GPU).
+    #[arg(long, value_name = "N,N,...")]
+    sizes: Option<String>,
+    /// Small sizes, one repetition: under a minute on a laptop.
+    #[arg(long)]
+    quick: bool,
+    /// Print {"results": [...]} on stdout instead of the table.
+    #[arg(long)]
+    json: bool,
+    /// Where to write the log-log plot of points/s against grid points.
+    #[arg(long, value_name = "PNG", default_value = "out/bench/bench.png")]
+    plot: PathBuf,
+    /// Bundled part to time (see `formcage parts`).
+    #[arg(long, default_value = "convex39")]
+    part: String,
+    /// Use the GPU adapter whose name contains this text.
+    #[arg(long, value_name = "NAME")]
+    adapter: Option<String>,
+}
+
+#[derive(Args)]
+struct BatchArgs {
+    /// The manifest (TOML); see the README and assets/batch.toml.
+    manifest: PathBuf,
+    /// Run only the I-th of N disjoint slices of the jobs (0 <= I < N).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Args, Clone)]
@@ -101,6 +145,11 @@ struct DemoArgs {
 }
 
 fn main() -> ExitCode {
+    // Mesa's Vulkan device-select layer complains on stderr on headless machines (no
+    // XDG_RUNTIME_DIR); it adds nothing here. Set before any thread exists.
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
     let cli = Cli::parse();
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_env("FORMCAGE_LOG"))
@@ -120,6 +169,12 @@ fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Surface(a) => cmd_surface(a),
         Cmd::Demo(a) => cmd_demo(a),
+        Cmd::GpuInfo => {
+            print!("{}", formcage::eval::gpu::gpu_info_text());
+            Ok(())
+        }
+        Cmd::Bench(a) => cmd_bench(a),
+        Cmd::Batch(a) => cmd_batch(a),
         Cmd::Parts => {
             for (name, pj, _) in pipeline::bundled::PARTS {
                 let desc = serde_json::from_str::<serde_json::Value>(pj)
@@ -271,5 +326,88 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         &a.out,
     )?;
     print_surface_summary(&part, &run, &a.out);
+    Ok(())
+}
+
+fn cmd_bench(a: BenchArgs) -> Result<()> {
+    let (part, gripper) = pipeline::bundled_part(&a.part, Origin::Centroid)?;
+    let sizes = match &a.sizes {
+        Some(s) => s
+            .split(',')
+            .map(|t| {
+                t.trim()
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|&n| n >= 2)
+                    .with_context(|| format!("--sizes: '{t}' is not a grid size >= 2"))
+            })
+            .collect::<Result<Vec<_>>>()?,
+        None => vec![],
+    };
+    let backends: Vec<String> = a.backend.split(',').map(|s| s.trim().to_string()).collect();
+    for b in &backends {
+        if !["reference", "cpu", "gpu"].contains(&b.as_str()) {
+            bail!("--backend: unknown backend '{b}' (reference, cpu, gpu)");
+        }
+    }
+    let opts = formcage::bench::BenchOptions {
+        sizes,
+        backends,
+        quick: a.quick,
+        part,
+        gripper,
+        gpu: formcage::eval::gpu::GpuOptions {
+            adapter: a.adapter.clone(),
+            allow_software: true,
+            max_tile_cells: None,
+        },
+    };
+    let report = formcage::bench::run(&opts)?;
+    if let Some(dir) = a.plot.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    }
+    report.write_plot(&a.plot)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        eprint!("{}", report.table());
+    } else {
+        print!("{}", report.table());
+    }
+    eprintln!("plot: {}", a.plot.display());
+    Ok(())
+}
+
+fn cmd_batch(a: BatchArgs) -> Result<()> {
+    use std::io::IsTerminal;
+    let manifest = formcage::batch::Manifest::load(&a.manifest)?;
+    let shard = match &a.shard {
+        Some(s) => formcage::batch::Shard::parse(s)?,
+        None => formcage::batch::Shard::ALL,
+    };
+    let progress = if a.quiet {
+        formcage::batch::Progress::Quiet
+    } else if std::io::stderr().is_terminal() {
+        formcage::batch::Progress::Bar
+    } else {
+        formcage::batch::Progress::Lines
+    };
+    let report = formcage::batch::run(&manifest, shard, progress)?;
+    eprintln!(
+        "batch: {} done, {} already complete, {} failed; summary in {}",
+        report.done.len(),
+        report.skipped.len(),
+        report.failed.len(),
+        manifest.out.join("index.html").display()
+    );
+    if !report.failed.is_empty() {
+        for (k, e) in &report.failed {
+            eprintln!("  failed: {k}: {e}");
+        }
+        bail!(
+            "{} of {} jobs failed",
+            report.failed.len(),
+            report.done.len() + report.skipped.len() + report.failed.len()
+        );
+    }
     Ok(())
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::eval::{self, BackendInfo, Surface};
+use crate::eval::{self, gpu, BackendInfo, Surface};
 use crate::model::{GridAxes, Gripper, Part};
 use crate::output;
 
@@ -43,6 +43,16 @@ pub struct GpuSettings {
     pub max_tile_cells: Option<usize>,
 }
 
+/// The wgpu options of a job's GPU settings (auto and gpu choose the software adapter
+/// policy themselves).
+pub fn gpu_options(s: &GpuSettings) -> gpu::GpuOptions {
+    gpu::GpuOptions {
+        adapter: s.adapter.clone(),
+        allow_software: false,
+        max_tile_cells: s.max_tile_cells,
+    }
+}
+
 /// The default x range: wide enough that the first and last columns are escape (every
 /// finger line misses the part at any angle), with a 5 % margin.
 pub fn default_x_range(part: &Part, gripper: &Gripper) -> (f64, f64) {
@@ -67,7 +77,7 @@ pub fn evaluate(
     gripper: &Gripper,
     axes: &GridAxes,
     choice: BackendChoice,
-    _gpu: &GpuSettings,
+    gpu_settings: &GpuSettings,
 ) -> Result<(Surface, BackendInfo, f64)> {
     axes.validate()?;
     gripper.validate()?;
@@ -83,18 +93,13 @@ pub fn evaluate(
                 note: None,
             },
         ),
-        BackendChoice::Cpu => (eval::cpu::evaluate(part, gripper, axes), BackendInfo::cpu()),
-        BackendChoice::Auto => (
-            eval::cpu::evaluate(part, gripper, axes),
-            BackendInfo {
-                note: Some("auto: no GPU backend in this build".into()),
-                ..BackendInfo::cpu()
-            },
-        ),
-        BackendChoice::Gpu => {
-            return Err(Error::Gpu(
-                "the GPU backend is not available in this build (use --backend cpu)".into(),
-            ))
+        BackendChoice::Cpu | BackendChoice::Auto | BackendChoice::Gpu => {
+            let c = match choice {
+                BackendChoice::Cpu => gpu::BackendChoice::Cpu,
+                BackendChoice::Gpu => gpu::BackendChoice::Gpu,
+                _ => gpu::BackendChoice::Auto,
+            };
+            gpu::evaluate_with_choice(part, gripper, axes, c, &gpu_options(gpu_settings))?
         }
     };
     Ok((surface, info, t0.elapsed().as_secs_f64()))

@@ -201,6 +201,7 @@ pub fn run(manifest: &Manifest, shard: Shard, progress: Progress) -> Result<RunR
             report.skipped.push(key);
         } else {
             let _ = std::fs::remove_file(job.dir.join(FAILED));
+            remove_stale_temps(&job.dir);
             let t0 = Instant::now();
             match std::fs::create_dir_all(&job.dir)
                 .map_err(|source| Error::Io {
@@ -257,4 +258,16 @@ pub fn run(manifest: &Manifest, shard: Shard, progress: Progress) -> Result<RunR
     }
     summary::write(manifest, &jobs)?;
     Ok(report)
+}
+
+/// Removes the temporary files a killed run left in a job folder (`.NAME.PID.tmp`).
+fn remove_stale_temps(dir: &Path) {
+    if let Ok(rd) = std::fs::read_dir(dir) {
+        for e in rd.flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            if n.starts_with('.') && n.ends_with(".tmp") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
 }
