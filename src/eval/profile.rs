@@ -224,13 +224,18 @@ impl UProfile {
             // loops below settle it.
             let est = ((f - b - axes.x_min) * inv_dx) as i64;
             let mut i = est.clamp(from as i64, nx as i64) as usize;
-            while i > from && pass(i - 1) {
-                i -= 1;
+            // One loop with both steps: it runs a step or two, and (unlike two `while`
+            // loops) the compiler does not turn it into a 16-wide search that costs more
+            // than the whole answer.
+            loop {
+                if i > from && pass(i - 1) {
+                    i -= 1;
+                } else if i < nx && !pass(i) {
+                    i += 1;
+                } else {
+                    break i;
+                }
             }
-            while i < nx && !pass(i) {
-                i += 1;
-            }
-            i
         };
         let r = self.r;
         let mut push = |slabs: &mut Vec<Slab>, start: usize, end: usize, ps: &[Prim]| {
