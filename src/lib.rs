@@ -4,6 +4,7 @@
 //! G(x, theta) over a grid, on the CPU or the GPU) -> outputs. See `SPEC.md` in the
 //! repository for the model and the conventions.
 
+pub mod analysis;
 pub mod error;
 pub mod eval;
 pub mod model;

@@ -1,0 +1,324 @@
+//! The exact minimum of a basin and the shape of its bottom, with the f64 reference
+//! evaluator. Distances are measured in (x, rho * theta), rho the part's radius about its
+//! origin, so both coordinates are lengths.
+
+use serde::{Deserialize, Serialize};
+
+use crate::eval::reference;
+use crate::model::{Gripper, Part};
+
+/// The shape of a basin's bottom (SPEC.md section 4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Bottom {
+    /// G grows at least linearly in every direction: first-order form closure.
+    V,
+    /// A strict minimum, flat to first order in some direction.
+    Round,
+    /// G stays at its minimum along some direction over a finite stretch.
+    Flat,
+}
+
+impl Bottom {
+    pub fn name(self) -> &'static str {
+        match self {
+            Bottom::V => "v",
+            Bottom::Round => "round",
+            Bottom::Flat => "flat",
+        }
+    }
+}
+
+/// Knobs of the refinement and the classification.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BottomOptions {
+    /// Least directional slope (dimensionless: G per unit of (x, rho theta)) of a `v`.
+    pub v_slope: f64,
+    /// Directions sampled around the minimum.
+    pub directions: usize,
+    /// Radii (fractions of rho) at which the slopes are sampled.
+    pub radii: [f64; 2],
+    /// G within this fraction of rho of the minimum counts as "not higher" (flat test).
+    pub flat_tol: f64,
+    /// The refinement stops below this step (fraction of rho).
+    pub min_step: f64,
+}
+
+impl Default for BottomOptions {
+    fn default() -> Self {
+        BottomOptions {
+            v_slope: 1e-3,
+            directions: 360,
+            radii: [1e-6, 1e-4],
+            flat_tol: 1e-9,
+            min_step: 1e-12,
+        }
+    }
+}
+
+/// G at a point u = (x, rho theta).
+pub struct Exact<'a> {
+    pub part: &'a Part,
+    pub gripper: &'a Gripper,
+    pub rho: f64,
+}
+
+impl<'a> Exact<'a> {
+    pub fn new(part: &'a Part, gripper: &'a Gripper) -> Self {
+        let rho = part.radius().max(f64::MIN_POSITIVE);
+        Exact { part, gripper, rho }
+    }
+    #[inline]
+    pub fn g(&self, u: [f64; 2]) -> f64 {
+        reference::g(self.part, self.gripper, u[0], u[1] / self.rho)
+    }
+    pub fn heights(&self, u: [f64; 2]) -> [f64; 4] {
+        reference::finger_heights(self.part, self.gripper, u[0], u[1] / self.rho)
+    }
+    pub fn to_pose(&self, u: [f64; 2]) -> (f64, f64) {
+        (u[0], u[1] / self.rho)
+    }
+    pub fn from_pose(&self, x: f64, theta: f64) -> [f64; 2] {
+        [x, theta * self.rho]
+    }
+}
+
+#[inline]
+fn add(u: [f64; 2], d: [f64; 2], h: f64) -> [f64; 2] {
+    [u[0] + h * d[0], u[1] + h * d[1]]
+}
+
+/// Pattern descent: from u, steps of length h in `dirs` rotated directions (the set turns
+/// by the golden angle between tries, so a narrow descent cone along a ridge is found),
+/// moving to the lowest strictly lower sample; on failure after `tries` rotations h halves,
+/// down to `h_min`. G never increases. Returns the end point, G there and the step count.
+pub fn pattern_descent(
+    ex: &Exact,
+    u0: [f64; 2],
+    h0: f64,
+    h_min: f64,
+    max_steps: usize,
+) -> ([f64; 2], f64, usize) {
+    const DIRS: usize = 16;
+    const TRIES: usize = 4;
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let mut u = u0;
+    let mut g = ex.g(u);
+    let mut h = h0;
+    let mut phase = 0.0f64;
+    let mut steps = 0;
+    while h >= h_min && steps < max_steps {
+        let mut moved = false;
+        for _ in 0..TRIES {
+            let mut best = (g, u);
+            for k in 0..DIRS {
+                let a = phase + k as f64 * std::f64::consts::TAU / DIRS as f64;
+                let p = add(u, [a.cos(), a.sin()], h);
+                let gp = ex.g(p);
+                if gp < best.0 {
+                    best = (gp, p);
+                }
+            }
+            phase += golden;
+            if best.0 < g {
+                g = best.0;
+                u = best.1;
+                moved = true;
+                steps += 1;
+                break;
+            }
+        }
+        if moved {
+            // Grow back a little after a success, so long slides stay cheap.
+            h = (h * 1.5).min(h0);
+        } else {
+            h *= 0.5;
+        }
+    }
+    (u, g, steps)
+}
+
+/// Newton on the contact equations t1 = t2, b3 = b4 (the four-contact V-bottom), with a
+/// finite-difference Jacobian. None when it does not converge.
+pub fn solve_contacts(ex: &Exact, u0: [f64; 2]) -> Option<[f64; 2]> {
+    let f = |u: [f64; 2]| {
+        let h = ex.heights(u);
+        [h[0] - h[1], h[2] - h[3]]
+    };
+    let mut u = u0;
+    let e = 1e-7 * ex.rho;
+    for _ in 0..50 {
+        let fu = f(u);
+        if !(fu[0].is_finite() && fu[1].is_finite()) {
+            return None;
+        }
+        if fu[0].abs().max(fu[1].abs()) <= 1e-14 * ex.rho {
+            return Some(u);
+        }
+        let fx1 = f([u[0] + e, u[1]]);
+        let fx0 = f([u[0] - e, u[1]]);
+        let ft1 = f([u[0], u[1] + e]);
+        let ft0 = f([u[0], u[1] - e]);
+        let j = [
+            [(fx1[0] - fx0[0]) / (2.0 * e), (ft1[0] - ft0[0]) / (2.0 * e)],
+            [(fx1[1] - fx0[1]) / (2.0 * e), (ft1[1] - ft0[1]) / (2.0 * e)],
+        ];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        if !det.is_finite() || det.abs() < 1e-14 {
+            return None;
+        }
+        let du = [
+            (j[1][1] * fu[0] - j[0][1] * fu[1]) / det,
+            (-j[1][0] * fu[0] + j[0][0] * fu[1]) / det,
+        ];
+        u = [u[0] - du[0], u[1] - du[1]];
+    }
+    let fu = f(u);
+    (fu[0].abs().max(fu[1].abs()) <= 1e-11 * ex.rho).then_some(u)
+}
+
+/// Samples G on a circle of radius r around u: the least slope (G(u + r d) - G(u)) / r
+/// and the point where it is least. The best of `n` sampled directions is sharpened by a
+/// golden-section search on the angle (the least slope of a V sits at a kink, narrower
+/// than any fixed sampling).
+fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
+    let slope = |a: f64| {
+        let p = add(u, [a.cos(), a.sin()], r);
+        ((ex.g(p) - g0) / r, p)
+    };
+    let step = std::f64::consts::TAU / n as f64;
+    let mut best = (f64::INFINITY, u, 0.0);
+    for k in 0..n {
+        let a = k as f64 * step;
+        let (s, p) = slope(a);
+        if s < best.0 {
+            best = (s, p, a);
+        }
+    }
+    if !best.0.is_finite() {
+        return (best.0, best.1);
+    }
+    let (mut lo, mut hi) = (best.2 - step, best.2 + step);
+    let gr = (5f64.sqrt() - 1.0) / 2.0;
+    let mut m1 = hi - gr * (hi - lo);
+    let mut m2 = lo + gr * (hi - lo);
+    let (mut s1, mut s2) = (slope(m1).0, slope(m2).0);
+    for _ in 0..60 {
+        if s1 <= s2 {
+            hi = m2;
+            m2 = m1;
+            s2 = s1;
+            m1 = hi - gr * (hi - lo);
+            s1 = slope(m1).0;
+        } else {
+            lo = m1;
+            m1 = m2;
+            s1 = s2;
+            m2 = lo + gr * (hi - lo);
+            s2 = slope(m2).0;
+        }
+    }
+    let (s, p) = slope(0.5 * (lo + hi));
+    if s < best.0 {
+        (s, p)
+    } else {
+        (best.0, best.1)
+    }
+}
+
+/// The refined minimum near the grid minimum (x0, theta0): pattern descent from the cell
+/// with a first step of one grid spacing, the contact equations where they hold, and a
+/// check on rings around the result that nothing nearby is lower (if something is, the
+/// descent goes on from there).
+pub fn refine(
+    ex: &Exact,
+    x0: f64,
+    theta0: f64,
+    spacing: f64,
+    opts: &BottomOptions,
+) -> ([f64; 2], f64) {
+    let h_min = opts.min_step * ex.rho;
+    let mut u = ex.from_pose(x0, theta0);
+    let mut h0 = spacing;
+    let mut g = ex.g(u);
+    for _round in 0..6 {
+        let (uc, gc, _) = pattern_descent(ex, u, h0, h_min, 20_000);
+        u = uc;
+        g = gc;
+        if let Some(us) = solve_contacts(ex, u) {
+            let gs = ex.g(us);
+            let dist = (us[0] - u[0]).hypot(us[1] - u[1]);
+            if gs <= g && dist <= 4.0 * spacing {
+                u = us;
+                g = gs;
+            }
+        }
+        // Anything lower nearby?
+        let mut lower = None;
+        for &r in &[opts.radii[0], opts.radii[1], 1e-3] {
+            let (s, p) = ring(ex, u, g, r * ex.rho, opts.directions);
+            if s < 0.0 && ex.g(p) < g - 1e-14 * ex.rho {
+                lower = Some(p);
+                break;
+            }
+        }
+        match lower {
+            Some(p) => {
+                u = p;
+                g = ex.g(p);
+                h0 = (spacing * 0.25).max(h_min * 4.0);
+            }
+            None => break,
+        }
+    }
+    (u, g)
+}
+
+/// Classifies the bottom at the refined minimum u; returns the class and the least
+/// directional slope measured.
+pub fn classify(ex: &Exact, u: [f64; 2], g0: f64, opts: &BottomOptions) -> (Bottom, f64) {
+    let mut min_slope = f64::INFINITY;
+    for &r in &opts.radii {
+        let (s, _) = ring(ex, u, g0, r * ex.rho, opts.directions);
+        min_slope = min_slope.min(s);
+    }
+    if min_slope > opts.v_slope {
+        return (Bottom::V, min_slope);
+    }
+    // Flat: the lowest direction at a finite radius, sharpened by golden-section search
+    // on the angle, still at the minimum's level at two radii.
+    let big = 1e-2 * ex.rho;
+    let n = opts.directions;
+    let at = |a: f64, r: f64| ex.g(add(u, [a.cos(), a.sin()], r)) - g0;
+    let mut best = (f64::INFINITY, 0.0);
+    for k in 0..n {
+        let a = k as f64 * std::f64::consts::TAU / n as f64;
+        let v = at(a, big);
+        if v < best.0 {
+            best = (v, a);
+        }
+    }
+    let step = std::f64::consts::TAU / n as f64;
+    let (mut lo, mut hi) = (best.1 - step, best.1 + step);
+    let gr = (5f64.sqrt() - 1.0) / 2.0;
+    for _ in 0..80 {
+        let m1 = hi - gr * (hi - lo);
+        let m2 = lo + gr * (hi - lo);
+        if at(m1, big) <= at(m2, big) {
+            hi = m2;
+        } else {
+            lo = m1;
+        }
+    }
+    let a = 0.5 * (lo + hi);
+    let tol = opts.flat_tol * ex.rho;
+    let a = if at(a, big) <= at(best.1, big) {
+        a
+    } else {
+        best.1
+    };
+    if at(a, big) <= tol && at(a, big * 0.1) <= tol && at(a, big * 0.5) <= tol {
+        return (Bottom::Flat, min_slope);
+    }
+    (Bottom::Round, min_slope)
+}

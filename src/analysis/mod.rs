@@ -1,0 +1,14 @@
+//! Reading the surface (SPEC.md sections 4 and 5): basins in one sweep over the cells in
+//! order of G ([`basins`]), the exact minimum and its bottom ([`bottom`]), analytic form
+//! closure ([`closure`]), squeeze checks ([`squeeze`]) and the report ([`report`]).
+
+pub mod basins;
+pub mod bottom;
+pub mod closure;
+pub mod report;
+pub mod squeeze;
+
+pub use bottom::{Bottom, BottomOptions};
+pub use closure::{Contact, ContactKind, FormClosure};
+pub use report::{analyze, AnalyzeOptions, BasinReport, Report};
+pub use squeeze::{squeeze, PoseG, SqueezeRun};
