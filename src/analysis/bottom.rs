@@ -177,6 +177,115 @@ pub fn solve_contacts(ex: &Exact, u0: [f64; 2]) -> Option<[f64; 2]> {
     (fu[0].abs().max(fu[1].abs()) <= 1e-11 * ex.rho).then_some(u)
 }
 
+/// Descent along a valley floor where both fingers of one plate touch (t1 = t2 or
+/// b3 = b4) and the other plate has one contact: the floor is a sharp ridge whose descent
+/// cone is too narrow for a pattern, so G is minimised along the curve itself (steps
+/// along its tangent, projected back onto it by Newton). G never increases.
+pub fn ridge_descent(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64) {
+    let act = 1e-6 * ex.rho;
+    let h = ex.heights(u0);
+    let upper_pair = (h[0] - h[1]).abs() <= act && h[0].is_finite();
+    let lower_pair = (h[2] - h[3]).abs() <= act && h[2].is_finite();
+    if upper_pair == lower_pair {
+        return (u0, ex.g(u0));
+    }
+    let pair = if upper_pair { (0, 1) } else { (2, 3) };
+    let f = |u: [f64; 2]| {
+        let h = ex.heights(u);
+        h[pair.0] - h[pair.1]
+    };
+    let e = 1e-8 * ex.rho;
+    let grad = |u: [f64; 2]| {
+        [
+            (f([u[0] + e, u[1]]) - f([u[0] - e, u[1]])) / (2.0 * e),
+            (f([u[0], u[1] + e]) - f([u[0], u[1] - e])) / (2.0 * e),
+        ]
+    };
+    let project = |mut u: [f64; 2]| -> Option<[f64; 2]> {
+        for _ in 0..30 {
+            let fu = f(u);
+            if !fu.is_finite() {
+                return None;
+            }
+            if fu.abs() <= 1e-14 * ex.rho {
+                return Some(u);
+            }
+            let g = grad(u);
+            let n2 = g[0] * g[0] + g[1] * g[1];
+            if !(n2 > 1e-20) {
+                return None;
+            }
+            u = [u[0] - fu * g[0] / n2, u[1] - fu * g[1] / n2];
+        }
+        (f(u).abs() <= 1e-11 * ex.rho).then_some(u)
+    };
+    let Some(mut u) = project(u0) else {
+        return (u0, ex.g(u0));
+    };
+    let mut g = ex.g(u);
+    if g > ex.g(u0) {
+        return (u0, ex.g(u0));
+    }
+    let mut step = h0;
+    while step >= h_min {
+        let gr = grad(u);
+        let l = gr[0].hypot(gr[1]);
+        if !(l > 0.0) {
+            break;
+        }
+        let tau = [-gr[1] / l, gr[0] / l];
+        let mut moved = false;
+        for sgn in [1.0, -1.0] {
+            if let Some(p) = project(add(u, tau, sgn * step)) {
+                let gp = ex.g(p);
+                if gp < g && (p[0] - u[0]).hypot(p[1] - u[1]) <= 2.0 * step {
+                    u = p;
+                    g = gp;
+                    moved = true;
+                    break;
+                }
+            }
+        }
+        if moved {
+            step = (step * 1.5).min(h0);
+        } else {
+            step *= 0.5;
+        }
+    }
+    (u, g)
+}
+
+/// Pattern descent, the contact equations and ridge descent in turn until none of them
+/// lowers G further. G never increases. Returns the end, G there and the pattern steps.
+pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64, usize) {
+    let (mut u, mut g, mut steps) = pattern_descent(ex, u0, h0, h_min, 50_000);
+    for _ in 0..8 {
+        let before = g;
+        if let Some(us) = solve_contacts(ex, u) {
+            let gs = ex.g(us);
+            if gs <= g && (us[0] - u[0]).hypot(us[1] - u[1]) <= h0 {
+                u = us;
+                g = gs;
+            }
+        }
+        let (ur, gr) = ridge_descent(ex, u, h0, h_min);
+        if gr < g {
+            u = ur;
+            g = gr;
+        }
+        let (up, gp, n) = pattern_descent(ex, u, (h0 * 0.01).max(h_min * 4.0), h_min, 50_000);
+        steps += n;
+        if gp < g {
+            u = up;
+            g = gp;
+        }
+        if !(g < before) {
+            break;
+        }
+    }
+    (u, g, steps)
+}
+
 /// Samples G on a circle of radius r around u: the least slope (G(u + r d) - G(u)) / r
 /// and the point where it is least. The best of `n` sampled directions is sharpened by a
 /// golden-section search on the angle (the least slope of a V sits at a kink, narrower
@@ -242,17 +351,9 @@ pub fn refine(
     let mut h0 = spacing;
     let mut g = ex.g(u);
     for _round in 0..6 {
-        let (uc, gc, _) = pattern_descent(ex, u, h0, h_min, 20_000);
+        let (uc, gc, _) = descend(ex, u, h0, h_min);
         u = uc;
         g = gc;
-        if let Some(us) = solve_contacts(ex, u) {
-            let gs = ex.g(us);
-            let dist = (us[0] - u[0]).hypot(us[1] - u[1]);
-            if gs <= g && dist <= 4.0 * spacing {
-                u = us;
-                g = gs;
-            }
-        }
         // Anything lower nearby?
         let mut lower = None;
         for &r in &[opts.radii[0], opts.radii[1], 1e-3] {

@@ -45,8 +45,8 @@ pub struct FormClosure {
     pub wrenches: usize,
     /// Choices of normals tested (2 per convex-vertex contact).
     pub choices: usize,
-    /// Fingers (1..=4) that miss the part but whose line passes within the contact
-    /// tolerance of its extreme point: G jumps there (the finger slipping off).
+    /// Fingers (1..=4) whose line passes within the contact tolerance of the part's
+    /// leftmost or rightmost point: G jumps there (the finger slipping off the tip).
     pub grazing: Vec<usize>,
 }
 
@@ -274,7 +274,7 @@ pub fn form_closure(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64
     let grazing = (0..4)
         .filter(|&k| {
             let f = gripper.fingers[k];
-            !(lo..=hi).contains(&f) && ((f - lo).abs() <= tol || (f - hi).abs() <= tol)
+            (f - lo).abs() <= tol || (f - hi).abs() <= tol
         })
         .map(|k| k + 1)
         .collect();

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bottom::{pattern_descent, solve_contacts, Exact};
+use super::bottom::{descend, Exact};
 use crate::model::{Gripper, Part};
 
 /// A pose with its G.
@@ -28,9 +28,8 @@ pub struct SqueezeRun {
 }
 
 /// Squeezes from (x, theta). `h0` is the first step in (x, rho theta) units (a grid
-/// spacing is a good choice). Ends where no step of at least 1e-12 rho lowers G; a last
-/// jump onto the solution of the contact equations is taken only when G does not rise
-/// anywhere along the straight way there.
+/// spacing is a good choice). Ends where no step of at least 1e-12 rho lowers G (pattern
+/// steps, the contact equations within one step, steps along a valley floor).
 pub fn squeeze(
     part: &Part,
     gripper: &Gripper,
@@ -41,25 +40,7 @@ pub fn squeeze(
     let ex = Exact::new(part, gripper);
     let u0 = ex.from_pose(x, theta);
     let g0 = ex.g(u0);
-    let (mut u, mut g, steps) = pattern_descent(&ex, u0, h0, 1e-12 * ex.rho, 200_000);
-    if let Some(us) = solve_contacts(&ex, u) {
-        let gs = ex.g(us);
-        let d = (us[0] - u[0]).hypot(us[1] - u[1]);
-        if gs <= g && d <= h0 {
-            let mut prev = g;
-            let monotone = (1..=32).all(|k| {
-                let t = k as f64 / 32.0;
-                let gt = ex.g([u[0] + t * (us[0] - u[0]), u[1] + t * (us[1] - u[1])]);
-                let ok = gt <= prev + 1e-13 * ex.rho;
-                prev = gt;
-                ok
-            });
-            if monotone {
-                u = us;
-                g = gs;
-            }
-        }
-    }
+    let (u, g, steps) = descend(&ex, u0, h0, 1e-12 * ex.rho);
     let (xe, te) = ex.to_pose(u);
     (
         PoseG { x, theta, g: g0 },
