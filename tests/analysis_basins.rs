@@ -86,7 +86,11 @@ fn comp(s: &Surface, c: usize, v: f32, strict: bool) -> (Vec<bool>, bool) {
                 None => esc = true,
                 Some(n) if !s.data[n].is_finite() => esc = true,
                 Some(n) => {
-                    let inside = if strict { s.data[n] < v } else { s.data[n] <= v };
+                    let inside = if strict {
+                        s.data[n] < v
+                    } else {
+                        s.data[n] <= v
+                    };
                     if !m[n] && inside {
                         m[n] = true;
                         q.push_back(n);
@@ -129,14 +133,27 @@ fn capture_and_funnel_levels_match_brute_force_on_random_fields() {
             assert!(b.funnel <= b.capture && b.funnel - b.min > tol as f32);
             // No neighbour is lower than a basin's minimum.
             for n in nbrs(&s, c).into_iter().flatten() {
-                assert!(!(s.data[n] < b.min), "t {t}: basin {b:?} is not a local minimum");
+                assert!(
+                    !(s.data[n] < b.min),
+                    "t {t}: basin {b:?} is not a local minimum"
+                );
             }
             // Funnel: below it the component holds no other basin's minimum and does not
             // escape; at it, it does one or the other.
             let (below, esc_below) = comp(&s, c, b.funnel, true);
             assert!(!esc_below);
-            let others: Vec<usize> = sw.basins.iter().filter(|o| *o != b).map(|o| o.j * nx + o.i).collect();
-            assert!(others.iter().all(|&o| !below[o] || s.data[o] == b.min && o > c), "t {t} {b:?}");
+            let others: Vec<usize> = sw
+                .basins
+                .iter()
+                .filter(|o| *o != b)
+                .map(|o| o.j * nx + o.i)
+                .collect();
+            assert!(
+                others
+                    .iter()
+                    .all(|&o| !below[o] || s.data[o] == b.min && o > c),
+                "t {t} {b:?}"
+            );
             let (at, esc_at) = comp(&s, c, b.funnel, false);
             assert!(esc_at || others.iter().any(|&o| at[o]), "t {t} {b:?}");
             checked += 1;
@@ -153,7 +170,9 @@ fn capture_and_funnel_levels_match_brute_force_on_random_fields() {
                     i > 0
                         && i < nx - 1
                         && s.data[c].is_finite()
-                        && nbrs(&s, c).into_iter().all(|n| n.is_some_and(|n| s.data[n].is_finite() && s.data[n] > s.data[c]))
+                        && nbrs(&s, c).into_iter().all(|n| {
+                            n.is_some_and(|n| s.data[n].is_finite() && s.data[n] > s.data[c])
+                        })
                 })
                 .count();
             assert_eq!(strict_minima, sw.basins.len(), "t {t}");
@@ -190,7 +209,10 @@ fn a_plateau_is_one_basin_and_two_bowls_are_two() {
     });
     let sw = sweep(&s, 1e-6);
     assert_eq!(sw.basins.len(), 2, "{:?}", sw.basins);
-    assert!(sw.basins.iter().all(|b| b.capture == 2.0 && b.border_escape));
+    assert!(sw
+        .basins
+        .iter()
+        .all(|b| b.capture == 2.0 && b.border_escape));
 }
 
 #[test]
@@ -239,7 +261,10 @@ fn theta_wraps_and_x_does_not() {
     assert_eq!(minimax_to_escape(&s, 10), b.capture);
     let (cs, which) = cages(&s, &sw.basins);
     let cage = &cs[which[0]];
-    assert!(cage.j_start + cage.j_len > nt, "the cage crosses the wrap: {cage:?}");
+    assert!(
+        cage.j_start + cage.j_len > nt,
+        "the cage crosses the wrap: {cage:?}"
+    );
     let (m, _) = comp(&s, 10, b.capture, true);
     assert_eq!(cage.cells.len(), m.iter().filter(|&&x| x).count());
     let lines = outline(&s, cage);
@@ -247,7 +272,10 @@ fn theta_wraps_and_x_does_not() {
     let dth = s.axes.dtheta();
     for l in &lines {
         for w in l.windows(2) {
-            assert!((w[1][1] - w[0][1]).abs() <= 1.01 * dth && (w[1][0] - w[0][0]).abs() <= 1.01 * s.axes.dx());
+            assert!(
+                (w[1][1] - w[0][1]).abs() <= 1.01 * dth
+                    && (w[1][0] - w[0][0]).abs() <= 1.01 * s.axes.dx()
+            );
         }
     }
 }
@@ -282,7 +310,10 @@ fn cages_and_stepped_algorithm_on_real_surfaces() {
             for dv in [1e-3, 1e-2, 0.05] {
                 let (level, cells, steps) = stepped_capture(&s, b.i, b.j, dv);
                 let cap = b.capture as f64;
-                assert!(level < cap + 1e-6 && level >= cap - dv - 1e-6, "dv {dv}: {level} vs {cap}");
+                assert!(
+                    level < cap + 1e-6 && level >= cap - dv - 1e-6,
+                    "dv {dv}: {level} vs {cap}"
+                );
                 assert!(cells >= 1 && cells <= cage.cells.len() + 1000);
                 assert!(steps < 100_000);
             }

@@ -235,7 +235,7 @@ pub fn analyze(
             let c = cage.cells[(s * n + n / 2) / m.max(1)] as usize;
             let (i, j) = (c % ax.nx, c / ax.nx);
             let (start, end, steps) =
-                squeeze::squeeze(part, gripper, ax.x(i), ax.theta(j), 4.0 * spacing);
+                squeeze::squeeze(part, gripper, ax.x(i), ax.theta(j), 0.5 * spacing);
             let reached = reached_basin(&ex, &out, &which, which[k], &end);
             runs.push(SqueezeRun {
                 start,

@@ -1,1 +1,2 @@
 //! Outputs: the .npy surface, surface.json, heightmap PNGs, all written atomically.
+pub mod pictures;

@@ -1,0 +1,179 @@
+//! Pictures of the analysis: the colour surface with each cage outline in red and each
+//! minimum marked (the paper's Figs. 9-15), and the part between the fingers at a basin's
+//! minimum and at a cage-boundary pose (Fig. 9(e)). Lines are drawn by hand (Bresenham);
+//! saving is left to the caller.
+
+use image::{imageops, Rgba, RgbaImage};
+
+use crate::analysis::Report;
+use crate::eval::{reference, Surface};
+use crate::model::{Gripper, Part};
+
+const RED: Rgba<u8> = Rgba([230, 20, 20, 255]);
+const WHITE: Rgba<u8> = Rgba([255, 255, 255, 255]);
+const BLACK: Rgba<u8> = Rgba([0, 0, 0, 255]);
+const BLUE: Rgba<u8> = Rgba([30, 80, 200, 255]);
+const GREY: Rgba<u8> = Rgba([120, 120, 120, 255]);
+
+fn put(img: &mut RgbaImage, x: i64, y: i64, c: Rgba<u8>) {
+    if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
+        img.put_pixel(x as u32, y as u32, c);
+    }
+}
+
+/// A line from (x0, y0) to (x1, y1) (pixels), Bresenham.
+pub fn line(img: &mut RgbaImage, (x0, y0): (f64, f64), (x1, y1): (f64, f64), c: Rgba<u8>) {
+    let (mut x, mut y) = (x0.round() as i64, y0.round() as i64);
+    let (xe, ye) = (x1.round() as i64, y1.round() as i64);
+    let (dx, dy) = ((xe - x).abs(), -(ye - y).abs());
+    let (sx, sy) = (if x < xe { 1 } else { -1 }, if y < ye { 1 } else { -1 });
+    let mut err = dx + dy;
+    let mut guard = 0;
+    loop {
+        put(img, x, y, c);
+        if (x == xe && y == ye) || guard > 1 << 20 {
+            break;
+        }
+        guard += 1;
+        let e2 = 2 * err;
+        if e2 >= dy {
+            err += dy;
+            x += sx;
+        }
+        if e2 <= dx {
+            err += dx;
+            y += sy;
+        }
+    }
+}
+
+fn circle(img: &mut RgbaImage, (cx, cy): (f64, f64), r: f64, c: Rgba<u8>, fill: bool) {
+    let r = r.max(1.0);
+    let n = (r * 8.0).ceil().max(12.0) as usize;
+    for k in 0..n {
+        let a0 = std::f64::consts::TAU * k as f64 / n as f64;
+        let a1 = std::f64::consts::TAU * (k + 1) as f64 / n as f64;
+        line(
+            img,
+            (cx + r * a0.cos(), cy + r * a0.sin()),
+            (cx + r * a1.cos(), cy + r * a1.sin()),
+            c,
+        );
+    }
+    if fill {
+        let ri = r.ceil() as i64;
+        for dy in -ri..=ri {
+            for dx in -ri..=ri {
+                if ((dx * dx + dy * dy) as f64) <= r * r {
+                    put(img, cx.round() as i64 + dx, cy.round() as i64 + dy, c);
+                }
+            }
+        }
+    }
+}
+
+fn cross_mark(img: &mut RgbaImage, (x, y): (f64, f64), s: f64) {
+    for (o, c) in [(1.0, BLACK), (0.0, WHITE)] {
+        line(img, (x - s - o, y), (x + s + o, y), c);
+        line(img, (x, y - s - o), (x, y + s + o), c);
+    }
+}
+
+/// The colour heightmap `base` (width nx, height ntheta, row 0 = largest theta, x right)
+/// with every cage outline in red and every refined minimum marked with a cross. Grids
+/// under 512 cells a side are scaled up (nearest) so the marks stay readable.
+pub fn surface_with_cages(base: &RgbaImage, surface: &Surface, report: &Report) -> RgbaImage {
+    let ax = surface.axes;
+    let k = (512 / ax.nx.max(ax.ntheta)).max(1) as u32;
+    let mut img = imageops::resize(
+        base,
+        base.width() * k,
+        base.height() * k,
+        imageops::FilterType::Nearest,
+    );
+    let sx = img.width() as f64 / ax.nx as f64;
+    let sy = img.height() as f64 / ax.ntheta as f64;
+    // Cell (i, j) covers pixels [i sx, (i + 1) sx) x [(nt - 1 - j) sy, (nt - j) sy).
+    let to_px = |x: f64, theta: f64| {
+        let fi = (x - ax.x_min) / ax.dx();
+        let fj = (theta - ax.theta_0) / ax.dtheta();
+        ((fi + 0.5) * sx, (ax.ntheta as f64 - 0.5 - fj) * sy)
+    };
+    let mut drawn = std::collections::HashSet::new();
+    for b in &report.basins {
+        if drawn.insert(b.cage.id) {
+            for l in &b.cage.outline {
+                for w in l.windows(2) {
+                    line(
+                        &mut img,
+                        to_px(w[0][0], w[0][1]),
+                        to_px(w[1][0], w[1][1]),
+                        RED,
+                    );
+                }
+            }
+        }
+    }
+    let tau = std::f64::consts::TAU;
+    for b in &report.basins {
+        let th = ax.theta_0 + (b.min.theta - ax.theta_0).rem_euclid(tau);
+        cross_mark(&mut img, to_px(b.min.x, th), 2.0 + k as f64);
+    }
+    img
+}
+
+/// The part and the four fingers at pose `pose_min` and, when given, at `pose_boundary`
+/// (side by side): the plates as horizontal lines at their finger-centre heights, the
+/// fingers as discs (red where they touch), the part's outline in blue and its origin.
+/// Each panel is `size` x `size` pixels.
+pub fn pose_picture(
+    part: &Part,
+    gripper: &Gripper,
+    pose_min: (f64, f64),
+    pose_boundary: Option<(f64, f64)>,
+    size: u32,
+) -> RgbaImage {
+    let size = size.max(32);
+    let poses: Vec<(f64, f64)> = std::iter::once(pose_min).chain(pose_boundary).collect();
+    let mut img = RgbaImage::from_pixel(size * poses.len() as u32, size, WHITE);
+    // One scale for every panel: the part's radius and the fingers' spread.
+    let rho = part.radius() + gripper.finger_radius;
+    let fx = gripper.fingers.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    let half = 1.25 * (rho + fx.max(pose_min.0.abs()));
+    let scale = size as f64 / (2.0 * half);
+    for (k, &(x, theta)) in poses.iter().enumerate() {
+        let ox = k as f64 * size as f64;
+        let to_px = |p: [f64; 2]| (ox + (p[0] + half) * scale, (half - p[1]) * scale);
+        let poly = reference::place(part, x, theta);
+        let h = reference::finger_heights(part, gripper, x, theta);
+        let upper = h[0].max(h[1]);
+        let lower = h[2].min(h[3]);
+        // Panel frame.
+        line(&mut img, (ox, 0.0), (ox, size as f64 - 1.0), GREY);
+        for (y, fin) in [(upper, [0, 1]), (lower, [2, 3])] {
+            if !y.is_finite() {
+                continue;
+            }
+            let py = (half - y) * scale;
+            line(&mut img, (ox, py), (ox + size as f64 - 1.0, py), GREY);
+            for f in fin {
+                let c = to_px([gripper.fingers[f], y]);
+                let touch = (h[f] - y).abs() <= 1e-7 * rho.max(1e-300);
+                let r = (gripper.finger_radius * scale).max(3.0);
+                circle(&mut img, c, r, if touch { RED } else { BLACK }, touch);
+            }
+        }
+        for e in 0..poly.len() {
+            line(
+                &mut img,
+                to_px(poly[e]),
+                to_px(poly[(e + 1) % poly.len()]),
+                BLUE,
+            );
+        }
+        let o = to_px([x, 0.0]);
+        line(&mut img, (o.0 - 3.0, o.1), (o.0 + 3.0, o.1), BLUE);
+        line(&mut img, (o.0, o.1 - 3.0), (o.0, o.1 + 3.0), BLUE);
+    }
+    img
+}

@@ -1,0 +1,115 @@
+//! report.json's shape, the summary, and the pictures (red cage outlines, marked minima,
+//! contacts in the pose picture).
+
+use formcage::analysis::{analyze, AnalyzeOptions};
+use formcage::eval::cpu;
+use formcage::output::pictures::{pose_picture, surface_with_cages};
+use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
+use image::{Rgba, RgbaImage};
+
+fn setup() -> (Part, Gripper, formcage::Surface) {
+    let tri = Part::from_vertices(
+        "tri",
+        "mm",
+        &[[-1.0, -0.6], [1.0, -0.6], [0.1, 1.0]],
+        Origin::Centroid,
+    )
+    .unwrap();
+    let g = Gripper::new([-0.3, 0.3, -0.3, 0.3], 0.0, Stroke::default()).unwrap();
+    let s = cpu::evaluate(&tri, &g, &GridAxes::new(-1.6, 1.6, 161, 180).unwrap());
+    (tri, g, s)
+}
+
+#[test]
+fn report_json_has_the_issue_fields_sorted_by_depth() {
+    let (p, g, s) = setup();
+    let opts = AnalyzeOptions {
+        dv: Some(0.01),
+        ..Default::default()
+    };
+    let r = analyze(&s, &p, &g, &opts).unwrap();
+    let j: serde_json::Value = serde_json::to_value(&r).unwrap();
+    assert_eq!(j["schema_version"], 1);
+    for k in [
+        "part",
+        "gripper",
+        "grid",
+        "persistence_tolerance",
+        "basins",
+        "border_escape",
+    ] {
+        assert!(!j[k].is_null(), "{k}");
+    }
+    let bs = j["basins"].as_array().unwrap();
+    assert!(!bs.is_empty());
+    for b in bs {
+        for k in [
+            "min",
+            "grid_min",
+            "depth",
+            "capture_level",
+            "funnel_level",
+            "bottom",
+            "min_slope",
+            "form_closure",
+            "cage",
+            "squeeze",
+            "stepped",
+        ] {
+            assert!(!b[k].is_null(), "{k}");
+        }
+        assert!(["v", "round", "flat"].contains(&b["bottom"].as_str().unwrap()));
+        assert!(b["cage"]["outline"]
+            .as_array()
+            .is_some_and(|o| !o.is_empty()));
+        let st = &b["stepped"];
+        let cap = b["capture_level"].as_f64().unwrap();
+        let lvl = st["level"].as_f64().unwrap();
+        assert!(lvl < cap && lvl >= cap - 0.01 - 1e-9);
+    }
+    let depths: Vec<f64> = bs.iter().map(|b| b["depth"].as_f64().unwrap()).collect();
+    assert!(depths.windows(2).all(|w| w[0] >= w[1]));
+    let text = r.summary();
+    assert!(
+        text.contains("basin") && text.contains("bottom v"),
+        "{text}"
+    );
+    // Every sampled squeeze in the deepest cage ends at one of its minima.
+    for run in &r.basins[0].squeeze {
+        assert!(run.reached.is_some(), "{run:?}");
+        assert!(run.end.g <= run.start.g);
+    }
+}
+
+#[test]
+fn pictures_show_cages_minima_and_contacts() {
+    let (p, g, s) = setup();
+    let r = analyze(&s, &p, &g, &AnalyzeOptions::default()).unwrap();
+    let base = RgbaImage::from_pixel(
+        s.axes.nx as u32,
+        s.axes.ntheta as u32,
+        Rgba([128, 128, 128, 255]),
+    );
+    let img = surface_with_cages(&base, &s, &r);
+    assert!(img.width() >= 161 && img.width() % 161 == 0);
+    let red = img.pixels().filter(|p| p.0 == [230, 20, 20, 255]).count();
+    let white = img.pixels().filter(|p| p.0 == [255, 255, 255, 255]).count();
+    assert!(red > 100 && white > 0, "red {red} white {white}");
+    let b = &r.basins[0];
+    let edge = b.cage.outline[0][0];
+    let pose = pose_picture(
+        &p,
+        &g,
+        (b.min.x, b.min.theta),
+        Some((edge[0], edge[1])),
+        300,
+    );
+    assert_eq!((pose.width(), pose.height()), (600, 300));
+    let contacts = pose.pixels().filter(|p| p.0 == [230, 20, 20, 255]).count();
+    let outline = pose.pixels().filter(|p| p.0 == [30, 80, 200, 255]).count();
+    assert!(contacts > 20 && outline > 100);
+    if let Ok(dir) = std::env::var("FORMCAGE_PICTURES") {
+        img.save(format!("{dir}/cages.png")).unwrap();
+        pose.save(format!("{dir}/pose.png")).unwrap();
+    }
+}
