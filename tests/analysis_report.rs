@@ -91,7 +91,7 @@ fn pictures_show_cages_minima_and_contacts() {
         Rgba([128, 128, 128, 255]),
     );
     let img = surface_with_cages(&base, &s, &r);
-    assert!(img.width() >= 161 && img.width() % 161 == 0);
+    assert!(img.width() >= 161 && img.width().is_multiple_of(161));
     let red = img.pixels().filter(|p| p.0 == [230, 20, 20, 255]).count();
     let white = img.pixels().filter(|p| p.0 == [255, 255, 255, 255]).count();
     assert!(red > 100 && white > 0, "red {red} white {white}");
