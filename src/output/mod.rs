@@ -5,6 +5,7 @@
 pub mod atomic;
 pub mod colormap;
 pub mod npy;
+pub mod pictures;
 pub mod png;
 pub mod surface_json;
 

@@ -1,0 +1,54 @@
+//! The quasi-static squeeze: from a start pose the closing plates push the part downhill
+//! on G (the plate distance never grows), simulated as a descent of G with the exact
+//! evaluator in (x, rho theta) with shrinking steps. G never increases along the way.
+
+use serde::{Deserialize, Serialize};
+
+use super::bottom::{descend, Exact};
+use crate::model::{Gripper, Part};
+
+/// A pose with its G.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PoseG {
+    pub x: f64,
+    pub theta: f64,
+    pub g: f64,
+}
+
+/// Where one squeeze went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SqueezeRun {
+    pub start: PoseG,
+    pub end: PoseG,
+    /// Descent steps taken.
+    pub steps: usize,
+    /// Index (in the report's basin list) of the basin whose minimum the squeeze reached,
+    /// or null when it ended elsewhere.
+    pub reached: Option<usize>,
+}
+
+/// Squeezes from (x, theta). `h0` is the first step in (x, rho theta) units (a grid
+/// spacing is a good choice). Ends where no step of at least 1e-12 rho lowers G (pattern
+/// steps, the contact equations within one step, steps along a valley floor).
+pub fn squeeze(
+    part: &Part,
+    gripper: &Gripper,
+    x: f64,
+    theta: f64,
+    h0: f64,
+) -> (PoseG, PoseG, usize) {
+    let ex = Exact::new(part, gripper);
+    let u0 = ex.from_pose(x, theta);
+    let g0 = ex.g(u0);
+    let (u, g, steps) = descend(&ex, u0, h0, 1e-12 * ex.rho);
+    let (xe, te) = ex.to_pose(u);
+    (
+        PoseG { x, theta, g: g0 },
+        PoseG {
+            x: xe,
+            theta: te,
+            g,
+        },
+        steps,
+    )
+}
