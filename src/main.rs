@@ -28,6 +28,8 @@ enum Cmd {
     Demo(DemoArgs),
     /// Evaluate G(x, theta) over a grid and write surface.npy, surface.json and heightmaps.
     Surface(SurfaceArgs),
+    /// Find the basins, their bottoms, form closure and cages; write report.json and pictures.
+    Analyze(AnalyzeArgs),
     /// List the bundled example parts.
     Parts,
     /// List the GPU adapters with their type, driver and the limits that matter.
@@ -80,7 +82,7 @@ struct BatchArgs {
 struct PartArgs {
     /// Part file: {"name": ..., "units": "mm", "vertices": [[x, y], ...]}.
     #[arg(long, value_name = "PART.json")]
-    object: PathBuf,
+    object: Option<PathBuf>,
     /// Gripper file (TOML or JSON): fingers = [F1, F2, F3, F4], finger_radius, stroke.
     #[arg(long, value_name = "FILE")]
     gripper: Option<PathBuf>,
@@ -132,6 +134,29 @@ struct SurfaceArgs {
 }
 
 #[derive(Args)]
+struct AnalyzeArgs {
+    #[command(flatten)]
+    part: PartArgs,
+    #[command(flatten)]
+    grid: GridArgs,
+    /// Reuse the surface folder DIR (its surface.json gives the part, gripper and grid).
+    #[arg(long, value_name = "DIR")]
+    surface: Option<PathBuf>,
+    /// Output folder (default: out/<part name>).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print report.json on stdout (the summary goes to stderr).
+    #[arg(long)]
+    json: bool,
+    /// Also run the paper's stepped Algorithm 2 with this level step.
+    #[arg(long, value_name = "STEP")]
+    dv: Option<f64>,
+    /// Drop minima shallower than this (units of G; default 1e-4 of the part's diameter).
+    #[arg(long, value_name = "G")]
+    persistence: Option<f64>,
+}
+
+#[derive(Args)]
 struct DemoArgs {
     /// Which bundled part (see `formcage parts`).
     #[arg(long, default_value = "convex39")]
@@ -168,6 +193,7 @@ fn main() -> ExitCode {
 fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Surface(a) => cmd_surface(a),
+        Cmd::Analyze(a) => cmd_analyze(a),
         Cmd::Demo(a) => cmd_demo(a),
         Cmd::GpuInfo => {
             print!("{}", formcage::eval::gpu::gpu_info_text());
@@ -212,9 +238,10 @@ fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {
     } else {
         Origin::Centroid
     };
-    let part = Part::load(&a.object, origin)?;
+    let object = a.object.as_ref().context("give the part with --object PART.json")?;
+    let part = Part::load(object, origin)?;
     for w in &part.warnings {
-        eprintln!("warning: {}: {w}", a.object.display());
+        eprintln!("warning: {}: {w}", object.display());
     }
     let mut gripper = match &a.gripper {
         Some(p) => Gripper::load(p)?,
@@ -306,6 +333,60 @@ fn cmd_surface(a: SurfaceArgs) -> Result<()> {
     Ok(())
 }
 
+fn analyze_options(dv: Option<f64>, persistence: Option<f64>) -> Result<formcage::analysis::AnalyzeOptions> {
+    if let Some(v) = dv {
+        if !(v.is_finite() && v > 0.0) {
+            bail!("--dv {v} must be a positive number");
+        }
+    }
+    if let Some(p) = persistence {
+        if !(p.is_finite() && p >= 0.0) {
+            bail!("--persistence {p} must be a non-negative number");
+        }
+    }
+    Ok(formcage::analysis::AnalyzeOptions {
+        dv,
+        persistence_tolerance: persistence,
+        ..Default::default()
+    })
+}
+
+fn print_analysis(run: &pipeline::AnalyzeRun, out: &Path, json: bool) -> Result<()> {
+    let summary = run.report.summary();
+    if json {
+        println!("{}", serde_json::to_string_pretty(&run.report)?);
+        eprint!("{summary}");
+    } else {
+        print!("{summary}");
+    }
+    eprintln!("analysis took {:.3} s; wrote {}/", run.analyze_s, out.display());
+    for f in &run.files {
+        eprintln!("  {}", f.file_name().unwrap().to_string_lossy());
+    }
+    Ok(())
+}
+
+fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
+    let opts = analyze_options(a.dv, a.persistence)?;
+    let (part, gripper, axes, reuse, choice, gpu) = match &a.surface {
+        Some(dir) => {
+            let (s, meta) = formcage::output::read_surface_dir(dir)?;
+            if a.part.object.is_some() || a.part.fingers.is_some() || a.part.gripper.is_some() {
+                eprintln!("warning: --surface given: the part, gripper and grid come from {}/surface.json", dir.display());
+            }
+            (meta.object, meta.gripper, meta.axes, Some(s), BackendChoice::Cpu, GpuSettings::default())
+        }
+        None => {
+            let (part, gripper) = load_inputs(&a.part)?;
+            let (axes, choice, gpu) = grid_from(&a.grid, &part, &gripper)?;
+            (part, gripper, axes, None, choice, gpu)
+        }
+    };
+    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&part.name));
+    let run = pipeline::analyze_job(&part, &gripper, &axes, choice, &gpu, reuse, &opts, &out)?;
+    print_analysis(&run, &out, a.json)
+}
+
 fn cmd_demo(a: DemoArgs) -> Result<()> {
     let (part, gripper) = pipeline::bundled_part(&a.part, Origin::Centroid)?;
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
@@ -317,15 +398,23 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         part.vertices.len(),
         gripper.fingers
     );
-    let run = pipeline::surface_job(
-        &part,
-        &gripper,
-        &axes,
-        choice,
-        &GpuSettings::default(),
-        &a.out,
-    )?;
-    print_surface_summary(&part, &run, &a.out);
+    let opts = formcage::analysis::AnalyzeOptions::default();
+    let run = pipeline::analyze_job(&part, &gripper, &axes, choice, &GpuSettings::default(), None, &opts, &a.out)?;
+    if let Some(b) = &run.backend {
+        eprintln!(
+            "surface: {} x {} on {:?}{} in {:.3} s",
+            axes.nx,
+            axes.ntheta,
+            b.backend,
+            b.adapter.as_deref().map(|a| format!(" ({a})")).unwrap_or_default(),
+            run.evaluate_s
+        );
+        if let Some(n) = &b.note {
+            eprintln!("note: {n}");
+        }
+    }
+    print_analysis(&run, &a.out, false)?;
+    println!("files in {}/ (open surface_cages.png and pose_1.png first)", a.out.display());
     Ok(())
 }
 

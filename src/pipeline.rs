@@ -174,3 +174,86 @@ pub fn bundled_part(name: &str, origin: crate::Origin) -> Result<(Part, Gripper)
     let gripper = Gripper::parse_toml(gt, Path::new(&format!("assets/grippers/{name}.toml")))?;
     Ok((part, gripper))
 }
+
+/// The files of an analysis folder beside the surface files.
+pub const REPORT_JSON: &str = "report.json";
+pub const CAGES_PNG: &str = "surface_cages.png";
+
+/// How many of the deepest basins get a pose picture.
+pub const POSE_PICTURES: usize = 3;
+
+/// A surface analysed and written.
+#[derive(Debug)]
+pub struct AnalyzeRun {
+    pub surface: Surface,
+    pub backend: Option<BackendInfo>,
+    pub evaluate_s: f64,
+    pub analyze_s: f64,
+    pub report: crate::analysis::Report,
+    pub files: Vec<PathBuf>,
+}
+
+/// The pose on a basin's cage boundary used for its picture: the outline point farthest
+/// (in x, rho theta) from the minimum, i.e. the most generous start the cage allows.
+pub fn boundary_pose(b: &crate::analysis::BasinReport, rho: f64) -> Option<(f64, f64)> {
+    b.cage
+        .outline
+        .iter()
+        .flatten()
+        .max_by(|p, q| {
+            let d = |p: &[f64; 2]| (p[0] - b.min.x).powi(2) + (rho * (p[1] - b.min.theta)).powi(2);
+            d(p).total_cmp(&d(q))
+        })
+        .map(|p| (p[0], p[1]))
+}
+
+/// Analyses `surface` (computed here unless `reuse` holds one) and writes into `out`: the
+/// surface files (when computed here), report.json, surface_cages.png and a pose picture
+/// per deepest basin (pose_1.png...). All files appear together or not at all.
+#[allow(clippy::too_many_arguments)]
+pub fn analyze_job(
+    part: &Part,
+    gripper: &Gripper,
+    axes: &GridAxes,
+    choice: BackendChoice,
+    gpu_settings: &GpuSettings,
+    reuse: Option<Surface>,
+    opts: &crate::analysis::AnalyzeOptions,
+    out: &Path,
+) -> Result<AnalyzeRun> {
+    let (surface, backend, evaluate_s) = match reuse {
+        Some(s) => (s, None, 0.0),
+        None => {
+            let (s, b, t) = evaluate(part, gripper, axes, choice, gpu_settings)?;
+            (s, Some(b), t)
+        }
+    };
+    let t0 = Instant::now();
+    let report = crate::analysis::analyze(&surface, part, gripper, opts)?;
+    let analyze_s = t0.elapsed().as_secs_f64();
+    let mut set = output::AtomicDir::new(out)?;
+    if let Some(b) = &backend {
+        // The surface files are staged with the rest so a failure leaves none of them.
+        output::stage_surface(&mut set, &surface, part, gripper, b, evaluate_s)?;
+    }
+    set.stage(REPORT_JSON, |w| {
+        serde_json::to_writer_pretty(&mut *w, &report).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })?;
+    let cages = output::pictures::surface_with_cages(&output::png::colour_image(&surface), &surface, &report);
+    set.stage(CAGES_PNG, |w| output::png::encode_png(&cages, w))?;
+    let rho = part.radius();
+    for (k, b) in report.basins.iter().take(POSE_PICTURES).enumerate() {
+        let img = output::pictures::pose_picture(part, gripper, (b.min.x, b.min.theta), boundary_pose(b, rho), 360);
+        set.stage(&format!("pose_{}.png", k + 1), |w| output::png::encode_png(&img, w))?;
+    }
+    let files = set.commit()?;
+    Ok(AnalyzeRun {
+        surface,
+        backend,
+        evaluate_s,
+        analyze_s,
+        report,
+        files,
+    })
+}

@@ -288,3 +288,43 @@ fn bad_inputs_fail_cleanly() {
         "unknown backend",
     );
 }
+
+#[test]
+fn analyze_writes_the_report_and_reuses_a_surface() {
+    let dir = tempfile::tempdir().unwrap();
+    let part = assets().join("parts/triangle.json");
+    let grip = assets().join("grippers/triangle.toml");
+    let surf = dir.path().join("s");
+    let o = run(&[
+        "surface", "--object", part.to_str().unwrap(), "--gripper", grip.to_str().unwrap(),
+        "--nx", "160", "--ntheta", "180", "--backend", "cpu", "--out", surf.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.path().join("a");
+    let o = run(&["analyze", "--surface", surf.to_str().unwrap(), "--json", "--dv", "0.5", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let on_disk: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report, on_disk);
+    assert_eq!(report["schema_version"], 1);
+    assert!(report["persistence_tolerance"].as_f64().unwrap() > 0.0);
+    let basins = report["basins"].as_array().unwrap();
+    assert!(!basins.is_empty(), "the triangle has a basin");
+    let depths: Vec<f64> = basins.iter().map(|b| b["depth"].as_f64().unwrap()).collect();
+    assert!(depths.windows(2).all(|w| w[0] >= w[1]), "sorted deepest first: {depths:?}");
+    let b = &basins[0];
+    for key in ["min", "grid_min", "depth", "capture_level", "funnel_level", "bottom", "min_slope", "form_closure", "cage", "squeeze", "stepped"] {
+        assert!(!b[key].is_null(), "basin lacks {key}");
+    }
+    assert_eq!(b["bottom"], "v");
+    assert_eq!(b["form_closure"]["closed"], true);
+    let cap = b["capture_level"].as_f64().unwrap();
+    let stepped = b["stepped"]["level"].as_f64().unwrap();
+    assert!(stepped <= cap + 1e-9 && stepped >= cap - 0.5 - 1e-9, "stepped {stepped} vs capture {cap}");
+    // Pictures, and no surface files (the surface was reused).
+    assert!(out.join("surface_cages.png").exists() && out.join("pose_1.png").exists());
+    assert!(!out.join("surface.npy").exists());
+    let img = image::open(out.join("surface_cages.png")).unwrap().to_rgba8();
+    assert!(img.pixels().any(|p| p[0] > 200 && p[1] < 60 && p[2] < 60 && p[3] == 255), "no red cage outline");
+}

@@ -15,19 +15,22 @@ use crate::pipeline::{self, BackendChoice};
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JobKind {
     Surface,
+    Analyze,
 }
 
 impl JobKind {
     pub fn name(&self) -> &'static str {
         match self {
             JobKind::Surface => "surface",
+            JobKind::Analyze => "analyze",
         }
     }
 
     pub fn parse(s: &str) -> Result<JobKind> {
         match s {
             "surface" => Ok(JobKind::Surface),
-            _ => Err(Error::Invalid(format!("unknown job '{s}' (surface)"))),
+            "analyze" => Ok(JobKind::Analyze),
+            _ => Err(Error::Invalid(format!("unknown job '{s}' (surface, analyze)"))),
         }
     }
 }

@@ -143,6 +143,27 @@ fn run_job(job: &Job) -> Result<JobRecord> {
             );
             pictures.push(crate::output::surface_json::COLOUR_PNG.to_string());
         }
+        JobKind::Analyze => {
+            let opts = crate::analysis::AnalyzeOptions::default();
+            let run = pipeline::analyze_job(part, gripper, axes, job.backend, &gpu, None, &opts, &job.dir)?;
+            let r = &run.report;
+            numbers.insert("basins".into(), r.basins.len().into());
+            if let Some(b) = r.basins.first() {
+                numbers.insert("min_x".into(), b.min.x.into());
+                numbers.insert("min_theta_deg".into(), b.min.theta.to_degrees().into());
+                numbers.insert("min_g".into(), b.min.g.into());
+                numbers.insert("depth".into(), b.depth.into());
+                numbers.insert("bottom".into(), b.bottom.name().into());
+                numbers.insert("form_closure".into(), b.form_closure.closed.into());
+                numbers.insert("cage_area".into(), b.cage.area.into());
+            }
+            numbers.insert("v_basins".into(), r.basins.iter().filter(|b| b.bottom.name() == "v").count().into());
+            numbers.insert("analyze_s".into(), run.analyze_s.into());
+            pictures.push(pipeline::CAGES_PNG.to_string());
+            if !r.basins.is_empty() {
+                pictures.push("pose_1.png".into());
+            }
+        }
     }
     Ok(JobRecord {
         key: job.key(),

@@ -28,17 +28,29 @@ pub fn write_surface_dir(
     backend: &BackendInfo,
     evaluate_s: f64,
 ) -> Result<Vec<PathBuf>> {
-    let t0 = Instant::now();
     let mut set = AtomicDir::new(dir)?;
+    stage_surface(&mut set, surface, part, gripper, backend, evaluate_s)?;
+    set.commit()
+}
+
+/// Stages the surface files (surface.npy, both heightmaps, surface.json last) into a set
+/// that the caller commits, possibly with more files.
+pub fn stage_surface(
+    set: &mut AtomicDir,
+    surface: &Surface,
+    part: &Part,
+    gripper: &Gripper,
+    backend: &BackendInfo,
+    evaluate_s: f64,
+) -> Result<Vec<PathBuf>> {
+    let t0 = Instant::now();
     let shape = (surface.axes.ntheta, surface.axes.nx);
-    set.stage(surface_json::NPY, |w| {
-        npy::write_f32(w, shape, &surface.data)
-    })?;
+    let mut staged = vec![set.stage(surface_json::NPY, |w| npy::write_f32(w, shape, &surface.data))?];
     let (gray, range) = png::gray16_image(surface);
-    set.stage(surface_json::GRAY_PNG, |w| png::encode_png(&gray, w))?;
+    staged.push(set.stage(surface_json::GRAY_PNG, |w| png::encode_png(&gray, w))?);
     drop(gray);
     let colour = png::colour_image(surface);
-    set.stage(surface_json::COLOUR_PNG, |w| png::encode_png(&colour, w))?;
+    staged.push(set.stage(surface_json::COLOUR_PNG, |w| png::encode_png(&colour, w))?);
     drop(colour);
     let meta = surface_json::SurfaceMeta::new(
         &surface.axes,
@@ -52,11 +64,11 @@ pub fn write_surface_dir(
         surface.escape_cells(),
         range,
     );
-    set.stage(surface_json::JSON, |w| {
+    staged.push(set.stage(surface_json::JSON, |w| {
         serde_json::to_writer_pretty(&mut *w, &meta).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
-    })?;
-    set.commit()
+    })?);
+    Ok(staged)
 }
 
 /// Reads a surface folder back (surface.json + surface.npy), checking that they agree.
