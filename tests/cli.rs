@@ -150,8 +150,11 @@ fn demo_runs_without_arguments_but_out() {
     let out = dir.path().join("demo");
     let o = run(&["demo", "--out", out.to_str().unwrap(), "--backend", "cpu"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(out.join("surface.npy").exists());
-    assert!(String::from_utf8_lossy(&o.stdout).contains("wrote"));
+    for f in ["surface.npy", "surface.json", "report.json", "surface_cages.png", "pose_1.png"] {
+        assert!(out.join(f).exists(), "demo did not write {f}");
+    }
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("basin(s)") && stdout.contains("files in"), "{stdout}");
 }
 
 /// Runs a failing command; checks exit, a one-line message naming `needle`, no files.
