@@ -7,6 +7,7 @@
 pub mod analysis;
 pub mod batch;
 pub mod bench;
+pub mod design;
 pub mod error;
 pub mod eval;
 pub mod model;

@@ -30,6 +30,8 @@ enum Cmd {
     Surface(SurfaceArgs),
     /// Find the basins, their bottoms, form closure and cages; write report.json and pictures.
     Analyze(AnalyzeArgs),
+    /// The paper's Algorithm 1: adjust the fingers until the part has a V-bottom.
+    Adjust(AdjustArgs),
     /// List the bundled example parts.
     Parts,
     /// List the GPU adapters with their type, driver and the limits that matter.
@@ -157,6 +159,38 @@ struct AnalyzeArgs {
 }
 
 #[derive(Args)]
+struct AdjustArgs {
+    #[command(flatten)]
+    part: PartArgs,
+    /// Opening per step of each plate (default: 1 % of the part's diameter).
+    #[arg(long, value_name = "DL")]
+    dl: Option<f64>,
+    /// At most this many openings.
+    #[arg(long, default_value_t = 60)]
+    max_steps: usize,
+    /// Every finger must stay in MIN:MAX (the plates' slides).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    finger_range: Option<String>,
+    /// The two fingers of a plate stay at least this far apart.
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    min_spacing: f64,
+    /// Grid of each re-evaluation.
+    #[arg(long, default_value_t = 256)]
+    nx: usize,
+    #[arg(long, default_value_t = 360)]
+    ntheta: usize,
+    /// auto, cpu, gpu or reference.
+    #[arg(long, default_value = "auto")]
+    backend: String,
+    /// Output folder (default: out/<part name>-adjust).
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Print adjust.json on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
 struct DemoArgs {
     /// Which bundled part (see `formcage parts`).
     #[arg(long, default_value = "convex39")]
@@ -194,6 +228,7 @@ fn run(cli: Cli) -> Result<()> {
     match cli.cmd {
         Cmd::Surface(a) => cmd_surface(a),
         Cmd::Analyze(a) => cmd_analyze(a),
+        Cmd::Adjust(a) => cmd_adjust(a),
         Cmd::Demo(a) => cmd_demo(a),
         Cmd::GpuInfo => {
             print!("{}", formcage::eval::gpu::gpu_info_text());
@@ -498,5 +533,60 @@ fn cmd_batch(a: BatchArgs) -> Result<()> {
             report.done.len() + report.skipped.len() + report.failed.len()
         );
     }
+    Ok(())
+}
+
+fn cmd_adjust(a: AdjustArgs) -> Result<()> {
+    use formcage::design::{adjust, FingerLimits};
+    let (part, gripper) = load_inputs(&a.part)?;
+    let mut limits = FingerLimits {
+        min_spacing: a.min_spacing,
+        ..Default::default()
+    };
+    if let Some(r) = &a.finger_range {
+        limits.range = parse_range(r, "--finger-range")?;
+    }
+    if !(a.min_spacing.is_finite() && a.min_spacing >= 0.0) {
+        bail!("--min-spacing {} must be a non-negative number", a.min_spacing);
+    }
+    if let Some(d) = a.dl {
+        if !(d.is_finite() && d > 0.0) {
+            bail!("--dl {d} must be a positive number");
+        }
+    }
+    GridAxes::new(0.0, 1.0, a.nx, a.ntheta)?;
+    let opts = adjust::AdjustOptions {
+        dl: a.dl,
+        max_steps: a.max_steps,
+        limits,
+        nx: a.nx,
+        ntheta: a.ntheta,
+        backend: a.backend.parse()?,
+        gpu: GpuSettings::default(),
+    };
+    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-adjust", part.name)));
+    let (rep, before, after) = adjust::adjust(&part, &gripper, &opts, None)?;
+    let written = formcage::design::adjust::write(&out, &part, &rep, &before, after.as_ref())?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rep)?);
+    }
+    let brief = |b: &Option<adjust::BasinBrief>| match b {
+        Some(b) => format!("{} bottom, form closure {}, depth {:.4}", b.bottom, if b.form_closure { "yes" } else { "no" }, b.depth),
+        None => "no basin".into(),
+    };
+    let mut msg = format!("adjust {}: start fingers {:?}: {}\n", part.name, gripper.fingers, brief(&rep.initial));
+    for s in &rep.steps {
+        msg += &format!(
+            "  step {}: opening {:.4}, plate distance {:.4}, fingers [{:.4}, {:.4}, {:.4}, {:.4}]: {}\n",
+            s.step, s.opening, s.plate_distance, s.fingers[0], s.fingers[1], s.fingers[2], s.fingers[3], brief(&s.deepest)
+        );
+    }
+    msg += &format!("outcome: {}\n", rep.outcome);
+    if a.json {
+        eprint!("{msg}");
+    } else {
+        print!("{msg}");
+    }
+    eprintln!("wrote {}/ ({} files)", out.display(), written.len());
     Ok(())
 }

@@ -1,0 +1,22 @@
+//! Searches bundled parts and symmetric finger spacings for a gripper whose deepest basin is
+//! not a V-bottom and that Algorithm 1 repairs (a development aid for choosing examples).
+use formcage::design::adjust::{adjust, AdjustOptions};
+use formcage::pipeline::{self, BackendChoice};
+use formcage::{Gripper, Origin};
+
+fn main() {
+    for name in ["triangle", "five_edge", "convex39", "concave", "rectangle"] {
+        let (part, g0) = pipeline::bundled_part(name, Origin::Centroid).unwrap();
+        let rho = part.radius();
+        for k in 1..=9 {
+            let l = rho * k as f64 / 10.0;
+            for (tag, f) in [("sym", [-l, l, -l, l]), ("off", [-l, l, -0.5 * l, 1.2 * l])] {
+                let g = Gripper { fingers: f, ..g0.clone() };
+                let opts = AdjustOptions { nx: 128, ntheta: 180, max_steps: 30, backend: BackendChoice::Cpu, ..Default::default() };
+                let (rep, _, _) = adjust(&part, &g, &opts, None).unwrap();
+                let init = rep.initial.as_ref().map(|b| format!("{} fc={}", b.bottom, b.form_closure)).unwrap_or("none".into());
+                println!("{name} {tag} l={l:.3} fingers={f:?}: {init} -> {} steps: {}", rep.steps.len(), rep.outcome);
+            }
+        }
+    }
+}

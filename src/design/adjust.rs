@@ -1,0 +1,298 @@
+//! The paper's Algorithm 1 (SPEC.md section 5): the part's deepest basin is not a V-bottom;
+//! keep the part at that minimum X0, open the plates by dL each (distance d + 2 k dL), slide
+//! each plate's fingers along the plate towards each other until they touch the part again,
+//! and re-evaluate; repeat until a V-bottom in form closure appears or no placement is left
+//! (the fingers would meet, leave their range or come closer than the minimum spacing, the
+//! part no longer reaches the plate, or the stroke is exceeded).
+
+use serde::Serialize;
+
+use super::FingerLimits;
+use crate::analysis::{self, AnalyzeOptions, BasinReport, Report};
+use crate::error::Result;
+use crate::eval::{reference, Surface};
+use crate::model::{GridAxes, Gripper, Part};
+use crate::pipeline::{self, BackendChoice, GpuSettings};
+
+/// Settings of an adjustment.
+#[derive(Debug, Clone)]
+pub struct AdjustOptions {
+    /// Opening per step (each plate); None: 1 % of the part's diameter.
+    pub dl: Option<f64>,
+    pub max_steps: usize,
+    pub limits: FingerLimits,
+    /// Grid samples of each re-evaluation; the x range follows the fingers.
+    pub nx: usize,
+    pub ntheta: usize,
+    pub backend: BackendChoice,
+    pub gpu: GpuSettings,
+}
+
+impl Default for AdjustOptions {
+    fn default() -> Self {
+        AdjustOptions {
+            dl: None,
+            max_steps: 60,
+            limits: FingerLimits::default(),
+            nx: 256,
+            ntheta: 360,
+            backend: BackendChoice::Auto,
+            gpu: GpuSettings::default(),
+        }
+    }
+}
+
+/// The deepest basin of one evaluation, in brief.
+#[derive(Debug, Clone, Serialize)]
+pub struct BasinBrief {
+    pub x: f64,
+    pub theta: f64,
+    pub g: f64,
+    pub depth: f64,
+    pub bottom: String,
+    pub form_closure: bool,
+    pub contacts: usize,
+    pub cage_area: f64,
+}
+
+impl BasinBrief {
+    pub fn of(b: &BasinReport) -> Self {
+        BasinBrief {
+            x: b.min.x,
+            theta: b.min.theta,
+            g: b.min.g,
+            depth: b.depth,
+            bottom: b.bottom.name().to_string(),
+            form_closure: b.form_closure.closed,
+            contacts: b.form_closure.contacts.len(),
+            cage_area: b.cage.area,
+        }
+    }
+
+    pub fn is_v_closed(&self) -> bool {
+        self.bottom == "v" && self.form_closure
+    }
+}
+
+/// One step of Algorithm 1.
+#[derive(Debug, Clone, Serialize)]
+pub struct AdjustStep {
+    pub step: usize,
+    /// Each plate opened by this much from the plates' positions at X0.
+    pub opening: f64,
+    /// Plate distance (finger-centre lines) with the part held at X0.
+    pub plate_distance: f64,
+    pub fingers: [f64; 4],
+    /// The analytic form-closure test at X0 with these fingers (all four touch by
+    /// construction).
+    pub closure_at_x0: bool,
+    /// The deepest basin of the re-evaluated surface.
+    pub deepest: Option<BasinBrief>,
+    pub v_bottom: bool,
+}
+
+/// The whole adjustment, written as adjust.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct AdjustReport {
+    pub part: String,
+    pub start: Gripper,
+    pub initial: Option<BasinBrief>,
+    /// The pose held while the fingers move (the initial deepest basin's minimum).
+    pub x0: Option<(f64, f64)>,
+    pub dl: f64,
+    pub limits: FingerLimits,
+    pub steps: Vec<AdjustStep>,
+    /// The gripper found, if any.
+    pub result: Option<Gripper>,
+    /// "already a V-bottom", "V-bottom after N steps" or why it stopped.
+    pub outcome: String,
+}
+
+/// An evaluation and analysis of one gripper on the adjustment's grid.
+pub struct Evaluated {
+    pub gripper: Gripper,
+    pub axes: GridAxes,
+    pub surface: Surface,
+    pub report: Report,
+}
+
+pub fn evaluate(part: &Part, gripper: &Gripper, opts: &AdjustOptions) -> Result<Evaluated> {
+    let (lo, hi) = pipeline::default_x_range(part, gripper);
+    let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
+    let (surface, _, _) = pipeline::evaluate(part, gripper, &axes, opts.backend, &opts.gpu)?;
+    let aopts = AnalyzeOptions {
+        squeeze_samples: 0,
+        max_basins: 8,
+        ..Default::default()
+    };
+    let report = analysis::analyze(&surface, part, gripper, &aopts)?;
+    Ok(Evaluated {
+        gripper: gripper.clone(),
+        axes,
+        surface,
+        report,
+    })
+}
+
+/// Slides a finger from `from` towards `to` along the plate at height `h` until it touches
+/// the placed part (`height(f) == h`, approached from outside); None when it reaches `to`
+/// first. `height` is top (upper plate, touching when >= h) or -bot (lower plate).
+fn slide(height: &dyn Fn(f64) -> f64, from: f64, to: f64, h: f64, step: f64) -> Option<f64> {
+    // A finger that touches now stays; `step` also sets the touching tolerance (rounding
+    // of the plate height computed from the same finger).
+    let h = h - 1e-9 * step;
+    if height(from) >= h {
+        return Some(from);
+    }
+    let dir = if to > from { 1.0 } else { -1.0 };
+    let n = ((to - from).abs() / step).ceil() as usize;
+    let mut prev = from;
+    for k in 1..=n {
+        let f = if k == n { to } else { from + dir * step * k as f64 };
+        if height(f) >= h {
+            // Bisect the crossing between prev (below h) and f (at or above).
+            let (mut a, mut b) = (prev, f);
+            for _ in 0..80 {
+                let m = 0.5 * (a + b);
+                if height(m) >= h {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            return Some(b);
+        }
+        prev = f;
+    }
+    None
+}
+
+/// Runs Algorithm 1 from `gripper`. `initial` may carry an evaluation already made.
+pub fn adjust(part: &Part, gripper: &Gripper, opts: &AdjustOptions, initial: Option<Evaluated>) -> Result<(AdjustReport, Evaluated, Option<Evaluated>)> {
+    let dl = opts.dl.unwrap_or(0.01 * part.diameter());
+    let first = match initial {
+        Some(e) => e,
+        None => evaluate(part, gripper, opts)?,
+    };
+    let mut rep = AdjustReport {
+        part: part.name.clone(),
+        start: gripper.clone(),
+        initial: first.report.basins.first().map(BasinBrief::of),
+        x0: None,
+        dl,
+        limits: opts.limits,
+        steps: Vec::new(),
+        result: None,
+        outcome: String::new(),
+    };
+    let Some(b0) = first.report.basins.first() else {
+        rep.outcome = "no basin: the part is not caged by this gripper, so there is no pose to hold while adjusting".into();
+        return Ok((rep, first, None));
+    };
+    if BasinBrief::of(b0).is_v_closed() {
+        rep.outcome = "already a V-bottom in form closure; nothing to adjust".into();
+        rep.result = Some(gripper.clone());
+        return Ok((rep, first, None));
+    }
+    let (x0, th0) = (b0.min.x, b0.min.theta);
+    rep.x0 = Some((x0, th0));
+    let poly = reference::place(part, x0, th0);
+    let r = gripper.finger_radius;
+    let top = |f: f64| reference::top(&poly, f, r);
+    let nbot = |f: f64| -reference::bot(&poly, f, r);
+    let h = reference::finger_heights(part, gripper, x0, th0);
+    let (up0, lo0) = (h[0].max(h[1]), h[2].min(h[3]));
+    let step = part.diameter() * 1e-3;
+    debug_assert!(step > 0.0);
+    let f = gripper.fingers;
+    let mut last: Option<Evaluated> = None;
+    for k in 0..=opts.max_steps {
+        // Step 0 is the paper's Step 1: slide a finger that does not touch until it does,
+        // the plates where they are; then each step opens them by dl more.
+        let (hu, hl) = (up0 + k as f64 * dl, lo0 - k as f64 * dl);
+        let (l1, r2) = if f[0] <= f[1] { (0, 1) } else { (1, 0) };
+        let (l3, r4) = if f[2] <= f[3] { (2, 3) } else { (3, 2) };
+        let mut nf = f;
+        let mut fail = None;
+        for (a, b, height, hh, plate) in [(l1, r2, &top as &dyn Fn(f64) -> f64, hu, "upper"), (l3, r4, &nbot as &dyn Fn(f64) -> f64, -hl, "lower")] {
+            match (slide(height, f[a], f[b], hh, step), slide(height, f[b], f[a], hh, step)) {
+                (Some(p), Some(q)) if p <= q => {
+                    nf[a] = p;
+                    nf[b] = q;
+                }
+                _ => fail = Some(format!("the {plate} plate's fingers meet before touching the part at opening {:.6}", k as f64 * dl)),
+            }
+        }
+        if fail.is_none() {
+            if let Err(why) = opts.limits.check(&nf) {
+                fail = Some(why);
+            }
+        }
+        if fail.is_none() && hu - hl > gripper.stroke.max {
+            fail = Some(format!("the plate distance {:.6} exceeds the stroke's maximum {}", hu - hl, gripper.stroke.max));
+        }
+        if let Some(why) = fail {
+            rep.outcome = format!("no placement left after {} step(s): {why}", rep.steps.len());
+            return Ok((rep, first, last));
+        }
+        if k > 0 && nf == rep.steps.last().map(|s| s.fingers).unwrap_or(f) {
+            continue;
+        }
+        let g = Gripper { fingers: nf, ..gripper.clone() };
+        let closure = analysis::closure::form_closure(part, &g, x0, th0, 1e-7 * part.radius()).closed;
+        let ev = evaluate(part, &g, opts)?;
+        let deepest = ev.report.basins.first().map(BasinBrief::of);
+        let v = deepest.as_ref().is_some_and(|d| d.is_v_closed());
+        rep.steps.push(AdjustStep {
+            step: rep.steps.len() + 1,
+            opening: k as f64 * dl,
+            plate_distance: hu - hl,
+            fingers: nf,
+            closure_at_x0: closure,
+            deepest,
+            v_bottom: v,
+        });
+        last = Some(ev);
+        if v {
+            rep.outcome = format!("V-bottom in form closure after {} step(s)", rep.steps.len());
+            rep.result = Some(g);
+            return Ok((rep, first, last));
+        }
+    }
+    rep.outcome = format!("no V-bottom within {} steps of {dl:.6}", opts.max_steps);
+    Ok((rep, first, last))
+}
+
+/// Writes an adjustment: adjust.json, and the before and after analyses (surface files,
+/// report.json, pictures) in before/ and after/.
+pub fn write(
+    out: &std::path::Path,
+    part: &Part,
+    rep: &AdjustReport,
+    before: &Evaluated,
+    after: Option<&Evaluated>,
+) -> Result<Vec<std::path::PathBuf>> {
+    let mut files = Vec::new();
+    for (name, ev) in std::iter::once(("before", before)).chain(after.map(|a| ("after", a))) {
+        let run = pipeline::analyze_job(
+            part,
+            &ev.gripper,
+            &ev.axes,
+            BackendChoice::Cpu,
+            &GpuSettings::default(),
+            Some(ev.surface.clone()),
+            &AnalyzeOptions::default(),
+            &out.join(name),
+        )?;
+        let info = crate::eval::BackendInfo::cpu();
+        files.extend(crate::output::write_surface_dir(&out.join(name), &ev.surface, part, &ev.gripper, &info, 0.0)?);
+        files.extend(run.files);
+    }
+    let p = out.join("adjust.json");
+    crate::output::write_atomic(&p, |w| {
+        serde_json::to_writer_pretty(&mut *w, rep).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })?;
+    files.push(p);
+    Ok(files)
+}
