@@ -11,11 +11,28 @@ fn main() {
         for k in 1..=9 {
             let l = rho * k as f64 / 10.0;
             for (tag, f) in [("sym", [-l, l, -l, l]), ("off", [-l, l, -0.5 * l, 1.2 * l])] {
-                let g = Gripper { fingers: f, ..g0.clone() };
-                let opts = AdjustOptions { nx: 128, ntheta: 180, max_steps: 30, backend: BackendChoice::Cpu, ..Default::default() };
+                let g = Gripper {
+                    fingers: f,
+                    ..g0.clone()
+                };
+                let opts = AdjustOptions {
+                    nx: 128,
+                    ntheta: 180,
+                    max_steps: 30,
+                    backend: BackendChoice::Cpu,
+                    ..Default::default()
+                };
                 let (rep, _, _) = adjust(&part, &g, &opts, None).unwrap();
-                let init = rep.initial.as_ref().map(|b| format!("{} fc={}", b.bottom, b.form_closure)).unwrap_or("none".into());
-                println!("{name} {tag} l={l:.3} fingers={f:?}: {init} -> {} steps: {}", rep.steps.len(), rep.outcome);
+                let init = rep
+                    .initial
+                    .as_ref()
+                    .map(|b| format!("{} fc={}", b.bottom, b.form_closure))
+                    .unwrap_or("none".into());
+                println!(
+                    "{name} {tag} l={l:.3} fingers={f:?}: {init} -> {} steps: {}",
+                    rep.steps.len(),
+                    rep.outcome
+                );
             }
         }
     }

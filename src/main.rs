@@ -273,7 +273,10 @@ fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {
     } else {
         Origin::Centroid
     };
-    let object = a.object.as_ref().context("give the part with --object PART.json")?;
+    let object = a
+        .object
+        .as_ref()
+        .context("give the part with --object PART.json")?;
     let part = Part::load(object, origin)?;
     for w in &part.warnings {
         eprintln!("warning: {}: {w}", object.display());
@@ -368,7 +371,10 @@ fn cmd_surface(a: SurfaceArgs) -> Result<()> {
     Ok(())
 }
 
-fn analyze_options(dv: Option<f64>, persistence: Option<f64>) -> Result<formcage::analysis::AnalyzeOptions> {
+fn analyze_options(
+    dv: Option<f64>,
+    persistence: Option<f64>,
+) -> Result<formcage::analysis::AnalyzeOptions> {
     if let Some(v) = dv {
         if !(v.is_finite() && v > 0.0) {
             bail!("--dv {v} must be a positive number");
@@ -394,7 +400,11 @@ fn print_analysis(run: &pipeline::AnalyzeRun, out: &Path, json: bool) -> Result<
     } else {
         print!("{summary}");
     }
-    eprintln!("analysis took {:.3} s; wrote {}/", run.analyze_s, out.display());
+    eprintln!(
+        "analysis took {:.3} s; wrote {}/",
+        run.analyze_s,
+        out.display()
+    );
     for f in &run.files {
         eprintln!("  {}", f.file_name().unwrap().to_string_lossy());
     }
@@ -409,7 +419,14 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             if a.part.object.is_some() || a.part.fingers.is_some() || a.part.gripper.is_some() {
                 eprintln!("warning: --surface given: the part, gripper and grid come from {}/surface.json", dir.display());
             }
-            (meta.object, meta.gripper, meta.axes, Some(s), BackendChoice::Cpu, GpuSettings::default())
+            (
+                meta.object,
+                meta.gripper,
+                meta.axes,
+                Some(s),
+                BackendChoice::Cpu,
+                GpuSettings::default(),
+            )
         }
         None => {
             let (part, gripper) = load_inputs(&a.part)?;
@@ -417,7 +434,9 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             (part, gripper, axes, None, choice, gpu)
         }
     };
-    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(&part.name));
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(&part.name));
     let run = pipeline::analyze_job(&part, &gripper, &axes, choice, &gpu, reuse, &opts, &out)?;
     print_analysis(&run, &out, a.json)
 }
@@ -434,14 +453,26 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         gripper.fingers
     );
     let opts = formcage::analysis::AnalyzeOptions::default();
-    let run = pipeline::analyze_job(&part, &gripper, &axes, choice, &GpuSettings::default(), None, &opts, &a.out)?;
+    let run = pipeline::analyze_job(
+        &part,
+        &gripper,
+        &axes,
+        choice,
+        &GpuSettings::default(),
+        None,
+        &opts,
+        &a.out,
+    )?;
     if let Some(b) = &run.backend {
         eprintln!(
             "surface: {} x {} on {:?}{} in {:.3} s",
             axes.nx,
             axes.ntheta,
             b.backend,
-            b.adapter.as_deref().map(|a| format!(" ({a})")).unwrap_or_default(),
+            b.adapter
+                .as_deref()
+                .map(|a| format!(" ({a})"))
+                .unwrap_or_default(),
             run.evaluate_s
         );
         if let Some(n) = &b.note {
@@ -449,7 +480,10 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         }
     }
     print_analysis(&run, &a.out, false)?;
-    println!("files in {}/ (open surface_cages.png and pose_1.png first)", a.out.display());
+    println!(
+        "files in {}/ (open surface_cages.png and pose_1.png first)",
+        a.out.display()
+    );
     Ok(())
 }
 
@@ -547,7 +581,10 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
         limits.range = parse_range(r, "--finger-range")?;
     }
     if !(a.min_spacing.is_finite() && a.min_spacing >= 0.0) {
-        bail!("--min-spacing {} must be a non-negative number", a.min_spacing);
+        bail!(
+            "--min-spacing {} must be a non-negative number",
+            a.min_spacing
+        );
     }
     if let Some(d) = a.dl {
         if !(d.is_finite() && d > 0.0) {
@@ -564,17 +601,29 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
         backend: a.backend.parse()?,
         gpu: GpuSettings::default(),
     };
-    let out = a.out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}-adjust", part.name)));
+    let out = a
+        .out
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-adjust", part.name)));
     let (rep, before, after) = adjust::adjust(&part, &gripper, &opts, None)?;
     let written = formcage::design::adjust::write(&out, &part, &rep, &before, after.as_ref())?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
     }
     let brief = |b: &Option<adjust::BasinBrief>| match b {
-        Some(b) => format!("{} bottom, form closure {}, depth {:.4}", b.bottom, if b.form_closure { "yes" } else { "no" }, b.depth),
+        Some(b) => format!(
+            "{} bottom, form closure {}, depth {:.4}",
+            b.bottom,
+            if b.form_closure { "yes" } else { "no" },
+            b.depth
+        ),
         None => "no basin".into(),
     };
-    let mut msg = format!("adjust {}: start fingers {:?}: {}\n", part.name, gripper.fingers, brief(&rep.initial));
+    let mut msg = format!(
+        "adjust {}: start fingers {:?}: {}\n",
+        part.name,
+        gripper.fingers,
+        brief(&rep.initial)
+    );
     for s in &rep.steps {
         msg += &format!(
             "  step {}: opening {:.4}, plate distance {:.4}, fingers [{:.4}, {:.4}, {:.4}, {:.4}]: {}\n",

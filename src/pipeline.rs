@@ -240,12 +240,24 @@ pub fn analyze_job(
         serde_json::to_writer_pretty(&mut *w, &report).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
     })?;
-    let cages = output::pictures::surface_with_cages(&output::png::colour_image(&surface), &surface, &report);
+    let cages = output::pictures::surface_with_cages(
+        &output::png::colour_image(&surface),
+        &surface,
+        &report,
+    );
     set.stage(CAGES_PNG, |w| output::png::encode_png(&cages, w))?;
     let rho = part.radius();
     for (k, b) in report.basins.iter().take(POSE_PICTURES).enumerate() {
-        let img = output::pictures::pose_picture(part, gripper, (b.min.x, b.min.theta), boundary_pose(b, rho), 360);
-        set.stage(&format!("pose_{}.png", k + 1), |w| output::png::encode_png(&img, w))?;
+        let img = output::pictures::pose_picture(
+            part,
+            gripper,
+            (b.min.x, b.min.theta),
+            boundary_pose(b, rho),
+            360,
+        );
+        set.stage(&format!("pose_{}.png", k + 1), |w| {
+            output::png::encode_png(&img, w)
+        })?;
     }
     let files = set.commit()?;
     Ok(AnalyzeRun {

@@ -150,11 +150,20 @@ fn demo_runs_without_arguments_but_out() {
     let out = dir.path().join("demo");
     let o = run(&["demo", "--out", out.to_str().unwrap(), "--backend", "cpu"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    for f in ["surface.npy", "surface.json", "report.json", "surface_cages.png", "pose_1.png"] {
+    for f in [
+        "surface.npy",
+        "surface.json",
+        "report.json",
+        "surface_cages.png",
+        "pose_1.png",
+    ] {
         assert!(out.join(f).exists(), "demo did not write {f}");
     }
     let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(stdout.contains("basin(s)") && stdout.contains("files in"), "{stdout}");
+    assert!(
+        stdout.contains("basin(s)") && stdout.contains("files in"),
+        "{stdout}"
+    );
 }
 
 /// Runs a failing command; checks exit, a one-line message naming `needle`, no files.
@@ -299,12 +308,32 @@ fn analyze_writes_the_report_and_reuses_a_surface() {
     let grip = assets().join("grippers/triangle.toml");
     let surf = dir.path().join("s");
     let o = run(&[
-        "surface", "--object", part.to_str().unwrap(), "--gripper", grip.to_str().unwrap(),
-        "--nx", "160", "--ntheta", "180", "--backend", "cpu", "--out", surf.to_str().unwrap(),
+        "surface",
+        "--object",
+        part.to_str().unwrap(),
+        "--gripper",
+        grip.to_str().unwrap(),
+        "--nx",
+        "160",
+        "--ntheta",
+        "180",
+        "--backend",
+        "cpu",
+        "--out",
+        surf.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = dir.path().join("a");
-    let o = run(&["analyze", "--surface", surf.to_str().unwrap(), "--json", "--dv", "0.5", "--out", out.to_str().unwrap()]);
+    let o = run(&[
+        "analyze",
+        "--surface",
+        surf.to_str().unwrap(),
+        "--json",
+        "--dv",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let on_disk: serde_json::Value =
@@ -314,20 +343,47 @@ fn analyze_writes_the_report_and_reuses_a_surface() {
     assert!(report["persistence_tolerance"].as_f64().unwrap() > 0.0);
     let basins = report["basins"].as_array().unwrap();
     assert!(!basins.is_empty(), "the triangle has a basin");
-    let depths: Vec<f64> = basins.iter().map(|b| b["depth"].as_f64().unwrap()).collect();
-    assert!(depths.windows(2).all(|w| w[0] >= w[1]), "sorted deepest first: {depths:?}");
+    let depths: Vec<f64> = basins
+        .iter()
+        .map(|b| b["depth"].as_f64().unwrap())
+        .collect();
+    assert!(
+        depths.windows(2).all(|w| w[0] >= w[1]),
+        "sorted deepest first: {depths:?}"
+    );
     let b = &basins[0];
-    for key in ["min", "grid_min", "depth", "capture_level", "funnel_level", "bottom", "min_slope", "form_closure", "cage", "squeeze", "stepped"] {
+    for key in [
+        "min",
+        "grid_min",
+        "depth",
+        "capture_level",
+        "funnel_level",
+        "bottom",
+        "min_slope",
+        "form_closure",
+        "cage",
+        "squeeze",
+        "stepped",
+    ] {
         assert!(!b[key].is_null(), "basin lacks {key}");
     }
     assert_eq!(b["bottom"], "v");
     assert_eq!(b["form_closure"]["closed"], true);
     let cap = b["capture_level"].as_f64().unwrap();
     let stepped = b["stepped"]["level"].as_f64().unwrap();
-    assert!(stepped <= cap + 1e-9 && stepped >= cap - 0.5 - 1e-9, "stepped {stepped} vs capture {cap}");
+    assert!(
+        stepped <= cap + 1e-9 && stepped >= cap - 0.5 - 1e-9,
+        "stepped {stepped} vs capture {cap}"
+    );
     // Pictures, and no surface files (the surface was reused).
     assert!(out.join("surface_cages.png").exists() && out.join("pose_1.png").exists());
     assert!(!out.join("surface.npy").exists());
-    let img = image::open(out.join("surface_cages.png")).unwrap().to_rgba8();
-    assert!(img.pixels().any(|p| p[0] > 200 && p[1] < 60 && p[2] < 60 && p[3] == 255), "no red cage outline");
+    let img = image::open(out.join("surface_cages.png"))
+        .unwrap()
+        .to_rgba8();
+    assert!(
+        img.pixels()
+            .any(|p| p[0] > 200 && p[1] < 60 && p[2] < 60 && p[3] == 255),
+        "no red cage outline"
+    );
 }

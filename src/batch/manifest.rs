@@ -16,6 +16,7 @@ use crate::pipeline::{self, BackendChoice};
 pub enum JobKind {
     Surface,
     Analyze,
+    Adjust,
 }
 
 impl JobKind {
@@ -23,6 +24,7 @@ impl JobKind {
         match self {
             JobKind::Surface => "surface",
             JobKind::Analyze => "analyze",
+            JobKind::Adjust => "adjust",
         }
     }
 
@@ -30,7 +32,10 @@ impl JobKind {
         match s {
             "surface" => Ok(JobKind::Surface),
             "analyze" => Ok(JobKind::Analyze),
-            _ => Err(Error::Invalid(format!("unknown job '{s}' (surface, analyze)"))),
+            "adjust" => Ok(JobKind::Adjust),
+            _ => Err(Error::Invalid(format!(
+                "unknown job '{s}' (surface, analyze, adjust)"
+            ))),
         }
     }
 }

@@ -145,7 +145,16 @@ fn run_job(job: &Job) -> Result<JobRecord> {
         }
         JobKind::Analyze => {
             let opts = crate::analysis::AnalyzeOptions::default();
-            let run = pipeline::analyze_job(part, gripper, axes, job.backend, &gpu, None, &opts, &job.dir)?;
+            let run = pipeline::analyze_job(
+                part,
+                gripper,
+                axes,
+                job.backend,
+                &gpu,
+                None,
+                &opts,
+                &job.dir,
+            )?;
             let r = &run.report;
             numbers.insert("basins".into(), r.basins.len().into());
             if let Some(b) = r.basins.first() {
@@ -157,11 +166,39 @@ fn run_job(job: &Job) -> Result<JobRecord> {
                 numbers.insert("form_closure".into(), b.form_closure.closed.into());
                 numbers.insert("cage_area".into(), b.cage.area.into());
             }
-            numbers.insert("v_basins".into(), r.basins.iter().filter(|b| b.bottom.name() == "v").count().into());
+            numbers.insert(
+                "v_basins".into(),
+                r.basins
+                    .iter()
+                    .filter(|b| b.bottom.name() == "v")
+                    .count()
+                    .into(),
+            );
             numbers.insert("analyze_s".into(), run.analyze_s.into());
             pictures.push(pipeline::CAGES_PNG.to_string());
             if !r.basins.is_empty() {
                 pictures.push("pose_1.png".into());
+            }
+        }
+        JobKind::Adjust => {
+            use crate::design::adjust;
+            let opts = adjust::AdjustOptions {
+                nx: axes.nx,
+                ntheta: axes.ntheta,
+                backend: job.backend,
+                ..Default::default()
+            };
+            let (rep, before, after) = adjust::adjust(part, gripper, &opts, None)?;
+            adjust::write(&job.dir, part, &rep, &before, after.as_ref())?;
+            numbers.insert("outcome".into(), rep.outcome.clone().into());
+            numbers.insert("steps".into(), rep.steps.len().into());
+            numbers.insert("v_bottom".into(), rep.result.is_some().into());
+            if let Some(g) = &rep.result {
+                numbers.insert("fingers".into(), format!("{:?}", g.fingers).into());
+            }
+            pictures.push(format!("before/{}", pipeline::CAGES_PNG));
+            if after.is_some() {
+                pictures.push(format!("after/{}", pipeline::CAGES_PNG));
             }
         }
     }

@@ -148,7 +148,11 @@ fn slide(height: &dyn Fn(f64) -> f64, from: f64, to: f64, h: f64, step: f64) -> 
     let n = ((to - from).abs() / step).ceil() as usize;
     let mut prev = from;
     for k in 1..=n {
-        let f = if k == n { to } else { from + dir * step * k as f64 };
+        let f = if k == n {
+            to
+        } else {
+            from + dir * step * k as f64
+        };
         if height(f) >= h {
             // Bisect the crossing between prev (below h) and f (at or above).
             let (mut a, mut b) = (prev, f);
@@ -168,7 +172,12 @@ fn slide(height: &dyn Fn(f64) -> f64, from: f64, to: f64, h: f64, step: f64) -> 
 }
 
 /// Runs Algorithm 1 from `gripper`. `initial` may carry an evaluation already made.
-pub fn adjust(part: &Part, gripper: &Gripper, opts: &AdjustOptions, initial: Option<Evaluated>) -> Result<(AdjustReport, Evaluated, Option<Evaluated>)> {
+pub fn adjust(
+    part: &Part,
+    gripper: &Gripper,
+    opts: &AdjustOptions,
+    initial: Option<Evaluated>,
+) -> Result<(AdjustReport, Evaluated, Option<Evaluated>)> {
     let dl = opts.dl.unwrap_or(0.01 * part.diameter());
     let first = match initial {
         Some(e) => e,
@@ -214,13 +223,22 @@ pub fn adjust(part: &Part, gripper: &Gripper, opts: &AdjustOptions, initial: Opt
         let (l3, r4) = if f[2] <= f[3] { (2, 3) } else { (3, 2) };
         let mut nf = f;
         let mut fail = None;
-        for (a, b, height, hh, plate) in [(l1, r2, &top as &dyn Fn(f64) -> f64, hu, "upper"), (l3, r4, &nbot as &dyn Fn(f64) -> f64, -hl, "lower")] {
-            match (slide(height, f[a], f[b], hh, step), slide(height, f[b], f[a], hh, step)) {
+        for (a, b, height, hh, plate) in [
+            (l1, r2, &top as &dyn Fn(f64) -> f64, hu, "upper"),
+            (l3, r4, &nbot as &dyn Fn(f64) -> f64, -hl, "lower"),
+        ] {
+            match (
+                slide(height, f[a], f[b], hh, step),
+                slide(height, f[b], f[a], hh, step),
+            ) {
                 (Some(p), Some(q)) if p <= q => {
                     nf[a] = p;
                     nf[b] = q;
                 }
-                _ => fail = Some(format!("the {plate} plate's fingers meet before touching the part at opening {:.6}", k as f64 * dl)),
+                _ => fail = Some(format!(
+                    "the {plate} plate's fingers meet before touching the part at opening {:.6}",
+                    k as f64 * dl
+                )),
             }
         }
         if fail.is_none() {
@@ -229,7 +247,11 @@ pub fn adjust(part: &Part, gripper: &Gripper, opts: &AdjustOptions, initial: Opt
             }
         }
         if fail.is_none() && hu - hl > gripper.stroke.max {
-            fail = Some(format!("the plate distance {:.6} exceeds the stroke's maximum {}", hu - hl, gripper.stroke.max));
+            fail = Some(format!(
+                "the plate distance {:.6} exceeds the stroke's maximum {}",
+                hu - hl,
+                gripper.stroke.max
+            ));
         }
         if let Some(why) = fail {
             rep.outcome = format!("no placement left after {} step(s): {why}", rep.steps.len());
@@ -238,8 +260,12 @@ pub fn adjust(part: &Part, gripper: &Gripper, opts: &AdjustOptions, initial: Opt
         if k > 0 && nf == rep.steps.last().map(|s| s.fingers).unwrap_or(f) {
             continue;
         }
-        let g = Gripper { fingers: nf, ..gripper.clone() };
-        let closure = analysis::closure::form_closure(part, &g, x0, th0, 1e-7 * part.radius()).closed;
+        let g = Gripper {
+            fingers: nf,
+            ..gripper.clone()
+        };
+        let closure =
+            analysis::closure::form_closure(part, &g, x0, th0, 1e-7 * part.radius()).closed;
         let ev = evaluate(part, &g, opts)?;
         let deepest = ev.report.basins.first().map(BasinBrief::of);
         let v = deepest.as_ref().is_some_and(|d| d.is_v_closed());
@@ -285,7 +311,14 @@ pub fn write(
             &out.join(name),
         )?;
         let info = crate::eval::BackendInfo::cpu();
-        files.extend(crate::output::write_surface_dir(&out.join(name), &ev.surface, part, &ev.gripper, &info, 0.0)?);
+        files.extend(crate::output::write_surface_dir(
+            &out.join(name),
+            &ev.surface,
+            part,
+            &ev.gripper,
+            &info,
+            0.0,
+        )?);
         files.extend(run.files);
     }
     let p = out.join("adjust.json");

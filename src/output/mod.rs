@@ -45,7 +45,9 @@ pub fn stage_surface(
 ) -> Result<Vec<PathBuf>> {
     let t0 = Instant::now();
     let shape = (surface.axes.ntheta, surface.axes.nx);
-    let mut staged = vec![set.stage(surface_json::NPY, |w| npy::write_f32(w, shape, &surface.data))?];
+    let mut staged = vec![set.stage(surface_json::NPY, |w| {
+        npy::write_f32(w, shape, &surface.data)
+    })?];
     let (gray, range) = png::gray16_image(surface);
     staged.push(set.stage(surface_json::GRAY_PNG, |w| png::encode_png(&gray, w))?);
     drop(gray);
