@@ -269,3 +269,52 @@ pub fn analyze_job(
         files,
     })
 }
+
+/// Evaluates many (part, gripper) pairs over one grid: one GPU submission batch where a GPU
+/// is chosen (auto: a hardware one), else the CPU path pair by pair. Returns the surfaces
+/// in order and what computed them.
+pub fn evaluate_many(
+    pairs: &[(&Part, &Gripper)],
+    axes: &GridAxes,
+    choice: BackendChoice,
+    gpu_settings: &GpuSettings,
+) -> Result<(Vec<Surface>, BackendInfo)> {
+    axes.validate()?;
+    for (_, g) in pairs {
+        g.validate()?;
+    }
+    (axes.cells() as u64)
+        .checked_mul(pairs.len() as u64)
+        .filter(|&c| c.saturating_mul(4) < crate::model::grid::available_memory() / 4 * 3)
+        .ok_or_else(|| Error::Invalid(format!("{} surfaces of {} x {} do not fit in memory", pairs.len(), axes.nx, axes.ntheta)))?;
+    let want_gpu = matches!(choice, BackendChoice::Gpu | BackendChoice::Auto);
+    if want_gpu {
+        let opts = gpu::GpuOptions {
+            allow_software: choice == BackendChoice::Gpu,
+            ..gpu_options(gpu_settings)
+        };
+        match gpu::GpuEvaluator::new(&opts) {
+            Ok(ev) => match ev.evaluate_batch_timed(pairs, axes) {
+                Ok((s, _)) => {
+                    let a = ev.info();
+                    let info = BackendInfo {
+                        backend: eval::Backend::Gpu,
+                        adapter: Some(a.name.clone()),
+                        driver: Some(a.driver.clone()),
+                        note: Some(format!("{} pairs in one batch", pairs.len())),
+                    };
+                    return Ok((s, info));
+                }
+                Err(e) if choice == BackendChoice::Gpu => return Err(e),
+                Err(e) => eprintln!("warning: GPU batch failed, using the CPU path: {e}"),
+            },
+            Err(e) if choice == BackendChoice::Gpu => return Err(e),
+            Err(_) => {}
+        }
+    }
+    let s = pairs
+        .iter()
+        .map(|(p, g)| eval::cpu::evaluate(p, g, axes))
+        .collect();
+    Ok((s, BackendInfo::cpu()))
+}

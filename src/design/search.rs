@@ -1,1 +1,270 @@
-//! placeholder
+//! One finger placement for a set of parts: every candidate placement (per plate: spacing
+//! and offset, within limits and a step) is evaluated for every part in GPU batches (the
+//! CPU where there is no GPU), each surface is analysed, and the placements for which every
+//! part has a V-bottom basin in form closure are ranked by the worst part's capture depth,
+//! then by the worst part's cage area.
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::FingerLimits;
+use crate::analysis::{self, AnalyzeOptions};
+use crate::error::{Error, Result};
+use crate::eval::BackendInfo;
+use crate::model::{GridAxes, Gripper, Part, Stroke};
+use crate::pipeline::{self, BackendChoice, GpuSettings};
+
+/// A closed range swept with a step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Sweep {
+    pub min: f64,
+    pub max: f64,
+    pub step: f64,
+}
+
+impl Sweep {
+    pub fn values(&self) -> Vec<f64> {
+        if self.step <= 0.0 || self.max <= self.min {
+            return vec![self.min];
+        }
+        let n = ((self.max - self.min) / self.step + 1e-9).floor() as usize;
+        (0..=n).map(|k| self.min + k as f64 * self.step).collect()
+    }
+}
+
+/// The search space and settings.
+#[derive(Debug, Clone)]
+pub struct DesignOptions {
+    pub spacing: Sweep,
+    pub offset: Sweep,
+    /// Search the lower plate's spacing and offset independently (else the lower plate
+    /// mirrors the upper one).
+    pub independent_plates: bool,
+    pub finger_radius: f64,
+    pub stroke: Stroke,
+    pub limits: FingerLimits,
+    pub nx: usize,
+    pub ntheta: usize,
+    pub backend: BackendChoice,
+    pub gpu: GpuSettings,
+    /// Candidates per GPU batch.
+    pub batch: usize,
+}
+
+/// A part's result under one placement.
+#[derive(Debug, Clone, Serialize)]
+pub struct PartResult {
+    pub part: String,
+    /// The deepest V-bottom basin in form closure, if any.
+    pub v_depth: Option<f64>,
+    pub v_cage_area: Option<f64>,
+    pub v_min: Option<(f64, f64)>,
+    pub basins: usize,
+}
+
+/// One candidate placement.
+#[derive(Debug, Clone, Serialize)]
+pub struct Candidate {
+    /// (spacing, offset) of the upper and the lower plate.
+    pub upper: (f64, f64),
+    pub lower: (f64, f64),
+    pub fingers: [f64; 4],
+    pub parts: Vec<PartResult>,
+    /// Every part has a V-bottom in form closure.
+    pub feasible: bool,
+    /// The worst part's capture depth and cage area (None unless feasible).
+    pub worst_depth: Option<f64>,
+    pub worst_area: Option<f64>,
+    /// Why the placement was not evaluated (outside the limits).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub skipped: Option<String>,
+}
+
+/// The ranking, written as design.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct DesignReport {
+    pub parts: Vec<String>,
+    pub spacing: Sweep,
+    pub offset: Sweep,
+    pub independent_plates: bool,
+    pub grid: GridAxes,
+    pub backend: BackendInfo,
+    pub evaluated: usize,
+    pub feasible: usize,
+    /// Indices into `candidates`, best first (feasible ones only).
+    pub ranking: Vec<usize>,
+    pub candidates: Vec<Candidate>,
+    pub found: bool,
+    pub message: String,
+}
+
+impl DesignReport {
+    pub fn best(&self) -> Option<&Candidate> {
+        self.ranking.first().map(|&k| &self.candidates[k])
+    }
+
+    /// The top `n` as a text table.
+    pub fn table(&self, n: usize) -> String {
+        let mut s = format!(
+            "{:>4} {:>10} {:>10} {:>10} {:>10}  {:>12} {:>12}  fingers\n",
+            "rank", "up space", "up offset", "lo space", "lo offset", "worst depth", "worst area"
+        );
+        for (r, &k) in self.ranking.iter().take(n).enumerate() {
+            let c = &self.candidates[k];
+            s += &format!(
+                "{:>4} {:>10.4} {:>10.4} {:>10.4} {:>10.4}  {:>12.5} {:>12.5}  [{:.3}, {:.3}, {:.3}, {:.3}]\n",
+                r + 1,
+                c.upper.0,
+                c.upper.1,
+                c.lower.0,
+                c.lower.1,
+                c.worst_depth.unwrap_or(f64::NAN),
+                c.worst_area.unwrap_or(f64::NAN),
+                c.fingers[0],
+                c.fingers[1],
+                c.fingers[2],
+                c.fingers[3]
+            );
+        }
+        s
+    }
+}
+
+fn fingers_of(upper: (f64, f64), lower: (f64, f64)) -> [f64; 4] {
+    [
+        upper.1 - upper.0 / 2.0,
+        upper.1 + upper.0 / 2.0,
+        lower.1 - lower.0 / 2.0,
+        lower.1 + lower.0 / 2.0,
+    ]
+}
+
+/// Searches the placements for `parts`.
+pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
+    if parts.is_empty() {
+        return Err(Error::Invalid("design needs at least one part".into()));
+    }
+    let plates: Vec<(f64, f64)> = opts
+        .spacing
+        .values()
+        .into_iter()
+        .flat_map(|s| opts.offset.values().into_iter().map(move |o| (s, o)))
+        .collect();
+    let mut cands: Vec<Candidate> = Vec::new();
+    for &u in &plates {
+        let lowers: Vec<(f64, f64)> = if opts.independent_plates { plates.clone() } else { vec![u] };
+        for l in lowers {
+            let fingers = fingers_of(u, l);
+            let skipped = opts.limits.check(&fingers).err();
+            cands.push(Candidate {
+                upper: u,
+                lower: l,
+                fingers,
+                parts: Vec::new(),
+                feasible: false,
+                worst_depth: None,
+                worst_area: None,
+                skipped,
+            });
+        }
+    }
+    // One grid for every candidate (a batch shares its grid): wide enough for the widest
+    // placement and the largest part.
+    let reach = parts.iter().map(|p| p.radius()).fold(0.0, f64::max) + opts.finger_radius;
+    let fx: Vec<f64> = cands.iter().filter(|c| c.skipped.is_none()).flat_map(|c| c.fingers).collect();
+    if fx.is_empty() {
+        return Err(Error::Invalid("every placement of the search space is outside the finger limits".into()));
+    }
+    let lo = fx.iter().cloned().fold(f64::INFINITY, f64::min) - 1.05 * reach;
+    let hi = fx.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 1.05 * reach;
+    let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
+    let aopts = AnalyzeOptions {
+        squeeze_samples: 0,
+        max_basins: 6,
+        ..Default::default()
+    };
+    let todo: Vec<usize> = (0..cands.len()).filter(|&k| cands[k].skipped.is_none()).collect();
+    let mut backend = BackendInfo::cpu();
+    for chunk in todo.chunks(opts.batch.max(1)) {
+        let grippers: Vec<Gripper> = chunk
+            .iter()
+            .map(|&k| Gripper {
+                fingers: cands[k].fingers,
+                finger_radius: opts.finger_radius,
+                stroke: opts.stroke,
+            })
+            .collect();
+        let pairs: Vec<(&Part, &Gripper)> = grippers.iter().flat_map(|g| parts.iter().map(move |p| (p, g))).collect();
+        let (surfaces, info) = pipeline::evaluate_many(&pairs, &axes, opts.backend, &opts.gpu)?;
+        backend = info;
+        let results: Vec<Result<PartResult>> = pairs
+            .par_iter()
+            .zip(surfaces.par_iter())
+            .map(|(&(p, g), s)| {
+                let rep = analysis::analyze(s, p, g, &aopts)?;
+                let best = rep
+                    .basins
+                    .iter()
+                    .filter(|b| b.bottom.name() == "v" && b.form_closure.closed && !b.disagreement)
+                    .max_by(|a, b| a.depth.total_cmp(&b.depth));
+                Ok(PartResult {
+                    part: p.name.clone(),
+                    v_depth: best.map(|b| b.depth),
+                    v_cage_area: best.map(|b| b.cage.area),
+                    v_min: best.map(|b| (b.min.x, b.min.theta)),
+                    basins: rep.basins.len(),
+                })
+            })
+            .collect();
+        let mut it = results.into_iter();
+        for &k in chunk {
+            let prs: Vec<PartResult> = (0..parts.len()).map(|_| it.next().unwrap()).collect::<Result<_>>()?;
+            let c = &mut cands[k];
+            c.feasible = prs.iter().all(|r| r.v_depth.is_some());
+            if c.feasible {
+                c.worst_depth = prs.iter().filter_map(|r| r.v_depth).reduce(f64::min);
+                c.worst_area = prs.iter().filter_map(|r| r.v_cage_area).reduce(f64::min);
+            }
+            c.parts = prs;
+        }
+    }
+    let mut ranking: Vec<usize> = (0..cands.len()).filter(|&k| cands[k].feasible).collect();
+    ranking.sort_by(|&a, &b| {
+        let (ca, cb) = (&cands[a], &cands[b]);
+        cb.worst_depth
+            .partial_cmp(&ca.worst_depth)
+            .unwrap_or(std::cmp::Ordering::Equal)
+            .then(cb.worst_area.partial_cmp(&ca.worst_area).unwrap_or(std::cmp::Ordering::Equal))
+    });
+    let evaluated = todo.len();
+    let feasible = ranking.len();
+    let names: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
+    let message = if feasible > 0 {
+        let b = &cands[ranking[0]];
+        format!(
+            "{feasible} of {evaluated} placements give every part a V-bottom in form closure; the best, fingers {:?}, has worst capture depth {:.5}",
+            b.fingers,
+            b.worst_depth.unwrap_or(f64::NAN)
+        )
+    } else {
+        let most = cands.iter().map(|c| c.parts.iter().filter(|r| r.v_depth.is_some()).count()).max().unwrap_or(0);
+        format!(
+            "no placement in the search space gives every part a V-bottom in form closure (the best placements serve {most} of {} parts); widen the spacing or offset range, or refine the step",
+            parts.len()
+        )
+    };
+    Ok(DesignReport {
+        parts: names,
+        spacing: opts.spacing,
+        offset: opts.offset,
+        independent_plates: opts.independent_plates,
+        grid: axes,
+        backend,
+        evaluated,
+        feasible,
+        ranking,
+        candidates: cands,
+        found: feasible > 0,
+        message,
+    })
+}
