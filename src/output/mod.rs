@@ -4,6 +4,8 @@
 
 pub mod atomic;
 pub mod colormap;
+pub mod figures;
+pub mod font;
 pub mod npy;
 pub mod png;
 pub mod surface_json;
