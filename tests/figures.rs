@@ -6,7 +6,8 @@ use std::path::{Path, PathBuf};
 
 use formcage::eval::cpu;
 use formcage::output::figures::{
-    surface_3d, surface_figure, Overlay, CAGE_RED, ESCAPE_GREY, FIGURE_3D_SIZE, FIGURE_SIZE,
+    surface_3d, surface_3d_view, surface_figure, Overlay, View3d, CAGE_RED, ESCAPE_GREY,
+    FIGURE_3D_SIZE, FIGURE_SIZE,
 };
 use formcage::pipeline::{bundled_part, default_x_range};
 use formcage::{GridAxes, Origin, Surface};
@@ -361,4 +362,64 @@ fn wrapping_curve_does_not_cross_the_figure() {
         red_rows.iter().all(|y| !mid.contains(y)),
         "the wrapped curve crosses the figure"
     );
+}
+
+/// A close-up of the overlay's basin: the cage curve shows on the bowl (it is not hidden
+/// behind the surface), in PNG and SVG; a window with no grid points is refused.
+#[test]
+fn bowl_close_up_shows_the_cage() {
+    let c = case();
+    let (x0, t0) = c.overlay.minima[0];
+    let t0 = t0.to_degrees();
+    let view = View3d {
+        x: Some((x0 - 14.0, x0 + 14.0)),
+        theta_deg: Some((t0 - 45.0, t0 + 45.0)),
+    };
+    let (_keep, dir) = out_dir("close_up");
+    let png = dir.join("convex39_bowl_close.png");
+    let svg = dir.join("convex39_bowl_close.svg");
+    surface_3d_view(
+        &c.surface,
+        &c.units,
+        "convex39: the deepest basin",
+        &c.overlay,
+        &view,
+        &png,
+    )
+    .unwrap();
+    surface_3d_view(&c.surface, &c.units, "close-up", &c.overlay, &view, &svg).unwrap();
+    let img = load_png(&png);
+    assert_eq!(img.dimensions(), FIGURE_3D_SIZE);
+    let red = count(&img, is_red);
+    // Part of the outline is behind the basin's front rim from this view; the rest shows.
+    assert!(red > 300, "cage curve barely visible: {red} red pixels");
+    assert!(distinct(&img) > 100);
+    assert!(std::fs::read_to_string(&svg)
+        .unwrap()
+        .contains("theta [deg]"));
+
+    // A window across theta = +-180 works too.
+    let across = View3d {
+        x: None,
+        theta_deg: Some((120.0, 240.0)),
+    };
+    let p = dir.join("across.png");
+    surface_3d_view(
+        &c.surface,
+        &c.units,
+        "across 180",
+        &Overlay::none(),
+        &across,
+        &p,
+    )
+    .unwrap();
+    assert!(count(&load_png(&p), |q| q != [255, 255, 255]) > 50_000);
+
+    let empty = View3d {
+        x: Some((1e6, 1e6 + 1.0)),
+        theta_deg: None,
+    };
+    let bad = dir.join("empty.png");
+    assert!(surface_3d_view(&c.surface, &c.units, "t", &c.overlay, &empty, &bad).is_err());
+    assert!(!bad.exists());
 }

@@ -169,17 +169,98 @@ pub fn surface_3d(
     overlay: &Overlay,
     path: &Path,
 ) -> Result<()> {
+    surface_3d_view(surface, units, title, overlay, &View3d::default(), path)
+}
+
+/// The part of the surface a 3-D render shows: the whole grid by default, or a window
+/// round a basin for a close-up of its bowl.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct View3d {
+    /// x window (lo, hi) in the part's units; None: the whole x range.
+    pub x: Option<(f64, f64)>,
+    /// theta window (lo, hi) in degrees, lo < hi <= lo + 360; it may run past +-180
+    /// (theta wraps, so (150, 210) is a window across 180); None: (-180, 180).
+    pub theta_deg: Option<(f64, f64)>,
+}
+
+/// [`surface_3d`] over a window of the surface (`view`), with the colours and the G axis
+/// spanning the window's values: the close-up of one basin's bowl.
+pub fn surface_3d_view(
+    surface: &Surface,
+    units: &str,
+    title: &str,
+    overlay: &Overlay,
+    view: &View3d,
+    path: &Path,
+) -> Result<()> {
     check(surface, path)?;
+    let window = Window::new(surface, view).ok_or_else(|| {
+        Error::Invalid(format!(
+            "figure {}: the view {view:?} holds fewer than 2 x 2 grid points",
+            path.display()
+        ))
+    })?;
     render(
         &Bowl {
             s: surface,
             units,
             title,
             overlay,
+            window,
         },
         FIGURE_3D_SIZE,
         path,
     )
+}
+
+/// A 3-D view resolved on the grid.
+struct Window {
+    whole: bool,
+    cols: Range<usize>,
+    /// theta indices in display order, with their angle in degrees unwrapped into the
+    /// window.
+    rows: Vec<(usize, f64)>,
+    t_lo: f64,
+    t_hi: f64,
+}
+
+impl Window {
+    fn new(s: &Surface, v: &View3d) -> Option<Window> {
+        let ax = &s.axes;
+        let cols = match v.x {
+            None => 0..ax.nx,
+            Some((a, b)) => {
+                if !(a.is_finite() && b.is_finite() && a < b) {
+                    return None;
+                }
+                let lo = ((a - ax.x_min) / ax.dx()).ceil().max(0.0) as usize;
+                let hi =
+                    (((b - ax.x_min) / ax.dx()).floor() + 1.0).clamp(0.0, ax.nx as f64) as usize;
+                lo..hi.max(lo)
+            }
+        };
+        let (t_lo, t_hi) = v.theta_deg.unwrap_or((-180.0, 180.0));
+        if !(t_lo.is_finite() && t_hi.is_finite() && t_lo < t_hi && t_hi <= t_lo + 360.0) {
+            return None;
+        }
+        let mut rows: Vec<(usize, f64)> = (0..ax.ntheta)
+            .map(|j| (j, unwrap_deg(ax.theta(j), t_lo)))
+            .filter(|&(_, u)| u <= t_hi)
+            .collect();
+        rows.sort_by(|a, b| a.1.total_cmp(&b.1));
+        (cols.len() >= 2 && rows.len() >= 2).then_some(Window {
+            whole: v.x.is_none() && v.theta_deg.is_none(),
+            cols,
+            rows,
+            t_lo,
+            t_hi,
+        })
+    }
+}
+
+/// theta (radians) in degrees, in [lo, lo + 360).
+fn unwrap_deg(theta: f64, lo: f64) -> f64 {
+    lo + (deg(theta) - lo).rem_euclid(360.0)
 }
 
 fn check(s: &Surface, path: &Path) -> Result<()> {
@@ -222,8 +303,11 @@ fn blocks(n: usize, m: usize) -> Vec<usize> {
 }
 
 /// The surface reduced to blocks: value = least finite G over the block (+inf when every
-/// cell of it is escape), with the cell ranges of each block.
+/// cell of it is escape). Columns are `cols` (a range of x indices), rows are `rows` (theta
+/// indices in display order, which may wrap); `xb` and `tb` are block boundaries as
+/// positions in those lists.
 struct Reduced {
+    cols: Range<usize>,
     xb: Vec<usize>,
     tb: Vec<usize>,
     v: Vec<f64>,
@@ -231,13 +315,16 @@ struct Reduced {
 
 impl Reduced {
     fn new(s: &Surface, mx: usize, mt: usize) -> Reduced {
-        let xb = blocks(s.axes.nx, mx);
-        let tb = blocks(s.axes.ntheta, mt);
+        Reduced::window(s, 0..s.axes.nx, (0..s.axes.ntheta).collect(), mx, mt)
+    }
+    fn window(s: &Surface, cols: Range<usize>, rows: Vec<usize>, mx: usize, mt: usize) -> Reduced {
+        let xb = blocks(cols.len(), mx);
+        let tb = blocks(rows.len(), mt);
         let (cx, ct) = (xb.len() - 1, tb.len() - 1);
         let mut v = vec![f64::INFINITY; cx * ct];
         for b in 0..ct {
-            for j in tb[b]..tb[b + 1] {
-                let row = s.row(j);
+            for &j in &rows[tb[b]..tb[b + 1]] {
+                let row = &s.row(j)[cols.clone()];
                 for a in 0..cx {
                     let m = row[xb[a]..xb[a + 1]]
                         .iter()
@@ -247,7 +334,7 @@ impl Reduced {
                 }
             }
         }
-        Reduced { xb, tb, v }
+        Reduced { cols, xb, tb, v }
     }
     fn cols(&self) -> usize {
         self.xb.len() - 1
@@ -257,6 +344,23 @@ impl Reduced {
     }
     fn get(&self, a: usize, b: usize) -> f64 {
         self.v[b * self.cols() + a]
+    }
+    /// First and last x index of column block a.
+    fn col_cells(&self, a: usize) -> (usize, usize) {
+        (
+            self.cols.start + self.xb[a],
+            self.cols.start + self.xb[a + 1] - 1,
+        )
+    }
+    /// First and last list position of row block b.
+    fn row_pos(&self, b: usize) -> (usize, usize) {
+        (self.tb[b], self.tb[b + 1] - 1)
+    }
+    fn finite_range(&self) -> Option<(f64, f64)> {
+        let f = self.v.iter().filter(|v| v.is_finite());
+        let lo = f.clone().fold(f64::INFINITY, |a, &b| a.min(b));
+        let hi = f.fold(f64::NEG_INFINITY, |a, &b| a.max(b));
+        (lo <= hi).then_some((lo, hi))
     }
 }
 
@@ -522,8 +626,9 @@ impl Figure for Heatmap<'_> {
         let (dx, dt) = (s.axes.dx(), deg(s.axes.dtheta()));
         let mut rects: Vec<(f64, f64, f64, f64, RGBColor)> = Vec::new();
         for b in 0..red.rows() {
-            let t0 = deg(s.axes.theta(red.tb[b])) - 0.5 * dt;
-            let t1 = deg(s.axes.theta(red.tb[b + 1] - 1)) + 0.5 * dt;
+            let (j0, j1) = red.row_pos(b);
+            let t0 = deg(s.axes.theta(j0)) - 0.5 * dt;
+            let t1 = deg(s.axes.theta(j1)) + 0.5 * dt;
             let mut a = 0;
             while a < red.cols() {
                 let c = cell_colour(red.get(a, b), range);
@@ -531,8 +636,8 @@ impl Figure for Heatmap<'_> {
                 while e < red.cols() && cell_colour(red.get(e, b), range) == c {
                     e += 1;
                 }
-                let x0 = s.axes.x(red.xb[a]) - 0.5 * dx;
-                let x1 = s.axes.x(red.xb[e] - 1) + 0.5 * dx;
+                let x0 = s.axes.x(red.col_cells(a).0) - 0.5 * dx;
+                let x1 = s.axes.x(red.col_cells(e - 1).1) + 0.5 * dx;
                 // theta is periodic: what hangs below -180 is drawn at the top.
                 if t0 < -180.0 {
                     rects.push((x0, x1, -180.0, t1.min(180.0), c));
@@ -644,6 +749,7 @@ struct Bowl<'a> {
     units: &'a str,
     title: &'a str,
     overlay: &'a Overlay,
+    window: Window,
 }
 
 type P3 = (f64, f64, f64);
@@ -677,14 +783,35 @@ impl Figure for Bowl<'_> {
         let body = root.titled(self.title, (FAMILY, TITLE_PT)).map_err(de)?;
         let (w, h) = body.dim_in_pixel();
         let (main, side) = body.split_horizontally(w.saturating_sub(180));
-        let range = colour_range(s);
+        let win = &self.window;
+        // The surface, reduced to at most MESH_3D x MESH_3D nodes (least G per block,
+        // placed at the block's centre).
+        let red = Reduced::window(
+            s,
+            win.cols.clone(),
+            win.rows.iter().map(|r| r.0).collect(),
+            MESH_3D + 1,
+            MESH_3D + 1,
+        );
+        let range = if win.whole {
+            colour_range(s)
+        } else {
+            match red.finite_range() {
+                Some((lo, hi)) if hi > lo => (lo, hi),
+                Some((lo, _)) => (lo - 0.5, lo + 0.5),
+                None => (0.0, 1.0),
+            }
+        };
         let (glo, ghi) = range;
-        let xs = s.axes.x_min..s.axes.x_max;
+        let xs = s.axes.x(win.cols.start)..s.axes.x(win.cols.end - 1);
+        let (tlo, thi) = (win.t_lo, win.t_hi);
 
         let mut chart = ChartBuilder::on(&main)
             .margin(20)
-            .build_cartesian_3d(xs.clone(), glo..ghi, DegreeAxis::new(-180.0..180.0))
+            .build_cartesian_3d(xs.clone(), glo..ghi, DegreeAxis::new(tlo..thi))
             .map_err(de)?;
+        // One fixed view: the axis titles below assume the tick edges it gives (a steeper
+        // pitch moves plotters' tick labels to the back edges).
         chart.with_projection(|mut p| {
             p.yaw = 0.62;
             p.pitch = 0.42;
@@ -708,12 +835,15 @@ impl Figure for Bowl<'_> {
             .draw()
             .map_err(de)?;
 
-        // The surface, reduced to at most MESH_3D x MESH_3D nodes (least G per block,
-        // placed at the block's centre), one quad per four finite neighbours.
-        let red = Reduced::new(s, MESH_3D + 1, MESH_3D + 1);
-        let node_x = |a: usize| 0.5 * (s.axes.x(red.xb[a]) + s.axes.x(red.xb[a + 1] - 1));
-        let node_t =
-            |b: usize| deg(0.5 * (s.axes.theta(red.tb[b]) + s.axes.theta(red.tb[b + 1] - 1)));
+        // One quad per four finite neighbouring nodes.
+        let node_x = |a: usize| {
+            let (i0, i1) = red.col_cells(a);
+            0.5 * (s.axes.x(i0) + s.axes.x(i1))
+        };
+        let node_t = |b: usize| {
+            let (p0, p1) = red.row_pos(b);
+            0.5 * (win.rows[p0].1 + win.rows[p1].1)
+        };
         let coord = chart.as_coord_spec();
         let depth = |p: &P3| coord.projected_depth(&p.0, &p.1, &p.2) as f64;
         let mut prims: Vec<(f64, Prim)> = Vec::new();
@@ -751,16 +881,22 @@ impl Figure for Bowl<'_> {
                 .get(k)
                 .copied()
                 .filter(|l| l.is_finite());
-            for piece in wrapped_pieces(curve) {
-                let pts: Vec<Option<P3>> = piece
-                    .iter()
-                    .map(|&(x, t)| {
-                        let g = level.unwrap_or_else(|| self.g_at(x, t.to_radians()));
-                        (g.is_finite() && xs.contains(&x)).then_some((x, g.clamp(glo, ghi), t))
-                    })
-                    .collect();
-                for w in pts.windows(2) {
-                    if let (Some(p), Some(q)) = (w[0], w[1]) {
+            let pts: Vec<Option<P3>> = curve
+                .iter()
+                .map(|&(x, t)| {
+                    let u = unwrap_deg(t, tlo);
+                    let g = level.unwrap_or_else(|| self.g_at(x, t));
+                    (g.is_finite() && xs.contains(&x) && u <= thi).then_some((
+                        x,
+                        g.clamp(glo, ghi),
+                        u,
+                    ))
+                })
+                .collect();
+            for w in pts.windows(2) {
+                // Both ends in the window, and not a wrap across it.
+                if let (Some(p), Some(q)) = (w[0], w[1]) {
+                    if (p.2 - q.2).abs() <= 180.0 {
                         let d = 0.5 * (depth(&p) + depth(&q)) - bias;
                         prims.push((d, Prim::Segment(p, q)));
                     }
@@ -769,8 +905,9 @@ impl Figure for Bowl<'_> {
         }
         for &(x, t) in &self.overlay.minima {
             let g = self.g_at(x, t);
-            if g.is_finite() && xs.contains(&x) {
-                let p = (x, g, wrap_deg(t));
+            let u = unwrap_deg(t, tlo);
+            if g.is_finite() && xs.contains(&x) && u <= thi {
+                let p = (x, g.clamp(glo, ghi), u);
                 prims.push((depth(&p) - 2.0 * bias, Prim::Dot(p)));
             }
         }
@@ -800,8 +937,8 @@ impl Figure for Bowl<'_> {
         }
 
         // Axis titles, set off outward from the middle of the edge that carries each
-        // axis's ticks (with this projection: x along theta = +180 and theta along
-        // x = x_max, both at the floor G_min; G up the x_min, theta = +180 corner).
+        // axis's ticks (with this projection: x along the largest theta and theta along
+        // x_max, both at the floor G_min; G up the (x_min, largest theta) corner).
         let desc = TextStyle::from((FAMILY, DESC_PT).into_font()).color(&BLACK);
         let xmid = 0.5 * (xs.start + xs.end);
         let gmid = 0.5 * (glo + ghi);
@@ -813,25 +950,25 @@ impl Figure for Bowl<'_> {
         let titles = [
             (
                 format!("x [{}]", self.units),
-                (xs.start, glo, 180.0),
-                (xs.end, glo, 180.0),
-                (xmid, glo, 0.0),
+                (xs.start, glo, thi),
+                (xs.end, glo, thi),
+                (xmid, glo, 0.5 * (tlo + thi)),
                 70.0,
                 false,
             ),
             (
                 "theta [deg]".to_string(),
-                (xs.end, glo, -180.0),
-                (xs.end, glo, 180.0),
-                (xmid, glo, 0.0),
+                (xs.end, glo, tlo),
+                (xs.end, glo, thi),
+                (xmid, glo, 0.5 * (tlo + thi)),
                 96.0,
                 false,
             ),
             (
                 format!("G [{}]", self.units),
-                (xs.start, glo, 180.0),
-                (xs.start, ghi, 180.0),
-                (xmid, gmid, 0.0),
+                (xs.start, glo, thi),
+                (xs.start, ghi, thi),
+                (xmid, gmid, 0.5 * (tlo + thi)),
                 66.0,
                 true,
             ),
