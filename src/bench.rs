@@ -334,7 +334,7 @@ impl BenchReport {
     /// kernel alone, dashed). Written under a temporary name, then renamed.
     pub fn write_plot(&self, path: &Path) -> Result<()> {
         use plotters::prelude::*;
-        register_font();
+        crate::output::font::ensure_registered();
         // The bitmap encoder picks the format from the extension: keep ".png" last.
         let name = path
             .file_name()
@@ -431,19 +431,4 @@ impl BenchReport {
             io(e.to_string())
         })
     }
-}
-
-/// DejaVu Sans (Bitstream Vera license, see assets/fonts/LICENSE-DejaVu.txt), bundled so
-/// plots render without system font libraries.
-static DEJAVU_SANS: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
-
-fn register_font() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            plotters::style::FontStyle::Normal,
-            DEJAVU_SANS,
-        );
-    });
 }

@@ -207,6 +207,70 @@ pub fn boundary_pose(b: &crate::analysis::BasinReport, rho: f64) -> Option<(f64,
         .map(|p| (p[0], p[1]))
 }
 
+/// The figure files of an analysis folder.
+pub const FIGURE_PNG: &str = "figure_surface.png";
+pub const FIGURE_3D_PNG: &str = "figure_3d.png";
+pub const FIGURE_BOWL_PNG: &str = "figure_bowl.png";
+
+/// The report's cages and minima as a figure overlay.
+pub fn overlay_of(report: &crate::analysis::Report) -> output::figures::Overlay {
+    let mut o = output::figures::Overlay::default();
+    let mut seen = std::collections::HashSet::new();
+    for (k, b) in report.basins.iter().enumerate() {
+        if seen.insert(b.cage.id) {
+            for l in &b.cage.outline {
+                o.curves.push(l.iter().map(|p| (p[0], p[1])).collect());
+                o.levels.push(b.capture_level);
+            }
+        }
+        o.minima.push((b.min.x, b.min.theta));
+        o.labels.push(format!("{}", k + 1));
+    }
+    o
+}
+
+/// Writes the figures people read: the surface with axes, colour bar, cages and minima;
+/// the 3-D render of the whole surface; and a close-up of the deepest basin's bowl.
+pub fn write_figures(
+    out: &Path,
+    surface: &Surface,
+    part: &Part,
+    report: &crate::analysis::Report,
+) -> Result<Vec<PathBuf>> {
+    use output::figures;
+    let o = overlay_of(report);
+    let title = format!("{}: G(x, theta)", part.name);
+    let mut files = Vec::new();
+    let p = out.join(FIGURE_PNG);
+    figures::surface_figure(surface, &part.units, &title, &o, &p)?;
+    files.push(p);
+    let p = out.join(FIGURE_3D_PNG);
+    figures::surface_3d(surface, &part.units, &title, &o, &p)?;
+    files.push(p);
+    if let Some(b) = report.basins.first() {
+        let bb = &b.cage.bbox;
+        if !bb.full_turn && !bb.wraps {
+            let (wx, wt) = (
+                (bb.x_max - bb.x_min).max(surface.axes.dx() * 8.0),
+                (bb.theta_max - bb.theta_min).max(surface.axes.dtheta() * 8.0),
+            );
+            let view = figures::View3d {
+                x: Some((bb.x_min - wx, bb.x_max + wx)),
+                theta_deg: Some((
+                    (bb.theta_min - wt).to_degrees(),
+                    (bb.theta_max + wt).to_degrees(),
+                )),
+            };
+            let p = out.join(FIGURE_BOWL_PNG);
+            let t = format!("{}: the deepest basin's bowl and cage", part.name);
+            if figures::surface_3d_view(surface, &part.units, &t, &o, &view, &p).is_ok() {
+                files.push(p);
+            }
+        }
+    }
+    Ok(files)
+}
+
 /// Analyses `surface` (computed here unless `reuse` holds one) and writes into `out`: the
 /// surface files (when computed here), report.json, surface_cages.png and a pose picture
 /// per deepest basin (pose_1.png...). All files appear together or not at all.
@@ -259,7 +323,17 @@ pub fn analyze_job(
             output::png::encode_png(&img, w)
         })?;
     }
-    let files = set.commit()?;
+    let figures = write_figures(out, &surface, part, &report)?;
+    let mut files = match set.commit() {
+        Ok(f) => f,
+        Err(e) => {
+            for f in &figures {
+                let _ = std::fs::remove_file(f);
+            }
+            return Err(e);
+        }
+    };
+    files.extend(figures);
     Ok(AnalyzeRun {
         surface,
         backend,
@@ -286,7 +360,14 @@ pub fn evaluate_many(
     (axes.cells() as u64)
         .checked_mul(pairs.len() as u64)
         .filter(|&c| c.saturating_mul(4) < crate::model::grid::available_memory() / 4 * 3)
-        .ok_or_else(|| Error::Invalid(format!("{} surfaces of {} x {} do not fit in memory", pairs.len(), axes.nx, axes.ntheta)))?;
+        .ok_or_else(|| {
+            Error::Invalid(format!(
+                "{} surfaces of {} x {} do not fit in memory",
+                pairs.len(),
+                axes.nx,
+                axes.ntheta
+            ))
+        })?;
     let want_gpu = matches!(choice, BackendChoice::Gpu | BackendChoice::Auto);
     if want_gpu {
         let opts = gpu::GpuOptions {

@@ -235,10 +235,12 @@ pub fn adjust(
                     nf[a] = p;
                     nf[b] = q;
                 }
-                _ => fail = Some(format!(
+                _ => {
+                    fail = Some(format!(
                     "the {plate} plate's fingers meet before touching the part at opening {:.6}",
                     k as f64 * dl
-                )),
+                ))
+                }
             }
         }
         if fail.is_none() {

@@ -152,7 +152,11 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
         .collect();
     let mut cands: Vec<Candidate> = Vec::new();
     for &u in &plates {
-        let lowers: Vec<(f64, f64)> = if opts.independent_plates { plates.clone() } else { vec![u] };
+        let lowers: Vec<(f64, f64)> = if opts.independent_plates {
+            plates.clone()
+        } else {
+            vec![u]
+        };
         for l in lowers {
             let fingers = fingers_of(u, l);
             let skipped = opts.limits.check(&fingers).err();
@@ -171,9 +175,15 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
     // One grid for every candidate (a batch shares its grid): wide enough for the widest
     // placement and the largest part.
     let reach = parts.iter().map(|p| p.radius()).fold(0.0, f64::max) + opts.finger_radius;
-    let fx: Vec<f64> = cands.iter().filter(|c| c.skipped.is_none()).flat_map(|c| c.fingers).collect();
+    let fx: Vec<f64> = cands
+        .iter()
+        .filter(|c| c.skipped.is_none())
+        .flat_map(|c| c.fingers)
+        .collect();
     if fx.is_empty() {
-        return Err(Error::Invalid("every placement of the search space is outside the finger limits".into()));
+        return Err(Error::Invalid(
+            "every placement of the search space is outside the finger limits".into(),
+        ));
     }
     let lo = fx.iter().cloned().fold(f64::INFINITY, f64::min) - 1.05 * reach;
     let hi = fx.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 1.05 * reach;
@@ -183,7 +193,9 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
         max_basins: 6,
         ..Default::default()
     };
-    let todo: Vec<usize> = (0..cands.len()).filter(|&k| cands[k].skipped.is_none()).collect();
+    let todo: Vec<usize> = (0..cands.len())
+        .filter(|&k| cands[k].skipped.is_none())
+        .collect();
     let mut backend = BackendInfo::cpu();
     for chunk in todo.chunks(opts.batch.max(1)) {
         let grippers: Vec<Gripper> = chunk
@@ -194,7 +206,10 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
                 stroke: opts.stroke,
             })
             .collect();
-        let pairs: Vec<(&Part, &Gripper)> = grippers.iter().flat_map(|g| parts.iter().map(move |p| (p, g))).collect();
+        let pairs: Vec<(&Part, &Gripper)> = grippers
+            .iter()
+            .flat_map(|g| parts.iter().map(move |p| (p, g)))
+            .collect();
         let (surfaces, info) = pipeline::evaluate_many(&pairs, &axes, opts.backend, &opts.gpu)?;
         backend = info;
         let results: Vec<Result<PartResult>> = pairs
@@ -218,7 +233,9 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
             .collect();
         let mut it = results.into_iter();
         for &k in chunk {
-            let prs: Vec<PartResult> = (0..parts.len()).map(|_| it.next().unwrap()).collect::<Result<_>>()?;
+            let prs: Vec<PartResult> = (0..parts.len())
+                .map(|_| it.next().unwrap())
+                .collect::<Result<_>>()?;
             let c = &mut cands[k];
             c.feasible = prs.iter().all(|r| r.v_depth.is_some());
             if c.feasible {
@@ -234,7 +251,11 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
         cb.worst_depth
             .partial_cmp(&ca.worst_depth)
             .unwrap_or(std::cmp::Ordering::Equal)
-            .then(cb.worst_area.partial_cmp(&ca.worst_area).unwrap_or(std::cmp::Ordering::Equal))
+            .then(
+                cb.worst_area
+                    .partial_cmp(&ca.worst_area)
+                    .unwrap_or(std::cmp::Ordering::Equal),
+            )
     });
     let evaluated = todo.len();
     let feasible = ranking.len();
@@ -247,7 +268,11 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
             b.worst_depth.unwrap_or(f64::NAN)
         )
     } else {
-        let most = cands.iter().map(|c| c.parts.iter().filter(|r| r.v_depth.is_some()).count()).max().unwrap_or(0);
+        let most = cands
+            .iter()
+            .map(|c| c.parts.iter().filter(|r| r.v_depth.is_some()).count())
+            .max()
+            .unwrap_or(0);
         format!(
             "no placement in the search space gives every part a V-bottom in form closure (the best placements serve {most} of {} parts); widen the spacing or offset range, or refine the step",
             parts.len()
