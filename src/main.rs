@@ -32,6 +32,8 @@ enum Cmd {
     Analyze(AnalyzeArgs),
     /// The paper's Algorithm 1: adjust the fingers until the part has a V-bottom.
     Adjust(AdjustArgs),
+    /// One finger placement for a set of parts: every part gets a V-bottom in form closure.
+    Design(DesignArgs),
     /// List the bundled example parts.
     Parts,
     /// List the GPU adapters with their type, driver and the limits that matter.
@@ -191,6 +193,51 @@ struct AdjustArgs {
 }
 
 #[derive(Args)]
+struct DesignArgs {
+    /// The parts (JSON files).
+    #[arg(long, num_args = 1.., required = true, value_name = "PART.json")]
+    objects: Vec<PathBuf>,
+    /// Finger spacing range on a plate, MIN:MAX (default: 0.1 to 1.6 of the largest part radius).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    spacing: Option<String>,
+    /// Plate offset range (the pair's centre), MIN:MAX (default: 0:0, centred).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    offset: Option<String>,
+    /// Step of both sweeps (default: 1/20 of the spacing range).
+    #[arg(long, value_name = "STEP")]
+    step: Option<f64>,
+    /// Search the lower plate's spacing and offset independently of the upper one's.
+    #[arg(long)]
+    independent_plates: bool,
+    /// Finger disc radius.
+    #[arg(long, default_value_t = 0.0)]
+    finger_radius: f64,
+    /// The plates' stroke MIN:MAX.
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    stroke: Option<String>,
+    /// Every finger must stay in MIN:MAX.
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    finger_range: Option<String>,
+    /// The two fingers of a plate stay at least this far apart.
+    #[arg(long, default_value_t = 0.0)]
+    min_spacing: f64,
+    /// Grid of each evaluation (coarse: the search evaluates many).
+    #[arg(long, default_value_t = 160)]
+    nx: usize,
+    #[arg(long, default_value_t = 240)]
+    ntheta: usize,
+    /// auto, cpu or gpu.
+    #[arg(long, default_value = "auto")]
+    backend: String,
+    /// Output folder.
+    #[arg(long, value_name = "DIR", default_value = "out/design")]
+    out: PathBuf,
+    /// Print design.json on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
 struct DemoArgs {
     /// Which bundled part (see `formcage parts`).
     #[arg(long, default_value = "convex39")]
@@ -229,6 +276,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Surface(a) => cmd_surface(a),
         Cmd::Analyze(a) => cmd_analyze(a),
         Cmd::Adjust(a) => cmd_adjust(a),
+        Cmd::Design(a) => cmd_design(a),
         Cmd::Demo(a) => cmd_demo(a),
         Cmd::GpuInfo => {
             print!("{}", formcage::eval::gpu::gpu_info_text());
@@ -637,5 +685,129 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
         print!("{msg}");
     }
     eprintln!("wrote {}/ ({} files)", out.display(), written.len());
+    Ok(())
+}
+
+fn cmd_design(a: DesignArgs) -> Result<()> {
+    use formcage::design::search::{self, DesignOptions, Sweep};
+    let parts = a
+        .objects
+        .iter()
+        .map(|p| Part::load(p, Origin::Centroid))
+        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let rho = parts.iter().map(|p| p.radius()).fold(0.0, f64::max);
+    let (s0, s1) = match &a.spacing {
+        Some(s) => parse_range(s, "--spacing")?,
+        None => (0.1 * rho, 1.6 * rho),
+    };
+    if s0 < 0.0 {
+        bail!("--spacing must not be negative");
+    }
+    let (o0, o1) = match &a.offset {
+        Some(s) => parse_range(s, "--offset")?,
+        None => (0.0, 0.0),
+    };
+    let step = a.step.unwrap_or((s1 - s0) / 20.0);
+    if !(step.is_finite() && step > 0.0) {
+        bail!("--step {step} must be a positive number");
+    }
+    let n = (((s1 - s0) / step).floor() + 1.0) * (((o1 - o0) / step).floor() + 1.0);
+    let n = if a.independent_plates { n * n } else { n };
+    if n > 20000.0 {
+        bail!("the search space has {n} placements; raise --step or narrow the ranges (at most 20000)");
+    }
+    let mut limits = formcage::design::FingerLimits {
+        min_spacing: a.min_spacing,
+        ..Default::default()
+    };
+    if let Some(r) = &a.finger_range {
+        limits.range = parse_range(r, "--finger-range")?;
+    }
+    let stroke = match &a.stroke {
+        Some(s) => Stroke::parse(s)?,
+        None => Stroke::default(),
+    };
+    let choice: BackendChoice = a.backend.parse()?;
+    let opts = DesignOptions {
+        spacing: Sweep {
+            min: s0,
+            max: s1,
+            step,
+        },
+        offset: Sweep {
+            min: o0,
+            max: o1,
+            step,
+        },
+        independent_plates: a.independent_plates,
+        finger_radius: a.finger_radius,
+        stroke,
+        limits,
+        nx: a.nx,
+        ntheta: a.ntheta,
+        backend: choice,
+        gpu: GpuSettings::default(),
+        batch: 64,
+    };
+    Gripper::new([0.0; 4], a.finger_radius, stroke)?;
+    let t0 = std::time::Instant::now();
+    let rep = search::design(&parts, &opts)?;
+    let secs = t0.elapsed().as_secs_f64();
+    std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
+    let json_path = a.out.join("design.json");
+    formcage::output::write_atomic(&json_path, |w| {
+        serde_json::to_writer_pretty(&mut *w, &rep).map_err(std::io::Error::other)?;
+        w.write_all(b"\n")
+    })?;
+    search::write_objective_plot(&rep, &a.out.join("objective.png"))?;
+    let mut msg = format!(
+        "design: {} part(s), {} placements evaluated on {:?} in {:.2} s\n{}\n",
+        parts.len(),
+        rep.evaluated,
+        rep.backend.backend,
+        secs,
+        rep.message
+    );
+    if let Some(best) = rep.best() {
+        msg += &rep.table(10);
+        // The chosen placement's analysis and pictures for each part, at a finer grid.
+        for p in &parts {
+            let g = Gripper::new(best.fingers, a.finger_radius, stroke)?;
+            let (lo, hi) = pipeline::default_x_range(p, &g);
+            let axes = GridAxes::new(lo, hi, 512, 720)?;
+            let dir = a.out.join("chosen").join(&p.name);
+            let run = pipeline::analyze_job(
+                p,
+                &g,
+                &axes,
+                choice,
+                &GpuSettings::default(),
+                None,
+                &Default::default(),
+                &dir,
+            )?;
+            let b = run.report.basins.first();
+            msg += &format!(
+                "  {}: deepest basin {} (form closure {}), depth {:.5}; pictures in {}/\n",
+                p.name,
+                b.map(|b| b.bottom.name()).unwrap_or("none"),
+                b.map(|b| if b.form_closure.closed { "yes" } else { "no" })
+                    .unwrap_or("-"),
+                b.map(|b| b.depth).unwrap_or(0.0),
+                dir.display()
+            );
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&rep)?);
+        eprint!("{msg}");
+    } else {
+        print!("{msg}");
+    }
+    eprintln!(
+        "wrote {} and {}",
+        json_path.display(),
+        a.out.join("objective.png").display()
+    );
     Ok(())
 }

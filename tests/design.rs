@@ -78,3 +78,94 @@ fn adjust_leaves_a_v_bottom_alone() {
     assert!(rep.steps.is_empty() && after.is_none());
     assert_eq!(rep.result.unwrap().fingers, gripper.fingers);
 }
+
+mod search {
+    use formcage::design::search::{design, DesignOptions, Sweep};
+    use formcage::design::FingerLimits;
+    use formcage::pipeline::{self, BackendChoice, GpuSettings};
+    use formcage::{Origin, Stroke};
+
+    fn opts(spacing: Sweep) -> DesignOptions {
+        DesignOptions {
+            spacing,
+            offset: Sweep {
+                min: -2.0,
+                max: 2.0,
+                step: 2.0,
+            },
+            independent_plates: false,
+            finger_radius: 0.0,
+            stroke: Stroke::default(),
+            limits: FingerLimits::default(),
+            nx: 128,
+            ntheta: 180,
+            backend: BackendChoice::Cpu,
+            gpu: GpuSettings::default(),
+            batch: 16,
+        }
+    }
+
+    #[test]
+    fn design_finds_a_placement_for_a_set_where_one_exists() {
+        let parts: Vec<_> = ["triangle", "five_edge"]
+            .iter()
+            .map(|n| pipeline::bundled_part(n, Origin::Centroid).unwrap().0)
+            .collect();
+        let rep = design(
+            &parts,
+            &opts(Sweep {
+                min: 10.0,
+                max: 30.0,
+                step: 5.0,
+            }),
+        )
+        .unwrap();
+        assert_eq!(rep.evaluated, 15);
+        assert!(rep.found, "{}", rep.message);
+        let best = rep.best().unwrap();
+        assert!(best.feasible && best.parts.iter().all(|p| p.v_depth.is_some()));
+        // The ranking is by the worst part's depth, best first.
+        let d: Vec<f64> = rep
+            .ranking
+            .iter()
+            .map(|&k| rep.candidates[k].worst_depth.unwrap())
+            .collect();
+        assert!(d.windows(2).all(|w| w[0] >= w[1]), "{d:?}");
+        // Every candidate's worst depth is the least of its parts' depths.
+        for &k in &rep.ranking {
+            let c = &rep.candidates[k];
+            let least = c
+                .parts
+                .iter()
+                .filter_map(|p| p.v_depth)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(c.worst_depth.unwrap(), least);
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("objective.png");
+        formcage::design::search::write_objective_plot(&rep, &p).unwrap();
+        let img = image::open(&p).unwrap();
+        assert_eq!((img.width(), img.height()), (900, 700));
+    }
+
+    #[test]
+    fn design_says_plainly_when_no_placement_exists() {
+        let parts: Vec<_> = ["triangle", "rectangle"]
+            .iter()
+            .map(|n| pipeline::bundled_part(n, Origin::Centroid).unwrap().0)
+            .collect();
+        // Fingers of a plate almost on one line cannot close anything.
+        let rep = design(
+            &parts,
+            &opts(Sweep {
+                min: 0.01,
+                max: 0.05,
+                step: 0.02,
+            }),
+        )
+        .unwrap();
+        assert!(!rep.found);
+        assert!(rep.ranking.is_empty() && rep.best().is_none());
+        assert!(rep.message.starts_with("no placement"), "{}", rep.message);
+    }
+}
