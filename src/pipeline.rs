@@ -9,32 +9,7 @@ use crate::eval::{self, gpu, BackendInfo, Surface};
 use crate::model::{GridAxes, Gripper, Part};
 use crate::output;
 
-/// Which backend the user asked for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum BackendChoice {
-    /// A hardware GPU when there is one, else the CPU.
-    #[default]
-    Auto,
-    Cpu,
-    Gpu,
-    /// The f64 reference (slow; for checking).
-    Reference,
-}
-
-impl std::str::FromStr for BackendChoice {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "auto" => Ok(BackendChoice::Auto),
-            "cpu" => Ok(BackendChoice::Cpu),
-            "gpu" => Ok(BackendChoice::Gpu),
-            "reference" => Ok(BackendChoice::Reference),
-            _ => Err(Error::Invalid(format!(
-                "unknown backend '{s}' (auto, cpu, gpu or reference)"
-            ))),
-        }
-    }
-}
+pub use crate::eval::BackendChoice;
 
 /// GPU settings that travel with a job.
 #[derive(Debug, Clone, Default)]
@@ -83,25 +58,8 @@ pub fn evaluate(
     gripper.validate()?;
     axes.check_memory(4)?;
     let t0 = Instant::now();
-    let (surface, info) = match choice {
-        BackendChoice::Reference => (
-            eval::reference::evaluate(part, gripper, axes),
-            BackendInfo {
-                backend: eval::Backend::Reference,
-                adapter: None,
-                driver: None,
-                note: None,
-            },
-        ),
-        BackendChoice::Cpu | BackendChoice::Auto | BackendChoice::Gpu => {
-            let c = match choice {
-                BackendChoice::Cpu => gpu::BackendChoice::Cpu,
-                BackendChoice::Gpu => gpu::BackendChoice::Gpu,
-                _ => gpu::BackendChoice::Auto,
-            };
-            gpu::evaluate_with_choice(part, gripper, axes, c, &gpu_options(gpu_settings))?
-        }
-    };
+    let (surface, info) =
+        gpu::evaluate_with_choice(part, gripper, axes, choice, &gpu_options(gpu_settings))?;
     Ok((surface, info, t0.elapsed().as_secs_f64()))
 }
 

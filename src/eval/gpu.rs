@@ -892,31 +892,7 @@ impl Scopes {
     }
 }
 
-/// Which evaluator a caller asks for (`--backend auto|cpu|gpu`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum BackendChoice {
-    /// A hardware GPU when there is one, else the CPU path; GPU faults fall back to the
-    /// CPU path with a warning.
-    #[default]
-    Auto,
-    Cpu,
-    /// Any adapter, software included; no adapter or a fault is an error.
-    Gpu,
-}
-
-impl std::str::FromStr for BackendChoice {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "auto" => Ok(BackendChoice::Auto),
-            "cpu" => Ok(BackendChoice::Cpu),
-            "gpu" => Ok(BackendChoice::Gpu),
-            _ => Err(Error::Invalid(format!(
-                "--backend '{s}': expected auto, cpu or gpu"
-            ))),
-        }
-    }
-}
+pub use super::BackendChoice;
 
 fn gpu_info(ev: &GpuEvaluator) -> BackendInfo {
     let s = ev.info();
@@ -941,6 +917,15 @@ pub fn evaluate_with_choice(
     axes.validate()?;
     gripper.validate()?;
     match choice {
+        BackendChoice::Reference => Ok((
+            super::evaluate_cpu(part, gripper, axes, true)?,
+            BackendInfo {
+                backend: Backend::Reference,
+                adapter: None,
+                driver: None,
+                note: None,
+            },
+        )),
         BackendChoice::Cpu => Ok((
             super::evaluate_cpu(part, gripper, axes, false)?,
             BackendInfo::cpu(),

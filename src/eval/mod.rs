@@ -60,6 +60,35 @@ pub enum Backend {
     Gpu,
 }
 
+/// Which backend the user asked for (`--backend auto|cpu|gpu|reference`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum BackendChoice {
+    /// A hardware GPU when there is one, else the CPU path; GPU faults fall back to the
+    /// CPU path with a warning.
+    #[default]
+    Auto,
+    Cpu,
+    /// Any adapter, software included; no adapter or a fault is an error.
+    Gpu,
+    /// The f64 reference (slow; for checking).
+    Reference,
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = crate::Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "auto" => Ok(BackendChoice::Auto),
+            "cpu" => Ok(BackendChoice::Cpu),
+            "gpu" => Ok(BackendChoice::Gpu),
+            "reference" => Ok(BackendChoice::Reference),
+            _ => Err(crate::Error::Invalid(format!(
+                "unknown backend '{s}' (auto, cpu, gpu or reference)"
+            ))),
+        }
+    }
+}
+
 /// What computed a surface, for surface.json.
 #[derive(Debug, Clone, Serialize)]
 pub struct BackendInfo {
