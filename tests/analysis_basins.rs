@@ -134,7 +134,7 @@ fn capture_and_funnel_levels_match_brute_force_on_random_fields() {
             // No neighbour is lower than a basin's minimum.
             for n in nbrs(&s, c).into_iter().flatten() {
                 assert!(
-                    !(s.data[n] < b.min),
+                    s.data[n].partial_cmp(&b.min) != Some(std::cmp::Ordering::Less),
                     "t {t}: basin {b:?} is not a local minimum"
                 );
             }

@@ -68,12 +68,37 @@ impl<'a> Exact<'a> {
         let rho = part.radius().max(f64::MIN_POSITIVE);
         Exact { part, gripper, rho }
     }
+    /// G at u, bit for bit the reference evaluator's `g` (see [`heights`](Self::heights)).
     #[inline]
     pub fn g(&self, u: [f64; 2]) -> f64 {
-        reference::g(self.part, self.gripper, u[0], u[1] / self.rho)
+        reference::combine(self.heights(u), self.gripper)
     }
+    /// The four finger heights at u, bit for bit `reference::finger_heights`: the same
+    /// arithmetic per edge, without its allocations, and skipping the edges whose swept
+    /// capsule cannot reach the finger's line (they give -inf there).
     pub fn heights(&self, u: [f64; 2]) -> [f64; 4] {
-        reference::finger_heights(self.part, self.gripper, u[0], u[1] / self.rho)
+        let (x, theta) = (u[0], u[1] / self.rho);
+        let verts = &self.part.vertices;
+        let mut stack = [[0.0f64; 2]; 64];
+        let mut heap = Vec::new();
+        let poly: &mut [[f64; 2]] = if verts.len() <= stack.len() {
+            &mut stack[..verts.len()]
+        } else {
+            heap.resize(verts.len(), [0.0; 2]);
+            &mut heap
+        };
+        let (s, c) = theta.sin_cos();
+        for (q, p) in poly.iter_mut().zip(verts) {
+            *q = [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]];
+        }
+        let f = self.gripper.fingers;
+        let r = self.gripper.finger_radius;
+        [
+            fast_top(poly, f[0], r, false),
+            fast_top(poly, f[1], r, false),
+            -fast_top(poly, f[2], r, true),
+            -fast_top(poly, f[3], r, true),
+        ]
     }
     pub fn to_pose(&self, u: [f64; 2]) -> (f64, f64) {
         (u[0], u[1] / self.rho)
@@ -81,6 +106,73 @@ impl<'a> Exact<'a> {
     pub fn from_pose(&self, x: f64, theta: f64) -> [f64; 2] {
         [x, theta * self.rho]
     }
+}
+
+/// `reference::top` of the placed polygon (mirrored in y when `flip`, as
+/// `reference::bot` does), skipping edges whose capsule misses the line x = f.
+fn fast_top(poly: &[[f64; 2]], f: f64, r: f64, flip: bool) -> f64 {
+    let n = poly.len();
+    // Half-width of an edge's capsule beyond its x range, with room for rounding.
+    let reach = if r > 0.0 {
+        2.0 * r + 1e-9 * (f.abs() + 1.0)
+    } else {
+        0.0
+    };
+    let mut best = f64::NEG_INFINITY;
+    for k in 0..n {
+        let a = poly[k];
+        let b = poly[(k + 1) % n];
+        let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
+        if f < lo - reach || f > hi + reach {
+            continue;
+        }
+        let (a, b) = if flip {
+            ([a[0], -a[1]], [b[0], -b[1]])
+        } else {
+            (a, b)
+        };
+        best = best.max(capsule_top(a, b, f, r));
+    }
+    best
+}
+
+/// `reference`'s capsule top, the same operations in the same order.
+#[inline]
+fn capsule_top(a: [f64; 2], b: [f64; 2], f: f64, r: f64) -> f64 {
+    let mut best = segment_at(a, b, f);
+    if r > 0.0 {
+        for p in [a, b] {
+            let w = p[0] - f;
+            if w.abs() <= r {
+                best = best.max(p[1] + (r * r - w * w).max(0.0).sqrt());
+            }
+        }
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = dx.hypot(dy);
+        let (nx, ny) = (-dy / len, dx / len);
+        for s in [1.0, -1.0] {
+            let (ox, oy) = (s * r * nx, s * r * ny);
+            best = best.max(segment_at(
+                [a[0] + ox, a[1] + oy],
+                [b[0] + ox, b[1] + oy],
+                f,
+            ));
+        }
+    }
+    best
+}
+
+#[inline]
+fn segment_at(a: [f64; 2], b: [f64; 2], f: f64) -> f64 {
+    let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
+    if f < lo || f > hi {
+        return f64::NEG_INFINITY;
+    }
+    if a[0] == b[0] {
+        return a[1].max(b[1]);
+    }
+    let t = (f - a[0]) / (b[0] - a[0]);
+    a[1] + t * (b[1] - a[1])
 }
 
 #[inline]
@@ -212,7 +304,7 @@ pub fn ridge_descent(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2]
             }
             let g = grad(u);
             let n2 = g[0] * g[0] + g[1] * g[1];
-            if !(n2 > 1e-20) {
+            if n2.partial_cmp(&1e-20) != Some(std::cmp::Ordering::Greater) {
                 return None;
             }
             u = [u[0] - fu * g[0] / n2, u[1] - fu * g[1] / n2];
@@ -230,7 +322,7 @@ pub fn ridge_descent(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2]
     while step >= h_min {
         let gr = grad(u);
         let l = gr[0].hypot(gr[1]);
-        if !(l > 0.0) {
+        if l.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
             break;
         }
         let tau = [-gr[1] / l, gr[0] / l];
@@ -279,7 +371,7 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
             u = up;
             g = gp;
         }
-        if !(g < before) {
+        if g.partial_cmp(&before) != Some(std::cmp::Ordering::Less) {
             break;
         }
     }
@@ -422,4 +514,60 @@ pub fn classify(ex: &Exact, u: [f64; 2], g0: f64, opts: &BottomOptions) -> (Bott
         return (Bottom::Flat, min_slope);
     }
     (Bottom::Round, min_slope)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Stroke;
+    use crate::Origin;
+
+    /// The allocation-free heights and G agree with the reference evaluator bit for bit.
+    #[test]
+    fn exact_matches_reference_bitwise() {
+        let mut seed = 0x1234_5678_9abc_def0u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..24 {
+            let nv = 3 + case * 3;
+            let v: Vec<[f64; 2]> = (0..nv)
+                .map(|k| {
+                    let a = std::f64::consts::TAU * (k as f64 + 0.4 * rnd()) / nv as f64;
+                    let r = 0.5 + rnd();
+                    [r * a.cos(), r * a.sin()]
+                })
+                .collect();
+            let part = Part::from_vertices("t", "mm", &v, Origin::Centroid).unwrap();
+            let radius = [0.0, 0.05, 0.3][case % 3];
+            let mut f: [f64; 4] = std::array::from_fn(|_| 1.6 * rnd() - 0.8);
+            if f[0] > f[1] {
+                f.swap(0, 1);
+            }
+            if f[2] > f[3] {
+                f.swap(2, 3);
+            }
+            let g = Gripper::new(f, radius, Stroke::default()).unwrap();
+            let ex = Exact::new(&part, &g);
+            for _ in 0..400 {
+                let x = 3.0 * rnd() - 1.5;
+                let th = 8.0 * rnd() - 4.0;
+                let u = ex.from_pose(x, th);
+                let want = reference::finger_heights(&part, &g, u[0], u[1] / ex.rho);
+                let got = ex.heights(u);
+                for k in 0..4 {
+                    assert_eq!(
+                        got[k].to_bits(),
+                        want[k].to_bits(),
+                        "case {case} finger {k}"
+                    );
+                }
+                let gw = reference::g(&part, &g, u[0], u[1] / ex.rho);
+                assert_eq!(ex.g(u).to_bits(), gw.to_bits(), "case {case}");
+            }
+        }
+    }
 }

@@ -1,6 +1,7 @@
 //! `analyze`: everything of a surface's basins in one serialisable report (report.json,
 //! schema version 1), and a short human summary.
 
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::basins::{self, GridBasin, GridCage};
@@ -182,69 +183,87 @@ pub fn analyze(
     let ex = Exact::new(part, gripper);
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
     let cage_reports: Vec<Cage> = cages
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(k, c)| cage_report(surface, k, c))
         .collect();
 
-    let mut out: Vec<BasinReport> = Vec::with_capacity(kept.len());
-    for (b, &ci) in kept.iter().zip(&which) {
-        let (u, g) = bottom::refine(&ex, ax.x(b.i), ax.theta(b.j), spacing, &opts.bottom);
-        let (class, slope) = bottom::classify(&ex, u, g, &opts.bottom);
-        let (x, theta) = ex.to_pose(u);
-        let fc = closure::form_closure(part, gripper, x, theta, opts.contact_tol * ex.rho);
-        let capture = b.capture as f64;
-        let stepped = opts.dv.map(|dv| {
-            let (level, cells, steps) = basins::stepped_capture(surface, b.i, b.j, dv);
-            Stepped {
-                dv,
-                level,
-                steps,
-                cells,
+    // Basins are independent: refined, classified and checked in parallel (in order).
+    let mut out: Vec<BasinReport> = kept
+        .par_iter()
+        .zip(&which)
+        .map(|(b, &ci)| {
+            let (u, g) = bottom::refine(&ex, ax.x(b.i), ax.theta(b.j), spacing, &opts.bottom);
+            let (class, slope) = bottom::classify(&ex, u, g, &opts.bottom);
+            let (x, theta) = ex.to_pose(u);
+            let fc = closure::form_closure(part, gripper, x, theta, opts.contact_tol * ex.rho);
+            let capture = b.capture as f64;
+            let stepped = opts.dv.map(|dv| {
+                let (level, cells, steps) = basins::stepped_capture(surface, b.i, b.j, dv);
+                Stepped {
+                    dv,
+                    level,
+                    steps,
+                    cells,
+                }
+            });
+            BasinReport {
+                min: PoseG { x, theta, g },
+                grid_min: GridCell {
+                    i: b.i,
+                    j: b.j,
+                    g: b.min as f64,
+                },
+                depth: capture - g,
+                capture_level: capture,
+                funnel_level: b.funnel as f64,
+                bottom: class,
+                min_slope: slope,
+                disagreement: (class == Bottom::V) != fc.closed,
+                form_closure: fc,
+                border_escape: b.border_escape,
+                cage: cage_reports[ci].clone(),
+                squeeze: Vec::new(),
+                stepped,
             }
-        });
-        out.push(BasinReport {
-            min: PoseG { x, theta, g },
-            grid_min: GridCell {
-                i: b.i,
-                j: b.j,
-                g: b.min as f64,
-            },
-            depth: capture - g,
-            capture_level: capture,
-            funnel_level: b.funnel as f64,
-            bottom: class,
-            min_slope: slope,
-            disagreement: (class == Bottom::V) != fc.closed,
-            form_closure: fc,
-            border_escape: b.border_escape,
-            cage: cage_reports[ci].clone(),
-            squeeze: Vec::new(),
-            stepped,
-        });
-    }
+        })
+        .collect();
     // Squeezes from sampled cage cells; an end counts as reaching a basin of the same cage
     // when it lies within 1e-4 rho of that basin's refined minimum (or, for a flat bottom,
     // at its level within 1e-8 rho).
-    for k in 0..out.len() {
-        let cage = &cages[which[k]];
-        let n = cage.cells.len();
-        let m = opts.squeeze_samples.min(n);
-        let mut runs = Vec::with_capacity(m);
-        for s in 0..m {
+    // Basins that share a cage share its samples and so their runs: each cage's
+    // squeezes run once, all of them in parallel.
+    let jobs: Vec<(usize, usize)> = (0..cages.len())
+        .flat_map(|ci| {
+            let m = opts.squeeze_samples.min(cages[ci].cells.len());
+            (0..m).map(move |s| (ci, s))
+        })
+        .collect();
+    let runs: Vec<SqueezeRun> = jobs
+        .par_iter()
+        .map(|&(ci, s)| {
+            let cage = &cages[ci];
+            let n = cage.cells.len();
+            let m = opts.squeeze_samples.min(n);
             let c = cage.cells[(s * n + n / 2) / m.max(1)] as usize;
             let (i, j) = (c % ax.nx, c / ax.nx);
             let (start, end, steps) =
                 squeeze::squeeze(part, gripper, ax.x(i), ax.theta(j), 0.5 * spacing);
-            let reached = reached_basin(&ex, &out, &which, which[k], &end);
-            runs.push(SqueezeRun {
+            let reached = reached_basin(&ex, &out, &which, ci, &end);
+            SqueezeRun {
                 start,
                 end,
                 steps,
                 reached,
-            });
-        }
-        out[k].squeeze = runs;
+            }
+        })
+        .collect();
+    let mut per_cage: Vec<Vec<SqueezeRun>> = vec![Vec::new(); cages.len()];
+    for (&(ci, _), r) in jobs.iter().zip(runs) {
+        per_cage[ci].push(r);
+    }
+    for k in 0..out.len() {
+        out[k].squeeze = per_cage[which[k]].clone();
     }
     // Deepest first; `reached` names report indices, so re-point it after the sort.
     let mut perm: Vec<usize> = (0..out.len()).collect();
