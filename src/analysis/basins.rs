@@ -367,7 +367,8 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
         };
         j * nx + i
     };
-    let mut low = vec![UNSET; n];
+    // Zeroed (untouched pages until the parallel pass writes every cell of its rows).
+    let mut low = vec![0u32; n];
     let counts: Vec<u32> = low
         .par_chunks_mut(nx * rows_per)
         .enumerate()
@@ -702,10 +703,12 @@ fn least_preceding(data: &[f32], nx: usize, nt: usize, j: usize, out: &mut [u32]
             }
         }
     }
-    for i in 1..nx - 1 {
-        if mid[i].is_finite() {
-            out[i] = best[i];
-        }
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = if i > 0 && i < nx - 1 && mid[i].is_finite() {
+            best[i]
+        } else {
+            UNSET
+        };
     }
 }
 

@@ -179,42 +179,57 @@ pub fn analyze(
     let sw = basins::sweep(surface, tol);
     let omitted = sw.basins.len().saturating_sub(opts.max_basins);
     let kept: Vec<GridBasin> = sw.basins.iter().take(opts.max_basins).cloned().collect();
-    let (cages, which) = basins::cages(surface, &kept);
     let ex = Exact::new(part, gripper);
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
-    let cage_reports: Vec<Cage> = cages
-        .par_iter()
-        .enumerate()
-        .map(|(k, c)| cage_report(surface, k, c))
-        .collect();
-
-    // Basins are independent: refined, classified and checked in parallel (in order).
+    // The cages (and their outlines) and the basins' bottoms are independent: both at
+    // once, each basin refined, classified and checked in parallel (in order).
+    let ((cages, which, cage_reports), bottoms) = rayon::join(
+        || {
+            let (cages, which) = basins::cages(surface, &kept);
+            let reports: Vec<Cage> = cages
+                .par_iter()
+                .enumerate()
+                .map(|(k, c)| cage_report(surface, k, c))
+                .collect();
+            (cages, which, reports)
+        },
+        || {
+            kept.par_iter()
+                .map(|b| {
+                    let (u, g) =
+                        bottom::refine(&ex, ax.x(b.i), ax.theta(b.j), spacing, &opts.bottom);
+                    let (class, slope) = bottom::classify(&ex, u, g, &opts.bottom);
+                    let (x, theta) = ex.to_pose(u);
+                    let fc =
+                        closure::form_closure(part, gripper, x, theta, opts.contact_tol * ex.rho);
+                    let stepped = opts.dv.map(|dv| {
+                        let (level, cells, steps) = basins::stepped_capture(surface, b.i, b.j, dv);
+                        Stepped {
+                            dv,
+                            level,
+                            steps,
+                            cells,
+                        }
+                    });
+                    (PoseG { x, theta, g }, class, slope, fc, stepped)
+                })
+                .collect::<Vec<_>>()
+        },
+    );
     let mut out: Vec<BasinReport> = kept
-        .par_iter()
+        .iter()
         .zip(&which)
-        .map(|(b, &ci)| {
-            let (u, g) = bottom::refine(&ex, ax.x(b.i), ax.theta(b.j), spacing, &opts.bottom);
-            let (class, slope) = bottom::classify(&ex, u, g, &opts.bottom);
-            let (x, theta) = ex.to_pose(u);
-            let fc = closure::form_closure(part, gripper, x, theta, opts.contact_tol * ex.rho);
+        .zip(bottoms)
+        .map(|((b, &ci), (min, class, slope, fc, stepped))| {
             let capture = b.capture as f64;
-            let stepped = opts.dv.map(|dv| {
-                let (level, cells, steps) = basins::stepped_capture(surface, b.i, b.j, dv);
-                Stepped {
-                    dv,
-                    level,
-                    steps,
-                    cells,
-                }
-            });
             BasinReport {
-                min: PoseG { x, theta, g },
+                min,
                 grid_min: GridCell {
                     i: b.i,
                     j: b.j,
                     g: b.min as f64,
                 },
-                depth: capture - g,
+                depth: capture - min.g,
                 capture_level: capture,
                 funnel_level: b.funnel as f64,
                 bottom: class,
