@@ -6,6 +6,7 @@ pub mod basins;
 pub mod bottom;
 pub mod closure;
 pub mod report;
+pub mod screen;
 pub mod squeeze;
 
 pub use bottom::{Bottom, BottomOptions};

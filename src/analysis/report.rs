@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use super::basins::{self, GridBasin, GridCage};
 use super::bottom::{self, Bottom, BottomOptions, Exact};
 use super::closure::{self, FormClosure};
+use super::screen;
 use super::squeeze::{self, PoseG, SqueezeRun};
 use crate::error::{Error, Result};
 use crate::eval::Surface;
@@ -119,6 +120,9 @@ pub struct Report {
     pub dropped_minima: usize,
     /// Basins found beyond `max_basins` and left out.
     pub omitted_basins: usize,
+    /// Grid minima dropped as sampling artifacts (see `notes`).
+    #[serde(default)]
+    pub screened: screen::Screened,
     /// Some basin escaped only through the border columns.
     pub border_escape: bool,
     pub notes: Vec<String>,
@@ -216,7 +220,7 @@ pub fn analyze(
                 .collect::<Vec<_>>()
         },
     );
-    let mut out: Vec<BasinReport> = kept
+    let out: Vec<BasinReport> = kept
         .iter()
         .zip(&which)
         .zip(bottoms)
@@ -243,12 +247,20 @@ pub fn analyze(
             }
         })
         .collect();
+    // Grid artifacts out (see screen.rs): refinements that left their cage, and several
+    // grid basins refined to one exact minimum.
+    let (keep, screened) = screen::screen(&out, &ax, ex.rho, 1e-6 * ex.rho);
+    let which: Vec<usize> = keep.iter().map(|&k| which[k]).collect();
+    let mut slots: Vec<Option<BasinReport>> = out.into_iter().map(Some).collect();
+    let mut out: Vec<BasinReport> = keep.iter().map(|&k| slots[k].take().unwrap()).collect();
     // Squeezes from sampled cage cells; an end counts as reaching a basin of the same cage
     // when it lies within 1e-4 rho of that basin's refined minimum (or, for a flat bottom,
     // at its level within 1e-8 rho).
     // Basins that share a cage share its samples and so their runs: each cage's
     // squeezes run once, all of them in parallel.
-    let jobs: Vec<(usize, usize)> = (0..cages.len())
+    let live: std::collections::BTreeSet<usize> = which.iter().copied().collect();
+    let jobs: Vec<(usize, usize)> = live
+        .into_iter()
         .flat_map(|ci| {
             let m = opts.squeeze_samples.min(cages[ci].cells.len());
             (0..m).map(move |s| (ci, s))
@@ -316,6 +328,14 @@ pub fn analyze(
              finger slipping off it: G is discontinuous there and the check sees only the touching fingers)"
         ));
     }
+    if screened.left_cage + screened.duplicates > 0 {
+        notes.push(format!(
+            "{} grid minimum(s) dropped as sampling artifacts: {} whose exact minimum lies outside their own cage (G descends from them; a sharp valley or a finger's slip-off cliff crossing the grid), {} refined to an exact minimum another basin reports",
+            screened.left_cage + screened.duplicates,
+            screened.left_cage,
+            screened.duplicates
+        ));
+    }
     if omitted > 0 {
         notes.push(format!(
             "{omitted} shallower basin(s) left out (max_basins = {})",
@@ -330,6 +350,7 @@ pub fn analyze(
         persistence_tolerance: tol,
         dropped_minima: sw.dropped,
         omitted_basins: omitted,
+        screened,
         border_escape: border,
         notes,
         basins: out,
