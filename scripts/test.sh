@@ -4,5 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
+# Mesa's device-select layer prints XDG_RUNTIME_DIR noise on headless machines.
+export NODEVICE_SELECT="${NODEVICE_SELECT:-1}"
 cargo test --all-targets "$@"
 cargo test --doc
