@@ -169,6 +169,7 @@ pub fn boundary_pose(b: &crate::analysis::BasinReport, rho: f64) -> Option<(f64,
 pub const FIGURE_PNG: &str = "figure_surface.png";
 pub const FIGURE_3D_PNG: &str = "figure_3d.png";
 pub const FIGURE_BOWL_PNG: &str = "figure_bowl.png";
+pub const FIGURE_3D_SVG: &str = "figure_3d.svg";
 
 /// The report's cages and minima as a figure overlay.
 pub fn overlay_of(report: &crate::analysis::Report) -> output::figures::Overlay {
@@ -202,9 +203,11 @@ pub fn write_figures(
     let p = out.join(FIGURE_PNG);
     figures::surface_figure(surface, &part.units, &title, &o, &p)?;
     files.push(p);
-    let p = out.join(FIGURE_3D_PNG);
-    figures::surface_3d(surface, &part.units, &title, &o, &p)?;
-    files.push(p);
+    for name in [FIGURE_3D_PNG, FIGURE_3D_SVG] {
+        let p = out.join(name);
+        figures::surface_3d(surface, &part.units, &title, &o, &p)?;
+        files.push(p);
+    }
     if let Some(b) = report.basins.first() {
         let bb = &b.cage.bbox;
         if !bb.full_turn && !bb.wraps {

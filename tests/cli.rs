@@ -377,6 +377,12 @@ fn analyze_writes_the_report_and_reuses_a_surface() {
     );
     // Pictures, and no surface files (the surface was reused).
     assert!(out.join("surface_cages.png").exists() && out.join("pose_1.png").exists());
+    for f in ["figure_surface.png", "figure_3d.png"] {
+        let img = image::open(out.join(f)).unwrap();
+        assert!(img.width() > 600 && img.height() > 400, "{f}");
+    }
+    let svg = std::fs::read_to_string(out.join("figure_3d.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("theta [deg]"));
     assert!(!out.join("surface.npy").exists());
     let img = image::open(out.join("surface_cages.png"))
         .unwrap()
