@@ -15,5 +15,5 @@ pub mod output;
 pub mod pipeline;
 
 pub use error::{Error, PartFault, Result};
-pub use eval::{Backend, Surface};
+pub use eval::{Backend, BackendChoice, Surface};
 pub use model::{GridAxes, Gripper, Origin, Part, Stroke};

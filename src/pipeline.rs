@@ -344,6 +344,7 @@ pub fn evaluate_many(
                         adapter: Some(a.name.clone()),
                         driver: Some(a.driver.clone()),
                         note: Some(format!("{} pairs in one batch", pairs.len())),
+                        setup_s: 0.0,
                     };
                     return Ok((s, info));
                 }

@@ -901,6 +901,7 @@ fn gpu_info(ev: &GpuEvaluator) -> BackendInfo {
         adapter: Some(s.name.clone()),
         driver: Some(format!("{} {}", s.driver, s.driver_info).trim().to_string()),
         note: None,
+        setup_s: 0.0,
     }
 }
 
@@ -924,6 +925,7 @@ pub fn evaluate_with_choice(
                 adapter: None,
                 driver: None,
                 note: None,
+                setup_s: 0.0,
             },
         )),
         BackendChoice::Cpu => Ok((
@@ -935,20 +937,31 @@ pub fn evaluate_with_choice(
                 allow_software: true,
                 ..opts.clone()
             };
+            let t0 = std::time::Instant::now();
             let ev = GpuEvaluator::new(&opts)?;
+            let setup_s = t0.elapsed().as_secs_f64();
             let (s, _) = ev.evaluate(part, gripper, axes)?;
-            Ok((s, gpu_info(&ev)))
+            Ok((
+                s,
+                BackendInfo {
+                    setup_s,
+                    ..gpu_info(&ev)
+                },
+            ))
         }
         BackendChoice::Auto => {
+            let t0 = std::time::Instant::now();
             let fallback = |why: String, warn: bool| -> Result<(Surface, BackendInfo)> {
                 if warn {
                     eprintln!("warning: GPU path failed, using the CPU path: {why}");
                 }
+                let setup_s = t0.elapsed().as_secs_f64();
                 let s = super::evaluate_cpu(part, gripper, axes, false)?;
                 Ok((
                     s,
                     BackendInfo {
                         note: Some(format!("auto: {why}; computed on the CPU path")),
+                        setup_s,
                         ..BackendInfo::cpu()
                     },
                 ))
@@ -958,8 +971,15 @@ pub fn evaluate_with_choice(
                 Err(SelectError::Absent(m)) => return fallback(m, false),
                 Err(SelectError::Fault(m)) => return fallback(m, true),
             };
+            let setup_s = t0.elapsed().as_secs_f64();
             match ev.evaluate(part, gripper, axes) {
-                Ok((s, _)) => Ok((s, gpu_info(&ev))),
+                Ok((s, _)) => Ok((
+                    s,
+                    BackendInfo {
+                        setup_s,
+                        ..gpu_info(&ev)
+                    },
+                )),
                 Err(Error::Gpu(m)) => fallback(m, true),
                 Err(e) => Err(e),
             }

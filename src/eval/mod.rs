@@ -101,6 +101,10 @@ pub struct BackendInfo {
     /// Why this backend and not the one asked for (a fallback), if so.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+    /// Seconds spent choosing the backend (probing adapters, creating the device), not
+    /// counted in the evaluation time.
+    #[serde(default)]
+    pub setup_s: f64,
 }
 
 impl BackendInfo {
@@ -110,6 +114,7 @@ impl BackendInfo {
             adapter: None,
             driver: None,
             note: None,
+            setup_s: 0.0,
         }
     }
 }
