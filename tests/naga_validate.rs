@@ -5,7 +5,7 @@ use std::path::Path;
 
 #[test]
 fn every_wgsl_shader_validates() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    let dir = shaders_dir();
     let mut seen = 0;
     let mut failures = Vec::new();
     for entry in std::fs::read_dir(&dir).expect("shaders/ is readable") {
@@ -46,7 +46,7 @@ fn every_wgsl_shader_validates() {
 fn wgsl_structs_match_rust_layout() {
     use formcage::eval::params::{EvalParams, Prim, Slab};
     let src =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/eval.wgsl"))
+        std::fs::read_to_string(shaders_dir().join("eval.wgsl"))
             .unwrap();
     let module = naga::front::wgsl::parse_str(&src).unwrap();
     let mut validator = naga::valid::Validator::new(
@@ -85,5 +85,16 @@ fn wgsl_structs_match_rust_layout() {
             src.contains(&line),
             "eval.wgsl lacks `{line}` (keep in sync with params.rs)"
         );
+    }
+}
+
+/// The shader folder: the crate's, or ./shaders where the test binary runs from a copy of
+/// the tree at another path (scripts/device-check.sh on a GPU machine).
+fn shaders_dir() -> std::path::PathBuf {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders");
+    if d.is_dir() {
+        d
+    } else {
+        Path::new("shaders").to_path_buf()
     }
 }
