@@ -60,3 +60,14 @@ fn concave_disc_fingers() {
         );
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+
+    /// The same comparison with proptest choosing the part (seed, vertex count, how
+    /// concave) and the finger radius, so a failure shrinks to a small case.
+    #[test]
+    fn random_parts_match_the_reference(seed in 0u64..1_000_000_000, n in 3usize..40, rmin in 0.2f64..1.0, disc in proptest::bool::ANY, r in 0.0f64..0.2) {
+        check(seed, n, rmin, if disc { r } else { 0.0 });
+    }
+}

@@ -45,9 +45,7 @@ fn every_wgsl_shader_validates() {
 #[test]
 fn wgsl_structs_match_rust_layout() {
     use formcage::eval::params::{EvalParams, Prim, Slab};
-    let src =
-        std::fs::read_to_string(shaders_dir().join("eval.wgsl"))
-            .unwrap();
+    let src = std::fs::read_to_string(shaders_dir().join("eval.wgsl")).unwrap();
     let module = naga::front::wgsl::parse_str(&src).unwrap();
     let mut validator = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
