@@ -5,10 +5,15 @@
 set -euo pipefail
 
 have_vulkan_icd() {
-  ls /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json 2>/dev/null | grep -q .
+  for f in /usr/share/vulkan/icd.d/*.json /etc/vulkan/icd.d/*.json; do
+    [ -e "$f" ] && return 0
+  done
+  return 1
 }
 
-if have_vulkan_icd && ldconfig -p 2>/dev/null | grep -q libvulkan.so.1; then
+# (grep without -q reads all of ldconfig's output: with pipefail, an early exit would
+# fail the pipeline on SIGPIPE.)
+if have_vulkan_icd && ldconfig -p 2>/dev/null | grep libvulkan.so.1 >/dev/null; then
   exit 0
 fi
 
