@@ -173,6 +173,12 @@ struct AdjustArgs {
     /// Every finger must stay in MIN:MAX (the plates' slides).
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     finger_range: Option<String>,
+    /// F1, F2 must stay in MIN:MAX (the upper plate's slide; overrides --finger-range).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    upper_range: Option<String>,
+    /// F3, F4 must stay in MIN:MAX (the lower plate's slide; overrides --finger-range).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    lower_range: Option<String>,
     /// The two fingers of a plate stay at least this far apart.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     min_spacing: f64,
@@ -218,6 +224,12 @@ struct DesignArgs {
     /// Every finger must stay in MIN:MAX.
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     finger_range: Option<String>,
+    /// F1, F2 must stay in MIN:MAX (overrides --finger-range).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    upper_range: Option<String>,
+    /// F3, F4 must stay in MIN:MAX (overrides --finger-range).
+    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
+    lower_range: Option<String>,
     /// The two fingers of a plate stay at least this far apart.
     #[arg(long, default_value_t = 0.0)]
     min_spacing: f64,
@@ -626,7 +638,14 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
         ..Default::default()
     };
     if let Some(r) = &a.finger_range {
-        limits.range = parse_range(r, "--finger-range")?;
+        let r = parse_range(r, "--finger-range")?;
+        (limits.upper, limits.lower) = (r, r);
+    }
+    if let Some(r) = &a.upper_range {
+        limits.upper = parse_range(r, "--upper-range")?;
+    }
+    if let Some(r) = &a.lower_range {
+        limits.lower = parse_range(r, "--lower-range")?;
     }
     if !(a.min_spacing.is_finite() && a.min_spacing >= 0.0) {
         bail!(
@@ -721,7 +740,14 @@ fn cmd_design(a: DesignArgs) -> Result<()> {
         ..Default::default()
     };
     if let Some(r) = &a.finger_range {
-        limits.range = parse_range(r, "--finger-range")?;
+        let r = parse_range(r, "--finger-range")?;
+        (limits.upper, limits.lower) = (r, r);
+    }
+    if let Some(r) = &a.upper_range {
+        limits.upper = parse_range(r, "--upper-range")?;
+    }
+    if let Some(r) = &a.lower_range {
+        limits.lower = parse_range(r, "--lower-range")?;
     }
     let stroke = match &a.stroke {
         Some(s) => Stroke::parse(s)?,

@@ -169,3 +169,32 @@ mod search {
         assert!(rep.message.starts_with("no placement"), "{}", rep.message);
     }
 }
+
+#[test]
+fn adjust_respects_each_plates_slide() {
+    let (part, gripper) = pipeline::bundled_part("rectangle", Origin::Centroid).unwrap();
+    // The lower plate's fingers may not move inside [-8.6, 8.6]: the first slide fails.
+    let o = AdjustOptions {
+        limits: FingerLimits {
+            lower: (-8.6, -8.4),
+            ..Default::default()
+        },
+        ..opts()
+    };
+    let (rep, _, _) = adjust(&part, &gripper, &o, None).unwrap();
+    assert!(rep.result.is_none(), "{}", rep.outcome);
+    assert!(
+        rep.outcome.contains("lower plate's range"),
+        "{}",
+        rep.outcome
+    );
+    assert!(FingerLimits::default()
+        .check(&[-1e300, 1e300, 0.0, 0.0])
+        .is_ok());
+    let l = FingerLimits {
+        upper: (-1.0, 1.0),
+        ..Default::default()
+    };
+    assert!(l.check(&[-0.5, 0.5, -5.0, 5.0]).is_ok());
+    assert!(l.check(&[-1.5, 0.5, 0.0, 0.0]).unwrap_err().contains("F1"));
+}

@@ -9,8 +9,10 @@ use serde::{Deserialize, Serialize};
 /// What a finger placement must respect.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FingerLimits {
-    /// Each finger's x must lie in [min, max] (the plate's slide); default unbounded.
-    pub range: (f64, f64),
+    /// F1 and F2 must lie in [min, max] (the upper plate's slide); default unbounded.
+    pub upper: (f64, f64),
+    /// F3 and F4 must lie in [min, max] (the lower plate's slide).
+    pub lower: (f64, f64),
     /// The two fingers of a plate stay at least this far apart (their bodies' width).
     pub min_spacing: f64,
 }
@@ -18,7 +20,8 @@ pub struct FingerLimits {
 impl Default for FingerLimits {
     fn default() -> Self {
         FingerLimits {
-            range: (f64::NEG_INFINITY, f64::INFINITY),
+            upper: (f64::NEG_INFINITY, f64::INFINITY),
+            lower: (f64::NEG_INFINITY, f64::INFINITY),
             min_spacing: 0.0,
         }
     }
@@ -28,12 +31,17 @@ impl FingerLimits {
     /// Whether a placement respects the limits; the reason when not.
     pub fn check(&self, f: &[f64; 4]) -> Result<(), String> {
         for (k, x) in f.iter().enumerate() {
-            if *x < self.range.0 || *x > self.range.1 {
+            let (range, plate) = if k < 2 {
+                (self.upper, "upper")
+            } else {
+                (self.lower, "lower")
+            };
+            if *x < range.0 || *x > range.1 {
                 return Err(format!(
-                    "finger F{} at {x:.6} is outside the plate's range [{}, {}]",
+                    "finger F{} at {x:.6} is outside the {plate} plate's range [{}, {}]",
                     k + 1,
-                    self.range.0,
-                    self.range.1
+                    range.0,
+                    range.1
                 ));
             }
         }
