@@ -212,7 +212,6 @@ pub fn adjust(
     let h = reference::finger_heights(part, gripper, x0, th0);
     let (up0, lo0) = (h[0].max(h[1]), h[2].min(h[3]));
     let step = part.diameter() * 1e-3;
-    debug_assert!(step > 0.0);
     let f = gripper.fingers;
     let mut last: Option<Evaluated> = None;
     for k in 0..=opts.max_steps {
