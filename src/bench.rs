@@ -52,6 +52,31 @@ pub struct BenchResult {
     pub total_s: f64,
 }
 
+/// The least wall time of `reps` runs of `f`.
+fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
+    (0..reps.max(1))
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The result of a host backend (no transfers: kernel = total) on an n x n grid.
+fn host_result(backend: &str, n: usize, secs: f64) -> BenchResult {
+    BenchResult {
+        backend: backend.into(),
+        adapter: None,
+        nx: n,
+        ntheta: n,
+        points_per_s: (n * n) as f64 / secs,
+        kernel_s: secs,
+        transfer_s: 0.0,
+        total_s: secs,
+    }
+}
+
 /// `{"results": [...]}`; the notes (skipped sizes, kernel-time source) go to the table.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct BenchReport {
@@ -191,43 +216,17 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
                         ));
                         continue;
                     }
-                    let mut best = f64::INFINITY;
-                    for _ in 0..reps(axes.cells()) {
-                        let t = Instant::now();
-                        let s = reference::evaluate(&opts.part, &opts.gripper, &axes);
-                        best = best.min(t.elapsed().as_secs_f64());
-                        drop(s);
-                    }
-                    report.results.push(BenchResult {
-                        backend: "reference".into(),
-                        adapter: None,
-                        nx: n,
-                        ntheta: n,
-                        points_per_s: cells / best,
-                        kernel_s: best,
-                        transfer_s: 0.0,
-                        total_s: best,
+                    let best = best_of(reps(axes.cells()), || {
+                        drop(reference::evaluate(&opts.part, &opts.gripper, &axes))
                     });
+                    report.results.push(host_result("reference", n, best));
                 }
                 "cpu" => {
                     axes.check_memory(4)?;
-                    let mut best = f64::INFINITY;
-                    for _ in 0..reps(axes.cells()) {
-                        let t = Instant::now();
-                        let s = cpu::evaluate(&opts.part, &opts.gripper, &axes);
-                        best = best.min(t.elapsed().as_secs_f64());
-                        drop(s);
-                    }
-                    report.results.push(BenchResult {
-                        backend: "cpu".into(),
-                        adapter: None,
-                        nx: n,
-                        ntheta: n,
-                        points_per_s: cells / best,
-                        kernel_s: best,
-                        transfer_s: 0.0,
-                        total_s: best,
+                    let best = best_of(reps(axes.cells()), || {
+                        drop(cpu::evaluate(&opts.part, &opts.gripper, &axes))
                     });
+                    report.results.push(host_result("cpu", n, best));
                 }
                 _ => {
                     let Some(ev) = &gpu else { continue };

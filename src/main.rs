@@ -160,16 +160,9 @@ struct AnalyzeArgs {
     persistence: Option<f64>,
 }
 
+/// Where the fingers may go (adjust and design).
 #[derive(Args)]
-struct AdjustArgs {
-    #[command(flatten)]
-    part: PartArgs,
-    /// Opening per step of each plate (default: 1 % of the part's diameter).
-    #[arg(long, value_name = "DL")]
-    dl: Option<f64>,
-    /// At most this many openings.
-    #[arg(long, default_value_t = 60)]
-    max_steps: usize,
+struct LimitArgs {
     /// Every finger must stay in MIN:MAX (the plates' slides).
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     finger_range: Option<String>,
@@ -182,6 +175,46 @@ struct AdjustArgs {
     /// The two fingers of a plate stay at least this far apart.
     #[arg(long, value_name = "S", default_value_t = 0.0)]
     min_spacing: f64,
+}
+
+impl LimitArgs {
+    fn limits(&self) -> Result<formcage::design::FingerLimits> {
+        if !(self.min_spacing.is_finite() && self.min_spacing >= 0.0) {
+            bail!(
+                "--min-spacing {} must be a non-negative number",
+                self.min_spacing
+            );
+        }
+        let mut l = formcage::design::FingerLimits {
+            min_spacing: self.min_spacing,
+            ..Default::default()
+        };
+        if let Some(r) = &self.finger_range {
+            let r = parse_range(r, "--finger-range")?;
+            (l.upper, l.lower) = (r, r);
+        }
+        if let Some(r) = &self.upper_range {
+            l.upper = parse_range(r, "--upper-range")?;
+        }
+        if let Some(r) = &self.lower_range {
+            l.lower = parse_range(r, "--lower-range")?;
+        }
+        Ok(l)
+    }
+}
+
+#[derive(Args)]
+struct AdjustArgs {
+    #[command(flatten)]
+    part: PartArgs,
+    /// Opening per step of each plate (default: 1 % of the part's diameter).
+    #[arg(long, value_name = "DL")]
+    dl: Option<f64>,
+    /// At most this many openings.
+    #[arg(long, default_value_t = 60)]
+    max_steps: usize,
+    #[command(flatten)]
+    limits: LimitArgs,
     /// Grid of each re-evaluation.
     #[arg(long, default_value_t = 256)]
     nx: usize,
@@ -221,18 +254,8 @@ struct DesignArgs {
     /// The plates' stroke MIN:MAX.
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     stroke: Option<String>,
-    /// Every finger must stay in MIN:MAX.
-    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
-    finger_range: Option<String>,
-    /// F1, F2 must stay in MIN:MAX (overrides --finger-range).
-    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
-    upper_range: Option<String>,
-    /// F3, F4 must stay in MIN:MAX (overrides --finger-range).
-    #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
-    lower_range: Option<String>,
-    /// The two fingers of a plate stay at least this far apart.
-    #[arg(long, default_value_t = 0.0)]
-    min_spacing: f64,
+    #[command(flatten)]
+    limits: LimitArgs,
     /// Grid of each evaluation (coarse: the search evaluates many).
     #[arg(long, default_value_t = 160)]
     nx: usize,
@@ -631,28 +654,9 @@ fn cmd_batch(a: BatchArgs) -> Result<()> {
 }
 
 fn cmd_adjust(a: AdjustArgs) -> Result<()> {
-    use formcage::design::{adjust, FingerLimits};
+    use formcage::design::adjust;
     let (part, gripper) = load_inputs(&a.part)?;
-    let mut limits = FingerLimits {
-        min_spacing: a.min_spacing,
-        ..Default::default()
-    };
-    if let Some(r) = &a.finger_range {
-        let r = parse_range(r, "--finger-range")?;
-        (limits.upper, limits.lower) = (r, r);
-    }
-    if let Some(r) = &a.upper_range {
-        limits.upper = parse_range(r, "--upper-range")?;
-    }
-    if let Some(r) = &a.lower_range {
-        limits.lower = parse_range(r, "--lower-range")?;
-    }
-    if !(a.min_spacing.is_finite() && a.min_spacing >= 0.0) {
-        bail!(
-            "--min-spacing {} must be a non-negative number",
-            a.min_spacing
-        );
-    }
+    let limits = a.limits.limits()?;
     if let Some(d) = a.dl {
         if !(d.is_finite() && d > 0.0) {
             bail!("--dl {d} must be a positive number");
@@ -735,20 +739,7 @@ fn cmd_design(a: DesignArgs) -> Result<()> {
     if n > 20000.0 {
         bail!("the search space has {n} placements; raise --step or narrow the ranges (at most 20000)");
     }
-    let mut limits = formcage::design::FingerLimits {
-        min_spacing: a.min_spacing,
-        ..Default::default()
-    };
-    if let Some(r) = &a.finger_range {
-        let r = parse_range(r, "--finger-range")?;
-        (limits.upper, limits.lower) = (r, r);
-    }
-    if let Some(r) = &a.upper_range {
-        limits.upper = parse_range(r, "--upper-range")?;
-    }
-    if let Some(r) = &a.lower_range {
-        limits.lower = parse_range(r, "--lower-range")?;
-    }
+    let limits = a.limits.limits()?;
     let stroke = match &a.stroke {
         Some(s) => Stroke::parse(s)?,
         None => Stroke::default(),

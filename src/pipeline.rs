@@ -54,13 +54,15 @@ pub fn evaluate(
     choice: BackendChoice,
     gpu_settings: &GpuSettings,
 ) -> Result<(Surface, BackendInfo, f64)> {
+    // Validated first so a bad grid is named as such, not as a memory problem.
     axes.validate()?;
-    gripper.validate()?;
     axes.check_memory(4)?;
     let t0 = Instant::now();
     let (surface, info) =
         gpu::evaluate_with_choice(part, gripper, axes, choice, &gpu_options(gpu_settings))?;
-    Ok((surface, info, t0.elapsed().as_secs_f64()))
+    // The evaluation alone: choosing the backend is reported as backend.setup_s.
+    let evaluate_s = (t0.elapsed().as_secs_f64() - info.setup_s).max(0.0);
+    Ok((surface, info, evaluate_s))
 }
 
 /// A surface computed and written: what the CLI reports.

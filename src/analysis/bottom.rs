@@ -131,48 +131,9 @@ fn fast_top(poly: &[[f64; 2]], f: f64, r: f64, flip: bool) -> f64 {
         } else {
             (a, b)
         };
-        best = best.max(capsule_top(a, b, f, r));
+        best = best.max(reference::capsule_top(a, b, f, r));
     }
     best
-}
-
-/// `reference`'s capsule top, the same operations in the same order.
-#[inline]
-fn capsule_top(a: [f64; 2], b: [f64; 2], f: f64, r: f64) -> f64 {
-    let mut best = segment_at(a, b, f);
-    if r > 0.0 {
-        for p in [a, b] {
-            let w = p[0] - f;
-            if w.abs() <= r {
-                best = best.max(p[1] + (r * r - w * w).max(0.0).sqrt());
-            }
-        }
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let len = dx.hypot(dy);
-        let (nx, ny) = (-dy / len, dx / len);
-        for s in [1.0, -1.0] {
-            let (ox, oy) = (s * r * nx, s * r * ny);
-            best = best.max(segment_at(
-                [a[0] + ox, a[1] + oy],
-                [b[0] + ox, b[1] + oy],
-                f,
-            ));
-        }
-    }
-    best
-}
-
-#[inline]
-fn segment_at(a: [f64; 2], b: [f64; 2], f: f64) -> f64 {
-    let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
-    if f < lo || f > hi {
-        return f64::NEG_INFINITY;
-    }
-    if a[0] == b[0] {
-        return a[1].max(b[1]);
-    }
-    let t = (f - a[0]) / (b[0] - a[0]);
-    a[1] + t * (b[1] - a[1])
 }
 
 #[inline]

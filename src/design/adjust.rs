@@ -113,13 +113,17 @@ pub struct Evaluated {
     pub gripper: Gripper,
     pub axes: GridAxes,
     pub surface: Surface,
+    /// What computed the surface, and how long it took (for surface.json).
+    pub backend: crate::eval::BackendInfo,
+    pub evaluate_s: f64,
     pub report: Report,
 }
 
 pub fn evaluate(part: &Part, gripper: &Gripper, opts: &AdjustOptions) -> Result<Evaluated> {
     let (lo, hi) = pipeline::default_x_range(part, gripper);
     let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
-    let (surface, _, _) = pipeline::evaluate(part, gripper, &axes, opts.backend, &opts.gpu)?;
+    let (surface, backend, evaluate_s) =
+        pipeline::evaluate(part, gripper, &axes, opts.backend, &opts.gpu)?;
     let aopts = AnalyzeOptions {
         squeeze_samples: 0,
         max_basins: 8,
@@ -130,6 +134,8 @@ pub fn evaluate(part: &Part, gripper: &Gripper, opts: &AdjustOptions) -> Result<
         gripper: gripper.clone(),
         axes,
         surface,
+        backend,
+        evaluate_s,
         report,
     })
 }
@@ -311,14 +317,13 @@ pub fn write(
             &AnalyzeOptions::default(),
             &out.join(name),
         )?;
-        let info = crate::eval::BackendInfo::cpu();
         files.extend(crate::output::write_surface_dir(
             &out.join(name),
             &ev.surface,
             part,
             &ev.gripper,
-            &info,
-            0.0,
+            &ev.backend,
+            ev.evaluate_s,
         )?);
         files.extend(run.files);
     }

@@ -36,8 +36,10 @@ pub fn bot(poly: &[[f64; 2]], f: f64, r: f64) -> f64 {
 }
 
 /// The top of segment (a, b) swept by a disc of radius r, on the line x = f: the capsule's
-/// boundary is the two end arcs and the segment offset by +-r along its normal.
-fn capsule_top(a: [f64; 2], b: [f64; 2], f: f64, r: f64) -> f64 {
+/// boundary is the two end arcs and the segment offset by +-r along its normal. Public so
+/// the analysis's allocation-free evaluator computes the very same bits.
+#[inline]
+pub fn capsule_top(a: [f64; 2], b: [f64; 2], f: f64, r: f64) -> f64 {
     let mut best = segment_at(a, b, f);
     if r > 0.0 {
         for p in [a, b] {
@@ -62,6 +64,7 @@ fn capsule_top(a: [f64; 2], b: [f64; 2], f: f64, r: f64) -> f64 {
 }
 
 /// Highest point of segment (a, b) on the line x = f, or -inf.
+#[inline]
 fn segment_at(a: [f64; 2], b: [f64; 2], f: f64) -> f64 {
     let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
     if f < lo || f > hi {
