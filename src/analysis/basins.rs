@@ -44,11 +44,23 @@ impl GridBasin {
     }
 }
 
+/// A moment of the sweep that matters for funnel levels: two components holding basins
+/// meet, or a component holding basins reaches the escape set. Indices are into
+/// [`Sweep::basins`] (any basin of each component); events come in sweep order, so their
+/// levels never decrease.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SweepEvent {
+    Merge { level: f32, a: usize, b: usize },
+    Escape { level: f32, a: usize },
+}
+
 /// Everything the sweep finds.
 #[derive(Debug, Clone)]
 pub struct Sweep {
     /// Basins sorted by depth, deepest first (ties: lower minimum, then cell index).
     pub basins: Vec<GridBasin>,
+    /// The merge tree's events among the basins, in order (see [`funnel_levels`]).
+    pub events: Vec<SweepEvent>,
     /// Grid local minima absorbed or dropped by the persistence tolerance.
     pub dropped: usize,
     pub tolerance: f32,
@@ -138,9 +150,17 @@ fn rows_around(j: usize, nt: usize) -> ([usize; 3], usize) {
     }
 }
 
+/// An event with pending-basin ids, before they are renumbered by the final sort.
+#[derive(Clone, Copy)]
+enum RawEvent {
+    Merge(f32, u32, u32),
+    Escape(f32, u32),
+}
+
 struct State {
     recs: Vec<Rec>,
     pend: Vec<Pending>,
+    events: Vec<RawEvent>,
     tol: f32,
     dropped: usize,
     nx: usize,
@@ -151,20 +171,42 @@ impl State {
         let nx = self.nx;
         // Every interior component touches the border columns, so every list is closed; a
         // grid with no interior (nx < 3) has none.
-        let mut basins: Vec<GridBasin> = self
+        let mut ids: Vec<(u32, GridBasin)> = self
             .pend
             .into_iter()
-            .filter(|p| !p.open)
-            .map(|p| p.basin)
+            .enumerate()
+            .filter(|(_, p)| !p.open)
+            .map(|(k, p)| (k as u32, p.basin))
             .collect();
-        basins.sort_by(|a, b| {
+        ids.sort_by(|(_, a), (_, b)| {
             b.depth()
                 .total_cmp(&a.depth())
                 .then(a.min.total_cmp(&b.min))
                 .then((a.j * nx + a.i).cmp(&(b.j * nx + b.i)))
         });
+        let mut pos: HashMap<u32, usize> = HashMap::with_capacity(ids.len());
+        for (k, (id, _)) in ids.iter().enumerate() {
+            pos.insert(*id, k);
+        }
+        let events = self
+            .events
+            .iter()
+            .filter_map(|e| match *e {
+                RawEvent::Merge(level, a, b) => Some(SweepEvent::Merge {
+                    level,
+                    a: *pos.get(&a)?,
+                    b: *pos.get(&b)?,
+                }),
+                RawEvent::Escape(level, a) => Some(SweepEvent::Escape {
+                    level,
+                    a: *pos.get(&a)?,
+                }),
+            })
+            .collect();
+        let basins = ids.into_iter().map(|(_, b)| b).collect();
         Sweep {
             basins,
+            events,
             dropped: self.dropped,
             tolerance: tol,
         }
@@ -211,6 +253,9 @@ impl State {
             }
         }
         let mut k = self.recs[r].head;
+        if k != NONE {
+            self.events.push(RawEvent::Escape(v, k));
+        }
         while k != NONE {
             let p = &mut self.pend[k as usize];
             p.basin.capture = v;
@@ -263,6 +308,10 @@ impl State {
         }
         // Concatenate the young list onto the old one.
         let (yh, yt) = (self.recs[young].head, self.recs[young].tail);
+        if yh != NONE && self.recs[old].head != NONE {
+            self.events
+                .push(RawEvent::Merge(v, self.recs[old].head, yh));
+        }
         if yh != NONE {
             let ot = self.recs[old].tail;
             if ot == NONE {
@@ -334,6 +383,7 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
     let data = &surface.data;
     let tol = tolerance as f32;
     let mut st = State {
+        events: Vec::new(),
         recs: Vec::new(),
         pend: Vec::new(),
         tol,
@@ -742,6 +792,7 @@ pub fn sweep_by_cells(surface: &Surface, tolerance: f64) -> Sweep {
 
     let mut parent = vec![UNSET; n];
     let mut st = State {
+        events: Vec::new(),
         recs: Vec::new(),
         pend: Vec::new(),
         tol,
@@ -823,6 +874,74 @@ pub fn sweep_by_cells(surface: &Surface, tolerance: f64) -> Sweep {
         }
     }
     st.finish(tol)
+}
+
+/// Funnel levels of groups of grid basins (grid copies of one exact minimum form one
+/// group) from the sweep's events: a group's funnel level is the first level at which the
+/// union of its members' components meets a component holding another group, or reaches
+/// the escape set. `group[k]` is basin k's group; `None` marks a basin that belongs to no
+/// group (an artifact): meeting it does not end a funnel. Groups that never meet anything
+/// get `None` (their funnel is their capture level).
+pub fn funnel_levels(
+    events: &[SweepEvent],
+    group: &[Option<usize>],
+    groups: usize,
+) -> Vec<Option<f32>> {
+    #[derive(Clone, Copy, PartialEq)]
+    enum Tag {
+        Empty,
+        One(usize),
+        Mixed,
+    }
+    let n = group.len();
+    let mut parent: Vec<usize> = (0..n).collect();
+    let mut tag: Vec<Tag> = group
+        .iter()
+        .map(|g| g.map_or(Tag::Empty, Tag::One))
+        .collect();
+    let mut funnel: Vec<Option<f32>> = vec![None; groups];
+    fn root(parent: &mut [usize], mut x: usize) -> usize {
+        while parent[x] != x {
+            parent[x] = parent[parent[x]];
+            x = parent[x];
+        }
+        x
+    }
+    let set = |funnel: &mut Vec<Option<f32>>, t: Tag, v: f32| {
+        if let Tag::One(g) = t {
+            if funnel[g].is_none() {
+                funnel[g] = Some(v);
+            }
+        }
+    };
+    for e in events {
+        match *e {
+            SweepEvent::Merge { level, a, b } => {
+                let (ra, rb) = (root(&mut parent, a), root(&mut parent, b));
+                if ra == rb {
+                    continue;
+                }
+                let (ta, tb) = (tag[ra], tag[rb]);
+                let merged = match (ta, tb) {
+                    (Tag::Empty, t) | (t, Tag::Empty) => t,
+                    (Tag::One(g), Tag::One(h)) if g == h => Tag::One(g),
+                    _ => {
+                        set(&mut funnel, ta, level);
+                        set(&mut funnel, tb, level);
+                        Tag::Mixed
+                    }
+                };
+                parent[rb] = ra;
+                tag[ra] = merged;
+            }
+            SweepEvent::Escape { level, a } => {
+                let ra = root(&mut parent, a);
+                set(&mut funnel, tag[ra], level);
+                tag[ra] = Tag::Mixed;
+            }
+        }
+    }
+    funnel
 }
 
 /// A cage region on the grid: the component of {G < level} holding a cell.

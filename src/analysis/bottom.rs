@@ -163,19 +163,27 @@ pub fn pattern_descent(
     while h >= h_min && steps < max_steps {
         let mut moved = false;
         for _ in 0..TRIES {
-            let mut best = (g, u);
-            for k in 0..DIRS {
+            let mut lower: [(f64, [f64; 2]); DIRS] = [(f64::INFINITY, u); DIRS];
+            for (k, slot) in lower.iter_mut().enumerate() {
                 let a = phase + k as f64 * std::f64::consts::TAU / DIRS as f64;
                 let p = add(u, [a.cos(), a.sin()], h);
                 let gp = ex.g(p);
-                if gp < best.0 {
-                    best = (gp, p);
+                if gp < g {
+                    *slot = (gp, p);
                 }
             }
             phase += golden;
-            if best.0 < g {
-                g = best.0;
-                u = best.1;
+            // The lowest sample that is not behind a wall: a step whose midpoint is higher
+            // than its start crosses a ridge or a cliff of G (into another basin, or
+            // through a finger's shaft), which the squeezed part cannot do.
+            lower.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let best = lower.iter().take_while(|c| c.0 < g).find(|c| {
+                let mid = [0.5 * (u[0] + c.1[0]), 0.5 * (u[1] + c.1[1])];
+                ex.g(mid) <= g
+            });
+            if let Some(&(gb, ub)) = best {
+                g = gb;
+                u = ub;
                 moved = true;
                 steps += 1;
                 break;
@@ -339,6 +347,80 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
     (u, g, steps)
 }
 
+/// Minima on cliffs. Where a finger's line (a disc's strip edge) passes exactly through a
+/// vertex of the part whose edges stay on one side, or along an edge, G jumps: the part
+/// would cut the finger's shaft. A minimum often sits at the foot of such a cliff, and in
+/// the corner where two of them meet (an edge upright on the line) it is the end of a
+/// valley so narrow and flat that no descent resolves it. This proposes the poses exactly
+/// at the foot of every cliff within `reach` of u (the vertex or the edge put on the line,
+/// offset by about 1e-13 rho to the side where the finger misses) and returns the lowest if it
+/// is lower than `g`.
+pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f64; 2], f64)> {
+    let (x, theta) = ex.to_pose(u);
+    let verts = &ex.part.vertices;
+    let n = verts.len();
+    let r = ex.gripper.finger_radius;
+    let place = |theta: f64, x: f64| -> Vec<[f64; 2]> {
+        let (s, c) = theta.sin_cos();
+        verts
+            .iter()
+            .map(|p| [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]])
+            .collect()
+    };
+    let poly = place(theta, x);
+    let mut lines: Vec<f64> = Vec::with_capacity(8);
+    for &f in &ex.gripper.fingers {
+        if r > 0.0 {
+            lines.extend([f - r, f + r]);
+        } else {
+            lines.push(f);
+        }
+    }
+    let mut best: Option<([f64; 2], f64)> = None;
+    let mut consider = |uc: [f64; 2]| {
+        let gc = ex.g(uc);
+        if gc < best.map_or(g, |b| b.1) {
+            best = Some((uc, gc));
+        }
+    };
+    for &s in &lines {
+        // Far enough past the line that the finger misses in f64, and no farther.
+        let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + s.abs() + ex.rho));
+        for v in 0..n {
+            let p = poly[v];
+            if (p[0] - s).abs() > reach {
+                continue;
+            }
+            let (a, b) = (poly[(v + n - 1) % n][0] - p[0], poly[(v + 1) % n][0] - p[0]);
+            // The part's side of the vertex (both neighbours there).
+            let dir = if a >= 0.0 && b >= 0.0 {
+                1.0
+            } else if a <= 0.0 && b <= 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            if dir != 0.0 {
+                consider([x + (s + dir * eta - p[0]), u[1]]);
+            }
+            // An edge from v nearly along the line: stand it upright on the line.
+            let w = (v + 1) % n;
+            if (poly[w][0] - s).abs() <= reach {
+                let d = [verts[w][0] - verts[v][0], verts[w][1] - verts[v][1]];
+                // (R(t) d).x = cos t d.x - sin t d.y = 0: t = atan2(d.x, d.y) + k pi.
+                let t0 = d[0].atan2(d[1]);
+                let k = ((theta - t0) / std::f64::consts::PI).round();
+                let t = t0 + k * std::f64::consts::PI;
+                let q = place(t, x);
+                // The edge's outward normal (dy, -dx) points away from the part.
+                let side = if q[w][1] - q[v][1] > 0.0 { -1.0 } else { 1.0 };
+                consider([x + (s + side * eta - q[v][0]), t * ex.rho]);
+            }
+        }
+    }
+    best
+}
+
 /// Samples G on a circle of radius r around u: the least slope (G(u + r d) - G(u)) / r
 /// and the point where it is least. The best of `n` sampled directions is sharpened by a
 /// golden-section search on the angle (the least slope of a V sits at a kink, narrower
@@ -389,9 +471,9 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
 }
 
 /// The refined minimum near the grid minimum (x0, theta0): pattern descent from the cell
-/// with a first step of one grid spacing, the contact equations where they hold, and a
-/// check on rings around the result that nothing nearby is lower (if something is, the
-/// descent goes on from there).
+/// with a first step of one grid spacing, the contact equations where they hold, the foot
+/// of any cliff within reach ([`snap_to_cliffs`]), and a check on rings around the result
+/// that nothing nearby is lower (if something is, the descent goes on from there).
 pub fn refine(
     ex: &Exact,
     x0: f64,
@@ -399,19 +481,60 @@ pub fn refine(
     spacing: f64,
     opts: &BottomOptions,
 ) -> ([f64; 2], f64) {
+    let (u, g, _) = refine_counted(ex, ex.from_pose(x0, theta0), spacing, opts);
+    (u, g)
+}
+
+/// [`refine`] from u0 = (x, rho theta), also returning the descent steps taken. The
+/// squeeze uses it too: a squeeze ends where this refinement ends, at a minimum that no
+/// ring around it can lower.
+pub fn refine_counted(
+    ex: &Exact,
+    u0: [f64; 2],
+    spacing: f64,
+    opts: &BottomOptions,
+) -> ([f64; 2], f64, usize) {
     let h_min = opts.min_step * ex.rho;
-    let mut u = ex.from_pose(x0, theta0);
+    let mut u = u0;
     let mut h0 = spacing;
     let mut g = ex.g(u);
-    for _round in 0..6 {
-        let (uc, gc, _) = descend(ex, u, h0, h_min);
-        u = uc;
-        g = gc;
+    let mut steps = 0;
+    // G within this of a lower value counts as no lower: a refinement this close in G is
+    // far below anything the report resolves, and it keeps a minimum found at the foot of
+    // a cliff there instead of drifting 1e-13 lower along a valley that never reaches it.
+    let settle = 1e-10 * ex.rho;
+    // The last foot of a cliff moved to, and G there.
+    let mut anchor: Option<([f64; 2], f64)> = None;
+    for _round in 0..12 {
+        let (uc, gc, n) = descend(ex, u, h0, h_min);
+        steps += n;
+        match anchor {
+            Some((ua, ga)) if gc >= ga - settle => {
+                u = ua;
+                g = ga;
+            }
+            _ => {
+                u = uc;
+                g = gc;
+            }
+        }
+        // At the foot of a cliff within reach? Descend on from there with small steps
+        // (the minimum may lie further along the cliff).
+        if anchor.is_none_or(|(ua, _)| ua != u) {
+            if let Some((p, gp)) = snap_to_cliffs(ex, u, g + settle, 1e-4 * ex.rho) {
+                u = p;
+                g = gp;
+                anchor = Some((p, gp));
+                steps += 1;
+                h0 = (1e-6 * ex.rho).max(h_min * 4.0);
+                continue;
+            }
+        }
         // Anything lower nearby?
         let mut lower = None;
         for &r in &[opts.radii[0], opts.radii[1], 1e-3] {
             let (s, p) = ring(ex, u, g, r * ex.rho, opts.directions);
-            if s < 0.0 && ex.g(p) < g - 1e-14 * ex.rho {
+            if s < 0.0 && ex.g(p) < g - settle {
                 lower = Some(p);
                 break;
             }
@@ -420,12 +543,14 @@ pub fn refine(
             Some(p) => {
                 u = p;
                 g = ex.g(p);
+                anchor = None;
+                steps += 1;
                 h0 = (spacing * 0.25).max(h_min * 4.0);
             }
             None => break,
         }
     }
-    (u, g)
+    (u, g, steps)
 }
 
 /// Classifies the bottom at the refined minimum u; returns the class and the least

@@ -22,6 +22,10 @@ pub enum ContactKind {
     /// A disc finger: the normal from the touched point toward the disc centre (one per
     /// touched point).
     Disc,
+    /// The part leaning on a finger's shaft from the side: a vertex exactly on the
+    /// finger's line (or a disc's strip edge) beyond the tip with both edges on one side,
+    /// or an edge along the line past the tip. Horizontal normals, all acting together.
+    Shaft,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -77,8 +81,23 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-/// The contacts at pose (x, theta): fingers whose height is within `tol` (absolute) of
-/// their plate's height.
+/// The contacts at pose (x, theta): every place where the part touches a peg (SPEC:
+/// docs/model.md section 4), found geometrically within `tol` (absolute):
+///
+/// - the tip of each finger, at (f, plate height) for a point finger (a disc centred
+///   there): on an edge (one normal), on a convex vertex (the alternatives below), in a
+///   reflex corner (both edge normals); a disc touches at every point at distance r;
+/// - the shaft of each finger, the ray (or strip) from the tip back to its plate: a convex
+///   vertex of the part exactly on the finger's line (or strip edge) above an upper tip /
+///   below a lower one, with both its edges on one side, pushes horizontally (`shaft`); an
+///   edge lying along the line touches at its end points (such vertices) and, where it runs
+///   past the tip, at the tip's point (`shaft`, horizontal).
+///
+/// A tip on a convex vertex is a vertex-against-corner contact: the part may slip past
+/// either side, so each boundary ray of the cone spanned by the vertex's two edges and the
+/// peg's inward direction gives one alternative normal (the two edge normals when the
+/// vertex points at the peg; an edge normal and the horizontal shaft normal when the finger
+/// sits on its slip-off line), and closure must hold for every choice.
 pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) -> Vec<Contact> {
     let poly = reference::place(part, x, theta);
     let n = poly.len();
@@ -87,16 +106,17 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
     let lower = h[2].min(h[3]);
     let r = gripper.finger_radius;
     let mut out = Vec::new();
-    for (k, &hk) in h.iter().enumerate() {
-        let touching = if k < 2 {
-            hk.is_finite() && hk >= upper - tol
-        } else {
-            hk.is_finite() && hk <= lower + tol
-        };
-        if !touching {
-            continue;
-        }
-        let c = [gripper.fingers[k], hk];
+    if !(upper.is_finite() && lower.is_finite()) {
+        return out;
+    }
+    for k in 0..4 {
+        let is_upper = k < 2;
+        let f = gripper.fingers[k];
+        let plate = if is_upper { upper } else { lower };
+        let c = [f, plate];
+        // Direction from the tip back along the shaft: +y for the upper plate.
+        let up = if is_upper { 1.0 } else { -1.0 };
+        let mut tip: Option<Contact> = None;
         if r > 0.0 {
             let mut points: Vec<[f64; 2]> = Vec::new();
             let mut feature = 0;
@@ -109,59 +129,182 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
                     points.push(q);
                 }
             }
-            let normals = points
-                .iter()
-                .map(|q| {
-                    let d = dist(c, *q);
-                    [(c[0] - q[0]) / d, (c[1] - q[1]) / d]
-                })
-                .collect();
-            out.push(Contact {
-                finger: k + 1,
-                kind: ContactKind::Disc,
-                points,
-                normals,
-                feature,
-            });
-            continue;
-        }
-        if let Some(v) = (0..n).find(|&v| dist(poly[v], c) <= tol) {
+            if !points.is_empty() {
+                let normals = points
+                    .iter()
+                    .map(|q| {
+                        let d = dist(c, *q);
+                        [(c[0] - q[0]) / d, (c[1] - q[1]) / d]
+                    })
+                    .collect();
+                tip = Some(Contact {
+                    finger: k + 1,
+                    kind: ContactKind::Disc,
+                    points,
+                    normals,
+                    feature,
+                });
+            }
+        } else if let Some(v) = (0..n).find(|&v| dist(poly[v], c) <= tol) {
             let prev = poly[(v + n - 1) % n];
             let next = poly[(v + 1) % n];
             let convex = cross(
                 [poly[v][0] - prev[0], poly[v][1] - prev[1]],
                 [next[0] - poly[v][0], next[1] - poly[v][1]],
             ) > 0.0;
-            out.push(Contact {
+            let (kind, normals) = if convex {
+                vertex_alternatives(prev, poly[v], next, [0.0, -up])
+            } else {
+                (
+                    ContactKind::ReflexVertex,
+                    vec![outward(prev, poly[v]), outward(poly[v], next)],
+                )
+            };
+            tip = Some(Contact {
                 finger: k + 1,
-                kind: if convex {
-                    ContactKind::ConvexVertex
-                } else {
-                    ContactKind::ReflexVertex
-                },
+                kind,
                 points: vec![poly[v]],
-                normals: vec![outward(prev, poly[v]), outward(poly[v], next)],
+                normals,
                 feature: v,
             });
-            continue;
-        }
-        let mut best = (f64::INFINITY, 0);
-        for e in 0..n {
-            let d = dist(closest_on_segment(c, poly[e], poly[(e + 1) % n]), c);
-            if d < best.0 {
-                best = (d, e);
+        } else {
+            let mut best = (f64::INFINITY, 0);
+            for e in 0..n {
+                let d = dist(closest_on_segment(c, poly[e], poly[(e + 1) % n]), c);
+                if d < best.0 {
+                    best = (d, e);
+                }
+            }
+            if best.0 <= tol {
+                let e = best.1;
+                let nrm = outward(poly[e], poly[(e + 1) % n]);
+                // An edge along the finger's line passing the tip: the part leans on the
+                // peg from the side there.
+                let kind = if nrm[1].abs() <= 1e-9 {
+                    ContactKind::Shaft
+                } else {
+                    ContactKind::Edge
+                };
+                tip = Some(Contact {
+                    finger: k + 1,
+                    kind,
+                    points: vec![c],
+                    normals: vec![if kind == ContactKind::Shaft {
+                        [nrm[0].signum(), 0.0]
+                    } else {
+                        nrm
+                    }],
+                    feature: e,
+                });
             }
         }
-        let e = best.1;
-        out.push(Contact {
-            finger: k + 1,
-            kind: ContactKind::Edge,
-            points: vec![c],
-            normals: vec![outward(poly[e], poly[(e + 1) % n])],
-            feature: e,
-        });
+        // The shaft: vertices on the line (the strip's edges for a disc) beyond the tip.
+        let mut shaft_points: Vec<[f64; 2]> = Vec::new();
+        let mut shaft_normals: Vec<[f64; 2]> = Vec::new();
+        let mut shaft_feature = 0;
+        let sides: &[f64] = if r > 0.0 { &[-1.0, 1.0] } else { &[0.0] };
+        for &side in sides {
+            let s = f + side * r;
+            for v in 0..n {
+                let p = poly[v];
+                if (p[0] - s).abs() > tol || up * (p[1] - plate) <= tol {
+                    continue;
+                }
+                let prev = poly[(v + n - 1) % n];
+                let next = poly[(v + 1) % n];
+                let convex = cross(
+                    [p[0] - prev[0], p[1] - prev[1]],
+                    [next[0] - p[0], next[1] - p[1]],
+                ) > 0.0;
+                if !convex {
+                    continue;
+                }
+                // Which side of the line the part lies on: both neighbours there (one may
+                // lie on the line: an edge along it).
+                let (a, b) = (prev[0] - s, next[0] - s);
+                let dir = if a >= -tol && b >= -tol && (a > tol || b > tol) {
+                    1.0
+                } else if a <= tol && b <= tol && (a < -tol || b < -tol) {
+                    -1.0
+                } else {
+                    continue;
+                };
+                // A disc's strip: the part must lie outside it.
+                if r > 0.0 && dir != side {
+                    continue;
+                }
+                if shaft_points.is_empty() {
+                    shaft_feature = v;
+                }
+                shaft_points.push(p);
+                // The part's outward normal there points at the shaft.
+                shaft_normals.push([-dir, 0.0]);
+            }
+        }
+        if let Some(t) = tip {
+            out.push(t);
+        }
+        if !shaft_points.is_empty() {
+            out.push(Contact {
+                finger: k + 1,
+                kind: ContactKind::Shaft,
+                points: shaft_points,
+                normals: shaft_normals,
+                feature: shaft_feature,
+            });
+        }
     }
     out
+}
+
+/// The alternative outward normals of a convex vertex `v` (neighbours `prev`, `next`,
+/// counter-clockwise) against a peg's tip whose shaft leaves the tip in direction `-w`
+/// (`w` points from the shaft into the tip: (0, -1) for the upper plate). The peg's ray
+/// enters the moved part exactly when the motion's opposite lies inside the cone spanned
+/// by the two edge directions and `w`; each boundary ray of that cone gives one
+/// alternative (the part may slip past either). A cone wider than a half-turn leaves no
+/// way to slip: both normals act together (like a reflex corner).
+fn vertex_alternatives(
+    prev: [f64; 2],
+    v: [f64; 2],
+    next: [f64; 2],
+    w: [f64; 2],
+) -> (ContactKind, Vec<[f64; 2]>) {
+    let unit = |d: [f64; 2]| {
+        let l = d[0].hypot(d[1]);
+        [d[0] / l, d[1] / l]
+    };
+    // Interior wedge: from the next edge's direction counter-clockwise to the previous one.
+    let a = unit([next[0] - v[0], next[1] - v[1]]);
+    let b = unit([prev[0] - v[0], prev[1] - v[1]]);
+    let tau = std::f64::consts::TAU;
+    let ang = |d: [f64; 2]| d[1].atan2(d[0]);
+    let ccw = |from: [f64; 2], to: [f64; 2]| (ang(to) - ang(from)).rem_euclid(tau);
+    let alpha = ccw(a, b);
+    let (mut lo, mut hi, mut width) = (a, b, alpha);
+    let t = ccw(a, w);
+    if t > alpha + 1e-12 {
+        // w lies outside the wedge: widen the cone by the shorter way round.
+        let past_b = t - alpha;
+        let before_a = tau - t;
+        if past_b <= before_a {
+            hi = w;
+            width = alpha + past_b;
+        } else {
+            lo = w;
+            width = alpha + before_a;
+        }
+    }
+    // Outward normals of the cone's boundary rays: the lower ray turned clockwise, the
+    // upper one counter-clockwise.
+    let n_lo = [lo[1], -lo[0]];
+    let n_hi = [-hi[1], hi[0]];
+    let kind = if width > std::f64::consts::PI + 1e-9 {
+        ContactKind::ReflexVertex
+    } else {
+        ContactKind::ConvexVertex
+    };
+    (kind, vec![n_lo, n_hi])
 }
 
 /// Whether the vectors positively span R^3, decided exactly up to `eps` (on unit
@@ -253,7 +396,7 @@ pub fn form_closure(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64
                         ws.push(wrench(ct.points[0], *nrm));
                     }
                 }
-                ContactKind::Edge | ContactKind::Disc => {
+                ContactKind::Edge | ContactKind::Disc | ContactKind::Shaft => {
                     for (p, nrm) in ct.points.iter().zip(&ct.normals) {
                         ws.push(wrench(*p, *nrm));
                     }

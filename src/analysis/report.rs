@@ -4,7 +4,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::basins::{self, GridBasin, GridCage};
+use super::basins::{self, GridCage};
 use super::bottom::{self, Bottom, BottomOptions, Exact};
 use super::closure::{self, FormClosure};
 use super::screen;
@@ -26,7 +26,8 @@ pub struct AnalyzeOptions {
     pub contact_tol: f64,
     /// Squeeze starts sampled per cage.
     pub squeeze_samples: usize,
-    /// At most this many basins (the deepest) are refined and reported.
+    /// At most this many distinct basins (the deepest) are reported; the cap applies after
+    /// grid copies of one exact minimum are merged.
     pub max_basins: usize,
 }
 
@@ -39,7 +40,7 @@ impl Default for AnalyzeOptions {
             bottom: BottomOptions::default(),
             contact_tol: 1e-7,
             squeeze_samples: 8,
-            max_basins: 32,
+            max_basins: 100,
         }
     }
 }
@@ -91,6 +92,9 @@ pub struct BasinReport {
     /// The refined minimum (exact evaluator).
     pub min: PoseG,
     pub grid_min: GridCell,
+    /// Grid minima merged into this basin (1: the grid saw it once).
+    #[serde(default = "one")]
+    pub grid_copies: usize,
     /// capture_level - min.g.
     pub depth: f64,
     pub capture_level: f64,
@@ -109,6 +113,17 @@ pub struct BasinReport {
     pub stepped: Option<Stepped>,
 }
 
+fn one() -> usize {
+    1
+}
+
+/// A distinct basin beyond the cap: its exact minimum and depth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OmittedBasin {
+    pub min: PoseG,
+    pub depth: f64,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     pub schema_version: u32,
@@ -118,8 +133,11 @@ pub struct Report {
     pub persistence_tolerance: f64,
     /// Grid local minima dropped or absorbed by the tolerance.
     pub dropped_minima: usize,
-    /// Basins found beyond `max_basins` and left out.
+    /// Distinct basins found beyond `max_basins` and left out.
     pub omitted_basins: usize,
+    /// Where they are (the shallowest are left out).
+    #[serde(default)]
+    pub omitted: Vec<OmittedBasin>,
     /// Grid minima dropped as sampling artifacts (see `notes`).
     #[serde(default)]
     pub screened: screen::Screened,
@@ -180,16 +198,18 @@ pub fn analyze(
             "persistence tolerance {tol} must be >= 0"
         )));
     }
+    if opts.max_basins == 0 {
+        return Err(Error::Invalid("the basin cap must be at least 1".into()));
+    }
     let sw = basins::sweep(surface, tol);
-    let omitted = sw.basins.len().saturating_sub(opts.max_basins);
-    let kept: Vec<GridBasin> = sw.basins.iter().take(opts.max_basins).cloned().collect();
     let ex = Exact::new(part, gripper);
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
-    // The cages (and their outlines) and the basins' bottoms are independent: both at
-    // once, each basin refined, classified and checked in parallel (in order).
-    let ((cages, which, cage_reports), bottoms) = rayon::join(
+    // Every grid minimum is refined before anything is counted or capped (grid copies of
+    // one exact minimum must not push a distinct minimum out). The cages (and their
+    // outlines) are independent of the refinement: both at once.
+    let ((cages, which, cage_reports), refined) = rayon::join(
         || {
-            let (cages, which) = basins::cages(surface, &kept);
+            let (cages, which) = basins::cages(surface, &sw.basins);
             let reports: Vec<Cage> = cages
                 .par_iter()
                 .enumerate()
@@ -198,61 +218,192 @@ pub fn analyze(
             (cages, which, reports)
         },
         || {
-            kept.par_iter()
+            sw.basins
+                .par_iter()
                 .map(|b| {
                     let (u, g) =
                         bottom::refine(&ex, ax.x(b.i), ax.theta(b.j), spacing, &opts.bottom);
-                    let (class, slope) = bottom::classify(&ex, u, g, &opts.bottom);
                     let (x, theta) = ex.to_pose(u);
-                    let fc =
-                        closure::form_closure(part, gripper, x, theta, opts.contact_tol * ex.rho);
-                    let stepped = opts.dv.map(|dv| {
-                        let (level, cells, steps) = basins::stepped_capture(surface, b.i, b.j, dv);
-                        Stepped {
-                            dv,
-                            level,
-                            steps,
-                            cells,
-                        }
-                    });
-                    (PoseG { x, theta, g }, class, slope, fc, stepped)
+                    PoseG { x, theta, g }
                 })
                 .collect::<Vec<_>>()
         },
     );
-    let out: Vec<BasinReport> = kept
+    let cands: Vec<screen::Candidate> = refined
         .iter()
         .zip(&which)
-        .zip(bottoms)
-        .map(|((b, &ci), (min, class, slope, fc, stepped))| {
-            let capture = b.capture as f64;
+        .map(|(m, &ci)| screen::Candidate {
+            exact: *m,
+            cage: ci,
+            in_cage: screen::in_box(m, &cage_reports[ci].bbox, &ax, 1.5),
+        })
+        .collect();
+    let same_dist = 1e-6 * ex.rho;
+    let flat_tol = 1e-9 * ex.rho;
+    let (group_of, n_groups) = screen::group(&cands, |a, b| {
+        if screen::pose_dist(&a.exact, &b.exact, ex.rho) <= same_dist {
+            return true;
+        }
+        // One flat bottom seen at two places: the same level, in one cage, and G stays at
+        // that level on the segment between them.
+        if a.cage != b.cage || (a.exact.g - b.exact.g).abs() > flat_tol {
+            return false;
+        }
+        let top = a.exact.g.max(b.exact.g) + flat_tol;
+        let (ua, ub) = (
+            ex.from_pose(a.exact.x, a.exact.theta),
+            ex.from_pose(b.exact.x, b.exact.theta),
+        );
+        // theta the short way round.
+        let tau_r = std::f64::consts::TAU * ex.rho;
+        let mut dt = (ub[1] - ua[1]).rem_euclid(tau_r);
+        if dt > 0.5 * tau_r {
+            dt -= tau_r;
+        }
+        (1..32).all(|k| {
+            let t = k as f64 / 32.0;
+            ex.g([ua[0] + t * (ub[0] - ua[0]), ua[1] + t * dt]) <= top
+        })
+    });
+    // Per group: its members, the lowest exact minimum, the grid basin with the highest
+    // capture level (its cage is the group's), the lowest grid cell.
+    struct Group {
+        members: Vec<usize>,
+        best: usize,
+        cage_of: usize,
+        grid: usize,
+    }
+    let mut groups: Vec<Group> = (0..n_groups)
+        .map(|_| Group {
+            members: Vec::new(),
+            best: usize::MAX,
+            cage_of: usize::MAX,
+            grid: usize::MAX,
+        })
+        .collect();
+    for (k, g) in group_of.iter().enumerate() {
+        let Some(g) = *g else { continue };
+        let gr = &mut groups[g];
+        gr.members.push(k);
+        if gr.best == usize::MAX || refined[k].g < refined[gr.best].g {
+            gr.best = k;
+        }
+        if gr.cage_of == usize::MAX || sw.basins[k].capture > sw.basins[gr.cage_of].capture {
+            gr.cage_of = k;
+        }
+        if gr.grid == usize::MAX || sw.basins[k].min < sw.basins[gr.grid].min {
+            gr.grid = k;
+        }
+    }
+    let funnels = basins::funnel_levels(&sw.events, &group_of, n_groups);
+    // Distinct minima, deepest first; the cap applies to them.
+    let depth_of = |g: &Group| sw.basins[g.cage_of].capture as f64 - refined[g.best].g;
+    let mut order: Vec<usize> = (0..n_groups).collect();
+    order.sort_by(|&a, &b| {
+        depth_of(&groups[b])
+            .total_cmp(&depth_of(&groups[a]))
+            .then(a.cmp(&b))
+    });
+    let omitted = n_groups.saturating_sub(opts.max_basins);
+    let kept: Vec<usize> = order.iter().take(opts.max_basins).copied().collect();
+    let omitted_minima: Vec<OmittedBasin> = order
+        .iter()
+        .skip(opts.max_basins)
+        .map(|&g| OmittedBasin {
+            min: refined[groups[g].best],
+            depth: depth_of(&groups[g]),
+        })
+        .collect();
+    // Report position of each kept group.
+    let mut pos_of_group = vec![None; n_groups];
+    for (pos, &g) in kept.iter().enumerate() {
+        pos_of_group[g] = Some(pos);
+    }
+    let mut screened = screen::Screened::default();
+    for (k, g) in group_of.iter().enumerate() {
+        let grid_min = GridCell {
+            i: sw.basins[k].i,
+            j: sw.basins[k].j,
+            g: sw.basins[k].min as f64,
+        };
+        match *g {
+            None => {
+                screened.left_cage += 1;
+                screened.minima.push(screen::ScreenedMinimum {
+                    grid_min,
+                    exact: refined[k],
+                    reason: screen::ScreenReason::LeftCage,
+                    same_as: None,
+                });
+            }
+            Some(g) if groups[g].cage_of != k => {
+                screened.duplicates += 1;
+                screened.minima.push(screen::ScreenedMinimum {
+                    grid_min,
+                    exact: refined[k],
+                    reason: screen::ScreenReason::Copy,
+                    same_as: pos_of_group[g],
+                });
+            }
+            Some(_) => {}
+        }
+    }
+    // Bottom, closure and the stepped level of each kept basin, in parallel.
+    let details: Vec<_> = kept
+        .par_iter()
+        .map(|&g| {
+            let gr = &groups[g];
+            let min = refined[gr.best];
+            let u = ex.from_pose(min.x, min.theta);
+            let (class, slope) = bottom::classify(&ex, u, min.g, &opts.bottom);
+            let fc =
+                closure::form_closure(part, gripper, min.x, min.theta, opts.contact_tol * ex.rho);
+            let b = &sw.basins[gr.grid];
+            let stepped = opts.dv.map(|dv| {
+                let (level, cells, steps) = basins::stepped_capture(surface, b.i, b.j, dv);
+                Stepped {
+                    dv,
+                    level,
+                    steps,
+                    cells,
+                }
+            });
+            (class, slope, fc, stepped)
+        })
+        .collect();
+    let which: Vec<usize> = kept.iter().map(|&g| which[groups[g].cage_of]).collect();
+    let mut out: Vec<BasinReport> = kept
+        .iter()
+        .zip(details)
+        .zip(&which)
+        .map(|((&g, (class, slope, fc, stepped)), &ci)| {
+            let gr = &groups[g];
+            let min = refined[gr.best];
+            let cb = &sw.basins[gr.cage_of];
+            let gb = &sw.basins[gr.grid];
+            let capture = cb.capture as f64;
             BasinReport {
                 min,
                 grid_min: GridCell {
-                    i: b.i,
-                    j: b.j,
-                    g: b.min as f64,
+                    i: gb.i,
+                    j: gb.j,
+                    g: gb.min as f64,
                 },
+                grid_copies: gr.members.len(),
                 depth: capture - min.g,
                 capture_level: capture,
-                funnel_level: b.funnel as f64,
+                funnel_level: funnels[g].map_or(capture, |v| (v as f64).min(capture)),
                 bottom: class,
                 min_slope: slope,
                 disagreement: (class == Bottom::V) != fc.closed,
                 form_closure: fc,
-                border_escape: b.border_escape,
+                border_escape: cb.border_escape,
                 cage: cage_reports[ci].clone(),
                 squeeze: Vec::new(),
                 stepped,
             }
         })
         .collect();
-    // Grid artifacts out (see screen.rs): refinements that left their cage, and several
-    // grid basins refined to one exact minimum.
-    let (keep, screened) = screen::screen(&out, &ax, ex.rho, 1e-6 * ex.rho);
-    let which: Vec<usize> = keep.iter().map(|&k| which[k]).collect();
-    let mut slots: Vec<Option<BasinReport>> = out.into_iter().map(Some).collect();
-    let mut out: Vec<BasinReport> = keep.iter().map(|&k| slots[k].take().unwrap()).collect();
     // Squeezes from sampled cage cells; an end counts as reaching a basin of the same cage
     // when it lies within 1e-4 rho of that basin's refined minimum (or, for a flat bottom,
     // at its level within 1e-8 rho).
@@ -274,14 +425,25 @@ pub fn analyze(
             let m = opts.squeeze_samples.min(n);
             let c = cage.cells[(s * n + n / 2) / m.max(1)] as usize;
             let (i, j) = (c % ax.nx, c / ax.nx);
-            let (start, end, steps) =
-                squeeze::squeeze(part, gripper, ax.x(i), ax.theta(j), 0.5 * spacing);
+            let (start, end, steps) = squeeze::squeeze(
+                part,
+                gripper,
+                ax.x(i),
+                ax.theta(j),
+                0.5 * spacing,
+                &opts.bottom,
+            );
             let reached = reached_basin(&ex, &out, &which, ci, &end);
+            let reason = match reached {
+                Some(_) => None,
+                None => Some(unreached_reason(&ex, &end, &omitted_minima, &screened, tol)),
+            };
             SqueezeRun {
                 start,
                 end,
                 steps,
                 reached,
+                reason,
             }
         })
         .collect();
@@ -318,28 +480,41 @@ pub fn analyze(
     }
     let dis = out.iter().filter(|b| b.disagreement).count();
     if dis > 0 {
-        let grazing = out
-            .iter()
-            .filter(|b| b.disagreement && !b.form_closure.grazing.is_empty())
-            .count();
         notes.push(format!(
-            "{dis} basin(s) where the bottom class (v or not) and the analytic form-closure check disagree; \
-             {grazing} of them sit on a jump of G where a finger grazes the part's extreme point (the \
-             finger slipping off it: G is discontinuous there and the check sees only the touching fingers)"
+            "{dis} basin(s) where the bottom class (v or not) and the analytic form-closure check \
+             disagree: the two are equivalent in the peg model, so this is a bug (please report \
+             it with this report.json)"
         ));
     }
-    if screened.left_cage + screened.duplicates > 0 {
+    if screened.duplicates > 0 {
         notes.push(format!(
-            "{} grid minimum(s) dropped as sampling artifacts: {} whose exact minimum lies outside their own cage (G descends from them; a sharp valley or a finger's slip-off cliff crossing the grid), {} refined to an exact minimum another basin reports",
-            screened.left_cage + screened.duplicates,
-            screened.left_cage,
+            "{} grid minimum(s) merged into the basin whose exact minimum they refine to \
+             (several grid cells around one minimum; listed in screened.minima)",
             screened.duplicates
+        ));
+    }
+    if screened.left_cage > 0 {
+        notes.push(format!(
+            "{} grid minimum(s) dropped as sampling artifacts: their exact minimum lies outside \
+             their own cage and is no basin's minimum (G descends from them: a sharp valley or a \
+             cliff crossing the grid; listed in screened.minima)",
+            screened.left_cage
         ));
     }
     if omitted > 0 {
         notes.push(format!(
-            "{omitted} shallower basin(s) left out (max_basins = {})",
+            "{omitted} shallower distinct basin(s) left out by the cap of {} (listed in omitted)",
             opts.max_basins
+        ));
+    }
+    let unreached = out
+        .iter()
+        .flat_map(|b| &b.squeeze)
+        .filter(|r| r.reached.is_none())
+        .count();
+    if unreached > 0 {
+        notes.push(format!(
+            "{unreached} squeeze(s) ended at no reported basin; each says why in its reason"
         ));
     }
     Ok(Report {
@@ -350,6 +525,7 @@ pub fn analyze(
         persistence_tolerance: tol,
         dropped_minima: sw.dropped,
         omitted_basins: omitted,
+        omitted: omitted_minima,
         screened,
         border_escape: border,
         notes,
@@ -365,6 +541,36 @@ pub fn within(ex: &Exact, m: &PoseG, e: &PoseG) -> bool {
     (m.x - e.x).hypot(ex.rho * dt) <= 1e-4 * ex.rho
 }
 
+/// Why a squeeze that reached no reported basin ended where it did.
+fn unreached_reason(
+    ex: &Exact,
+    end: &PoseG,
+    omitted: &[OmittedBasin],
+    screened: &screen::Screened,
+    tol: f64,
+) -> String {
+    if !end.g.is_finite() {
+        return "the part escaped".into();
+    }
+    if let Some(k) = omitted.iter().position(|o| within(ex, &o.min, end)) {
+        return format!(
+            "ended at a basin left out by the cap (omitted[{k}], depth {:.3e})",
+            omitted[k].depth
+        );
+    }
+    if screened
+        .minima
+        .iter()
+        .any(|m| m.reason == screen::ScreenReason::LeftCage && within(ex, &m.exact, end))
+    {
+        return "ended where a dropped grid artifact refines to (see screened.minima)".into();
+    }
+    format!(
+        "ended at a local minimum of G that holds no basin: shallower than the persistence \
+         tolerance ({tol:.3e}) or narrower than a grid cell"
+    )
+}
+
 fn reached_basin(
     ex: &Exact,
     out: &[BasinReport],
@@ -372,11 +578,14 @@ fn reached_basin(
     cage: usize,
     end: &PoseG,
 ) -> Option<usize> {
-    (0..out.len()).find(|&q| {
-        which[q] == cage
-            && (within(ex, &out[q].min, end)
-                || (out[q].bottom == Bottom::Flat && (out[q].min.g - end.g).abs() <= 1e-8 * ex.rho))
-    })
+    (0..out.len())
+        .find(|&q| {
+            which[q] == cage
+                && (within(ex, &out[q].min, end)
+                    || (out[q].bottom == Bottom::Flat
+                        && (out[q].min.g - end.g).abs() <= 1e-8 * ex.rho))
+        })
+        .or_else(|| (0..out.len()).find(|&q| within(ex, &out[q].min, end)))
 }
 
 impl Report {

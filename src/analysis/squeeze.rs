@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bottom::{descend, Exact};
+use super::bottom::{refine_counted, BottomOptions, Exact};
 use crate::model::{Gripper, Part};
 
 /// A pose with its G.
@@ -25,22 +25,28 @@ pub struct SqueezeRun {
     /// Index (in the report's basin list) of the basin whose minimum the squeeze reached,
     /// or null when it ended elsewhere.
     pub reached: Option<usize>,
+    /// Where it ended when that is no reported basin, in words.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// Squeezes from (x, theta). `h0` is the first step in (x, rho theta) units (a grid
 /// spacing is a good choice). Ends where no step of at least 1e-12 rho lowers G (pattern
-/// steps, the contact equations within one step, steps along a valley floor).
+/// steps, the contact equations within one step, steps along a valley floor) and no point
+/// on small rings around the end is lower: the refinement of a basin's minimum, so a
+/// squeeze that reaches a basin ends exactly at its reported minimum.
 pub fn squeeze(
     part: &Part,
     gripper: &Gripper,
     x: f64,
     theta: f64,
     h0: f64,
+    opts: &BottomOptions,
 ) -> (PoseG, PoseG, usize) {
     let ex = Exact::new(part, gripper);
     let u0 = ex.from_pose(x, theta);
     let g0 = ex.g(u0);
-    let (u, g, steps) = descend(&ex, u0, h0, 1e-12 * ex.rho);
+    let (u, g, steps) = refine_counted(&ex, u0, h0, opts);
     let (xe, te) = ex.to_pose(u);
     (
         PoseG { x, theta, g: g0 },
