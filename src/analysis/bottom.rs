@@ -179,7 +179,7 @@ pub fn pattern_descent(
             lower.sort_by(|a, b| a.0.total_cmp(&b.0));
             let best = lower.iter().take_while(|c| c.0 < g).find(|c| {
                 let mid = [0.5 * (u[0] + c.1[0]), 0.5 * (u[1] + c.1[1])];
-                ex.g(mid) <= g
+                std::env::var_os("FC_NOMID").is_some() || ex.g(mid) <= g
             });
             if let Some(&(gb, ub)) = best {
                 g = gb;
@@ -421,6 +421,105 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
     best
 }
 
+/// Descent along the curves where a vertex of the part lies exactly on a finger's line
+/// (or a disc's strip edge). G has a kink across each: a valley where the finger sits in
+/// a reflex corner (a notch), a cliff where the vertex's edges stay on one side (the
+/// finger slipping off; the curve is then followed at its foot, 1e-13 rho to the side
+/// where the finger misses). Minima often lie on these curves, at the end of a valley far
+/// too narrow for a pattern search, so G is minimised along each curve within `reach` of
+/// u by a one-dimensional search in theta. Returns the lowest point found if it is lower
+/// than `g`.
+pub fn along_vertex_lines(
+    ex: &Exact,
+    u: [f64; 2],
+    g: f64,
+    reach: f64,
+    h0: f64,
+) -> Option<([f64; 2], f64)> {
+    let (x, theta) = ex.to_pose(u);
+    let verts = &ex.part.vertices;
+    let n = verts.len();
+    let r = ex.gripper.finger_radius;
+    let (s0, c0) = theta.sin_cos();
+    let placed_x = |p: [f64; 2], s: f64, c: f64| c * p[0] - s * p[1];
+    let mut lines: Vec<f64> = Vec::with_capacity(8);
+    for &f in &ex.gripper.fingers {
+        if r > 0.0 {
+            lines.extend([f - r, f + r]);
+        } else {
+            lines.push(f);
+        }
+    }
+    let mut best: Option<([f64; 2], f64)> = None;
+    for &line in &lines {
+        let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + line.abs() + ex.rho));
+        for v in 0..n {
+            let pv = verts[v];
+            let xv = x + placed_x(pv, s0, c0);
+            if (xv - line).abs() > reach {
+                continue;
+            }
+            let a = placed_x(verts[(v + n - 1) % n], s0, c0) - placed_x(pv, s0, c0);
+            let b = placed_x(verts[(v + 1) % n], s0, c0) - placed_x(pv, s0, c0);
+            // On a cliff, follow its foot on the side where the finger misses.
+            let off = if a >= 0.0 && b >= 0.0 {
+                eta
+            } else if a <= 0.0 && b <= 0.0 {
+                -eta
+            } else {
+                0.0
+            };
+            let at = |t: f64| -> ([f64; 2], f64) {
+                let (s, c) = t.sin_cos();
+                let uc = [line + off - placed_x(pv, s, c), t * ex.rho];
+                (uc, ex.g(uc))
+            };
+            let (mut ub, mut gb) = at(theta);
+            let mut step = (h0 / ex.rho).max(1e-9);
+            let t_min = 1e-13;
+            let mut t = theta;
+            let mut evals = 0;
+            while step >= t_min && evals < 400 {
+                let mut moved = false;
+                for sgn in [1.0, -1.0] {
+                    let (uc, gc) = at(t + sgn * step);
+                    evals += 1;
+                    // Not across a wall: the midpoint on the curve must not be higher.
+                    if gc < gb && at(t + 0.5 * sgn * step).1 <= gb {
+                        t += sgn * step;
+                        ub = uc;
+                        gb = gc;
+                        moved = true;
+                        break;
+                    }
+                }
+                step = if moved { step * 2.0 } else { step * 0.5 };
+                // Stay near where the search started (this is a local refinement).
+                if (t - theta).abs() * ex.rho > 1e3 * reach.max(h0) {
+                    break;
+                }
+            }
+            if gb < best.map_or(g, |q| q.1) {
+                best = Some((ub, gb));
+            }
+        }
+    }
+    best
+}
+
+/// Whether the escape set (G = +inf: a plate no longer touches the part) lies within 1e-4
+/// rho of u. A refinement that ends there found no minimum: G falls all the way to the
+/// place where the part slips out between the fingers, so the grid minimum it started
+/// from holds nothing.
+pub fn touches_escape(ex: &Exact, u: [f64; 2]) -> bool {
+    [1e-9, 1e-6, 1e-4].iter().any(|&r| {
+        (0..64).any(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 64.0;
+            ex.g(add(u, [a.cos(), a.sin()], r * ex.rho)) == f64::INFINITY
+        })
+    })
+}
+
 /// Samples G on a circle of radius r around u: the least slope (G(u + r d) - G(u)) / r
 /// and the point where it is least. The best of `n` sampled directions is sharpened by a
 /// golden-section search on the angle (the least slope of a V sits at a kink, narrower
@@ -431,43 +530,60 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
         ((ex.g(p) - g0) / r, p)
     };
     let step = std::f64::consts::TAU / n as f64;
-    let mut best = (f64::INFINITY, u, 0.0);
-    for k in 0..n {
-        let a = k as f64 * step;
-        let (s, p) = slope(a);
-        if s < best.0 {
-            best = (s, p, a);
+    let samples: Vec<(f64, [f64; 2])> = (0..n).map(|k| slope(k as f64 * step)).collect();
+    let mut best = (f64::INFINITY, u);
+    for s in &samples {
+        if s.0 < best.0 {
+            best = *s;
         }
     }
     if !best.0.is_finite() {
-        return (best.0, best.1);
+        return best;
     }
-    let (mut lo, mut hi) = (best.2 - step, best.2 + step);
+    // Sharpen the lowest few local minima of the sampled slopes (a V's least slope sits
+    // at a kink, and next to a cliff it sits at the cliff's edge: the slope is least just
+    // on the feasible side, so the best value seen is kept, not the bracket's middle).
+    let mut local: Vec<usize> = (0..n)
+        .filter(|&k| {
+            let (l, r2) = (samples[(k + n - 1) % n].0, samples[(k + 1) % n].0);
+            samples[k].0 <= l && samples[k].0 <= r2
+        })
+        .collect();
+    local.sort_by(|&a, &b| samples[a].0.total_cmp(&samples[b].0));
     let gr = (5f64.sqrt() - 1.0) / 2.0;
-    let mut m1 = hi - gr * (hi - lo);
-    let mut m2 = lo + gr * (hi - lo);
-    let (mut s1, mut s2) = (slope(m1).0, slope(m2).0);
-    for _ in 0..60 {
-        if s1 <= s2 {
-            hi = m2;
-            m2 = m1;
-            s2 = s1;
-            m1 = hi - gr * (hi - lo);
-            s1 = slope(m1).0;
-        } else {
-            lo = m1;
-            m1 = m2;
-            s1 = s2;
-            m2 = lo + gr * (hi - lo);
-            s2 = slope(m2).0;
+    for &k in local.iter().take(4) {
+        let a0 = k as f64 * step;
+        let (mut lo, mut hi) = (a0 - step, a0 + step);
+        let mut m1 = hi - gr * (hi - lo);
+        let mut m2 = lo + gr * (hi - lo);
+        let (mut e1, mut e2) = (slope(m1), slope(m2));
+        for _ in 0..60 {
+            for e in [e1, e2] {
+                if e.0 < best.0 {
+                    best = e;
+                }
+            }
+            if e1.0 <= e2.0 {
+                hi = m2;
+                m2 = m1;
+                e2 = e1;
+                m1 = hi - gr * (hi - lo);
+                e1 = slope(m1);
+            } else {
+                lo = m1;
+                m1 = m2;
+                e1 = e2;
+                m2 = lo + gr * (hi - lo);
+                e2 = slope(m2);
+            }
+        }
+        for e in [e1, e2] {
+            if e.0 < best.0 {
+                best = e;
+            }
         }
     }
-    let (s, p) = slope(0.5 * (lo + hi));
-    if s < best.0 {
-        (s, p)
-    } else {
-        (best.0, best.1)
-    }
+    best
 }
 
 /// The refined minimum near the grid minimum (x0, theta0): pattern descent from the cell
@@ -481,19 +597,20 @@ pub fn refine(
     spacing: f64,
     opts: &BottomOptions,
 ) -> ([f64; 2], f64) {
-    let (u, g, _) = refine_counted(ex, ex.from_pose(x0, theta0), spacing, opts);
+    let (u, g, _, _) = refine_counted(ex, ex.from_pose(x0, theta0), spacing, opts);
     (u, g)
 }
 
-/// [`refine`] from u0 = (x, rho theta), also returning the descent steps taken. The
-/// squeeze uses it too: a squeeze ends where this refinement ends, at a minimum that no
-/// ring around it can lower.
+/// [`refine`] from u0 = (x, rho theta), also returning the descent steps taken and whether
+/// it converged (it ended where no ring around the end is lower, rather than running out
+/// of rounds while G kept falling). The squeeze uses it too: a squeeze ends where this
+/// refinement ends, at a minimum that no ring around it can lower.
 pub fn refine_counted(
     ex: &Exact,
     u0: [f64; 2],
     spacing: f64,
     opts: &BottomOptions,
-) -> ([f64; 2], f64, usize) {
+) -> ([f64; 2], f64, usize, bool) {
     let h_min = opts.min_step * ex.rho;
     let mut u = u0;
     let mut h0 = spacing;
@@ -505,8 +622,12 @@ pub fn refine_counted(
     let settle = 1e-10 * ex.rho;
     // The last foot of a cliff moved to, and G there.
     let mut anchor: Option<([f64; 2], f64)> = None;
-    for _round in 0..12 {
+    let mut converged = false;
+    for _round in 0..40 {
         let (uc, gc, n) = descend(ex, u, h0, h_min);
+        if std::env::var_os("FC_DEBUG").is_some() {
+            eprintln!("round {_round}: from {u:?} g {g:.15} -> {uc:?} g {gc:.15} ({n} steps, h0 {h0:e}) anchor {anchor:?}");
+        }
         steps += n;
         match anchor {
             Some((ua, ga)) if gc >= ga - settle => {
@@ -530,6 +651,15 @@ pub fn refine_counted(
                 continue;
             }
         }
+        // Along a valley or a cliff foot where a vertex sits on a finger's line?
+        if let Some((p, gp)) = along_vertex_lines(ex, u, g - settle, 1e-6 * ex.rho, h0) {
+            u = p;
+            g = gp;
+            anchor = None;
+            steps += 1;
+            h0 = (spacing * 0.25).max(h_min * 4.0);
+            continue;
+        }
         // Anything lower nearby?
         let mut lower = None;
         for &r in &[opts.radii[0], opts.radii[1], 1e-3] {
@@ -541,16 +671,35 @@ pub fn refine_counted(
         }
         match lower {
             Some(p) => {
-                u = p;
-                g = ex.g(p);
+                // The ring found the way down a valley too narrow for the pattern: follow
+                // that direction with doubling steps while G keeps falling.
+                let d = [p[0] - u[0], p[1] - u[1]];
+                let mut best = (ex.g(p), p);
+                let mut t = 2.0;
+                while t < 1e9 {
+                    let q = add(u, d, t);
+                    let gq = ex.g(q);
+                    let mid = add(u, d, 0.5 * (t + t / 2.0));
+                    if gq < best.0 && ex.g(mid) <= best.0 {
+                        best = (gq, q);
+                        t *= 2.0;
+                    } else {
+                        break;
+                    }
+                }
+                u = best.1;
+                g = best.0;
                 anchor = None;
                 steps += 1;
                 h0 = (spacing * 0.25).max(h_min * 4.0);
             }
-            None => break,
+            None => {
+                converged = true;
+                break;
+            }
         }
     }
-    (u, g, steps)
+    (u, g, steps, converged)
 }
 
 /// Classifies the bottom at the refined minimum u; returns the class and the least

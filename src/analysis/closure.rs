@@ -49,6 +49,10 @@ pub struct FormClosure {
     pub wrenches: usize,
     /// Choices of normals tested (2 per convex-vertex contact).
     pub choices: usize,
+    /// The least spanning margin over the choices ([`spanning_margin`]): how firmly the
+    /// worst-resisted motion is resisted, per unit of motion in (x, y, rho theta).
+    #[serde(default)]
+    pub margin: f64,
     /// Fingers (1..=4) whose line passes within the contact tolerance of the part's
     /// leftmost or rightmost point: G jumps there (the finger slipping off the tip).
     pub grazing: Vec<usize>,
@@ -365,9 +369,83 @@ pub fn positively_spans(ws: &[[f64; 3]], eps: f64) -> bool {
     true
 }
 
+/// How far the wrenches are from failing to span R^3 positively: the signed distance from
+/// the origin to the boundary of their convex hull (positive inside). By duality it is
+/// the least, over unit twists z in (x, y, rho theta), of the largest w . z: the rate at
+/// which the most resisting contact is pushed into, per unit of motion, along the motion
+/// the grasp resists worst. Positive exactly when the wrenches positively span; 0 or less
+/// otherwise (fewer than 4 wrenches, or all on one side of a plane through the origin).
+pub fn spanning_margin(ws: &[[f64; 3]]) -> f64 {
+    let n = ws.len();
+    if n < 4 {
+        return 0.0;
+    }
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let c3 = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let scale = ws.iter().map(|w| dot(*w, *w).sqrt()).fold(0.0, f64::max);
+    let eps = 1e-12 * scale.max(1.0);
+    let mut margin = f64::INFINITY;
+    let mut facets = 0;
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                let nrm = c3(sub(ws[j], ws[i]), sub(ws[k], ws[i]));
+                let l = dot(nrm, nrm).sqrt();
+                if l <= eps * scale.max(1.0) {
+                    continue;
+                }
+                let nrm = [nrm[0] / l, nrm[1] / l, nrm[2] / l];
+                let c = dot(nrm, ws[i]);
+                let (mut above, mut below) = (false, false);
+                for w in ws {
+                    let d = dot(nrm, *w) - c;
+                    above |= d > eps;
+                    below |= d < -eps;
+                }
+                // A facet plane: every wrench on one side. The origin's distance to it,
+                // positive when the origin is on the hull's side.
+                let dist = match (above, below) {
+                    (false, _) => c,
+                    (true, false) => -c,
+                    (true, true) => continue,
+                };
+                facets += 1;
+                margin = margin.min(dist);
+            }
+        }
+    }
+    if facets == 0 {
+        // Every wrench in one plane: the hull has no interior.
+        return 0.0;
+    }
+    margin
+}
+
+/// The least spanning margin that counts as form closure, by default: a quarter of the
+/// least slope of a V-bottom (`BottomOptions::v_slope`). G's least slope at a minimum is
+/// one to a few times the margin (the plates approach vertically, the contact normals are
+/// tilted), so a grasp is closed and a V together, and a pose at the edge of both (a
+/// margin of 1e-6: three wrenches nearly in a plane) is neither.
+pub const DEFAULT_MIN_MARGIN: f64 = 2.5e-4;
+
 /// The analytic form-closure check at pose (x, theta). `tol` is the contact tolerance
-/// (absolute, in the part's units).
-pub fn form_closure(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) -> FormClosure {
+/// (absolute, in the part's units); `min_margin` the least [`spanning_margin`] that counts
+/// as closed (see [`DEFAULT_MIN_MARGIN`]).
+pub fn form_closure(
+    part: &Part,
+    gripper: &Gripper,
+    x: f64,
+    theta: f64,
+    tol: f64,
+    min_margin: f64,
+) -> FormClosure {
     let cs = contacts(part, gripper, x, theta, tol);
     let rho = part.radius().max(f64::MIN_POSITIVE);
     let c = [x, 0.0];
@@ -381,6 +459,7 @@ pub fn form_closure(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64
         .collect();
     let choices = 1usize << choosers.len();
     let mut closed = true;
+    let mut margin = f64::INFINITY;
     let mut first_count = 0;
     for mask in 0..choices {
         let mut ws = Vec::new();
@@ -406,10 +485,14 @@ pub fn form_closure(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64
         if mask == 0 {
             first_count = ws.len();
         }
+        margin = margin.min(spanning_margin(&ws));
         if !positively_spans(&ws, 1e-9) {
             closed = false;
-            break;
         }
+    }
+    closed &= margin > min_margin;
+    if cs.is_empty() {
+        margin = 0.0;
     }
     let poly = reference::place(part, x, theta);
     let lo = poly.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - gripper.finger_radius;
@@ -426,6 +509,7 @@ pub fn form_closure(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64
         contacts: cs,
         wrenches: first_count,
         choices,
+        margin,
         grazing,
     }
 }

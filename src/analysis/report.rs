@@ -24,6 +24,9 @@ pub struct AnalyzeOptions {
     pub bottom: BottomOptions,
     /// Contact tolerance as a fraction of rho.
     pub contact_tol: f64,
+    /// The least spanning margin of the contact wrenches that counts as form closure.
+    #[serde(default = "default_min_margin")]
+    pub min_margin: f64,
     /// Squeeze starts sampled per cage.
     pub squeeze_samples: usize,
     /// At most this many distinct basins (the deepest) are reported; the cap applies after
@@ -39,6 +42,7 @@ impl Default for AnalyzeOptions {
             dv: None,
             bottom: BottomOptions::default(),
             contact_tol: 1e-7,
+            min_margin: closure::DEFAULT_MIN_MARGIN,
             squeeze_samples: 8,
             max_basins: 100,
         }
@@ -95,6 +99,12 @@ pub struct BasinReport {
     /// Grid minima merged into this basin (1: the grid saw it once).
     #[serde(default = "one")]
     pub grid_copies: usize,
+    /// The basin is narrower than the grid: G is lower somewhere within two grid spacings
+    /// of its minimum, or the minimum lies outside the grid cage of every grid minimum
+    /// that reaches it. Its cage and levels are those of the grid basin it was reached
+    /// from, and a finer or shifted grid may miss it (or resolve it).
+    #[serde(default)]
+    pub narrow: bool,
     /// capture_level - min.g.
     pub depth: f64,
     pub capture_level: f64,
@@ -111,6 +121,10 @@ pub struct BasinReport {
     pub squeeze: Vec<SqueezeRun>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stepped: Option<Stepped>,
+}
+
+fn default_min_margin() -> f64 {
+    closure::DEFAULT_MIN_MARGIN
 }
 
 fn one() -> usize {
@@ -201,7 +215,12 @@ pub fn analyze(
     if opts.max_basins == 0 {
         return Err(Error::Invalid("the basin cap must be at least 1".into()));
     }
-    let sw = basins::sweep(surface, tol);
+    // The grid's merge tree is read with a finer tolerance than the report's: a minimum
+    // cut off from a deeper one by a wall thinner than a cell shows a small grid
+    // persistence at one resolution and a large one at another. Candidates down to
+    // tol / 16 are refined, and the persistence test proper is on the exact depth
+    // (capture level - exact minimum), after merging.
+    let sw = basins::sweep(surface, tol / 16.0);
     let ex = Exact::new(part, gripper);
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
     // Every grid minimum is refined before anything is counted or capped (grid copies of
@@ -221,10 +240,15 @@ pub fn analyze(
             sw.basins
                 .par_iter()
                 .map(|b| {
-                    let (u, g) =
-                        bottom::refine(&ex, ax.x(b.i), ax.theta(b.j), spacing, &opts.bottom);
+                    let (u, g, _, converged) = bottom::refine_counted(
+                        &ex,
+                        ex.from_pose(ax.x(b.i), ax.theta(b.j)),
+                        spacing,
+                        &opts.bottom,
+                    );
                     let (x, theta) = ex.to_pose(u);
-                    PoseG { x, theta, g }
+                    let escapes = bottom::touches_escape(&ex, u);
+                    (PoseG { x, theta, g }, converged && !escapes, escapes)
                 })
                 .collect::<Vec<_>>()
         },
@@ -232,12 +256,14 @@ pub fn analyze(
     let cands: Vec<screen::Candidate> = refined
         .iter()
         .zip(&which)
-        .map(|(m, &ci)| screen::Candidate {
+        .map(|((m, converged, escapes), &ci)| screen::Candidate {
             exact: *m,
             cage: ci,
-            in_cage: screen::in_box(m, &cage_reports[ci].bbox, &ax, 1.5),
+            in_cage: !escapes && screen::in_box(m, &cage_reports[ci].bbox, &ax, 1.5),
+            converged: *converged,
         })
         .collect();
+    let refined: Vec<PoseG> = refined.into_iter().map(|(m, _, _)| m).collect();
     let same_dist = 1e-6 * ex.rho;
     let flat_tol = 1e-9 * ex.rho;
     let (group_of, n_groups) = screen::group(&cands, |a, b| {
@@ -298,13 +324,16 @@ pub fn analyze(
     let funnels = basins::funnel_levels(&sw.events, &group_of, n_groups);
     // Distinct minima, deepest first; the cap applies to them.
     let depth_of = |g: &Group| sw.basins[g.cage_of].capture as f64 - refined[g.best].g;
-    let mut order: Vec<usize> = (0..n_groups).collect();
+    let mut order: Vec<usize> = (0..n_groups)
+        .filter(|&g| depth_of(&groups[g]) > tol)
+        .collect();
+    let shallow = n_groups - order.len();
     order.sort_by(|&a, &b| {
         depth_of(&groups[b])
             .total_cmp(&depth_of(&groups[a]))
             .then(a.cmp(&b))
     });
-    let omitted = n_groups.saturating_sub(opts.max_basins);
+    let omitted = order.len().saturating_sub(opts.max_basins);
     let kept: Vec<usize> = order.iter().take(opts.max_basins).copied().collect();
     let omitted_minima: Vec<OmittedBasin> = order
         .iter()
@@ -321,32 +350,34 @@ pub fn analyze(
     }
     let mut screened = screen::Screened::default();
     for (k, g) in group_of.iter().enumerate() {
+        screened.left_cage += !cands[k].in_cage as usize;
         let grid_min = GridCell {
             i: sw.basins[k].i,
             j: sw.basins[k].j,
             g: sw.basins[k].min as f64,
         };
-        match *g {
-            None => {
-                screened.left_cage += 1;
-                screened.minima.push(screen::ScreenedMinimum {
-                    grid_min,
-                    exact: refined[k],
-                    reason: screen::ScreenReason::LeftCage,
-                    same_as: None,
-                });
-            }
-            Some(g) if groups[g].cage_of != k => {
-                screened.duplicates += 1;
-                screened.minima.push(screen::ScreenedMinimum {
-                    grid_min,
-                    exact: refined[k],
-                    reason: screen::ScreenReason::Copy,
-                    same_as: pos_of_group[g],
-                });
-            }
-            Some(_) => {}
+        let Some(g) = *g else {
+            screened.dropped += 1;
+            screened.minima.push(screen::ScreenedMinimum {
+                grid_min,
+                exact: refined[k],
+                reason: screen::ScreenReason::LeftCage,
+                left_cage: true,
+                same_as: None,
+            });
+            continue;
+        };
+        if groups[g].cage_of == k {
+            continue;
         }
+        screened.duplicates += 1;
+        screened.minima.push(screen::ScreenedMinimum {
+            grid_min,
+            exact: refined[k],
+            reason: screen::ScreenReason::Copy,
+            left_cage: !cands[k].in_cage,
+            same_as: pos_of_group[g],
+        });
     }
     // Bottom, closure and the stepped level of each kept basin, in parallel.
     let details: Vec<_> = kept
@@ -356,8 +387,22 @@ pub fn analyze(
             let min = refined[gr.best];
             let u = ex.from_pose(min.x, min.theta);
             let (class, slope) = bottom::classify(&ex, u, min.g, &opts.bottom);
-            let fc =
-                closure::form_closure(part, gripper, min.x, min.theta, opts.contact_tol * ex.rho);
+            // Resolved by the grid: nothing lower within two grid spacings.
+            let resolved = (0..64).all(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 64.0;
+                ex.g([
+                    u[0] + 2.0 * spacing * a.cos(),
+                    u[1] + 2.0 * spacing * a.sin(),
+                ]) > min.g
+            });
+            let fc = closure::form_closure(
+                part,
+                gripper,
+                min.x,
+                min.theta,
+                opts.contact_tol * ex.rho,
+                opts.min_margin,
+            );
             let b = &sw.basins[gr.grid];
             let stepped = opts.dv.map(|dv| {
                 let (level, cells, steps) = basins::stepped_capture(surface, b.i, b.j, dv);
@@ -368,7 +413,7 @@ pub fn analyze(
                     cells,
                 }
             });
-            (class, slope, fc, stepped)
+            (class, slope, fc, stepped, resolved)
         })
         .collect();
     let which: Vec<usize> = kept.iter().map(|&g| which[groups[g].cage_of]).collect();
@@ -376,7 +421,7 @@ pub fn analyze(
         .iter()
         .zip(details)
         .zip(&which)
-        .map(|((&g, (class, slope, fc, stepped)), &ci)| {
+        .map(|((&g, (class, slope, fc, stepped, resolved)), &ci)| {
             let gr = &groups[g];
             let min = refined[gr.best];
             let cb = &sw.basins[gr.cage_of];
@@ -390,6 +435,7 @@ pub fn analyze(
                     g: gb.min as f64,
                 },
                 grid_copies: gr.members.len(),
+                narrow: !resolved || gr.members.iter().all(|&k| !cands[k].in_cage),
                 depth: capture - min.g,
                 capture_level: capture,
                 funnel_level: funnels[g].map_or(capture, |v| (v as f64).min(capture)),
@@ -436,7 +482,7 @@ pub fn analyze(
             let reached = reached_basin(&ex, &out, &which, ci, &end);
             let reason = match reached {
                 Some(_) => None,
-                None => Some(unreached_reason(&ex, &end, &omitted_minima, &screened, tol)),
+                None => Some(unreached_reason(&ex, &end, &omitted_minima, tol)),
             };
             SqueezeRun {
                 start,
@@ -493,12 +539,20 @@ pub fn analyze(
             screened.duplicates
         ));
     }
-    if screened.left_cage > 0 {
+    if screened.dropped > 0 {
         notes.push(format!(
-            "{} grid minimum(s) dropped as sampling artifacts: their exact minimum lies outside \
-             their own cage and is no basin's minimum (G descends from them: a sharp valley or a \
-             cliff crossing the grid; listed in screened.minima)",
-            screened.left_cage
+            "{} grid minimum(s) dropped as sampling artifacts: G descends from them out of their \
+             grid cage and keeps falling without reaching any basin's minimum (listed in \
+             screened.minima)",
+            screened.dropped
+        ));
+    }
+    let narrow = out.iter().filter(|b| b.narrow).count();
+    if narrow > 0 {
+        notes.push(format!(
+            "{narrow} basin(s) narrower than the grid (flagged narrow): G is lower within two grid \
+             spacings of their minimum, or the minimum lies outside the grid cage it was reached \
+             from, so their cage and levels are the grid's estimate and another grid may miss them"
         ));
     }
     if omitted > 0 {
@@ -523,7 +577,7 @@ pub fn analyze(
         gripper: gripper.clone(),
         grid: ax,
         persistence_tolerance: tol,
-        dropped_minima: sw.dropped,
+        dropped_minima: sw.dropped + shallow,
         omitted_basins: omitted,
         omitted: omitted_minima,
         screened,
@@ -542,13 +596,7 @@ pub fn within(ex: &Exact, m: &PoseG, e: &PoseG) -> bool {
 }
 
 /// Why a squeeze that reached no reported basin ended where it did.
-fn unreached_reason(
-    ex: &Exact,
-    end: &PoseG,
-    omitted: &[OmittedBasin],
-    screened: &screen::Screened,
-    tol: f64,
-) -> String {
+fn unreached_reason(ex: &Exact, end: &PoseG, omitted: &[OmittedBasin], tol: f64) -> String {
     if !end.g.is_finite() {
         return "the part escaped".into();
     }
@@ -557,13 +605,6 @@ fn unreached_reason(
             "ended at a basin left out by the cap (omitted[{k}], depth {:.3e})",
             omitted[k].depth
         );
-    }
-    if screened
-        .minima
-        .iter()
-        .any(|m| m.reason == screen::ScreenReason::LeftCage && within(ex, &m.exact, end))
-    {
-        return "ended where a dropped grid artifact refines to (see screened.minima)".into();
     }
     format!(
         "ended at a local minimum of G that holds no basin: shallower than the persistence \

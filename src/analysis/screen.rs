@@ -1,11 +1,16 @@
 //! From grid minima to distinct exact minima. A grid surface samples a piecewise smooth G:
 //! a narrow V valley running across the grid, or the cliff where a finger slips off the
 //! part, leaves several grid cells lower than their 8 neighbours around one exact minimum
-//! (grid copies), and sometimes a cell whose exact G descends out of its own cage (a sharp
-//! valley crossing the grid). Every grid minimum is refined first; copies of one exact
-//! minimum are merged into one basin *before* anything is counted or capped, and the
-//! artifacts are dropped. Each merged or dropped grid minimum is recorded with where it
-//! was and why, so nothing disappears silently.
+//! (grid copies), and sometimes a cell whose exact G descends out of its own grid cage (a
+//! valley narrower than a cell crossing the grid). Every grid minimum is refined first;
+//! grid minima that reach one exact minimum are merged into one basin *before* anything is
+//! counted or capped. A grid minimum is never dropped for leaving its grid cage: the
+//! exact minimum it reaches lies in its true cage (the descent never climbs), so where no
+//! other grid minimum reaches that minimum it is a basin of its own, flagged `narrow` (the
+//! grid does not resolve it; a finer grid does). Only a grid minimum whose refinement
+//! leaves its cage and never settles (G falling on towards the escape) is dropped as an
+//! artifact. Each merged or dropped grid minimum is recorded with where it was and why,
+//! so nothing disappears silently.
 
 use serde::{Deserialize, Serialize};
 
@@ -19,8 +24,9 @@ use crate::model::GridAxes;
 pub enum ScreenReason {
     /// It refines to the exact minimum of another grid minimum: one basin, sampled twice.
     Copy,
-    /// Its exact minimum lies outside its own cage and is no other basin's minimum: G
-    /// descends out of the grid component, so the grid minimum holds nothing.
+    /// G descends from it out of its grid cage and keeps falling (to the escape, where
+    /// the part slips out between the fingers, or along a valley no refinement ends in)
+    /// without reaching any basin's minimum: a sampling artifact that holds nothing.
     LeftCage,
 }
 
@@ -31,18 +37,26 @@ pub struct ScreenedMinimum {
     /// Where its refinement ended (exact evaluator).
     pub exact: PoseG,
     pub reason: ScreenReason,
-    /// For a copy: the reported basin (index in `basins`) it belongs to; null when that
-    /// basin is one of those left out by the cap.
+    /// Its refinement left its own grid cage (G descends from the cell into a valley the
+    /// grid does not resolve).
+    #[serde(default)]
+    pub left_cage: bool,
+    /// The reported basin (index in `basins`) it belongs to; null when that basin is one
+    /// of those left out by the cap.
     pub same_as: Option<usize>,
 }
 
 /// What the screening merged and removed.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Screened {
-    /// Grid minima whose exact minimum lies outside their own cage.
+    /// Grid minima whose exact minimum lies outside their own grid cage (merged into the
+    /// basin of the minimum they reach, or founding a `narrow` basin).
     pub left_cage: usize,
     /// Grid minima merged into another grid minimum's basin.
     pub duplicates: usize,
+    /// Grid minima dropped as artifacts (reason `left_cage`).
+    #[serde(default)]
+    pub dropped: usize,
     /// Each of them, with where it was and why.
     #[serde(default)]
     pub minima: Vec<ScreenedMinimum>,
@@ -56,6 +70,8 @@ pub struct Candidate {
     pub cage: usize,
     /// Whether the exact minimum lies in its cage's box (grown by 1.5 cells).
     pub in_cage: bool,
+    /// Whether its refinement ended at a minimum (no ring around the end lower).
+    pub converged: bool,
 }
 
 /// Whether the exact minimum (x, theta) lies in the box, grown by `margin` cells (theta
@@ -83,10 +99,11 @@ pub fn pose_dist(a: &PoseG, b: &PoseG, rho: f64) -> f64 {
 
 /// Groups candidates (in the sweep's order, deepest grid basin first) into distinct exact
 /// minima. `same(a, b)` says whether two refined minima are one (within a distance, or on
-/// one flat bottom). In-cage candidates found the groups; a candidate whose refinement
-/// left its cage joins the group of the minimum it reached, or is dropped. Returns each
-/// candidate's group (None: dropped) and the number of groups; group numbers follow the
-/// order of their first member.
+/// one flat bottom). In-cage candidates found the groups first (their grid cages hold
+/// their minima); then a candidate whose refinement left its cage joins the group of the
+/// minimum it reached, or founds a group of its own where its refinement converged (else
+/// it is an artifact: None). Returns each candidate's group and the number of groups;
+/// group numbers follow the order of their first member.
 pub fn group(
     cands: &[Candidate],
     same: impl Fn(&Candidate, &Candidate) -> bool,
@@ -108,7 +125,14 @@ pub fn group(
     }
     for (k, c) in cands.iter().enumerate() {
         if !c.in_cage {
-            of[k] = reps.iter().position(|&r| same(&cands[r], c));
+            match reps.iter().position(|&r| same(&cands[r], c)) {
+                Some(g) => of[k] = Some(g),
+                None if c.converged => {
+                    of[k] = Some(reps.len());
+                    reps.push(k);
+                }
+                None => {}
+            }
         }
     }
     (of, reps.len())

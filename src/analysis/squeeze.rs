@@ -46,7 +46,7 @@ pub fn squeeze(
     let ex = Exact::new(part, gripper);
     let u0 = ex.from_pose(x, theta);
     let g0 = ex.g(u0);
-    let (u, g, steps) = refine_counted(&ex, u0, h0, opts);
+    let (u, g, steps, _) = refine_counted(&ex, u0, h0, opts);
     let (xe, te) = ex.to_pose(u);
     (
         PoseG { x, theta, g: g0 },

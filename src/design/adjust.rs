@@ -271,8 +271,15 @@ pub fn adjust(
             fingers: nf,
             ..gripper.clone()
         };
-        let closure =
-            analysis::closure::form_closure(part, &g, x0, th0, 1e-7 * part.radius()).closed;
+        let closure = analysis::closure::form_closure(
+            part,
+            &g,
+            x0,
+            th0,
+            1e-7 * part.radius(),
+            analysis::closure::DEFAULT_MIN_MARGIN,
+        )
+        .closed;
         let ev = evaluate(part, &g, opts)?;
         let deepest = ev.report.basins.first().map(BasinBrief::of);
         let v = deepest.as_ref().is_some_and(|d| d.is_v_closed());
