@@ -36,8 +36,8 @@ fn main() -> anyhow::Result<()> {
                     .next()
                     .unwrap_or_default()
                     .split(',')
-                    .map(String::from)
-                    .collect()
+                    .map(|b| b.parse())
+                    .collect::<Result<_, _>>()?
             }
             _ => anyhow::bail!("unknown argument {a}"),
         }

@@ -1,10 +1,11 @@
 //! Searches bundled parts and symmetric finger spacings for a gripper whose deepest basin is
 //! not a V-bottom and that Algorithm 1 repairs (a development aid for choosing examples).
 use formcage::design::adjust::{adjust, AdjustOptions};
-use formcage::pipeline::{self, BackendChoice};
-use formcage::{Gripper, Origin};
+use formcage::pipeline;
+use formcage::{Evaluator, Gripper, Origin};
 
 fn main() {
+    let ev = Evaluator::cpu();
     for name in ["triangle", "five_edge", "convex39", "concave", "rectangle"] {
         let (part, g0) = pipeline::bundled_part(name, Origin::Centroid).unwrap();
         let rho = part.radius();
@@ -19,10 +20,9 @@ fn main() {
                     nx: 128,
                     ntheta: 180,
                     max_steps: 30,
-                    backend: BackendChoice::Cpu,
                     ..Default::default()
                 };
-                let (rep, _, _) = adjust(&part, &g, &opts, None).unwrap();
+                let (rep, _, _) = adjust(&ev, &part, &g, &opts, None).unwrap();
                 let init = rep
                     .initial
                     .as_ref()

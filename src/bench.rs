@@ -5,6 +5,9 @@
 //! `points_per_s` is end to end: grid points over `total_s`, the time from the call to the
 //! surface in host memory. `kernel_s` is the evaluation alone (GPU: timestamp queries where
 //! the adapter has them), `transfer_s` the GPU upload plus readback (0 on the CPU paths).
+//!
+//! Each backend is opened once, as exactly that backend ([`Evaluator::open`] with no
+//! `auto`), and its setup is not timed.
 
 use std::path::Path;
 use std::time::Instant;
@@ -12,8 +15,8 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::eval::gpu::{GpuEvaluator, GpuOptions};
-use crate::eval::{cpu, reference};
+use crate::eval::gpu::{GpuOptions, GpuTiming};
+use crate::eval::{Backend, Evaluator};
 use crate::model::{GridAxes, Gripper, Part};
 
 /// The reference evaluator is O(N) per cell in f64: it runs only up to this n (n x n).
@@ -30,8 +33,8 @@ pub const CPU_MAX_N: usize = 16384;
 pub struct BenchOptions {
     /// Square grid sizes n (n x n); empty: 256 doubling up to the largest that fits.
     pub sizes: Vec<usize>,
-    /// Any of "reference", "cpu", "gpu"; empty: all three.
-    pub backends: Vec<String>,
+    /// The backends to time, in order; empty: all three.
+    pub backends: Vec<Backend>,
     /// Small sizes and one repetition: under a minute on a 2-core CPU with lavapipe.
     pub quick: bool,
     pub part: Part,
@@ -42,7 +45,8 @@ pub struct BenchOptions {
 /// One (backend, grid) measurement. The JSON field names are a contract.
 #[derive(Debug, Clone, Serialize)]
 pub struct BenchResult {
-    pub backend: String,
+    /// "reference", "cpu" or "gpu".
+    pub backend: Backend,
     pub adapter: Option<String>,
     pub nx: usize,
     pub ntheta: usize,
@@ -64,9 +68,9 @@ fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
 }
 
 /// The result of a host backend (no transfers: kernel = total) on an n x n grid.
-fn host_result(backend: &str, n: usize, secs: f64) -> BenchResult {
+fn host_result(backend: Backend, n: usize, secs: f64) -> BenchResult {
     BenchResult {
-        backend: backend.into(),
+        backend,
         adapter: None,
         nx: n,
         ntheta: n,
@@ -126,45 +130,50 @@ fn doubling(max_n: usize) -> Vec<usize> {
     v
 }
 
-/// Runs the benchmark. A backend that cannot run (no GPU adapter) is skipped with a
+/// The sizes a backend runs by default: 256 doubling up to its cap (and host memory).
+fn default_sizes(b: Backend, ev: &Evaluator, quick: bool) -> Vec<usize> {
+    let max_n = match b {
+        Backend::Reference => {
+            if quick {
+                256
+            } else {
+                REFERENCE_MAX_N
+            }
+        }
+        Backend::Cpu => {
+            if quick {
+                1024
+            } else {
+                CPU_MAX_N
+            }
+        }
+        Backend::Gpu => match (ev.gpu().is_some_and(|g| g.info().software), quick) {
+            (true, true) => 1024,
+            (true, false) => SOFTWARE_GPU_MAX_N,
+            (false, true) => 4096,
+            (false, false) => HARDWARE_GPU_MAX_N,
+        },
+    };
+    doubling(max_n)
+}
+
+/// Runs the benchmark. A backend that cannot open (no GPU adapter) is skipped with a
 /// note; a failure while running is an error.
 pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
     let mut report = BenchReport::default();
-    let backends: Vec<String> = if opts.backends.is_empty() {
-        vec!["reference".into(), "cpu".into(), "gpu".into()]
+    let mut backends: Vec<Backend> = if opts.backends.is_empty() {
+        vec![Backend::Reference, Backend::Cpu, Backend::Gpu]
     } else {
-        opts.backends
-            .iter()
-            .map(|b| b.trim().to_lowercase())
-            .collect()
+        opts.backends.clone()
     };
-    for b in &backends {
-        if !matches!(b.as_str(), "reference" | "cpu" | "gpu") {
-            return Err(Error::Invalid(format!(
-                "bench backend '{b}': expected reference, cpu or gpu"
-            )));
-        }
-    }
+    // Each backend once, in the order asked.
+    let mut seen = std::collections::HashSet::new();
+    backends.retain(|b| seen.insert(*b));
     for &n in &opts.sizes {
         if n < 2 {
             return Err(Error::Invalid(format!("bench size {n}: needs n >= 2")));
         }
     }
-    let gpu = if backends.iter().any(|b| b == "gpu") {
-        let o = GpuOptions {
-            allow_software: true,
-            ..opts.gpu.clone()
-        };
-        match GpuEvaluator::new(&o) {
-            Ok(ev) => Some(ev),
-            Err(e) => {
-                report.notes.push(format!("gpu skipped: {e}"));
-                None
-            }
-        }
-    } else {
-        None
-    };
     let reps = |cells: usize| {
         if opts.quick || cells > 2048 * 2048 {
             1
@@ -172,97 +181,73 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
             3
         }
     };
-    for b in &backends {
+    for &b in &backends {
+        let ev = match Evaluator::open(b.into(), &opts.gpu) {
+            Ok(ev) => ev,
+            Err(e) => {
+                report.notes.push(format!("{b} skipped: {e}"));
+                continue;
+            }
+        };
         let sizes: Vec<usize> = if !opts.sizes.is_empty() {
             opts.sizes.clone()
         } else {
-            let max_n = match b.as_str() {
-                "reference" => REFERENCE_MAX_N.min(if opts.quick { 256 } else { REFERENCE_MAX_N }),
-                "cpu" => {
-                    if opts.quick {
-                        1024
-                    } else {
-                        CPU_MAX_N
-                    }
-                }
-                _ => match &gpu {
-                    None => continue,
-                    Some(ev) if ev.info().software => {
-                        if opts.quick {
-                            1024
-                        } else {
-                            SOFTWARE_GPU_MAX_N
-                        }
-                    }
-                    Some(_) => {
-                        if opts.quick {
-                            4096
-                        } else {
-                            HARDWARE_GPU_MAX_N
-                        }
-                    }
-                },
-            };
-            doubling(max_n)
+            default_sizes(b, &ev, opts.quick)
         };
+        if let Some(g) = ev.gpu() {
+            // Warm-up: the first dispatch may compile the pipeline.
+            let small = bench_axes(&opts.part, &opts.gripper, 64)?;
+            g.evaluate(&opts.part, &opts.gripper, &small)?;
+        }
         for n in sizes {
             let axes = bench_axes(&opts.part, &opts.gripper, n)?;
             let cells = axes.cells() as f64;
-            match b.as_str() {
-                "reference" => {
-                    if n > REFERENCE_MAX_N {
-                        report.notes.push(format!(
-                            "reference skipped at {n}^2 (capped at {REFERENCE_MAX_N}^2: it is O(N) per cell in f64)"
-                        ));
-                        continue;
+            if b == Backend::Reference && n > REFERENCE_MAX_N {
+                report.notes.push(format!(
+                    "reference skipped at {n}^2 (capped at {REFERENCE_MAX_N}^2: it is O(N) per cell in f64)"
+                ));
+                continue;
+            }
+            let Some(g) = ev.gpu() else {
+                // A host backend: no transfers, kernel = total.
+                let mut fault = None;
+                let best = best_of(reps(axes.cells()), || {
+                    if let Err(e) = ev.evaluate(&opts.part, &opts.gripper, &axes) {
+                        fault.get_or_insert(e);
                     }
-                    let best = best_of(reps(axes.cells()), || {
-                        drop(reference::evaluate(&opts.part, &opts.gripper, &axes))
-                    });
-                    report.results.push(host_result("reference", n, best));
+                });
+                if let Some(e) = fault {
+                    return Err(e);
                 }
-                "cpu" => {
-                    axes.check_memory(4)?;
-                    let best = best_of(reps(axes.cells()), || {
-                        drop(cpu::evaluate(&opts.part, &opts.gripper, &axes))
-                    });
-                    report.results.push(host_result("cpu", n, best));
-                }
-                _ => {
-                    let Some(ev) = &gpu else { continue };
-                    // Warm-up: the first dispatch may compile the pipeline.
-                    if report.results.iter().all(|r| r.backend != "gpu") {
-                        let small = bench_axes(&opts.part, &opts.gripper, 64)?;
-                        ev.evaluate(&opts.part, &opts.gripper, &small)?;
-                    }
-                    let mut best: Option<crate::eval::gpu::GpuTiming> = None;
-                    for _ in 0..reps(axes.cells()) {
-                        let (s, t) = ev.evaluate(&opts.part, &opts.gripper, &axes)?;
-                        drop(s);
-                        if best.is_none_or(|b| t.total_s < b.total_s) {
-                            best = Some(t);
-                        }
-                    }
-                    let t = best.unwrap();
-                    if !t.kernel_from_timestamps
-                        && !report.notes.iter().any(|n| n.starts_with("gpu kernel"))
-                    {
-                        report.notes.push(
-                            "gpu kernel_s is submit-to-done wall time (no timestamp queries on this adapter)".into(),
-                        );
-                    }
-                    report.results.push(BenchResult {
-                        backend: "gpu".into(),
-                        adapter: Some(ev.info().name.clone()),
-                        nx: n,
-                        ntheta: n,
-                        points_per_s: cells / t.total_s,
-                        kernel_s: t.kernel_s,
-                        transfer_s: t.upload_s + t.readback_s,
-                        total_s: t.total_s,
-                    });
+                report.results.push(host_result(b, n, best));
+                continue;
+            };
+            let mut best: Option<GpuTiming> = None;
+            for _ in 0..reps(axes.cells()) {
+                let (s, t) = g.evaluate(&opts.part, &opts.gripper, &axes)?;
+                drop(s);
+                if best.is_none_or(|b| t.total_s < b.total_s) {
+                    best = Some(t);
                 }
             }
+            let t = best.unwrap();
+            if !t.kernel_from_timestamps
+                && !report.notes.iter().any(|n| n.starts_with("gpu kernel"))
+            {
+                report.notes.push(
+                    "gpu kernel_s is submit-to-done wall time (no timestamp queries on this adapter)".into(),
+                );
+            }
+            report.results.push(BenchResult {
+                backend: Backend::Gpu,
+                adapter: Some(g.info().name.clone()),
+                nx: n,
+                ntheta: n,
+                points_per_s: cells / t.total_s,
+                kernel_s: t.kernel_s,
+                transfer_s: t.upload_s + t.readback_s,
+                total_s: t.total_s,
+            });
         }
     }
     Ok(report)
@@ -353,8 +338,8 @@ impl BenchReport {
                     series.push((name, vec![(pts, y)], dashed));
                 }
             };
-            add(r.backend.clone(), r.points_per_s, false);
-            if r.backend == "gpu" {
+            add(r.backend.to_string(), r.points_per_s, false);
+            if r.backend == Backend::Gpu {
                 add("gpu kernel".into(), pts / r.kernel_s.max(1e-12), true);
             }
         }

@@ -3,6 +3,13 @@
 //! Data flows one way: [`model`] (part, gripper, grid) -> [`eval`] (the attractive function
 //! G(x, theta) over a grid, on the CPU or the GPU) -> outputs. See `SPEC.md` in the
 //! repository for the model and the conventions.
+//!
+//! A run opens one [`Evaluator`] from a [`BackendChoice`] and evaluates every surface
+//! through it. The library prints nothing: warnings come back in results
+//! ([`Evaluator::warnings`], [`Part::warnings`](model::Part::warnings)) for the binary to print.
+
+// Only the binary (src/main.rs) writes to stdout and stderr.
+#![warn(clippy::print_stderr, clippy::print_stdout)]
 
 pub mod analysis;
 pub mod batch;
@@ -15,5 +22,5 @@ pub mod output;
 pub mod pipeline;
 
 pub use error::{Error, PartFault, Result};
-pub use eval::{Backend, BackendChoice, Surface};
+pub use eval::{Backend, BackendChoice, BackendInfo, Evaluator, GpuOptions, Surface};
 pub use model::{GridAxes, Gripper, Origin, Part, Stroke};

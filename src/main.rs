@@ -7,7 +7,8 @@ use std::process::ExitCode;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Parser, Subcommand};
 
-use formcage::pipeline::{self, BackendChoice, GpuSettings};
+use formcage::eval::{Backend, BackendChoice, Evaluator, GpuOptions};
+use formcage::pipeline::{self, SurfaceSource};
 use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
 
 #[derive(Parser)]
@@ -47,8 +48,8 @@ enum Cmd {
 #[derive(Args)]
 struct BenchArgs {
     /// Backends to time, comma-separated: reference, cpu, gpu.
-    #[arg(long, default_value = "reference,cpu,gpu")]
-    backend: String,
+    #[arg(long, value_delimiter = ',', default_value = "reference,cpu,gpu", value_parser = parse_backend::<Backend>)]
+    backend: Vec<Backend>,
     /// Square grid sizes n (n x n), comma-separated (default: 256 doubling to the largest
     /// that fits in memory, capped at 4096 on the CPU and 16384 on a GPU).
     #[arg(long, value_name = "N,N,...")]
@@ -116,8 +117,8 @@ struct GridArgs {
     #[arg(long, default_value_t = 720)]
     ntheta: usize,
     /// auto (a hardware GPU if there is one, else CPU), cpu, gpu, or reference (slow f64).
-    #[arg(long, default_value = "auto")]
-    backend: String,
+    #[arg(long, default_value = "auto", value_parser = parse_backend::<BackendChoice>)]
+    backend: BackendChoice,
     /// Use the GPU adapter whose name contains this text.
     #[arg(long, value_name = "NAME")]
     adapter: Option<String>,
@@ -221,8 +222,8 @@ struct AdjustArgs {
     #[arg(long, default_value_t = 360)]
     ntheta: usize,
     /// auto, cpu, gpu or reference.
-    #[arg(long, default_value = "auto")]
-    backend: String,
+    #[arg(long, default_value = "auto", value_parser = parse_backend::<BackendChoice>)]
+    backend: BackendChoice,
     /// Output folder (default: out/<part name>-adjust).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -261,9 +262,9 @@ struct DesignArgs {
     nx: usize,
     #[arg(long, default_value_t = 240)]
     ntheta: usize,
-    /// auto, cpu or gpu.
-    #[arg(long, default_value = "auto")]
-    backend: String,
+    /// auto, cpu, gpu or reference (slow).
+    #[arg(long, default_value = "auto", value_parser = parse_backend::<BackendChoice>)]
+    backend: BackendChoice,
     /// Output folder.
     #[arg(long, value_name = "DIR", default_value = "out/design")]
     out: PathBuf,
@@ -281,8 +282,8 @@ struct DemoArgs {
     #[arg(long, value_name = "DIR", default_value = "out/demo")]
     out: PathBuf,
     /// auto, cpu, gpu or reference.
-    #[arg(long, default_value = "auto")]
-    backend: String,
+    #[arg(long, default_value = "auto", value_parser = parse_backend::<BackendChoice>)]
+    backend: BackendChoice,
 }
 
 fn main() -> ExitCode {
@@ -329,6 +330,26 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+/// `--backend` (a choice, or for `bench` each backend of the list): one line when wrong,
+/// naming the values.
+fn parse_backend<T: std::str::FromStr<Err = formcage::Error>>(s: &str) -> Result<T, String> {
+    s.parse().map_err(|e: formcage::Error| e.to_string())
+}
+
+/// Opens the run's evaluator once and prints the warnings of opening it.
+fn open_evaluator(choice: BackendChoice, gpu: &GpuOptions) -> Result<Evaluator> {
+    let ev = Evaluator::open(choice, gpu)?;
+    print_warnings(&ev);
+    Ok(ev)
+}
+
+/// Prints the evaluator's warnings not printed yet (the library prints nothing).
+fn print_warnings(ev: &Evaluator) {
+    for w in ev.take_warnings() {
+        eprintln!("warning: {w}");
     }
 }
 
@@ -391,22 +412,23 @@ fn grid_from(
     g: &GridArgs,
     part: &Part,
     gripper: &Gripper,
-) -> Result<(GridAxes, BackendChoice, GpuSettings)> {
+) -> Result<(GridAxes, BackendChoice, GpuOptions)> {
     let (lo, hi) = match &g.x_range {
         Some(s) => parse_range(s, "--x-range")?,
         None => pipeline::default_x_range(part, gripper),
     };
     let axes = GridAxes::new(lo, hi, g.nx, g.ntheta)?;
     axes.check_memory(4)?;
-    let choice: BackendChoice = g.backend.parse()?;
     if g.max_tile_cells == Some(0) {
         bail!("--max-tile-cells must be at least 1");
     }
     Ok((
         axes,
-        choice,
-        GpuSettings {
+        g.backend,
+        GpuOptions {
             adapter: g.adapter.clone(),
+            // Evaluator::open decides: gpu takes any adapter, auto a hardware one.
+            allow_software: false,
             max_tile_cells: g.max_tile_cells,
         },
     ))
@@ -449,7 +471,9 @@ fn cmd_surface(a: SurfaceArgs) -> Result<()> {
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&part.name));
-    let run = pipeline::surface_job(&part, &gripper, &axes, choice, &gpu, &out)?;
+    let ev = open_evaluator(choice, &gpu)?;
+    let run = pipeline::surface_job(&ev, &part, &gripper, &axes, &out)?;
+    print_warnings(&ev);
     print_surface_summary(&part, &run, &out);
     Ok(())
 }
@@ -496,31 +520,32 @@ fn print_analysis(run: &pipeline::AnalyzeRun, out: &Path, json: bool) -> Result<
 
 fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
     let opts = analyze_options(a.dv, a.persistence)?;
-    let (part, gripper, axes, reuse, choice, gpu) = match &a.surface {
+    // Only a surface computed here needs an evaluator.
+    let opened: Evaluator;
+    let (part, gripper, axes, source, ev) = match &a.surface {
         Some(dir) => {
             let (s, meta) = formcage::output::read_surface_dir(dir)?;
             if a.part.object.is_some() || a.part.fingers.is_some() || a.part.gripper.is_some() {
                 eprintln!("warning: --surface given: the part, gripper and grid come from {}/surface.json", dir.display());
             }
-            (
-                meta.object,
-                meta.gripper,
-                meta.axes,
-                Some(s),
-                BackendChoice::Cpu,
-                GpuSettings::default(),
-            )
+            let source = SurfaceSource::Reuse(s);
+            (meta.object, meta.gripper, meta.axes, source, None)
         }
         None => {
             let (part, gripper) = load_inputs(&a.part)?;
             let (axes, choice, gpu) = grid_from(&a.grid, &part, &gripper)?;
-            (part, gripper, axes, None, choice, gpu)
+            opened = open_evaluator(choice, &gpu)?;
+            let source = SurfaceSource::Evaluate(&opened);
+            (part, gripper, axes, source, Some(&opened))
         }
     };
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(&part.name));
-    let run = pipeline::analyze_job(&part, &gripper, &axes, choice, &gpu, reuse, &opts, &out)?;
+    let run = pipeline::analyze_job(&part, &gripper, &axes, source, &opts, &out)?;
+    if let Some(ev) = ev {
+        print_warnings(ev);
+    }
     print_analysis(&run, &out, a.json)
 }
 
@@ -528,7 +553,7 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
     let (part, gripper) = pipeline::bundled_part(&a.part, Origin::Centroid)?;
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
     let axes = GridAxes::new(lo, hi, 512, 720)?;
-    let choice: BackendChoice = a.backend.parse()?;
+    let ev = open_evaluator(a.backend, &GpuOptions::default())?;
     eprintln!(
         "demo: bundled part '{}' ({} vertices), fingers {:?}",
         part.name,
@@ -540,12 +565,11 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         &part,
         &gripper,
         &axes,
-        choice,
-        &GpuSettings::default(),
-        None,
+        SurfaceSource::Evaluate(&ev),
         &opts,
         &a.out,
     )?;
+    print_warnings(&ev);
     if let Some(b) = &run.backend {
         eprintln!(
             "surface: {} x {} on {:?}{} in {:.3} s",
@@ -585,20 +609,15 @@ fn cmd_bench(a: BenchArgs) -> Result<()> {
             .collect::<Result<Vec<_>>>()?,
         None => vec![],
     };
-    let backends: Vec<String> = a.backend.split(',').map(|s| s.trim().to_string()).collect();
-    for b in &backends {
-        if !["reference", "cpu", "gpu"].contains(&b.as_str()) {
-            bail!("--backend: unknown backend '{b}' (reference, cpu, gpu)");
-        }
-    }
     let opts = formcage::bench::BenchOptions {
         sizes,
-        backends,
+        backends: a.backend,
         quick: a.quick,
         part,
         gripper,
-        gpu: formcage::eval::gpu::GpuOptions {
+        gpu: GpuOptions {
             adapter: a.adapter.clone(),
+            // The bench opens `gpu` as exactly that: any adapter, software included.
             allow_software: true,
             max_tile_cells: None,
         },
@@ -618,21 +637,82 @@ fn cmd_bench(a: BenchArgs) -> Result<()> {
     Ok(())
 }
 
+/// How `batch` shows progress: a bar on a terminal, a line per job on a pipe, or nothing.
+enum Progress {
+    Bar(indicatif::ProgressBar),
+    Lines,
+    Quiet,
+}
+
+impl Progress {
+    fn new(quiet: bool) -> Progress {
+        use std::io::IsTerminal;
+        if quiet {
+            Progress::Quiet
+        } else if std::io::stderr().is_terminal() {
+            // Its length is set by the first event (the shard's job count).
+            let b = indicatif::ProgressBar::new(0);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} jobs, {elapsed} elapsed, eta {eta} {msg}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            Progress::Bar(b)
+        } else {
+            Progress::Lines
+        }
+    }
+
+    fn event(&mut self, e: &formcage::batch::JobEvent) {
+        use formcage::batch::JobStatus;
+        let (n, total, key) = (e.index + 1, e.total, e.key);
+        match self {
+            Progress::Quiet => {}
+            Progress::Lines => match e.status {
+                JobStatus::Started => {}
+                JobStatus::Skipped => eprintln!("[{n}/{total}] {key}: complete, skipped"),
+                JobStatus::Done { seconds } => {
+                    eprintln!("[{n}/{total}] {key}: done in {seconds:.2} s")
+                }
+                JobStatus::Failed { error } => eprintln!("[{n}/{total}] {key}: FAILED: {error}"),
+            },
+            Progress::Bar(b) => {
+                if b.length() != Some(total as u64) {
+                    b.set_length(total as u64);
+                }
+                match e.status {
+                    JobStatus::Started => b.set_message(key.to_string()),
+                    JobStatus::Failed { error } => {
+                        b.println(format!("[{n}/{total}] {key}: FAILED: {error}"));
+                        b.inc(1);
+                    }
+                    JobStatus::Skipped | JobStatus::Done { .. } => b.inc(1),
+                }
+            }
+        }
+    }
+
+    fn finish(self) {
+        if let Progress::Bar(b) = self {
+            b.finish_and_clear();
+        }
+    }
+}
+
 fn cmd_batch(a: BatchArgs) -> Result<()> {
-    use std::io::IsTerminal;
     let manifest = formcage::batch::Manifest::load(&a.manifest)?;
     let shard = match &a.shard {
         Some(s) => formcage::batch::Shard::parse(s)?,
         None => formcage::batch::Shard::ALL,
     };
-    let progress = if a.quiet {
-        formcage::batch::Progress::Quiet
-    } else if std::io::stderr().is_terminal() {
-        formcage::batch::Progress::Bar
-    } else {
-        formcage::batch::Progress::Lines
-    };
-    let report = formcage::batch::run(&manifest, shard, progress)?;
+    // One evaluator for every job of the run.
+    let ev = open_evaluator(manifest.backend(), &GpuOptions::default())?;
+    let mut progress = Progress::new(a.quiet);
+    let report = formcage::batch::run(&ev, &manifest, shard, &mut |e| progress.event(e));
+    progress.finish();
+    print_warnings(&ev);
+    let report = report?;
     eprintln!(
         "batch: {} done, {} already complete, {} failed; summary in {}",
         report.done.len(),
@@ -669,13 +749,14 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
         limits,
         nx: a.nx,
         ntheta: a.ntheta,
-        backend: a.backend.parse()?,
-        gpu: GpuSettings::default(),
     };
     let out = a
         .out
         .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-adjust", part.name)));
-    let (rep, before, after) = adjust::adjust(&part, &gripper, &opts, None)?;
+    // One evaluator for every step.
+    let ev = open_evaluator(a.backend, &GpuOptions::default())?;
+    let (rep, before, after) = adjust::adjust(&ev, &part, &gripper, &opts, None)?;
+    print_warnings(&ev);
     let written = formcage::design::adjust::write(&out, &part, &rep, &before, after.as_ref())?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&rep)?);
@@ -744,7 +825,6 @@ fn cmd_design(a: DesignArgs) -> Result<()> {
         Some(s) => Stroke::parse(s)?,
         None => Stroke::default(),
     };
-    let choice: BackendChoice = a.backend.parse()?;
     let opts = DesignOptions {
         spacing: Sweep {
             min: s0,
@@ -762,13 +842,14 @@ fn cmd_design(a: DesignArgs) -> Result<()> {
         limits,
         nx: a.nx,
         ntheta: a.ntheta,
-        backend: choice,
-        gpu: GpuSettings::default(),
         batch: 64,
     };
     Gripper::new([0.0; 4], a.finger_radius, stroke)?;
+    // One evaluator for the search and the chosen placement's analyses.
+    let ev = open_evaluator(a.backend, &GpuOptions::default())?;
     let t0 = std::time::Instant::now();
-    let rep = search::design(&parts, &opts)?;
+    let rep = search::design(&ev, &parts, &opts)?;
+    print_warnings(&ev);
     let secs = t0.elapsed().as_secs_f64();
     std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
     let json_path = a.out.join("design.json");
@@ -797,12 +878,11 @@ fn cmd_design(a: DesignArgs) -> Result<()> {
                 p,
                 &g,
                 &axes,
-                choice,
-                &GpuSettings::default(),
-                None,
+                SurfaceSource::Evaluate(&ev),
                 &Default::default(),
                 &dir,
             )?;
+            print_warnings(&ev);
             let b = run.report.basins.first();
             msg += &format!(
                 "  {}: deepest basin {} (form closure {}), depth {:.5}; pictures in {}/\n",

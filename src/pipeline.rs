@@ -1,32 +1,13 @@
-//! The jobs the CLI and the batch runner share: load the inputs, evaluate a surface on the
-//! chosen backend, write a surface folder. The binary only parses flags and prints.
+//! The jobs the CLI and the batch runner share: load the inputs, evaluate a surface with the
+//! run's [`Evaluator`], write a surface folder. The binary only parses flags and prints.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::eval::{self, gpu, BackendInfo, Surface};
+use crate::eval::{BackendInfo, Evaluator, Surface};
 use crate::model::{GridAxes, Gripper, Part};
 use crate::output;
-
-pub use crate::eval::BackendChoice;
-
-/// GPU settings that travel with a job.
-#[derive(Debug, Clone, Default)]
-pub struct GpuSettings {
-    pub adapter: Option<String>,
-    pub max_tile_cells: Option<usize>,
-}
-
-/// The wgpu options of a job's GPU settings (auto and gpu choose the software adapter
-/// policy themselves).
-pub fn gpu_options(s: &GpuSettings) -> gpu::GpuOptions {
-    gpu::GpuOptions {
-        adapter: s.adapter.clone(),
-        allow_software: false,
-        max_tile_cells: s.max_tile_cells,
-    }
-}
 
 /// The default x range: wide enough that the first and last columns are escape (every
 /// finger line misses the part at any angle), with a 5 % margin.
@@ -45,24 +26,18 @@ pub fn default_x_range(part: &Part, gripper: &Gripper) -> (f64, f64) {
     (lo - reach, hi + reach)
 }
 
-/// Evaluates a surface with the chosen backend; returns it, what computed it, and the
-/// seconds it took.
-pub fn evaluate(
+/// Evaluates a surface with the run's evaluator; returns it, what computed it, and the
+/// seconds the evaluation took (the evaluator's setup is not in them: it is
+/// `backend.setup_s`, paid once when the evaluator was opened).
+pub fn evaluate_timed(
+    ev: &Evaluator,
     part: &Part,
     gripper: &Gripper,
     axes: &GridAxes,
-    choice: BackendChoice,
-    gpu_settings: &GpuSettings,
 ) -> Result<(Surface, BackendInfo, f64)> {
-    // Validated first so a bad grid is named as such, not as a memory problem.
-    axes.validate()?;
-    axes.check_memory(4)?;
     let t0 = Instant::now();
-    let (surface, info) =
-        gpu::evaluate_with_choice(part, gripper, axes, choice, &gpu_options(gpu_settings))?;
-    // The evaluation alone: choosing the backend is reported as backend.setup_s.
-    let evaluate_s = (t0.elapsed().as_secs_f64() - info.setup_s).max(0.0);
-    Ok((surface, info, evaluate_s))
+    let (surface, info) = ev.evaluate(part, gripper, axes)?;
+    Ok((surface, info, t0.elapsed().as_secs_f64()))
 }
 
 /// A surface computed and written: what the CLI reports.
@@ -76,14 +51,13 @@ pub struct SurfaceRun {
 
 /// Evaluates and writes a surface folder.
 pub fn surface_job(
+    ev: &Evaluator,
     part: &Part,
     gripper: &Gripper,
     axes: &GridAxes,
-    choice: BackendChoice,
-    gpu: &GpuSettings,
     out: &Path,
 ) -> Result<SurfaceRun> {
-    let (surface, backend, evaluate_s) = evaluate(part, gripper, axes, choice, gpu)?;
+    let (surface, backend, evaluate_s) = evaluate_timed(ev, part, gripper, axes)?;
     let files = output::write_surface_dir(out, &surface, part, gripper, &backend, evaluate_s)?;
     Ok(SurfaceRun {
         surface,
@@ -234,24 +208,29 @@ pub fn write_figures(
     Ok(files)
 }
 
-/// Analyses `surface` (computed here unless `reuse` holds one) and writes into `out`: the
-/// surface files (when computed here), report.json, surface_cages.png and a pose picture
-/// per deepest basin (pose_1.png...). All files appear together or not at all.
-#[allow(clippy::too_many_arguments)]
+/// Where the surface of an analysis comes from.
+pub enum SurfaceSource<'a> {
+    /// Computed here with the run's evaluator (and written with the analysis).
+    Evaluate(&'a Evaluator),
+    /// Computed before (a surface folder read back, an adjustment's evaluation).
+    Reuse(Surface),
+}
+
+/// Analyses the surface of `source` and writes into `out`: the surface files (when
+/// computed here), report.json, surface_cages.png and a pose picture per deepest basin
+/// (pose_1.png...). All files appear together or not at all.
 pub fn analyze_job(
     part: &Part,
     gripper: &Gripper,
     axes: &GridAxes,
-    choice: BackendChoice,
-    gpu_settings: &GpuSettings,
-    reuse: Option<Surface>,
+    source: SurfaceSource,
     opts: &crate::analysis::AnalyzeOptions,
     out: &Path,
 ) -> Result<AnalyzeRun> {
-    let (surface, backend, evaluate_s) = match reuse {
-        Some(s) => (s, None, 0.0),
-        None => {
-            let (s, b, t) = evaluate(part, gripper, axes, choice, gpu_settings)?;
+    let (surface, backend, evaluate_s) = match source {
+        SurfaceSource::Reuse(s) => (s, None, 0.0),
+        SurfaceSource::Evaluate(ev) => {
+            let (s, b, t) = evaluate_timed(ev, part, gripper, axes)?;
             (s, Some(b), t)
         }
     };
@@ -305,61 +284,4 @@ pub fn analyze_job(
         report,
         files,
     })
-}
-
-/// Evaluates many (part, gripper) pairs over one grid: one GPU submission batch where a GPU
-/// is chosen (auto: a hardware one), else the CPU path pair by pair. Returns the surfaces
-/// in order and what computed them.
-pub fn evaluate_many(
-    pairs: &[(&Part, &Gripper)],
-    axes: &GridAxes,
-    choice: BackendChoice,
-    gpu_settings: &GpuSettings,
-) -> Result<(Vec<Surface>, BackendInfo)> {
-    axes.validate()?;
-    for (_, g) in pairs {
-        g.validate()?;
-    }
-    (axes.cells() as u64)
-        .checked_mul(pairs.len() as u64)
-        .filter(|&c| c.saturating_mul(4) < crate::model::grid::available_memory() / 4 * 3)
-        .ok_or_else(|| {
-            Error::Invalid(format!(
-                "{} surfaces of {} x {} do not fit in memory",
-                pairs.len(),
-                axes.nx,
-                axes.ntheta
-            ))
-        })?;
-    let want_gpu = matches!(choice, BackendChoice::Gpu | BackendChoice::Auto);
-    if want_gpu {
-        let opts = gpu::GpuOptions {
-            allow_software: choice == BackendChoice::Gpu,
-            ..gpu_options(gpu_settings)
-        };
-        match gpu::GpuEvaluator::new(&opts) {
-            Ok(ev) => match ev.evaluate_batch_timed(pairs, axes) {
-                Ok((s, _)) => {
-                    let a = ev.info();
-                    let info = BackendInfo {
-                        backend: eval::Backend::Gpu,
-                        adapter: Some(a.name.clone()),
-                        driver: Some(a.driver.clone()),
-                        note: Some(format!("{} pairs in one batch", pairs.len())),
-                        setup_s: 0.0,
-                    };
-                    return Ok((s, info));
-                }
-                Err(e) if choice == BackendChoice::Gpu => return Err(e),
-                Err(e) => eprintln!("warning: GPU batch failed, using the CPU path: {e}"),
-            },
-            Err(e) if choice == BackendChoice::Gpu => return Err(e),
-            Err(_) => {}
-        }
-    }
-    let s = pairs
-        .iter()
-        .map(|(p, g)| eval::cpu::evaluate(p, g, axes))
-        .collect();
-    Ok((s, BackendInfo::cpu()))
 }

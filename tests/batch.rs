@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use formcage::batch::{self, Manifest, Progress, Shard};
+use formcage::batch::{self, Manifest, RunReport, Shard};
+use formcage::{BackendChoice, Evaluator, GpuOptions};
 
 fn assets() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
@@ -43,6 +44,12 @@ finger_radius = 1.5
     Manifest::load(&path).unwrap()
 }
 
+/// A quiet run with one evaluator opened from the manifest's backend.
+fn run(m: &Manifest, shard: Shard) -> RunReport {
+    let ev = Evaluator::open(m.backend(), &GpuOptions::default()).unwrap();
+    batch::run(&ev, m, shard, &mut |_| {}).unwrap()
+}
+
 fn mtime(p: &Path) -> std::time::SystemTime {
     std::fs::metadata(p).unwrap().modified().unwrap()
 }
@@ -55,7 +62,7 @@ fn resume_after_interruption_redoes_nothing() {
     assert_eq!(jobs.len(), 6);
     // An interrupted run: only some jobs finished (one shard), and one job died mid-write
     // (its folder has files but no done.json).
-    let first = batch::run(&m, Shard { index: 0, count: 2 }, Progress::Quiet).unwrap();
+    let first = run(&m, Shard { index: 0, count: 2 });
     assert_eq!(first.done.len(), 3);
     let killed = jobs.iter().find(|j| !batch::is_complete(j)).unwrap();
     std::fs::create_dir_all(&killed.dir).unwrap();
@@ -67,7 +74,7 @@ fn resume_after_interruption_redoes_nothing() {
         .collect();
     std::thread::sleep(std::time::Duration::from_millis(20));
 
-    let second = batch::run(&m, Shard::ALL, Progress::Quiet).unwrap();
+    let second = run(&m, Shard::ALL);
     assert_eq!(second.skipped.len(), 3, "complete jobs are skipped");
     assert_eq!(second.done.len(), 3, "only the missing jobs run");
     assert!(second.failed.is_empty());
@@ -80,7 +87,7 @@ fn resume_after_interruption_redoes_nothing() {
         "stale temp file left"
     );
 
-    let third = batch::run(&m, Shard::ALL, Progress::Quiet).unwrap();
+    let third = run(&m, Shard::ALL);
     assert_eq!((third.done.len(), third.skipped.len()), (0, 6));
 
     // A changed input invalidates exactly its jobs.
@@ -95,11 +102,11 @@ fn resume_after_interruption_redoes_nothing() {
 fn shards_are_disjoint_and_their_union_is_the_whole_run() {
     let dir = tempfile::tempdir().unwrap();
     let whole = manifest(dir.path(), "whole", None);
-    let w = batch::run(&whole, Shard::ALL, Progress::Quiet).unwrap();
+    let w = run(&whole, Shard::ALL);
     let sharded = manifest(dir.path(), "sharded", None);
     let mut all = Vec::new();
     for i in 0..4 {
-        let r = batch::run(&sharded, Shard { index: i, count: 4 }, Progress::Quiet).unwrap();
+        let r = run(&sharded, Shard { index: i, count: 4 });
         assert!(r.skipped.is_empty(), "shard {i} overlapped another");
         all.extend(r.done);
     }
@@ -131,7 +138,7 @@ fn a_failed_job_does_not_stop_the_others() {
     let bad = dir.path().join("bowtie.json");
     std::fs::write(&bad, r#"{"vertices": [[0, 0], [2, 2], [2, 0], [0, 2]]}"#).unwrap();
     let m = manifest(dir.path(), "fails", Some(bad.to_str().unwrap()));
-    let r = batch::run(&m, Shard::ALL, Progress::Quiet).unwrap();
+    let r = run(&m, Shard::ALL);
     assert_eq!(r.done.len(), 6);
     assert_eq!(r.failed.len(), 2);
     assert!(r.failed[0].1.contains("cross"), "{}", r.failed[0].1);
@@ -146,4 +153,44 @@ fn a_failed_job_does_not_stop_the_others() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("bowtie/wide/surface"), "{err}");
+}
+
+#[test]
+fn one_evaluator_serves_every_job_and_hears_each_event() {
+    use formcage::batch::JobStatus;
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(dir.path(), "events", None);
+    assert_eq!(m.backend(), BackendChoice::Cpu);
+    let ev = Evaluator::open(m.backend(), &GpuOptions::default()).unwrap();
+    let mut seen: Vec<(usize, usize, String, &'static str)> = Vec::new();
+    let mut record = |e: &batch::JobEvent| {
+        let s = match e.status {
+            JobStatus::Started => "started",
+            JobStatus::Skipped => "skipped",
+            JobStatus::Done { .. } => "done",
+            JobStatus::Failed { .. } => "failed",
+        };
+        seen.push((e.index, e.total, e.key.to_string(), s));
+    };
+    let r = batch::run(&ev, &m, Shard::ALL, &mut record).unwrap();
+    assert_eq!(r.done.len(), 6);
+    assert_eq!(seen.len(), 12, "{seen:?}");
+    for (k, pair) in seen.chunks(2).enumerate() {
+        assert_eq!((pair[0].0, pair[0].1, pair[0].3), (k, 6, "started"));
+        assert_eq!((pair[1].0, pair[1].3), (k, "done"));
+        assert_eq!(pair[0].2, pair[1].2);
+    }
+    // The same evaluator again: every job is complete now.
+    seen.clear();
+    let mut record = |e: &batch::JobEvent| seen.push((e.index, e.total, e.key.to_string(), "x"));
+    let r = batch::run(&ev, &m, Shard::ALL, &mut record).unwrap();
+    assert_eq!((r.done.len(), r.skipped.len()), (0, 6));
+    assert_eq!(seen.len(), 6);
+    assert!(ev.warnings().is_empty());
+    // What the surfaces record is the run's backend.
+    let j = &m.jobs().unwrap()[0];
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(j.dir.join("surface.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["backend"]["backend"], "cpu");
 }

@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use formcage::bench::{self, BenchOptions};
-use formcage::eval::gpu::GpuOptions;
+use formcage::{Backend, GpuOptions};
 
 #[test]
 fn small_bench_reports_and_plots() {
@@ -13,18 +13,24 @@ fn small_bench_reports_and_plots() {
     let g = random_gripper(&mut rng, 10.0, 0.0);
     let opts = BenchOptions {
         sizes: vec![64, 128],
-        backends: vec!["reference".into(), "cpu".into(), "gpu".into()],
+        backends: vec![Backend::Reference, Backend::Cpu, Backend::Gpu],
         quick: true,
         part,
         gripper: g,
         gpu: GpuOptions::default(),
     };
     let r = bench::run(&opts).unwrap();
-    assert!(r.results.iter().filter(|x| x.backend == "cpu").count() == 2);
     assert!(
         r.results
             .iter()
-            .filter(|x| x.backend == "reference")
+            .filter(|x| x.backend == Backend::Cpu)
+            .count()
+            == 2
+    );
+    assert!(
+        r.results
+            .iter()
+            .filter(|x| x.backend == Backend::Reference)
             .count()
             == 2
     );
@@ -65,17 +71,35 @@ fn small_bench_reports_and_plots() {
 }
 
 #[test]
-fn unknown_backend_is_an_error() {
-    let mut rng = Rng(12);
+fn backend_names_parse_and_unknown_ones_are_refused() {
+    // The JSON name of a result's backend is its command-line name.
+    for b in [Backend::Reference, Backend::Cpu, Backend::Gpu] {
+        let name = serde_json::to_value(b).unwrap();
+        assert_eq!(name.as_str().unwrap(), b.to_string());
+        assert_eq!(b.to_string().parse::<Backend>().unwrap(), b);
+    }
+    assert_eq!("GPU".parse::<Backend>().unwrap(), Backend::Gpu);
+    let e = "tpu".parse::<Backend>().unwrap_err().to_string();
+    assert!(
+        e.contains("unknown backend 'tpu'") && e.contains("reference, cpu or gpu"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_backend_listed_twice_runs_once() {
+    let mut rng = Rng(13);
     let part = star(&mut rng, 6, 1.0, 1.0);
     let g = random_gripper(&mut rng, 1.0, 0.0);
     let opts = BenchOptions {
         sizes: vec![32],
-        backends: vec!["tpu".into()],
+        backends: vec![Backend::Cpu, Backend::Cpu],
         quick: true,
         part,
         gripper: g,
         gpu: GpuOptions::default(),
     };
-    assert!(bench::run(&opts).is_err());
+    let r = bench::run(&opts).unwrap();
+    assert_eq!(r.results.len(), 1);
+    assert_eq!(r.results[0].backend, Backend::Cpu);
 }

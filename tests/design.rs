@@ -2,14 +2,13 @@
 
 use formcage::design::adjust::{adjust, AdjustOptions};
 use formcage::design::FingerLimits;
-use formcage::pipeline::{self, BackendChoice};
-use formcage::Origin;
+use formcage::pipeline;
+use formcage::{Evaluator, Origin};
 
 fn opts() -> AdjustOptions {
     AdjustOptions {
         nx: 160,
         ntheta: 240,
-        backend: BackendChoice::Cpu,
         ..Default::default()
     }
 }
@@ -17,7 +16,7 @@ fn opts() -> AdjustOptions {
 #[test]
 fn adjust_turns_the_flat_bottom_rectangle_into_a_v_bottom() {
     let (part, gripper) = pipeline::bundled_part("rectangle", Origin::Centroid).unwrap();
-    let (rep, before, after) = adjust(&part, &gripper, &opts(), None).unwrap();
+    let (rep, before, after) = adjust(&Evaluator::cpu(), &part, &gripper, &opts(), None).unwrap();
     let init = rep.initial.as_ref().expect("the rectangle has a basin");
     assert!(
         !init.is_v_closed(),
@@ -60,7 +59,7 @@ fn adjust_stops_plainly_when_no_placement_is_left() {
         },
         ..opts()
     };
-    let (rep, _, _) = adjust(&part, &gripper, &o, None).unwrap();
+    let (rep, _, _) = adjust(&Evaluator::cpu(), &part, &gripper, &o, None).unwrap();
     assert!(rep.result.is_none());
     assert!(
         rep.outcome.starts_with("no placement left"),
@@ -73,7 +72,7 @@ fn adjust_stops_plainly_when_no_placement_is_left() {
 #[test]
 fn adjust_leaves_a_v_bottom_alone() {
     let (part, gripper) = pipeline::bundled_part("triangle", Origin::Centroid).unwrap();
-    let (rep, _, after) = adjust(&part, &gripper, &opts(), None).unwrap();
+    let (rep, _, after) = adjust(&Evaluator::cpu(), &part, &gripper, &opts(), None).unwrap();
     assert!(rep.outcome.starts_with("already"), "{}", rep.outcome);
     assert!(rep.steps.is_empty() && after.is_none());
     assert_eq!(rep.result.unwrap().fingers, gripper.fingers);
@@ -82,8 +81,8 @@ fn adjust_leaves_a_v_bottom_alone() {
 mod search {
     use formcage::design::search::{design, DesignOptions, Sweep};
     use formcage::design::FingerLimits;
-    use formcage::pipeline::{self, BackendChoice, GpuSettings};
-    use formcage::{Origin, Stroke};
+    use formcage::pipeline;
+    use formcage::{Evaluator, Origin, Stroke};
 
     fn opts(spacing: Sweep) -> DesignOptions {
         DesignOptions {
@@ -99,8 +98,6 @@ mod search {
             limits: FingerLimits::default(),
             nx: 128,
             ntheta: 180,
-            backend: BackendChoice::Cpu,
-            gpu: GpuSettings::default(),
             batch: 16,
         }
     }
@@ -112,6 +109,7 @@ mod search {
             .map(|n| pipeline::bundled_part(n, Origin::Centroid).unwrap().0)
             .collect();
         let rep = design(
+            &Evaluator::cpu(),
             &parts,
             &opts(Sweep {
                 min: 10.0,
@@ -156,6 +154,7 @@ mod search {
             .collect();
         // Fingers of a plate almost on one line cannot close anything.
         let rep = design(
+            &Evaluator::cpu(),
             &parts,
             &opts(Sweep {
                 min: 0.01,
@@ -181,7 +180,7 @@ fn adjust_respects_each_plates_slide() {
         },
         ..opts()
     };
-    let (rep, _, _) = adjust(&part, &gripper, &o, None).unwrap();
+    let (rep, _, _) = adjust(&Evaluator::cpu(), &part, &gripper, &o, None).unwrap();
     assert!(rep.result.is_none(), "{}", rep.outcome);
     assert!(
         rep.outcome.contains("lower plate's range"),

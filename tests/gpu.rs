@@ -7,8 +7,8 @@
 mod common;
 
 use common::*;
-use formcage::eval::gpu::{self, BackendChoice, GpuEvaluator, GpuOptions};
-use formcage::eval::{cpu, Backend};
+use formcage::eval::gpu::{self, GpuEvaluator, GpuOptions};
+use formcage::eval::{cpu, reference, Backend, BackendChoice, Evaluator};
 use formcage::{Gripper, Part, Stroke};
 
 fn require_gpu() -> bool {
@@ -226,22 +226,26 @@ fn auto_with_unknown_adapter_falls_back_to_cpu() {
         adapter: Some("no-such-adapter-xyz".into()),
         ..Default::default()
     };
-    let (s, info) = gpu::evaluate_with_choice(&part, &g, &axes, BackendChoice::Auto, &o).unwrap();
+    let ev = Evaluator::open(BackendChoice::Auto, &o).unwrap();
+    // A named adapter that is missing is a fault: a warning for the binary to print.
+    let w = ev.warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains("no-such-adapter-xyz"), "{w:?}");
+    let (s, info) = ev.evaluate(&part, &g, &axes).unwrap();
     assert_eq!(info.backend, Backend::Cpu);
     let note = info.note.expect("a fallback records why");
     assert!(note.contains("no-such-adapter-xyz"), "note: {note}");
     assert_eq!(s.data, cpu::evaluate(&part, &g, &axes).data);
+    assert_eq!(ev.info().note.as_deref(), Some(note.as_str()));
 }
 
 #[test]
 fn gpu_with_unknown_adapter_is_an_error() {
-    let (part, g) = case(601, 9, 0.5, 0.0);
-    let axes = axes_for(&part, &g, 40, 30);
     let o = GpuOptions {
         adapter: Some("no-such-adapter-xyz".into()),
         ..Default::default()
     };
-    let e = gpu::evaluate_with_choice(&part, &g, &axes, BackendChoice::Gpu, &o).unwrap_err();
+    let e = Evaluator::open(BackendChoice::Gpu, &o).unwrap_err();
     let msg = e.to_string();
     assert!(matches!(e, formcage::Error::Gpu(_)), "{msg}");
     assert!(msg.contains("no-such-adapter-xyz"), "{msg}");
@@ -254,35 +258,78 @@ fn gpu_choice_uses_the_gpu() {
     }
     let (part, g) = case(602, 9, 0.5, 0.0);
     let axes = axes_for(&part, &g, 40, 30);
-    let (s, info) =
-        gpu::evaluate_with_choice(&part, &g, &axes, BackendChoice::Gpu, &GpuOptions::default())
-            .unwrap();
+    let ev = Evaluator::open(BackendChoice::Gpu, &GpuOptions::default()).unwrap();
+    let (s, info) = ev.evaluate(&part, &g, &axes).unwrap();
     assert_eq!(info.backend, Backend::Gpu);
     assert!(info.adapter.is_some());
+    assert!(info.note.is_none() && ev.warnings().is_empty());
     assert!(compare(&part, &g, &s).is_empty());
+    assert!(ev.gpu().is_some());
+}
+
+#[test]
+fn one_gpu_evaluator_evaluates_many_jobs() {
+    if evaluator(None).is_none() {
+        return;
+    }
+    // Opened once: the setup is paid once and every surface reports the same setup_s.
+    let ev = Evaluator::open(BackendChoice::Gpu, &opts(Some(7 * 61))).unwrap();
+    let setup = ev.setup_s();
+    assert!(setup > 0.0);
+    let jobs: Vec<(Part, Gripper)> = (0..5u64)
+        .map(|s| case(700 + s, 5 + s as usize, 0.5, 0.0))
+        .collect();
+    let axes = formcage::GridAxes::new(-120.0, 120.0, 61, 43).unwrap();
+    let many = ev.evaluate_many(&jobs, &axes).unwrap();
+    assert_eq!(many.len(), jobs.len());
+    // Borrowed pairs work the same.
+    let refs: Vec<(&Part, &Gripper)> = jobs.iter().map(|(p, g)| (p, g)).collect();
+    let again = ev.evaluate_many(&refs, &axes).unwrap();
+    let raw = ev.gpu().unwrap().evaluate_batch(&jobs, &axes).unwrap();
+    for (k, ((p, g), (s, info))) in jobs.iter().zip(&many).enumerate() {
+        assert_eq!(info.backend, Backend::Gpu);
+        assert_eq!(info.setup_s, setup);
+        assert!(compare(p, g, s).is_empty(), "job {k}");
+        assert_eq!(s.data, again[k].0.data, "job {k}");
+        assert_eq!(s.data, raw[k].data, "job {k}");
+        let (one, _) = ev.evaluate(p, g, &axes).unwrap();
+        assert_eq!(one.data, s.data, "job {k}");
+    }
+    assert_eq!(ev.setup_s(), setup);
 }
 
 #[test]
 fn auto_without_hardware_gpu_uses_cpu_quietly() {
     // On a machine with only a software adapter (CI's lavapipe), auto takes the CPU path
-    // and says why; with a hardware GPU it takes the GPU.
+    // and says why (a note, no warning); with a hardware GPU it takes the GPU.
     let (part, g) = case(603, 9, 0.5, 0.0);
     let axes = axes_for(&part, &g, 40, 30);
-    let (_, info) = gpu::evaluate_with_choice(
-        &part,
-        &g,
-        &axes,
-        BackendChoice::Auto,
-        &GpuOptions::default(),
-    )
-    .unwrap();
+    let ev = Evaluator::open(BackendChoice::Auto, &GpuOptions::default()).unwrap();
+    let (_, info) = ev.evaluate(&part, &g, &axes).unwrap();
     let hardware = gpu::list_adapters().iter().any(|a| !a.software);
     if hardware {
         assert_eq!(info.backend, Backend::Gpu);
     } else {
         assert_eq!(info.backend, Backend::Cpu);
         assert!(info.note.is_some());
+        assert!(ev.warnings().is_empty(), "{:?}", ev.warnings());
     }
+}
+
+#[test]
+fn reference_choice_uses_the_reference() {
+    let (part, g) = case(605, 9, 0.5, 0.03);
+    let axes = axes_for(&part, &g, 40, 30);
+    let ev = Evaluator::open(BackendChoice::Reference, &GpuOptions::default()).unwrap();
+    let jobs = [(part.clone(), g.clone()), case(606, 7, 1.0, 0.0)];
+    for (k, (s, info)) in ev.evaluate_many(&jobs, &axes).unwrap().iter().enumerate() {
+        assert_eq!(info.backend, Backend::Reference);
+        assert_eq!(
+            s.data,
+            reference::evaluate(&jobs[k].0, &jobs[k].1, &axes).data
+        );
+    }
+    assert!(ev.gpu().is_none());
 }
 
 #[test]
@@ -290,15 +337,20 @@ fn bad_input_is_an_input_error_not_a_fallback() {
     let (part, mut g) = case(604, 9, 0.5, 0.0);
     let axes = axes_for(&part, &g, 40, 30);
     g.finger_radius = -1.0;
-    let e = gpu::evaluate_with_choice(
-        &part,
-        &g,
-        &axes,
+    for choice in [
         BackendChoice::Auto,
-        &GpuOptions::default(),
-    )
-    .unwrap_err();
-    assert!(!matches!(e, formcage::Error::Gpu(_)), "{e}");
+        BackendChoice::Cpu,
+        BackendChoice::Reference,
+    ] {
+        let ev = Evaluator::open(choice, &GpuOptions::default()).unwrap();
+        let (before, warned) = (ev.info(), ev.warnings().len());
+        let e = ev.evaluate(&part, &g, &axes).unwrap_err();
+        assert!(!matches!(e, formcage::Error::Gpu(_)), "{e}");
+        // No fallback happened: the same backend, no new warning.
+        assert_eq!(ev.info().backend, before.backend);
+        assert_eq!(ev.info().note, before.note);
+        assert_eq!(ev.warnings().len(), warned);
+    }
 }
 
 #[test]

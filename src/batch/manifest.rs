@@ -9,7 +9,8 @@ use super::Job;
 use crate::error::{Error, Result};
 use crate::model::{GridAxes, Gripper, Origin, Part, Stroke};
 
-use crate::pipeline::{self, BackendChoice};
+use crate::eval::BackendChoice;
+use crate::pipeline;
 
 /// The kinds of job a manifest can ask for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -177,6 +178,12 @@ impl Manifest {
         })
     }
 
+    /// The backend the manifest asks for (`backend = "auto"` by default): the caller
+    /// opens one evaluator from it for the whole run.
+    pub fn backend(&self) -> BackendChoice {
+        self.backend
+    }
+
     fn base(&self) -> PathBuf {
         self.path.parent().unwrap_or(Path::new(".")).to_path_buf()
     }
@@ -225,7 +232,6 @@ impl Manifest {
                         gripper_name: g.name.clone(),
                         kind,
                         inputs,
-                        backend: self.backend,
                         dir: self.out.join(&pname).join(&g.name).join(kind.name()),
                         input_hash: format!("{:016x}", h.0),
                     });

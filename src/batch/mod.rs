@@ -15,9 +15,10 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::eval::Evaluator;
 use crate::model::{GridAxes, Gripper, Part};
 use crate::output::write_atomic;
-use crate::pipeline::{self, BackendChoice, GpuSettings};
+use crate::pipeline::{self, SurfaceSource};
 
 pub use manifest::{JobKind, Manifest};
 
@@ -30,7 +31,6 @@ pub struct Job {
     /// The loaded part, gripper and grid, or why they could not be loaded (the job then
     /// fails on its own; the others go on).
     pub inputs: std::result::Result<(Part, Gripper, GridAxes), String>,
-    pub backend: BackendChoice,
     pub dir: PathBuf,
     /// FNV-1a of everything the result depends on.
     pub input_hash: String,
@@ -95,14 +95,28 @@ impl Shard {
     }
 }
 
-/// How a run reports progress.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Progress {
-    /// A progress bar (a terminal).
-    Bar,
-    /// One line per job (a pipe or a log).
-    Lines,
-    Quiet,
+/// What just happened to a job of a run, for the caller's progress display.
+#[derive(Debug, Clone, Copy)]
+pub struct JobEvent<'a> {
+    /// The job's place in this shard's jobs (0-based) and how many there are.
+    pub index: usize,
+    pub total: usize,
+    pub key: &'a str,
+    pub status: JobStatus<'a>,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub enum JobStatus<'a> {
+    /// Not complete: it runs now.
+    Started,
+    /// Complete already (its done.json matches): skipped.
+    Skipped,
+    Done {
+        seconds: f64,
+    },
+    Failed {
+        error: &'a str,
+    },
 }
 
 /// The outcome of a run.
@@ -122,15 +136,14 @@ pub fn is_complete(job: &Job) -> bool {
 }
 
 /// Runs one job into its folder; returns the record to write as done.json.
-fn run_job(job: &Job) -> Result<JobRecord> {
+fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
     let t0 = Instant::now();
-    let gpu = GpuSettings::default();
     let (part, gripper, axes) = job.inputs.as_ref().map_err(|e| Error::Invalid(e.clone()))?;
     let mut numbers = serde_json::Map::new();
     let mut pictures = Vec::new();
     match job.kind {
         JobKind::Surface => {
-            let run = pipeline::surface_job(part, gripper, axes, job.backend, &gpu, &job.dir)?;
+            let run = pipeline::surface_job(ev, part, gripper, axes, &job.dir)?;
             if let Some((lo, hi)) = run.surface.finite_range() {
                 numbers.insert("g_min".into(), lo.into());
                 numbers.insert("g_max".into(), hi.into());
@@ -149,9 +162,7 @@ fn run_job(job: &Job) -> Result<JobRecord> {
                 part,
                 gripper,
                 axes,
-                job.backend,
-                &gpu,
-                None,
+                SurfaceSource::Evaluate(ev),
                 &opts,
                 &job.dir,
             )?;
@@ -185,10 +196,9 @@ fn run_job(job: &Job) -> Result<JobRecord> {
             let opts = adjust::AdjustOptions {
                 nx: axes.nx,
                 ntheta: axes.ntheta,
-                backend: job.backend,
                 ..Default::default()
             };
-            let (rep, before, after) = adjust::adjust(part, gripper, &opts, None)?;
+            let (rep, before, after) = adjust::adjust(ev, part, gripper, &opts, None)?;
             adjust::write(&job.dir, part, &rep, &before, after.as_ref())?;
             numbers.insert("outcome".into(), rep.outcome.clone().into());
             numbers.insert("steps".into(), rep.steps.len().into());
@@ -223,9 +233,15 @@ fn write_record(path: &Path, rec: &JobRecord) -> Result<()> {
     })
 }
 
-/// Runs the manifest's jobs of one shard, skipping complete ones; a failed job is recorded
-/// and the others go on. Writes the summary of every complete job at the end.
-pub fn run(manifest: &Manifest, shard: Shard, progress: Progress) -> Result<RunReport> {
+/// Runs the manifest's jobs of one shard with `ev`, skipping complete ones; a failed job
+/// is recorded and the others go on. `on_event` hears of every job as it starts and ends.
+/// Writes the summary of every complete job at the end.
+pub fn run(
+    ev: &Evaluator,
+    manifest: &Manifest,
+    shard: Shard,
+    on_event: &mut dyn FnMut(&JobEvent),
+) -> Result<RunReport> {
     let jobs = manifest.jobs()?;
     let mine: Vec<&Job> = jobs
         .iter()
@@ -233,86 +249,61 @@ pub fn run(manifest: &Manifest, shard: Shard, progress: Progress) -> Result<RunR
         .filter(|(k, _)| shard.owns(*k))
         .map(|(_, j)| j)
         .collect();
+    let total = mine.len();
     let mut report = RunReport::default();
-    let bar = match progress {
-        Progress::Bar => {
-            let b = indicatif::ProgressBar::new(mine.len() as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:40} {pos}/{len} jobs, {elapsed} elapsed, eta {eta} {msg}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            Some(b)
-        }
-        _ => None,
-    };
-    for (n, job) in mine.iter().enumerate() {
+    for (index, job) in mine.iter().enumerate() {
         let key = job.key();
-        if let Some(b) = &bar {
-            b.set_message(key.clone());
-        }
+        let mut tell = |status| {
+            on_event(&JobEvent {
+                index,
+                total,
+                key: &key,
+                status,
+            })
+        };
         if is_complete(job) {
-            if progress == Progress::Lines {
-                eprintln!("[{}/{}] {key}: complete, skipped", n + 1, mine.len());
-            }
+            tell(JobStatus::Skipped);
             report.skipped.push(key);
-        } else {
-            let _ = std::fs::remove_file(job.dir.join(FAILED));
-            remove_stale_temps(&job.dir);
-            let t0 = Instant::now();
-            match std::fs::create_dir_all(&job.dir)
-                .map_err(|source| Error::Io {
-                    path: job.dir.clone(),
-                    source,
-                })
-                .and_then(|_| run_job(job))
-            {
-                Ok(rec) => {
-                    write_record(&job.dir.join(DONE), &rec)?;
-                    if progress == Progress::Lines {
-                        eprintln!(
-                            "[{}/{}] {key}: done in {:.2} s",
-                            n + 1,
-                            mine.len(),
-                            rec.seconds
-                        );
-                    }
-                    report.done.push(key);
-                }
-                Err(e) => {
-                    let msg = e.to_string();
-                    let rec = JobRecord {
-                        key: key.clone(),
-                        part: job.part_name.clone(),
-                        gripper: job.gripper_name.clone(),
-                        job: job.kind.name().into(),
-                        input_hash: job.input_hash.clone(),
-                        status: "failed".into(),
-                        seconds: t0.elapsed().as_secs_f64(),
-                        numbers: Default::default(),
-                        pictures: vec![],
-                        error: Some(msg.clone()),
-                    };
-                    let _ = std::fs::create_dir_all(&job.dir);
-                    let _ = write_record(&job.dir.join(FAILED), &rec);
-                    if progress != Progress::Quiet {
-                        let line = format!("[{}/{}] {key}: FAILED: {msg}", n + 1, mine.len());
-                        match &bar {
-                            Some(b) => b.println(line),
-                            None => eprintln!("{line}"),
-                        }
-                    }
-                    report.failed.push((key, msg));
-                }
+            continue;
+        }
+        tell(JobStatus::Started);
+        let _ = std::fs::remove_file(job.dir.join(FAILED));
+        remove_stale_temps(&job.dir);
+        let t0 = Instant::now();
+        match std::fs::create_dir_all(&job.dir)
+            .map_err(|source| Error::Io {
+                path: job.dir.clone(),
+                source,
+            })
+            .and_then(|_| run_job(ev, job))
+        {
+            Ok(rec) => {
+                write_record(&job.dir.join(DONE), &rec)?;
+                tell(JobStatus::Done {
+                    seconds: rec.seconds,
+                });
+                report.done.push(key);
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                let rec = JobRecord {
+                    key: key.clone(),
+                    part: job.part_name.clone(),
+                    gripper: job.gripper_name.clone(),
+                    job: job.kind.name().into(),
+                    input_hash: job.input_hash.clone(),
+                    status: "failed".into(),
+                    seconds: t0.elapsed().as_secs_f64(),
+                    numbers: Default::default(),
+                    pictures: vec![],
+                    error: Some(msg.clone()),
+                };
+                let _ = std::fs::create_dir_all(&job.dir);
+                let _ = write_record(&job.dir.join(FAILED), &rec);
+                tell(JobStatus::Failed { error: &msg });
+                report.failed.push((key, msg));
             }
         }
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    }
-    if let Some(b) = bar {
-        b.finish_and_clear();
     }
     summary::write(manifest, &jobs)?;
     Ok(report)

@@ -10,9 +10,9 @@ use serde::Serialize;
 use super::FingerLimits;
 use crate::analysis::{self, AnalyzeOptions, BasinReport, Report};
 use crate::error::Result;
-use crate::eval::{reference, Surface};
+use crate::eval::{reference, Evaluator, Surface};
 use crate::model::{GridAxes, Gripper, Part};
-use crate::pipeline::{self, BackendChoice, GpuSettings};
+use crate::pipeline::{self, SurfaceSource};
 
 /// Settings of an adjustment.
 #[derive(Debug, Clone)]
@@ -24,8 +24,6 @@ pub struct AdjustOptions {
     /// Grid samples of each re-evaluation; the x range follows the fingers.
     pub nx: usize,
     pub ntheta: usize,
-    pub backend: BackendChoice,
-    pub gpu: GpuSettings,
 }
 
 impl Default for AdjustOptions {
@@ -36,8 +34,6 @@ impl Default for AdjustOptions {
             limits: FingerLimits::default(),
             nx: 256,
             ntheta: 360,
-            backend: BackendChoice::Auto,
-            gpu: GpuSettings::default(),
         }
     }
 }
@@ -119,11 +115,16 @@ pub struct Evaluated {
     pub report: Report,
 }
 
-pub fn evaluate(part: &Part, gripper: &Gripper, opts: &AdjustOptions) -> Result<Evaluated> {
+/// Evaluates (with the run's evaluator) and analyses one gripper on the adjustment's grid.
+pub fn evaluate(
+    ev: &Evaluator,
+    part: &Part,
+    gripper: &Gripper,
+    opts: &AdjustOptions,
+) -> Result<Evaluated> {
     let (lo, hi) = pipeline::default_x_range(part, gripper);
     let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
-    let (surface, backend, evaluate_s) =
-        pipeline::evaluate(part, gripper, &axes, opts.backend, &opts.gpu)?;
+    let (surface, backend, evaluate_s) = pipeline::evaluate_timed(ev, part, gripper, &axes)?;
     let aopts = AnalyzeOptions {
         squeeze_samples: 0,
         max_basins: 8,
@@ -177,8 +178,10 @@ fn slide(height: &dyn Fn(f64) -> f64, from: f64, to: f64, h: f64, step: f64) -> 
     None
 }
 
-/// Runs Algorithm 1 from `gripper`. `initial` may carry an evaluation already made.
+/// Runs Algorithm 1 from `gripper`, every step evaluated with `ev` (opened once for the
+/// whole adjustment). `initial` may carry an evaluation already made.
 pub fn adjust(
+    ev: &Evaluator,
     part: &Part,
     gripper: &Gripper,
     opts: &AdjustOptions,
@@ -187,7 +190,7 @@ pub fn adjust(
     let dl = opts.dl.unwrap_or(0.01 * part.diameter());
     let first = match initial {
         Some(e) => e,
-        None => evaluate(part, gripper, opts)?,
+        None => evaluate(ev, part, gripper, opts)?,
     };
     let mut rep = AdjustReport {
         part: part.name.clone(),
@@ -273,8 +276,8 @@ pub fn adjust(
         };
         let closure =
             analysis::closure::form_closure(part, &g, x0, th0, 1e-7 * part.radius()).closed;
-        let ev = evaluate(part, &g, opts)?;
-        let deepest = ev.report.basins.first().map(BasinBrief::of);
+        let evaluated = evaluate(ev, part, &g, opts)?;
+        let deepest = evaluated.report.basins.first().map(BasinBrief::of);
         let v = deepest.as_ref().is_some_and(|d| d.is_v_closed());
         rep.steps.push(AdjustStep {
             step: rep.steps.len() + 1,
@@ -285,7 +288,7 @@ pub fn adjust(
             deepest,
             v_bottom: v,
         });
-        last = Some(ev);
+        last = Some(evaluated);
         if v {
             rep.outcome = format!("V-bottom in form closure after {} step(s)", rep.steps.len());
             rep.result = Some(g);
@@ -311,9 +314,7 @@ pub fn write(
             part,
             &ev.gripper,
             &ev.axes,
-            BackendChoice::Cpu,
-            &GpuSettings::default(),
-            Some(ev.surface.clone()),
+            SurfaceSource::Reuse(ev.surface.clone()),
             &AnalyzeOptions::default(),
             &out.join(name),
         )?;

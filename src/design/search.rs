@@ -10,9 +10,8 @@ use serde::Serialize;
 use super::FingerLimits;
 use crate::analysis::{self, AnalyzeOptions};
 use crate::error::{Error, Result};
-use crate::eval::BackendInfo;
+use crate::eval::{BackendInfo, Evaluator};
 use crate::model::{GridAxes, Gripper, Part, Stroke};
-use crate::pipeline::{self, BackendChoice, GpuSettings};
 
 /// A closed range swept with a step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -45,9 +44,7 @@ pub struct DesignOptions {
     pub limits: FingerLimits,
     pub nx: usize,
     pub ntheta: usize,
-    pub backend: BackendChoice,
-    pub gpu: GpuSettings,
-    /// Candidates per GPU batch.
+    /// Candidates per evaluation batch (one GPU submission batch on the GPU).
     pub batch: usize,
 }
 
@@ -139,8 +136,9 @@ fn fingers_of(upper: (f64, f64), lower: (f64, f64)) -> [f64; 4] {
     ]
 }
 
-/// Searches the placements for `parts`.
-pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
+/// Searches the placements for `parts`, every batch evaluated with `ev` (opened once for
+/// the whole search).
+pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
     if parts.is_empty() {
         return Err(Error::Invalid("design needs at least one part".into()));
     }
@@ -196,7 +194,7 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
     let todo: Vec<usize> = (0..cands.len())
         .filter(|&k| cands[k].skipped.is_none())
         .collect();
-    let mut backend = BackendInfo::cpu();
+    let mut backend = ev.info();
     for chunk in todo.chunks(opts.batch.max(1)) {
         let grippers: Vec<Gripper> = chunk
             .iter()
@@ -210,8 +208,11 @@ pub fn design(parts: &[Part], opts: &DesignOptions) -> Result<DesignReport> {
             .iter()
             .flat_map(|g| parts.iter().map(move |p| (p, g)))
             .collect();
-        let (surfaces, info) = pipeline::evaluate_many(&pairs, &axes, opts.backend, &opts.gpu)?;
-        backend = info;
+        let (surfaces, infos): (Vec<_>, Vec<_>) =
+            ev.evaluate_many(&pairs, &axes)?.into_iter().unzip();
+        if let Some(info) = infos.into_iter().last() {
+            backend = info;
+        }
         let results: Vec<Result<PartResult>> = pairs
             .par_iter()
             .zip(surfaces.par_iter())

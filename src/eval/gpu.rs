@@ -18,7 +18,7 @@
 //!   one submission evaluates as many pairs as fit, with no round trip per pair.
 //! - Faults (validation, out of memory, device lost) are caught with error scopes, the
 //!   uncaptured-error handler and the device-lost callback, and become `Error::Gpu` naming
-//!   the adapter; [`evaluate_with_choice`] falls back to the CPU path in `auto` mode.
+//!   the adapter; [`super::Evaluator`] falls back to the CPU path in `auto` mode.
 
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -31,7 +31,7 @@ use crate::model::{GridAxes, Gripper, Part};
 use super::cpu::params_for;
 use super::params::EvalParams;
 use super::profile::RowProfiles;
-use super::{Backend, BackendInfo, Surface};
+use super::Surface;
 
 /// The WGSL source, validated by tests/naga_validate.rs.
 pub const EVAL_WGSL: &str = include_str!("../../shaders/eval.wgsl");
@@ -232,7 +232,7 @@ pub fn gpu_info_text() -> String {
 }
 
 /// Why no adapter was chosen: nothing suitable present (not a fault), or a fault.
-enum SelectError {
+pub(crate) enum SelectError {
     /// No adapter of the wanted kind is present.
     Absent(String),
     /// The named adapter is missing, or the device could not be made.
@@ -332,7 +332,8 @@ impl GpuEvaluator {
         Self::build(opts).map_err(|e| Error::Gpu(e.message().to_string()))
     }
 
-    fn build(opts: &GpuOptions) -> std::result::Result<GpuEvaluator, SelectError> {
+    /// Like `new`, telling an absent adapter (auto's quiet fallback) from a fault.
+    pub(crate) fn build(opts: &GpuOptions) -> std::result::Result<GpuEvaluator, SelectError> {
         let instance = instance();
         let adapter = select_adapter(&instance, opts)?;
         let summary = AdapterSummary::of(&adapter);
@@ -889,100 +890,5 @@ impl Scopes {
         let o = pollster::block_on(self.oom.pop());
         let i = pollster::block_on(self.internal.pop());
         v.or(o).or(i)
-    }
-}
-
-pub use super::BackendChoice;
-
-fn gpu_info(ev: &GpuEvaluator) -> BackendInfo {
-    let s = ev.info();
-    BackendInfo {
-        backend: Backend::Gpu,
-        adapter: Some(s.name.clone()),
-        driver: Some(format!("{} {}", s.driver, s.driver_info).trim().to_string()),
-        note: None,
-        setup_s: 0.0,
-    }
-}
-
-/// Evaluates on the chosen backend, with the fallbacks of `auto` (see [`BackendChoice`]);
-/// the returned info says which backend computed the surface and, after a fallback, why.
-pub fn evaluate_with_choice(
-    part: &Part,
-    gripper: &Gripper,
-    axes: &GridAxes,
-    choice: BackendChoice,
-    opts: &GpuOptions,
-) -> Result<(Surface, BackendInfo)> {
-    // Bad input is an input error on every backend, never a reason to fall back.
-    axes.validate()?;
-    gripper.validate()?;
-    match choice {
-        BackendChoice::Reference => Ok((
-            super::evaluate_cpu(part, gripper, axes, true)?,
-            BackendInfo {
-                backend: Backend::Reference,
-                adapter: None,
-                driver: None,
-                note: None,
-                setup_s: 0.0,
-            },
-        )),
-        BackendChoice::Cpu => Ok((
-            super::evaluate_cpu(part, gripper, axes, false)?,
-            BackendInfo::cpu(),
-        )),
-        BackendChoice::Gpu => {
-            let opts = GpuOptions {
-                allow_software: true,
-                ..opts.clone()
-            };
-            let t0 = std::time::Instant::now();
-            let ev = GpuEvaluator::new(&opts)?;
-            let setup_s = t0.elapsed().as_secs_f64();
-            let (s, _) = ev.evaluate(part, gripper, axes)?;
-            Ok((
-                s,
-                BackendInfo {
-                    setup_s,
-                    ..gpu_info(&ev)
-                },
-            ))
-        }
-        BackendChoice::Auto => {
-            let t0 = std::time::Instant::now();
-            let fallback = |why: String, warn: bool| -> Result<(Surface, BackendInfo)> {
-                if warn {
-                    eprintln!("warning: GPU path failed, using the CPU path: {why}");
-                }
-                let setup_s = t0.elapsed().as_secs_f64();
-                let s = super::evaluate_cpu(part, gripper, axes, false)?;
-                Ok((
-                    s,
-                    BackendInfo {
-                        note: Some(format!("auto: {why}; computed on the CPU path")),
-                        setup_s,
-                        ..BackendInfo::cpu()
-                    },
-                ))
-            };
-            let ev = match GpuEvaluator::build(opts) {
-                Ok(ev) => ev,
-                Err(SelectError::Absent(m)) => return fallback(m, false),
-                Err(SelectError::Fault(m)) => return fallback(m, true),
-            };
-            let setup_s = t0.elapsed().as_secs_f64();
-            match ev.evaluate(part, gripper, axes) {
-                Ok((s, _)) => Ok((
-                    s,
-                    BackendInfo {
-                        setup_s,
-                        ..gpu_info(&ev)
-                    },
-                )),
-                Err(Error::Gpu(m)) => fallback(m, true),
-                Err(e) => Err(e),
-            }
-        }
     }
 }

@@ -1,7 +1,10 @@
-//! The evaluators of G(x, theta) behind one seam, [`Backend`]: the f64 reference (the
+//! The evaluators of G(x, theta) behind one seam, [`Evaluator`]: the f64 reference (the
 //! oracle), the fast multi-threaded CPU path and the WGSL path through wgpu. All of them
-//! fill a [`Surface`] with the same layout and the same conventions.
+//! fill a [`Surface`] with the same layout and the same conventions. A run opens one
+//! [`Evaluator`] from a [`BackendChoice`] (see `backend.rs`) and evaluates every surface
+//! through it; [`BackendInfo`] says what computed each one.
 
+pub mod backend;
 pub mod cpu;
 pub mod gpu;
 pub mod params;
@@ -10,8 +13,10 @@ pub mod reference;
 
 use serde::Serialize;
 
-use crate::error::Result;
-use crate::model::{GridAxes, Gripper, Part};
+pub use backend::Evaluator;
+pub use gpu::GpuOptions;
+
+use crate::model::GridAxes;
 
 /// G over a grid: row-major (n_theta, n_x), row j = theta_j, column i = x_i, +inf = escape.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,8 +53,8 @@ impl Surface {
     }
 }
 
-/// Which evaluator computes a surface.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// Which evaluator computes a surface (also the backends `formcage bench` times).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// f64, every finger against every edge: slow, plainly right.
@@ -61,12 +66,13 @@ pub enum Backend {
 }
 
 /// Which backend the user asked for (`--backend auto|cpu|gpu|reference`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum BackendChoice {
     /// A hardware GPU when there is one, else the CPU path; GPU faults fall back to the
     /// CPU path with a warning.
     #[default]
     Auto,
+    /// The fast CPU path.
     Cpu,
     /// Any adapter, software included; no adapter or a fault is an error.
     Gpu,
@@ -74,17 +80,62 @@ pub enum BackendChoice {
     Reference,
 }
 
+/// The name a value goes by on the command line and in files (`auto`, `cpu`...).
+fn value_name<T: clap::ValueEnum>(v: &T) -> String {
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
+}
+
+/// Every name of a value enum, "a, b or c".
+fn value_names<T: clap::ValueEnum>() -> String {
+    let names: Vec<String> = T::value_variants().iter().map(value_name).collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
+}
+
+fn parse_value<T: clap::ValueEnum>(s: &str) -> crate::Result<T> {
+    T::from_str(s.trim(), true).map_err(|_| {
+        crate::Error::Invalid(format!("unknown backend '{s}' ({})", value_names::<T>()))
+    })
+}
+
 impl std::str::FromStr for BackendChoice {
     type Err = crate::Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "auto" => Ok(BackendChoice::Auto),
-            "cpu" => Ok(BackendChoice::Cpu),
-            "gpu" => Ok(BackendChoice::Gpu),
-            "reference" => Ok(BackendChoice::Reference),
-            _ => Err(crate::Error::Invalid(format!(
-                "unknown backend '{s}' (auto, cpu, gpu or reference)"
-            ))),
+    /// Case-insensitive; the error lists the choices.
+    fn from_str(s: &str) -> crate::Result<Self> {
+        parse_value(s)
+    }
+}
+
+impl std::fmt::Display for BackendChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(&value_name(self))
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = crate::Error;
+    fn from_str(s: &str) -> crate::Result<Self> {
+        parse_value(s)
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(&value_name(self))
+    }
+}
+
+impl From<Backend> for BackendChoice {
+    /// Exactly that backend, without fallbacks.
+    fn from(b: Backend) -> Self {
+        match b {
+            Backend::Reference => BackendChoice::Reference,
+            Backend::Cpu => BackendChoice::Cpu,
+            Backend::Gpu => BackendChoice::Gpu,
         }
     }
 }
@@ -101,38 +152,27 @@ pub struct BackendInfo {
     /// Why this backend and not the one asked for (a fallback), if so.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
-    /// Seconds spent choosing the backend (probing adapters, creating the device), not
-    /// counted in the evaluation time.
+    /// Seconds spent opening the run's backend (probing adapters, creating the device):
+    /// paid once per run, so every surface of a run reports the same value; never counted
+    /// in an evaluation's time.
     #[serde(default)]
     pub setup_s: f64,
 }
 
 impl BackendInfo {
+    /// The fast CPU path, no setup, no note.
     pub fn cpu() -> Self {
+        Self::host(Backend::Cpu, 0.0)
+    }
+
+    /// A host backend (no adapter, no driver) with the run's setup time.
+    pub(crate) fn host(backend: Backend, setup_s: f64) -> Self {
         BackendInfo {
-            backend: Backend::Cpu,
+            backend,
             adapter: None,
             driver: None,
             note: None,
-            setup_s: 0.0,
+            setup_s,
         }
     }
-}
-
-/// Evaluates on the CPU paths (the reference or the fast one); the GPU path has its own
-/// entry in `gpu` with its adapter choice and fallbacks.
-pub fn evaluate_cpu(
-    part: &Part,
-    gripper: &Gripper,
-    axes: &GridAxes,
-    reference: bool,
-) -> Result<Surface> {
-    axes.validate()?;
-    gripper.validate()?;
-    axes.check_memory(4)?;
-    Ok(if reference {
-        reference::evaluate(part, gripper, axes)
-    } else {
-        cpu::evaluate(part, gripper, axes)
-    })
 }
