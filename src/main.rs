@@ -159,6 +159,10 @@ struct AnalyzeArgs {
     /// Drop minima shallower than this (units of G; default 1e-4 of the part's diameter).
     #[arg(long, value_name = "G")]
     persistence: Option<f64>,
+    /// Report at most N distinct basins, the deepest (the rest are counted and listed in
+    /// report.json's `omitted`).
+    #[arg(long, value_name = "N", default_value_t = formcage::analysis::AnalyzeOptions::default().max_basins)]
+    max_basins: usize,
 }
 
 /// Where the fingers may go (adjust and design).
@@ -481,7 +485,11 @@ fn cmd_surface(a: SurfaceArgs) -> Result<()> {
 fn analyze_options(
     dv: Option<f64>,
     persistence: Option<f64>,
+    max_basins: usize,
 ) -> Result<formcage::analysis::AnalyzeOptions> {
+    if max_basins == 0 {
+        bail!("--max-basins must be at least 1");
+    }
     if let Some(v) = dv {
         if !(v.is_finite() && v > 0.0) {
             bail!("--dv {v} must be a positive number");
@@ -495,6 +503,7 @@ fn analyze_options(
     Ok(formcage::analysis::AnalyzeOptions {
         dv,
         persistence_tolerance: persistence,
+        max_basins,
         ..Default::default()
     })
 }
@@ -519,7 +528,7 @@ fn print_analysis(run: &pipeline::AnalyzeRun, out: &Path, json: bool) -> Result<
 }
 
 fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
-    let opts = analyze_options(a.dv, a.persistence)?;
+    let opts = analyze_options(a.dv, a.persistence, a.max_basins)?;
     // Only a surface computed here needs an evaluator.
     let opened: Evaluator;
     let (part, gripper, axes, source, ev) = match &a.surface {

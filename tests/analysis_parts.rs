@@ -64,8 +64,9 @@ fn rectangle_on_its_long_sides_is_never_form_closure() {
     }
 }
 
-/// Over many random convex parts, every basin with four contacts (and no finger on a jump
-/// of G) gets the same answer from the bottom class and the analytic check.
+/// Over many random convex parts, every basin gets the same answer from the bottom class
+/// and the analytic check (shaft contacts and cliffs included); the counts say how many
+/// basins had four single-normal contacts and how many were other configurations.
 fn agreement(seed: u64, radius: f64, parts: usize) -> (usize, usize, usize) {
     let mut rng = Rng(seed);
     let (mut four, mut v, mut other) = (0, 0, 0);
@@ -83,20 +84,20 @@ fn agreement(seed: u64, radius: f64, parts: usize) -> (usize, usize, usize) {
         for b in &r.basins {
             let fc = &b.form_closure;
             let n: usize = fc.contacts.iter().map(|c| c.normals.len().min(1)).sum();
+            assert_eq!(
+                b.bottom == Bottom::V,
+                fc.closed,
+                "part {t} {:?} fingers {:?} r {radius}: bottom {:?} (slope {}) closure {:?} at {:?}",
+                p.vertices,
+                g.fingers,
+                b.bottom,
+                b.min_slope,
+                fc,
+                b.min
+            );
+            v += (b.bottom == Bottom::V) as usize;
             if n == 4 && fc.grazing.is_empty() {
                 four += 1;
-                v += (b.bottom == Bottom::V) as usize;
-                assert_eq!(
-                    b.bottom == Bottom::V,
-                    fc.closed,
-                    "part {t} {:?} fingers {:?} r {radius}: bottom {:?} (slope {}) closure {:?} at {:?}",
-                    p.vertices,
-                    g.fingers,
-                    b.bottom,
-                    b.min_slope,
-                    fc,
-                    b.min
-                );
             } else {
                 other += 1;
             }

@@ -74,9 +74,11 @@ fn report_json_has_the_issue_fields_sorted_by_depth() {
         text.contains("basin") && text.contains("bottom v"),
         "{text}"
     );
-    // Every sampled squeeze in the deepest cage ends at one of its minima.
+    // Every sampled squeeze in the deepest cage ends at one of its minima (and a squeeze
+    // that reaches none says why).
     for run in &r.basins[0].squeeze {
         assert!(run.reached.is_some(), "{run:?}");
+        assert!(run.reason.is_none());
         assert!(run.end.g <= run.start.g);
     }
 }

@@ -47,7 +47,7 @@ pub struct BottomOptions {
 impl Default for BottomOptions {
     fn default() -> Self {
         BottomOptions {
-            v_slope: 1e-3,
+            v_slope: 1e-4,
             directions: 360,
             radii: [1e-6, 1e-4],
             flat_tol: 1e-9,
@@ -179,7 +179,7 @@ pub fn pattern_descent(
             lower.sort_by(|a, b| a.0.total_cmp(&b.0));
             let best = lower.iter().take_while(|c| c.0 < g).find(|c| {
                 let mid = [0.5 * (u[0] + c.1[0]), 0.5 * (u[1] + c.1[1])];
-                std::env::var_os("FC_NOMID").is_some() || ex.g(mid) <= g
+                ex.g(mid) <= g
             });
             if let Some(&(gb, ub)) = best {
                 g = gb;
@@ -623,11 +623,8 @@ pub fn refine_counted(
     // The last foot of a cliff moved to, and G there.
     let mut anchor: Option<([f64; 2], f64)> = None;
     let mut converged = false;
-    for _round in 0..40 {
+    for _round in 0..120 {
         let (uc, gc, n) = descend(ex, u, h0, h_min);
-        if std::env::var_os("FC_DEBUG").is_some() {
-            eprintln!("round {_round}: from {u:?} g {g:.15} -> {uc:?} g {gc:.15} ({n} steps, h0 {h0:e}) anchor {anchor:?}");
-        }
         steps += n;
         match anchor {
             Some((ua, ga)) if gc >= ga - settle => {
@@ -662,7 +659,7 @@ pub fn refine_counted(
         }
         // Anything lower nearby?
         let mut lower = None;
-        for &r in &[opts.radii[0], opts.radii[1], 1e-3] {
+        for &r in &[1e-8, opts.radii[0], opts.radii[1], 1e-3] {
             let (s, p) = ring(ex, u, g, r * ex.rho, opts.directions);
             if s < 0.0 && ex.g(p) < g - settle {
                 lower = Some(p);

@@ -433,7 +433,7 @@ pub fn spanning_margin(ws: &[[f64; 3]]) -> f64 {
 /// one to a few times the margin (the plates approach vertically, the contact normals are
 /// tilted), so a grasp is closed and a V together, and a pose at the edge of both (a
 /// margin of 1e-6: three wrenches nearly in a plane) is neither.
-pub const DEFAULT_MIN_MARGIN: f64 = 2.5e-4;
+pub const DEFAULT_MIN_MARGIN: f64 = 2.5e-5;
 
 /// The analytic form-closure check at pose (x, theta). `tol` is the contact tolerance
 /// (absolute, in the part's units); `min_margin` the least [`spanning_margin`] that counts

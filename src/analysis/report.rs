@@ -314,7 +314,15 @@ pub fn analyze(
         if gr.best == usize::MAX || refined[k].g < refined[gr.best].g {
             gr.best = k;
         }
-        if gr.cage_of == usize::MAX || sw.basins[k].capture > sw.basins[gr.cage_of].capture {
+        // The cage is that of the member with the highest capture level among those
+        // whose grid cage holds the exact minimum (any member when none does).
+        let better = match gr.cage_of {
+            usize::MAX => true,
+            c => {
+                (cands[k].in_cage, sw.basins[k].capture) > (cands[c].in_cage, sw.basins[c].capture)
+            }
+        };
+        if better {
             gr.cage_of = k;
         }
         if gr.grid == usize::MAX || sw.basins[k].min < sw.basins[gr.grid].min {

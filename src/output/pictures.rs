@@ -14,6 +14,10 @@ const WHITE: Rgba<u8> = Rgba([255, 255, 255, 255]);
 const BLACK: Rgba<u8> = Rgba([0, 0, 0, 255]);
 const BLUE: Rgba<u8> = Rgba([30, 80, 200, 255]);
 const GREY: Rgba<u8> = Rgba([120, 120, 120, 255]);
+/// A finger's shaft (the peg behind its tip, back to the plate).
+const SHAFT: Rgba<u8> = Rgba([90, 90, 90, 255]);
+/// Where the part leans on a shaft from the side.
+const ORANGE: Rgba<u8> = Rgba([245, 140, 0, 255]);
 
 fn put(img: &mut RgbaImage, x: i64, y: i64, c: Rgba<u8>) {
     if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
@@ -160,7 +164,32 @@ pub fn pose_picture(
                 let c = to_px([gripper.fingers[f], y]);
                 let touch = (h[f] - y).abs() <= 1e-7 * rho.max(1e-300);
                 let r = (gripper.finger_radius * scale).max(3.0);
+                // The shaft: from the tip back to the panel's edge (the plate's side), a
+                // line for a point finger, the strip's two edges for a disc.
+                let end = if f < 2 { 0.0 } else { size as f64 - 1.0 };
+                let offs: &[f64] = if gripper.finger_radius > 0.0 {
+                    &[-1.0, 1.0]
+                } else {
+                    &[0.0]
+                };
+                for &o in offs {
+                    let sx = c.0 + o * gripper.finger_radius * scale;
+                    line(&mut img, (sx, c.1), (sx, end), SHAFT);
+                }
                 circle(&mut img, c, r, if touch { RED } else { BLACK }, touch);
+            }
+        }
+        // Shaft contacts: an orange dot where the part leans on a shaft, with a tick in
+        // the direction the shaft pushes.
+        let tol = 1e-7 * part.radius().max(f64::MIN_POSITIVE);
+        for ct in crate::analysis::closure::contacts(part, gripper, x, theta, tol) {
+            if ct.kind != crate::analysis::ContactKind::Shaft {
+                continue;
+            }
+            for (q, n) in ct.points.iter().zip(&ct.normals) {
+                let c = to_px(*q);
+                circle(&mut img, c, 4.0, ORANGE, true);
+                line(&mut img, c, (c.0 - 12.0 * n[0], c.1 + 12.0 * n[1]), ORANGE);
             }
         }
         for e in 0..poly.len() {

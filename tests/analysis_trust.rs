@@ -1,0 +1,539 @@
+//! Answers a user can trust (the peg model, docs/model.md section 4):
+//!
+//! - on every basin of every bundled part and of random convex and concave parts with
+//!   point and disc fingers, the bottom is `v` exactly when the analytic form-closure check
+//!   closes, cliffs included (a disagreement fails the test);
+//! - the basin list is stable across grids: every basin deeper than 1e-3 rho that the grid
+//!   resolves (not flagged `narrow`) at n_x x n_theta is found again at 2x and 4x the
+//!   resolution, with the same bottom class and closure;
+//! - the basin cap applies to distinct exact minima;
+//! - every squeeze ends at a reported minimum or says why;
+//! - the contact model: shaft contacts where a vertex sits on a finger's line or an edge
+//!   lies along it, and the peg's corner at a tip on a convex vertex.
+
+mod common;
+
+use common::{axes_for, random_gripper, star, Rng};
+use formcage::analysis::closure::{contacts, form_closure, spanning_margin, DEFAULT_MIN_MARGIN};
+use formcage::analysis::{analyze, AnalyzeOptions, BasinReport, Bottom, ContactKind, Report};
+use formcage::eval::cpu;
+use formcage::{pipeline, GridAxes, Gripper, Origin, Part, Stroke};
+
+const TAU: f64 = std::f64::consts::TAU;
+
+/// Two basins are the same when their exact minima are within 1e-4 rho in (x, rho theta);
+/// or when both are flat at one level (a flat bottom refines to different points of it);
+/// or when both are round within 1e-2 rho and 1e-5 rho in G (a round bottom is flat to
+/// first order in one direction, so its minimum is located only to the square root of
+/// the refinement's precision in G along it).
+fn same_place(a: &BasinReport, b: &BasinReport, rho: f64) -> bool {
+    let dt = (a.min.theta - b.min.theta).rem_euclid(TAU);
+    let d = (a.min.x - b.min.x).hypot(rho * dt.min(TAU - dt));
+    let dg = (a.min.g - b.min.g).abs();
+    d <= 1e-4 * rho
+        || (a.bottom == Bottom::Flat && b.bottom == Bottom::Flat && dg <= 1e-6 * rho)
+        || (a.bottom == Bottom::Round
+            && b.bottom == Bottom::Round
+            && d <= 1e-2 * rho
+            && dg <= 1e-5 * rho)
+}
+
+fn assert_agree(r: &Report, what: &str) {
+    for (k, b) in r.basins.iter().enumerate() {
+        assert_eq!(
+            b.bottom == Bottom::V,
+            b.form_closure.closed,
+            "{what} basin {k}: bottom {:?} (least slope {:.3e}) but closure {} (margin {:.3e}); min {:?}; contacts {:?}; part {:?} fingers {:?} r {}",
+            b.bottom,
+            b.min_slope,
+            b.form_closure.closed,
+            b.form_closure.margin,
+            b.min,
+            b.form_closure.contacts,
+            r.part.vertices,
+            r.gripper.fingers,
+            r.gripper.finger_radius
+        );
+        assert!(!b.disagreement, "{what} basin {k}");
+    }
+}
+
+/// Every resolved basin deeper than 1e-3 rho in `coarse` is in `fine` with the same class
+/// and closure.
+fn assert_found_again(coarse: &Report, fine: &Report, what: &str) -> usize {
+    let rho = coarse.part.radius();
+    let mut checked = 0;
+    for b in &coarse.basins {
+        if b.depth <= 1e-3 * rho || b.narrow {
+            continue;
+        }
+        checked += 1;
+        let hit = fine.basins.iter().any(|q| {
+            same_place(b, q, rho)
+                && q.bottom == b.bottom
+                && q.form_closure.closed == b.form_closure.closed
+        });
+        assert!(
+            hit,
+            "{what}: basin at {:?} ({:?}, closed {}, depth {:.3e}) on {} x {} is missing on {} x {}; there: {:?}",
+            b.min,
+            b.bottom,
+            b.form_closure.closed,
+            b.depth,
+            coarse.grid.nx,
+            coarse.grid.ntheta,
+            fine.grid.nx,
+            fine.grid.ntheta,
+            fine.basins
+                .iter()
+                .map(|q| (q.min, q.bottom, q.form_closure.closed))
+                .collect::<Vec<_>>()
+        );
+    }
+    checked
+}
+
+fn bundled(name: &str, nx: usize, nt: usize) -> Report {
+    let (part, gripper) = pipeline::bundled_part(name, Origin::Centroid).unwrap();
+    let (lo, hi) = pipeline::default_x_range(&part, &gripper);
+    let axes = GridAxes::new(lo, hi, nx, nt).unwrap();
+    let s = cpu::evaluate(&part, &gripper, &axes);
+    let opts = AnalyzeOptions {
+        squeeze_samples: 2,
+        ..Default::default()
+    };
+    analyze(&s, &part, &gripper, &opts).unwrap()
+}
+
+/// The acceptance: at 512 x 720 every bundled part reports at least every basin
+/// that 128 x 180 reports, and on both grids every basin's `v` equals its closure.
+#[test]
+fn bundled_parts_agree_and_keep_their_basins_on_finer_grids() {
+    for name in ["triangle", "five_edge", "concave", "convex39", "rectangle"] {
+        let coarse = bundled(name, 128, 180);
+        let fine = bundled(name, 512, 720);
+        assert_agree(&coarse, &format!("{name} 128x180"));
+        assert_agree(&fine, &format!("{name} 512x720"));
+        let rho = coarse.part.radius();
+        for b in &coarse.basins {
+            assert!(
+                fine.basins.iter().any(|q| same_place(b, q, rho)
+                    && q.bottom == b.bottom
+                    && q.form_closure.closed == b.form_closure.closed),
+                "{name}: basin at {:?} lost at 512 x 720",
+                b.min
+            );
+        }
+        assert_eq!(fine.omitted_basins, 0, "{name}");
+    }
+}
+
+/// The bundled parts' cliff cases: the triangle's V-bottoms with a finger on its slip-off
+/// line and the concave part's edge upright on a finger's line hold through shaft
+/// contacts; the concave part's upright-edge corner is round (the part can turn about the
+/// notch contact, the top corner ducking under the finger's tip) and not closed.
+#[test]
+fn cliff_minima_on_the_bundled_parts() {
+    let tri = bundled("triangle", 256, 360);
+    let with_shaft = tri
+        .basins
+        .iter()
+        .filter(|b| {
+            b.bottom == Bottom::V
+                && b.form_closure
+                    .contacts
+                    .iter()
+                    .any(|c| c.kind == ContactKind::Shaft)
+        })
+        .count();
+    assert!(with_shaft >= 4, "{}", tri.summary());
+    let con = bundled("concave", 256, 360);
+    let corner = con
+        .basins
+        .iter()
+        .find(|b| {
+            (b.min.theta.abs() - std::f64::consts::PI).abs() < 1e-9 || b.min.theta.abs() < 1e-9
+        })
+        .expect("a basin with an edge upright on a finger line");
+    assert!(corner
+        .form_closure
+        .contacts
+        .iter()
+        .any(|c| c.kind == ContactKind::Shaft));
+    assert_eq!(corner.bottom, Bottom::Round, "{}", con.summary());
+    assert!(!corner.form_closure.closed);
+}
+
+/// 200 random parts (convex and concave, point and disc fingers): no basin where the bottom
+/// class and the analytic check disagree.
+#[test]
+fn random_parts_v_equals_form_closure() {
+    let mut rng = Rng(2026);
+    let (mut basins, mut v, mut shaft) = (0, 0, 0);
+    for t in 0..200 {
+        let concave = t % 2 == 1;
+        let radius = if t % 4 >= 2 { 0.06 } else { 0.0 };
+        let p = star(&mut rng, 5 + (t % 9), if concave { 0.45 } else { 1.0 }, 1.0);
+        let g = random_gripper(&mut rng, 1.0, radius);
+        let axes = axes_for(&p, &g, 64, 96);
+        let s = cpu::evaluate(&p, &g, &axes);
+        let opts = AnalyzeOptions {
+            squeeze_samples: 0,
+            ..Default::default()
+        };
+        let r = analyze(&s, &p, &g, &opts).unwrap();
+        assert_agree(&r, &format!("random part {t}"));
+        basins += r.basins.len();
+        v += r.basins.iter().filter(|b| b.bottom == Bottom::V).count();
+        shaft += r
+            .basins
+            .iter()
+            .filter(|b| {
+                b.form_closure
+                    .contacts
+                    .iter()
+                    .any(|c| c.kind == ContactKind::Shaft)
+            })
+            .count();
+    }
+    eprintln!("{basins} basins, {v} v-bottoms, {shaft} with shaft contacts");
+    // Not a vacuous pass: many basins, many of each kind, cliffs among them.
+    assert!(
+        basins > 800 && v > 200 && shaft > 50,
+        "{basins} {v} {shaft}"
+    );
+}
+
+/// Random parts at n, 2n and 4n: every resolved basin deeper than 1e-3 rho comes back.
+#[test]
+fn basins_are_found_again_on_finer_grids() {
+    let mut rng = Rng(77);
+    let mut checked = 0;
+    for t in 0..16 {
+        let concave = t % 2 == 1;
+        let radius = if t % 4 >= 2 { 0.06 } else { 0.0 };
+        let p = star(&mut rng, 5 + (t % 7), if concave { 0.45 } else { 1.0 }, 1.0);
+        let g = random_gripper(&mut rng, 1.0, radius);
+        let opts = AnalyzeOptions {
+            squeeze_samples: 0,
+            ..Default::default()
+        };
+        let reps: Vec<Report> = [1usize, 2, 4]
+            .iter()
+            .map(|&m| {
+                let axes = axes_for(&p, &g, 64 * m, 96 * m);
+                analyze(&cpu::evaluate(&p, &g, &axes), &p, &g, &opts).unwrap()
+            })
+            .collect();
+        for r in &reps {
+            assert_agree(r, &format!("part {t}"));
+        }
+        checked += assert_found_again(&reps[0], &reps[1], &format!("part {t} x2"));
+        checked += assert_found_again(&reps[0], &reps[2], &format!("part {t} x4"));
+    }
+    assert!(checked > 60, "only {checked} basins checked");
+}
+
+/// The case: a random convex 6-gon with fingers at +-0.45 of its radius. At
+/// 128 x 180 and at 512 x 720 (where the old cap on grid copies lost them all) the
+/// V-bottoms in form closure are reported.
+#[test]
+fn hexagon_keeps_its_form_closure_grasps_at_the_default_grid() {
+    let mut rng = Rng(6);
+    let p = star(&mut rng, 6, 1.0, 1.0);
+    let l = 0.45 * p.radius();
+    let g = Gripper::new([-l, l, -l, l], 0.0, Stroke::default()).unwrap();
+    let (lo, hi) = pipeline::default_x_range(&p, &g);
+    let run = |nx, nt| {
+        let axes = GridAxes::new(lo, hi, nx, nt).unwrap();
+        analyze(
+            &cpu::evaluate(&p, &g, &axes),
+            &p,
+            &g,
+            &AnalyzeOptions::default(),
+        )
+        .unwrap()
+    };
+    let coarse = run(128, 180);
+    let fine = run(512, 720);
+    assert_agree(&coarse, "hexagon 128");
+    assert_agree(&fine, "hexagon 512");
+    let closed = |r: &Report| r.basins.iter().filter(|b| b.form_closure.closed).count();
+    assert!(closed(&coarse) > 0, "{}", coarse.summary());
+    assert!(
+        closed(&fine) >= closed(&coarse),
+        "{}\n{}",
+        coarse.summary(),
+        fine.summary()
+    );
+    assert_found_again(&coarse, &fine, "hexagon");
+}
+
+/// The cap counts distinct exact minima: the kept ones are the deepest of the full list
+/// and `omitted` lists the rest.
+#[test]
+fn basin_cap_applies_to_distinct_minima() {
+    let full = bundled("five_edge", 512, 720);
+    assert!(full.basins.len() > 4);
+    let (part, gripper) = pipeline::bundled_part("five_edge", Origin::Centroid).unwrap();
+    let axes = full.grid;
+    let s = cpu::evaluate(&part, &gripper, &axes);
+    let opts = AnalyzeOptions {
+        squeeze_samples: 2,
+        max_basins: 3,
+        ..Default::default()
+    };
+    let capped = analyze(&s, &part, &gripper, &opts).unwrap();
+    assert_eq!(capped.basins.len(), 3);
+    assert_eq!(capped.omitted_basins, full.basins.len() - 3);
+    assert_eq!(capped.omitted.len(), capped.omitted_basins);
+    let rho = part.radius();
+    for (a, b) in capped.basins.iter().zip(&full.basins) {
+        assert!(same_place(a, b, rho));
+    }
+    for o in &capped.omitted {
+        assert!(o.depth <= capped.basins[2].depth + 1e-12);
+    }
+}
+
+/// Every squeeze ends at a reported minimum or gives a reason.
+#[test]
+fn every_squeeze_ends_at_a_basin_or_says_why() {
+    for name in ["triangle", "five_edge", "concave", "convex39"] {
+        let r = bundled(name, 256, 360);
+        for b in &r.basins {
+            for run in &b.squeeze {
+                assert!(run.end.g <= run.start.g);
+                assert!(
+                    run.reached.is_some() != run.reason.is_some(),
+                    "{name}: {run:?}"
+                );
+            }
+        }
+    }
+}
+
+/// A trapezoid whose left side lies along F1's line (x = -1, the part a hair to the
+/// right) and rises above the upper plate's height (set by F2 on the sloping top edge):
+/// F1 touches through its shaft, at the side's top vertex and at its tip's point on the
+/// side, both pushing the part towards +x.
+#[test]
+fn an_edge_along_a_finger_line_is_a_shaft_contact() {
+    let p = Part::from_vertices(
+        "trapezoid",
+        "mm",
+        &[[-1.0, -1.0], [1.0, -1.0], [1.0, 0.0], [-1.0, 1.0]],
+        Origin::File,
+    )
+    .unwrap();
+    let g = Gripper::new([-1.0, 0.5, -0.5, 0.5], 0.0, Stroke::default()).unwrap();
+    let x = 1e-12;
+    let cs = contacts(&p, &g, x, 0.0, 1e-7);
+    let f1: Vec<_> = cs.iter().filter(|c| c.finger == 1).collect();
+    assert!(!f1.is_empty(), "{cs:?}");
+    let mut points = 0;
+    for c in &f1 {
+        assert_eq!(c.kind, ContactKind::Shaft, "{cs:?}");
+        for n in &c.normals {
+            assert_eq!(
+                *n,
+                [-1.0, 0.0],
+                "the part lies to the right: pushed towards +x"
+            );
+        }
+        points += c.points.len();
+    }
+    // The top vertex (-1, 1) and the tip's point (-1, 0.25) on the side.
+    assert_eq!(points, 2, "{f1:?}");
+    assert!(cs
+        .iter()
+        .any(|c| c.finger == 2 && c.kind == ContactKind::Edge));
+    let fc = form_closure(&p, &g, x, 0.0, 1e-7, DEFAULT_MIN_MARGIN);
+    assert!(fc.wrenches >= 4 && fc.margin.is_finite(), "{fc:?}");
+}
+
+/// A vertex exactly on a finger's line touches only where it lies on the shaft, above the
+/// tip: below the plate's height it is no contact.
+#[test]
+fn a_vertex_on_a_finger_line_touches_only_on_the_shaft() {
+    let diamond = Part::from_vertices(
+        "diamond",
+        "mm",
+        &[[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]],
+        Origin::Centroid,
+    )
+    .unwrap();
+    // F2 at x = 0 holds the top vertex (y = 1): the left vertex (y = 0) is below the tip.
+    let g = Gripper::new([-1.0, 0.0, -0.2, 0.2], 0.0, Stroke::default()).unwrap();
+    let cs = contacts(&diamond, &g, 1e-13, 0.0, 1e-7);
+    assert!(!cs.iter().any(|c| c.finger == 1), "{cs:?}");
+    // A quadrilateral whose leftmost vertex (-1, 0.5) sits above the plate's height
+    // (F2 at x = 0.5 touches the right edge at y = -0.25): on F1's shaft.
+    let quad = Part::from_vertices(
+        "quad",
+        "mm",
+        &[[-1.0, 0.5], [0.0, -1.0], [1.0, -1.0], [0.2, 0.2]],
+        Origin::File,
+    )
+    .unwrap();
+    let g = Gripper::new([-1.0, 0.5, -0.2, 0.2], 0.0, Stroke::default()).unwrap();
+    let cs = contacts(&quad, &g, 1e-13, 0.0, 1e-7);
+    let c = cs
+        .iter()
+        .find(|c| c.finger == 1)
+        .unwrap_or_else(|| panic!("{cs:?}"));
+    assert_eq!(c.kind, ContactKind::Shaft);
+    assert_eq!(c.normals, vec![[-1.0, 0.0]]);
+}
+
+/// A tip on a convex vertex whose wedge does not contain the downward direction (the
+/// finger on its slip-off line) has the edge normal and the horizontal as alternatives;
+/// on a vertex pointing up at it, the two edge normals.
+#[test]
+fn a_tip_on_a_convex_vertex_has_the_peg_corner_alternatives() {
+    let tri = Part::from_vertices(
+        "tri",
+        "mm",
+        &[[0.0, 0.0], [2.0, 0.0], [0.0, 1.0]],
+        Origin::File,
+    )
+    .unwrap();
+    // F1 on the top vertex (0, 1): its wedge holds the directions down and down-right:
+    // the peg's ray down lies in it: the two edge normals.
+    let g = Gripper::new([0.0, 5.0, 0.5, 5.0], 0.0, Stroke::default()).unwrap();
+    let cs = contacts(&tri, &g, 0.0, 0.0, 1e-9);
+    let c = cs.iter().find(|c| c.finger == 1).unwrap();
+    assert_eq!(c.kind, ContactKind::ConvexVertex);
+    let n = &c.normals;
+    assert!(
+        n.iter()
+            .any(|v| (v[0] + 1.0).abs() < 1e-12 && v[1].abs() < 1e-12),
+        "{n:?}"
+    );
+    assert!(n.iter().any(|v| v[0] > 0.4 && v[1] > 0.8), "{n:?}");
+    // A wedge opening to the right, its apex under F1's tip (the finger on its slip-off
+    // line): the peg's downward ray lies outside the wedge, so the alternatives are the
+    // horizontal normal of the shaft and the upper edge's normal.
+    let wedge = Part::from_vertices(
+        "wedge",
+        "mm",
+        &[[0.0, 0.0], [2.0, -0.5], [2.0, 0.5]],
+        Origin::File,
+    )
+    .unwrap();
+    let g = Gripper::new([0.0, 5.0, 1.0, 5.0], 0.0, Stroke::default()).unwrap();
+    let cs = contacts(&wedge, &g, 0.0, 0.0, 1e-9);
+    let c = cs
+        .iter()
+        .find(|c| c.finger == 1)
+        .unwrap_or_else(|| panic!("{cs:?}"));
+    assert_eq!(c.kind, ContactKind::ConvexVertex, "{c:?}");
+    assert!(c.normals.contains(&[-1.0, 0.0]), "{c:?}");
+    let up = 0.5f64.atan2(2.0);
+    assert!(
+        c.normals
+            .iter()
+            .any(|v| (v[0] + up.sin()).abs() < 1e-12 && (v[1] - up.cos()).abs() < 1e-12),
+        "{c:?}"
+    );
+}
+
+/// The spanning margin: positive exactly for sets that positively span R^3, and the
+/// distance from the origin to their hull.
+#[test]
+fn spanning_margin_is_the_distance_to_the_hull() {
+    let cube: Vec<[f64; 3]> = vec![
+        [1.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, -1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, -1.0],
+    ];
+    // The octahedron's faces lie at 1/sqrt(3) from its centre.
+    assert!((spanning_margin(&cube) - 1.0 / 3f64.sqrt()).abs() < 1e-12);
+    // Three wrenches never span; four on one side of a plane do not either.
+    assert!(spanning_margin(&cube[..3]) <= 0.0);
+    let half = vec![
+        [1.0, 0.0, 0.1],
+        [0.0, 1.0, 0.2],
+        [-1.0, 0.0, 0.3],
+        [0.0, -1.0, 0.4],
+    ];
+    assert!(spanning_margin(&half) <= 0.0);
+    // A simplex around the origin spans.
+    let simplex = vec![
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ];
+    assert!(spanning_margin(&simplex) > 0.5);
+}
+
+/// Funnel levels of merged basins come from the sweep's events: two grid copies of one
+/// minimum do not end each other's funnel.
+#[test]
+fn funnel_levels_ignore_merges_between_copies() {
+    use formcage::analysis::basins::{funnel_levels, SweepEvent};
+    let events = vec![
+        SweepEvent::Merge {
+            level: 1.0,
+            a: 0,
+            b: 1,
+        },
+        SweepEvent::Merge {
+            level: 2.0,
+            a: 0,
+            b: 2,
+        },
+        SweepEvent::Merge {
+            level: 2.5,
+            a: 3,
+            b: 0,
+        },
+        SweepEvent::Escape { level: 3.0, a: 3 },
+    ];
+    // Basins 0 and 1 are copies of group 0; basin 2 is group 1; basin 3 an artifact.
+    let f = funnel_levels(&events, &[Some(0), Some(0), Some(1), None], 2);
+    assert_eq!(f, vec![Some(2.0), Some(2.0)]);
+    // Alone, a group's funnel ends at the escape.
+    let f = funnel_levels(&events, &[Some(0), Some(0), Some(0), None], 1);
+    assert_eq!(f, vec![Some(3.0)]);
+}
+
+/// pose pictures draw every finger's shaft and mark each shaft contact in orange.
+#[test]
+fn pose_pictures_mark_shaft_contacts() {
+    use formcage::output::pictures::pose_picture;
+    let tri = bundled("triangle", 256, 360);
+    let b = tri
+        .basins
+        .iter()
+        .find(|b| {
+            b.form_closure
+                .contacts
+                .iter()
+                .any(|c| c.kind == ContactKind::Shaft)
+        })
+        .expect("a basin on a shaft");
+    let img = pose_picture(&tri.part, &tri.gripper, (b.min.x, b.min.theta), None, 300);
+    let orange = img.pixels().filter(|p| p.0 == [245, 140, 0, 255]).count();
+    let shaft = img.pixels().filter(|p| p.0 == [90, 90, 90, 255]).count();
+    assert!(orange > 20, "orange {orange}");
+    assert!(shaft > 100, "shaft {shaft}");
+    // The deepest basin (four tips) has no shaft contact: no orange.
+    let d = &tri.basins[0];
+    if !d
+        .form_closure
+        .contacts
+        .iter()
+        .any(|c| c.kind == ContactKind::Shaft)
+    {
+        let img = pose_picture(&tri.part, &tri.gripper, (d.min.x, d.min.theta), None, 300);
+        assert_eq!(
+            img.pixels().filter(|p| p.0 == [245, 140, 0, 255]).count(),
+            0
+        );
+    }
+}
