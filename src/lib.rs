@@ -1,8 +1,10 @@
 //! formcage: form-closure caging grasps of polygons with a four-finger parallel-jaw gripper.
 //!
 //! Data flows one way: [`model`] (part, gripper, grid) -> [`eval`] (the attractive function
-//! G(x, theta) over a grid, on the CPU or the GPU) -> outputs. See `SPEC.md` in the
-//! repository for the model and the conventions.
+//! G(x, theta) over a grid, on the CPU or the GPU) -> [`analysis`] (basins, bottoms, form
+//! closure, cages) -> [`output`] -> [`pipeline`] -> [`design`] -> [`batch`]. The model and
+//! the conventions are in `docs/model.md`, the layout of the code in
+//! `docs/architecture.md`.
 //!
 //! A run opens one [`Evaluator`] from a [`BackendChoice`] and evaluates every surface
 //! through it. The library prints nothing: warnings come back in results

@@ -393,3 +393,57 @@ fn analyze_writes_the_report_and_reuses_a_surface() {
         "no red cage outline"
     );
 }
+
+/// `--max-basins N` caps the distinct basins reported and lists the rest; 0 is refused.
+#[test]
+fn analyze_caps_distinct_basins() {
+    let dir = tempfile::tempdir().unwrap();
+    let part = assets().join("parts/five_edge.json");
+    let grip = assets().join("grippers/five_edge.toml");
+    let (p, g) = (part.to_str().unwrap(), grip.to_str().unwrap());
+    let out = dir.path().join("capped");
+    let o = run(&[
+        "analyze",
+        "--object",
+        p,
+        "--gripper",
+        g,
+        "--nx",
+        "128",
+        "--ntheta",
+        "180",
+        "--backend",
+        "cpu",
+        "--max-basins",
+        "2",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["basins"].as_array().unwrap().len(), 2);
+    let omitted = r["omitted_basins"].as_u64().unwrap();
+    assert!(omitted > 0);
+    assert_eq!(r["omitted"].as_array().unwrap().len() as u64, omitted);
+    let bad = dir.path().join("bad");
+    fails(
+        &[
+            "analyze",
+            "--object",
+            p,
+            "--gripper",
+            g,
+            "--nx",
+            "64",
+            "--ntheta",
+            "90",
+            "--max-basins",
+            "0",
+            "--out",
+            bad.to_str().unwrap(),
+        ],
+        "max-basins",
+        &bad,
+    );
+}

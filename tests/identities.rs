@@ -1,4 +1,4 @@
-//! The identities of SPEC.md section 2 as property tests, on the reference (pointwise, to
+//! The identities of docs/model.md section 2 as property tests, on the reference (pointwise, to
 //! 1e-9 relative) and on the fast CPU path (whole grids, to the 1e-5-of-diameter rule).
 
 mod common;

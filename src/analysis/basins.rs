@@ -1,5 +1,5 @@
 //! Basins of the grid surface in one sweep over the cells in order of G: a union-find
-//! merge tree (SPEC.md section 4).
+//! merge tree (docs/model.md section 4).
 //!
 //! Cells are visited from the lowest value up. A cell with no visited neighbour starts a
 //! component (a grid local minimum); a cell joins every visited neighbour's component; a

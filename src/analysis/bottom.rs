@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
 
-/// The shape of a basin's bottom (SPEC.md section 4).
+/// The shape of a basin's bottom (docs/model.md section 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Bottom {

@@ -1,4 +1,4 @@
-//! Analytic form closure at a pose, independent of the grid (SPEC.md section 4): the
+//! Analytic form closure at a pose, independent of the grid (docs/model.md section 4): the
 //! fingers that touch, each contact's point and the object's outward normal(s), the
 //! pushing wrenches (-n, (p - c) x (-n) / rho), and an exact test that they positively
 //! span R^3.
@@ -85,8 +85,8 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-/// The contacts at pose (x, theta): every place where the part touches a peg (SPEC:
-/// docs/model.md section 4), found geometrically within `tol` (absolute):
+/// The contacts at pose (x, theta): every place where the part touches a peg
+/// (docs/model.md section 4), found geometrically within `tol` (absolute):
 ///
 /// - the tip of each finger, at (f, plate height) for a point finger (a disc centred
 ///   there): on an edge (one normal), on a convex vertex (the alternatives below), in a

@@ -1,4 +1,4 @@
-//! Reading the surface (SPEC.md sections 4 and 5): basins in one sweep over the cells in
+//! Reading the surface (docs/model.md sections 4 and 5): basins in one sweep over the cells in
 //! order of G ([`basins`]), the exact minimum and its bottom ([`bottom`]), analytic form
 //! closure ([`closure`]), squeeze checks ([`squeeze`]) and the report ([`report`]).
 

@@ -652,11 +652,24 @@ impl Report {
             self.dropped_minima
         );
         for (k, b) in self.basins.iter().enumerate() {
+            let shafts: usize = b
+                .form_closure
+                .contacts
+                .iter()
+                .filter(|c| c.kind == super::closure::ContactKind::Shaft)
+                .map(|c| c.points.len())
+                .sum();
+            let tips = b
+                .form_closure
+                .contacts
+                .iter()
+                .filter(|c| c.kind != super::closure::ContactKind::Shaft)
+                .count();
             let reached = b.squeeze.iter().filter(|r| r.reached.is_some()).count();
             let _ = writeln!(
                 s,
                 "  #{k}: min x = {:.6}, theta = {:.4} deg, G = {:.6}; depth {:.6} (capture {:.6}, funnel {:.6}); \
-                 bottom {} (least slope {:.3e}); form closure {} ({} contacts){}; cage {} cells; squeeze {}/{} reached a minimum{}",
+                 bottom {} (least slope {:.3e}); form closure {} (margin {:.2e}; {} tip, {} shaft contact(s)){}; cage {} cells; squeeze {}/{} reached a minimum{}{}",
                 b.min.x,
                 b.min.theta.to_degrees(),
                 b.min.g,
@@ -666,12 +679,15 @@ impl Report {
                 b.bottom.name(),
                 b.min_slope,
                 if b.form_closure.closed { "yes" } else { "no" },
-                b.form_closure.contacts.len(),
+                b.form_closure.margin,
+                tips,
+                shafts,
                 if b.disagreement { " [DISAGREES with the bottom class]" } else { "" },
                 b.cage.cells,
                 reached,
                 b.squeeze.len(),
                 if b.border_escape { "; escapes only through the grid border" } else { "" },
+                if b.narrow { "; narrower than the grid" } else { "" },
             );
             if let Some(st) = &b.stepped {
                 let _ = writeln!(

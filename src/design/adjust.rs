@@ -1,4 +1,4 @@
-//! The paper's Algorithm 1 (SPEC.md section 5): the part's deepest basin is not a V-bottom;
+//! The paper's Algorithm 1 (docs/model.md section 5): the part's deepest basin is not a V-bottom;
 //! keep the part at that minimum X0, open the plates by dL each (distance d + 2 k dL), slide
 //! each plate's fingers along the plate towards each other until they touch the part again,
 //! and re-evaluate; repeat until a V-bottom in form closure appears or no placement is left

@@ -65,7 +65,7 @@ pub fn finger_height(k: usize, slab: &Slab, prims: &[Prim], i: u32, dx: f32) -> 
     }
 }
 
-/// G from the four heights (SPEC.md section 2).
+/// G from the four heights (docs/model.md section 2).
 #[inline(always)]
 pub fn combine(t1: f32, t2: f32, b3: f32, b4: f32, params: &EvalParams) -> f32 {
     let upper = t1.max(t2);

@@ -90,7 +90,7 @@ pub fn finger_heights(part: &Part, gripper: &Gripper, x: f64, theta: f64) -> [f6
     ]
 }
 
-/// G from the four finger heights, per SPEC.md section 2: +inf where a plate misses or G
+/// G from the four finger heights, per docs/model.md section 2: +inf where a plate misses or G
 /// exceeds the stroke, never below the stroke's minimum.
 pub fn combine(h: [f64; 4], gripper: &Gripper) -> f64 {
     let upper = h[0].max(h[1]);

@@ -1,4 +1,4 @@
-//! Grid axes per SPEC.md section 3: x inclusive at both ends, theta periodic
+//! Grid axes per docs/model.md section 3: x inclusive at both ends, theta periodic
 //! (theta_0 + 2 pi is not repeated).
 
 use std::f64::consts::PI;

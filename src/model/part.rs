@@ -1,4 +1,4 @@
-//! A part: a simple polygon in its own frame, validated per SPEC.md section 1, with faults
+//! A part: a simple polygon in its own frame, validated per docs/model.md section 1, with faults
 //! located on the input's vertex and edge indices.
 
 use std::path::{Path, PathBuf};
@@ -186,7 +186,7 @@ impl Part {
         d2.sqrt()
     }
 
-    /// The object's radius about its origin (rho of SPEC.md section 4): max |p|.
+    /// The object's radius about its origin (rho of docs/model.md section 4): max |p|.
     pub fn radius(&self) -> f64 {
         self.vertices
             .iter()

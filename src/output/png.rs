@@ -1,4 +1,4 @@
-//! Heightmap PNGs (SPEC.md section 3): a 16-bit grayscale image for machines (escape = 0,
+//! Heightmap PNGs (docs/model.md section 3): a 16-bit grayscale image for machines (escape = 0,
 //! finite values linear onto 1..=65535 from G_min to G_max) and an RGBA colour image for
 //! people (viridis, escape transparent). Row 0 of either is the largest theta; x runs
 //! right.
