@@ -137,7 +137,7 @@ fn finger_height(k: u32, slab: Slab, i: u32, dx: f32) -> Height {
     return Height(m, true);
 }
 
-// G from the four heights (SPEC.md section 2; cpu.rs `combine`), as f32 bits.
+// G from the four heights (docs/model.md section 2; cpu.rs `combine`), as f32 bits.
 fn combine(t1: Height, t2: Height, b3: Height, b4: Height) -> u32 {
     if !(t1.hit || t2.hit) || !(b3.hit || b4.hit) {
         return POS_INF_BITS;
