@@ -26,3 +26,9 @@ pub mod pipeline;
 pub use error::{Error, PartFault, Result};
 pub use eval::{Backend, BackendChoice, BackendInfo, Evaluator, GpuOptions, Surface};
 pub use model::{GridAxes, Gripper, Origin, Part, Stroke};
+
+/// The README's Rust examples, compiled by `cargo test --doc` so they cannot drift from
+/// the library.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
