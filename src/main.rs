@@ -773,7 +773,7 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
     let brief = |b: &Option<adjust::BasinBrief>| match b {
         Some(b) => format!(
             "{} bottom, form closure {}, depth {:.4}",
-            b.bottom,
+            b.bottom.name(),
             if b.form_closure { "yes" } else { "no" },
             b.depth
         ),

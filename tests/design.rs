@@ -22,7 +22,7 @@ fn adjust_turns_the_flat_bottom_rectangle_into_a_v_bottom() {
         !init.is_v_closed(),
         "the bundled rectangle should start without form closure: {init:?}"
     );
-    assert_ne!(init.bottom, "v");
+    assert_ne!(init.bottom, formcage::analysis::Bottom::V);
     assert!(rep.outcome.starts_with("V-bottom"), "{}", rep.outcome);
     let last = rep.steps.last().unwrap();
     assert!(last.v_bottom && last.deepest.as_ref().unwrap().is_v_closed());

@@ -19,6 +19,12 @@ pub enum Bottom {
     Flat,
 }
 
+impl std::fmt::Display for Bottom {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 impl Bottom {
     pub fn name(self) -> &'static str {
         match self {

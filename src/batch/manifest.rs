@@ -209,6 +209,9 @@ impl Manifest {
                 for &kind in &self.kinds {
                     let mut h = Fnv::default();
                     h.write(b"formcage-batch-v1");
+                    // A new version may compute other results from the same inputs: an
+                    // upgrade re-runs every job.
+                    h.write(env!("CARGO_PKG_VERSION").as_bytes());
                     h.write(&part_bytes);
                     h.write(gripper_src.as_bytes());
                     h.write(

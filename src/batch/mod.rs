@@ -181,7 +181,7 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
                 "v_basins".into(),
                 r.basins
                     .iter()
-                    .filter(|b| b.bottom.name() == "v")
+                    .filter(|b| b.bottom == crate::analysis::Bottom::V)
                     .count()
                     .into(),
             );

@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use super::FingerLimits;
-use crate::analysis::{self, AnalyzeOptions, BasinReport, Report};
+use crate::analysis::{self, AnalyzeOptions, BasinReport, Bottom, Report};
 use crate::error::Result;
 use crate::eval::{reference, Evaluator, Surface};
 use crate::model::{GridAxes, Gripper, Part};
@@ -45,7 +45,7 @@ pub struct BasinBrief {
     pub theta: f64,
     pub g: f64,
     pub depth: f64,
-    pub bottom: String,
+    pub bottom: Bottom,
     pub form_closure: bool,
     pub contacts: usize,
     pub cage_area: f64,
@@ -58,7 +58,7 @@ impl BasinBrief {
             theta: b.min.theta,
             g: b.min.g,
             depth: b.depth,
-            bottom: b.bottom.name().to_string(),
+            bottom: b.bottom,
             form_closure: b.form_closure.closed,
             contacts: b.form_closure.contacts.len(),
             cage_area: b.cage.area,
@@ -66,7 +66,7 @@ impl BasinBrief {
     }
 
     pub fn is_v_closed(&self) -> bool {
-        self.bottom == "v" && self.form_closure
+        self.bottom == Bottom::V && self.form_closure
     }
 }
 

@@ -221,7 +221,11 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
                 let best = rep
                     .basins
                     .iter()
-                    .filter(|b| b.bottom.name() == "v" && b.form_closure.closed && !b.disagreement)
+                    .filter(|b| {
+                        b.bottom == crate::analysis::Bottom::V
+                            && b.form_closure.closed
+                            && !b.disagreement
+                    })
                     .max_by(|a, b| a.depth.total_cmp(&b.depth));
                 Ok(PartResult {
                     part: p.name.clone(),

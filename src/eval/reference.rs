@@ -121,15 +121,3 @@ pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
     }
     Surface { axes: *axes, data }
 }
-
-/// The whole grid in f64, for tests that compare below f32 resolution.
-pub fn evaluate_f64(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Vec<f64> {
-    let mut data = Vec::with_capacity(axes.cells());
-    for j in 0..axes.ntheta {
-        let th = axes.theta(j);
-        for i in 0..axes.nx {
-            data.push(g(part, gripper, axes.x(i), th));
-        }
-    }
-    data
-}

@@ -61,10 +61,6 @@ impl AtomicDir {
         })
     }
 
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     /// Stages `name` with the bytes `fill` writes.
     pub fn stage(
         &mut self,
