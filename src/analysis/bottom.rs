@@ -353,6 +353,21 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
     (u, g, steps)
 }
 
+/// The vertical lines along which G has cliffs and kinks: each finger's line for point
+/// fingers, the two edges of each disc's strip.
+fn cliff_lines(gripper: &Gripper) -> Vec<f64> {
+    let r = gripper.finger_radius;
+    let mut lines = Vec::with_capacity(8);
+    for &f in &gripper.fingers {
+        if r > 0.0 {
+            lines.extend([f - r, f + r]);
+        } else {
+            lines.push(f);
+        }
+    }
+    lines
+}
+
 /// Minima on cliffs. Where a finger's line (a disc's strip edge) passes exactly through a
 /// vertex of the part whose edges stay on one side, or along an edge, G jumps: the part
 /// would cut the finger's shaft. A minimum often sits at the foot of such a cliff, and in
@@ -365,7 +380,6 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
     let (x, theta) = ex.to_pose(u);
     let verts = &ex.part.vertices;
     let n = verts.len();
-    let r = ex.gripper.finger_radius;
     let place = |theta: f64, x: f64| -> Vec<[f64; 2]> {
         let (s, c) = theta.sin_cos();
         verts
@@ -374,14 +388,7 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
             .collect()
     };
     let poly = place(theta, x);
-    let mut lines: Vec<f64> = Vec::with_capacity(8);
-    for &f in &ex.gripper.fingers {
-        if r > 0.0 {
-            lines.extend([f - r, f + r]);
-        } else {
-            lines.push(f);
-        }
-    }
+    let lines = cliff_lines(ex.gripper);
     let mut best: Option<([f64; 2], f64)> = None;
     let mut consider = |uc: [f64; 2]| {
         let gc = ex.g(uc);
@@ -445,17 +452,9 @@ pub fn along_vertex_lines(
     let (x, theta) = ex.to_pose(u);
     let verts = &ex.part.vertices;
     let n = verts.len();
-    let r = ex.gripper.finger_radius;
     let (s0, c0) = theta.sin_cos();
     let placed_x = |p: [f64; 2], s: f64, c: f64| c * p[0] - s * p[1];
-    let mut lines: Vec<f64> = Vec::with_capacity(8);
-    for &f in &ex.gripper.fingers {
-        if r > 0.0 {
-            lines.extend([f - r, f + r]);
-        } else {
-            lines.push(f);
-        }
-    }
+    let lines = cliff_lines(ex.gripper);
     let mut best: Option<([f64; 2], f64)> = None;
     for &line in &lines {
         let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + line.abs() + ex.rho));
