@@ -537,3 +537,51 @@ fn pose_pictures_mark_shaft_contacts() {
         );
     }
 }
+
+/// Parts built to sit on cliffs: a trapezoid whose upright side can stand on a finger's
+/// line, a diamond whose side vertices can lie on them, and a kite with fingers on its
+/// slip-off lines. Whatever basins they have, `v` equals the closure on each, and the
+/// cases between them have minima on shafts.
+#[test]
+fn parts_built_on_cliffs_agree() {
+    let cases: Vec<(Vec<[f64; 2]>, [f64; 4])> = vec![
+        (
+            vec![[-1.0, -1.0], [1.0, -1.0], [1.0, 0.0], [-1.0, 1.0]],
+            [-1.0, 0.5, -0.5, 0.5],
+        ),
+        (
+            vec![[0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]],
+            [-1.0, 0.3, -0.3, 1.0],
+        ),
+        (
+            vec![[0.0, -1.2], [0.7, 0.0], [0.0, 0.6], [-0.7, 0.0]],
+            [-0.7, 0.2, -0.2, 0.7],
+        ),
+    ];
+    let mut on_shafts = 0;
+    for (k, (v, f)) in cases.into_iter().enumerate() {
+        let p = Part::from_vertices("cliff", "mm", &v, Origin::File).unwrap();
+        let g = Gripper::new(f, 0.0, Stroke::default()).unwrap();
+        let (lo, hi) = pipeline::default_x_range(&p, &g);
+        let axes = GridAxes::new(lo, hi, 160, 240).unwrap();
+        let opts = AnalyzeOptions {
+            squeeze_samples: 0,
+            ..Default::default()
+        };
+        let r = analyze(&cpu::evaluate(&p, &g, &axes), &p, &g, &opts).unwrap();
+        assert!(!r.basins.is_empty(), "case {k}");
+        assert_agree(&r, &format!("cliff case {k}"));
+        eprintln!("case {k}:\n{}", r.summary());
+        on_shafts += r
+            .basins
+            .iter()
+            .filter(|b| {
+                b.form_closure
+                    .contacts
+                    .iter()
+                    .any(|c| c.kind == ContactKind::Shaft)
+            })
+            .count();
+    }
+    assert!(on_shafts >= 2, "{on_shafts} basins on shafts");
+}
