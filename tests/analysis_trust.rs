@@ -585,3 +585,22 @@ fn parts_built_on_cliffs_agree() {
     }
     assert!(on_shafts >= 2, "{on_shafts} basins on shafts");
 }
+
+/// Reported angles lie on the grid's own turn, even where a refinement or a squeeze
+/// crossed the periodic seam (the demo part's lying basins sit next to theta = -pi).
+#[test]
+fn reported_angles_lie_on_the_grid_turn() {
+    for name in ["convex39", "concave", "triangle"] {
+        let r = bundled(name, 256, 360);
+        let (lo, hi) = (r.grid.theta_0, r.grid.theta_0 + TAU);
+        for b in &r.basins {
+            assert!(b.min.theta >= lo && b.min.theta < hi, "{name}: {:?}", b.min);
+            for run in &b.squeeze {
+                assert!(run.end.theta >= lo && run.end.theta < hi, "{name}: {run:?}");
+            }
+        }
+        for m in &r.screened.minima {
+            assert!(m.exact.theta >= lo && m.exact.theta < hi, "{name}: {m:?}");
+        }
+    }
+}

@@ -247,6 +247,9 @@ pub fn analyze(
                         &opts.bottom,
                     );
                     let (x, theta) = ex.to_pose(u);
+                    // The descent may cross the periodic seam: report theta on the grid's
+                    // own turn [theta_0, theta_0 + 2 pi).
+                    let theta = wrap_theta(theta, ax.theta_0);
                     let escapes = bottom::touches_escape(&ex, u);
                     (PoseG { x, theta, g }, converged && !escapes, escapes)
                 })
@@ -487,6 +490,8 @@ pub fn analyze(
                 0.5 * spacing,
                 &opts.bottom,
             );
+            let mut end = end;
+            end.theta = wrap_theta(end.theta, ax.theta_0);
             let reached = reached_basin(&ex, &out, &which, ci, &end);
             let reason = match reached {
                 Some(_) => None,
@@ -593,6 +598,17 @@ pub fn analyze(
         notes,
         basins: out,
     })
+}
+
+/// theta moved onto [theta_0, theta_0 + 2 pi).
+fn wrap_theta(theta: f64, theta_0: f64) -> f64 {
+    let t = theta_0 + (theta - theta_0).rem_euclid(std::f64::consts::TAU);
+    // rem_euclid may round up to exactly 2 pi.
+    if t >= theta_0 + std::f64::consts::TAU {
+        theta_0
+    } else {
+        t
+    }
 }
 
 /// Whether two poses are within 1e-4 rho in (x, rho theta), theta taken modulo 2 pi.
