@@ -38,6 +38,14 @@ fn same_place(a: &BasinReport, b: &BasinReport, rho: f64) -> bool {
             && dg <= 1e-5 * rho)
 }
 
+/// Whether some finger touches the basin's minimum through its shaft.
+fn on_shaft(b: &BasinReport) -> bool {
+    b.form_closure
+        .contacts
+        .iter()
+        .any(|c| c.kind == ContactKind::Shaft)
+}
+
 fn assert_agree(r: &Report, what: &str) {
     for (k, b) in r.basins.iter().enumerate() {
         assert_eq!(
@@ -138,13 +146,7 @@ fn cliff_minima_on_the_bundled_parts() {
     let with_shaft = tri
         .basins
         .iter()
-        .filter(|b| {
-            b.bottom == Bottom::V
-                && b.form_closure
-                    .contacts
-                    .iter()
-                    .any(|c| c.kind == ContactKind::Shaft)
-        })
+        .filter(|b| b.bottom == Bottom::V && on_shaft(b))
         .count();
     assert!(with_shaft >= 4, "{}", tri.summary());
     let con = bundled("concave", 256, 360);
@@ -185,16 +187,7 @@ fn random_parts_v_equals_form_closure() {
         assert_agree(&r, &format!("random part {t}"));
         basins += r.basins.len();
         v += r.basins.iter().filter(|b| b.bottom == Bottom::V).count();
-        shaft += r
-            .basins
-            .iter()
-            .filter(|b| {
-                b.form_closure
-                    .contacts
-                    .iter()
-                    .any(|c| c.kind == ContactKind::Shaft)
-            })
-            .count();
+        shaft += r.basins.iter().filter(|b| on_shaft(b)).count();
     }
     eprintln!("{basins} basins, {v} v-bottoms, {shaft} with shaft contacts");
     // Not a vacuous pass: many basins, many of each kind, cliffs among them.
@@ -510,12 +503,7 @@ fn pose_pictures_mark_shaft_contacts() {
     let b = tri
         .basins
         .iter()
-        .find(|b| {
-            b.form_closure
-                .contacts
-                .iter()
-                .any(|c| c.kind == ContactKind::Shaft)
-        })
+        .find(|b| on_shaft(b))
         .expect("a basin on a shaft");
     let img = pose_picture(&tri.part, &tri.gripper, (b.min.x, b.min.theta), None, 300);
     let orange = img.pixels().filter(|p| p.0 == [245, 140, 0, 255]).count();
@@ -524,12 +512,7 @@ fn pose_pictures_mark_shaft_contacts() {
     assert!(shaft > 100, "shaft {shaft}");
     // The deepest basin (four tips) has no shaft contact: no orange.
     let d = &tri.basins[0];
-    if !d
-        .form_closure
-        .contacts
-        .iter()
-        .any(|c| c.kind == ContactKind::Shaft)
-    {
+    if !on_shaft(d) {
         let img = pose_picture(&tri.part, &tri.gripper, (d.min.x, d.min.theta), None, 300);
         assert_eq!(
             img.pixels().filter(|p| p.0 == [245, 140, 0, 255]).count(),
@@ -572,16 +555,7 @@ fn parts_built_on_cliffs_agree() {
         assert!(!r.basins.is_empty(), "case {k}");
         assert_agree(&r, &format!("cliff case {k}"));
         eprintln!("case {k}:\n{}", r.summary());
-        on_shafts += r
-            .basins
-            .iter()
-            .filter(|b| {
-                b.form_closure
-                    .contacts
-                    .iter()
-                    .any(|c| c.kind == ContactKind::Shaft)
-            })
-            .count();
+        on_shafts += r.basins.iter().filter(|b| on_shaft(b)).count();
     }
     assert!(on_shafts >= 2, "{on_shafts} basins on shafts");
 }

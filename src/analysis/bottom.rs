@@ -368,6 +368,19 @@ fn cliff_lines(gripper: &Gripper) -> Vec<f64> {
     lines
 }
 
+/// The side of a vertical line the part lies on at a vertex on it, from its neighbours'
+/// offsets `a`, `b` past the line: +1 (both at or right of it), -1 (both at or left), 0
+/// (one on each side: the line crosses the boundary there, no cliff).
+fn part_side(a: f64, b: f64) -> f64 {
+    if a >= 0.0 && b >= 0.0 {
+        1.0
+    } else if a <= 0.0 && b <= 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 /// Minima on cliffs. Where a finger's line (a disc's strip edge) passes exactly through a
 /// vertex of the part whose edges stay on one side, or along an edge, G jumps: the part
 /// would cut the finger's shaft. A minimum often sits at the foot of such a cliff, and in
@@ -380,14 +393,7 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
     let (x, theta) = ex.to_pose(u);
     let verts = &ex.part.vertices;
     let n = verts.len();
-    let place = |theta: f64, x: f64| -> Vec<[f64; 2]> {
-        let (s, c) = theta.sin_cos();
-        verts
-            .iter()
-            .map(|p| [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]])
-            .collect()
-    };
-    let poly = place(theta, x);
+    let poly = reference::place(ex.part, x, theta);
     let lines = cliff_lines(ex.gripper);
     let mut best: Option<([f64; 2], f64)> = None;
     let mut consider = |uc: [f64; 2]| {
@@ -406,13 +412,7 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
             }
             let (a, b) = (poly[(v + n - 1) % n][0] - p[0], poly[(v + 1) % n][0] - p[0]);
             // The part's side of the vertex (both neighbours there).
-            let dir = if a >= 0.0 && b >= 0.0 {
-                1.0
-            } else if a <= 0.0 && b <= 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
+            let dir = part_side(a, b);
             if dir != 0.0 {
                 consider([x + (s + dir * eta - p[0]), u[1]]);
             }
@@ -424,7 +424,7 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
                 let t0 = d[0].atan2(d[1]);
                 let k = ((theta - t0) / std::f64::consts::PI).round();
                 let t = t0 + k * std::f64::consts::PI;
-                let q = place(t, x);
+                let q = reference::place(ex.part, x, t);
                 // The edge's outward normal (dy, -dx) points away from the part.
                 let side = if q[w][1] - q[v][1] > 0.0 { -1.0 } else { 1.0 };
                 consider([x + (s + side * eta - q[v][0]), t * ex.rho]);
@@ -467,13 +467,7 @@ pub fn along_vertex_lines(
             let a = placed_x(verts[(v + n - 1) % n], s0, c0) - placed_x(pv, s0, c0);
             let b = placed_x(verts[(v + 1) % n], s0, c0) - placed_x(pv, s0, c0);
             // On a cliff, follow its foot on the side where the finger misses.
-            let off = if a >= 0.0 && b >= 0.0 {
-                eta
-            } else if a <= 0.0 && b <= 0.0 {
-                -eta
-            } else {
-                0.0
-            };
+            let off = part_side(a, b) * eta;
             let at = |t: f64| -> ([f64; 2], f64) {
                 let (s, c) = t.sin_cos();
                 let uc = [line + off - placed_x(pv, s, c), t * ex.rho];
@@ -591,23 +585,12 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
     best
 }
 
-/// The refined minimum near the grid minimum (x0, theta0): pattern descent from the cell
-/// with a first step of one grid spacing, the contact equations where they hold, the foot
-/// of any cliff within reach ([`snap_to_cliffs`]), and a check on rings around the result
-/// that nothing nearby is lower (if something is, the descent goes on from there).
-pub fn refine(
-    ex: &Exact,
-    x0: f64,
-    theta0: f64,
-    spacing: f64,
-    opts: &BottomOptions,
-) -> ([f64; 2], f64) {
-    let (u, g, _, _) = refine_counted(ex, ex.from_pose(x0, theta0), spacing, opts);
-    (u, g)
-}
-
-/// [`refine`] from u0 = (x, rho theta), also returning the descent steps taken and whether
-/// it converged (it ended where no ring around the end is lower, rather than running out
+/// The refined minimum near u0 = (x, rho theta) (a grid minimum, with `spacing` its grid
+/// spacing): pattern descent with a first step of one spacing, the contact equations
+/// where they hold, descent along vertex-on-line curves, the foot of any cliff within
+/// reach ([`snap_to_cliffs`]), and a check on rings around the result that nothing nearby
+/// is lower (if something is, the descent follows it). Returns the end, G there, the
+/// descent steps taken and whether it converged (it ended where no ring around the end is lower, rather than running out
 /// of rounds while G kept falling). The squeeze uses it too: a squeeze ends where this
 /// refinement ends, at a minimum that no ring around it can lower.
 pub fn refine_counted(

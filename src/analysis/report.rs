@@ -613,10 +613,7 @@ fn wrap_theta(theta: f64, theta_0: f64) -> f64 {
 
 /// Whether two poses are within 1e-4 rho in (x, rho theta), theta taken modulo 2 pi.
 pub fn within(ex: &Exact, m: &PoseG, e: &PoseG) -> bool {
-    let tau = std::f64::consts::TAU;
-    let dt = (m.theta - e.theta).rem_euclid(tau);
-    let dt = dt.min(tau - dt);
-    (m.x - e.x).hypot(ex.rho * dt) <= 1e-4 * ex.rho
+    screen::pose_dist(m, e, ex.rho) <= 1e-4 * ex.rho
 }
 
 /// Why a squeeze that reached no reported basin ended where it did.
