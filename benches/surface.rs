@@ -22,15 +22,12 @@ fn bench(c: &mut Criterion) {
             b.iter(|| cpu::evaluate(&part, &gripper, a))
         });
         g.bench_with_input(BenchmarkId::new("cpu_profiles_only", n), &axes, |b, a| {
-            b.iter(|| RowProfiles::build(&part, &gripper, a, 0, a.ntheta))
+            b.iter(|| RowProfiles::build(&part, &gripper, a, 0, a.ntheta()))
         });
         // The reference is O(N n_x n_theta): measured on a band of rows and scaled by
         // criterion's per-element throughput (the cost per point does not depend on n).
         if n <= 1024 {
-            let band = GridAxes {
-                ntheta: 8.min(n),
-                ..axes
-            };
+            let band = axes.with_ntheta(8.min(n)).unwrap();
             g.throughput(Throughput::Elements((band.cells()) as u64));
             g.bench_with_input(BenchmarkId::new("reference", n), &band, |b, a| {
                 b.iter(|| reference::evaluate(&part, &gripper, a))

@@ -2,7 +2,7 @@
 //! not a V-bottom and that Algorithm 1 repairs (a development aid for choosing examples).
 use formcage::design::adjust::{adjust, AdjustOptions};
 use formcage::pipeline;
-use formcage::{Evaluator, Gripper, Origin};
+use formcage::{Evaluator, Origin};
 
 fn main() {
     let ev = Evaluator::cpu();
@@ -12,10 +12,7 @@ fn main() {
         for k in 1..=9 {
             let l = rho * k as f64 / 10.0;
             for (tag, f) in [("sym", [-l, l, -l, l]), ("off", [-l, l, -0.5 * l, 1.2 * l])] {
-                let g = Gripper {
-                    fingers: f,
-                    ..g0.clone()
-                };
+                let g = g0.with(Some(f), None, None).unwrap();
                 let opts = AdjustOptions {
                     nx: 128,
                     ntheta: 180,

@@ -92,15 +92,15 @@ pub struct BenchReport {
 /// The grid for n x n: x over the fingers' span widened by the part's radius (so both
 /// sides reach escape), theta over the full turn.
 pub fn bench_axes(part: &Part, gripper: &Gripper, n: usize) -> Result<GridAxes> {
-    let rho = part.radius() + gripper.finger_radius;
+    let rho = part.radius() + gripper.finger_radius();
     let lo = gripper
-        .fingers
+        .fingers()
         .iter()
         .cloned()
         .fold(f64::INFINITY, f64::min)
         - 1.1 * rho;
     let hi = gripper
-        .fingers
+        .fingers()
         .iter()
         .cloned()
         .fold(f64::NEG_INFINITY, f64::max)
@@ -109,15 +109,8 @@ pub fn bench_axes(part: &Part, gripper: &Gripper, n: usize) -> Result<GridAxes> 
 }
 
 fn fits_in_memory(n: usize) -> bool {
-    let axes = GridAxes {
-        x_min: 0.0,
-        x_max: 1.0,
-        nx: n,
-        theta_0: 0.0,
-        ntheta: n,
-    };
     // The surface plus the CPU comparison copy a caller may hold.
-    axes.check_memory(8).is_ok()
+    GridAxes::new(0.0, 1.0, n, n).is_ok_and(|axes| axes.check_memory(8).is_ok())
 }
 
 fn doubling(max_n: usize) -> Vec<usize> {

@@ -386,29 +386,25 @@ fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {
         .as_ref()
         .context("give the part with --object PART.json")?;
     let part = Part::load(object, origin)?;
-    for w in &part.warnings {
+    for w in part.warnings() {
         eprintln!("warning: {}: {w}", object.display());
     }
-    let mut gripper = match &a.gripper {
-        Some(p) => Gripper::load(p)?,
-        None => Gripper {
-            fingers: [0.0; 4],
-            finger_radius: 0.0,
-            stroke: Stroke::default(),
-        },
-    };
-    match (&a.fingers, &a.gripper) {
-        (Some(f), _) => gripper.fingers = Gripper::parse_fingers(f)?,
+    // Flags override what a --gripper file says (documented in the README).
+    let fingers = a
+        .fingers
+        .as_deref()
+        .map(Gripper::parse_fingers)
+        .transpose()?;
+    let stroke = a.stroke.as_deref().map(Stroke::parse).transpose()?;
+    let gripper = match (&a.gripper, fingers) {
+        (Some(p), _) => Gripper::load(p)?.with(fingers, a.finger_radius, stroke)?,
+        (None, Some(f)) => Gripper::new(
+            f,
+            a.finger_radius.unwrap_or(0.0),
+            stroke.unwrap_or_default(),
+        )?,
         (None, None) => bail!("give the fingers with --fingers F1,F2,F3,F4 or a --gripper file"),
-        _ => {}
-    }
-    if let Some(r) = a.finger_radius {
-        gripper.finger_radius = r;
-    }
-    if let Some(s) = &a.stroke {
-        gripper.stroke = Stroke::parse(s)?;
-    }
-    gripper.validate()?;
+    };
     Ok((part, gripper))
 }
 
@@ -442,17 +438,17 @@ fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) {
     let s = &run.surface;
     let range = s
         .finite_range()
-        .map(|(a, b)| format!("G from {a:.4} to {b:.4} {}", part.units))
+        .map(|(a, b)| format!("G from {a:.4} to {b:.4} {}", part.units()))
         .unwrap_or_else(|| "every cell is escape".into());
     let pts = s.axes.cells() as f64;
     eprintln!(
         "{}: {} x {} grid (x {:.3}..{:.3} {}, theta over one turn) on {:?}{} in {:.3} s ({:.1} M points/s); {}; {} escape cells",
-        part.name,
-        s.axes.nx,
-        s.axes.ntheta,
-        s.axes.x_min,
-        s.axes.x_max,
-        part.units,
+        part.name(),
+        s.axes.nx(),
+        s.axes.ntheta(),
+        s.axes.x_min(),
+        s.axes.x_max(),
+        part.units(),
         run.backend.backend,
         run.backend.adapter.as_deref().map(|a| format!(" ({a})")).unwrap_or_default(),
         run.evaluate_s,
@@ -474,7 +470,7 @@ fn cmd_surface(a: SurfaceArgs) -> Result<()> {
     let (axes, choice, gpu) = grid_from(&a.grid, &part, &gripper)?;
     let out = a
         .out
-        .unwrap_or_else(|| PathBuf::from("out").join(&part.name));
+        .unwrap_or_else(|| PathBuf::from("out").join(part.name()));
     let ev = open_evaluator(choice, &gpu)?;
     let run = pipeline::surface_job(&ev, &part, &gripper, &axes, &out)?;
     print_warnings(&ev);
@@ -550,7 +546,7 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
     };
     let out = a
         .out
-        .unwrap_or_else(|| PathBuf::from("out").join(&part.name));
+        .unwrap_or_else(|| PathBuf::from("out").join(part.name()));
     let run = pipeline::analyze_job(&part, &gripper, &axes, source, &opts, &out)?;
     if let Some(ev) = ev {
         print_warnings(ev);
@@ -565,9 +561,9 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
     let ev = open_evaluator(a.backend, &GpuOptions::default())?;
     eprintln!(
         "demo: bundled part '{}' ({} vertices), fingers {:?}",
-        part.name,
-        part.vertices.len(),
-        gripper.fingers
+        part.name(),
+        part.vertices().len(),
+        gripper.fingers()
     );
     let opts = formcage::analysis::AnalyzeOptions::default();
     let run = pipeline::analyze_job(
@@ -582,8 +578,8 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
     if let Some(b) = &run.backend {
         eprintln!(
             "surface: {} x {} on {:?}{} in {:.3} s",
-            axes.nx,
-            axes.ntheta,
+            axes.nx(),
+            axes.ntheta(),
             b.backend,
             b.adapter
                 .as_deref()
@@ -761,7 +757,7 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
     };
     let out = a
         .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-adjust", part.name)));
+        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-adjust", part.name())));
     // One evaluator for every step.
     let ev = open_evaluator(a.backend, &GpuOptions::default())?;
     let (rep, before, after) = adjust::adjust(&ev, &part, &gripper, &opts, None)?;
@@ -781,8 +777,8 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
     };
     let mut msg = format!(
         "adjust {}: start fingers {:?}: {}\n",
-        part.name,
-        gripper.fingers,
+        part.name(),
+        gripper.fingers(),
         brief(&rep.initial)
     );
     for s in &rep.steps {
@@ -882,7 +878,7 @@ fn cmd_design(a: DesignArgs) -> Result<()> {
             let g = Gripper::new(best.fingers, a.finger_radius, stroke)?;
             let (lo, hi) = pipeline::default_x_range(p, &g);
             let axes = GridAxes::new(lo, hi, 512, 720)?;
-            let dir = a.out.join("chosen").join(&p.name);
+            let dir = a.out.join("chosen").join(p.name());
             let run = pipeline::analyze_job(
                 p,
                 &g,
@@ -895,7 +891,7 @@ fn cmd_design(a: DesignArgs) -> Result<()> {
             let b = run.report.basins.first();
             msg += &format!(
                 "  {}: deepest basin {} (form closure {}), depth {:.5}; pictures in {}/\n",
-                p.name,
+                p.name(),
                 b.map(|b| b.bottom.name()).unwrap_or("none"),
                 b.map(|b| if b.form_closure.closed { "yes" } else { "no" })
                     .unwrap_or("-"),

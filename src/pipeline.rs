@@ -12,14 +12,14 @@ use crate::output;
 /// The default x range: wide enough that the first and last columns are escape (every
 /// finger line misses the part at any angle), with a 5 % margin.
 pub fn default_x_range(part: &Part, gripper: &Gripper) -> (f64, f64) {
-    let reach = (part.radius() + gripper.finger_radius) * 1.05;
+    let reach = (part.radius() + gripper.finger_radius()) * 1.05;
     let lo = gripper
-        .fingers
+        .fingers()
         .iter()
         .cloned()
         .fold(f64::INFINITY, f64::min);
     let hi = gripper
-        .fingers
+        .fingers()
         .iter()
         .cloned()
         .fold(f64::NEG_INFINITY, f64::max);
@@ -174,14 +174,14 @@ pub fn write_figures(
 ) -> Result<Vec<PathBuf>> {
     use output::figures;
     let o = overlay_of(report);
-    let title = format!("{}: G(x, theta)", part.name);
+    let title = format!("{}: G(x, theta)", part.name());
     let mut files = Vec::new();
     let p = out.join(FIGURE_PNG);
-    figures::surface_figure(surface, &part.units, &title, &o, &p)?;
+    figures::surface_figure(surface, part.units(), &title, &o, &p)?;
     files.push(p);
     for name in [FIGURE_3D_PNG, FIGURE_3D_SVG] {
         let p = out.join(name);
-        figures::surface_3d(surface, &part.units, &title, &o, &p)?;
+        figures::surface_3d(surface, part.units(), &title, &o, &p)?;
         files.push(p);
     }
     if let Some(b) = report.basins.first() {
@@ -199,8 +199,8 @@ pub fn write_figures(
                 )),
             };
             let p = out.join(FIGURE_BOWL_PNG);
-            let t = format!("{}: the deepest basin's bowl and cage", part.name);
-            if figures::surface_3d_view(surface, &part.units, &t, &o, &view, &p).is_ok() {
+            let t = format!("{}: the deepest basin's bowl and cage", part.name());
+            if figures::surface_3d_view(surface, part.units(), &t, &o, &view, &p).is_ok() {
                 files.push(p);
             }
         }

@@ -24,7 +24,7 @@ fn surf(nx: usize, nt: usize, f: impl Fn(usize, usize) -> f32) -> Surface {
 
 fn nbrs(s: &Surface, c: usize) -> Vec<Option<usize>> {
     // None: a border column (escape).
-    let (nx, nt) = (s.axes.nx, s.axes.ntheta);
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let (i, j) = (c % nx, c / nx);
     let mut out = Vec::new();
     for dj in [nt - 1, 0, 1] {
@@ -291,7 +291,7 @@ fn cages_and_stepped_algorithm_on_real_surfaces() {
         let sw = sweep(&s, 1e-4 * p.diameter());
         let (cs, which) = cages(&s, &sw.basins);
         for (b, &k) in sw.basins.iter().zip(&which) {
-            let c = b.j * s.axes.nx + b.i;
+            let c = b.j * s.axes.nx() + b.i;
             assert_eq!(minimax_to_escape(&s, c), b.capture);
             let cage = &cs[k];
             let (m, esc) = comp(&s, c, b.capture, true);
@@ -304,7 +304,7 @@ fn cages_and_stepped_algorithm_on_real_surfaces() {
             // A closed outline when the cage does not cross the wrap.
             let lines = outline(&s, cage);
             assert!(!lines.is_empty());
-            if cage.j_start > 0 && cage.j_start + cage.j_len < s.axes.ntheta {
+            if cage.j_start > 0 && cage.j_start + cage.j_len < s.axes.ntheta() {
                 assert!(lines.iter().all(|l| l.first() == l.last()), "{lines:?}");
             }
             for dv in [1e-3, 1e-2, 0.05] {

@@ -52,7 +52,7 @@ fn rectangle_on_its_long_sides_is_never_form_closure() {
         let axes = axes_for(&rect, &g, 161, 180);
         let s = cpu::evaluate(&rect, &g, &axes);
         let r = analyze(&s, &rect, &g, &AnalyzeOptions::default()).unwrap();
-        eprintln!("{:?}\n{}", g.fingers, r.summary());
+        eprintln!("{:?}\n{}", g.fingers(), r.summary());
         for b in &r.basins {
             // Long sides horizontal: theta near 0 or pi.
             let t = b.min.theta.rem_euclid(std::f64::consts::PI);
@@ -88,8 +88,8 @@ fn agreement(seed: u64, radius: f64, parts: usize) -> (usize, usize, usize) {
                 b.bottom == Bottom::V,
                 fc.closed,
                 "part {t} {:?} fingers {:?} r {radius}: bottom {:?} (slope {}) closure {:?} at {:?}",
-                p.vertices,
-                g.fingers,
+                p.vertices(),
+                g.fingers(),
                 b.bottom,
                 b.min_slope,
                 fc,

@@ -88,8 +88,8 @@ fn pictures_show_cages_minima_and_contacts() {
     let (p, g, s) = setup();
     let r = analyze(&s, &p, &g, &AnalyzeOptions::default()).unwrap();
     let base = RgbaImage::from_pixel(
-        s.axes.nx as u32,
-        s.axes.ntheta as u32,
+        s.axes.nx() as u32,
+        s.axes.ntheta() as u32,
         Rgba([128, 128, 128, 255]),
     );
     let img = surface_with_cages(&base, &s, &r);

@@ -58,9 +58,9 @@ fn assert_agree(r: &Report, what: &str) {
             b.form_closure.margin,
             b.min,
             b.form_closure.contacts,
-            r.part.vertices,
-            r.gripper.fingers,
-            r.gripper.finger_radius
+            r.part.vertices(),
+            r.gripper.fingers(),
+            r.gripper.finger_radius()
         );
         assert!(!b.disagreement, "{what} basin {k}");
     }
@@ -88,10 +88,10 @@ fn assert_found_again(coarse: &Report, fine: &Report, what: &str) -> usize {
             b.bottom,
             b.form_closure.closed,
             b.depth,
-            coarse.grid.nx,
-            coarse.grid.ntheta,
-            fine.grid.nx,
-            fine.grid.ntheta,
+            coarse.grid.nx(),
+            coarse.grid.ntheta(),
+            fine.grid.nx(),
+            fine.grid.ntheta(),
             fine.basins
                 .iter()
                 .map(|q| (q.min, q.bottom, q.form_closure.closed))
@@ -566,7 +566,7 @@ fn parts_built_on_cliffs_agree() {
 fn reported_angles_lie_on_the_grid_turn() {
     for name in ["convex39", "concave", "triangle"] {
         let r = bundled(name, 256, 360);
-        let (lo, hi) = (r.grid.theta_0, r.grid.theta_0 + TAU);
+        let (lo, hi) = (r.grid.theta_0(), r.grid.theta_0() + TAU);
         for b in &r.basins {
             assert!(b.min.theta >= lo && b.min.theta < hi, "{name}: {:?}", b.min);
             for run in &b.squeeze {

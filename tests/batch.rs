@@ -194,3 +194,47 @@ fn one_evaluator_serves_every_job_and_hears_each_event() {
             .unwrap();
     assert_eq!(json["backend"]["backend"], "cpu");
 }
+
+#[test]
+fn ambiguous_manifests_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = assets();
+    let head = format!(
+        "[[parts]]\nfile = \"{}/parts/triangle.json\"\n",
+        a.display()
+    );
+    for (body, needle) in [
+        (
+            format!(
+                "[[grippers]]\nname = \"g\"\nfile = \"{}/grippers/triangle.toml\"\nfingers = [-1.0, 1.0, -1.0, 1.0]\n",
+                a.display()
+            ),
+            "both file",
+        ),
+        (
+            "[[grippers]]\nname = \"g\"\nfingers = [-1.0, 1.0, -1.0, 1.0]\n[[grippers]]\nname = \"g\"\nfingers = [-2.0, 2.0, -2.0, 2.0]\n".to_string(),
+            "appears twice",
+        ),
+        (
+            "[[grippers]]\nname = \"g\"\nfinger_radius = 1.0\n".to_string(),
+            "needs a file or fingers",
+        ),
+    ] {
+        let path = dir.path().join("m.toml");
+        std::fs::write(&path, format!("{head}{body}")).unwrap();
+        let e = Manifest::load(&path).unwrap_err().to_string();
+        assert!(e.contains(needle) && e.contains("m.toml"), "{e}");
+    }
+    // An inline stroke may leave out its maximum, as a gripper file's may.
+    let path = dir.path().join("ok.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "{head}[[grippers]]\nname = \"g\"\nfingers = [-9.0, 9.0, -9.0, 9.0]\nstroke = [2.0]\n"
+        ),
+    )
+    .unwrap();
+    let jobs = Manifest::load(&path).unwrap().jobs().unwrap();
+    let (_, g, _) = jobs[0].inputs.as_ref().unwrap();
+    assert_eq!((g.stroke().min(), g.stroke().max()), (2.0, f64::INFINITY));
+}

@@ -6,7 +6,7 @@ use std::process::{Command, Output};
 
 use formcage::eval::cpu;
 use formcage::output::{npy, read_surface_dir};
-use formcage::{GridAxes, Gripper, Origin, Part};
+use formcage::{Gripper, Origin, Part};
 
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_formcage"))
@@ -69,7 +69,7 @@ fn surface_writes_the_contract_files() {
     assert_eq!(s.data, data);
     let p = Part::load(&part, Origin::Centroid).unwrap();
     let g = Gripper::new([-10.0, 10.0, -12.0, 8.0], 0.0, Default::default()).unwrap();
-    let axes = GridAxes { ..meta.axes };
+    let axes = meta.axes;
     assert_eq!(cpu::evaluate(&p, &g, &axes).data, data);
     // The default x range reaches escape in the first and last columns.
     for j in 0..60 {
@@ -138,8 +138,8 @@ fn negative_values_work_with_and_without_equals() {
         let o = run(&a);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let (s, meta) = read_surface_dir(&out).unwrap();
-        assert_eq!((meta.axes.x_min, meta.axes.x_max), (-70.0, 70.0));
-        assert_eq!(meta.gripper.fingers, [-20.0, 20.0, -20.0, 20.0]);
+        assert_eq!((meta.axes.x_min(), meta.axes.x_max()), (-70.0, 70.0));
+        assert_eq!(meta.gripper.fingers(), [-20.0, 20.0, -20.0, 20.0]);
         assert_eq!(s.data.len(), 41 * 12);
     }
 }
@@ -291,7 +291,7 @@ fn bad_inputs_fail_cleanly() {
                 "1000000000",
             ],
         ),
-        "MiB",
+        "2^31 - 1 cells",
     );
     check(surf(good, &["--fingers", f, "--stroke", "5:1"]), "stroke");
     check(surf(good, &[]), "--fingers");
@@ -446,4 +446,124 @@ fn analyze_caps_distinct_basins() {
         "max-basins",
         &bad,
     );
+}
+
+/// `analyze --surface` reads surface.json and surface.npy through the same validators as the
+/// command line: a tampered folder is refused with a message naming the file and the fault.
+#[test]
+fn analyze_surface_refuses_tampered_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = dir.path().join("good");
+    let part = assets().join("parts/triangle.json");
+    let o = run(&[
+        "surface",
+        "--object",
+        part.to_str().unwrap(),
+        "--fingers",
+        "-10,10,-10,10",
+        "--nx",
+        "64",
+        "--ntheta",
+        "48",
+        "--backend",
+        "cpu",
+        "--out",
+        good.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(good.join("surface.json")).unwrap()).unwrap();
+    let (shape, cells) = npy::read_f32(&good.join("surface.npy")).unwrap();
+    // Each case: how surface.json or surface.npy is changed, and what the message names.
+    type Json = fn(&mut serde_json::Value);
+    let json_cases: [(&str, Json, &str); 6] = [
+        (
+            "bow tie",
+            |m| m["object"]["vertices"] = serde_json::json!([[0, 0], [1, 1], [1, 0], [0, 1]]),
+            "cross",
+        ),
+        (
+            "negative radius",
+            |m| m["gripper"]["finger_radius"] = serde_json::json!(-1.0),
+            "finger radius",
+        ),
+        (
+            "stroke min > max",
+            |m| m["gripper"]["stroke"] = serde_json::json!({"min": 5.0, "max": 1.0}),
+            "stroke maximum",
+        ),
+        (
+            "one grid sample",
+            |m| m["axes"]["nx"] = serde_json::json!(1),
+            "nx = 1",
+        ),
+        (
+            "clockwise stored part",
+            |m| {
+                let v = m["object"]["vertices"].as_array_mut().unwrap();
+                v.reverse();
+            },
+            "counter-clockwise",
+        ),
+        (
+            "x range reversed",
+            |m| m["axes"]["x_max"] = serde_json::json!(-1e9),
+            "x range",
+        ),
+    ];
+    let analyze = |surf: &Path, out: &Path| {
+        run(&[
+            "analyze",
+            "--surface",
+            surf.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    for (k, (what, change, needle)) in json_cases.iter().enumerate() {
+        let surf = dir.path().join(format!("json{k}"));
+        std::fs::create_dir_all(&surf).unwrap();
+        std::fs::copy(good.join("surface.npy"), surf.join("surface.npy")).unwrap();
+        let mut m = meta.clone();
+        change(&mut m);
+        std::fs::write(surf.join("surface.json"), m.to_string()).unwrap();
+        let out = dir.path().join(format!("out_json{k}"));
+        let o = analyze(&surf, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{what}: accepted");
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        assert!(
+            err.contains("surface.json") && err.contains(needle),
+            "{what}: {err}"
+        );
+        assert!(
+            files_in(&out).is_empty(),
+            "{what}: wrote {:?}",
+            files_in(&out)
+        );
+    }
+    for (k, bad) in [f32::NAN, f32::NEG_INFINITY, -1.0].into_iter().enumerate() {
+        let surf = dir.path().join(format!("npy{k}"));
+        std::fs::create_dir_all(&surf).unwrap();
+        std::fs::copy(good.join("surface.json"), surf.join("surface.json")).unwrap();
+        let mut data = cells.clone();
+        // The deepest cell: a NaN there used to delete the deepest basin silently.
+        let deepest = (0..data.len())
+            .min_by(|&a, &b| data[a].total_cmp(&data[b]))
+            .unwrap();
+        data[deepest] = bad;
+        let f = std::fs::File::create(surf.join("surface.npy")).unwrap();
+        let mut w = std::io::BufWriter::new(f);
+        npy::write_f32(&mut w, shape, &data).unwrap();
+        drop(w);
+        let out = dir.path().join(format!("out_npy{k}"));
+        let o = analyze(&surf, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "cell {bad}: accepted");
+        assert!(
+            err.contains("surface.npy") && err.contains("must be a distance"),
+            "cell {bad}: {err}"
+        );
+        assert!(files_in(&out).is_empty());
+    }
 }

@@ -27,10 +27,10 @@ fn adjust_turns_the_flat_bottom_rectangle_into_a_v_bottom() {
     let last = rep.steps.last().unwrap();
     assert!(last.v_bottom && last.deepest.as_ref().unwrap().is_v_closed());
     let result = rep.result.as_ref().unwrap();
-    assert_eq!(result.fingers, last.fingers);
+    assert_eq!(result.fingers(), last.fingers);
     // Every step brings the fingers of a plate closer (or keeps them) and opens the plates.
     let spread = |f: &[f64; 4]| ((f[1] - f[0]).abs(), (f[3] - f[2]).abs());
-    let mut prev = spread(&gripper.fingers);
+    let mut prev = spread(&gripper.fingers());
     let mut open = -1.0;
     for s in &rep.steps {
         let now = spread(&s.fingers);
@@ -45,8 +45,8 @@ fn adjust_turns_the_flat_bottom_rectangle_into_a_v_bottom() {
     }
     // The after-analysis is of the gripper found.
     let after = after.unwrap();
-    assert_eq!(after.gripper.fingers, result.fingers);
-    assert_eq!(before.gripper.fingers, gripper.fingers);
+    assert_eq!(after.gripper.fingers(), result.fingers());
+    assert_eq!(before.gripper.fingers(), gripper.fingers());
 }
 
 #[test]
@@ -75,7 +75,7 @@ fn adjust_leaves_a_v_bottom_alone() {
     let (rep, _, after) = adjust(&Evaluator::cpu(), &part, &gripper, &opts(), None).unwrap();
     assert!(rep.outcome.starts_with("already"), "{}", rep.outcome);
     assert!(rep.steps.is_empty() && after.is_none());
-    assert_eq!(rep.result.unwrap().fingers, gripper.fingers);
+    assert_eq!(rep.result.unwrap().fingers(), gripper.fingers());
 }
 
 mod search {

@@ -32,7 +32,7 @@ fn make_case() -> Case {
     let overlay = outline_overlay(&surface);
     Case {
         surface,
-        units: part.units.clone(),
+        units: part.units().to_string(),
         overlay,
     }
 }
@@ -43,7 +43,7 @@ fn make_case() -> Case {
 /// level. The minimum with the deepest such bound is kept, and the rays are marched again
 /// up to just below that level and joined into a closed star-shaped polyline.
 fn outline_overlay(s: &Surface) -> Overlay {
-    let (nx, nt) = (s.axes.nx, s.axes.ntheta);
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let at = |i: i64, j: i64| -> f32 {
         if i < 0 || i >= nx as i64 {
             return f32::INFINITY;
@@ -98,8 +98,8 @@ fn outline_overlay(s: &Surface) -> Overlay {
         .map(|k| {
             let (fi, fj, _) = ray(bi, bj, k % RAYS, level);
             (
-                s.axes.x_min + fi * s.axes.dx(),
-                s.axes.theta_0 + fj * s.axes.dtheta(),
+                s.axes.x_min() + fi * s.axes.dx(),
+                s.axes.theta_0() + fj * s.axes.dtheta(),
             )
         })
         .collect();
@@ -266,7 +266,7 @@ fn downsampling_keeps_a_single_low_cell() {
     let axes = GridAxes::new(-1.0, 1.0, 3000, 2400).unwrap();
     let mut data = vec![2.0f32; axes.cells()];
     let (i, j) = (1733, 1111);
-    data[j * axes.nx + i] = 1.0;
+    data[j * axes.nx() + i] = 1.0;
     // A ramp so the colour range is wide and 1.0 is its bottom.
     data[0] = 3.0;
     let s = Surface { axes, data };

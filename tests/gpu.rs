@@ -132,12 +132,9 @@ fn stroke_limits() {
         let (part, g) = case(seed, 8, 0.5, 0.0);
         let d = part.diameter();
         let g = Gripper::new(
-            g.fingers,
+            g.fingers(),
             0.02 * d,
-            Stroke {
-                min: 0.3 * d,
-                max: 0.8 * d,
-            },
+            Stroke::new(0.3 * d, 0.8 * d).unwrap(),
         )
         .unwrap();
         let axes = axes_for(&part, &g, 53, 41);
@@ -334,9 +331,11 @@ fn reference_choice_uses_the_reference() {
 
 #[test]
 fn bad_input_is_an_input_error_not_a_fallback() {
-    let (part, mut g) = case(604, 9, 0.5, 0.0);
-    let axes = axes_for(&part, &g, 40, 30);
-    g.finger_radius = -1.0;
+    // Parts, grippers and grids are valid by construction; what is left to refuse is a set
+    // of surfaces too large for memory, and that is an input error on every backend.
+    let (part, g) = case(604, 9, 0.5, 0.0);
+    let big = formcage::GridAxes::new(-1.0, 1.0, 1 << 14, 1 << 14).unwrap();
+    let jobs = vec![(&part, &g); 1 << 10];
     for choice in [
         BackendChoice::Auto,
         BackendChoice::Cpu,
@@ -344,7 +343,7 @@ fn bad_input_is_an_input_error_not_a_fallback() {
     ] {
         let ev = Evaluator::open(choice, &GpuOptions::default()).unwrap();
         let (before, warned) = (ev.info(), ev.warnings().len());
-        let e = ev.evaluate(&part, &g, &axes).unwrap_err();
+        let e = ev.evaluate_many(&jobs, &big).unwrap_err();
         assert!(!matches!(e, formcage::Error::Gpu(_)), "{e}");
         // No fallback happened: the same backend, no new warning.
         assert_eq!(ev.info().backend, before.backend);

@@ -5,7 +5,7 @@ mod common;
 
 use common::*;
 use formcage::eval::{cpu, profile::UProfile, reference};
-use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
+use formcage::{Gripper, Origin, Part, Stroke};
 use proptest::prelude::*;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -45,7 +45,7 @@ proptest! {
     fn symmetric_fingers_half_turn(seed in 0u64..1_000_000, concave: bool, disc: bool, l in 0.05f64..0.9, x in -1.0f64..1.0, th in -4.0f64..4.0) {
         let (part, g0) = case(seed, concave, disc);
         let l = l * part.radius();
-        let g = Gripper::new([-l, l, -l, l], g0.finger_radius, Stroke::default()).unwrap();
+        let g = Gripper::new([-l, l, -l, l], g0.finger_radius(), Stroke::default()).unwrap();
         let x = x * part.radius();
         let a = reference::g(&part, &g, x, th + std::f64::consts::PI);
         let b = reference::g(&part, &g, -x, th);
@@ -56,8 +56,8 @@ proptest! {
     fn origin_shift_moves_x_only(seed in 0u64..1_000_000, concave: bool, disc: bool, x in -1.0f64..1.0, th in -4.0f64..4.0) {
         let (centred, g) = case(seed, concave, disc);
         // The same polygon with the file's origin kept: vertices p, versus p - c.
-        let c = centred.origin_shift;
-        let raw: Vec<[f64; 2]> = centred.vertices.iter().map(|p| [p[0] + c[0], p[1] + c[1]]).collect();
+        let c = centred.origin_shift();
+        let raw: Vec<[f64; 2]> = centred.vertices().iter().map(|p| [p[0] + c[0], p[1] + c[1]]).collect();
         let file = Part::from_vertices("f", "mm", &raw, Origin::File).unwrap();
         let x = x * centred.radius();
         let (s, co) = th.sin_cos();
@@ -70,10 +70,10 @@ proptest! {
     #[test]
     fn mirror_reverses_x_and_theta(seed in 0u64..1_000_000, concave: bool, disc: bool, x in -1.0f64..1.0, th in -4.0f64..4.0) {
         let (part, g) = case(seed, concave, disc);
-        let raw: Vec<[f64; 2]> = part.vertices.iter().map(|p| [-p[0], p[1]]).collect();
+        let raw: Vec<[f64; 2]> = part.vertices().iter().map(|p| [-p[0], p[1]]).collect();
         let mirrored = Part::from_vertices("m", "mm", &raw, Origin::File).unwrap();
-        let f = g.fingers;
-        let gm = Gripper::new([-f[0], -f[1], -f[2], -f[3]], g.finger_radius, g.stroke).unwrap();
+        let f = g.fingers();
+        let gm = Gripper::new([-f[0], -f[1], -f[2], -f[3]], g.finger_radius(), g.stroke()).unwrap();
         let x = x * part.radius();
         let a = reference::g(&part, &g, x, th);
         let b = reference::g(&mirrored, &gm, -x, -th);
@@ -86,7 +86,7 @@ proptest! {
     fn profile_matches_reference_top(seed in 0u64..1_000_000, concave: bool, disc: bool, th in -4.0f64..4.0, t in 0.0f64..1.0) {
         let (part, g) = case(seed, concave, disc);
         let poly = reference::place(&part, 0.0, th);
-        let r = g.finger_radius;
+        let r = g.finger_radius();
         let mut prof = UProfile::default();
         prof.build_top(&poly, r);
         let lo = poly.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - r;
@@ -106,7 +106,7 @@ proptest! {
     fn fast_path_scaling(seed in 0u64..1_000_000, concave: bool, disc: bool, s in 0.1f64..10.0) {
         let (part, g) = case(seed, concave, disc);
         let axes = axes_for(&part, &g, 33, 24);
-        let sa = GridAxes { x_min: axes.x_min * s, x_max: axes.x_max * s, ..axes };
+        let sa = axes.with_x_range(axes.x_min() * s, axes.x_max() * s).unwrap();
         let a = cpu::evaluate(&part, &g, &axes);
         let b = cpu::evaluate(&part.scaled(s), &g.scaled(s), &sa);
         let tol = 2.0 * TOL_FRACTION_OF_DIAMETER * part.diameter() * s;

@@ -369,8 +369,8 @@ const SLOT: u32 = 0x4000_0000;
 /// in parallel over blocks of rows.
 pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
     use rayon::prelude::*;
-    let nx = surface.axes.nx;
-    let nt = surface.axes.ntheta;
+    let nx = surface.axes.nx();
+    let nt = surface.axes.ntheta();
     let n = nx * nt;
     assert!(
         n < (ROOT as usize),
@@ -766,8 +766,8 @@ fn least_preceding(data: &[f32], nx: usize, nt: usize, j: usize, out: &mut [u32]
 /// kept as its oracle (it gives the same result, slower on large grids).
 #[doc(hidden)]
 pub fn sweep_by_cells(surface: &Surface, tolerance: f64) -> Sweep {
-    let nx = surface.axes.nx;
-    let nt = surface.axes.ntheta;
+    let nx = surface.axes.nx();
+    let nt = surface.axes.ntheta();
     let n = nx * nt;
     assert!(
         n < (ROOT as usize),
@@ -959,8 +959,8 @@ pub struct GridCage {
 /// Labels the cage of every basin (cages of basins that share one are computed once).
 /// Returns the cages and, per basin, its cage index.
 pub fn cages(surface: &Surface, basins: &[GridBasin]) -> (Vec<GridCage>, Vec<usize>) {
-    let nx = surface.axes.nx;
-    let nt = surface.axes.ntheta;
+    let nx = surface.axes.nx();
+    let nt = surface.axes.ntheta();
     let data = &surface.data;
     let mut label: HashMap<u32, usize> = HashMap::new();
     let mut out: Vec<GridCage> = Vec::new();
@@ -1055,8 +1055,8 @@ fn circular_run(rows: &[bool]) -> (usize, usize) {
 /// last closed level v* (v0 itself when the first step already opens) and its cell count.
 pub fn stepped_capture(surface: &Surface, i: usize, j: usize, dv: f64) -> (f64, usize, usize) {
     assert!(dv > 0.0, "dv must be positive");
-    let nx = surface.axes.nx;
-    let nt = surface.axes.ntheta;
+    let nx = surface.axes.nx();
+    let nt = surface.axes.ntheta();
     let data = &surface.data;
     let v0 = data[j * nx + i] as f64;
     let mut seen = vec![false; nx * nt];
@@ -1121,7 +1121,7 @@ pub fn stepped_capture(surface: &Surface, i: usize, j: usize, dv: f64) -> (f64, 
 /// crosses the wrap is split there, so no polyline jumps across the picture.
 pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
     let ax = surface.axes;
-    let (nx, nt) = (ax.nx, ax.ntheta);
+    let (nx, nt) = (ax.nx(), ax.ntheta());
     let data = &surface.data;
     // The cage as a bitmap over the grid.
     let mut inside = vec![0u64; (nx * nt).div_ceil(64)];
@@ -1142,8 +1142,8 @@ pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
         };
         let xa = ax.x(ia);
         let xb = ax.x(ib);
-        let ta = ax.theta_0 + ja * ax.dtheta();
-        let tb = ax.theta_0 + jb * ax.dtheta();
+        let ta = ax.theta_0() + ja * ax.dtheta();
+        let tb = ax.theta_0() + jb * ax.dtheta();
         [xa + t * (xb - xa), ta + t * (tb - ta)]
     };
     struct Seg {

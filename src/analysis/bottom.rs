@@ -84,7 +84,7 @@ impl<'a> Exact<'a> {
     /// capsule cannot reach the finger's line (they give -inf there).
     pub fn heights(&self, u: [f64; 2]) -> [f64; 4] {
         let (x, theta) = (u[0], u[1] / self.rho);
-        let verts = &self.part.vertices;
+        let verts = self.part.vertices();
         let mut stack = [[0.0f64; 2]; 64];
         let mut heap = Vec::new();
         let poly: &mut [[f64; 2]] = if verts.len() <= stack.len() {
@@ -97,8 +97,8 @@ impl<'a> Exact<'a> {
         for (q, p) in poly.iter_mut().zip(verts) {
             *q = [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]];
         }
-        let f = self.gripper.fingers;
-        let r = self.gripper.finger_radius;
+        let f = self.gripper.fingers();
+        let r = self.gripper.finger_radius();
         [
             fast_top(poly, f[0], r, false),
             fast_top(poly, f[1], r, false),
@@ -356,9 +356,9 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
 /// The vertical lines along which G has cliffs and kinks: each finger's line for point
 /// fingers, the two edges of each disc's strip.
 fn cliff_lines(gripper: &Gripper) -> Vec<f64> {
-    let r = gripper.finger_radius;
+    let r = gripper.finger_radius();
     let mut lines = Vec::with_capacity(8);
-    for &f in &gripper.fingers {
+    for &f in &gripper.fingers() {
         if r > 0.0 {
             lines.extend([f - r, f + r]);
         } else {
@@ -391,7 +391,7 @@ fn part_side(a: f64, b: f64) -> f64 {
 /// is lower than `g`.
 pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f64; 2], f64)> {
     let (x, theta) = ex.to_pose(u);
-    let verts = &ex.part.vertices;
+    let verts = ex.part.vertices();
     let n = verts.len();
     let poly = reference::place(ex.part, x, theta);
     let lines = cliff_lines(ex.gripper);
@@ -450,7 +450,7 @@ pub fn along_vertex_lines(
     h0: f64,
 ) -> Option<([f64; 2], f64)> {
     let (x, theta) = ex.to_pose(u);
-    let verts = &ex.part.vertices;
+    let verts = ex.part.vertices();
     let n = verts.len();
     let (s0, c0) = theta.sin_cos();
     let placed_x = |p: [f64; 2], s: f64, c: f64| c * p[0] - s * p[1];

@@ -108,14 +108,14 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
     let h = reference::finger_heights(part, gripper, x, theta);
     let upper = h[0].max(h[1]);
     let lower = h[2].min(h[3]);
-    let r = gripper.finger_radius;
+    let r = gripper.finger_radius();
     let mut out = Vec::new();
     if !(upper.is_finite() && lower.is_finite()) {
         return out;
     }
     for k in 0..4 {
         let is_upper = k < 2;
-        let f = gripper.fingers[k];
+        let f = gripper.fingers()[k];
         let plate = if is_upper { upper } else { lower };
         let c = [f, plate];
         // Direction from the tip back along the shaft: +y for the upper plate.
@@ -495,11 +495,11 @@ pub fn form_closure(
         margin = 0.0;
     }
     let poly = reference::place(part, x, theta);
-    let lo = poly.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - gripper.finger_radius;
-    let hi = poly.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) + gripper.finger_radius;
+    let lo = poly.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - gripper.finger_radius();
+    let hi = poly.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) + gripper.finger_radius();
     let grazing = (0..4)
         .filter(|&k| {
-            let f = gripper.fingers[k];
+            let f = gripper.fingers()[k];
             (f - lo).abs() <= tol || (f - hi).abs() <= tol
         })
         .map(|k| k + 1)

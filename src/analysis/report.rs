@@ -163,7 +163,7 @@ pub struct Report {
 
 fn cage_report(surface: &Surface, id: usize, cage: &GridCage) -> Cage {
     let ax = &surface.axes;
-    let nt = ax.ntheta;
+    let nt = ax.ntheta();
     Cage {
         id,
         cells: cage.cells.len(),
@@ -172,7 +172,7 @@ fn cage_report(surface: &Surface, id: usize, cage: &GridCage) -> Cage {
             x_min: ax.x(cage.i_range.0),
             x_max: ax.x(cage.i_range.1),
             theta_min: ax.theta(cage.j_start),
-            theta_max: ax.theta_0 + (cage.j_start + cage.j_len - 1) as f64 * ax.dtheta(),
+            theta_max: ax.theta_0() + (cage.j_start + cage.j_len - 1) as f64 * ax.dtheta(),
             wraps: cage.j_start + cage.j_len > nt,
             full_turn: cage.j_len == nt,
         },
@@ -188,13 +188,12 @@ pub fn analyze(
     opts: &AnalyzeOptions,
 ) -> Result<Report> {
     let ax = surface.axes;
-    ax.validate()?;
     if surface.data.len() != ax.cells() {
         return Err(Error::Invalid(format!(
             "surface holds {} values but its axes say {} x {}",
             surface.data.len(),
-            ax.ntheta,
-            ax.nx
+            ax.ntheta(),
+            ax.nx()
         )));
     }
     if let Some(dv) = opts.dv {
@@ -249,7 +248,7 @@ pub fn analyze(
                     let (x, theta) = ex.to_pose(u);
                     // The descent may cross the periodic seam: report theta on the grid's
                     // own turn [theta_0, theta_0 + 2 pi).
-                    let theta = wrap_theta(theta, ax.theta_0);
+                    let theta = wrap_theta(theta, ax.theta_0());
                     let escapes = bottom::touches_escape(&ex, u);
                     (PoseG { x, theta, g }, converged && !escapes, escapes)
                 })
@@ -481,7 +480,7 @@ pub fn analyze(
             let n = cage.cells.len();
             let m = opts.squeeze_samples.min(n);
             let c = cage.cells[(s * n + n / 2) / m.max(1)] as usize;
-            let (i, j) = (c % ax.nx, c / ax.nx);
+            let (i, j) = (c % ax.nx(), c / ax.nx());
             let (start, end, steps) = squeeze::squeeze(
                 part,
                 gripper,
@@ -491,7 +490,7 @@ pub fn analyze(
                 &opts.bottom,
             );
             let mut end = end;
-            end.theta = wrap_theta(end.theta, ax.theta_0);
+            end.theta = wrap_theta(end.theta, ax.theta_0());
             let reached = reached_basin(&ex, &out, &which, ci, &end);
             let reason = match reached {
                 Some(_) => None,
@@ -659,8 +658,8 @@ impl Report {
             s,
             "{} basin(s) on a {} x {} grid (persistence tolerance {:.3e}; {} grid minima dropped)",
             self.basins.len(),
-            self.grid.nx,
-            self.grid.ntheta,
+            self.grid.nx(),
+            self.grid.ntheta(),
             self.persistence_tolerance,
             self.dropped_minima
         );

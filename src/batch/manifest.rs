@@ -148,8 +148,19 @@ impl Manifest {
             if !seen.insert(g.name.clone()) {
                 return Err(bad(format!("gripper name '{}' appears twice", g.name)));
             }
-            if g.file.is_none() && g.fingers.is_none() {
-                return Err(bad(format!("gripper '{}' needs a file or fingers", g.name)));
+            let inline = g.fingers.is_some() || g.finger_radius.is_some() || g.stroke.is_some();
+            match (&g.file, inline) {
+                (None, _) if g.fingers.is_none() => {
+                    return Err(bad(format!("gripper '{}' needs a file or fingers", g.name)))
+                }
+                // Both would be resolved silently one way or the other: say which.
+                (Some(f), true) => {
+                    return Err(bad(format!(
+                        "gripper '{}' gives both file = \"{f}\" and inline values; give one",
+                        g.name
+                    )))
+                }
+                _ => {}
             }
         }
         let mut seen_parts = std::collections::HashSet::new();
@@ -263,43 +274,33 @@ impl Manifest {
         g: &GripperEntry,
         base: &Path,
     ) -> (std::result::Result<Gripper, String>, String) {
-        let mut src = format!("{:?}{:?}{:?}", g.fingers, g.finger_radius, g.stroke);
-        let mut gr = match &g.file {
+        let src = format!("{:?}{:?}{:?}", g.fingers, g.finger_radius, g.stroke);
+        // `load` refused entries with both a file and inline values.
+        match &g.file {
             Some(f) => {
                 let p = base.join(f);
-                src.push_str(&std::fs::read_to_string(&p).unwrap_or_default());
-                match Gripper::load(&p) {
-                    Ok(g) => g,
-                    Err(e) => return (Err(e.to_string()), src),
-                }
+                let src = src + &std::fs::read_to_string(&p).unwrap_or_default();
+                (Gripper::load(&p).map_err(|e| e.to_string()), src)
             }
-            None => Gripper {
-                fingers: [0.0; 4],
-                finger_radius: 0.0,
-                stroke: Stroke::default(),
-            },
-        };
-        if let Some(f) = g.fingers {
-            gr.fingers = f;
-        }
-        if let Some(r) = g.finger_radius {
-            gr.finger_radius = r;
-        }
-        if let Some(s) = &g.stroke {
-            if s.len() != 2 {
-                return (
-                    Err(format!("gripper '{}': stroke needs [MIN, MAX]", g.name)),
-                    src,
-                );
+            None => {
+                let Some(fingers) = g.fingers else {
+                    return (
+                        Err(format!(
+                            "gripper '{}': give file = \"GRIPPER.toml\" or fingers = [F1, F2, F3, F4]",
+                            g.name
+                        )),
+                        src,
+                    );
+                };
+                let made = g
+                    .stroke
+                    .as_deref()
+                    .map(Stroke::from_list)
+                    .unwrap_or(Ok(Stroke::default()))
+                    .and_then(|st| Gripper::new(fingers, g.finger_radius.unwrap_or(0.0), st))
+                    .map_err(|e| format!("gripper '{}': {e}", g.name));
+                (made, src)
             }
-            gr.stroke = Stroke {
-                min: s[0].unwrap_or(0.0),
-                max: s[1].unwrap_or(f64::INFINITY),
-            };
-        }
-        match gr.validate() {
-            Ok(()) => (Ok(gr), src),
-            Err(e) => (Err(format!("gripper '{}': {e}", g.name)), src),
         }
     }
 }

@@ -194,8 +194,8 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
         JobKind::Adjust => {
             use crate::design::adjust;
             let opts = adjust::AdjustOptions {
-                nx: axes.nx,
-                ntheta: axes.ntheta,
+                nx: axes.nx(),
+                ntheta: axes.ntheta(),
                 ..Default::default()
             };
             let (rep, before, after) = adjust::adjust(ev, part, gripper, &opts, None)?;
@@ -204,7 +204,7 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
             numbers.insert("steps".into(), rep.steps.len().into());
             numbers.insert("v_bottom".into(), rep.result.is_some().into());
             if let Some(g) = &rep.result {
-                numbers.insert("fingers".into(), format!("{:?}", g.fingers).into());
+                numbers.insert("fingers".into(), format!("{:?}", g.fingers()).into());
             }
             pictures.push(format!("before/{}", pipeline::CAGES_PNG));
             if after.is_some() {

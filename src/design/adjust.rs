@@ -193,7 +193,7 @@ pub fn adjust(
         None => evaluate(ev, part, gripper, opts)?,
     };
     let mut rep = AdjustReport {
-        part: part.name.clone(),
+        part: part.name().to_string(),
         start: gripper.clone(),
         initial: first.report.basins.first().map(BasinBrief::of),
         x0: None,
@@ -215,13 +215,13 @@ pub fn adjust(
     let (x0, th0) = (b0.min.x, b0.min.theta);
     rep.x0 = Some((x0, th0));
     let poly = reference::place(part, x0, th0);
-    let r = gripper.finger_radius;
+    let r = gripper.finger_radius();
     let top = |f: f64| reference::top(&poly, f, r);
     let nbot = |f: f64| -reference::bot(&poly, f, r);
     let h = reference::finger_heights(part, gripper, x0, th0);
     let (up0, lo0) = (h[0].max(h[1]), h[2].min(h[3]));
     let step = part.diameter() * 1e-3;
-    let f = gripper.fingers;
+    let f = gripper.fingers();
     let mut last: Option<Evaluated> = None;
     for k in 0..=opts.max_steps {
         // Step 0 is the paper's Step 1: slide a finger that does not touch until it does,
@@ -256,11 +256,11 @@ pub fn adjust(
                 fail = Some(why);
             }
         }
-        if fail.is_none() && hu - hl > gripper.stroke.max {
+        if fail.is_none() && hu - hl > gripper.stroke().max() {
             fail = Some(format!(
                 "the plate distance {:.6} exceeds the stroke's maximum {}",
                 hu - hl,
-                gripper.stroke.max
+                gripper.stroke().max()
             ));
         }
         if let Some(why) = fail {
@@ -270,10 +270,7 @@ pub fn adjust(
         if k > 0 && nf == rep.steps.last().map(|s| s.fingers).unwrap_or(f) {
             continue;
         }
-        let g = Gripper {
-            fingers: nf,
-            ..gripper.clone()
-        };
+        let g = gripper.with(Some(nf), None, None)?;
         let closure = analysis::closure::form_closure(
             part,
             &g,

@@ -198,12 +198,8 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
     for chunk in todo.chunks(opts.batch.max(1)) {
         let grippers: Vec<Gripper> = chunk
             .iter()
-            .map(|&k| Gripper {
-                fingers: cands[k].fingers,
-                finger_radius: opts.finger_radius,
-                stroke: opts.stroke,
-            })
-            .collect();
+            .map(|&k| Gripper::new(cands[k].fingers, opts.finger_radius, opts.stroke))
+            .collect::<Result<_>>()?;
         let pairs: Vec<(&Part, &Gripper)> = grippers
             .iter()
             .flat_map(|g| parts.iter().map(move |p| (p, g)))
@@ -228,7 +224,7 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
                     })
                     .max_by(|a, b| a.depth.total_cmp(&b.depth));
                 Ok(PartResult {
-                    part: p.name.clone(),
+                    part: p.name().to_string(),
                     v_depth: best.map(|b| b.depth),
                     v_cage_area: best.map(|b| b.cage.area),
                     v_min: best.map(|b| (b.min.x, b.min.theta)),
@@ -264,7 +260,7 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
     });
     let evaluated = todo.len();
     let feasible = ranking.len();
-    let names: Vec<String> = parts.iter().map(|p| p.name.clone()).collect();
+    let names: Vec<String> = parts.iter().map(|p| p.name().to_string()).collect();
     let message = if feasible > 0 {
         let b = &cands[ranking[0]];
         format!(

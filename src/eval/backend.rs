@@ -251,12 +251,8 @@ impl Evaluator {
         jobs: &[(&Part, &Gripper)],
         axes: &GridAxes,
     ) -> Result<Vec<(Surface, BackendInfo)>> {
-        // Bad input is an input error on every backend, never a reason to fall back;
-        // the grid is validated first so a bad one is named as such, not as memory.
-        axes.validate()?;
-        for (_, g) in jobs {
-            g.validate()?;
-        }
+        // Parts, grippers and grids are valid by construction; what is left to refuse
+        // (memory) is an input error on every backend, never a reason to fall back.
         axes.check_memory(4)?;
         if jobs.len() > 1 {
             (axes.cells() as u64)
@@ -267,8 +263,8 @@ impl Evaluator {
                     Error::Invalid(format!(
                         "{} surfaces of {} x {} do not fit in memory",
                         jobs.len(),
-                        axes.nx,
-                        axes.ntheta
+                        axes.nx(),
+                        axes.ntheta()
                     ))
                 })?;
         }
@@ -374,10 +370,14 @@ mod tests {
 
     #[test]
     fn bad_input_is_refused_before_any_fallback() {
-        let (p, mut g, axes) = square();
-        g.finger_radius = -1.0;
+        // Parts and grippers cannot be invalid; a set of surfaces too large for memory is
+        // the input error left, refused before the GPU (which would fault) is tried.
+        let (p, g, axes) = square();
+        let big = GridAxes::new(-1.0, 1.0, 1 << 14, 1 << 14).unwrap();
+        let jobs = vec![(&p, &g); 1 << 10];
         let ev = faulty(BackendChoice::Auto);
-        assert!(!matches!(ev.evaluate(&p, &g, &axes), Err(Error::Gpu(_))));
+        let e = ev.evaluate_many(&jobs, &big).unwrap_err();
+        assert!(!matches!(e, Error::Gpu(_)), "{e}");
         assert_eq!(ev.info().backend, Backend::Gpu);
         assert!(ev
             .evaluate_many::<&Part, &Gripper>(&[], &axes)

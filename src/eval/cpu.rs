@@ -15,16 +15,16 @@ use super::Surface;
 
 /// The parameters of a dispatch over rows [row0, row0 + rows) of `axes`.
 pub fn params_for(gripper: &Gripper, axes: &GridAxes, row0: usize, rows: usize) -> EvalParams {
-    let has_max = gripper.stroke.max.is_finite();
+    let has_max = gripper.stroke().max().is_finite();
     EvalParams {
-        nx: axes.nx as u32,
+        nx: axes.nx() as u32,
         rows: rows as u32,
         row0: row0 as u32,
         flags: if has_max { FLAG_HAS_D_MAX } else { 0 },
         dx: axes.dx() as f32,
-        d_min: gripper.stroke.min as f32,
+        d_min: gripper.stroke().min() as f32,
         d_max: if has_max {
-            gripper.stroke.max as f32
+            gripper.stroke().max() as f32
         } else {
             f32::MAX
         },
@@ -144,8 +144,8 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
 /// thread.
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
     let mut data = vec![0f32; axes.cells()];
-    let params = params_for(gripper, axes, 0, axes.ntheta);
-    data.par_chunks_mut(axes.nx).enumerate().for_each_init(
+    let params = params_for(gripper, axes, 0, axes.ntheta());
+    data.par_chunks_mut(axes.nx()).enumerate().for_each_init(
         || (RowScratch::default(), RowProfiles::default()),
         |(scratch, rp), (j, row)| {
             rp.clear();

@@ -520,20 +520,16 @@ impl GpuEvaluator {
         axes: &GridAxes,
     ) -> Result<(Vec<Surface>, GpuTiming)> {
         let t_start = Instant::now();
-        axes.validate()?;
-        for (_, g) in jobs {
-            g.validate()?;
-        }
         // The host surfaces must fit in memory (the device side is streamed).
         axes.check_memory(4 * jobs.len().max(1) as u64)?;
         self.check_faults()?;
-        let nx = axes.nx;
+        let nx = axes.nx();
         let rows_per_tile = (self.tile_cells_limit(nx)? / nx as u64).max(1) as usize;
         let mut tiles = Vec::new();
         for job in 0..jobs.len() {
             let mut j0 = 0;
-            while j0 < axes.ntheta {
-                let j1 = (j0 + rows_per_tile).min(axes.ntheta);
+            while j0 < axes.ntheta() {
+                let j1 = (j0 + rows_per_tile).min(axes.ntheta());
                 tiles.push(Tile { job, j0, j1 });
                 j0 = j1;
             }
@@ -585,7 +581,7 @@ impl GpuEvaluator {
         out: &mut [Surface],
         timing: &mut GpuTiming,
     ) -> Result<()> {
-        let nx = axes.nx;
+        let nx = axes.nx();
         let dev = &self.device;
         // Host stage: the profiles of every tile, concatenated; tile t reads profile rows
         // row0[t] .. row0[t] + rows.

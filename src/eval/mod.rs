@@ -28,11 +28,11 @@ pub struct Surface {
 impl Surface {
     #[inline]
     pub fn get(&self, i: usize, j: usize) -> f32 {
-        self.data[j * self.axes.nx + i]
+        self.data[j * self.axes.nx() + i]
     }
 
     pub fn row(&self, j: usize) -> &[f32] {
-        &self.data[j * self.axes.nx..(j + 1) * self.axes.nx]
+        &self.data[j * self.axes.nx()..(j + 1) * self.axes.nx()]
     }
 
     /// Least and greatest finite values, or None when every cell is escape.

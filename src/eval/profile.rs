@@ -212,17 +212,17 @@ impl UProfile {
         slabs: &mut Vec<Slab>,
         prims: &mut Vec<Prim>,
     ) {
-        let nx = axes.nx;
+        let nx = axes.nx();
         let dx = axes.dx();
         let inv_dx = 1.0 / dx;
         // The same arithmetic as GridAxes::x, so the samples match the reference's.
-        let u = |i: usize| f - (axes.x_min + i as f64 * dx);
+        let u = |i: usize| f - (axes.x_min() + i as f64 * dx);
         // Smallest i >= from with u(i) <= b (or < b when strict); u decreases with i.
         let first = |from: usize, b: f64, strict: bool| -> usize {
             let pass = |i: usize| if strict { u(i) < b } else { u(i) <= b };
             // A truncating cast (saturating, NaN to 0) is within one of the answer; the
             // loops below settle it.
-            let est = ((f - b - axes.x_min) * inv_dx) as i64;
+            let est = ((f - b - axes.x_min()) * inv_dx) as i64;
             let mut i = est.clamp(from as i64, nx as i64) as usize;
             // One loop with both steps: it runs a step or two, and (unlike two `while`
             // loops) the compiler does not turn it into a 16-wide search that costs more
@@ -355,15 +355,15 @@ impl RowProfiles {
         let (s, c) = axes.theta(j).sin_cos();
         scratch.rotated.clear();
         scratch.mirrored.clear();
-        for p in &part.vertices {
+        for p in part.vertices() {
             let q = [c * p[0] - s * p[1], s * p[0] + c * p[1]];
             scratch.rotated.push(q);
             scratch.mirrored.push([q[0], -q[1]]);
         }
-        let r = gripper.finger_radius;
+        let r = gripper.finger_radius();
         scratch.top.build_top(&scratch.rotated, r);
         scratch.bot.build_top(&scratch.mirrored, r);
-        for (k, &f) in gripper.fingers.iter().enumerate() {
+        for (k, &f) in gripper.fingers().iter().enumerate() {
             if k < 2 {
                 scratch
                     .top

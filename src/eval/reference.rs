@@ -9,7 +9,7 @@ use super::Surface;
 /// The part placed at pose (x, 0, theta): vertex p goes to R(theta) p + (x, 0).
 pub fn place(part: &Part, x: f64, theta: f64) -> Vec<[f64; 2]> {
     let (s, c) = theta.sin_cos();
-    part.vertices
+    part.vertices()
         .iter()
         .map(|p| [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]])
         .collect()
@@ -80,8 +80,8 @@ fn segment_at(a: [f64; 2], b: [f64; 2], f: f64) -> f64 {
 /// Every finger's touch height at one pose: `[top(f1), top(f2), bot(f3), bot(f4)]`.
 pub fn finger_heights(part: &Part, gripper: &Gripper, x: f64, theta: f64) -> [f64; 4] {
     let poly = place(part, x, theta);
-    let f = gripper.fingers;
-    let r = gripper.finger_radius;
+    let f = gripper.fingers();
+    let r = gripper.finger_radius();
     [
         top(&poly, f[0], r),
         top(&poly, f[1], r),
@@ -99,10 +99,10 @@ pub fn combine(h: [f64; 4], gripper: &Gripper) -> f64 {
         return f64::INFINITY;
     }
     let g = upper - lower;
-    if g > gripper.stroke.max {
+    if g > gripper.stroke().max() {
         return f64::INFINITY;
     }
-    g.max(gripper.stroke.min)
+    g.max(gripper.stroke().min())
 }
 
 /// The attractive function G(x, theta).
@@ -113,9 +113,9 @@ pub fn g(part: &Part, gripper: &Gripper, x: f64, theta: f64) -> f64 {
 /// The whole grid, cell by cell (single-threaded: it is the oracle, not a fast path).
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
     let mut data = Vec::with_capacity(axes.cells());
-    for j in 0..axes.ntheta {
+    for j in 0..axes.ntheta() {
         let th = axes.theta(j);
-        for i in 0..axes.nx {
+        for i in 0..axes.nx() {
             data.push(g(part, gripper, axes.x(i), th) as f32);
         }
     }

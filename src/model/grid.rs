@@ -1,5 +1,6 @@
 //! Grid axes per docs/model.md section 3: x inclusive at both ends, theta periodic
-//! (theta_0 + 2 pi is not repeated).
+//! (theta_0 + 2 pi is not repeated). A `GridAxes` is valid by construction: the fields are
+//! private, every constructor and every deserialised file goes through [`GridAxes::check`].
 
 use std::f64::consts::PI;
 
@@ -9,28 +10,75 @@ use crate::error::{Error, Result};
 
 /// The (x, theta) sample grid. Row j is theta_j, column i is x_i.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "GridAxesRecord")]
 pub struct GridAxes {
-    pub x_min: f64,
-    pub x_max: f64,
-    pub nx: usize,
-    pub theta_0: f64,
-    pub ntheta: usize,
+    x_min: f64,
+    x_max: f64,
+    nx: usize,
+    theta_0: f64,
+    ntheta: usize,
 }
 
+/// The fields as a file holds them, before they are checked.
+#[derive(Deserialize)]
+struct GridAxesRecord {
+    x_min: f64,
+    x_max: f64,
+    nx: usize,
+    theta_0: f64,
+    ntheta: usize,
+}
+
+impl TryFrom<GridAxesRecord> for GridAxes {
+    type Error = Error;
+    fn try_from(r: GridAxesRecord) -> Result<GridAxes> {
+        GridAxes::with_theta_0(r.x_min, r.x_max, r.nx, r.ntheta, r.theta_0)
+    }
+}
+
+/// The most samples along one axis: cell indices travel as u32 to the GPU and as i32 in a
+/// few places.
+pub const MAX_AXIS_SAMPLES: usize = 1 << 30;
+
+/// The most cells of one grid: the analysis labels cells with u32 whose top bit is a flag.
+pub const MAX_CELLS: usize = (1 << 31) - 1;
+
 impl GridAxes {
+    /// The grid with theta starting at -pi (the default turn).
     pub fn new(x_min: f64, x_max: f64, nx: usize, ntheta: usize) -> Result<GridAxes> {
+        Self::with_theta_0(x_min, x_max, nx, ntheta, -PI)
+    }
+
+    /// The grid with theta starting at `theta_0`.
+    pub fn with_theta_0(
+        x_min: f64,
+        x_max: f64,
+        nx: usize,
+        ntheta: usize,
+        theta_0: f64,
+    ) -> Result<GridAxes> {
         let g = GridAxes {
             x_min,
             x_max,
             nx,
-            theta_0: -PI,
+            theta_0,
             ntheta,
         };
-        g.validate()?;
+        g.check()?;
         Ok(g)
     }
 
-    pub fn validate(&self) -> Result<()> {
+    /// The same theta axis over another x range.
+    pub fn with_x_range(&self, x_min: f64, x_max: f64) -> Result<GridAxes> {
+        Self::with_theta_0(x_min, x_max, self.nx, self.ntheta, self.theta_0)
+    }
+
+    /// The same x axis with another number of theta samples.
+    pub fn with_ntheta(&self, ntheta: usize) -> Result<GridAxes> {
+        Self::with_theta_0(self.x_min, self.x_max, self.nx, ntheta, self.theta_0)
+    }
+
+    fn check(&self) -> Result<()> {
         if self.nx < 2 {
             return Err(Error::InvalidGrid(format!("nx = {} (needs >= 2)", self.nx)));
         }
@@ -46,17 +94,67 @@ impl GridAxes {
                 self.x_min, self.x_max
             )));
         }
+        // Samples must be distinct numbers at both ends of the range (where f64 is
+        // coarsest), or columns would repeat.
+        let n = self.nx;
+        if !self.dx().is_finite()
+            || self.dx() <= 0.0
+            || self.x(1) <= self.x(0)
+            || self.x(n - 1) <= self.x(n - 2)
+        {
+            return Err(Error::InvalidGrid(format!(
+                "x range {}:{} over {} samples has no representable spacing",
+                self.x_min, self.x_max, self.nx
+            )));
+        }
         if !self.theta_0.is_finite() {
             return Err(Error::InvalidGrid("theta_0 is not finite".into()));
         }
-        // Cell indices travel as u32 to the GPU and as i32 in a few places.
-        if self.nx > (1 << 30) || self.ntheta > (1 << 30) {
+        if self.nx > MAX_AXIS_SAMPLES || self.ntheta > MAX_AXIS_SAMPLES {
             return Err(Error::InvalidGrid(format!(
                 "{} x {} is beyond the 2^30 samples per axis this tool handles",
                 self.nx, self.ntheta
             )));
         }
+        if self.nx.saturating_mul(self.ntheta) > MAX_CELLS {
+            return Err(Error::InvalidGrid(format!(
+                "{} x {} = {} cells is beyond the 2^31 - 1 cells one grid may have",
+                self.nx,
+                self.ntheta,
+                self.nx as u64 * self.ntheta as u64
+            )));
+        }
         Ok(())
+    }
+
+    /// The first x sample.
+    #[inline]
+    pub fn x_min(&self) -> f64 {
+        self.x_min
+    }
+
+    /// The last x sample.
+    #[inline]
+    pub fn x_max(&self) -> f64 {
+        self.x_max
+    }
+
+    /// Samples along x (columns).
+    #[inline]
+    pub fn nx(&self) -> usize {
+        self.nx
+    }
+
+    /// Samples along theta (rows).
+    #[inline]
+    pub fn ntheta(&self) -> usize {
+        self.ntheta
+    }
+
+    /// The first theta sample (radians).
+    #[inline]
+    pub fn theta_0(&self) -> f64 {
+        self.theta_0
     }
 
     /// Spacing between x samples.
@@ -131,4 +229,44 @@ pub fn available_memory() -> u64 {
         }
     }
     avail
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn deserialised_axes_are_checked() {
+        let ok = r#"{"x_min": -2, "x_max": 2, "nx": 5, "theta_0": 0.5, "ntheta": 4}"#;
+        let a: GridAxes = serde_json::from_str(ok).unwrap();
+        assert_eq!((a.nx(), a.ntheta(), a.theta_0(), a.dx()), (5, 4, 0.5, 1.0));
+        for (bad, needle) in [
+            (
+                r#"{"x_min": 2, "x_max": -2, "nx": 5, "theta_0": 0, "ntheta": 4}"#,
+                "x range",
+            ),
+            (
+                r#"{"x_min": -2, "x_max": 2, "nx": 1, "theta_0": 0, "ntheta": 4}"#,
+                "nx = 1",
+            ),
+            (
+                r#"{"x_min": -2, "x_max": 2, "nx": 5, "theta_0": 0, "ntheta": 0}"#,
+                "ntheta = 0",
+            ),
+            (
+                r#"{"x_min": -2, "x_max": 2, "nx": 65536, "theta_0": 0, "ntheta": 65536}"#,
+                "2^31 - 1 cells",
+            ),
+        ] {
+            let e = serde_json::from_str::<GridAxes>(bad).unwrap_err();
+            assert!(e.to_string().contains(needle), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_spacing_that_underflows_is_refused() {
+        // Distinct ends whose difference over the samples is no longer a number.
+        assert!(GridAxes::new(-f64::MAX, f64::MAX, 3, 4).is_err());
+        assert!(GridAxes::new(1.0, 1.0 + f64::EPSILON, 1 << 20, 4).is_err());
+    }
 }

@@ -18,21 +18,63 @@ pub enum Origin {
     File,
 }
 
-/// A validated simple polygon, counter-clockwise, in the object frame.
+/// A validated simple polygon, counter-clockwise, in the object frame. Valid by
+/// construction: the fields are private, and every constructor and every deserialised
+/// record (surface.json, report.json) goes through [`Part::from_vertices`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "PartRecord")]
 pub struct Part {
-    pub name: String,
-    pub units: String,
+    name: String,
+    units: String,
     /// Vertices as used: counter-clockwise, repeated consecutive vertices dropped, the
     /// origin shift applied (vertex = file vertex - origin_shift).
-    pub vertices: Vec<[f64; 2]>,
+    vertices: Vec<[f64; 2]>,
     /// The point of the file's frame that became the origin.
-    pub origin_shift: [f64; 2],
+    origin_shift: [f64; 2],
     /// True when the file listed the vertices clockwise and they were reversed.
-    pub reversed: bool,
+    reversed: bool,
     /// Notes about the input that did not stop it (dropped duplicates...).
     #[serde(skip_serializing_if = "Vec::is_empty", default)]
-    pub warnings: Vec<String>,
+    warnings: Vec<String>,
+}
+
+/// A part as surface.json and report.json hold it, before it is checked again.
+#[derive(Deserialize)]
+struct PartRecord {
+    name: String,
+    units: String,
+    vertices: Vec<[f64; 2]>,
+    origin_shift: [f64; 2],
+    reversed: bool,
+    #[serde(default)]
+    warnings: Vec<String>,
+}
+
+impl TryFrom<PartRecord> for Part {
+    type Error = Error;
+    fn try_from(r: PartRecord) -> Result<Part> {
+        let fault = |fault| Error::InvalidPart { path: None, fault };
+        let checked =
+            Part::from_vertices(r.name, r.units, &r.vertices, Origin::File).map_err(fault)?;
+        // A stored part is already normalised: counter-clockwise, no repeated vertices.
+        if checked.reversed || checked.vertices.len() != r.vertices.len() {
+            return Err(Error::Invalid(
+                "the stored part's vertices are not counter-clockwise without repeats".into(),
+            ));
+        }
+        if !r.origin_shift.iter().all(|v| v.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "the stored part's origin_shift {:?} is not finite",
+                r.origin_shift
+            )));
+        }
+        Ok(Part {
+            origin_shift: r.origin_shift,
+            reversed: r.reversed,
+            warnings: r.warnings,
+            ..checked
+        })
+    }
 }
 
 #[derive(Deserialize)]
@@ -169,6 +211,45 @@ impl Part {
         })
     }
 
+    /// The part's name (the file's stem when the file gives none).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The length unit of the coordinates (free text, "mm" by default).
+    pub fn units(&self) -> &str {
+        &self.units
+    }
+
+    /// Vertices as used: counter-clockwise, repeated consecutive vertices dropped, the
+    /// origin shift applied (vertex = file vertex - origin_shift).
+    pub fn vertices(&self) -> &[[f64; 2]] {
+        &self.vertices
+    }
+
+    /// The point of the file's frame that became the origin.
+    pub fn origin_shift(&self) -> [f64; 2] {
+        self.origin_shift
+    }
+
+    /// True when the file listed the vertices clockwise and they were reversed.
+    pub fn reversed(&self) -> bool {
+        self.reversed
+    }
+
+    /// Notes about the input that did not stop it (dropped duplicates...).
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The same part under another name (design and batch make names unique).
+    pub fn renamed(&self, name: impl Into<String>) -> Part {
+        Part {
+            name: name.into(),
+            ..self.clone()
+        }
+    }
+
     /// Signed area (positive: the vertices are counter-clockwise, as stored).
     pub fn area(&self) -> f64 {
         area_centroid(&self.vertices).0
@@ -194,8 +275,9 @@ impl Part {
             .fold(0.0, f64::max)
     }
 
-    /// The part scaled by `s` about its origin (a test and design helper).
+    /// The part scaled by `s` > 0 about its origin (a test and design helper).
     pub fn scaled(&self, s: f64) -> Part {
+        assert!(s > 0.0 && s.is_finite(), "scale {s} must be finite and > 0");
         let mut p = self.clone();
         for v in &mut p.vertices {
             v[0] *= s;
@@ -426,5 +508,33 @@ mod tests {
             mk(&[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [2.0, 0.0], [0.0, 4.0]]).unwrap_err(),
             PartFault::EdgesTouch { .. }
         ));
+    }
+}
+
+#[cfg(test)]
+mod record_tests {
+    use super::*;
+
+    #[test]
+    fn deserialised_parts_are_checked() {
+        let p = Part::from_vertices(
+            "t",
+            "mm",
+            &[[0.0, 0.0], [2.0, 0.0], [0.0, 2.0]],
+            Origin::Centroid,
+        )
+        .unwrap();
+        let text = serde_json::to_string(&p).unwrap();
+        let back: Part = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, p);
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        v["vertices"] = serde_json::json!([[0, 0], [1, 1], [1, 0], [0, 1]]);
+        let e = serde_json::from_value::<Part>(v.clone()).unwrap_err();
+        assert!(e.to_string().contains("cross"), "{e}");
+        v["vertices"] = serde_json::json!([[0, 0], [0, 1], [1, 0]]);
+        let e = serde_json::from_value::<Part>(v.clone()).unwrap_err();
+        assert!(e.to_string().contains("counter-clockwise"), "{e}");
+        v["vertices"] = serde_json::json!([[0, 0], [1, 0], [0, 1]]);
+        assert!(serde_json::from_value::<Part>(v).is_ok());
     }
 }

@@ -228,14 +228,14 @@ impl Window {
     fn new(s: &Surface, v: &View3d) -> Option<Window> {
         let ax = &s.axes;
         let cols = match v.x {
-            None => 0..ax.nx,
+            None => 0..ax.nx(),
             Some((a, b)) => {
                 if !(a.is_finite() && b.is_finite() && a < b) {
                     return None;
                 }
-                let lo = ((a - ax.x_min) / ax.dx()).ceil().max(0.0) as usize;
-                let hi =
-                    (((b - ax.x_min) / ax.dx()).floor() + 1.0).clamp(0.0, ax.nx as f64) as usize;
+                let lo = ((a - ax.x_min()) / ax.dx()).ceil().max(0.0) as usize;
+                let hi = (((b - ax.x_min()) / ax.dx()).floor() + 1.0).clamp(0.0, ax.nx() as f64)
+                    as usize;
                 lo..hi.max(lo)
             }
         };
@@ -243,7 +243,7 @@ impl Window {
         if !(t_lo.is_finite() && t_hi.is_finite() && t_lo < t_hi && t_hi <= t_lo + 360.0) {
             return None;
         }
-        let mut rows: Vec<(usize, f64)> = (0..ax.ntheta)
+        let mut rows: Vec<(usize, f64)> = (0..ax.ntheta())
             .map(|j| (j, unwrap_deg(ax.theta(j), t_lo)))
             .filter(|&(_, u)| u <= t_hi)
             .collect();
@@ -265,14 +265,13 @@ fn unwrap_deg(theta: f64, lo: f64) -> f64 {
 
 fn check(s: &Surface, path: &Path) -> Result<()> {
     format_of(path)?;
-    s.axes.validate()?;
     if s.data.len() != s.axes.cells() {
         return Err(Error::Invalid(format!(
             "figure {}: surface holds {} values for a {} x {} grid",
             path.display(),
             s.data.len(),
-            s.axes.nx,
-            s.axes.ntheta
+            s.axes.nx(),
+            s.axes.ntheta()
         )));
     }
     Ok(())
@@ -315,7 +314,7 @@ struct Reduced {
 
 impl Reduced {
     fn new(s: &Surface, mx: usize, mt: usize) -> Reduced {
-        Reduced::window(s, 0..s.axes.nx, (0..s.axes.ntheta).collect(), mx, mt)
+        Reduced::window(s, 0..s.axes.nx(), (0..s.axes.ntheta()).collect(), mx, mt)
     }
     fn window(s: &Surface, cols: Range<usize>, rows: Vec<usize>, mx: usize, mt: usize) -> Reduced {
         let xb = blocks(cols.len(), mx);
@@ -367,7 +366,7 @@ impl Reduced {
 /// x range of the figure: the sample points with half a cell either side.
 fn x_span(s: &Surface) -> Range<f64> {
     let h = 0.5 * s.axes.dx();
-    s.axes.x_min - h..s.axes.x_max + h
+    s.axes.x_min() - h..s.axes.x_max() + h
 }
 
 fn deg(theta: f64) -> f64 {
@@ -766,12 +765,12 @@ impl Bowl<'_> {
     /// G under (x, theta), nearest cell; +inf outside the grid or at escape.
     fn g_at(&self, x: f64, theta: f64) -> f64 {
         let ax = &self.s.axes;
-        let i = ((x - ax.x_min) / ax.dx()).round();
-        if !(i >= 0.0 && i < ax.nx as f64) {
+        let i = ((x - ax.x_min()) / ax.dx()).round();
+        if !(i >= 0.0 && i < ax.nx() as f64) {
             return f64::INFINITY;
         }
-        let j = ((theta - ax.theta_0) / ax.dtheta()).round();
-        let j = (j as i64).rem_euclid(ax.ntheta as i64) as usize;
+        let j = ((theta - ax.theta_0()) / ax.dtheta()).round();
+        let j = (j as i64).rem_euclid(ax.ntheta() as i64) as usize;
         self.s.get(i as usize, j) as f64
     }
 }

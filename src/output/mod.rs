@@ -46,7 +46,7 @@ pub fn stage_surface(
     evaluate_s: f64,
 ) -> Result<Vec<PathBuf>> {
     let t0 = Instant::now();
-    let shape = (surface.axes.ntheta, surface.axes.nx);
+    let shape = (surface.axes.ntheta(), surface.axes.nx());
     let mut staged = vec![set.stage(surface_json::NPY, |w| {
         npy::write_f32(w, shape, &surface.data)
     })?];
@@ -80,12 +80,30 @@ pub fn read_surface_dir(dir: &Path) -> Result<(Surface, surface_json::SurfaceMet
     let meta = surface_json::SurfaceMeta::load(&dir.join(surface_json::JSON))?;
     let npy_path = dir.join(surface_json::NPY);
     let (shape, data) = npy::read_f32(&npy_path)?;
-    if shape != (meta.axes.ntheta, meta.axes.nx) {
+    if shape != (meta.axes.ntheta(), meta.axes.nx()) {
         return Err(Error::Format {
             path: npy_path,
             message: format!(
                 "shape {shape:?} does not match surface.json's ({}, {})",
-                meta.axes.ntheta, meta.axes.nx
+                meta.axes.ntheta(),
+                meta.axes.nx()
+            ),
+        });
+    }
+    // G is a plate distance: finite and >= the stroke's minimum, or +inf for escape. A NaN
+    // or a negative cell would silently change which basins exist.
+    if let Some((k, v)) = data
+        .iter()
+        .enumerate()
+        .find(|&(_, &v)| v.is_nan() || v < 0.0)
+    {
+        let nx = meta.axes.nx();
+        return Err(Error::Format {
+            path: npy_path,
+            message: format!(
+                "cell (row {}, column {}) holds {v}: G must be a distance >= 0 or +inf (escape)",
+                k / nx,
+                k % nx
             ),
         });
     }

@@ -88,20 +88,20 @@ fn cross_mark(img: &mut RgbaImage, (x, y): (f64, f64), s: f64) {
 /// under 512 cells a side are scaled up (nearest) so the marks stay readable.
 pub fn surface_with_cages(base: &RgbaImage, surface: &Surface, report: &Report) -> RgbaImage {
     let ax = surface.axes;
-    let k = (512 / ax.nx.max(ax.ntheta)).max(1) as u32;
+    let k = (512 / ax.nx().max(ax.ntheta())).max(1) as u32;
     let mut img = imageops::resize(
         base,
         base.width() * k,
         base.height() * k,
         imageops::FilterType::Nearest,
     );
-    let sx = img.width() as f64 / ax.nx as f64;
-    let sy = img.height() as f64 / ax.ntheta as f64;
+    let sx = img.width() as f64 / ax.nx() as f64;
+    let sy = img.height() as f64 / ax.ntheta() as f64;
     // Cell (i, j) covers pixels [i sx, (i + 1) sx) x [(nt - 1 - j) sy, (nt - j) sy).
     let to_px = |x: f64, theta: f64| {
-        let fi = (x - ax.x_min) / ax.dx();
-        let fj = (theta - ax.theta_0) / ax.dtheta();
-        ((fi + 0.5) * sx, (ax.ntheta as f64 - 0.5 - fj) * sy)
+        let fi = (x - ax.x_min()) / ax.dx();
+        let fj = (theta - ax.theta_0()) / ax.dtheta();
+        ((fi + 0.5) * sx, (ax.ntheta() as f64 - 0.5 - fj) * sy)
     };
     let mut drawn = std::collections::HashSet::new();
     for b in &report.basins {
@@ -120,7 +120,7 @@ pub fn surface_with_cages(base: &RgbaImage, surface: &Surface, report: &Report) 
     }
     let tau = std::f64::consts::TAU;
     for b in &report.basins {
-        let th = ax.theta_0 + (b.min.theta - ax.theta_0).rem_euclid(tau);
+        let th = ax.theta_0() + (b.min.theta - ax.theta_0()).rem_euclid(tau);
         cross_mark(&mut img, to_px(b.min.x, th), 2.0 + k as f64);
     }
     img
@@ -141,8 +141,8 @@ pub fn pose_picture(
     let poses: Vec<(f64, f64)> = std::iter::once(pose_min).chain(pose_boundary).collect();
     let mut img = RgbaImage::from_pixel(size * poses.len() as u32, size, WHITE);
     // One scale for every panel: the part's radius and the fingers' spread.
-    let rho = part.radius() + gripper.finger_radius;
-    let fx = gripper.fingers.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    let rho = part.radius() + gripper.finger_radius();
+    let fx = gripper.fingers().iter().fold(0.0f64, |m, f| m.max(f.abs()));
     let half = 1.25 * (rho + fx.max(pose_min.0.abs()));
     let scale = size as f64 / (2.0 * half);
     for (k, &(x, theta)) in poses.iter().enumerate() {
@@ -161,19 +161,19 @@ pub fn pose_picture(
             let py = (half - y) * scale;
             line(&mut img, (ox, py), (ox + size as f64 - 1.0, py), GREY);
             for f in fin {
-                let c = to_px([gripper.fingers[f], y]);
+                let c = to_px([gripper.fingers()[f], y]);
                 let touch = (h[f] - y).abs() <= 1e-7 * rho.max(1e-300);
-                let r = (gripper.finger_radius * scale).max(3.0);
+                let r = (gripper.finger_radius() * scale).max(3.0);
                 // The shaft: from the tip back to the panel's edge (the plate's side), a
                 // line for a point finger, the strip's two edges for a disc.
                 let end = if f < 2 { 0.0 } else { size as f64 - 1.0 };
-                let offs: &[f64] = if gripper.finger_radius > 0.0 {
+                let offs: &[f64] = if gripper.finger_radius() > 0.0 {
                     &[-1.0, 1.0]
                 } else {
                     &[0.0]
                 };
                 for &o in offs {
-                    let sx = c.0 + o * gripper.finger_radius * scale;
+                    let sx = c.0 + o * gripper.finger_radius() * scale;
                     line(&mut img, (sx, c.1), (sx, end), SHAFT);
                 }
                 circle(&mut img, c, r, if touch { RED } else { BLACK }, touch);

@@ -28,7 +28,7 @@ pub type Gray16Image = ImageBuffer<Luma<u16>, Vec<u16>>;
 
 /// The grayscale heightmap, and the (G_min, G_max) it maps from (None: all escape).
 pub fn gray16_image(s: &Surface) -> (Gray16Image, Option<(f32, f32)>) {
-    let (nx, nt) = (s.axes.nx, s.axes.ntheta);
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let range = s.finite_range();
     let (lo, hi) = range.unwrap_or((0.0, 0.0));
     let mut img = ImageBuffer::new(nx as u32, nt as u32);
@@ -43,7 +43,7 @@ pub fn gray16_image(s: &Surface) -> (Gray16Image, Option<(f32, f32)>) {
 
 /// The colour heightmap: viridis from G_min (dark) to G_max (yellow), escape transparent.
 pub fn colour_image(s: &Surface) -> RgbaImage {
-    let (nx, nt) = (s.axes.nx, s.axes.ntheta);
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let (lo, hi) = s.finite_range().unwrap_or((0.0, 1.0));
     let span = if hi > lo { hi - lo } else { 1.0 };
     let mut img = RgbaImage::new(nx as u32, nt as u32);

@@ -70,7 +70,7 @@ impl SurfaceMeta {
             schema_version: 1,
             formcage_version: env!("CARGO_PKG_VERSION").into(),
             npy: NPY.into(),
-            shape: [axes.ntheta, axes.nx],
+            shape: [axes.ntheta(), axes.nx()],
             axes: *axes,
             dx: axes.dx(),
             dtheta: axes.dtheta(),

@@ -61,9 +61,14 @@ pub fn random_gripper(rng: &mut Rng, scale: f64, radius: f64) -> Gripper {
 }
 
 pub fn axes_for(part: &Part, g: &Gripper, nx: usize, ntheta: usize) -> GridAxes {
-    let rho = part.radius() + g.finger_radius;
-    let lo = g.fingers.iter().cloned().fold(f64::INFINITY, f64::min) - rho * 1.1;
-    let hi = g.fingers.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + rho * 1.1;
+    let rho = part.radius() + g.finger_radius();
+    let lo = g.fingers().iter().cloned().fold(f64::INFINITY, f64::min) - rho * 1.1;
+    let hi = g
+        .fingers()
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max)
+        + rho * 1.1;
     GridAxes::new(lo, hi, nx, ntheta).unwrap()
 }
 
@@ -83,26 +88,30 @@ pub fn compare(part: &Part, g: &Gripper, fast: &Surface) -> Vec<String> {
     let d = part.diameter();
     let tol = TOL_FRACTION_OF_DIAMETER * d;
     let mut bad = Vec::new();
-    for j in 0..axes.ntheta {
+    for j in 0..axes.ntheta() {
         let th = axes.theta(j);
         let (s, c) = th.sin_cos();
-        let xs: Vec<f64> = part.vertices.iter().map(|p| c * p[0] - s * p[1]).collect();
-        let umin = xs.iter().cloned().fold(f64::INFINITY, f64::min) - g.finger_radius;
-        let umax = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + g.finger_radius;
-        for i in 0..axes.nx {
+        let xs: Vec<f64> = part
+            .vertices()
+            .iter()
+            .map(|p| c * p[0] - s * p[1])
+            .collect();
+        let umin = xs.iter().cloned().fold(f64::INFINITY, f64::min) - g.finger_radius();
+        let umax = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + g.finger_radius();
+        for i in 0..axes.nx() {
             let x = axes.x(i);
             let want = reference::g(part, g, x, th);
             let got = fast.get(i, j) as f64;
             let ok = if want.is_finite() && got.is_finite() {
                 (want - got).abs() <= tol
             } else if want.is_finite() != got.is_finite() {
-                let near_edge = g.fingers.iter().any(|&f| {
+                let near_edge = g.fingers().iter().any(|&f| {
                     let u = f - x;
                     (u - umin).abs() <= ESCAPE_SLACK_FRACTION * d
                         || (u - umax).abs() <= ESCAPE_SLACK_FRACTION * d
                 });
-                let near_max = want.is_finite() && (want - g.stroke.max).abs() <= tol
-                    || got.is_finite() && (got - g.stroke.max).abs() <= tol;
+                let near_max = want.is_finite() && (want - g.stroke().max()).abs() <= tol
+                    || got.is_finite() && (got - g.stroke().max()).abs() <= tol;
                 near_edge || near_max
             } else {
                 true
