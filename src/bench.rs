@@ -18,6 +18,7 @@ use crate::error::{Error, Result};
 use crate::eval::gpu::{GpuOptions, GpuTiming};
 use crate::eval::{Backend, Evaluator};
 use crate::model::{GridAxes, Gripper, Part};
+use crate::output::figures::{self, Series};
 
 /// The reference evaluator is O(N) per cell in f64: it runs only up to this n (n x n).
 pub const REFERENCE_MAX_N: usize = 512;
@@ -266,20 +267,6 @@ fn si(v: f64) -> String {
     format!("{:.2} {s}", v / d)
 }
 
-/// An axis label: 1 significant figure and an SI prefix ("300k", "2G").
-fn short(v: f64) -> String {
-    let (d, s) = if v >= 1e9 {
-        (1e9, "G")
-    } else if v >= 1e6 {
-        (1e6, "M")
-    } else if v >= 1e3 {
-        (1e3, "k")
-    } else {
-        (1.0, "")
-    };
-    format!("{}{s}", (v / d * 10.0).round() / 10.0)
-}
-
 impl BenchReport {
     /// The human table (points/s end to end, and of the kernel alone).
     pub fn table(&self) -> String {
@@ -315,27 +302,21 @@ impl BenchReport {
     }
 
     /// A log-log PNG of points/s against grid points, one line per backend (and the GPU
-    /// kernel alone, dashed). Written under a temporary name, then renamed.
+    /// kernel alone, dashed), drawn by [`figures::bench_plot`]. Written under a temporary
+    /// name, then renamed.
     pub fn write_plot(&self, path: &Path) -> Result<()> {
-        use plotters::prelude::*;
-        crate::output::font::ensure_registered();
-        // The bitmap encoder picks the format from the extension: keep ".png" last.
-        let name = path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .unwrap_or("plot.png");
-        let tmp = path.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
-        let io = |e: String| Error::Invalid(format!("writing the plot {}: {e}", path.display()));
-        // (name, points, dashed)
-        type Series = (String, Vec<(f64, f64)>, bool);
         let mut series: Vec<Series> = Vec::new();
         for r in &self.results {
             let pts = (r.nx * r.ntheta) as f64;
             let mut add = |name: String, y: f64, dashed: bool| {
-                if let Some(s) = series.iter_mut().find(|s| s.0 == name) {
-                    s.1.push((pts, y));
+                if let Some(s) = series.iter_mut().find(|s| s.name == name) {
+                    s.points.push((pts, y));
                 } else {
-                    series.push((name, vec![(pts, y)], dashed));
+                    series.push(Series {
+                        name,
+                        points: vec![(pts, y)],
+                        dashed,
+                    });
                 }
             };
             add(r.backend.to_string(), r.points_per_s, false);
@@ -343,76 +324,6 @@ impl BenchReport {
                 add("gpu kernel".into(), pts / r.kernel_s.max(1e-12), true);
             }
         }
-        let xs = series.iter().flat_map(|s| s.1.iter().map(|p| p.0));
-        let ys = series.iter().flat_map(|s| s.1.iter().map(|p| p.1));
-        let (x0, x1) = xs.fold((f64::INFINITY, 0f64), |(a, b), v| (a.min(v), b.max(v)));
-        let (y0, y1) = ys.fold((f64::INFINITY, 0f64), |(a, b), v| (a.min(v), b.max(v)));
-        let (x0, x1, y0, y1) = if x0.is_finite() && y0.is_finite() {
-            (x0 / 2.0, x1 * 2.0, y0 / 3.0, y1 * 3.0)
-        } else {
-            (1e4, 1e9, 1e5, 1e10)
-        };
-        {
-            let root = BitMapBackend::new(&tmp, (900, 600)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| io(e.to_string()))?;
-            let mut chart = ChartBuilder::on(&root)
-                .caption("formcage: grid points per second", ("sans-serif", 24))
-                .margin(15)
-                .x_label_area_size(45)
-                .y_label_area_size(70)
-                .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
-                .map_err(|e| io(e.to_string()))?;
-            chart
-                .configure_mesh()
-                .x_labels(8)
-                .y_labels(8)
-                .x_desc("grid points (n x n)")
-                .y_desc("points / s")
-                .x_label_formatter(&|v| short(*v))
-                .y_label_formatter(&|v| short(*v))
-                .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| io(e.to_string()))?;
-            let colors = [
-                RGBColor(31, 119, 180),
-                RGBColor(255, 127, 14),
-                RGBColor(44, 160, 44),
-                RGBColor(214, 39, 40),
-            ];
-            for (k, (name, pts, dashed)) in series.iter().enumerate() {
-                let c = colors[k % colors.len()];
-                let style = ShapeStyle::from(&c).stroke_width(2);
-                if *dashed {
-                    chart
-                        .draw_series(DashedLineSeries::new(pts.iter().cloned(), 8, 5, style))
-                        .map_err(|e| io(e.to_string()))?
-                        .label(name.as_str())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c));
-                } else {
-                    chart
-                        .draw_series(LineSeries::new(pts.iter().cloned(), style))
-                        .map_err(|e| io(e.to_string()))?
-                        .label(name.as_str())
-                        .legend(move |(x, y)| {
-                            PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
-                        });
-                }
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
-                    .map_err(|e| io(e.to_string()))?;
-            }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(|e| io(e.to_string()))?;
-            root.present().map_err(|e| io(e.to_string()))?;
-        }
-        std::fs::rename(&tmp, path).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            io(e.to_string())
-        })
+        figures::bench_plot(&series, path)
     }
 }

@@ -1,17 +1,22 @@
 //! `analyze`: everything of a surface's basins in one serialisable report (report.json,
-//! schema version 1), and a short human summary.
+//! schema version 1, whose types are in [`super::schema`]), and a short human summary.
+//! This module computes the report; `schema` describes it.
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::basins::{self, GridCage};
 use super::bottom::{self, Bottom, BottomOptions, Exact};
-use super::closure::{self, FormClosure};
+use super::closure;
 use super::screen;
 use super::squeeze::{self, PoseG, SqueezeRun};
 use crate::error::{Error, Result};
 use crate::eval::Surface;
-use crate::model::{GridAxes, Gripper, Part};
+use crate::model::{Gripper, Part};
+
+// The report.json types are described in `schema`; re-exported here, where they have
+// always been reachable (`analysis::report::Report`, ...).
+pub use super::schema::{BBox, BasinReport, Cage, GridCell, OmittedBasin, Report, Stepped};
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,116 +54,8 @@ impl Default for AnalyzeOptions {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct GridCell {
-    pub i: usize,
-    pub j: usize,
-    pub g: f64,
-}
-
-/// Bounding box of a cage. theta_max may pass theta_0 + 2 pi when the cage crosses the
-/// wrap (`wraps`); `full_turn` when every row holds cage cells.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct BBox {
-    pub x_min: f64,
-    pub x_max: f64,
-    pub theta_min: f64,
-    pub theta_max: f64,
-    pub wraps: bool,
-    pub full_turn: bool,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Cage {
-    /// Cage index: basins with the same index share one cage region.
-    pub id: usize,
-    pub cells: usize,
-    /// cells * dx * dtheta.
-    pub area: f64,
-    pub bbox: BBox,
-    /// Boundary polylines, (x, theta) points.
-    pub outline: Vec<Vec<[f64; 2]>>,
-}
-
-/// The paper's stepped Algorithm 2 result for a basin.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Stepped {
-    pub dv: f64,
-    /// The largest closed level v0 + k dv (v0 when the first step already opens).
-    pub level: f64,
-    pub steps: usize,
-    /// Cells of {G <= level} around the minimum.
-    pub cells: usize,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct BasinReport {
-    /// The refined minimum (exact evaluator).
-    pub min: PoseG,
-    pub grid_min: GridCell,
-    /// Grid minima merged into this basin (1: the grid saw it once).
-    #[serde(default = "one")]
-    pub grid_copies: usize,
-    /// The basin is narrower than the grid: G is lower somewhere within two grid spacings
-    /// of its minimum, or the minimum lies outside the grid cage of every grid minimum
-    /// that reaches it. Its cage and levels are those of the grid basin it was reached
-    /// from, and a finer or shifted grid may miss it (or resolve it).
-    #[serde(default)]
-    pub narrow: bool,
-    /// capture_level - min.g.
-    pub depth: f64,
-    pub capture_level: f64,
-    pub funnel_level: f64,
-    pub bottom: Bottom,
-    pub min_slope: f64,
-    pub form_closure: FormClosure,
-    /// `bottom == v` and `form_closure.closed` disagree.
-    pub disagreement: bool,
-    /// This basin reached the escape set only through the border columns (the grid is too
-    /// narrow: the capture level is a lower bound).
-    pub border_escape: bool,
-    pub cage: Cage,
-    pub squeeze: Vec<SqueezeRun>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub stepped: Option<Stepped>,
-}
-
 fn default_min_margin() -> f64 {
     closure::DEFAULT_MIN_MARGIN
-}
-
-fn one() -> usize {
-    1
-}
-
-/// A distinct basin beyond the cap: its exact minimum and depth.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct OmittedBasin {
-    pub min: PoseG,
-    pub depth: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Report {
-    pub schema_version: u32,
-    pub part: Part,
-    pub gripper: Gripper,
-    pub grid: GridAxes,
-    pub persistence_tolerance: f64,
-    /// Grid local minima dropped or absorbed by the tolerance.
-    pub dropped_minima: usize,
-    /// Distinct basins found beyond `max_basins` and left out.
-    pub omitted_basins: usize,
-    /// Where they are (the shallowest are left out).
-    #[serde(default)]
-    pub omitted: Vec<OmittedBasin>,
-    /// Grid minima dropped as sampling artifacts (see `notes`).
-    #[serde(default)]
-    pub screened: screen::Screened,
-    /// Some basin escaped only through the border columns.
-    pub border_escape: bool,
-    pub notes: Vec<String>,
-    pub basins: Vec<BasinReport>,
 }
 
 fn cage_report(surface: &Surface, id: usize, cage: &GridCage) -> Cage {

@@ -12,55 +12,13 @@
 //! artifact. Each merged or dropped grid minimum is recorded with where it was and why,
 //! so nothing disappears silently.
 
-use serde::{Deserialize, Serialize};
-
-use super::report::GridCell;
+use super::schema::BBox;
 use super::squeeze::PoseG;
 use crate::model::GridAxes;
 
-/// Why a grid minimum is not a basin of its own.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ScreenReason {
-    /// It refines to the exact minimum of another grid minimum: one basin, sampled twice.
-    Copy,
-    /// G descends from it out of its grid cage and keeps falling (to the escape, where
-    /// the part slips out between the fingers, or along a valley no refinement ends in)
-    /// without reaching any basin's minimum: a sampling artifact that holds nothing.
-    LeftCage,
-}
-
-/// A grid minimum merged into a basin or dropped.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScreenedMinimum {
-    pub grid_min: GridCell,
-    /// Where its refinement ended (exact evaluator).
-    pub exact: PoseG,
-    pub reason: ScreenReason,
-    /// Its refinement left its own grid cage (G descends from the cell into a valley the
-    /// grid does not resolve).
-    #[serde(default)]
-    pub left_cage: bool,
-    /// The reported basin (index in `basins`) it belongs to; null when that basin is one
-    /// of those left out by the cap.
-    pub same_as: Option<usize>,
-}
-
-/// What the screening merged and removed.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Screened {
-    /// Grid minima whose exact minimum lies outside their own grid cage (merged into the
-    /// basin of the minimum they reach, or founding a `narrow` basin).
-    pub left_cage: usize,
-    /// Grid minima merged into another grid minimum's basin.
-    pub duplicates: usize,
-    /// Grid minima dropped as artifacts (reason `left_cage`).
-    #[serde(default)]
-    pub dropped: usize,
-    /// Each of them, with where it was and why.
-    #[serde(default)]
-    pub minima: Vec<ScreenedMinimum>,
-}
+// What the screening records is part of report.json, so its types live in `schema`;
+// re-exported here under their old paths (`analysis::screen::Screened`, ...).
+pub use super::schema::{ScreenReason, Screened, ScreenedMinimum};
 
 /// One grid minimum, refined, as the grouping sees it.
 #[derive(Debug, Clone, Copy)]
@@ -76,7 +34,7 @@ pub struct Candidate {
 
 /// Whether the exact minimum (x, theta) lies in the box, grown by `margin` cells (theta
 /// compared on the circle).
-pub fn in_box(min: &PoseG, bb: &super::report::BBox, axes: &GridAxes, margin: f64) -> bool {
+pub fn in_box(min: &PoseG, bb: &BBox, axes: &GridAxes, margin: f64) -> bool {
     let (mx, mt) = (margin * axes.dx(), margin * axes.dtheta());
     if min.x < bb.x_min - mx || min.x > bb.x_max + mx {
         return false;

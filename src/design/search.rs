@@ -12,6 +12,7 @@ use crate::analysis::{self, AnalyzeOptions};
 use crate::error::{Error, Result};
 use crate::eval::{BackendInfo, Evaluator};
 use crate::model::{GridAxes, Gripper, Part, Stroke};
+use crate::output::figures::{self, ObjectiveMap};
 
 /// A closed range swept with a step.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -301,10 +302,9 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
 
 /// Plots the objective over the placement space: the worst part's capture depth at each
 /// (spacing, offset) of the upper plate (with independent plates, the best lower plate for
-/// it), infeasible placements grey, skipped ones white, the chosen one ringed.
+/// it), infeasible placements grey, skipped ones white, the chosen one ringed; drawn by
+/// [`figures::objective_plot`].
 pub fn write_objective_plot(rep: &DesignReport, path: &std::path::Path) -> Result<()> {
-    use plotters::prelude::*;
-    crate::output::font::ensure_registered();
     let sp = rep.spacing.values();
     let of = rep.offset.values();
     let mut best: std::collections::HashMap<(usize, usize), Option<f64>> = Default::default();
@@ -325,103 +325,13 @@ pub fn write_objective_plot(rep: &DesignReport, path: &std::path::Path) -> Resul
             *e = Some(e.map_or(d, |x: f64| x.max(d)));
         }
     }
-    let dmax = best
-        .values()
-        .flatten()
-        .cloned()
-        .fold(0.0, f64::max)
-        .max(1e-12);
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .unwrap_or("design.png");
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp.png", std::process::id()));
-    let err = |e: String| Error::Invalid(format!("figure {}: {e}", path.display()));
-    let step = |v: &[f64]| if v.len() > 1 { v[1] - v[0] } else { 1.0 };
-    let (ds, dof) = (step(&sp), step(&of));
-    {
-        let root = BitMapBackend::new(&tmp, (900, 700)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        let (main, bar) = root.split_horizontally(760);
-        let mut chart = ChartBuilder::on(&main)
-            .caption(
-                "worst part's capture depth over the placements",
-                ("sans-serif", 22),
-            )
-            .margin(12)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(
-                (sp[0] - ds / 2.0)..(sp[sp.len() - 1] + ds / 2.0),
-                (of[0] - dof / 2.0)..(of[of.len() - 1] + dof / 2.0),
-            )
-            .map_err(|e| err(e.to_string()))?;
-        chart
-            .configure_mesh()
-            .x_desc("finger spacing (upper plate)")
-            .y_desc("plate offset (upper plate)")
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 17))
-            .disable_mesh()
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        let cells: Vec<_> = (0..sp.len())
-            .flat_map(|a| (0..of.len()).map(move |b| (a, b)))
-            .map(|(a, b)| {
-                let c = match best.get(&(a, b)) {
-                    None => RGBColor(255, 255, 255),
-                    Some(None) => RGBColor(205, 205, 205),
-                    Some(Some(d)) => {
-                        let [r, g, bl] = crate::output::colormap::viridis((*d / dmax) as f32);
-                        RGBColor(r, g, bl)
-                    }
-                };
-                Rectangle::new(
-                    [
-                        (sp[a] - ds / 2.0, of[b] - dof / 2.0),
-                        (sp[a] + ds / 2.0, of[b] + dof / 2.0),
-                    ],
-                    c.filled(),
-                )
-            })
-            .collect();
-        chart.draw_series(cells).map_err(|e| err(e.to_string()))?;
-        if let Some(b) = rep.best() {
-            chart
-                .draw_series(std::iter::once(Circle::new(
-                    (b.upper.0, b.upper.1),
-                    9,
-                    RED.stroke_width(3),
-                )))
-                .map_err(|e| err(e.to_string()))?;
-        }
-        // Colour bar.
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(50)
-            .margin_bottom(62)
-            .y_label_area_size(0)
-            .right_y_label_area_size(50)
-            .build_cartesian_2d(0.0..1.0, 0.0..dmax)
-            .map_err(|e| err(e.to_string()))?;
-        cb.configure_mesh()
-            .disable_x_axis()
-            .disable_mesh()
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(|e| err(e.to_string()))?;
-        cb.draw_series((0..100).map(|k| {
-            let t = k as f64 / 100.0;
-            let [r, g, b] = crate::output::colormap::viridis(t as f32);
-            Rectangle::new(
-                [(0.0, t * dmax), (1.0, (t + 0.01) * dmax)],
-                RGBColor(r, g, b).filled(),
-            )
-        }))
-        .map_err(|e| err(e.to_string()))?;
-        root.present().map_err(|e| err(e.to_string()))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    figures::objective_plot(
+        &ObjectiveMap {
+            spacing: sp,
+            offset: of,
+            cells: best,
+            chosen: rep.best().map(|b| b.upper),
+        },
+        path,
+    )
 }

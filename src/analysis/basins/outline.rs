@@ -1,0 +1,175 @@
+//! Cage outlines: the boundary of a grid cage as (x, theta) polylines, for report.json and
+//! the figures.
+
+use std::collections::HashMap;
+
+use super::GridCage;
+use crate::eval::Surface;
+
+/// The cage outline: marching squares on the cage mask at `level` (corners inside the
+/// cage count as inside; 8-connected insides stay connected at saddles), as (x, theta)
+/// polylines. theta runs up to theta_0 + 2 pi inside the last row's squares; a curve that
+/// crosses the wrap is split there, so no polyline jumps across the picture.
+pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
+    let ax = surface.axes;
+    let (nx, nt) = (ax.nx, ax.ntheta);
+    let data = &surface.data;
+    // The cage as a bitmap over the grid.
+    let mut inside = vec![0u64; (nx * nt).div_ceil(64)];
+    for &c in &cage.cells {
+        inside[c as usize / 64] |= 1 << (c % 64);
+    }
+    let is_in = |i: usize, j: usize| {
+        let c = j * nx + i;
+        inside[c / 64] >> (c % 64) & 1 != 0
+    };
+    let level = cage.level as f64;
+    // Point on the grid edge from corner a (inside) to corner b (outside).
+    let cross = |ia: usize, ja: f64, ib: usize, jb: f64, va: f32, vb: f32, b_border: bool| {
+        let t = if vb.is_finite() && !b_border && (vb as f64) > (va as f64) {
+            ((level - va as f64) / (vb as f64 - va as f64)).clamp(0.0, 1.0)
+        } else {
+            0.5
+        };
+        let xa = ax.x(ia);
+        let xb = ax.x(ib);
+        let ta = ax.theta_0 + ja * ax.dtheta();
+        let tb = ax.theta_0 + jb * ax.dtheta();
+        [xa + t * (xb - xa), ta + t * (tb - ta)]
+    };
+    struct Seg {
+        e: [u64; 2],
+        p: [[f64; 2]; 2],
+    }
+    let mut segs: Vec<Seg> = Vec::new();
+    let i_lo = cage.i_range.0.saturating_sub(1);
+    let i_hi = cage.i_range.1.min(nx - 2);
+    let rows: Vec<usize> = if cage.j_len >= nt {
+        (0..nt).collect()
+    } else {
+        (0..=cage.j_len)
+            .map(|k| (cage.j_start + nt - 1 + k) % nt)
+            .collect()
+    };
+    for &j in &rows {
+        if nt == 1 {
+            break;
+        }
+        let j1 = (j + 1) % nt;
+        for i in i_lo..=i_hi {
+            let b = [is_in(i, j), is_in(i + 1, j), is_in(i + 1, j1), is_in(i, j1)];
+            let case = b[0] as u8 | (b[1] as u8) << 1 | (b[2] as u8) << 2 | (b[3] as u8) << 3;
+            if case == 0 || case == 15 {
+                continue;
+            }
+            // Corners: (i, j, row coordinate) with the upper row unwrapped.
+            let cs = [
+                (i, j, j as f64),
+                (i + 1, j, j as f64),
+                (i + 1, j1, j as f64 + 1.0),
+                (i, j1, j as f64 + 1.0),
+            ];
+            // Edges: 0 bottom (c0-c1), 1 right (c1-c2), 2 top (c3-c2), 3 left (c0-c3).
+            let ends = [(0usize, 1usize), (1, 2), (3, 2), (0, 3)];
+            let eid = [
+                2 * (j * nx + i) as u64,
+                2 * (j * nx + i + 1) as u64 + 1,
+                2 * (j1 * nx + i) as u64,
+                2 * (j * nx + i) as u64 + 1,
+            ];
+            let point = |e: usize| {
+                let (a, bb) = ends[e];
+                let (ia, ib) = if b[a] { (a, bb) } else { (bb, a) };
+                let (ci, cj, cr) = cs[ia];
+                let (di, dj, dr) = cs[ib];
+                cross(
+                    ci,
+                    cr,
+                    di,
+                    dr,
+                    data[cj * nx + ci],
+                    data[dj * nx + di],
+                    di == 0 || di == nx - 1,
+                )
+            };
+            let pairs: &[(usize, usize)] = match case {
+                5 => &[(0, 1), (2, 3)],  // c0, c2 inside: cut off c1 and c3
+                10 => &[(3, 0), (1, 2)], // c1, c3 inside: cut off c0 and c2
+                _ => {
+                    let crossing: Vec<usize> =
+                        (0..4).filter(|&e| b[ends[e].0] != b[ends[e].1]).collect();
+                    segs.push(Seg {
+                        e: [eid[crossing[0]], eid[crossing[1]]],
+                        p: [point(crossing[0]), point(crossing[1])],
+                    });
+                    continue;
+                }
+            };
+            for &(e0, e1) in pairs {
+                segs.push(Seg {
+                    e: [eid[e0], eid[e1]],
+                    p: [point(e0), point(e1)],
+                });
+            }
+        }
+    }
+    // Chain the segments through their shared grid edges.
+    let mut at: HashMap<u64, Vec<(usize, usize)>> = HashMap::new();
+    for (k, s) in segs.iter().enumerate() {
+        at.entry(s.e[0]).or_default().push((k, 0));
+        at.entry(s.e[1]).or_default().push((k, 1));
+    }
+    let mut used = vec![false; segs.len()];
+    let mut lines = Vec::new();
+    let free = |k: usize, end: usize| at[&segs[k].e[end]].len() < 2;
+    // Chains with a free end first (none in a proper cage, but be safe), then loops.
+    let mut start_order: Vec<usize> = (0..segs.len()).collect();
+    start_order.sort_by_key(|&k| !(free(k, 0) || free(k, 1)));
+    for &s0 in &start_order {
+        if used[s0] {
+            continue;
+        }
+        let open_chain = free(s0, 0) || free(s0, 1);
+        let mut entry_end = if free(s0, 1) && !free(s0, 0) { 1 } else { 0 };
+        let mut k = s0;
+        let mut steps: Vec<([f64; 2], [f64; 2])> = Vec::new();
+        loop {
+            used[k] = true;
+            let exit_end = 1 - entry_end;
+            steps.push((segs[k].p[entry_end], segs[k].p[exit_end]));
+            let e = segs[k].e[exit_end];
+            match at[&e].iter().find(|&&(kk, _)| !used[kk]).copied() {
+                Some((kk, ee)) => {
+                    k = kk;
+                    entry_end = ee;
+                }
+                None => break,
+            }
+        }
+        // Split where consecutive steps do not meet (the theta wrap).
+        let jump =
+            |a: [f64; 2], b: [f64; 2]| (a[1] - b[1]).abs() > 1e-12 || (a[0] - b[0]).abs() > 1e-12;
+        let n = steps.len();
+        let breaks: Vec<usize> = (1..n)
+            .filter(|&q| jump(steps[q - 1].1, steps[q].0))
+            .collect();
+        let loop_jump = !open_chain && jump(steps[n - 1].1, steps[0].0);
+        // Rotate a loop that crosses the wrap so it starts at a break.
+        let rot = if open_chain || loop_jump || breaks.is_empty() {
+            0
+        } else {
+            breaks[0]
+        };
+        let seq: Vec<([f64; 2], [f64; 2])> = (0..n).map(|q| steps[(q + rot) % n]).collect();
+        let mut line = vec![seq[0].0];
+        for q in 0..n {
+            if q > 0 && jump(seq[q - 1].1, seq[q].0) {
+                lines.push(std::mem::take(&mut line));
+                line.push(seq[q].0);
+            }
+            line.push(seq[q].1);
+        }
+        lines.push(line);
+    }
+    lines
+}

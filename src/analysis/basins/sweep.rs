@@ -1,0 +1,443 @@
+//! The fast sweep: the merge tree of [`sweep_by_cells`] found without visiting most cells
+//! in order of G (descent regions, then only the cells where something happens).
+
+use std::collections::HashMap;
+
+use super::sweep_by_cells;
+use super::{find, key, rows_around, Rec, State, Sweep, NONE, ROOT, UNSET};
+use crate::eval::Surface;
+
+/// Hasher of the sweep's event maps (keys are already well mixed by the multiply).
+#[derive(Default)]
+struct MulHash(u64);
+
+impl std::hash::Hasher for MulHash {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ b as u64).wrapping_mul(0x517c_c1b7_2722_0a95);
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+}
+
+type EventMap = HashMap<u64, u64, std::hash::BuildHasherDefault<MulHash>>;
+
+/// Tags of the sweep's pointer array: a resolved block-local region id, and a slot of
+/// `btab` (a chain that left its block); untagged values are cell indices.
+const RES: u32 = 0x8000_0000;
+const SLOT: u32 = 0x4000_0000;
+
+/// The sweep. `tolerance` is the persistence tolerance in units of G.
+///
+/// The same merge tree as a union-find over every cell in order of G
+/// ([`sweep_by_cells`]), without visiting most cells in that order: every interior finite
+/// cell points to its least preceding neighbour (in the order (G, cell index)), and the
+/// chains of those pointers split the cells into descent regions, one per grid local
+/// minimum. The visited part of a region is always connected (every visited cell's chain
+/// runs through visited cells down to the minimum), so a cell whose preceding neighbours
+/// all lie in its own region, and which touches no escape, changes nothing in the sweep.
+/// Of the other cells only the first (in sweep order) of each kind matters: the first
+/// to meet each neighbouring region, the first next to an escape cell, the first next to
+/// a border column, per region; a later one finds its regions already joined and its
+/// escape already recorded. Those cells and the minima are swept in order, with a
+/// union-find over regions. Pointers, regions (block by block) and event cells are found
+/// in parallel over blocks of rows.
+pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
+    use rayon::prelude::*;
+    let nx = surface.axes.nx;
+    let nt = surface.axes.ntheta;
+    let n = nx * nt;
+    assert!(
+        n < (ROOT as usize),
+        "grid too large for the analysis ({n} cells)"
+    );
+    if n >= SLOT as usize {
+        // Cell indices need the tag bits: the plain sweep.
+        return sweep_by_cells(surface, tolerance);
+    }
+    let data = &surface.data;
+    let tol = tolerance as f32;
+    let mut st = State {
+        events: Vec::new(),
+        recs: Vec::new(),
+        pend: Vec::new(),
+        tol,
+        dropped: 0,
+        nx,
+    };
+    if nx < 3 {
+        return st.finish(tol);
+    }
+    // Rows per parallel block.
+    let rows_per = (nt / (8 * rayon::current_num_threads()).max(1)).clamp(1, 128);
+    let nblocks = nt.div_ceil(rows_per);
+
+    // 1. The least preceding neighbour of every interior finite cell (itself for a grid
+    //    local minimum; UNSET elsewhere). 2a. Within each block, the chains are followed
+    //    to a minimum in the block (RES | local id) or out of the block (the cell there).
+    // Slot in `btab` of a cell on a block's first or last row, and back.
+    let slot = |c: usize| {
+        let (i, j) = (c % nx, c / nx);
+        let b = j / rows_per;
+        let last = (j != b * rows_per) as usize;
+        (2 * b + last) * nx + i
+    };
+    let slot_cell = |s: usize| {
+        let (r, i) = (s / nx, s % nx);
+        let b = r / 2;
+        let j = if r % 2 == 0 {
+            b * rows_per
+        } else {
+            ((b + 1) * rows_per).min(nt) - 1
+        };
+        j * nx + i
+    };
+    // Zeroed (untouched pages until the parallel pass writes every cell of its rows).
+    let mut low = vec![0u32; n];
+    let counts: Vec<u32> = low
+        .par_chunks_mut(nx * rows_per)
+        .enumerate()
+        .map(|(blk, out)| {
+            let j0 = blk * rows_per;
+            for (dj, orow) in out.chunks_mut(nx).enumerate() {
+                least_preceding(data, nx, nt, j0 + dj, orow);
+            }
+            let (lo, hi) = ((j0 * nx) as u32, (j0 * nx + out.len()) as u32);
+            let mut nreg = 0u32;
+            let mut stack: Vec<u32> = Vec::new();
+            for c in 0..out.len() {
+                if out[c] & (RES | SLOT) != 0 {
+                    continue;
+                }
+                let mut x = c as u32 + lo;
+                let label = loop {
+                    let p = out[(x - lo) as usize];
+                    if p & (RES | SLOT) != 0 {
+                        break p;
+                    }
+                    if p == x {
+                        let l = RES | nreg;
+                        nreg += 1;
+                        out[(x - lo) as usize] = l;
+                        break l;
+                    }
+                    stack.push(x);
+                    if !(lo..hi).contains(&p) {
+                        break SLOT | slot(p as usize) as u32;
+                    }
+                    x = p;
+                };
+                for s in stack.drain(..) {
+                    out[(s - lo) as usize] = label;
+                }
+            }
+            nreg
+        })
+        .collect();
+    let mut off = Vec::with_capacity(nblocks);
+    let mut nreg = 0u32;
+    for &k in &counts {
+        off.push(nreg);
+        nreg += k;
+    }
+    // 2b. Global labels of the cells on every block's first and last row (the chains
+    //     that cross blocks end there), by the same chain following.
+    let mut btab = vec![UNSET; 2 * nblocks * nx];
+    {
+        let mut stack: Vec<usize> = Vec::new();
+        for blk in 0..nblocks {
+            let j0 = blk * rows_per;
+            let j1 = ((blk + 1) * rows_per).min(nt) - 1;
+            for j in [j0, j1] {
+                for i in 1..nx - 1 {
+                    let c = j * nx + i;
+                    if low[c] == UNSET || btab[slot(c)] != UNSET {
+                        continue;
+                    }
+                    let mut x = c;
+                    let label = loop {
+                        let p = low[x];
+                        if p & RES != 0 {
+                            break (p & !RES) + off[x / nx / rows_per];
+                        }
+                        let t = btab[(p & !SLOT) as usize];
+                        if t != UNSET {
+                            break t;
+                        }
+                        stack.push(slot(x));
+                        x = slot_cell((p & !SLOT) as usize);
+                    };
+                    btab[slot(x)] = label;
+                    for s in stack.drain(..) {
+                        btab[s] = label;
+                    }
+                }
+            }
+        }
+    }
+    // 2c. Every interior finite cell's global region id, in place.
+    low.par_chunks_mut(nx * rows_per)
+        .enumerate()
+        .for_each(|(blk, out)| {
+            let o = off[blk];
+            for x in out.iter_mut() {
+                let p = *x;
+                if p != UNSET {
+                    *x = if p & RES != 0 {
+                        (p & !RES) + o
+                    } else {
+                        btab[(p & !SLOT) as usize]
+                    };
+                }
+            }
+        });
+    let lab = low;
+
+    // 3. The event cells, as (key << 32 | cell), sorted.
+    const INF_TAG: u32 = u32::MAX;
+    const BORDER_TAG: u32 = u32::MAX - 1;
+    let blocks: Vec<Vec<u64>> = (0..nblocks)
+        .into_par_iter()
+        .map(|blk| {
+            let mut first = EventMap::default();
+            let mut ev = Vec::new();
+            let note = |m: &mut EventMap, own: u32, other: u32, e: u64| {
+                let k = ((own as u64) << 32) | other as u64;
+                m.entry(k).and_modify(|v| *v = (*v).min(e)).or_insert(e);
+            };
+            let mut flags = vec![0u8; nx];
+            for j in blk * rows_per..((blk + 1) * rows_per).min(nt) {
+                quiet_cells(data, &lab, nx, nt, j, &mut flags);
+                let (rows, nr) = rows_around(j, nt);
+                for (i, &fl) in flags.iter().enumerate().take(nx - 1).skip(1) {
+                    let c = j * nx + i;
+                    let v = data[c];
+                    if !v.is_finite() || fl == QUIET {
+                        continue;
+                    }
+                    let e = ((key(v) as u64) << 32) | c as u64;
+                    let own = lab[c];
+                    let mut preceded = false;
+                    let mut touch_inf = false;
+                    let mut others = [0u32; 8];
+                    let mut no = 0;
+                    for &jj in &rows[..nr] {
+                        let base = jj * nx;
+                        for ii in [i - 1, i, i + 1] {
+                            if (ii == i && jj == j) || ii == 0 || ii == nx - 1 {
+                                continue;
+                            }
+                            let nb = base + ii;
+                            let w = data[nb];
+                            if !w.is_finite() {
+                                touch_inf = true;
+                                continue;
+                            }
+                            if w < v || (w == v && nb < c) {
+                                preceded = true;
+                                let l = lab[nb];
+                                if l != own && !others[..no].contains(&l) {
+                                    others[no] = l;
+                                    no += 1;
+                                }
+                            }
+                        }
+                    }
+                    if !preceded {
+                        ev.push(e);
+                    }
+                    for &o in &others[..no] {
+                        note(&mut first, own, o, e);
+                    }
+                    if touch_inf {
+                        note(&mut first, own, INF_TAG, e);
+                    }
+                    if i == 1 || i == nx - 2 {
+                        note(&mut first, own, BORDER_TAG, e);
+                    }
+                }
+            }
+            ev.extend(first.into_values());
+            ev
+        })
+        .collect();
+    let mut order: Vec<u64> = Vec::with_capacity(blocks.iter().map(Vec::len).sum());
+    for b in blocks {
+        order.extend_from_slice(&b);
+    }
+    order.par_sort_unstable();
+    order.dedup();
+
+    // 4. The sweep over the event cells, with a union-find over regions.
+    let mut parent = vec![UNSET; nreg as usize];
+    let mut roots = [0u32; 8];
+    for &e in &order {
+        let c = (e & 0xFFFF_FFFF) as usize;
+        let v = data[c];
+        let (i, j) = (c % nx, c / nx);
+        let (rows, nr) = rows_around(j, nt);
+        let mut nroots = 0;
+        let mut touch_inf = false;
+        let mut touch_border = false;
+        for &jj in &rows[..nr] {
+            let base = jj * nx;
+            for ii in [i - 1, i, i + 1] {
+                if ii == i && jj == j {
+                    continue;
+                }
+                if ii == 0 || ii == nx - 1 {
+                    touch_border = true;
+                    continue;
+                }
+                let nb = base + ii;
+                let w = data[nb];
+                if !w.is_finite() {
+                    touch_inf = true;
+                    continue;
+                }
+                if w < v || (w == v && nb < c) {
+                    let r = find(&mut parent, lab[nb]);
+                    if !roots[..nroots].contains(&r) {
+                        roots[nroots] = r;
+                        nroots += 1;
+                    }
+                }
+            }
+        }
+        let root: u32 = if nroots == 0 {
+            let r = st.recs.len();
+            st.recs.push(Rec {
+                min: v,
+                cell: c as u32,
+                head: NONE,
+                tail: NONE,
+                escaped: false,
+                border_only: false,
+                own_pending: true,
+            });
+            let own = lab[c];
+            parent[own as usize] = ROOT | r as u32;
+            own
+        } else {
+            let mut root = roots[0];
+            let mut rec = (parent[root as usize] & !ROOT) as usize;
+            for &r2 in &roots[1..nroots] {
+                let rec2 = (parent[r2 as usize] & !ROOT) as usize;
+                let keep = st.join(rec, rec2, v);
+                if keep == rec {
+                    parent[r2 as usize] = root;
+                } else {
+                    parent[root as usize] = r2;
+                    root = r2;
+                    rec = rec2;
+                }
+            }
+            root
+        };
+        if touch_inf || touch_border {
+            let rec = (parent[root as usize] & !ROOT) as usize;
+            if st.recs[rec].escaped {
+                if touch_inf {
+                    st.recs[rec].border_only = false;
+                }
+            } else {
+                st.escape(rec, v, !touch_inf);
+            }
+        }
+    }
+    st.finish(tol)
+}
+
+/// `flags` value of a cell that changes nothing in the sweep.
+const QUIET: u8 = 1;
+
+/// Row j of the event test: per cell whose neighbours are all interior (2 <= i < nx - 2),
+/// bit 0: some neighbour precedes it, bit 1: a preceding neighbour lies in another
+/// region, bit 2: a neighbour is an escape cell. `QUIET` (only bit 0) marks a cell that
+/// changes nothing; cells 1 and nx - 2 touch the border and are never quiet. Branch-free
+/// passes over the row, one per neighbour direction.
+fn quiet_cells(data: &[f32], lab: &[u32], nx: usize, nt: usize, j: usize, flags: &mut [u8]) {
+    flags.fill(0);
+    if nx < 5 {
+        return;
+    }
+    let (rows, nr) = rows_around(j, nt);
+    let mid = &data[j * nx + 2..(j + 1) * nx - 2];
+    let own = &lab[j * nx + 2..(j + 1) * nx - 2];
+    let fl = &mut flags[2..nx - 2];
+    let c0 = (j * nx + 2) as u32;
+    for &jj in &rows[..nr] {
+        for d in 0..3usize {
+            if jj == j && d == 1 {
+                continue;
+            }
+            let s0 = jj * nx + 1 + d;
+            let ws = &data[s0..s0 + mid.len()];
+            let ls = &lab[s0..s0 + mid.len()];
+            let nb0 = s0 as u32;
+            for (k, ((((&w, &l), &v), &o), f)) in ws
+                .iter()
+                .zip(ls)
+                .zip(mid)
+                .zip(own)
+                .zip(fl.iter_mut())
+                .enumerate()
+            {
+                let (nb, c) = (nb0 + k as u32, c0 + k as u32);
+                let fin = w.is_finite();
+                let prec = fin & ((w < v) | ((w == v) & (nb < c)));
+                *f |= prec as u8 | ((prec & (l != o)) as u8) << 1 | (!fin as u8) << 2;
+            }
+        }
+    }
+}
+
+/// Row j of the sweep's pointers: per interior finite cell, its least preceding interior
+/// finite neighbour in the order (G, cell index), or itself when it has none. One pass
+/// over the row per neighbour direction, branch-free, so the compiler vectorises it.
+fn least_preceding(data: &[f32], nx: usize, nt: usize, j: usize, out: &mut [u32]) {
+    let (rows, nr) = rows_around(j, nt);
+    let mid = &data[j * nx..(j + 1) * nx];
+    let mut bv: Vec<f32> = mid.to_vec();
+    let mut best: Vec<u32> = (0..nx as u32).map(|i| (j * nx) as u32 + i).collect();
+    for &jj in &rows[..nr] {
+        let row = &data[jj * nx..(jj + 1) * nx];
+        let base = (jj * nx) as u32;
+        for d in 0..3usize {
+            if jj == j && d == 1 {
+                continue;
+            }
+            // Neighbour of cell i: row[i + d - 1]; only interior neighbours count, so
+            // cells 1 and nx - 2 skip the border column.
+            let (i0, i1) = (
+                if d == 0 { 2 } else { 1 },
+                if d == 2 { nx - 2 } else { nx - 1 },
+            );
+            if i0 >= i1 {
+                continue;
+            }
+            let ws = &row[i0 + d - 1..i1 + d - 1];
+            let bvs = &mut bv[i0..i1];
+            let bs = &mut best[i0..i1];
+            let nb0 = base + (i0 + d - 1) as u32;
+            for (k, ((&w, b), bi)) in ws.iter().zip(bvs.iter_mut()).zip(bs.iter_mut()).enumerate() {
+                let nb = nb0 + k as u32;
+                let take = w.is_finite() & ((w < *b) | ((w == *b) & (nb < *bi)));
+                *b = if take { w } else { *b };
+                *bi = if take { nb } else { *bi };
+            }
+        }
+    }
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = if i > 0 && i < nx - 1 && mid[i].is_finite() {
+            best[i]
+        } else {
+            UNSET
+        };
+    }
+}

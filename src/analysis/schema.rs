@@ -1,0 +1,163 @@
+//! The report.json schema (version 1): the serialisable types [`super::report::analyze`]
+//! fills in, and the screening record it carries. Kept apart from the code that computes
+//! them so that `report` and `screen` both read these types without importing each other,
+//! and so that a change to the file format is a change to this one file.
+
+use serde::{Deserialize, Serialize};
+
+use super::bottom::Bottom;
+use super::closure::FormClosure;
+use super::squeeze::{PoseG, SqueezeRun};
+use crate::model::{GridAxes, Gripper, Part};
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GridCell {
+    pub i: usize,
+    pub j: usize,
+    pub g: f64,
+}
+
+/// Bounding box of a cage. theta_max may pass theta_0 + 2 pi when the cage crosses the
+/// wrap (`wraps`); `full_turn` when every row holds cage cells.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct BBox {
+    pub x_min: f64,
+    pub x_max: f64,
+    pub theta_min: f64,
+    pub theta_max: f64,
+    pub wraps: bool,
+    pub full_turn: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Cage {
+    /// Cage index: basins with the same index share one cage region.
+    pub id: usize,
+    pub cells: usize,
+    /// cells * dx * dtheta.
+    pub area: f64,
+    pub bbox: BBox,
+    /// Boundary polylines, (x, theta) points.
+    pub outline: Vec<Vec<[f64; 2]>>,
+}
+
+/// The paper's stepped Algorithm 2 result for a basin.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stepped {
+    pub dv: f64,
+    /// The largest closed level v0 + k dv (v0 when the first step already opens).
+    pub level: f64,
+    pub steps: usize,
+    /// Cells of {G <= level} around the minimum.
+    pub cells: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct BasinReport {
+    /// The refined minimum (exact evaluator).
+    pub min: PoseG,
+    pub grid_min: GridCell,
+    /// Grid minima merged into this basin (1: the grid saw it once).
+    #[serde(default = "one")]
+    pub grid_copies: usize,
+    /// The basin is narrower than the grid: G is lower somewhere within two grid spacings
+    /// of its minimum, or the minimum lies outside the grid cage of every grid minimum
+    /// that reaches it. Its cage and levels are those of the grid basin it was reached
+    /// from, and a finer or shifted grid may miss it (or resolve it).
+    #[serde(default)]
+    pub narrow: bool,
+    /// capture_level - min.g.
+    pub depth: f64,
+    pub capture_level: f64,
+    pub funnel_level: f64,
+    pub bottom: Bottom,
+    pub min_slope: f64,
+    pub form_closure: FormClosure,
+    /// `bottom == v` and `form_closure.closed` disagree.
+    pub disagreement: bool,
+    /// This basin reached the escape set only through the border columns (the grid is too
+    /// narrow: the capture level is a lower bound).
+    pub border_escape: bool,
+    pub cage: Cage,
+    pub squeeze: Vec<SqueezeRun>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stepped: Option<Stepped>,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// A distinct basin beyond the cap: its exact minimum and depth.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OmittedBasin {
+    pub min: PoseG,
+    pub depth: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub schema_version: u32,
+    pub part: Part,
+    pub gripper: Gripper,
+    pub grid: GridAxes,
+    pub persistence_tolerance: f64,
+    /// Grid local minima dropped or absorbed by the tolerance.
+    pub dropped_minima: usize,
+    /// Distinct basins found beyond `max_basins` and left out.
+    pub omitted_basins: usize,
+    /// Where they are (the shallowest are left out).
+    #[serde(default)]
+    pub omitted: Vec<OmittedBasin>,
+    /// Grid minima dropped as sampling artifacts (see `notes`).
+    #[serde(default)]
+    pub screened: Screened,
+    /// Some basin escaped only through the border columns.
+    pub border_escape: bool,
+    pub notes: Vec<String>,
+    pub basins: Vec<BasinReport>,
+}
+
+/// Why a grid minimum is not a basin of its own.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScreenReason {
+    /// It refines to the exact minimum of another grid minimum: one basin, sampled twice.
+    Copy,
+    /// G descends from it out of its grid cage and keeps falling (to the escape, where
+    /// the part slips out between the fingers, or along a valley no refinement ends in)
+    /// without reaching any basin's minimum: a sampling artifact that holds nothing.
+    LeftCage,
+}
+
+/// A grid minimum merged into a basin or dropped.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScreenedMinimum {
+    pub grid_min: GridCell,
+    /// Where its refinement ended (exact evaluator).
+    pub exact: PoseG,
+    pub reason: ScreenReason,
+    /// Its refinement left its own grid cage (G descends from the cell into a valley the
+    /// grid does not resolve).
+    #[serde(default)]
+    pub left_cage: bool,
+    /// The reported basin (index in `basins`) it belongs to; null when that basin is one
+    /// of those left out by the cap.
+    pub same_as: Option<usize>,
+}
+
+/// What the screening merged and removed.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Screened {
+    /// Grid minima whose exact minimum lies outside their own grid cage (merged into the
+    /// basin of the minimum they reach, or founding a `narrow` basin).
+    pub left_cage: usize,
+    /// Grid minima merged into another grid minimum's basin.
+    pub duplicates: usize,
+    /// Grid minima dropped as artifacts (reason `left_cage`).
+    #[serde(default)]
+    pub dropped: usize,
+    /// Each of them, with where it was and why.
+    #[serde(default)]
+    pub minima: Vec<ScreenedMinimum>,
+}
