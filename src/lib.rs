@@ -19,6 +19,7 @@ pub mod bench;
 pub mod design;
 pub mod error;
 pub mod eval;
+pub mod input;
 pub mod model;
 pub mod output;
 pub mod pipeline;

@@ -11,6 +11,27 @@ use formcage::eval::{Backend, BackendChoice, Evaluator, GpuOptions};
 use formcage::pipeline::{self, SurfaceSource};
 use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
 
+/// Writes to stdout, returning an error instead of panicking when stdout is closed or
+/// full: a closed pipe (`formcage analyze --json | head`) ends the run quietly (see
+/// `main`), any other write error is a one-line error.
+macro_rules! out {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($t)*).context("writing to stdout")
+    }};
+}
+
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($t)*).context("writing to stdout")
+    }};
+}
+
+/// Exit status of a run that worked but found nothing to recommend: `adjust` without a
+/// V-bottom in form closure, `design` without a placement (1 is an error, 0 success).
+const NOT_FOUND: u8 = 2;
+
 #[derive(Parser)]
 #[command(
     name = "formcage",
@@ -301,39 +322,55 @@ fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::from_env("FORMCAGE_LOG"))
         .with_writer(std::io::stderr)
         .init();
+    // Ctrl-C and SIGTERM remove the temporaries being written (a SIGKILL's are removed
+    // by the next run into the folder), then exit as the shell expects.
+    let _ = ctrlc::set_handler(|| {
+        formcage::output::atomic::remove_all_temporaries();
+        std::process::exit(130);
+    });
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
+        Err(e) if is_broken_pipe(&e) => {
+            // The reader went away (`| head`): nothing is wrong, as with ripgrep.
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             // One line: the chain of contexts joined by ': '.
-            eprintln!("formcage: error: {e:#}");
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("formcage: error: {msg}");
             ExitCode::FAILURE
         }
     }
 }
 
-fn run(cli: Cli) -> Result<()> {
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    let ok = |r: Result<()>| r.map(|()| ExitCode::SUCCESS);
     match cli.cmd {
-        Cmd::Surface(a) => cmd_surface(a),
-        Cmd::Analyze(a) => cmd_analyze(a),
+        Cmd::Surface(a) => ok(cmd_surface(a)),
+        Cmd::Analyze(a) => ok(cmd_analyze(a)),
         Cmd::Adjust(a) => cmd_adjust(a),
         Cmd::Design(a) => cmd_design(a),
-        Cmd::Demo(a) => cmd_demo(a),
-        Cmd::GpuInfo => {
-            print!("{}", formcage::eval::gpu::gpu_info_text());
-            Ok(())
-        }
-        Cmd::Bench(a) => cmd_bench(a),
-        Cmd::Batch(a) => cmd_batch(a),
-        Cmd::Parts => {
+        Cmd::Demo(a) => ok(cmd_demo(a)),
+        Cmd::GpuInfo => ok(out!("{}", formcage::eval::gpu::gpu_info_text())),
+        Cmd::Bench(a) => ok(cmd_bench(a)),
+        Cmd::Batch(a) => ok(cmd_batch(a)),
+        Cmd::Parts => ok((|| {
             for (name, pj, _) in pipeline::bundled::PARTS {
                 let desc = serde_json::from_str::<serde_json::Value>(pj)
                     .ok()
                     .and_then(|v| v["description"].as_str().map(String::from))
                     .unwrap_or_default();
-                println!("{name:<10} {desc}");
+                outln!("{name:<10} {desc}")?;
             }
             Ok(())
-        }
+        })()),
     }
 }
 
@@ -357,7 +394,35 @@ fn print_warnings(ev: &Evaluator) {
     }
 }
 
+/// The default output folder of a part: out/<name as a safe path component><suffix>; a
+/// name such as "../../etc/evil" or "/etc/evil" stays inside out/.
+fn default_out(name: &str, suffix: &str) -> PathBuf {
+    PathBuf::from("out").join(format!(
+        "{}{suffix}",
+        formcage::output::names::safe_component(name)
+    ))
+}
+
+/// `MIN:MAX` with MIN < MAX.
 fn parse_range(s: &str, what: &str) -> Result<(f64, f64)> {
+    let (a, b) = parse_pair(s, what)?;
+    if a >= b {
+        bail!("{what} '{s}' must be finite with MIN < MAX");
+    }
+    Ok((a, b))
+}
+
+/// `MIN:MAX` with MIN <= MAX (a sweep may be a single value, as `--offset 0:0`).
+fn parse_bounds(s: &str, what: &str) -> Result<(f64, f64)> {
+    let (a, b) = parse_pair(s, what)?;
+    if a > b {
+        bail!("{what} '{s}' must be finite with MIN <= MAX");
+    }
+    Ok((a, b))
+}
+
+/// Two finite numbers `A:B`.
+fn parse_pair(s: &str, what: &str) -> Result<(f64, f64)> {
     let (a, b) = s
         .split_once(':')
         .with_context(|| format!("{what} '{s}' is not MIN:MAX"))?;
@@ -369,8 +434,8 @@ fn parse_range(s: &str, what: &str) -> Result<(f64, f64)> {
         .trim()
         .parse()
         .with_context(|| format!("{what} '{s}': '{b}' is not a number"))?;
-    if !(a.is_finite() && b.is_finite() && a < b) {
-        bail!("{what} '{s}' must be finite with MIN < MAX");
+    if !(a.is_finite() && b.is_finite()) {
+        bail!("{what} '{s}' must be two finite numbers MIN:MAX");
     }
     Ok((a, b))
 }
@@ -434,7 +499,7 @@ fn grid_from(
     ))
 }
 
-fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) {
+fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) -> Result<()> {
     let s = &run.surface;
     let range = s
         .finite_range()
@@ -459,23 +524,21 @@ fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) {
     if let Some(n) = &run.backend.note {
         eprintln!("note: {n}");
     }
-    println!("wrote {}/", out.display());
+    outln!("wrote {}/", out.display())?;
     for f in &run.files {
-        println!("  {}", f.file_name().unwrap().to_string_lossy());
+        outln!("  {}", f.file_name().unwrap().to_string_lossy())?;
     }
+    Ok(())
 }
 
 fn cmd_surface(a: SurfaceArgs) -> Result<()> {
     let (part, gripper) = load_inputs(&a.part)?;
     let (axes, choice, gpu) = grid_from(&a.grid, &part, &gripper)?;
-    let out = a
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(part.name()));
+    let out = a.out.unwrap_or_else(|| default_out(part.name(), ""));
     let ev = open_evaluator(choice, &gpu)?;
     let run = pipeline::surface_job(&ev, &part, &gripper, &axes, &out)?;
     print_warnings(&ev);
-    print_surface_summary(&part, &run, &out);
-    Ok(())
+    print_surface_summary(&part, &run, &out)
 }
 
 fn analyze_options(
@@ -507,10 +570,10 @@ fn analyze_options(
 fn print_analysis(run: &pipeline::AnalyzeRun, out: &Path, json: bool) -> Result<()> {
     let summary = run.report.summary();
     if json {
-        println!("{}", serde_json::to_string_pretty(&run.report)?);
+        outln!("{}", serde_json::to_string_pretty(&run.report)?)?;
         eprint!("{summary}");
     } else {
-        print!("{summary}");
+        out!("{summary}")?;
     }
     eprintln!(
         "analysis took {:.3} s; wrote {}/",
@@ -544,9 +607,7 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             (part, gripper, axes, source, Some(&opened))
         }
     };
-    let out = a
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(part.name()));
+    let out = a.out.unwrap_or_else(|| default_out(part.name(), ""));
     let run = pipeline::analyze_job(&part, &gripper, &axes, source, &opts, &out)?;
     if let Some(ev) = ev {
         print_warnings(ev);
@@ -592,10 +653,10 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         }
     }
     print_analysis(&run, &a.out, false)?;
-    println!(
+    outln!(
         "files in {}/ (open surface_cages.png and pose_1.png first)",
         a.out.display()
-    );
+    )?;
     Ok(())
 }
 
@@ -633,10 +694,10 @@ fn cmd_bench(a: BenchArgs) -> Result<()> {
     }
     report.write_plot(&a.plot)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        outln!("{}", serde_json::to_string_pretty(&report)?)?;
         eprint!("{}", report.table());
     } else {
-        print!("{}", report.table());
+        out!("{}", report.table())?;
     }
     eprintln!("plot: {}", a.plot.display());
     Ok(())
@@ -738,7 +799,7 @@ fn cmd_batch(a: BatchArgs) -> Result<()> {
     Ok(())
 }
 
-fn cmd_adjust(a: AdjustArgs) -> Result<()> {
+fn cmd_adjust(a: AdjustArgs) -> Result<ExitCode> {
     use formcage::design::adjust;
     let (part, gripper) = load_inputs(&a.part)?;
     let limits = a.limits.limits()?;
@@ -755,16 +816,13 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
         nx: a.nx,
         ntheta: a.ntheta,
     };
-    let out = a
-        .out
-        .unwrap_or_else(|| PathBuf::from("out").join(format!("{}-adjust", part.name())));
+    let out = a.out.unwrap_or_else(|| default_out(part.name(), "-adjust"));
     // One evaluator for every step.
     let ev = open_evaluator(a.backend, &GpuOptions::default())?;
-    let (rep, before, after) = adjust::adjust(&ev, &part, &gripper, &opts, None)?;
+    let (rep, written) = adjust::run(&ev, &part, &gripper, &opts, &out)?;
     print_warnings(&ev);
-    let written = formcage::design::adjust::write(&out, &part, &rep, &before, after.as_ref())?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&rep)?);
+        outln!("{}", serde_json::to_string_pretty(&rep)?)?;
     }
     let brief = |b: &Option<adjust::BasinBrief>| match b {
         Some(b) => format!(
@@ -791,125 +849,87 @@ fn cmd_adjust(a: AdjustArgs) -> Result<()> {
     if a.json {
         eprint!("{msg}");
     } else {
-        print!("{msg}");
+        out!("{msg}")?;
     }
     eprintln!("wrote {}/ ({} files)", out.display(), written.len());
-    Ok(())
+    Ok(if rep.result.is_some() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(NOT_FOUND)
+    })
 }
 
-fn cmd_design(a: DesignArgs) -> Result<()> {
-    use formcage::design::search::{self, DesignOptions, Sweep};
+fn cmd_design(a: DesignArgs) -> Result<ExitCode> {
+    use formcage::design::run::{self, DesignRequest};
     let parts = a
         .objects
         .iter()
         .map(|p| Part::load(p, Origin::Centroid))
         .collect::<std::result::Result<Vec<_>, _>>()?;
-    let rho = parts.iter().map(|p| p.radius()).fold(0.0, f64::max);
-    let (s0, s1) = match &a.spacing {
-        Some(s) => parse_range(s, "--spacing")?,
-        None => (0.1 * rho, 1.6 * rho),
-    };
-    if s0 < 0.0 {
-        bail!("--spacing must not be negative");
-    }
-    let (o0, o1) = match &a.offset {
-        Some(s) => parse_range(s, "--offset")?,
-        None => (0.0, 0.0),
-    };
-    let step = a.step.unwrap_or((s1 - s0) / 20.0);
-    if !(step.is_finite() && step > 0.0) {
-        bail!("--step {step} must be a positive number");
-    }
-    let n = (((s1 - s0) / step).floor() + 1.0) * (((o1 - o0) / step).floor() + 1.0);
-    let n = if a.independent_plates { n * n } else { n };
-    if n > 20000.0 {
-        bail!("the search space has {n} placements; raise --step or narrow the ranges (at most 20000)");
-    }
-    let limits = a.limits.limits()?;
-    let stroke = match &a.stroke {
-        Some(s) => Stroke::parse(s)?,
-        None => Stroke::default(),
-    };
-    let opts = DesignOptions {
-        spacing: Sweep {
-            min: s0,
-            max: s1,
-            step,
-        },
-        offset: Sweep {
-            min: o0,
-            max: o1,
-            step,
-        },
+    let req = DesignRequest {
+        spacing: a
+            .spacing
+            .as_deref()
+            .map(|s| parse_bounds(s, "--spacing"))
+            .transpose()?,
+        offset: a
+            .offset
+            .as_deref()
+            .map(|s| parse_bounds(s, "--offset"))
+            .transpose()?,
+        step: a.step,
         independent_plates: a.independent_plates,
         finger_radius: a.finger_radius,
-        stroke,
-        limits,
+        stroke: a
+            .stroke
+            .as_deref()
+            .map(Stroke::parse)
+            .transpose()?
+            .unwrap_or_default(),
+        limits: a.limits.limits()?,
         nx: a.nx,
         ntheta: a.ntheta,
-        batch: 64,
     };
-    Gripper::new([0.0; 4], a.finger_radius, stroke)?;
+    // Refuse a bad request before opening a device.
+    run::options(&parts, &req)?;
     // One evaluator for the search and the chosen placement's analyses.
     let ev = open_evaluator(a.backend, &GpuOptions::default())?;
-    let t0 = std::time::Instant::now();
-    let rep = search::design(&ev, &parts, &opts)?;
+    let done = run::run(&ev, &parts, &req, &a.out)?;
     print_warnings(&ev);
-    let secs = t0.elapsed().as_secs_f64();
-    std::fs::create_dir_all(&a.out).with_context(|| format!("{}", a.out.display()))?;
-    let json_path = a.out.join("design.json");
-    formcage::output::write_atomic(&json_path, |w| {
-        serde_json::to_writer_pretty(&mut *w, &rep).map_err(std::io::Error::other)?;
-        w.write_all(b"\n")
-    })?;
-    search::write_objective_plot(&rep, &a.out.join("objective.png"))?;
+    let rep = &done.report;
     let mut msg = format!(
         "design: {} part(s), {} placements evaluated on {:?} in {:.2} s\n{}\n",
         parts.len(),
         rep.evaluated,
         rep.backend.backend,
-        secs,
+        done.seconds,
         rep.message
     );
-    if let Some(best) = rep.best() {
+    if rep.best().is_some() {
         msg += &rep.table(10);
-        // The chosen placement's analysis and pictures for each part, at a finer grid.
-        for p in &parts {
-            let g = Gripper::new(best.fingers, a.finger_radius, stroke)?;
-            let (lo, hi) = pipeline::default_x_range(p, &g);
-            let axes = GridAxes::new(lo, hi, 512, 720)?;
-            let dir = a.out.join("chosen").join(p.name());
-            let run = pipeline::analyze_job(
-                p,
-                &g,
-                &axes,
-                SurfaceSource::Evaluate(&ev),
-                &Default::default(),
-                &dir,
-            )?;
-            print_warnings(&ev);
-            let b = run.report.basins.first();
+        for c in &done.chosen {
+            let b = c.deepest.as_ref();
             msg += &format!(
                 "  {}: deepest basin {} (form closure {}), depth {:.5}; pictures in {}/\n",
-                p.name(),
+                c.part,
                 b.map(|b| b.bottom.name()).unwrap_or("none"),
-                b.map(|b| if b.form_closure.closed { "yes" } else { "no" })
+                b.map(|b| if b.form_closure { "yes" } else { "no" })
                     .unwrap_or("-"),
                 b.map(|b| b.depth).unwrap_or(0.0),
-                dir.display()
+                c.dir.display()
             );
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&rep)?);
+        outln!("{}", serde_json::to_string_pretty(rep)?)?;
         eprint!("{msg}");
     } else {
-        print!("{msg}");
+        out!("{msg}")?;
     }
-    eprintln!(
-        "wrote {} and {}",
-        json_path.display(),
-        a.out.join("objective.png").display()
-    );
-    Ok(())
+    eprintln!("wrote {}/ ({} files)", a.out.display(), done.files.len());
+    Ok(if rep.found {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(NOT_FOUND)
+    })
 }

@@ -226,22 +226,33 @@ fn check_svg(draw: Draw, stem: &str) {
 
 #[test]
 fn heatmap_png() {
-    check_png(surface_figure, FIGURE_SIZE, "convex39_surface");
+    check_png(
+        |s, u, t, o, p| surface_figure(s, u, t, o, p),
+        FIGURE_SIZE,
+        "convex39_surface",
+    );
 }
 
 #[test]
 fn heatmap_svg() {
-    check_svg(surface_figure, "convex39_surface");
+    check_svg(
+        |s, u, t, o, p| surface_figure(s, u, t, o, p),
+        "convex39_surface",
+    );
 }
 
 #[test]
 fn bowl_png() {
-    check_png(surface_3d, FIGURE_3D_SIZE, "convex39_bowl");
+    check_png(
+        |s, u, t, o, p| surface_3d(s, u, t, o, p),
+        FIGURE_3D_SIZE,
+        "convex39_bowl",
+    );
 }
 
 #[test]
 fn bowl_svg() {
-    check_svg(surface_3d, "convex39_bowl");
+    check_svg(|s, u, t, o, p| surface_3d(s, u, t, o, p), "convex39_bowl");
 }
 
 #[test]

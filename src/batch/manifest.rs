@@ -102,10 +102,7 @@ fn safe_name(s: &str) -> bool {
 
 impl Manifest {
     pub fn load(path: &Path) -> Result<Manifest> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path)?;
         let bad = |message: String| Error::Format {
             path: path.to_path_buf(),
             message,

@@ -65,8 +65,8 @@ pub struct JobRecord {
     pub error: Option<String>,
 }
 
-pub const DONE: &str = "done.json";
-pub const FAILED: &str = "failed.json";
+pub const DONE: &str = crate::output::names::DONE_JSON;
+pub const FAILED: &str = crate::output::names::FAILED_JSON;
 
 /// A shard I of N (0 <= I < N): job k belongs to it when k mod N == I.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -154,7 +154,7 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
                 "backend".into(),
                 serde_json::to_value(run.backend.backend).unwrap_or_default(),
             );
-            pictures.push(crate::output::surface_json::COLOUR_PNG.to_string());
+            pictures.push(crate::output::names::SURFACE_PNG.to_string());
         }
         JobKind::Analyze => {
             let opts = crate::analysis::AnalyzeOptions::default();
@@ -186,9 +186,9 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
                     .into(),
             );
             numbers.insert("analyze_s".into(), run.analyze_s.into());
-            pictures.push(pipeline::CAGES_PNG.to_string());
+            pictures.push(crate::output::names::CAGES_PNG.to_string());
             if !r.basins.is_empty() {
-                pictures.push("pose_1.png".into());
+                pictures.push(crate::output::names::pose_png(1));
             }
         }
         JobKind::Adjust => {
@@ -198,17 +198,16 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
                 ntheta: axes.ntheta(),
                 ..Default::default()
             };
-            let (rep, before, after) = adjust::adjust(ev, part, gripper, &opts, None)?;
-            adjust::write(&job.dir, part, &rep, &before, after.as_ref())?;
+            let (rep, files) = adjust::run(ev, part, gripper, &opts, &job.dir)?;
             numbers.insert("outcome".into(), rep.outcome.clone().into());
             numbers.insert("steps".into(), rep.steps.len().into());
             numbers.insert("v_bottom".into(), rep.result.is_some().into());
             if let Some(g) = &rep.result {
                 numbers.insert("fingers".into(), format!("{:?}", g.fingers()).into());
             }
-            pictures.push(format!("before/{}", pipeline::CAGES_PNG));
-            if after.is_some() {
-                pictures.push(format!("after/{}", pipeline::CAGES_PNG));
+            pictures.push(format!("before/{}", crate::output::names::CAGES_PNG));
+            if files.iter().any(|f| f.starts_with(job.dir.join("after"))) {
+                pictures.push(format!("after/{}", crate::output::names::CAGES_PNG));
             }
         }
     }
@@ -271,9 +270,9 @@ pub fn run(
         remove_stale_temps(&job.dir);
         let t0 = Instant::now();
         match std::fs::create_dir_all(&job.dir)
-            .map_err(|source| Error::Io {
+            .map_err(|error| Error::Io {
                 path: job.dir.clone(),
-                source,
+                error,
             })
             .and_then(|_| run_job(ev, job))
         {

@@ -30,9 +30,9 @@ fn csv_field(s: &str) -> String {
 
 /// Writes summary.csv, summary.json and index.html into the manifest's output folder.
 pub fn write(manifest: &Manifest, jobs: &[Job]) -> Result<()> {
-    std::fs::create_dir_all(&manifest.out).map_err(|source| crate::Error::Io {
+    std::fs::create_dir_all(&manifest.out).map_err(|error| crate::Error::Io {
         path: manifest.out.clone(),
-        source,
+        error,
     })?;
     let mut rows: Vec<(String, Option<JobRecord>)> = Vec::new();
     for job in jobs {

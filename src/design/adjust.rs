@@ -12,7 +12,8 @@ use crate::analysis::{self, AnalyzeOptions, BasinReport, Bottom, Report};
 use crate::error::Result;
 use crate::eval::{reference, Evaluator, Surface};
 use crate::model::{GridAxes, Gripper, Part};
-use crate::pipeline::{self, SurfaceSource};
+use crate::output::{self, names, AtomicDir};
+use crate::pipeline;
 
 /// Settings of an adjustment.
 #[derive(Debug, Clone)]
@@ -125,12 +126,9 @@ pub fn evaluate(
     let (lo, hi) = pipeline::default_x_range(part, gripper);
     let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
     let (surface, backend, evaluate_s) = pipeline::evaluate_timed(ev, part, gripper, &axes)?;
-    let aopts = AnalyzeOptions {
-        squeeze_samples: 0,
-        max_basins: 8,
-        ..Default::default()
-    };
-    let report = analysis::analyze(&surface, part, gripper, &aopts)?;
+    // The same analysis `analyze` writes: the first and the last step's reports are the
+    // ones adjust writes, without analysing their surfaces again.
+    let report = analysis::analyze(&surface, part, gripper, &AnalyzeOptions::default())?;
     Ok(Evaluated {
         gripper: gripper.clone(),
         axes,
@@ -303,40 +301,55 @@ pub fn adjust(
     Ok((rep, first, last))
 }
 
-/// Writes an adjustment: adjust.json, and the before and after analyses (surface files,
-/// report.json, pictures) in before/ and after/.
-pub fn write(
-    out: &std::path::Path,
+/// Stages an adjustment's folder into `set`: before/ (and after/, when a V-bottom was
+/// found) as analysis folders with their surface files, from the surfaces and reports the
+/// adjustment already holds (nothing is evaluated or analysed again), and adjust.json.
+pub fn stage(
+    set: &mut AtomicDir,
     part: &Part,
     rep: &AdjustReport,
     before: &Evaluated,
     after: Option<&Evaluated>,
 ) -> Result<Vec<std::path::PathBuf>> {
     let mut files = Vec::new();
-    for (name, ev) in std::iter::once(("before", before)).chain(after.map(|a| ("after", a))) {
-        let run = pipeline::analyze_job(
+    for (prefix, e) in std::iter::once(("before/", before)).chain(after.map(|a| ("after/", a))) {
+        files.extend(output::stage_analysis(
+            set,
+            prefix,
+            &e.surface,
             part,
-            &ev.gripper,
-            &ev.axes,
-            SurfaceSource::Reuse(ev.surface.clone()),
-            &AnalyzeOptions::default(),
-            &out.join(name),
-        )?;
-        files.extend(crate::output::write_surface_dir(
-            &out.join(name),
-            &ev.surface,
-            part,
-            &ev.gripper,
-            &ev.backend,
-            ev.evaluate_s,
+            &e.gripper,
+            Some((&e.backend, e.evaluate_s)),
+            &e.report,
         )?);
-        files.extend(run.files);
     }
-    let p = out.join("adjust.json");
-    crate::output::write_atomic(&p, |w| {
+    files.push(set.stage_index(names::ADJUST_JSON, |w| {
         serde_json::to_writer_pretty(&mut *w, rep).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
-    })?;
-    files.push(p);
+    })?);
     Ok(files)
+}
+
+/// Runs an adjustment and writes its folder `out` (see [`stage`]). The folder is opened
+/// (locked, checked writable) before any work; an earlier run's after/ is removed when this
+/// one finds no V-bottom.
+pub fn run(
+    ev: &Evaluator,
+    part: &Part,
+    gripper: &Gripper,
+    opts: &AdjustOptions,
+    out: &std::path::Path,
+) -> Result<(AdjustReport, Vec<std::path::PathBuf>)> {
+    let mut set = AtomicDir::new(out)?;
+    let (rep, before, after) = adjust(ev, part, gripper, opts, None)?;
+    stage(&mut set, part, &rep, &before, after.as_ref())?;
+    if after.is_none() {
+        // An after/ of an earlier run would read as this run's result.
+        set.replaces("after/", |_| true);
+    }
+    let files = set.commit()?;
+    if after.is_none() {
+        let _ = std::fs::remove_dir(out.join("after"));
+    }
+    Ok((rep, files))
 }

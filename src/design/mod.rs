@@ -2,6 +2,7 @@
 //! has a V-bottom) and the search for one finger placement that serves a set of parts.
 
 pub mod adjust;
+pub mod run;
 pub mod search;
 
 use serde::{Deserialize, Serialize};

@@ -300,7 +300,10 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
 /// (spacing, offset) of the upper plate (with independent plates, the best lower plate for
 /// it), infeasible placements grey, skipped ones white, the chosen one ringed; drawn by
 /// [`figures::objective_plot`].
-pub fn write_objective_plot(rep: &DesignReport, path: &std::path::Path) -> Result<()> {
+pub fn write_objective_plot<'a>(
+    rep: &DesignReport,
+    dest: impl Into<figures::Dest<'a>>,
+) -> Result<()> {
     let sp = rep.spacing.values();
     let of = rep.offset.values();
     let mut best: std::collections::HashMap<(usize, usize), Option<f64>> = Default::default();
@@ -328,6 +331,6 @@ pub fn write_objective_plot(rep: &DesignReport, path: &std::path::Path) -> Resul
             cells: best,
             chosen: rep.best().map(|b| b.upper),
         },
-        path,
+        dest,
     )
 }

@@ -221,10 +221,7 @@ impl Gripper {
     /// Reads a gripper file: TOML (`.toml`) or JSON, with `fingers = [F1, F2, F3, F4]`,
     /// optional `finger_radius` and `stroke = [MIN, MAX]`.
     pub fn load(path: &Path) -> Result<Gripper> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path)?;
         let is_toml = path.extension().is_some_and(|e| e == "toml");
         Self::parse_text(&text, path, is_toml)
     }

@@ -176,10 +176,7 @@ impl Part {
 
     /// Reads and validates a part file `{"name": ..., "units": ..., "vertices": [[x, y], ...]}`.
     pub fn load(path: &Path, origin: Origin) -> Result<Part> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path)?;
         Self::parse(&text, path, origin)
     }
 

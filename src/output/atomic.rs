@@ -1,15 +1,57 @@
-//! Atomic writes: temp file in the target's folder, fsync, rename.
+//! Atomic writes. A single file is written under a temporary name in its folder, synced and
+//! renamed ([`write_atomic`]). A folder of files that belong together (a surface folder, an
+//! analysis folder) is an [`AtomicDir`]: it is locked against other runs when opened, before
+//! any work is done; every file is staged under a temporary name; `commit` first removes
+//! the old index files (surface.json, report.json: the files a reader trusts), renames the
+//! data files, and renames the index files last. A run stopped at any point therefore leaves
+//! either the old folder, or the new one, or data files without an index (which readers
+//! refuse) — never a new figure beside an old report.
+//!
+//! Temporaries are named `.NAME.PID.tmp`. They are removed when a set is dropped, by
+//! [`remove_all_temporaries`] (the binary calls it on SIGINT/SIGTERM), and, after a SIGKILL,
+//! by the next run that opens the folder: it holds the folder's lock, so every temporary it
+//! finds belongs to a run that is gone.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 use crate::error::{Error, Result};
 
+/// The lock file of a locked folder on systems where the folder itself cannot be locked.
+pub const LOCK_FILE: &str = ".formcage.lock";
+
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
+    move |error| Error::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     }
+}
+
+/// Temporaries being written now, by every set and every [`write_atomic`] of the process,
+/// so an interrupt can remove them.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+fn track(tmp: &Path) {
+    live().push(tmp.to_path_buf());
+}
+
+fn untrack(tmp: &Path) {
+    let mut l = live();
+    if let Some(k) = l.iter().position(|p| p == tmp) {
+        l.swap_remove(k);
+    }
+}
+
+/// Removes every temporary this process is writing (for a signal handler: the process is
+/// about to exit, so nothing will finish them). Returns how many were removed.
+pub fn remove_all_temporaries() -> usize {
+    let l = live();
+    l.iter().filter(|p| std::fs::remove_file(p).is_ok()).count()
 }
 
 /// The temporary name a file is written under before its rename.
@@ -21,87 +63,324 @@ pub fn temp_name(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp", std::process::id()))
 }
 
+/// True for a name [`temp_name`] makes (of any process).
+fn is_temp_name(name: &str) -> bool {
+    let Some(rest) = name.strip_prefix('.').and_then(|n| n.strip_suffix(".tmp")) else {
+        return false;
+    };
+    rest.rsplit_once('.')
+        .is_some_and(|(base, pid)| !base.is_empty() && pid.parse::<u32>().is_ok())
+}
+
 /// Writes `path` atomically with the bytes `fill` produces.
 pub fn write_atomic(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
     let tmp = temp_name(path);
-    let res = (|| {
-        let f = std::fs::File::create(&tmp)?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-        fill(&mut w)?;
-        let f = w.into_inner().map_err(|e| e.into_error())?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
+    track(&tmp);
+    let res = write_synced(&tmp, fill).and_then(|()| std::fs::rename(&tmp, path));
     if res.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
+    untrack(&tmp);
     res.map_err(io_err(path))
 }
 
-/// A set of files that appear together or not at all: each is staged under a temporary
-/// name, and `commit` renames them all once every one has been written. Dropping an
-/// uncommitted set removes what it staged.
+fn write_synced(
+    tmp: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let f = std::fs::File::create(tmp)?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+    fill(&mut w)?;
+    let f = w.into_inner().map_err(|e| e.into_error())?;
+    f.sync_all()
+}
+
+fn remove_temporaries(dir: &Path, depth: usize) {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in rd.flatten() {
+        let is_dir = e.file_type().is_ok_and(|t| t.is_dir());
+        if is_dir && depth > 0 {
+            remove_temporaries(&e.path(), depth - 1);
+        } else if !is_dir && is_temp_name(&e.file_name().to_string_lossy()) {
+            let _ = std::fs::remove_file(e.path());
+        }
+    }
+}
+
+/// Creates `dir` (and its parents) if needed; returns the topmost folder it created, if
+/// any, so a failed run can remove what it made.
+fn create_dirs(dir: &Path) -> std::io::Result<Option<PathBuf>> {
+    let mut missing = None;
+    let mut d = Some(dir);
+    while let Some(p) = d {
+        if p.as_os_str().is_empty() || p.exists() {
+            break;
+        }
+        missing = Some(p.to_path_buf());
+        d = p.parent();
+    }
+    std::fs::create_dir_all(dir)?;
+    Ok(missing)
+}
+
+/// A set of files that appear together or not at all, in one locked folder.
 pub struct AtomicDir {
     dir: PathBuf,
-    staged: Vec<(PathBuf, PathBuf)>,
+    /// (temporary, final path, is an index file)
+    staged: Vec<(PathBuf, PathBuf, bool)>,
+    /// Old files of this kind of folder that the new set must not leave behind.
+    stale: Vec<PathBuf>,
     committed: bool,
+    /// The folder this set created (removed again if nothing is committed).
+    created: Option<PathBuf>,
+    /// Sub-folders made for staged names (removed again, when empty, if nothing is
+    /// committed).
+    made: Vec<PathBuf>,
+    /// Held for the set's life: another run into the same folder is refused.
+    lock: Option<std::fs::File>,
+    /// The lock is [`LOCK_FILE`] (removed at the end), not the folder's own handle.
+    lock_file: bool,
 }
 
 impl AtomicDir {
-    /// Creates the folder if needed.
+    /// Creates the folder if needed, takes its lock (a second run into the same folder
+    /// gets an error saying it is in use), checks that it can be written, and removes the
+    /// temporaries of runs that were killed. Call it before the work whose results it
+    /// will hold, so an unusable destination is found first.
     pub fn new(dir: &Path) -> Result<AtomicDir> {
-        std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-        Ok(AtomicDir {
+        if dir.exists() && !dir.is_dir() {
+            return Err(Error::Invalid(format!(
+                "{} exists and is not a folder",
+                dir.display()
+            )));
+        }
+        let created = create_dirs(dir).map_err(io_err(dir))?;
+        let mut set = AtomicDir {
             dir: dir.to_path_buf(),
             staged: Vec::new(),
+            stale: Vec::new(),
             committed: false,
-        })
+            created,
+            made: Vec::new(),
+            lock: None,
+            lock_file: false,
+        };
+        // The folder itself is locked (flock on its handle, released when the process
+        // ends, however it ends); where a folder cannot be opened as a file, a lock file.
+        let (lock, lock_path, lock_file) = match std::fs::File::open(dir) {
+            Ok(f) if cfg!(unix) => (f, dir.to_path_buf(), false),
+            _ => {
+                let p = dir.join(LOCK_FILE);
+                let f = std::fs::OpenOptions::new()
+                    .create(true)
+                    .truncate(false)
+                    .write(true)
+                    .open(&p)
+                    .map_err(io_err(&p))?;
+                (f, p, true)
+            }
+        };
+        set.lock_file = lock_file;
+        match lock.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                return Err(Error::Invalid(format!(
+                    "{} is in use by another formcage run (wait for it, or give another --out)",
+                    dir.display()
+                )))
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(io_err(&lock_path)(e)),
+        }
+        set.lock = Some(lock);
+        // The lock is ours, so every temporary here (and in the folders one level down,
+        // where sets stage "before/..." files) is left over from a run that died.
+        remove_temporaries(dir, 1);
+        // A folder that cannot take a small file now would fail after all the work.
+        set.stage(".formcage.probe", |w| w.write_all(&[0u8; 4096]))?;
+        let (tmp, _, _) = set.staged.pop().expect("staged the probe");
+        let _ = std::fs::remove_file(&tmp);
+        untrack(&tmp);
+        Ok(set)
     }
 
-    /// Stages `name` with the bytes `fill` writes.
+    /// The folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// The final path of `name` in the folder.
+    pub fn path_of(&self, name: &str) -> PathBuf {
+        self.dir.join(name)
+    }
+
+    /// Stages the data file `name` with the bytes `fill` writes.
     pub fn stage(
         &mut self,
         name: &str,
         fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<PathBuf> {
+        self.stage_as(name, false, fill)
+    }
+
+    /// Stages an index file: the file readers trust to say the folder is complete
+    /// (surface.json, report.json). Index files are removed first and renamed last.
+    pub fn stage_index(
+        &mut self,
+        name: &str,
+        fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<PathBuf> {
+        self.stage_as(name, true, fill)
+    }
+
+    fn stage_as(
+        &mut self,
+        name: &str,
+        index: bool,
+        fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+    ) -> Result<PathBuf> {
         let path = self.dir.join(name);
-        let tmp = temp_name(&path);
-        let res = (|| {
-            let f = std::fs::File::create(&tmp)?;
-            let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-            fill(&mut w)?;
-            let f = w.into_inner().map_err(|e| e.into_error())?;
-            f.sync_all()
-        })();
-        if let Err(e) = res {
-            let _ = std::fs::remove_file(&tmp);
-            return Err(Error::Io { path, source: e });
+        // A name may have one folder ("before/report.json"): made here, inside the lock.
+        if let Some(sub) = path.parent().filter(|p| *p != self.dir) {
+            if !sub.is_dir() {
+                std::fs::create_dir_all(sub).map_err(io_err(sub))?;
+                self.made.push(sub.to_path_buf());
+            }
         }
-        self.staged.push((tmp, path.clone()));
+        let tmp = temp_name(&path);
+        track(&tmp);
+        if let Err(e) = write_synced(&tmp, fill) {
+            let _ = std::fs::remove_file(&tmp);
+            untrack(&tmp);
+            return Err(Error::Io { path, error: e });
+        }
+        self.staged.push((tmp, path.clone(), index));
         Ok(path)
     }
 
-    /// Renames every staged file into place.
+    /// Files of this kind of folder (in `prefix`: "" or "before/") from an earlier run that
+    /// `commit` removes unless the new set writes them too (pose_4.png when the new
+    /// analysis draws three poses).
+    pub fn replaces(&mut self, prefix: &str, keep: impl Fn(&str) -> bool) {
+        if let Ok(rd) = std::fs::read_dir(self.dir.join(prefix)) {
+            for e in rd.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if keep(&name) {
+                    self.stale.push(e.path());
+                }
+            }
+        }
+    }
+
+    /// Puts the staged files in place: the old index files go first, then the data files
+    /// are renamed, then the index files. Returns the paths written, in staging order.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
-        let mut out = Vec::new();
-        for (tmp, path) in std::mem::take(&mut self.staged) {
-            std::fs::rename(&tmp, &path).map_err(io_err(&path))?;
-            out.push(path);
+        for (_, path, index) in &self.staged {
+            if *index {
+                match std::fs::remove_file(path) {
+                    Ok(()) => {}
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(e) => return Err(io_err(path)(e)),
+                }
+            }
+        }
+        for stale in &self.stale {
+            if !self.staged.iter().any(|(_, p, _)| p == stale) {
+                let _ = std::fs::remove_file(stale);
+            }
+        }
+        for pass_index in [false, true] {
+            for (tmp, path, index) in &self.staged {
+                if *index == pass_index {
+                    std::fs::rename(tmp, path).map_err(io_err(path))?;
+                    untrack(tmp);
+                }
+            }
         }
         self.committed = true;
-        Ok(out)
+        Ok(self.staged.iter().map(|(_, p, _)| p.clone()).collect())
     }
 }
 
 impl Drop for AtomicDir {
     fn drop(&mut self) {
         if !self.committed {
-            for (tmp, _) in &self.staged {
+            // What was not renamed is still a temporary (a failed rename leaves the rest).
+            for (tmp, _, _) in &self.staged {
                 let _ = std::fs::remove_file(tmp);
+                untrack(tmp);
             }
         }
+        if self.lock.take().is_some() && self.lock_file {
+            let _ = std::fs::remove_file(self.dir.join(LOCK_FILE));
+        }
+        if !self.committed {
+            for sub in self.made.iter().rev() {
+                let _ = std::fs::remove_dir(sub);
+            }
+            if let Some(top) = &self.created {
+                // Only folders this set made, and only if they are empty.
+                let mut d = Some(self.dir.as_path());
+                while let Some(p) = d {
+                    if std::fs::remove_dir(p).is_err() || p == top {
+                        break;
+                    }
+                    d = p.parent();
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn temp_names_are_recognised() {
+        let t = temp_name(Path::new("/x/surface.npy"));
+        assert!(is_temp_name(&t.file_name().unwrap().to_string_lossy()));
+        assert!(!is_temp_name("surface.npy"));
+        assert!(!is_temp_name(".hidden.tmp"));
+        assert!(!is_temp_name(".a.b.tmp"));
+        assert!(is_temp_name(".surface.npy.123.tmp"));
+    }
+
+    #[test]
+    fn a_second_set_on_one_folder_is_refused_until_the_first_ends() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path().join("out");
+        let a = AtomicDir::new(&out).unwrap();
+        let e = AtomicDir::new(&out).err().unwrap();
+        assert!(e.to_string().contains("in use"), "{e}");
+        drop(a);
+        assert!(!out.exists(), "an uncommitted new folder is removed");
+        let mut b = AtomicDir::new(&out).unwrap();
+        b.stage("x", |w| w.write_all(b"1")).unwrap();
+        b.commit().unwrap();
+        assert_eq!(std::fs::read(out.join("x")).unwrap(), b"1");
+        assert!(!out.join(LOCK_FILE).exists());
+    }
+
+    #[test]
+    fn stale_temporaries_and_files_are_removed() {
+        let d = tempfile::tempdir().unwrap();
+        let out = d.path();
+        std::fs::write(out.join(".surface.npy.999999.tmp"), b"left by a kill").unwrap();
+        std::fs::write(out.join("pose_4.png"), b"old").unwrap();
+        std::fs::write(out.join("report.json"), b"old").unwrap();
+        let mut set = AtomicDir::new(out).unwrap();
+        assert!(!out.join(".surface.npy.999999.tmp").exists());
+        set.replaces("", |n| n.starts_with("pose_"));
+        set.stage("pose_1.png", |w| w.write_all(b"new")).unwrap();
+        set.stage_index("report.json", |w| w.write_all(b"new"))
+            .unwrap();
+        set.commit().unwrap();
+        assert!(!out.join("pose_4.png").exists());
+        assert_eq!(std::fs::read(out.join("report.json")).unwrap(), b"new");
     }
 }

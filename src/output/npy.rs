@@ -1,6 +1,6 @@
 //! NumPy .npy (format 1.0): little-endian float32, C order, shape (n_theta, n_x).
 
-use std::io::{Read, Write};
+use std::io::Write;
 use std::path::Path;
 
 use crate::error::{Error, Result};
@@ -38,15 +38,9 @@ pub fn read_f32(path: &Path) -> Result<((usize, usize), Vec<f32>)> {
         path: path.to_path_buf(),
         message: m.to_string(),
     };
-    let mut f = std::fs::File::open(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut bytes = Vec::new();
-    f.read_to_end(&mut bytes).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    // The largest grid's cells plus a header; memory is checked by the caller's grid.
+    let max = crate::model::grid::MAX_CELLS as u64 * 4 + (1 << 16);
+    let bytes = crate::input::read_bytes(path, max)?;
     if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
         return Err(bad("not a .npy file"));
     }

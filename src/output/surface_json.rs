@@ -9,11 +9,7 @@ use crate::error::{Error, Result};
 use crate::eval::BackendInfo;
 use crate::model::{GridAxes, Gripper, Part};
 
-/// The file names of a surface folder.
-pub const NPY: &str = "surface.npy";
-pub const JSON: &str = "surface.json";
-pub const GRAY_PNG: &str = "surface_gray16.png";
-pub const COLOUR_PNG: &str = "surface.png";
+use super::names;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Timing {
@@ -69,7 +65,7 @@ impl SurfaceMeta {
         SurfaceMeta {
             schema_version: 1,
             formcage_version: env!("CARGO_PKG_VERSION").into(),
-            npy: NPY.into(),
+            npy: names::SURFACE_NPY.into(),
             shape: [axes.ntheta(), axes.nx()],
             axes: *axes,
             dx: axes.dx(),
@@ -81,8 +77,8 @@ impl SurfaceMeta {
             cells: axes.cells(),
             escape_cells,
             heightmap: Heightmap {
-                gray16: GRAY_PNG.into(),
-                colour: COLOUR_PNG.into(),
+                gray16: names::SURFACE_GRAY_PNG.into(),
+                colour: names::SURFACE_PNG.into(),
                 g_min: range.map(|r| r.0),
                 g_max: range.map(|r| r.1),
                 row0: "largest theta".into(),
@@ -91,10 +87,7 @@ impl SurfaceMeta {
     }
 
     pub fn load(path: &Path) -> Result<SurfaceMeta> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::input::read_text(path)?;
         serde_json::from_str(&text).map_err(|e| Error::Format {
             path: path.to_path_buf(),
             message: format!("not a surface.json: {e}"),

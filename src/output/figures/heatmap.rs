@@ -2,7 +2,6 @@
 //! overlay's cage outlines (split where they wrap across theta = +-180) and its minima.
 
 use std::ops::Range;
-use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -10,8 +9,8 @@ use plotters::prelude::*;
 use super::font::FAMILY;
 use super::{
     check, colour_bar, colour_of, colour_range, de, deg, legend, marker, render, tick_formatter,
-    DegreeAxis, DrawResult, Figure, Overlay, Reduced, CAGE_RED, DESC_PT, ESCAPE_GREY, FIGURE_SIZE,
-    LEGEND_PT, TICK_PT, TITLE_PT,
+    DegreeAxis, Dest, DrawResult, Figure, Overlay, Reduced, CAGE_RED, DESC_PT, ESCAPE_GREY,
+    FIGURE_SIZE, LEGEND_PT, TICK_PT, TITLE_PT,
 };
 use crate::error::Result;
 use crate::eval::Surface;
@@ -24,14 +23,15 @@ const SVG_CELLS: usize = 320;
 /// overlay's cage outlines in red and its minima as white-edged red markers. `.png` or
 /// `.svg` by the extension of `path`. Grids larger than the plot are reduced by taking
 /// the least G over each block of cells, so narrow minima stay visible.
-pub fn surface_figure(
+pub fn surface_figure<'a>(
     surface: &Surface,
     units: &str,
     title: &str,
     overlay: &Overlay,
-    path: &Path,
+    dest: impl Into<Dest<'a>>,
 ) -> Result<()> {
-    check(surface, path)?;
+    let dest = dest.into();
+    check(surface, &dest.path())?;
     render(
         &Heatmap {
             s: surface,
@@ -40,7 +40,7 @@ pub fn surface_figure(
             overlay,
         },
         FIGURE_SIZE,
-        path,
+        dest,
     )
 }
 

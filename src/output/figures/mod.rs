@@ -23,7 +23,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::atomic::write_atomic;
+use super::atomic::{write_atomic, AtomicDir};
 use super::colormap::viridis;
 use super::font::{self, FAMILY};
 use crate::error::{Error, Result};
@@ -86,6 +86,46 @@ enum Format {
     Svg,
 }
 
+/// Where a figure goes: its own file (written under a temporary name and renamed), or a
+/// file staged in a folder's [`AtomicDir`] that appears with the rest of the folder.
+pub enum Dest<'a> {
+    File(&'a Path),
+    Staged(&'a mut AtomicDir, &'a str),
+}
+
+impl<'a> From<&'a Path> for Dest<'a> {
+    fn from(p: &'a Path) -> Dest<'a> {
+        Dest::File(p)
+    }
+}
+
+impl<'a> From<&'a std::path::PathBuf> for Dest<'a> {
+    fn from(p: &'a std::path::PathBuf) -> Dest<'a> {
+        Dest::File(p)
+    }
+}
+
+impl Dest<'_> {
+    /// The file name (with its folder for a plain file), for formats and messages.
+    fn path(&self) -> std::path::PathBuf {
+        match self {
+            Dest::File(p) => p.to_path_buf(),
+            Dest::Staged(set, name) => set.path_of(name),
+        }
+    }
+
+    /// Writes the bytes `fill` produces: atomically to the file, or staged in the set.
+    fn write(
+        self,
+        fill: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
+    ) -> Result<()> {
+        match self {
+            Dest::File(p) => write_atomic(p, fill),
+            Dest::Staged(set, name) => set.stage(name, fill).map(|_| ()),
+        }
+    }
+}
+
 fn format_of(path: &Path) -> Result<Format> {
     match path
         .extension()
@@ -112,12 +152,13 @@ fn de<E: std::fmt::Display>(e: E) -> String {
     e.to_string()
 }
 
-/// Renders `fig` in memory and writes it to `path` under a temporary name, renamed into
-/// place once complete.
-fn render(fig: &impl Figure, size: (u32, u32), path: &Path) -> Result<()> {
+/// Renders `fig` in memory and writes it to `dest` (a file renamed into place once
+/// complete, or a staged file of a folder).
+fn render(fig: &impl Figure, size: (u32, u32), dest: Dest) -> Result<()> {
     font::ensure_registered();
+    let path = dest.path();
     let fail = |e: String| Error::Invalid(format!("figure {}: {e}", path.display()));
-    match format_of(path)? {
+    match format_of(&path)? {
         Format::Png => {
             let mut buf = vec![255u8; size.0 as usize * size.1 as usize * 3];
             {
@@ -125,7 +166,7 @@ fn render(fig: &impl Figure, size: (u32, u32), path: &Path) -> Result<()> {
                 fig.draw(&root, false).map_err(fail)?;
                 root.present().map_err(|e| fail(de(e)))?;
             }
-            write_png(buf, size, path, fail)
+            write_png(buf, size, dest, fail)
         }
         Format::Svg => {
             let mut svg = String::new();
@@ -134,7 +175,7 @@ fn render(fig: &impl Figure, size: (u32, u32), path: &Path) -> Result<()> {
                 fig.draw(&root, true).map_err(fail)?;
                 root.present().map_err(|e| fail(de(e)))?;
             }
-            write_atomic(path, |w| w.write_all(svg.as_bytes()))
+            dest.write(|w| w.write_all(svg.as_bytes()))
         }
     }
 }
@@ -145,12 +186,12 @@ fn render(fig: &impl Figure, size: (u32, u32), path: &Path) -> Result<()> {
 fn write_png(
     buf: Vec<u8>,
     size: (u32, u32),
-    path: &Path,
+    dest: Dest,
     fail: impl Fn(String) -> Error,
 ) -> Result<()> {
     let img = image::RgbImage::from_raw(size.0, size.1, buf)
         .ok_or_else(|| fail("bitmap buffer size".into()))?;
-    write_atomic(path, |w| super::png::encode_png(&img, w))
+    dest.write(|w| super::png::encode_png(&img, w))
 }
 
 fn check(s: &Surface, path: &Path) -> Result<()> {

@@ -11,7 +11,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::font::{self, FAMILY};
-use super::write_png;
+use super::{write_png, Dest};
 use crate::error::{Error, Result};
 
 /// Pixel size of the bench plot.
@@ -104,7 +104,7 @@ pub fn bench_plot(series: &[Series], path: &Path) -> Result<()> {
             .map_err(|e| io(e.to_string()))?;
         root.present().map_err(|e| io(e.to_string()))?;
     }
-    write_png(buf, size, path, io)
+    write_png(buf, size, Dest::File(path), io)
 }
 
 /// An axis label: 1 significant figure and an SI prefix ("300k", "2G").
@@ -139,8 +139,10 @@ pub struct ObjectiveMap {
 /// Writes the design objective plot: a PNG map of the worst part's capture depth over
 /// the placements (viridis, with a colour bar), infeasible placements grey, skipped ones
 /// white, the chosen one ringed.
-pub fn objective_plot(map: &ObjectiveMap, path: &Path) -> Result<()> {
+pub fn objective_plot<'a>(map: &ObjectiveMap, dest: impl Into<Dest<'a>>) -> Result<()> {
     font::ensure_registered();
+    let dest = dest.into();
+    let path = dest.path();
     let (sp, of) = (&map.spacing, &map.offset);
     if sp.is_empty() || of.is_empty() {
         return Err(Error::Invalid(format!(
@@ -237,5 +239,5 @@ pub fn objective_plot(map: &ObjectiveMap, path: &Path) -> Result<()> {
         .map_err(|e| err(e.to_string()))?;
         root.present().map_err(|e| err(e.to_string()))?;
     }
-    write_png(buf, size, path, err)
+    write_png(buf, size, dest, err)
 }

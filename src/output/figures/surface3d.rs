@@ -4,7 +4,6 @@
 //! hand along the edges that carry the ticks.
 
 use std::ops::Range;
-use std::path::Path;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -14,8 +13,8 @@ use plotters::style::FontTransform;
 use super::font::FAMILY;
 use super::{
     check, colour_bar, colour_of, colour_range, de, deg, legend, render, tick_formatter,
-    DegreeAxis, DrawResult, Figure, Overlay, Reduced, CAGE_RED, DESC_PT, FIGURE_3D_SIZE, TICK_PT,
-    TITLE_PT,
+    DegreeAxis, Dest, DrawResult, Figure, Overlay, Reduced, CAGE_RED, DESC_PT, FIGURE_3D_SIZE,
+    TICK_PT, TITLE_PT,
 };
 use crate::error::{Error, Result};
 use crate::eval::Surface;
@@ -28,14 +27,14 @@ const MESH_3D: usize = 80;
 /// coloured by viridis, escape quads left out, and the overlay's cage curves drawn in red
 /// on the surface at their G level (`overlay.levels`, else the surface under each point)
 /// with the minima marked. `.png` or `.svg` by the extension of `path`.
-pub fn surface_3d(
+pub fn surface_3d<'a>(
     surface: &Surface,
     units: &str,
     title: &str,
     overlay: &Overlay,
-    path: &Path,
+    dest: impl Into<Dest<'a>>,
 ) -> Result<()> {
-    surface_3d_view(surface, units, title, overlay, &View3d::default(), path)
+    surface_3d_view(surface, units, title, overlay, &View3d::default(), dest)
 }
 
 /// The part of the surface a 3-D render shows: the whole grid by default, or a window
@@ -51,15 +50,17 @@ pub struct View3d {
 
 /// [`surface_3d`] over a window of the surface (`view`), with the colours and the G axis
 /// spanning the window's values: the close-up of one basin's bowl.
-pub fn surface_3d_view(
+pub fn surface_3d_view<'a>(
     surface: &Surface,
     units: &str,
     title: &str,
     overlay: &Overlay,
     view: &View3d,
-    path: &Path,
+    dest: impl Into<Dest<'a>>,
 ) -> Result<()> {
-    check(surface, path)?;
+    let dest = dest.into();
+    let path = dest.path();
+    check(surface, &path)?;
     let window = Window::new(surface, view).ok_or_else(|| {
         Error::Invalid(format!(
             "figure {}: the view {view:?} holds fewer than 2 x 2 grid points",
@@ -75,7 +76,7 @@ pub fn surface_3d_view(
             window,
         },
         FIGURE_3D_SIZE,
-        path,
+        dest,
     )
 }
 

@@ -1,0 +1,97 @@
+//! Reading input files with limits: only regular files (a FIFO would block forever, a
+//! device such as /dev/zero would never end), and no larger than a stated size, checked
+//! before anything is read and again while reading (a file that grows meanwhile).
+
+use std::io::Read;
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// The largest text input (a part, a gripper, a manifest, surface.json): 64 MiB, about
+/// two million vertices of a part file.
+pub const MAX_TEXT_BYTES: u64 = 64 << 20;
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+    move |error| Error::Io {
+        path: path.to_path_buf(),
+        error,
+    }
+}
+
+/// Reads at most `max` bytes of the regular file `path`; refuses anything else.
+pub fn read_bytes(path: &Path, max: u64) -> Result<Vec<u8>> {
+    let meta = std::fs::metadata(path).map_err(io(path))?;
+    let refuse = |message: String| Error::Format {
+        path: path.to_path_buf(),
+        message,
+    };
+    if meta.is_dir() {
+        return Err(refuse("is a folder, not a file".into()));
+    }
+    if !meta.is_file() {
+        return Err(refuse(
+            "is not a regular file (a pipe, socket or device is not read)".into(),
+        ));
+    }
+    let too_big = |len: u64| {
+        refuse(format!(
+            "is {} MiB; this input is limited to {} MiB",
+            len.div_ceil(1 << 20),
+            max >> 20
+        ))
+    };
+    if meta.len() > max {
+        return Err(too_big(meta.len()));
+    }
+    let f = std::fs::File::open(path).map_err(io(path))?;
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    f.take(max + 1).read_to_end(&mut bytes).map_err(io(path))?;
+    if bytes.len() as u64 > max {
+        return Err(too_big(bytes.len() as u64));
+    }
+    Ok(bytes)
+}
+
+/// Reads a UTF-8 text input of at most [`MAX_TEXT_BYTES`].
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = read_bytes(path, MAX_TEXT_BYTES)?;
+    String::from_utf8(bytes).map_err(|e| Error::Format {
+        path: path.to_path_buf(),
+        message: format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_regular_and_large_files_are_refused() {
+        let e = read_text(Path::new("/dev/zero")).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+        let d = tempfile::tempdir().unwrap();
+        let e = read_text(d.path()).unwrap_err().to_string();
+        assert!(e.contains("folder"), "{e}");
+        let p = d.path().join("big");
+        std::fs::write(&p, vec![b' '; 2 << 20]).unwrap();
+        let e = read_bytes(&p, 1 << 20).unwrap_err().to_string();
+        assert!(
+            e.contains("is 2 MiB") && e.contains("limited to 1 MiB"),
+            "{e}"
+        );
+        std::fs::write(&p, [0xff, 0xfe]).unwrap();
+        assert!(read_text(&p).unwrap_err().to_string().contains("UTF-8"));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_is_refused_without_blocking() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("fifo");
+        // mkfifo is part of coreutils, on every machine this runs on.
+        let made = std::process::Command::new("mkfifo").arg(&p).status();
+        assert!(made.is_ok_and(|s| s.success()), "mkfifo failed");
+        let e = read_text(&p).unwrap_err().to_string();
+        assert!(e.contains("not a regular file"), "{e}");
+    }
+}
