@@ -4,6 +4,9 @@
 //! Without an adapter these tests print "skipping: no GPU adapter" and pass, unless
 //! FORMCAGE_REQUIRE_GPU=1 (CI sets it, with lavapipe installed), where they fail.
 
+// The random cases and the comparison rule of the `it` binary's tests (tests/it/common),
+// without the rest of that module: this binary stays separate for the device check.
+#[path = "it/common/cases.rs"]
 mod common;
 
 use common::*;
@@ -41,16 +44,8 @@ fn evaluator(max_tile_cells: Option<usize>) -> Option<GpuEvaluator> {
     )
 }
 
-fn case(seed: u64, n: usize, rmin: f64, radius: f64) -> (Part, Gripper) {
-    let mut rng = Rng(seed);
-    let scale = rng.range(0.5, 50.0);
-    let part = star(&mut rng, n, rmin, scale);
-    let g = random_gripper(&mut rng, scale, radius * scale);
-    (part, g)
-}
-
 fn check(ev: &GpuEvaluator, seed: u64, n: usize, rmin: f64, radius: f64) {
-    let (part, g) = case(seed, n, rmin, radius);
+    let (part, g) = seeded_case(seed, n, rmin, radius);
     let axes = axes_for(&part, &g, 61, 47);
     let (s, _) = ev.evaluate(&part, &g, &axes).unwrap();
     let bad = compare(&part, &g, &s);
@@ -84,44 +79,32 @@ fn check(ev: &GpuEvaluator, seed: u64, n: usize, rmin: f64, radius: f64) {
 #[test]
 fn convex_point_fingers() {
     let Some(ev) = evaluator(None) else { return };
-    for seed in 0..25 {
-        check(&ev, seed, 3 + (seed as usize % 20), 1.0, 0.0);
+    for (seed, n, rmin, radius) in CONVEX_POINT.cases(25) {
+        check(&ev, seed, n, rmin, radius);
     }
 }
 
 #[test]
 fn concave_point_fingers() {
     let Some(ev) = evaluator(None) else { return };
-    for seed in 100..125 {
-        check(&ev, seed, 5 + (seed as usize % 30), 0.3, 0.0);
+    for (seed, n, rmin, radius) in CONCAVE_POINT.cases(25) {
+        check(&ev, seed, n, rmin, radius);
     }
 }
 
 #[test]
 fn convex_disc_fingers() {
     let Some(ev) = evaluator(None) else { return };
-    for seed in 200..220 {
-        check(
-            &ev,
-            seed,
-            3 + (seed as usize % 15),
-            1.0,
-            0.05 + 0.01 * (seed % 10) as f64,
-        );
+    for (seed, n, rmin, radius) in CONVEX_DISC.cases(20) {
+        check(&ev, seed, n, rmin, radius);
     }
 }
 
 #[test]
 fn concave_disc_fingers() {
     let Some(ev) = evaluator(None) else { return };
-    for seed in 300..320 {
-        check(
-            &ev,
-            seed,
-            5 + (seed as usize % 25),
-            0.3,
-            0.02 + 0.02 * (seed % 10) as f64,
-        );
+    for (seed, n, rmin, radius) in CONCAVE_DISC.cases(20) {
+        check(&ev, seed, n, rmin, radius);
     }
 }
 
@@ -129,7 +112,7 @@ fn concave_disc_fingers() {
 fn stroke_limits() {
     let Some(ev) = evaluator(None) else { return };
     for seed in 400..410 {
-        let (part, g) = case(seed, 8, 0.5, 0.0);
+        let (part, g) = seeded_case(seed, 8, 0.5, 0.0);
         let d = part.diameter();
         let g = Gripper::new(
             g.fingers(),
@@ -157,7 +140,7 @@ fn tiled_equals_untiled_bit_for_bit() {
         (8, 0.07, 64, 50),
         (9, 0.0, 300, 7),
     ] {
-        let (part, g) = case(seed, 12, 0.4, radius);
+        let (part, g) = seeded_case(seed, 12, 0.4, radius);
         let axes = axes_for(&part, &g, nx, ntheta);
         let (a, _) = whole.evaluate(&part, &g, &axes).unwrap();
         // Tiles of 1 row, 3 rows (odd sizes leave a short last tile) and 10 rows.
@@ -182,7 +165,7 @@ fn batch_equals_individual() {
     let Some(ev) = evaluator(None) else { return };
     let jobs: Vec<(Part, Gripper)> = (0..9u64)
         .map(|s| {
-            case(
+            seeded_case(
                 500 + s,
                 4 + s as usize,
                 if s % 2 == 0 { 1.0 } else { 0.35 },
@@ -217,7 +200,7 @@ fn batch_equals_individual() {
 
 #[test]
 fn auto_with_unknown_adapter_falls_back_to_cpu() {
-    let (part, g) = case(600, 9, 0.5, 0.0);
+    let (part, g) = seeded_case(600, 9, 0.5, 0.0);
     let axes = axes_for(&part, &g, 40, 30);
     let o = GpuOptions {
         adapter: Some("no-such-adapter-xyz".into()),
@@ -253,7 +236,7 @@ fn gpu_choice_uses_the_gpu() {
     if evaluator(None).is_none() {
         return;
     }
-    let (part, g) = case(602, 9, 0.5, 0.0);
+    let (part, g) = seeded_case(602, 9, 0.5, 0.0);
     let axes = axes_for(&part, &g, 40, 30);
     let ev = Evaluator::open(BackendChoice::Gpu, &GpuOptions::default()).unwrap();
     let (s, info) = ev.evaluate(&part, &g, &axes).unwrap();
@@ -274,7 +257,7 @@ fn one_gpu_evaluator_evaluates_many_jobs() {
     let setup = ev.setup_s();
     assert!(setup > 0.0);
     let jobs: Vec<(Part, Gripper)> = (0..5u64)
-        .map(|s| case(700 + s, 5 + s as usize, 0.5, 0.0))
+        .map(|s| seeded_case(700 + s, 5 + s as usize, 0.5, 0.0))
         .collect();
     let axes = formcage::GridAxes::new(-120.0, 120.0, 61, 43).unwrap();
     let many = ev.evaluate_many(&jobs, &axes).unwrap();
@@ -299,7 +282,7 @@ fn one_gpu_evaluator_evaluates_many_jobs() {
 fn auto_without_hardware_gpu_uses_cpu_quietly() {
     // On a machine with only a software adapter (CI's lavapipe), auto takes the CPU path
     // and says why (a note, no warning); with a hardware GPU it takes the GPU.
-    let (part, g) = case(603, 9, 0.5, 0.0);
+    let (part, g) = seeded_case(603, 9, 0.5, 0.0);
     let axes = axes_for(&part, &g, 40, 30);
     let ev = Evaluator::open(BackendChoice::Auto, &GpuOptions::default()).unwrap();
     let (_, info) = ev.evaluate(&part, &g, &axes).unwrap();
@@ -315,10 +298,10 @@ fn auto_without_hardware_gpu_uses_cpu_quietly() {
 
 #[test]
 fn reference_choice_uses_the_reference() {
-    let (part, g) = case(605, 9, 0.5, 0.03);
+    let (part, g) = seeded_case(605, 9, 0.5, 0.03);
     let axes = axes_for(&part, &g, 40, 30);
     let ev = Evaluator::open(BackendChoice::Reference, &GpuOptions::default()).unwrap();
-    let jobs = [(part.clone(), g.clone()), case(606, 7, 1.0, 0.0)];
+    let jobs = [(part.clone(), g.clone()), seeded_case(606, 7, 1.0, 0.0)];
     for (k, (s, info)) in ev.evaluate_many(&jobs, &axes).unwrap().iter().enumerate() {
         assert_eq!(info.backend, Backend::Reference);
         assert_eq!(
@@ -333,7 +316,7 @@ fn reference_choice_uses_the_reference() {
 fn bad_input_is_an_input_error_not_a_fallback() {
     // Parts, grippers and grids are valid by construction; what is left to refuse is a set
     // of surfaces too large for memory, and that is an input error on every backend.
-    let (part, g) = case(604, 9, 0.5, 0.0);
+    let (part, g) = seeded_case(604, 9, 0.5, 0.0);
     let big = formcage::GridAxes::new(-1.0, 1.0, 1 << 14, 1 << 14).unwrap();
     let jobs = vec![(&part, &g); 1 << 10];
     for choice in [

@@ -2,11 +2,9 @@
 //! levels by slicing, local minima counts, plateaus, the theta wrap, cages and outlines,
 //! and the stepped Algorithm 2 within dv of the exact level.
 
-mod common;
-
 use std::collections::{BinaryHeap, VecDeque};
 
-use common::{axes_for, random_gripper, star, Rng};
+use crate::common::{axes_for, random_case, Rng};
 use formcage::analysis::basins::{cages, outline, stepped_capture, sweep};
 use formcage::eval::cpu;
 use formcage::{GridAxes, Surface};
@@ -285,8 +283,13 @@ fn cages_and_stepped_algorithm_on_real_surfaces() {
     let mut rng = Rng(21);
     let mut n = 0;
     for t in 0..12 {
-        let p = star(&mut rng, 6 + t, if t % 2 == 0 { 1.0 } else { 0.5 }, 1.0);
-        let g = random_gripper(&mut rng, 1.0, 0.0);
+        let (p, g) = random_case(
+            &mut rng,
+            6 + t,
+            if t % 2 == 0 { 1.0 } else { 0.5 },
+            1.0,
+            0.0,
+        );
         let s = cpu::evaluate(&p, &g, &axes_for(&p, &g, 90, 100));
         let sw = sweep(&s, 1e-4 * p.diameter());
         let (cs, which) = cages(&s, &sw.basins);

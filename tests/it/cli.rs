@@ -2,22 +2,15 @@
 //! of bad input (non-zero exit, a one-line message, no output files).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
+use crate::common::{assets, formcage_bin, BOWTIE_JSON, REPORT_BASIN_KEYS};
 use formcage::eval::cpu;
 use formcage::output::{npy, read_surface_dir};
 use formcage::{Gripper, Origin, Part};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_formcage"))
-}
-
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
-}
-
 fn run(args: &[&str]) -> Output {
-    bin().args(args).output().expect("run formcage")
+    formcage_bin().args(args).output().expect("run formcage")
 }
 
 fn files_in(dir: &Path) -> Vec<String> {
@@ -254,11 +247,7 @@ fn bad_inputs_fail_cleanly() {
             "zero area",
         ),
         (
-            bad_part(
-                d,
-                "bowtie.json",
-                r#"{"vertices": [[0, 0], [2, 2], [2, 0], [0, 2]]}"#,
-            ),
+            bad_part(d, "bowtie.json", BOWTIE_JSON),
             "edges 0 and 2 cross at (1.000000, 1.000000)",
         ),
     ];
@@ -352,19 +341,7 @@ fn analyze_writes_the_report_and_reuses_a_surface() {
         "sorted deepest first: {depths:?}"
     );
     let b = &basins[0];
-    for key in [
-        "min",
-        "grid_min",
-        "depth",
-        "capture_level",
-        "funnel_level",
-        "bottom",
-        "min_slope",
-        "form_closure",
-        "cage",
-        "squeeze",
-        "stepped",
-    ] {
+    for key in REPORT_BASIN_KEYS {
         assert!(!b[key].is_null(), "basin lacks {key}");
     }
     assert_eq!(b["bottom"], "v");

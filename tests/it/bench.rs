@@ -1,16 +1,13 @@
 //! The benchmark library: JSON field names, the table, the plot (written atomically).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use formcage::bench::{self, BenchOptions};
 use formcage::{Backend, GpuOptions};
 
 #[test]
 fn small_bench_reports_and_plots() {
     let mut rng = Rng(11);
-    let part = star(&mut rng, 12, 1.0, 10.0);
-    let g = random_gripper(&mut rng, 10.0, 0.0);
+    let (part, g) = random_case(&mut rng, 12, 1.0, 10.0, 0.0);
     let opts = BenchOptions {
         sizes: vec![64, 128],
         backends: vec![Backend::Reference, Backend::Cpu, Backend::Gpu],
@@ -89,8 +86,7 @@ fn backend_names_parse_and_unknown_ones_are_refused() {
 #[test]
 fn a_backend_listed_twice_runs_once() {
     let mut rng = Rng(13);
-    let part = star(&mut rng, 6, 1.0, 1.0);
-    let g = random_gripper(&mut rng, 1.0, 0.0);
+    let (part, g) = random_case(&mut rng, 6, 1.0, 1.0, 0.0);
     let opts = BenchOptions {
         sizes: vec![32],
         backends: vec![Backend::Cpu, Backend::Cpu],

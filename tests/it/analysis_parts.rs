@@ -2,9 +2,7 @@
 //! on its long sides (never form closure), random convex parts (the two form-closure
 //! methods agree), squeezes from inside cages.
 
-mod common;
-
-use common::{axes_for, random_gripper, star, Rng};
+use crate::common::{axes_for, random_case, Rng, V_TRIANGLE};
 use formcage::analysis::{analyze, AnalyzeOptions, Bottom};
 use formcage::eval::cpu;
 use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
@@ -15,7 +13,7 @@ fn part(v: &[[f64; 2]]) -> Part {
 
 #[test]
 fn triangle_has_a_v_bottom_in_form_closure() {
-    let tri = part(&[[-1.0, -0.6], [1.0, -0.6], [0.1, 1.0]]);
+    let tri = part(&V_TRIANGLE);
     let l = 0.3;
     let g = Gripper::new([-l, l, -l, l], 0.0, Stroke::default()).unwrap();
     let axes = GridAxes::new(-1.6, 1.6, 241, 240).unwrap();
@@ -71,8 +69,7 @@ fn agreement(seed: u64, radius: f64, parts: usize) -> (usize, usize, usize) {
     let mut rng = Rng(seed);
     let (mut four, mut v, mut other) = (0, 0, 0);
     for t in 0..parts {
-        let p = star(&mut rng, 5 + (t % 9), 1.0, 1.0);
-        let g = random_gripper(&mut rng, 1.0, radius);
+        let (p, g) = random_case(&mut rng, 5 + (t % 9), 1.0, 1.0, radius);
         let axes = axes_for(&p, &g, 121, 144);
         let s = cpu::evaluate(&p, &g, &axes);
         let opts = AnalyzeOptions {

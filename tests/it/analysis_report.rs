@@ -1,6 +1,7 @@
 //! report.json's shape, the summary, and the pictures (red cage outlines, marked minima,
 //! contacts in the pose picture).
 
+use crate::common::{REPORT_BASIN_KEYS, REPORT_KEYS, V_TRIANGLE};
 use formcage::analysis::{analyze, AnalyzeOptions};
 use formcage::eval::cpu;
 use formcage::output::pictures::{pose_picture, surface_with_cages};
@@ -8,13 +9,7 @@ use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
 use image::{Rgba, RgbaImage};
 
 fn setup() -> (Part, Gripper, formcage::Surface) {
-    let tri = Part::from_vertices(
-        "tri",
-        "mm",
-        &[[-1.0, -0.6], [1.0, -0.6], [0.1, 1.0]],
-        Origin::Centroid,
-    )
-    .unwrap();
+    let tri = Part::from_vertices("tri", "mm", &V_TRIANGLE, Origin::Centroid).unwrap();
     let g = Gripper::new([-0.3, 0.3, -0.3, 0.3], 0.0, Stroke::default()).unwrap();
     let s = cpu::evaluate(&tri, &g, &GridAxes::new(-1.6, 1.6, 161, 180).unwrap());
     (tri, g, s)
@@ -30,32 +25,13 @@ fn report_json_has_the_issue_fields_sorted_by_depth() {
     let r = analyze(&s, &p, &g, &opts).unwrap();
     let j: serde_json::Value = serde_json::to_value(&r).unwrap();
     assert_eq!(j["schema_version"], 1);
-    for k in [
-        "part",
-        "gripper",
-        "grid",
-        "persistence_tolerance",
-        "basins",
-        "border_escape",
-    ] {
+    for k in REPORT_KEYS {
         assert!(!j[k].is_null(), "{k}");
     }
     let bs = j["basins"].as_array().unwrap();
     assert!(!bs.is_empty());
     for b in bs {
-        for k in [
-            "min",
-            "grid_min",
-            "depth",
-            "capture_level",
-            "funnel_level",
-            "bottom",
-            "min_slope",
-            "form_closure",
-            "cage",
-            "squeeze",
-            "stepped",
-        ] {
+        for k in REPORT_BASIN_KEYS {
             assert!(!b[k].is_null(), "{k}");
         }
         assert!(["v", "round", "flat"].contains(&b["bottom"].as_str().unwrap()));

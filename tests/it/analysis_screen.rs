@@ -2,19 +2,15 @@
 //! every reported minimum that the grid resolves lies in its own cage's box, and every
 //! merged or dropped grid minimum is listed with where it was and why.
 
+use crate::common::{bundled_surface, BUNDLED_WITHOUT_RECTANGLE};
 use formcage::analysis::{analyze, AnalyzeOptions};
-use formcage::eval::cpu;
-use formcage::pipeline;
-use formcage::{GridAxes, Origin};
 
 #[test]
 fn reported_basins_are_distinct_and_inside_their_cages() {
     let tau = std::f64::consts::TAU;
-    for name in ["convex39", "triangle", "five_edge", "concave"] {
-        let (part, gripper) = pipeline::bundled_part(name, Origin::Centroid).unwrap();
-        let (lo, hi) = pipeline::default_x_range(&part, &gripper);
-        let axes = GridAxes::new(lo, hi, 384, 540).unwrap();
-        let s = cpu::evaluate(&part, &gripper, &axes);
+    for name in BUNDLED_WITHOUT_RECTANGLE {
+        let (part, gripper, s) = bundled_surface(name, 384, 540);
+        let axes = s.axes;
         let opts = AnalyzeOptions {
             squeeze_samples: 0,
             ..Default::default()

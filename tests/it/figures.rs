@@ -4,13 +4,12 @@
 
 use std::path::{Path, PathBuf};
 
-use formcage::eval::cpu;
+use crate::common::bundled_surface;
 use formcage::output::figures::{
     surface_3d, surface_3d_view, surface_figure, Overlay, View3d, CAGE_RED, ESCAPE_GREY,
     FIGURE_3D_SIZE, FIGURE_SIZE,
 };
-use formcage::pipeline::{bundled_part, default_x_range};
-use formcage::{GridAxes, Origin, Surface};
+use formcage::{GridAxes, Surface};
 
 struct Case {
     surface: Surface,
@@ -25,10 +24,7 @@ fn case() -> &'static Case {
 }
 
 fn make_case() -> Case {
-    let (part, gripper) = bundled_part("convex39", Origin::Centroid).unwrap();
-    let (lo, hi) = default_x_range(&part, &gripper);
-    let axes = GridAxes::new(lo, hi, 200, 180).unwrap();
-    let surface = cpu::evaluate(&part, &gripper, &axes);
+    let (part, _, surface) = bundled_surface("convex39", 200, 180);
     let overlay = outline_overlay(&surface);
     Case {
         surface,

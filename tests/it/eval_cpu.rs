@@ -1,15 +1,10 @@
 //! The fast CPU evaluator against the f64 reference on random parts.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use formcage::eval::cpu;
 
 fn check(seed: u64, n: usize, rmin: f64, radius: f64) {
-    let mut rng = Rng(seed);
-    let scale = rng.range(0.5, 50.0);
-    let part = star(&mut rng, n, rmin, scale);
-    let g = random_gripper(&mut rng, scale, radius * scale);
+    let (part, g) = seeded_case(seed, n, rmin, radius);
     let axes = axes_for(&part, &g, 61, 47);
     let s = cpu::evaluate(&part, &g, &axes);
     let bad = compare(&part, &g, &s);
@@ -25,39 +20,29 @@ fn check(seed: u64, n: usize, rmin: f64, radius: f64) {
 
 #[test]
 fn convex_point_fingers() {
-    for seed in 0..40 {
-        check(seed, 3 + (seed as usize % 20), 1.0, 0.0);
+    for (seed, n, rmin, radius) in CONVEX_POINT.cases(40) {
+        check(seed, n, rmin, radius);
     }
 }
 
 #[test]
 fn concave_point_fingers() {
-    for seed in 100..140 {
-        check(seed, 5 + (seed as usize % 30), 0.3, 0.0);
+    for (seed, n, rmin, radius) in CONCAVE_POINT.cases(40) {
+        check(seed, n, rmin, radius);
     }
 }
 
 #[test]
 fn convex_disc_fingers() {
-    for seed in 200..230 {
-        check(
-            seed,
-            3 + (seed as usize % 15),
-            1.0,
-            0.05 + 0.01 * (seed % 10) as f64,
-        );
+    for (seed, n, rmin, radius) in CONVEX_DISC.cases(30) {
+        check(seed, n, rmin, radius);
     }
 }
 
 #[test]
 fn concave_disc_fingers() {
-    for seed in 300..330 {
-        check(
-            seed,
-            5 + (seed as usize % 25),
-            0.3,
-            0.02 + 0.02 * (seed % 10) as f64,
-        );
+    for (seed, n, rmin, radius) in CONCAVE_DISC.cases(30) {
+        check(seed, n, rmin, radius);
     }
 }
 

@@ -11,9 +11,9 @@
 //! - the contact model: shaft contacts where a vertex sits on a finger's line or an edge
 //!   lies along it, and the peg's corner at a tip on a convex vertex.
 
-mod common;
-
-use common::{axes_for, random_gripper, star, Rng};
+use crate::common::{
+    axes_for, bundled_surface, random_case, star, Rng, BUNDLED_PARTS, BUNDLED_WITHOUT_RECTANGLE,
+};
 use formcage::analysis::closure::{contacts, form_closure, spanning_margin, DEFAULT_MIN_MARGIN};
 use formcage::analysis::{analyze, AnalyzeOptions, BasinReport, Bottom, ContactKind, Report};
 use formcage::eval::cpu;
@@ -102,10 +102,7 @@ fn assert_found_again(coarse: &Report, fine: &Report, what: &str) -> usize {
 }
 
 fn bundled(name: &str, nx: usize, nt: usize) -> Report {
-    let (part, gripper) = pipeline::bundled_part(name, Origin::Centroid).unwrap();
-    let (lo, hi) = pipeline::default_x_range(&part, &gripper);
-    let axes = GridAxes::new(lo, hi, nx, nt).unwrap();
-    let s = cpu::evaluate(&part, &gripper, &axes);
+    let (part, gripper, s) = bundled_surface(name, nx, nt);
     let opts = AnalyzeOptions {
         squeeze_samples: 2,
         ..Default::default()
@@ -117,7 +114,7 @@ fn bundled(name: &str, nx: usize, nt: usize) -> Report {
 /// that 128 x 180 reports, and on both grids every basin's `v` equals its closure.
 #[test]
 fn bundled_parts_agree_and_keep_their_basins_on_finer_grids() {
-    for name in ["triangle", "five_edge", "concave", "convex39", "rectangle"] {
+    for name in BUNDLED_PARTS {
         let coarse = bundled(name, 128, 180);
         let fine = bundled(name, 512, 720);
         assert_agree(&coarse, &format!("{name} 128x180"));
@@ -166,6 +163,20 @@ fn cliff_minima_on_the_bundled_parts() {
     assert!(!corner.form_closure.closed);
 }
 
+/// Random case `t` of the trust tests: odd t concave (rmin 0.45), t % 4 in 2..4 disc
+/// fingers (radius 0.06), 5 + t % n_mod vertices, unit scale.
+fn mixed_case(rng: &mut Rng, t: usize, n_mod: usize) -> (Part, Gripper) {
+    let concave = t % 2 == 1;
+    let radius = if t % 4 >= 2 { 0.06 } else { 0.0 };
+    random_case(
+        rng,
+        5 + (t % n_mod),
+        if concave { 0.45 } else { 1.0 },
+        1.0,
+        radius,
+    )
+}
+
 /// 200 random parts (convex and concave, point and disc fingers): no basin where the bottom
 /// class and the analytic check disagree.
 #[test]
@@ -173,10 +184,7 @@ fn random_parts_v_equals_form_closure() {
     let mut rng = Rng(2026);
     let (mut basins, mut v, mut shaft) = (0, 0, 0);
     for t in 0..200 {
-        let concave = t % 2 == 1;
-        let radius = if t % 4 >= 2 { 0.06 } else { 0.0 };
-        let p = star(&mut rng, 5 + (t % 9), if concave { 0.45 } else { 1.0 }, 1.0);
-        let g = random_gripper(&mut rng, 1.0, radius);
+        let (p, g) = mixed_case(&mut rng, t, 9);
         let axes = axes_for(&p, &g, 64, 96);
         let s = cpu::evaluate(&p, &g, &axes);
         let opts = AnalyzeOptions {
@@ -203,10 +211,7 @@ fn basins_are_found_again_on_finer_grids() {
     let mut rng = Rng(77);
     let mut checked = 0;
     for t in 0..16 {
-        let concave = t % 2 == 1;
-        let radius = if t % 4 >= 2 { 0.06 } else { 0.0 };
-        let p = star(&mut rng, 5 + (t % 7), if concave { 0.45 } else { 1.0 }, 1.0);
-        let g = random_gripper(&mut rng, 1.0, radius);
+        let (p, g) = mixed_case(&mut rng, t, 7);
         let opts = AnalyzeOptions {
             squeeze_samples: 0,
             ..Default::default()
@@ -292,7 +297,7 @@ fn basin_cap_applies_to_distinct_minima() {
 /// Every squeeze ends at a reported minimum or gives a reason.
 #[test]
 fn every_squeeze_ends_at_a_basin_or_says_why() {
-    for name in ["triangle", "five_edge", "concave", "convex39"] {
+    for name in BUNDLED_WITHOUT_RECTANGLE {
         let r = bundled(name, 256, 360);
         for b in &r.basins {
             for run in &b.squeeze {

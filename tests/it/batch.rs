@@ -1,14 +1,11 @@
 //! Batch runs: resume redoes nothing that is complete, shards are disjoint and their union
 //! is the whole run, a failed job does not stop the others.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use crate::common::{assets, formcage_bin, BOWTIE_JSON};
 use formcage::batch::{self, Manifest, RunReport, Shard};
 use formcage::{BackendChoice, Evaluator, GpuOptions};
-
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("assets")
-}
 
 fn manifest(dir: &Path, out: &str, extra_part: Option<&str>) -> Manifest {
     let a = assets();
@@ -136,7 +133,7 @@ fn shards_are_disjoint_and_their_union_is_the_whole_run() {
 fn a_failed_job_does_not_stop_the_others() {
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bowtie.json");
-    std::fs::write(&bad, r#"{"vertices": [[0, 0], [2, 2], [2, 0], [0, 2]]}"#).unwrap();
+    std::fs::write(&bad, BOWTIE_JSON).unwrap();
     let m = manifest(dir.path(), "fails", Some(bad.to_str().unwrap()));
     let r = run(&m, Shard::ALL);
     assert_eq!(r.done.len(), 6);
@@ -146,7 +143,7 @@ fn a_failed_job_does_not_stop_the_others() {
     assert_eq!(csv.matches(",failed,").count(), 2);
 
     // The CLI lists the failures and exits non-zero.
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_formcage"))
+    let o = formcage_bin()
         .args(["batch", "--quiet", m.path.to_str().unwrap()])
         .output()
         .unwrap();

@@ -2,9 +2,7 @@
 //! (`sweep_by_cells`): the same basins, levels, flags and dropped counts on random
 //! surfaces with plateaus, escape cells, signed zeros and tiny grids, and on real surfaces.
 
-mod common;
-
-use common::{axes_for, random_gripper, star, Rng};
+use crate::common::{axes_for, random_case, Rng};
 use formcage::analysis::basins::{sweep, sweep_by_cells};
 use formcage::eval::cpu;
 use formcage::{GridAxes, Surface};
@@ -73,8 +71,8 @@ fn random_surfaces_with_plateaus_and_escape() {
 fn real_surfaces() {
     let mut rng = Rng(77);
     for case in 0..6 {
-        let p = star(&mut rng, 5 + case * 3, 0.4, 1.0);
-        let g = random_gripper(&mut rng, 1.0, if case % 2 == 0 { 0.0 } else { 0.05 });
+        let radius = if case % 2 == 0 { 0.0 } else { 0.05 };
+        let (p, g) = random_case(&mut rng, 5 + case * 3, 0.4, 1.0, radius);
         let axes = axes_for(&p, &g, 96 + 17 * case, 128 + 9 * case);
         let s = cpu::evaluate(&p, &g, &axes);
         for tol in [0.0, 1e-4 * p.diameter(), 1e-2 * p.diameter()] {

@@ -1,6 +1,8 @@
-//! Shared test helpers: random parts, a named tolerance for comparing an f32 surface with
-//! the f64 reference, and the escape-agreement rule.
-#![allow(dead_code)]
+//! The random cases and the comparison rule, shared by the `it` binary (through
+//! `common`) and by tests/gpu.rs (which includes this file alone, so every item here is
+//! used by both): a seeded generator, random star-shaped parts and grippers, the fixed-seed
+//! case families of the fast-path comparisons, a named tolerance for comparing an f32
+//! surface with the f64 reference, and the escape-agreement rule.
 
 use formcage::eval::reference;
 use formcage::{GridAxes, Gripper, Origin, Part, Stroke, Surface};
@@ -59,6 +61,78 @@ pub fn random_gripper(rng: &mut Rng, scale: f64, radius: f64) -> Gripper {
     }
     Gripper::new(f, radius, Stroke::default()).unwrap()
 }
+
+/// A random star-shaped part (`star`) and then a random gripper for it
+/// (`random_gripper`), drawn in that order from `rng`.
+pub fn random_case(rng: &mut Rng, n: usize, rmin: f64, scale: f64, radius: f64) -> (Part, Gripper) {
+    let part = star(rng, n, rmin, scale);
+    let g = random_gripper(rng, scale, radius);
+    (part, g)
+}
+
+/// The case of one seed in the fast-path comparisons (CPU and GPU against the reference):
+/// a scale in [0.5, 50], then a part of n vertices and a gripper at that scale, the finger
+/// radius `radius` times the scale.
+pub fn seeded_case(seed: u64, n: usize, rmin: f64, radius: f64) -> (Part, Gripper) {
+    let mut rng = Rng(seed);
+    let scale = rng.range(0.5, 50.0);
+    random_case(&mut rng, n, rmin, scale, radius * scale)
+}
+
+/// One family of fixed-seed comparison cases: its first seed, and for each seed the vertex
+/// count, `rmin` of the star and the finger radius as a fraction of the scale (the
+/// arguments of `seeded_case` after the seed).
+pub struct Family {
+    pub first_seed: u64,
+    pub shape: fn(u64) -> (usize, f64, f64),
+}
+
+impl Family {
+    /// The first `count` seeds of the family with their shapes: (seed, n, rmin, radius).
+    pub fn cases(&self, count: u64) -> impl Iterator<Item = (u64, usize, f64, f64)> {
+        let shape = self.shape;
+        (self.first_seed..self.first_seed + count).map(move |seed| {
+            let (n, rmin, radius) = shape(seed);
+            (seed, n, rmin, radius)
+        })
+    }
+}
+
+/// Convex parts (rmin 1), point fingers.
+pub const CONVEX_POINT: Family = Family {
+    first_seed: 0,
+    shape: |seed| (3 + (seed as usize % 20), 1.0, 0.0),
+};
+
+/// Concave parts (rmin 0.3), point fingers.
+pub const CONCAVE_POINT: Family = Family {
+    first_seed: 100,
+    shape: |seed| (5 + (seed as usize % 30), 0.3, 0.0),
+};
+
+/// Convex parts, disc fingers of 0.05 to 0.14 of the scale.
+pub const CONVEX_DISC: Family = Family {
+    first_seed: 200,
+    shape: |seed| {
+        (
+            3 + (seed as usize % 15),
+            1.0,
+            0.05 + 0.01 * (seed % 10) as f64,
+        )
+    },
+};
+
+/// Concave parts, disc fingers of 0.02 to 0.2 of the scale.
+pub const CONCAVE_DISC: Family = Family {
+    first_seed: 300,
+    shape: |seed| {
+        (
+            5 + (seed as usize % 25),
+            0.3,
+            0.02 + 0.02 * (seed % 10) as f64,
+        )
+    },
+};
 
 pub fn axes_for(part: &Part, g: &Gripper, nx: usize, ntheta: usize) -> GridAxes {
     let rho = part.radius() + g.finger_radius();

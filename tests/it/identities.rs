@@ -1,9 +1,7 @@
 //! The identities of docs/model.md section 2 as property tests, on the reference (pointwise, to
 //! 1e-9 relative) and on the fast CPU path (whole grids, to the 1e-5-of-diameter rule).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use formcage::eval::{cpu, profile::UProfile, reference};
 use formcage::{Gripper, Origin, Part, Stroke};
 use proptest::prelude::*;

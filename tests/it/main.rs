@@ -1,0 +1,20 @@
+//! The integration tests, one binary (one link instead of thirteen): each module was a test
+//! binary of its own; run one with `cargo test --test it cli::` (a name filter). The GPU
+//! and naga tests stay separate binaries (tests/gpu.rs, tests/naga_validate.rs) so the device
+//! check can build and run them alone.
+
+mod common;
+
+mod analysis_basins;
+mod analysis_parts;
+mod analysis_report;
+mod analysis_screen;
+mod analysis_sweep_fast;
+mod analysis_trust;
+mod batch;
+mod bench;
+mod cli;
+mod design;
+mod eval_cpu;
+mod figures;
+mod identities;
