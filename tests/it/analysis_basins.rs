@@ -310,7 +310,9 @@ fn cages_and_stepped_algorithm_on_real_surfaces() {
             if cage.j_start > 0 && cage.j_start + cage.j_len < s.axes.ntheta() {
                 assert!(lines.iter().all(|l| l.first() == l.last()), "{lines:?}");
             }
-            for dv in [1e-3, 1e-2, 0.05] {
+            // 1e-12 would be ~1e13 levels one at a time; empty levels are skipped, so it
+            // costs what a coarse step costs, and lands within dv of the capture level.
+            for dv in [1e-12, 1e-3, 1e-2, 0.05] {
                 let (level, cells, steps) = stepped_capture(&s, b.i, b.j, dv);
                 let cap = b.capture as f64;
                 assert!(
@@ -318,7 +320,7 @@ fn cages_and_stepped_algorithm_on_real_surfaces() {
                     "dv {dv}: {level} vs {cap}"
                 );
                 assert!(cells >= 1 && cells <= cage.cells.len() + 1000);
-                assert!(steps < 100_000);
+                assert!(dv < 1e-6 || steps < 100_000);
             }
             n += 1;
         }

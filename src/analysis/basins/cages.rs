@@ -2,7 +2,8 @@
 //! minimum), the funnel levels of groups of grid basins (grid copies of one exact minimum),
 //! and the paper's stepped Algorithm 2.
 
-use std::collections::{HashMap, VecDeque};
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap, VecDeque};
 
 use super::{rows_around, GridBasin, SweepEvent};
 use crate::eval::Surface;
@@ -183,7 +184,13 @@ fn circular_run(rows: &[bool]) -> (usize, usize) {
 /// The paper's stepped Algorithm 2 for the minimum at cell (i, j): levels v0 + k dv,
 /// k = 1, 2, ..., each slice's component of {G <= v} holding the minimum grown from the
 /// last (an incremental flood), until that component touches the escape set. Returns the
-/// last closed level v* (v0 itself when the first step already opens) and its cell count.
+/// last closed level v* (v0 itself when the first step already opens), its cell count and
+/// the number of closed steps.
+///
+/// Levels at which no cell enters are skipped in one jump (the cells waiting at the rim are
+/// kept in a min-heap), so the work is O(n log n) for n cells reached whatever dv is: a
+/// tiny dv costs no more than a coarse one, and the result is the one the level-by-level
+/// loop gives.
 pub fn stepped_capture(surface: &Surface, i: usize, j: usize, dv: f64) -> (f64, usize, usize) {
     assert!(dv > 0.0, "dv must be positive");
     let nx = surface.axes.nx();
@@ -194,25 +201,40 @@ pub fn stepped_capture(surface: &Surface, i: usize, j: usize, dv: f64) -> (f64, 
     let c0 = j * nx + i;
     seen[c0] = true;
     let mut inside = 1usize;
-    // Cells seen but above the current level wait in `waiting`.
-    let mut waiting: Vec<usize> = Vec::new();
+    // Cells seen but above the current level, lowest first.
+    let mut waiting: BinaryHeap<Reverse<Rim>> = BinaryHeap::new();
     let mut q: VecDeque<usize> = VecDeque::from([c0]);
     let mut k = 0usize;
     let mut last_closed = (v0, 1usize);
     loop {
         k += 1;
-        let v = v0 + k as f64 * dv;
-        let mut open = false;
-        let mut still = Vec::new();
-        for c in waiting.drain(..) {
-            if (data[c] as f64) <= v {
-                inside += 1;
-                q.push_back(c);
-            } else {
-                still.push(c);
+        let mut v = v0 + k as f64 * dv;
+        if q.is_empty() {
+            match waiting.peek() {
+                // Nothing enters before the lowest waiting cell's level: every level
+                // before it closes with the same component.
+                Some(Reverse(Rim(g, _))) if *g > v => {
+                    let next = ((g - v0) / dv).ceil();
+                    if next.is_finite() && next > k as f64 {
+                        k = next as usize;
+                        last_closed = (v0 + (k - 1) as f64 * dv, inside);
+                        v = v0 + k as f64 * dv;
+                    }
+                }
+                Some(_) => {}
+                // Nothing waits and nothing is open: the whole grid is inside.
+                None => return (last_closed.0, last_closed.1, k - 1),
             }
         }
-        waiting = still;
+        while let Some(Reverse(Rim(g, c))) = waiting.peek().copied() {
+            if g > v {
+                break;
+            }
+            waiting.pop();
+            inside += 1;
+            q.push_back(c);
+        }
+        let mut open = false;
         while let Some(c) = q.pop_front() {
             let (ci, cj) = (c % nx, c / nx);
             let (rows, nr) = rows_around(cj, nt);
@@ -233,7 +255,7 @@ pub fn stepped_capture(surface: &Surface, i: usize, j: usize, dv: f64) -> (f64, 
                             inside += 1;
                             q.push_back(nb);
                         } else {
-                            waiting.push(nb);
+                            waiting.push(Reverse(Rim(data[nb] as f64, nb)));
                         }
                     }
                 }
@@ -243,5 +265,23 @@ pub fn stepped_capture(surface: &Surface, i: usize, j: usize, dv: f64) -> (f64, 
             return (last_closed.0, last_closed.1, k - 1);
         }
         last_closed = (v, inside);
+    }
+}
+
+/// A cell waiting at the rim of the stepped flood, ordered by its G (finite here).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Rim(f64, usize);
+
+impl Eq for Rim {}
+
+impl PartialOrd for Rim {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Rim {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0).then(self.1.cmp(&other.1))
     }
 }
