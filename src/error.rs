@@ -19,6 +19,23 @@ pub enum PartFault {
     EdgesTouch { a: usize, b: usize, x: f64, y: f64 },
     #[error("edges {a} and {b} overlap along a segment from ({x:.6}, {y:.6})")]
     EdgesOverlap { a: usize, b: usize, x: f64, y: f64 },
+    #[error("vertex {index} ({x:e}, {y:e}) has a coordinate beyond +-{limit:e}, the largest formcage represents")]
+    CoordinateTooLarge {
+        index: usize,
+        x: f64,
+        y: f64,
+        limit: f64,
+    },
+    #[error("the part's size {size:e} (the larger side of its bounding box) is below {limit:e}, the smallest formcage represents")]
+    TooSmall { size: f64, limit: f64 },
+    #[error("vertex {index} ({x:e}, {y:e}) lies more than {limit:e} times the part's size {size:e} from the origin; keep the origin nearer the part (the default centroid origin)")]
+    TooFarFromOrigin {
+        index: usize,
+        x: f64,
+        y: f64,
+        size: f64,
+        limit: f64,
+    },
 }
 
 /// Everything the library can refuse or fail at.

@@ -254,6 +254,9 @@ impl Evaluator {
         // Parts, grippers and grids are valid by construction; what is left to refuse
         // (memory) is an input error on every backend, never a reason to fall back.
         axes.check_memory(4)?;
+        for (part, gripper) in jobs {
+            super::check_representable(part, gripper, Some(axes))?;
+        }
         if jobs.len() > 1 {
             (axes.cells() as u64)
                 .checked_mul(jobs.len() as u64)

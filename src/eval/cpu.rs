@@ -10,25 +10,50 @@ use crate::model::{GridAxes, Gripper, Part};
 use super::params::{
     EvalParams, Prim, Slab, FLAG_HAS_D_MAX, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE,
 };
-use super::profile::{RowProfiles, RowScratch};
+use super::profile::{Frame, RowProfiles, RowScratch};
 use super::Surface;
 
-/// The parameters of a dispatch over rows [row0, row0 + rows) of `axes`.
+/// The parameters of a dispatch over rows [row0, row0 + rows) of `axes`, in the part's own
+/// units: right for profiles whose `RowProfiles::unit` is 1 (every part of size 2^-30 ..
+/// 2^30); [`params_in`] takes any unit.
 pub fn params_for(gripper: &Gripper, axes: &GridAxes, row0: usize, rows: usize) -> EvalParams {
+    params_in(gripper, axes, row0, rows, 1.0)
+}
+
+/// The parameters in `unit` (a power of two: `RowProfiles::unit`), divided in f64 before
+/// they become f32, so they stay normal f32 numbers for any part formcage accepts.
+pub fn params_in(
+    gripper: &Gripper,
+    axes: &GridAxes,
+    row0: usize,
+    rows: usize,
+    unit: f64,
+) -> EvalParams {
     let has_max = gripper.stroke().max().is_finite();
     EvalParams {
         nx: axes.nx() as u32,
         rows: rows as u32,
         row0: row0 as u32,
         flags: if has_max { FLAG_HAS_D_MAX } else { 0 },
-        dx: axes.dx() as f32,
-        d_min: gripper.stroke().min() as f32,
+        dx: (axes.dx() / unit) as f32,
+        d_min: (gripper.stroke().min() / unit) as f32,
         d_max: if has_max {
-            gripper.stroke().max() as f32
+            (gripper.stroke().max() / unit) as f32
         } else {
             f32::MAX
         },
         _pad: 0,
+    }
+}
+
+/// G computed in `unit` back in the part's units: a multiplication by a power of two,
+/// exact for every value f32 holds (escape stays +inf).
+pub fn to_part_units(cells: &mut [f32], unit: f64) {
+    if unit != 1.0 {
+        let u = unit as f32;
+        for c in cells {
+            *c *= u;
+        }
     }
 }
 
@@ -81,7 +106,8 @@ pub fn combine(t1: f32, t2: f32, b3: f32, b4: f32, params: &EvalParams) -> f32 {
     }
 }
 
-/// Evaluates band row r of `rp` into `out` (one row of nx cells).
+/// Evaluates band row r of `rp` into `out` (one row of nx cells), in `rp`'s unit: `params`
+/// must be in it too (`params_in`), and [`to_part_units`] turns the row into G.
 pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
     let nx = params.nx;
     let dx = params.dx;
@@ -144,13 +170,15 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
 /// thread.
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
     let mut data = vec![0f32; axes.cells()];
-    let params = params_for(gripper, axes, 0, axes.ntheta());
+    let unit = Frame::of(part).unit;
+    let params = params_in(gripper, axes, 0, axes.ntheta(), unit);
     data.par_chunks_mut(axes.nx()).enumerate().for_each_init(
         || (RowScratch::default(), RowProfiles::default()),
         |(scratch, rp), (j, row)| {
             rp.clear();
             rp.push_row(part, gripper, axes, j, scratch);
             eval_row(rp, 0, &params, row);
+            to_part_units(row, unit);
         },
     );
     Surface { axes: *axes, data }

@@ -16,7 +16,80 @@ use serde::Serialize;
 pub use backend::Evaluator;
 pub use gpu::GpuOptions;
 
-use crate::model::GridAxes;
+use crate::error::{Error, Result};
+use crate::model::part::{MAX_COORDINATE, MAX_OFFSET_RATIO, MIN_PART_SIZE};
+use crate::model::{GridAxes, Gripper, Part};
+
+/// The largest finger radius and stroke minimum, in part sizes. G is stored in f32: a value
+/// of 2e6 sizes keeps ~7 significant digits (its last place is ~0.1 size), and past this
+/// the part is a speck under the discs. At the largest part size (`MAX_COORDINATE`) G
+/// stays below 4e36, inside f32.
+pub const MAX_LENGTH_RATIO: f64 = 1e6;
+
+/// How far from the origin, in part sizes, a finger or an end of the grid's x range may
+/// lie (the same bound as the part's own vertices, `model::part::MAX_OFFSET_RATIO`): finger
+/// lines are f64 differences of such numbers, ~1e-7 of the size in error.
+pub const MAX_POSITION_RATIO: f64 = MAX_OFFSET_RATIO;
+
+/// The part's size: the larger side of its bounding box (within sqrt 2 of its diameter,
+/// and O(N)). The representable range is stated in it.
+pub fn part_size(part: &Part) -> f64 {
+    let v = part.vertices();
+    let ext = |k: usize| {
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[k]), hi.max(p[k]))
+            });
+        hi - lo
+    };
+    ext(0).max(ext(1))
+}
+
+/// Refuses a gripper (and a grid, when given) that lies outside what the evaluators
+/// represent for this part: a finger radius or a stroke minimum above
+/// [`MAX_LENGTH_RATIO`] part sizes, a finger or an x-range end farther than
+/// [`MAX_POSITION_RATIO`] sizes from the origin. The part's own limits (coordinates within
+/// +-`MAX_COORDINATE`, size at least `MIN_PART_SIZE`, vertices within `MAX_OFFSET_RATIO`
+/// sizes of the origin) are checked when it is made. The error is `InvalidGripper` or
+/// `InvalidGrid` and names the value and the limit. [`Evaluator`] runs it before every
+/// evaluation; callers that build a default grid from the gripper can run it first with
+/// `axes = None`.
+pub fn check_representable(part: &Part, gripper: &Gripper, axes: Option<&GridAxes>) -> Result<()> {
+    let size = part_size(part);
+    debug_assert!((MIN_PART_SIZE..=2.0 * MAX_COORDINATE).contains(&size));
+    let r = gripper.finger_radius();
+    if r > MAX_LENGTH_RATIO * size {
+        return Err(Error::InvalidGripper(format!(
+            "finger radius {r:e} is more than {MAX_LENGTH_RATIO:e} times the part's size {size:e} (f32 surfaces would not resolve the part)"
+        )));
+    }
+    let d_min = gripper.stroke().min();
+    if d_min > MAX_LENGTH_RATIO * size {
+        return Err(Error::InvalidGripper(format!(
+            "stroke minimum {d_min:e} is more than {MAX_LENGTH_RATIO:e} times the part's size {size:e}"
+        )));
+    }
+    let far = MAX_POSITION_RATIO * size;
+    for (k, f) in gripper.fingers().iter().enumerate() {
+        if f.abs() > far {
+            return Err(Error::InvalidGripper(format!(
+                "finger F{} position {f:e} lies more than {MAX_POSITION_RATIO:e} times the part's size {size:e} from the origin",
+                k + 1
+            )));
+        }
+    }
+    if let Some(axes) = axes {
+        for (end, x) in [("MIN", axes.x_min()), ("MAX", axes.x_max())] {
+            if x.abs() > far {
+                return Err(Error::InvalidGrid(format!(
+                    "x range {end} {x:e} lies more than {MAX_POSITION_RATIO:e} times the part's size {size:e} from the origin"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
 
 /// G over a grid: row-major (n_theta, n_x), row j = theta_j, column i = x_i, +inf = escape.
 #[derive(Debug, Clone, PartialEq)]

@@ -10,6 +10,20 @@
 //! most its own height inside a slab; an arc near its vertical tangent is written as a
 //! product of two non-negative terms that are each exact near zero).
 //!
+//! The profiles are built in a frame local to the part ([`Frame`]), so that their f32
+//! values do not depend on where the part was drawn or how large it is:
+//!
+//! - *Centre.* A pose maps p to R(theta) p + (x, 0) = R(theta) (p - c) + R(theta) c + (x, 0).
+//!   The y component of R(theta) c moves both plates' touch heights alike and leaves G
+//!   unchanged (docs/model.md section 2); its x component only shifts the pose. So a row is
+//!   built from the small vectors R(theta) (p - c), and its finger lines are
+//!   u_i = f - (R(theta) c).x - x_i, all in f64 before anything becomes f32. Without it a
+//!   part drawn 1e9 from its origin (`--origin file`) has f32 heights of 1e9 and G in steps
+//!   of 64.
+//! - *Unit.* Outside sizes of 2^-30 .. 2^30 every length is divided by a power of two near
+//!   the part's size (exact in binary floating point), so the f32 squares of the disc
+//!   primitives neither overflow nor underflow; the evaluators multiply G back.
+//!
 //! Cost per row: O(N log N) to sort the breakpoints, O(N k) for the sweep (k = the most
 //! pieces one vertical line meets: 2 for a convex part with point fingers), O(N) slabs per
 //! finger. The cells are then swept through the slabs in O(n_x) by the evaluators.
@@ -17,6 +31,62 @@
 use crate::model::{GridAxes, Gripper, Part};
 
 use super::params::{Prim, Slab, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE};
+
+/// The frame a part's row profiles are built in (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// The point c of the part's frame the rows are built about: the centre of the part's
+    /// bounding box when the origin lies farther from it than the part's size, else the
+    /// origin itself (a centred part has nothing to gain, and keeps its arithmetic bit for
+    /// bit).
+    pub centre: [f64; 2],
+    /// The length unit of the profiles, of `EvalParams` and of G inside the evaluators: 1
+    /// for parts of size 2^-30 .. 2^30 (f32 holds their squares), else the power of two
+    /// nearest the size.
+    pub unit: f64,
+}
+
+impl Frame {
+    /// The frame for `part`.
+    pub fn of(part: &Part) -> Frame {
+        let size = super::part_size(part);
+        let (lo, hi) = part.vertices().iter().fold(
+            ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]),
+            |(lo, hi), p| {
+                (
+                    [lo[0].min(p[0]), lo[1].min(p[1])],
+                    [hi[0].max(p[0]), hi[1].max(p[1])],
+                )
+            },
+        );
+        let mid = [0.5 * lo[0] + 0.5 * hi[0], 0.5 * lo[1] + 0.5 * hi[1]];
+        let centre = if mid[0].hypot(mid[1]) > size {
+            mid
+        } else {
+            [0.0, 0.0]
+        };
+        let k = size.log2().round();
+        let unit = if k.abs() <= 30.0 { 1.0 } else { k.exp2() };
+        Frame { centre, unit }
+    }
+
+    /// (R(theta) c).x: how far the local frame's rows are shifted in x at angle theta.
+    pub fn x_shift(&self, sin: f64, cos: f64) -> f64 {
+        cos * self.centre[0] - sin * self.centre[1]
+    }
+}
+
+/// A finger's line x = f seen from a row built in a [`Frame`]: cell i lies at
+/// u_i = (f - shift - x_i) / unit in the profile's coordinates.
+#[derive(Debug, Clone, Copy)]
+pub struct FingerLine {
+    /// The finger's abscissa.
+    pub f: f64,
+    /// The row's [`Frame::x_shift`].
+    pub shift: f64,
+    /// The frame's unit.
+    pub unit: f64,
+}
 
 /// A piece of the upper envelope in u-space (f64), in the "top" sense.
 #[derive(Debug, Clone, Copy)]
@@ -200,14 +270,15 @@ impl UProfile {
         }
     }
 
-    /// Appends the slabs and primitives a finger at x = f sees along a row of `axes`.
+    /// Appends the slabs and primitives a finger on `line` sees along a row of `axes` (the
+    /// profile built in the line's frame and unit).
     /// `sign` is +1 for an upper-plate finger (profile = top) and -1 for a lower-plate one
     /// (the profile was built from the part mirrored in y, and its values are negated).
     /// Slabs are in increasing cell index and cover 0..nx exactly.
     pub fn emit(
         &self,
         axes: &GridAxes,
-        f: f64,
+        line: FingerLine,
         sign: f64,
         slabs: &mut Vec<Slab>,
         prims: &mut Vec<Prim>,
@@ -215,14 +286,19 @@ impl UProfile {
         let nx = axes.nx();
         let dx = axes.dx();
         let inv_dx = 1.0 / dx;
-        // The same arithmetic as GridAxes::x, so the samples match the reference's.
-        let u = |i: usize| f - (axes.x_min() + i as f64 * dx);
+        // The finger line relative to the local frame's origin, in f64 (a shift of 0 and a
+        // unit of 1 leave every bit as it was).
+        let f = line.f - line.shift;
+        let (unit, inv_unit) = (line.unit, 1.0 / line.unit);
+        // The same arithmetic as GridAxes::x, so the samples match the reference's; then
+        // the exact change of unit.
+        let u = |i: usize| (f - (axes.x_min() + i as f64 * dx)) * inv_unit;
         // Smallest i >= from with u(i) <= b (or < b when strict); u decreases with i.
         let first = |from: usize, b: f64, strict: bool| -> usize {
             let pass = |i: usize| if strict { u(i) < b } else { u(i) <= b };
             // A truncating cast (saturating, NaN to 0) is within one of the answer; the
             // loops below settle it.
-            let est = ((f - b - axes.x_min()) * inv_dx) as i64;
+            let est = ((f - b * unit - axes.x_min()) * inv_dx) as i64;
             let mut i = est.clamp(from as i64, nx as i64) as usize;
             // One loop with both steps: it runs a step or two, and (unlike two `while`
             // loops) the compiler does not turn it into a 16-wide search that costs more
@@ -289,7 +365,7 @@ impl UProfile {
                             Piece::Line { slope, .. } => Prim {
                                 kind: PRIM_LINE,
                                 a: (sign * piece.at(ua, r)) as f32,
-                                b: (-sign * slope * dx) as f32,
+                                b: (-sign * slope * dx * inv_unit) as f32,
                                 c: 0.0,
                             },
                             Piece::Arc { cx, cy } => Prim {
@@ -317,11 +393,26 @@ impl UProfile {
 
 /// The four fingers' slab lists for a band of rows, flattened for upload: row r of the
 /// band, finger k, owns slabs[offsets[4 r + k] .. offsets[4 r + k + 1]].
-#[derive(Debug, Default, Clone)]
+/// All rows of one `RowProfiles` come from one part, so they share its [`Frame`]'s unit.
+#[derive(Debug, Clone)]
 pub struct RowProfiles {
     pub offsets: Vec<u32>,
     pub slabs: Vec<Slab>,
     pub prims: Vec<Prim>,
+    /// The unit of the primitives' values (`Frame::unit`): the evaluators take `EvalParams`
+    /// in it (`cpu::params_in`) and multiply their G by it.
+    unit: f64,
+}
+
+impl Default for RowProfiles {
+    fn default() -> Self {
+        RowProfiles {
+            offsets: Vec::new(),
+            slabs: Vec::new(),
+            prims: Vec::new(),
+            unit: 1.0,
+        }
+    }
 }
 
 /// Reusable per-thread scratch for building rows.
@@ -340,6 +431,11 @@ impl RowProfiles {
         self.prims.clear();
     }
 
+    /// The unit of the primitives' values (see [`Frame::unit`]).
+    pub fn unit(&self) -> f64 {
+        self.unit
+    }
+
     /// Appends grid row j (all four fingers).
     pub fn push_row(
         &mut self,
@@ -352,26 +448,41 @@ impl RowProfiles {
         if self.offsets.is_empty() {
             self.offsets.push(0);
         }
+        let frame = Frame::of(part);
+        self.unit = frame.unit;
+        let inv_unit = 1.0 / frame.unit;
+        let c0 = frame.centre;
         let (s, c) = axes.theta(j).sin_cos();
         scratch.rotated.clear();
         scratch.mirrored.clear();
         for p in part.vertices() {
-            let q = [c * p[0] - s * p[1], s * p[0] + c * p[1]];
+            // R(theta) (p - c), in the frame's unit.
+            let d = [p[0] - c0[0], p[1] - c0[1]];
+            let q = [
+                (c * d[0] - s * d[1]) * inv_unit,
+                (s * d[0] + c * d[1]) * inv_unit,
+            ];
             scratch.rotated.push(q);
             scratch.mirrored.push([q[0], -q[1]]);
         }
-        let r = gripper.finger_radius();
+        let r = gripper.finger_radius() * inv_unit;
         scratch.top.build_top(&scratch.rotated, r);
         scratch.bot.build_top(&scratch.mirrored, r);
+        let shift = frame.x_shift(s, c);
         for (k, &f) in gripper.fingers().iter().enumerate() {
+            let line = FingerLine {
+                f,
+                shift,
+                unit: frame.unit,
+            };
             if k < 2 {
                 scratch
                     .top
-                    .emit(axes, f, 1.0, &mut self.slabs, &mut self.prims);
+                    .emit(axes, line, 1.0, &mut self.slabs, &mut self.prims);
             } else {
                 scratch
                     .bot
-                    .emit(axes, f, -1.0, &mut self.slabs, &mut self.prims);
+                    .emit(axes, line, -1.0, &mut self.slabs, &mut self.prims);
             }
             self.offsets.push(self.slabs.len() as u32);
         }
@@ -398,7 +509,10 @@ impl RowProfiles {
                 rp
             })
             .collect();
-        let mut out = RowProfiles::default();
+        let mut out = RowProfiles {
+            unit: Frame::of(part).unit,
+            ..RowProfiles::default()
+        };
         out.offsets.push(0);
         for p in parts {
             let (sb, pb) = (out.slabs.len() as u32, out.prims.len() as u32);

@@ -77,6 +77,24 @@ impl TryFrom<PartRecord> for Part {
     }
 }
 
+/// The largest coordinate magnitude a part may have, in the file and after the origin
+/// shift. With [`MIN_PART_SIZE`] it bounds what the f32 surfaces hold: G of a part this
+/// large, with fingers up to 1e6 sizes away (`eval::MAX_LENGTH_RATIO`), stays below
+/// f32::MAX (2e36 < 3.4e38), and the squares the validation takes stay far from f64's
+/// overflow.
+pub const MAX_COORDINATE: f64 = 1e30;
+
+/// The smallest part size (the larger side of the bounding box, within sqrt 2 of the
+/// diameter): 1e-5 of it, the accuracy the evaluators promise, is still a normal f32
+/// (1e-35 > 1.2e-38), and its squares (area, orientation) are normal f64.
+pub const MIN_PART_SIZE: f64 = 1e-30;
+
+/// How far from its origin, in sizes, a vertex may lie (after the origin shift; only
+/// `Origin::File` can place a part away from it). Poses and finger lines are f64
+/// differences of numbers this large: 2^-53 x 1e9 sizes is ~1e-7 of the size, well
+/// inside the evaluators' 1e-5.
+pub const MAX_OFFSET_RATIO: f64 = 1e9;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct PartFile {
@@ -102,6 +120,18 @@ impl Part {
                     index,
                     x: p[0],
                     y: p[1],
+                });
+            }
+        }
+        // Beyond the representable range the checks below would overflow (area, span^2) and
+        // name the wrong fault ("zero area"), so the magnitude is refused first.
+        for (index, p) in raw.iter().enumerate() {
+            if p[0].abs() > MAX_COORDINATE || p[1].abs() > MAX_COORDINATE {
+                return Err(PartFault::CoordinateTooLarge {
+                    index,
+                    x: p[0],
+                    y: p[1],
+                    limit: MAX_COORDINATE,
                 });
             }
         }
@@ -133,6 +163,12 @@ impl Part {
         // bow-tie has zero signed area, but the useful message is the crossing), then area.
         let (lo, hi) = bbox(&pts);
         let span = (hi[0] - lo[0]).max(hi[1] - lo[1]);
+        if span < MIN_PART_SIZE {
+            return Err(PartFault::TooSmall {
+                size: span,
+                limit: MIN_PART_SIZE,
+            });
+        }
         let far = pts
             .iter()
             .copied()
@@ -160,10 +196,25 @@ impl Part {
             Origin::Centroid => centroid,
             Origin::File => [0.0, 0.0],
         };
-        let vertices = pts
+        let vertices: Vec<[f64; 2]> = pts
             .iter()
             .map(|p| [p[0] - shift[0], p[1] - shift[1]])
             .collect();
+        // The stored vertices are reversed when the file was clockwise; name the file's
+        // index (the kept vertex k of the stored order is kept vertex n - 1 - k).
+        let n = vertices.len();
+        for (k, v) in vertices.iter().enumerate() {
+            if v[0].abs().max(v[1].abs()) > MAX_OFFSET_RATIO * span {
+                let file = if reversed { idx[n - 1 - k] } else { idx[k] };
+                return Err(PartFault::TooFarFromOrigin {
+                    index: file,
+                    x: raw[file][0],
+                    y: raw[file][1],
+                    size: span,
+                    limit: MAX_OFFSET_RATIO,
+                });
+            }
+        }
         Ok(Part {
             name: name.into(),
             units: units.into(),
@@ -323,8 +374,18 @@ fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
 }
 
+/// (b - a) x (c - a) in plain f64: a magnitude for the collinearity tolerance, never a
+/// sign a decision rests on.
 fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+}
+
+/// The same determinant with its sign exact (Shewchuk's adaptive predicate): positive when
+/// a, b, c turn counter-clockwise, zero only when they are exactly collinear. Plain f64
+/// rounds a vertex 1e-17 off an edge onto it, or onto the wrong side.
+fn orient_exact(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    let p = |q: [f64; 2]| robust::Coord { x: q[0], y: q[1] };
+    robust::orient2d(p(a), p(b), p(c))
 }
 
 fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
@@ -344,7 +405,7 @@ fn check_simple(p: &[[f64; 2]], idx: &[usize]) -> std::result::Result<(), PartFa
     for k in 0..n {
         let (a, b) = edge(k);
         let c = p[(k + 2) % n];
-        if orient(a, b, c) == 0.0 {
+        if orient_exact(a, b, c) == 0.0 {
             let d1 = [b[0] - a[0], b[1] - a[1]];
             let d2 = [c[0] - b[0], c[1] - b[1]];
             if d1[0] * d2[0] + d1[1] * d2[1] < 0.0 {
@@ -393,33 +454,12 @@ fn segment_fault(
     ea: usize,
     eb: usize,
 ) -> Option<PartFault> {
-    let o1 = orient(a, b, c);
-    let o2 = orient(a, b, d);
-    let o3 = orient(c, d, a);
-    let o4 = orient(c, d, b);
+    let o1 = orient_exact(a, b, c);
+    let o2 = orient_exact(a, b, d);
+    let o3 = orient_exact(c, d, a);
+    let o4 = orient_exact(c, d, b);
     if o1 == 0.0 && o2 == 0.0 {
-        // Collinear: overlap or touch if the projections meet.
-        for &p in &[c, d] {
-            if on_segment(a, b, p) {
-                return Some(PartFault::EdgesOverlap {
-                    a: ea,
-                    b: eb,
-                    x: p[0],
-                    y: p[1],
-                });
-            }
-        }
-        for &p in &[a, b] {
-            if on_segment(c, d, p) {
-                return Some(PartFault::EdgesOverlap {
-                    a: ea,
-                    b: eb,
-                    x: p[0],
-                    y: p[1],
-                });
-            }
-        }
-        return None;
+        return collinear_fault((a, b), (c, d), ea, eb);
     }
     let touch = |p: [f64; 2]| PartFault::EdgesTouch {
         a: ea,
@@ -449,6 +489,48 @@ fn segment_fault(
         });
     }
     None
+}
+
+/// Two edges on one line (exactly: the orientations are exact zeros): they overlap when
+/// their common part has positive length, touch when it is one point, and are apart
+/// otherwise. The point named is the common part's end nearest edge `ea`'s first vertex.
+fn collinear_fault(
+    (a, b): ([f64; 2], [f64; 2]),
+    (c, d): ([f64; 2], [f64; 2]),
+    ea: usize,
+    eb: usize,
+) -> Option<PartFault> {
+    // Along the line, the coordinate in which (a, b) extends further orders the points
+    // exactly (a line that is not vertical is a graph over x, and vice versa).
+    let k = if (b[0] - a[0]).abs() >= (b[1] - a[1]).abs() {
+        0
+    } else {
+        1
+    };
+    let (a0, a1) = (a[k].min(b[k]), a[k].max(b[k]));
+    let (c0, c1) = (c[k].min(d[k]), c[k].max(d[k]));
+    let (lo, hi) = (a0.max(c0), a1.min(c1));
+    if lo > hi {
+        return None;
+    }
+    // The end of [lo, hi] nearest a, as one of the four vertices (exact coordinates).
+    let end = if a[k] <= b[k] { lo } else { hi };
+    let p = [a, b, c, d].into_iter().find(|q| q[k] == end).unwrap_or(a);
+    Some(if lo == hi {
+        PartFault::EdgesTouch {
+            a: ea,
+            b: eb,
+            x: p[0],
+            y: p[1],
+        }
+    } else {
+        PartFault::EdgesOverlap {
+            a: ea,
+            b: eb,
+            x: p[0],
+            y: p[1],
+        }
+    })
 }
 
 #[cfg(test)]

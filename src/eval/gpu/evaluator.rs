@@ -13,9 +13,9 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use crate::error::{Error, Result};
-use crate::eval::cpu::params_for;
+use crate::eval::cpu::{params_in, to_part_units};
 use crate::eval::params::{EvalParams, Prim, Slab};
-use crate::eval::profile::RowProfiles;
+use crate::eval::profile::{Frame, RowProfiles};
 use crate::eval::Surface;
 use crate::model::{GridAxes, Gripper, Part};
 
@@ -428,6 +428,12 @@ impl GpuEvaluator {
 
         let tr = Instant::now();
         self.read_back(&chunk, tiles, axes.nx(), out)?;
+        // The shader's G is in the unit of the tile's profiles (see `stage`).
+        let nx = axes.nx();
+        for t in tiles {
+            let unit = Frame::of(jobs[t.job].0).unit;
+            to_part_units(&mut out[t.job].data[t.j0 * nx..t.j1 * nx], unit);
+        }
         timing.readback_s += tr.elapsed().as_secs_f64();
         Ok(())
     }
@@ -489,7 +495,9 @@ impl GpuEvaluator {
         let param_stride = self.param_stride();
         let mut params = vec![0u8; (tiles.len() as u64 * param_stride) as usize];
         for (n, t) in tiles.iter().enumerate() {
-            let mut p = params_for(jobs[t.job].1, axes, 0, t.j1 - t.j0);
+            // In the unit of the tile's profiles (`RowProfiles::unit`, per job).
+            let unit = Frame::of(jobs[t.job].0).unit;
+            let mut p = params_in(jobs[t.job].1, axes, 0, t.j1 - t.j0, unit);
             p.row0 = row0[n] as u32;
             let at = n * param_stride as usize;
             params[at..at + size_of::<EvalParams>()].copy_from_slice(bytemuck::bytes_of(&p));
