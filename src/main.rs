@@ -478,6 +478,9 @@ fn grid_from(
     part: &Part,
     gripper: &Gripper,
 ) -> Result<(GridAxes, BackendChoice, GpuOptions)> {
+    // The part and gripper within the range f32 and f64 can hold, before a grid is built
+    // from them (fingers at 1e308 would overflow the default x range).
+    formcage::eval::check_representable(part, gripper, None)?;
     let (lo, hi) = match &g.x_range {
         Some(s) => parse_range(s, "--x-range")?,
         None => pipeline::default_x_range(part, gripper),
@@ -809,6 +812,7 @@ fn cmd_adjust(a: AdjustArgs) -> Result<ExitCode> {
         }
     }
     GridAxes::new(0.0, 1.0, a.nx, a.ntheta)?;
+    formcage::output::figures::check_grid(a.nx, a.ntheta)?;
     let opts = adjust::AdjustOptions {
         dl: a.dl,
         max_steps: a.max_steps,

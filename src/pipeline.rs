@@ -143,6 +143,7 @@ pub fn analyze_job(
     opts: &crate::analysis::AnalyzeOptions,
     out: &Path,
 ) -> Result<AnalyzeRun> {
+    output::figures::check_grid(axes.nx(), axes.ntheta())?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = match source {
         SurfaceSource::Reuse(s) => (s, None, 0.0),

@@ -253,6 +253,7 @@ impl Manifest {
     }
 
     fn axes(&self, part: &Part, gripper: &Gripper) -> Result<GridAxes> {
+        crate::eval::check_representable(part, gripper, None)?;
         let spec = self.file.grid.clone().unwrap_or(GridSpec {
             nx: None,
             ntheta: None,

@@ -340,6 +340,7 @@ pub fn run(
     opts: &AdjustOptions,
     out: &std::path::Path,
 ) -> Result<(AdjustReport, Vec<std::path::PathBuf>)> {
+    output::figures::check_grid(opts.nx, opts.ntheta)?;
     let mut set = AtomicDir::new(out)?;
     let (rep, before, after) = adjust(ev, part, gripper, opts, None)?;
     stage(&mut set, part, &rep, &before, after.as_ref())?;

@@ -18,3 +18,4 @@ mod design;
 mod eval_cpu;
 mod figures;
 mod identities;
+mod numerics;

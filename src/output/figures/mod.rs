@@ -126,6 +126,19 @@ impl Dest<'_> {
     }
 }
 
+/// The fewest samples per axis the figures draw (a surface needs 2 x 2 to have a face).
+pub const MIN_GRID: usize = 2;
+
+/// Refuses, before any work, a grid too small for the figures of an analysis folder.
+pub fn check_grid(nx: usize, ntheta: usize) -> Result<()> {
+    if nx < MIN_GRID || ntheta < MIN_GRID {
+        return Err(Error::InvalidGrid(format!(
+            "{nx} x {ntheta}: the analysis figures need at least {MIN_GRID} samples along x and theta"
+        )));
+    }
+    Ok(())
+}
+
 fn format_of(path: &Path) -> Result<Format> {
     match path
         .extension()
