@@ -59,7 +59,7 @@ pub enum Error {
     InvalidGripper(String),
     #[error("invalid grid: {0}")]
     InvalidGrid(String),
-    #[error("grid {nx} x {ntheta} needs {needed_mib} MiB but only {available_mib} MiB of memory is available")]
+    #[error("grid {nx} x {ntheta} needs {needed_mib} MiB, {available_mib} MiB available (three quarters of the free memory, within the process's limits)")]
     GridTooLarge {
         nx: usize,
         ntheta: usize,

@@ -486,7 +486,6 @@ fn grid_from(
         None => pipeline::default_x_range(part, gripper),
     };
     let axes = GridAxes::new(lo, hi, g.nx, g.ntheta)?;
-    axes.check_memory(4)?;
     if g.max_tile_cells == Some(0) {
         bail!("--max-tile-cells must be at least 1");
     }

@@ -58,6 +58,7 @@ pub fn surface_job(
     axes: &GridAxes,
     out: &Path,
 ) -> Result<SurfaceRun> {
+    axes.check_memory(crate::model::grid::SURFACE_BYTES_PER_CELL)?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = evaluate_timed(ev, part, gripper, axes)?;
     output::stage_surface(&mut set, "", &surface, part, gripper, &backend, evaluate_s)?;
@@ -144,6 +145,12 @@ pub fn analyze_job(
     out: &Path,
 ) -> Result<AnalyzeRun> {
     output::figures::check_grid(axes.nx(), axes.ntheta())?;
+    use crate::model::grid::{ANALYZE_BYTES_PER_CELL, SURFACE_BYTES_PER_CELL};
+    axes.check_memory(match source {
+        SurfaceSource::Evaluate(_) => ANALYZE_BYTES_PER_CELL,
+        // The surface is held already (and its files are not written again).
+        SurfaceSource::Reuse(_) => ANALYZE_BYTES_PER_CELL - SURFACE_BYTES_PER_CELL + 4,
+    })?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = match source {
         SurfaceSource::Reuse(s) => (s, None, 0.0),

@@ -121,6 +121,15 @@ impl Evaluator {
         let t0 = Instant::now();
         let mut note = None;
         let mut warnings = Vec::new();
+        if let (BackendChoice::Cpu | BackendChoice::Reference, Some(a)) = (choice, &opts.adapter) {
+            warnings.push(format!(
+                "the adapter '{a}' is ignored: the {} backend does not use a GPU",
+                super::value_name(&choice)
+            ));
+        }
+        if matches!(choice, BackendChoice::Auto | BackendChoice::Gpu) {
+            warnings.extend(super::gpu::backend_env_warning());
+        }
         let engine = match choice {
             BackendChoice::Reference => Engine::Reference,
             BackendChoice::Cpu => Engine::Cpu,

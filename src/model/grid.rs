@@ -192,25 +192,35 @@ impl GridAxes {
             .checked_mul(self.ntheta as u64)
             .and_then(|c| c.checked_mul(bytes_per_cell))
             .unwrap_or(u64::MAX);
-        let available = available_memory();
-        // Leave a quarter of what is free to the rest of the system.
-        if needed > available / 4 * 3 {
+        // A quarter of what is free is left to the rest of the system.
+        let usable = available_memory() / 4 * 3;
+        if needed > usable {
             return Err(Error::GridTooLarge {
                 nx: self.nx,
                 ntheta: self.ntheta,
                 needed_mib: needed.div_ceil(1 << 20),
-                available_mib: available >> 20,
+                available_mib: usable >> 20,
             });
         }
         Ok(())
     }
 }
 
-/// Bytes of memory available to this process: MemAvailable from /proc/meminfo, bounded by
-/// the cgroup limit where there is one; 4 GiB where neither can be read.
+/// Peak bytes per cell of each job, measured at 4096^2 (the surface, its two heightmaps
+/// and the .npy being written; the analysis adds its labels, sweep and pictures), rounded
+/// up. The up-front memory check uses them, so a grid that passes it does not run out
+/// of memory later.
+pub const SURFACE_BYTES_PER_CELL: u64 = 10;
+pub const ANALYZE_BYTES_PER_CELL: u64 = 14;
+
+/// Bytes of memory available to this process: the least of MemAvailable (/proc/meminfo),
+/// the cgroup's limit less its usage (v2 memory.max, v1 memory.limit_in_bytes) and the
+/// address-space limit (RLIMIT_AS, `ulimit -v`) less what the process has mapped; 4 GiB
+/// where none can be read.
 pub fn available_memory() -> u64 {
-    let mut avail = std::fs::read_to_string("/proc/meminfo")
-        .ok()
+    let read = |p: &str| std::fs::read_to_string(p).ok();
+    let num = |s: Option<String>| s.and_then(|s| s.trim().parse::<u64>().ok());
+    let mut avail = read("/proc/meminfo")
         .and_then(|s| {
             s.lines()
                 .find(|l| l.starts_with("MemAvailable:"))
@@ -219,16 +229,49 @@ pub fn available_memory() -> u64 {
         })
         .map(|kib| kib * 1024)
         .unwrap_or(4 << 30);
-    if let Ok(s) = std::fs::read_to_string("/sys/fs/cgroup/memory.max") {
-        if let Ok(limit) = s.trim().parse::<u64>() {
-            let used = std::fs::read_to_string("/sys/fs/cgroup/memory.current")
-                .ok()
-                .and_then(|s| s.trim().parse::<u64>().ok())
-                .unwrap_or(0);
-            avail = avail.min(limit.saturating_sub(used));
+    for (limit, usage) in [
+        ("/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory.current"),
+        (
+            "/sys/fs/cgroup/memory/memory.limit_in_bytes",
+            "/sys/fs/cgroup/memory/memory.usage_in_bytes",
+        ),
+    ] {
+        // "max" (v2) does not parse: no limit.
+        if let Some(l) = num(read(limit)) {
+            avail = avail.min(l.saturating_sub(num(read(usage)).unwrap_or(0)));
         }
     }
+    if let Some(l) = address_space_limit() {
+        let mapped = read("/proc/self/status")
+            .and_then(|s| {
+                s.lines()
+                    .find(|l| l.starts_with("VmSize:"))
+                    .and_then(|l| l.split_whitespace().nth(1))
+                    .and_then(|v| v.parse::<u64>().ok())
+            })
+            .map(|kib| kib * 1024)
+            .unwrap_or(0);
+        avail = avail.min(l.saturating_sub(mapped));
+    }
     avail
+}
+
+/// RLIMIT_AS (`ulimit -v`) in bytes, if one is set.
+fn address_space_limit() -> Option<u64> {
+    #[cfg(unix)]
+    {
+        let mut r = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: getrlimit writes one rlimit into the struct it is given.
+        let ok = unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut r) } == 0;
+        (ok && r.rlim_cur != libc::RLIM_INFINITY).then_some(r.rlim_cur as u64)
+    }
+    #[cfg(not(unix))]
+    {
+        None
+    }
 }
 
 #[cfg(test)]

@@ -94,7 +94,24 @@ fn rank(info: &wgpu::AdapterInfo) -> u32 {
 /// The backends the instance uses: `WGPU_BACKEND` (e.g. `vulkan`, `gl`, `metal`) when set,
 /// otherwise the primary ones (Vulkan, Metal, DX12).
 fn backends() -> wgpu::Backends {
-    wgpu::Backends::from_env().unwrap_or(wgpu::Backends::PRIMARY)
+    match wgpu::Backends::from_env() {
+        // A name wgpu does not know would mean "no backends" and a CPU fallback that
+        // looks like a missing GPU: the default backends instead (and a warning, below).
+        Some(b) if !b.is_empty() => b,
+        _ => wgpu::Backends::PRIMARY,
+    }
+}
+
+/// A warning when WGPU_BACKEND is set but names no backend wgpu knows.
+pub fn backend_env_warning() -> Option<String> {
+    let v = std::env::var("WGPU_BACKEND").ok()?;
+    wgpu::Backends::from_env()
+        .is_none_or(|b| b.is_empty())
+        .then(|| {
+            format!(
+                "WGPU_BACKEND='{v}' names no backend (vulkan, metal, dx12, gl); the default backends are used"
+            )
+        })
 }
 
 /// The instance every adapter comes from: [`backends`], and wgpu's own environment

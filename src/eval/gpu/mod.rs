@@ -33,7 +33,7 @@ mod evaluator;
 use serde::Serialize;
 
 pub(crate) use adapter::SelectError;
-pub use adapter::{gpu_info_text, list_adapters, AdapterSummary};
+pub use adapter::{backend_env_warning, gpu_info_text, list_adapters, AdapterSummary};
 pub use evaluator::GpuEvaluator;
 
 /// The WGSL source, validated by tests/naga_validate.rs.
