@@ -17,5 +17,6 @@ mod cli;
 mod design;
 mod eval_cpu;
 mod figures;
+mod hardening;
 mod identities;
 mod numerics;
