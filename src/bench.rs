@@ -93,19 +93,7 @@ pub struct BenchReport {
 /// The grid for n x n: x over the fingers' span widened by the part's radius (so both
 /// sides reach escape), theta over the full turn.
 pub fn bench_axes(part: &Part, gripper: &Gripper, n: usize) -> Result<GridAxes> {
-    let rho = part.radius() + gripper.finger_radius();
-    let lo = gripper
-        .fingers()
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min)
-        - 1.1 * rho;
-    let hi = gripper
-        .fingers()
-        .iter()
-        .cloned()
-        .fold(f64::NEG_INFINITY, f64::max)
-        + 1.1 * rho;
+    let (lo, hi) = crate::pipeline::default_x_range(part, gripper);
     GridAxes::new(lo, hi, n, n)
 }
 

@@ -132,10 +132,10 @@ struct GridArgs {
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     x_range: Option<String>,
     /// Samples along x (inclusive of both ends).
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = pipeline::DEFAULT_GRID.0)]
     nx: usize,
     /// Samples along theta over one turn (periodic).
-    #[arg(long, default_value_t = 720)]
+    #[arg(long, default_value_t = pipeline::DEFAULT_GRID.1)]
     ntheta: usize,
     /// auto (a hardware GPU if there is one, else CPU), cpu, gpu, or reference (slow f64).
     #[arg(long, default_value = "auto", value_parser = parse_backend::<BackendChoice>)]
@@ -242,9 +242,9 @@ struct AdjustArgs {
     #[command(flatten)]
     limits: LimitArgs,
     /// Grid of each re-evaluation.
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = pipeline::COARSE_GRID.0)]
     nx: usize,
-    #[arg(long, default_value_t = 360)]
+    #[arg(long, default_value_t = pipeline::COARSE_GRID.1)]
     ntheta: usize,
     /// auto, cpu, gpu or reference.
     #[arg(long, default_value = "auto", value_parser = parse_backend::<BackendChoice>)]
@@ -459,8 +459,14 @@ fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {
         .fingers
         .as_deref()
         .map(Gripper::parse_fingers)
-        .transpose()?;
-    let stroke = a.stroke.as_deref().map(Stroke::parse).transpose()?;
+        .transpose()
+        .context("--fingers")?;
+    let stroke = a
+        .stroke
+        .as_deref()
+        .map(Stroke::parse)
+        .transpose()
+        .context("--stroke")?;
     let gripper = match (&a.gripper, fingers) {
         (Some(p), _) => Gripper::load(p)?.with(fingers, a.finger_radius, stroke)?,
         (None, Some(f)) => Gripper::new(
@@ -620,7 +626,8 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
 fn cmd_demo(a: DemoArgs) -> Result<()> {
     let (part, gripper) = pipeline::bundled_part(&a.part, Origin::Centroid)?;
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
-    let axes = GridAxes::new(lo, hi, 512, 720)?;
+    let (nx, nt) = pipeline::DEFAULT_GRID;
+    let axes = GridAxes::new(lo, hi, nx, nt)?;
     let ev = open_evaluator(a.backend, &GpuOptions::default())?;
     eprintln!(
         "demo: bundled part '{}' ({} vertices), fingers {:?}",
@@ -771,7 +778,7 @@ impl Progress {
 fn cmd_batch(a: BatchArgs) -> Result<()> {
     let manifest = formcage::batch::Manifest::load(&a.manifest)?;
     let shard = match &a.shard {
-        Some(s) => formcage::batch::Shard::parse(s)?,
+        Some(s) => formcage::batch::Shard::parse(s).context("--shard")?,
         None => formcage::batch::Shard::ALL,
     };
     // One evaluator for every job of the run.

@@ -9,21 +9,33 @@ use crate::eval::{BackendInfo, Evaluator, Surface};
 use crate::model::{GridAxes, Gripper, Part};
 use crate::output;
 
+/// The margin of every default x range beyond the part's reach.
+pub const X_MARGIN: f64 = 1.05;
+
+/// The grid of `surface`, `analyze`, `demo` and design's chosen placements.
+pub const DEFAULT_GRID: (usize, usize) = (512, 720);
+
+/// The coarser grid of the jobs that evaluate many surfaces (each step of `adjust`, each
+/// batch job unless the manifest says otherwise).
+pub const COARSE_GRID: (usize, usize) = (256, 360);
+
+/// The x range over which fingers at `fingers` miss a part of reach `reach` (its radius
+/// plus the finger radius) at every angle, widened by [`X_MARGIN`]: the one rule for the
+/// default range of every job (a single gripper, a design search's union of placements,
+/// the benchmark's grids).
+pub fn x_range_for(fingers: impl IntoIterator<Item = f64>, reach: f64) -> (f64, f64) {
+    let (lo, hi) = fingers
+        .into_iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), f| {
+            (lo.min(f), hi.max(f))
+        });
+    (lo - X_MARGIN * reach, hi + X_MARGIN * reach)
+}
+
 /// The default x range: wide enough that the first and last columns are escape (every
-/// finger line misses the part at any angle), with a 5 % margin.
+/// finger line misses the part at any angle), with the 5 % margin.
 pub fn default_x_range(part: &Part, gripper: &Gripper) -> (f64, f64) {
-    let reach = (part.radius() + gripper.finger_radius()) * 1.05;
-    let lo = gripper
-        .fingers()
-        .iter()
-        .cloned()
-        .fold(f64::INFINITY, f64::min);
-    let hi = gripper
-        .fingers()
-        .iter()
-        .cloned()
-        .fold(f64::NEG_INFINITY, f64::max);
-    (lo - reach, hi + reach)
+    x_range_for(gripper.fingers(), part.radius() + gripper.finger_radius())
 }
 
 /// Evaluates a surface with the run's evaluator; returns it, what computed it, and the

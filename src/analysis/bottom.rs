@@ -213,7 +213,7 @@ pub fn solve_contacts(ex: &Exact, u0: [f64; 2]) -> Option<[f64; 2]> {
         [h[0] - h[1], h[2] - h[3]]
     };
     let mut u = u0;
-    let e = 1e-7 * ex.rho;
+    let e = super::closure::CONTACT_TOL * ex.rho;
     for _ in 0..50 {
         let fu = f(u);
         if !(fu[0].is_finite() && fu[1].is_finite()) {

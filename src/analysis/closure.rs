@@ -435,6 +435,11 @@ pub fn spanning_margin(ws: &[[f64; 3]]) -> f64 {
 /// margin of 1e-6: three wrenches nearly in a plane) is neither.
 pub const DEFAULT_MIN_MARGIN: f64 = 2.5e-5;
 
+/// The one contact tolerance, as a fraction of the part's radius rho: a finger touches the
+/// part where the gap is at most this (the analysis, adjust, the pictures and the contact
+/// solver all use it).
+pub const CONTACT_TOL: f64 = 1e-7;
+
 /// The analytic form-closure check at pose (x, theta). `tol` is the contact tolerance
 /// (absolute, in the part's units); `min_margin` the least [`spanning_margin`] that counts
 /// as closed (see [`DEFAULT_MIN_MARGIN`]).

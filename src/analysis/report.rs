@@ -46,7 +46,7 @@ impl Default for AnalyzeOptions {
             persistence_fraction: 1e-4,
             dv: None,
             bottom: BottomOptions::default(),
-            contact_tol: 1e-7,
+            contact_tol: super::closure::CONTACT_TOL,
             min_margin: closure::DEFAULT_MIN_MARGIN,
             squeeze_samples: 8,
             max_basins: 100,
@@ -96,7 +96,7 @@ pub fn analyze(
     if let Some(dv) = opts.dv {
         if !(dv.is_finite() && dv > 0.0) {
             return Err(Error::Invalid(format!(
-                "--dv {dv} must be a positive number"
+                "the stepped Algorithm 2's step dv = {dv} must be a positive number"
             )));
         }
     }

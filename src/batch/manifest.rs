@@ -263,7 +263,8 @@ impl Manifest {
             Some([a, b]) => (a, b),
             None => pipeline::default_x_range(part, gripper),
         };
-        GridAxes::new(lo, hi, spec.nx.unwrap_or(256), spec.ntheta.unwrap_or(360))
+        let (nx, nt) = pipeline::COARSE_GRID;
+        GridAxes::new(lo, hi, spec.nx.unwrap_or(nx), spec.ntheta.unwrap_or(nt))
     }
 
     /// The gripper of an entry, and the text its result depends on (for the hash).

@@ -80,7 +80,7 @@ impl Shard {
 
     /// Parses `I/N`.
     pub fn parse(s: &str) -> Result<Shard> {
-        let bad = || Error::Invalid(format!("--shard '{s}' must be I/N with 0 <= I < N"));
+        let bad = || Error::Invalid(format!("shard '{s}' must be I/N with 0 <= I < N"));
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
         let index: usize = i.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;

@@ -33,8 +33,8 @@ impl Default for AdjustOptions {
             dl: None,
             max_steps: 60,
             limits: FingerLimits::default(),
-            nx: 256,
-            ntheta: 360,
+            nx: crate::pipeline::COARSE_GRID.0,
+            ntheta: crate::pipeline::COARSE_GRID.1,
         }
     }
 }
@@ -274,7 +274,7 @@ pub fn adjust(
             &g,
             x0,
             th0,
-            1e-7 * part.radius(),
+            analysis::closure::CONTACT_TOL * part.radius(),
             analysis::closure::DEFAULT_MIN_MARGIN,
         )
         .closed;

@@ -19,7 +19,7 @@ use crate::pipeline;
 pub const MAX_PLACEMENTS: f64 = 20000.0;
 
 /// The grid of the chosen placement's analyses (finer than the search's).
-pub const CHOSEN_GRID: (usize, usize) = (512, 720);
+pub const CHOSEN_GRID: (usize, usize) = pipeline::DEFAULT_GRID;
 
 /// What the user asks of a design search; `None` takes the default.
 #[derive(Debug, Clone)]

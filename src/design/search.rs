@@ -184,8 +184,7 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             "every placement of the search space is outside the finger limits".into(),
         ));
     }
-    let lo = fx.iter().cloned().fold(f64::INFINITY, f64::min) - 1.05 * reach;
-    let hi = fx.iter().cloned().fold(f64::NEG_INFINITY, f64::max) + 1.05 * reach;
+    let (lo, hi) = crate::pipeline::x_range_for(fx.iter().copied(), reach);
     let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
     let aopts = AnalyzeOptions {
         squeeze_samples: 0,

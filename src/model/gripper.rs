@@ -205,7 +205,7 @@ impl Gripper {
         let parts: Vec<&str> = s.split(',').map(str::trim).collect();
         if parts.len() != 4 {
             return Err(Error::InvalidGripper(format!(
-                "--fingers needs 4 comma-separated positions F1,F2,F3,F4, got {} in '{s}'",
+                "fingers need 4 comma-separated positions F1,F2,F3,F4, got {} in '{s}'",
                 parts.len()
             )));
         }

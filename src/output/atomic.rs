@@ -190,7 +190,7 @@ impl AtomicDir {
             Ok(()) => {}
             Err(std::fs::TryLockError::WouldBlock) => {
                 return Err(Error::Invalid(format!(
-                    "{} is in use by another formcage run (wait for it, or give another --out)",
+                    "{} is in use by another formcage run (wait for it, or write elsewhere)",
                     dir.display()
                 )))
             }

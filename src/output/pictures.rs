@@ -162,7 +162,8 @@ pub fn pose_picture(
             line(&mut img, (ox, py), (ox + size as f64 - 1.0, py), GREY);
             for f in fin {
                 let c = to_px([gripper.fingers()[f], y]);
-                let touch = (h[f] - y).abs() <= 1e-7 * rho.max(1e-300);
+                let touch = (h[f] - y).abs()
+                    <= crate::analysis::closure::CONTACT_TOL * rho.max(f64::MIN_POSITIVE);
                 let r = (gripper.finger_radius() * scale).max(3.0);
                 // The shaft: from the tip back to the panel's edge (the plate's side), a
                 // line for a point finger, the strip's two edges for a disc.
@@ -181,7 +182,7 @@ pub fn pose_picture(
         }
         // Shaft contacts: an orange dot where the part leans on a shaft, with a tick in
         // the direction the shaft pushes.
-        let tol = 1e-7 * part.radius().max(f64::MIN_POSITIVE);
+        let tol = crate::analysis::closure::CONTACT_TOL * part.radius().max(f64::MIN_POSITIVE);
         for ct in crate::analysis::closure::contacts(part, gripper, x, theta, tol) {
             if ct.kind != crate::analysis::ContactKind::Shaft {
                 continue;

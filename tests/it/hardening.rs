@@ -537,3 +537,71 @@ fn a_rerun_replaces_the_whole_analysis_folder() {
     }
     assert!(out.join("figure_bowl.png").exists());
 }
+
+#[test]
+fn ignored_settings_are_warned_about() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let mut args = surface_args(out.to_str().unwrap(), "", ("16", "8"));
+    let part = tri();
+    args[2] = &part;
+    args.extend(["--adapter", "nvidia"]);
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning: the adapter 'nvidia' is ignored"),
+        "{}",
+        stderr(&o)
+    );
+    let o = formcage_bin()
+        .env("WGPU_BACKEND", "no-such-api")
+        .args([
+            "surface",
+            "--object",
+            &part,
+            "--fingers",
+            FINGERS,
+            "--nx",
+            "16",
+            "--ntheta",
+            "8",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("WGPU_BACKEND='no-such-api' names no backend"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn adjust_without_a_v_bottom_exits_2() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    // A stroke that never closes on the part: no basin to adjust from.
+    let o = run(&[
+        "adjust",
+        "--object",
+        &tri(),
+        "--fingers",
+        FINGERS,
+        "--stroke",
+        "0:0.001",
+        "--nx",
+        "48",
+        "--ntheta",
+        "48",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(out.join("adjust.json").exists());
+    assert!(out.join("before/report.json").exists());
+    assert!(!out.join("after").exists());
+}

@@ -151,7 +151,7 @@ pub fn gpu_info_text() -> String {
     ));
     if list.is_empty() {
         s.push_str(
-            "no GPU adapter found: `--backend auto` uses the CPU path, `--backend gpu` fails.\n",
+            "no GPU adapter found: the auto backend uses the CPU path, the gpu backend fails.\n",
         );
         s.push_str("(on Debian/Ubuntu `apt-get install mesa-vulkan-drivers` gives the lavapipe software adapter)\n");
         return s;

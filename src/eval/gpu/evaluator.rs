@@ -485,7 +485,7 @@ impl GpuEvaluator {
         ] {
             if len as u64 > max_bind {
                 return Err(self.err(format!(
-                    "the {what} of one tile take {len} bytes, over the device's {max_bind}-byte binding limit; use a smaller --max-tile-cells"
+                    "the {what} of one tile take {len} bytes, over the device's {max_bind}-byte binding limit; use smaller tiles"
                 )));
             }
         }
