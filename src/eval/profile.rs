@@ -1,5 +1,5 @@
 //! Row profiles, the host stage shared by the CPU evaluator (cpu.rs) and the GPU one
-//! (gpu.rs, shaders/eval.wgsl).
+//! (gpu/evaluator.rs, shaders/eval.wgsl).
 //!
 //! For one theta row the part is rotated once; `top(u)` (the height at which a finger on
 //! the line x = u first touches it from above, object at x = 0) is a piecewise function of

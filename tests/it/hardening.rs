@@ -183,10 +183,12 @@ fn a_full_disk_leaves_the_old_folder_or_nothing() {
         .status()
         .is_ok_and(|s| s.success());
     if !mounted {
+        // .ci/run sets FORMCAGE_REQUIRE_TMPFS where it can mount one: there it must run.
         assert!(
-            std::env::var_os("CI").is_none(),
-            "CI runs as root and must mount the tmpfs for this test"
+            std::env::var_os("FORMCAGE_REQUIRE_TMPFS").is_none(),
+            "could not mount a tmpfs for the full-disk test"
         );
+        eprintln!("note: not root or no mount privilege: the full-disk test is skipped");
         return;
     }
     struct Unmount(PathBuf);
@@ -604,4 +606,33 @@ fn adjust_without_a_v_bottom_exits_2() {
     assert!(out.join("adjust.json").exists());
     assert!(out.join("before/report.json").exists());
     assert!(!out.join("after").exists());
+}
+
+#[test]
+fn the_bowl_is_drawn_when_the_deepest_cage_wraps_theta() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    let a = assets();
+    let o = run(&[
+        "analyze",
+        "--object",
+        a.join("parts/concave.json").to_str().unwrap(),
+        "--gripper",
+        a.join("grippers/concave.toml").to_str().unwrap(),
+        "--nx",
+        "256",
+        "--ntheta",
+        "360",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    // The bundled concave part's deepest cage crosses the theta seam (the case that used
+    // to be skipped silently).
+    assert_eq!(report["basins"][0]["cage"]["bbox"]["wraps"], true);
+    assert!(out.join("figure_bowl.png").exists(), "{:?}", tree(&out));
 }

@@ -1,6 +1,6 @@
 //! The plain sweep, cell by cell in order of G with one union-find over all cells: slow on
 //! large grids, but simple enough to trust, so the fast [`sweep`](fn@super::sweep) is
-//! tested against it (tests/analysis_sweep_fast.rs) and falls back to it on grids too
+//! tested against it (tests/it/analysis_sweep_fast.rs) and falls back to it on grids too
 //! large for its tagged pointers.
 
 use super::{find, key, rows_around, Rec, State, Sweep, NONE, ROOT, UNSET};
