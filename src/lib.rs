@@ -1,6 +1,7 @@
 //! formcage: form-closure caging grasps of polygons with a four-finger parallel-jaw gripper.
 //!
-//! Data flows one way: [`model`] (part, gripper, grid) -> [`eval`] (the attractive function
+//! Data flows one way: [`input`] (files read with limits) -> [`model`] (part, gripper,
+//! grid, valid by construction) -> [`eval`] (the attractive function
 //! G(x, theta) over a grid, on the CPU or the GPU) -> [`analysis`] (basins, bottoms, form
 //! closure, cages) -> [`output`] -> [`pipeline`] -> [`design`] -> [`batch`]. The model and
 //! the conventions are in `docs/model.md`, the layout of the code in

@@ -1,6 +1,6 @@
 //! The model: the part (a validated simple polygon), the gripper (four fingers on two
-//! plates, disc radius, stroke) and the grid axes. Imports nothing else of the crate but
-//! its error types.
+//! plates, disc radius, stroke) and the grid axes, each valid by construction. Imports
+//! nothing else of the crate but its error types and `input` (reading files with limits).
 
 pub mod grid;
 pub mod gripper;

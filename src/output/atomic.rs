@@ -197,9 +197,10 @@ impl AtomicDir {
             Err(std::fs::TryLockError::Error(e)) => return Err(io_err(&lock_path)(e)),
         }
         set.lock = Some(lock);
-        // The lock is ours, so every temporary here (and in the folders one level down,
-        // where sets stage "before/..." files) is left over from a run that died.
-        remove_temporaries(dir, 1);
+        // The lock is ours, so every temporary here (and in the folders up to two levels
+        // down, where sets stage "before/..." and "chosen/NAME/..." files) is left over
+        // from a run that died.
+        remove_temporaries(dir, 2);
         // A folder that cannot take a small file now would fail after all the work.
         set.stage(".formcage.probe", |w| w.write_all(&[0u8; 4096]))?;
         let (tmp, _, _) = set.staged.pop().expect("staged the probe");
