@@ -154,6 +154,10 @@ struct SurfaceArgs {
     part: PartArgs,
     #[command(flatten)]
     grid: GridArgs,
+    /// Files to write, comma-separated: npy, json, png (the two heightmaps). npy and json
+    /// are required (the surface and the folder's index); `npy,json` skips the PNGs.
+    #[arg(long, value_name = "LIST", default_value = "npy,json,png")]
+    outputs: String,
     /// Output folder (default: out/<part name>).
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
@@ -540,11 +544,14 @@ fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) ->
 }
 
 fn cmd_surface(a: SurfaceArgs) -> Result<()> {
+    // Parsed here, not by clap, so a bad list is one line and exit 1 like any bad input.
+    let outputs = formcage::output::Outputs::parse(&a.outputs)
+        .with_context(|| format!("--outputs {}", a.outputs))?;
     let (part, gripper) = load_inputs(&a.part)?;
     let (axes, choice, gpu) = grid_from(&a.grid, &part, &gripper)?;
     let out = a.out.unwrap_or_else(|| default_out(part.name(), ""));
     let ev = open_evaluator(choice, &gpu)?;
-    let run = pipeline::surface_job(&ev, &part, &gripper, &axes, &out)?;
+    let run = pipeline::surface_job(&ev, &part, &gripper, &axes, &out, outputs)?;
     print_warnings(&ev);
     print_surface_summary(&part, &run, &out)
 }

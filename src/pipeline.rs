@@ -61,19 +61,23 @@ pub struct SurfaceRun {
     pub files: Vec<PathBuf>,
 }
 
-/// Evaluates and writes a surface folder. The folder is opened (locked, checked
-/// writable) before the evaluation, so an unusable destination costs nothing.
+/// Evaluates and writes a surface folder with the files `outputs` asks for. The folder is
+/// opened (locked, checked writable) before the evaluation, so an unusable destination
+/// costs nothing.
 pub fn surface_job(
     ev: &Evaluator,
     part: &Part,
     gripper: &Gripper,
     axes: &GridAxes,
     out: &Path,
+    outputs: output::Outputs,
 ) -> Result<SurfaceRun> {
     axes.check_memory(crate::model::grid::SURFACE_BYTES_PER_CELL)?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = evaluate_timed(ev, part, gripper, axes)?;
-    output::stage_surface(&mut set, "", &surface, part, gripper, &backend, evaluate_s)?;
+    output::stage_surface_with(
+        &mut set, "", &surface, part, gripper, &backend, evaluate_s, outputs,
+    )?;
     let files = set.commit()?;
     Ok(SurfaceRun {
         surface,

@@ -10,6 +10,7 @@ use crate::error::{Error, Result};
 use crate::model::{GridAxes, Gripper, Origin, Part, Stroke};
 
 use crate::eval::BackendChoice;
+use crate::output::Outputs;
 use crate::pipeline;
 
 /// The kinds of job a manifest can ask for.
@@ -74,6 +75,9 @@ struct GripperEntry {
 struct ManifestFile {
     out: Option<String>,
     jobs: Option<Vec<String>>,
+    /// The files of each surface job: ["npy", "json"] leaves out the heightmap PNGs
+    /// (default: all). Analyze and adjust jobs write their pictures regardless.
+    outputs: Option<Vec<String>>,
     backend: Option<String>,
     grid: Option<GridSpec>,
     #[serde(default)]
@@ -90,6 +94,7 @@ pub struct Manifest {
     file: ManifestFile,
     kinds: Vec<JobKind>,
     backend: BackendChoice,
+    outputs: Outputs,
 }
 
 fn safe_name(s: &str) -> bool {
@@ -134,6 +139,10 @@ impl Manifest {
             .unwrap_or("auto")
             .parse()
             .map_err(|e: Error| bad(e.to_string()))?;
+        let outputs = match &file.outputs {
+            Some(list) => Outputs::from_names(list).map_err(|e| bad(e.to_string()))?,
+            None => Outputs::ALL,
+        };
         let mut seen = std::collections::HashSet::new();
         for g in &file.grippers {
             if !safe_name(&g.name) {
@@ -183,6 +192,7 @@ impl Manifest {
             file,
             kinds,
             backend,
+            outputs,
         })
     }
 
@@ -230,6 +240,11 @@ impl Manifest {
                         .as_bytes(),
                     );
                     h.write(kind.name().as_bytes());
+                    // Only a non-default list enters the hash, so the jobs of manifests
+                    // without `outputs` keep their hashes; a changed list re-runs them.
+                    if kind == JobKind::Surface && self.outputs != Outputs::ALL {
+                        h.write(self.outputs.names().join(",").as_bytes());
+                    }
                     let inputs = match (&part, &gripper) {
                         (Ok(p), Ok(g)) => self
                             .axes(p, g)
@@ -245,6 +260,7 @@ impl Manifest {
                         inputs,
                         dir: self.out.join(&pname).join(&g.name).join(kind.name()),
                         input_hash: format!("{:016x}", h.0),
+                        outputs: self.outputs,
                     });
                 }
             }

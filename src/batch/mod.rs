@@ -34,6 +34,8 @@ pub struct Job {
     pub dir: PathBuf,
     /// FNV-1a of everything the result depends on.
     pub input_hash: String,
+    /// The files a surface job writes (the manifest's `outputs`).
+    pub outputs: crate::output::Outputs,
 }
 
 impl Job {
@@ -143,7 +145,7 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
     let mut pictures = Vec::new();
     match job.kind {
         JobKind::Surface => {
-            let run = pipeline::surface_job(ev, part, gripper, axes, &job.dir)?;
+            let run = pipeline::surface_job(ev, part, gripper, axes, &job.dir, job.outputs)?;
             if let Some((lo, hi)) = run.surface.finite_range() {
                 numbers.insert("g_min".into(), lo.into());
                 numbers.insert("g_max".into(), hi.into());
@@ -154,7 +156,9 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
                 "backend".into(),
                 serde_json::to_value(run.backend.backend).unwrap_or_default(),
             );
-            pictures.push(crate::output::names::SURFACE_PNG.to_string());
+            if job.outputs.png {
+                pictures.push(crate::output::names::SURFACE_PNG.to_string());
+            }
         }
         JobKind::Analyze => {
             let opts = crate::analysis::AnalyzeOptions::default();

@@ -128,6 +128,9 @@ fn create_dirs(dir: &Path) -> std::io::Result<Option<PathBuf>> {
     Ok(missing)
 }
 
+/// What writes one file of [`AtomicDir::stage_parallel`] (on a thread of its own).
+pub type Fill<'a> = Box<dyn FnOnce(&mut dyn Write) -> std::io::Result<()> + Send + 'a>;
+
 /// A set of files that appear together or not at all, in one locked folder.
 pub struct AtomicDir {
     dir: PathBuf,
@@ -243,6 +246,18 @@ impl AtomicDir {
         index: bool,
         fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
     ) -> Result<PathBuf> {
+        let (tmp, path) = self.prepare(name)?;
+        if let Err(e) = write_synced(&tmp, fill) {
+            let _ = std::fs::remove_file(&tmp);
+            untrack(&tmp);
+            return Err(Error::Io { path, error: e });
+        }
+        self.staged.push((tmp, path.clone(), index));
+        Ok(path)
+    }
+
+    /// The temporary and final path of `name`, its folder made and the temporary tracked.
+    fn prepare(&mut self, name: &str) -> Result<(PathBuf, PathBuf)> {
         let path = self.dir.join(name);
         // A name may have one folder ("before/report.json"): made here, inside the lock.
         if let Some(sub) = path.parent().filter(|p| *p != self.dir) {
@@ -253,13 +268,63 @@ impl AtomicDir {
         }
         let tmp = temp_name(&path);
         track(&tmp);
-        if let Err(e) = write_synced(&tmp, fill) {
-            let _ = std::fs::remove_file(&tmp);
-            untrack(&tmp);
-            return Err(Error::Io { path, error: e });
+        Ok((tmp, path))
+    }
+
+    /// Stages several data files at once, each written (and synced) by its own thread:
+    /// a surface folder's .npy and its two heightmaps overlap their encoding, writing and
+    /// syncing instead of queueing behind each other. The files are staged in the order
+    /// given, as by that many calls of [`AtomicDir::stage`]; if any fails, none of them
+    /// is staged and the first failure (in that order) is returned.
+    pub fn stage_parallel(&mut self, files: Vec<(String, Fill<'_>)>) -> Result<Vec<PathBuf>> {
+        let mut targets: Vec<(PathBuf, PathBuf)> = Vec::with_capacity(files.len());
+        let mut fills = Vec::with_capacity(files.len());
+        for (name, fill) in files {
+            match self.prepare(&name) {
+                Ok(t) => targets.push(t),
+                Err(e) => {
+                    for (tmp, _) in &targets {
+                        untrack(tmp);
+                    }
+                    return Err(e);
+                }
+            }
+            fills.push(fill);
         }
-        self.staged.push((tmp, path.clone(), index));
-        Ok(path)
+        let results: Vec<std::io::Result<()>> = std::thread::scope(|scope| {
+            let mut jobs = targets.iter().map(|(tmp, _)| tmp.as_path()).zip(fills);
+            // The first file on this thread, the others on threads of their own.
+            let first = jobs.next();
+            let handles: Vec<_> = jobs
+                .map(|(tmp, fill)| scope.spawn(move || write_synced(tmp, fill)))
+                .collect();
+            let mut results: Vec<_> = first
+                .map(|(tmp, fill)| write_synced(tmp, fill))
+                .into_iter()
+                .collect();
+            for h in handles {
+                results.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            }
+            results
+        });
+        if let Some(k) = results.iter().position(|r| r.is_err()) {
+            for (tmp, _) in &targets {
+                let _ = std::fs::remove_file(tmp);
+                untrack(tmp);
+            }
+            let error = results.into_iter().nth(k).and_then(|r| r.err());
+            return Err(Error::Io {
+                path: targets.swap_remove(k).1,
+                error: error.expect("the failed file's error"),
+            });
+        }
+        Ok(targets
+            .into_iter()
+            .map(|(tmp, path)| {
+                self.staged.push((tmp, path.clone(), false));
+                path
+            })
+            .collect())
     }
 
     /// Files of this kind of folder (in `prefix`: "" or "before/") from an earlier run that

@@ -23,8 +23,73 @@ use crate::error::{Error, Result};
 use crate::eval::{BackendInfo, Surface};
 use crate::model::{Gripper, Part};
 
-/// Writes a surface folder: surface.npy, both heightmaps, then surface.json, staged and
-/// renamed together. Returns the paths written.
+/// Which files of a surface folder are written (`--outputs`, a manifest's `outputs`).
+/// surface.npy and surface.json are always written: the .npy is the surface and
+/// surface.json the folder's index, without which readers refuse the folder; only the two
+/// heightmap PNGs may be left out (for batch runs that do not need pictures).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Outputs {
+    /// Write surface.png and surface_gray16.png.
+    pub png: bool,
+}
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Outputs::ALL
+    }
+}
+
+impl Outputs {
+    /// Every file: surface.npy, both heightmaps, surface.json.
+    pub const ALL: Outputs = Outputs { png: true };
+
+    /// The names a list may hold.
+    pub const NAMES: [&'static str; 3] = ["npy", "json", "png"];
+
+    /// Parses a list of names ("npy", "json", "png"; repeats are harmless). The list must
+    /// name npy and json, which every surface folder has.
+    pub fn from_names<S: AsRef<str>>(names: &[S]) -> Result<Outputs> {
+        let (mut npy, mut json, mut png) = (false, false, false);
+        for n in names {
+            match n.as_ref().trim() {
+                "npy" => npy = true,
+                "json" => json = true,
+                "png" => png = true,
+                other => {
+                    return Err(Error::Invalid(format!(
+                        "unknown output '{other}' (npy, json, png)"
+                    )))
+                }
+            }
+        }
+        if !(npy && json) {
+            return Err(Error::Invalid(
+                "outputs must include npy and json (surface.npy is the surface, surface.json \
+                 the folder's index); only png may be left out"
+                    .into(),
+            ));
+        }
+        Ok(Outputs { png })
+    }
+
+    /// Parses a comma-separated list ("npy,json" or "npy,json,png").
+    pub fn parse(list: &str) -> Result<Outputs> {
+        Outputs::from_names(&list.split(',').collect::<Vec<_>>())
+    }
+
+    /// The names this set writes, as `parse` reads them.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut n = vec!["npy", "json"];
+        if self.png {
+            n.push("png");
+        }
+        n
+    }
+}
+
+/// Writes a surface folder: surface.npy, the heightmaps `outputs` asks for, then
+/// surface.json, staged and renamed together. Returns the paths written.
+#[allow(clippy::too_many_arguments)]
 pub fn write_surface_dir(
     dir: &Path,
     surface: &Surface,
@@ -32,13 +97,16 @@ pub fn write_surface_dir(
     gripper: &Gripper,
     backend: &BackendInfo,
     evaluate_s: f64,
+    outputs: Outputs,
 ) -> Result<Vec<PathBuf>> {
     let mut set = AtomicDir::new(dir)?;
-    stage_surface(&mut set, "", surface, part, gripper, backend, evaluate_s)?;
+    stage_surface_with(
+        &mut set, "", surface, part, gripper, backend, evaluate_s, outputs,
+    )?;
     set.commit()
 }
 
-/// Stages the surface files (surface.npy, both heightmaps, surface.json last, as the
+/// Stages every surface file (surface.npy, both heightmaps, surface.json last, as the
 /// folder's index) under `prefix` ("" or "before/") into a set that the caller commits,
 /// possibly with more files.
 pub fn stage_surface(
@@ -50,20 +118,54 @@ pub fn stage_surface(
     backend: &BackendInfo,
     evaluate_s: f64,
 ) -> Result<Vec<PathBuf>> {
+    stage_surface_with(
+        set,
+        prefix,
+        surface,
+        part,
+        gripper,
+        backend,
+        evaluate_s,
+        Outputs::ALL,
+    )
+}
+
+/// [`stage_surface`] with the heightmaps only when `outputs` asks for them (surface.json's
+/// `heightmap` names no file then).
+#[allow(clippy::too_many_arguments)]
+pub fn stage_surface_with(
+    set: &mut AtomicDir,
+    prefix: &str,
+    surface: &Surface,
+    part: &Part,
+    gripper: &Gripper,
+    backend: &BackendInfo,
+    evaluate_s: f64,
+    outputs: Outputs,
+) -> Result<Vec<PathBuf>> {
     let t0 = Instant::now();
     let shape = (surface.axes.ntheta(), surface.axes.nx());
     let name = |n: &str| format!("{prefix}{n}");
-    let mut staged = vec![set.stage(&name(names::SURFACE_NPY), |w| {
-        npy::write_f32(w, shape, &surface.data)
-    })?];
-    let (gray, range) = png::gray16_image(surface);
-    staged.push(set.stage(&name(names::SURFACE_GRAY_PNG), |w| {
-        png::encode_png(&gray, w)
-    })?);
-    drop(gray);
-    let colour = png::colour_image(surface);
-    staged.push(set.stage(&name(names::SURFACE_PNG), |w| png::encode_png(&colour, w))?);
-    drop(colour);
+    let (range, escape_cells) = range_and_escapes(surface);
+    // Each file is built, encoded, written and synced on a thread of its own: at 4096^2
+    // the gray16 encoding alone takes longer than the .npy's write, and serially the
+    // three files took several times the evaluation (BENCHMARKS.md). Each image is built
+    // inside its thread, so it is freed as soon as its file is written.
+    let mut files: Vec<(String, atomic::Fill<'_>)> = vec![(
+        name(names::SURFACE_NPY),
+        Box::new(move |w| npy::write_f32(w, shape, &surface.data)),
+    )];
+    if outputs.png {
+        files.push((
+            name(names::SURFACE_GRAY_PNG),
+            Box::new(move |w| png::encode_heightmap_png(&png::gray16_image_in(surface, range), w)),
+        ));
+        files.push((
+            name(names::SURFACE_PNG),
+            Box::new(move |w| png::encode_heightmap_png(&png::colour_image_in(surface, range), w)),
+        ));
+    }
+    let mut staged = set.stage_parallel(files)?;
     let meta = surface_json::SurfaceMeta::new(
         &surface.axes,
         gripper,
@@ -73,14 +175,42 @@ pub fn stage_surface(
             evaluate_s,
             write_s: t0.elapsed().as_secs_f64(),
         },
-        surface.escape_cells(),
+        escape_cells,
         range,
+        outputs,
     );
     staged.push(set.stage_index(&name(names::SURFACE_JSON), |w| {
         serde_json::to_writer_pretty(&mut *w, &meta).map_err(std::io::Error::other)?;
         w.write_all(b"\n")
     })?);
     Ok(staged)
+}
+
+/// [`Surface::finite_range`] and [`Surface::escape_cells`] in one parallel pass: two
+/// serial passes over a 4096^2 surface cost about a third of the time the whole folder
+/// now takes to write. Min and max do not depend on the order, so the range is the same.
+fn range_and_escapes(s: &Surface) -> (Option<(f32, f32)>, usize) {
+    use rayon::prelude::*;
+    let (lo, hi, esc) = s
+        .data
+        .par_chunks(1 << 16)
+        .map(|c| {
+            c.iter().fold(
+                (f32::INFINITY, f32::NEG_INFINITY, 0usize),
+                |(lo, hi, e), &v| {
+                    if v.is_finite() {
+                        (lo.min(v), hi.max(v), e)
+                    } else {
+                        (lo, hi, e + 1)
+                    }
+                },
+            )
+        })
+        .reduce(
+            || (f32::INFINITY, f32::NEG_INFINITY, 0),
+            |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 + b.2),
+        );
+    ((lo <= hi).then_some((lo, hi)), esc)
 }
 
 /// Reads a surface folder back (surface.json + surface.npy), checking that they agree.

@@ -2,13 +2,30 @@
 //! finite values linear onto 1..=65535 from G_min to G_max) and an RGBA colour image for
 //! people (viridis, escape transparent). Row 0 of either is the largest theta; x runs
 //! right.
+//!
+//! The heightmaps of a large grid are the slowest part of writing a surface folder, so
+//! they are built row-parallel straight into the pixel buffers and encoded with the
+//! fastest settings that keep the files small ([`encode_heightmap_png`]).
 
 use std::io::Write;
 
-use image::{ImageBuffer, Luma, Rgba, RgbaImage};
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::{ImageBuffer, Luma, RgbaImage};
+use rayon::prelude::*;
 
-use super::colormap::viridis;
+use super::colormap::VIRIDIS;
 use crate::eval::Surface;
+
+/// `x.round()` (half away from zero) for 0 <= x < 2^24, without the libm call that
+/// `f32::round` is on baseline x86-64 (no SSE4.1 rounding instruction): one call per
+/// pixel was most of the time of building a heightmap. `x - trunc(x)` is exact, so the
+/// comparison with 0.5 decides as `round` does (`(x + 0.5) as u32` would not: it rounds
+/// 0.5 - 2^-25 up).
+#[inline]
+fn round_nonneg(x: f32) -> u32 {
+    let i = x as u32;
+    i + u32::from(x - i as f32 >= 0.5)
+}
 
 /// The 16-bit code of a value: 0 for escape, 1..=65535 across [lo, hi].
 #[inline]
@@ -20,7 +37,22 @@ pub fn gray16_code(v: f32, lo: f32, hi: f32) -> u16 {
         return 1;
     }
     let t = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
-    1 + (t * 65534.0).round() as u16
+    1 + round_nonneg(t * 65534.0) as u16
+}
+
+/// The RGBA colour of a value: viridis across [lo, lo + span] (as
+/// [`super::colormap::viridis`], with the rounding of [`round_nonneg`]), escape transparent
+/// black.
+#[inline]
+fn colour_of(v: f32, lo: f32, span: f32) -> [u8; 4] {
+    if v.is_finite() {
+        let t = (v - lo) / span;
+        let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+        let [r, g, b] = VIRIDIS[round_nonneg(t * 255.0) as usize];
+        [r, g, b, 255]
+    } else {
+        [0, 0, 0, 0]
+    }
 }
 
 /// A 16-bit grayscale image.
@@ -28,64 +60,97 @@ pub type Gray16Image = ImageBuffer<Luma<u16>, Vec<u16>>;
 
 /// The grayscale heightmap, and the (G_min, G_max) it maps from (None: all escape).
 pub fn gray16_image(s: &Surface) -> (Gray16Image, Option<(f32, f32)>) {
-    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let range = s.finite_range();
+    (gray16_image_in(s, range), range)
+}
+
+/// The grayscale heightmap over `range` (the surface's finite range, computed once by a
+/// caller that needs it for more than one picture).
+pub fn gray16_image_in(s: &Surface, range: Option<(f32, f32)>) -> Gray16Image {
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let (lo, hi) = range.unwrap_or((0.0, 0.0));
-    let mut img = ImageBuffer::new(nx as u32, nt as u32);
-    for j in 0..nt {
-        let y = (nt - 1 - j) as u32;
-        for (i, &v) in s.row(j).iter().enumerate() {
-            img.put_pixel(i as u32, y, Luma([gray16_code(v, lo, hi)]));
-        }
-    }
-    (img, range)
+    let mut raw = vec![0u16; nx * nt];
+    // Image row y holds surface row nt - 1 - y (row 0 is the largest theta).
+    raw.par_chunks_mut(nx.max(1))
+        .enumerate()
+        .for_each(|(y, out)| {
+            for (o, &v) in out.iter_mut().zip(s.row(nt - 1 - y)) {
+                *o = gray16_code(v, lo, hi);
+            }
+        });
+    ImageBuffer::from_raw(nx as u32, nt as u32, raw).expect("buffer of nx * ntheta pixels")
 }
 
 /// The colour heightmap: viridis from G_min (dark) to G_max (yellow), escape transparent.
 pub fn colour_image(s: &Surface) -> RgbaImage {
-    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
-    let (lo, hi) = s.finite_range().unwrap_or((0.0, 1.0));
-    let span = if hi > lo { hi - lo } else { 1.0 };
-    let mut img = RgbaImage::new(nx as u32, nt as u32);
-    for j in 0..nt {
-        let y = (nt - 1 - j) as u32;
-        for (i, &v) in s.row(j).iter().enumerate() {
-            let px = if v.is_finite() {
-                let [r, g, b] = viridis((v - lo) / span);
-                Rgba([r, g, b, 255])
-            } else {
-                Rgba([0, 0, 0, 0])
-            };
-            img.put_pixel(i as u32, y, px);
-        }
-    }
-    img
+    colour_image_in(s, s.finite_range())
 }
 
-/// PNG-encodes any image into a writer (for atomic staging).
+/// The colour heightmap over `range` (see [`gray16_image_in`]).
+pub fn colour_image_in(s: &Surface, range: Option<(f32, f32)>) -> RgbaImage {
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
+    let (lo, hi) = range.unwrap_or((0.0, 1.0));
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let mut raw = vec![0u8; 4 * nx * nt];
+    raw.par_chunks_mut((4 * nx).max(1))
+        .enumerate()
+        .for_each(|(y, out)| {
+            for (o, &v) in out.chunks_exact_mut(4).zip(s.row(nt - 1 - y)) {
+                o.copy_from_slice(&colour_of(v, lo, span));
+            }
+        });
+    ImageBuffer::from_raw(nx as u32, nt as u32, raw).expect("buffer of nx * ntheta pixels")
+}
+
+/// PNG-encodes any image into a writer (for atomic staging), with the image crate's
+/// default settings (fast deflate, adaptive filter): for pictures, where the adaptive
+/// filter's smaller files are worth its time.
 pub fn encode_png<P, C>(img: &ImageBuffer<P, C>, w: &mut dyn Write) -> std::io::Result<()>
 where
     P: image::Pixel + image::PixelWithColorType,
     [P::Subpixel]: image::EncodableLayout,
     C: std::ops::Deref<Target = [P::Subpixel]>,
 {
+    encode_with(img, PngEncoder::new(w))
+}
+
+/// The filter of the heightmaps. Measured on convex39 at 4096^2 (BENCHMARKS.md, "Writing
+/// a surface folder"): Paeth gives the smallest files of the single filters (the gray16
+/// as small as Adaptive's, 15 MB against 18.5 MB for Sub or Up) and is faster than
+/// Adaptive, which tries every filter on every row.
+pub const HEIGHTMAP_FILTER: FilterType = FilterType::Paeth;
+
+/// PNG-encodes a heightmap: the png crate's fdeflate fast path ([`CompressionType::Fast`])
+/// with [`HEIGHTMAP_FILTER`]. The pixels are exactly those of `img`; only the deflate
+/// stream differs from [`encode_png`]'s.
+pub fn encode_heightmap_png<P, C>(img: &ImageBuffer<P, C>, w: &mut dyn Write) -> std::io::Result<()>
+where
+    P: image::Pixel + image::PixelWithColorType,
+    [P::Subpixel]: image::EncodableLayout,
+    C: std::ops::Deref<Target = [P::Subpixel]>,
+{
+    encode_with(
+        img,
+        PngEncoder::new_with_quality(w, CompressionType::Fast, HEIGHTMAP_FILTER),
+    )
+}
+
+fn encode_with<P, C>(
+    img: &ImageBuffer<P, C>,
+    enc: PngEncoder<&mut dyn Write>,
+) -> std::io::Result<()>
+where
+    P: image::Pixel + image::PixelWithColorType,
+    [P::Subpixel]: image::EncodableLayout,
+    C: std::ops::Deref<Target = [P::Subpixel]>,
+{
     use image::ImageEncoder;
-    let enc = image::codecs::png::PngEncoder::new(w);
+    let raw: &[P::Subpixel] = img.as_raw();
     enc.write_image(
-        image::EncodableLayout::as_bytes(img.as_raw().deref_slice()),
+        image::EncodableLayout::as_bytes(raw),
         img.width(),
         img.height(),
         P::COLOR_TYPE,
     )
     .map_err(std::io::Error::other)
-}
-
-trait DerefSlice<T> {
-    fn deref_slice(&self) -> &[T];
-}
-
-impl<T, C: std::ops::Deref<Target = [T]>> DerefSlice<T> for C {
-    fn deref_slice(&self) -> &[T] {
-        self
-    }
 }

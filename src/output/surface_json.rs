@@ -1,5 +1,7 @@
 //! surface.json: everything needed to read surface.npy back without this program: the
-//! axes, the gripper, the part as used, the backend that computed it and the time taken.
+//! axes, the gripper, the part as used, the backend that computed it and the time taken,
+//! and the heightmap PNGs beside it (their names are null when the folder was written
+//! without them, `--outputs npy,json`).
 
 use std::path::Path;
 
@@ -19,10 +21,11 @@ pub struct Timing {
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Heightmap {
-    /// 16-bit grayscale PNG: 0 = escape, 1..=65535 linear from g_min to g_max.
-    pub gray16: String,
-    /// Colour PNG for people: viridis, escape transparent.
-    pub colour: String,
+    /// 16-bit grayscale PNG: 0 = escape, 1..=65535 linear from g_min to g_max (null: not
+    /// written).
+    pub gray16: Option<String>,
+    /// Colour PNG for people: viridis, escape transparent (null: not written).
+    pub colour: Option<String>,
     /// G of code 1 and of code 65535 (null when every cell is escape).
     pub g_min: Option<f32>,
     pub g_max: Option<f32>,
@@ -61,7 +64,9 @@ impl SurfaceMeta {
         timing: Timing,
         escape_cells: usize,
         range: Option<(f32, f32)>,
+        outputs: super::Outputs,
     ) -> SurfaceMeta {
+        let png = |n: &str| outputs.png.then(|| n.to_string());
         SurfaceMeta {
             schema_version: 1,
             formcage_version: env!("CARGO_PKG_VERSION").into(),
@@ -77,8 +82,8 @@ impl SurfaceMeta {
             cells: axes.cells(),
             escape_cells,
             heightmap: Heightmap {
-                gray16: names::SURFACE_GRAY_PNG.into(),
-                colour: names::SURFACE_PNG.into(),
+                gray16: png(names::SURFACE_GRAY_PNG),
+                colour: png(names::SURFACE_PNG),
                 g_min: range.map(|r| r.0),
                 g_max: range.map(|r| r.1),
                 row0: "largest theta".into(),

@@ -20,3 +20,4 @@ mod figures;
 mod hardening;
 mod identities;
 mod numerics;
+mod outputs;
