@@ -236,15 +236,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
 }
 
 fn si(v: f64) -> String {
-    let (d, s) = if v >= 1e9 {
-        (1e9, "G")
-    } else if v >= 1e6 {
-        (1e6, "M")
-    } else if v >= 1e3 {
-        (1e3, "k")
-    } else {
-        (1.0, "")
-    };
+    let (d, s) = crate::output::figures::plots::si_prefix(v);
     format!("{:.2} {s}", v / d)
 }
 

@@ -212,11 +212,6 @@ impl AtomicDir {
         Ok(set)
     }
 
-    /// The folder.
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     /// The final path of `name` in the folder.
     pub fn path_of(&self, name: &str) -> PathBuf {
         self.dir.join(name)

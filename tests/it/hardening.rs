@@ -204,42 +204,29 @@ fn a_full_disk_leaves_the_old_folder_or_nothing() {
     let before = tree(&out);
     let old_json = std::fs::read(out.join("surface.json")).unwrap();
     // The analysis of a larger grid: figures and surface files exceed the disk.
-    let o = run(&[
-        "analyze",
-        "--object",
-        &tri(),
-        "--fingers",
-        FINGERS,
-        "--nx",
-        "400",
-        "--ntheta",
-        "400",
-        "--backend",
-        "cpu",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    one_line_failure(&o, "No space left");
+    let analyze_into = |dir: &Path| {
+        run(&[
+            "analyze",
+            "--object",
+            &tri(),
+            "--fingers",
+            FINGERS,
+            "--nx",
+            "400",
+            "--ntheta",
+            "400",
+            "--backend",
+            "cpu",
+            "--out",
+            dir.to_str().unwrap(),
+        ])
+    };
+    one_line_failure(&analyze_into(&out), "No space left");
     assert_eq!(tree(&out), before, "the old folder changed");
     assert_eq!(std::fs::read(out.join("surface.json")).unwrap(), old_json);
     // A new folder on the full disk is removed again.
     let fresh = mnt.join("fresh");
-    let o = run(&[
-        "analyze",
-        "--object",
-        &tri(),
-        "--fingers",
-        FINGERS,
-        "--nx",
-        "400",
-        "--ntheta",
-        "400",
-        "--backend",
-        "cpu",
-        "--out",
-        fresh.to_str().unwrap(),
-    ]);
-    one_line_failure(&o, "No space left");
+    one_line_failure(&analyze_into(&fresh), "No space left");
     assert!(!fresh.exists());
 }
 

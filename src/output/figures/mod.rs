@@ -30,7 +30,7 @@ use crate::error::{Error, Result};
 use crate::eval::Surface;
 
 mod heatmap;
-mod plots;
+pub mod plots;
 mod surface3d;
 
 pub use heatmap::surface_figure;

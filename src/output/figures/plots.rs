@@ -107,9 +107,9 @@ pub fn bench_plot(series: &[Series], path: &Path) -> Result<()> {
     write_png(buf, size, Dest::File(path), io)
 }
 
-/// An axis label: 1 significant figure and an SI prefix ("300k", "2G").
-fn short(v: f64) -> String {
-    let (d, s) = if v >= 1e9 {
+/// The SI prefix for `v` ("G", "M", "k" or none) and its divisor.
+pub fn si_prefix(v: f64) -> (f64, &'static str) {
+    if v >= 1e9 {
         (1e9, "G")
     } else if v >= 1e6 {
         (1e6, "M")
@@ -117,7 +117,12 @@ fn short(v: f64) -> String {
         (1e3, "k")
     } else {
         (1.0, "")
-    };
+    }
+}
+
+/// An axis label: 1 significant figure and an SI prefix ("300k", "2G").
+fn short(v: f64) -> String {
+    let (d, s) = si_prefix(v);
     format!("{}{s}", (v / d * 10.0).round() / 10.0)
 }
 
