@@ -3,7 +3,8 @@
 use crate::common::*;
 use formcage::eval::cpu;
 
-fn check(seed: u64, n: usize, rmin: f64, radius: f64) {
+/// The fast path against the reference on one seeded case; returns the surface.
+fn compared(seed: u64, n: usize, rmin: f64, radius: f64) -> formcage::Surface {
     let (part, g) = seeded_case(seed, n, rmin, radius);
     let axes = axes_for(&part, &g, 61, 47);
     let s = cpu::evaluate(&part, &g, &axes);
@@ -14,6 +15,13 @@ fn check(seed: u64, n: usize, rmin: f64, radius: f64) {
         bad.len(),
         bad.join("\n")
     );
+    s
+}
+
+/// [`compared`], on a case known to hold both escape and finite cells (the fixed
+/// families are chosen so; a test on an all-escape surface would check little).
+fn check(seed: u64, n: usize, rmin: f64, radius: f64) {
+    let s = compared(seed, n, rmin, radius);
     assert!(s.escape_cells() < s.data.len(), "seed {seed}: all escape");
     assert!(s.escape_cells() > 0, "seed {seed}: no escape");
 }
@@ -53,6 +61,9 @@ proptest::proptest! {
     /// concave) and the finger radius, so a failure shrinks to a small case.
     #[test]
     fn random_parts_match_the_reference(seed in 0u64..1_000_000_000, n in 3usize..40, rmin in 0.2f64..1.0, disc in proptest::bool::ANY, r in 0.0f64..0.2) {
-        check(seed, n, rmin, if disc { r } else { 0.0 });
+        let s = compared(seed, n, rmin, if disc { r } else { 0.0 });
+        // A random gripper may let a random part slip through everywhere (seed 870904151:
+        // the upper fingers wider than the part): such a case is compared but not counted.
+        proptest::prop_assume!(s.escape_cells() < s.data.len());
     }
 }
