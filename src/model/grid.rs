@@ -206,12 +206,13 @@ impl GridAxes {
     }
 }
 
-/// Peak bytes per cell of each job, measured at 4096^2 (the surface, its two heightmaps
-/// and the .npy being written; the analysis adds its labels, sweep and pictures), rounded
+/// Peak bytes per cell of each job: the peak resident memory at 4096^2 on convex39 over
+/// the cells, 13.0 for `surface` (the surface, and its two heightmaps built and encoded
+/// beside the .npy's write) and 13.8 for `analyze` (labels, sweep and pictures), rounded
 /// up. The up-front memory check uses them, so a grid that passes it does not run out
 /// of memory later.
-pub const SURFACE_BYTES_PER_CELL: u64 = 10;
-pub const ANALYZE_BYTES_PER_CELL: u64 = 14;
+pub const SURFACE_BYTES_PER_CELL: u64 = 14;
+pub const ANALYZE_BYTES_PER_CELL: u64 = 15;
 
 /// Bytes of memory available to this process: the least of MemAvailable (/proc/meminfo),
 /// the cgroup's limit less its usage (v2 memory.max, v1 memory.limit_in_bytes) and the

@@ -127,7 +127,14 @@ pub fn stage_analysis(
     let mut files = Vec::new();
     if let Some((backend, evaluate_s)) = computed {
         files.extend(super::stage_surface(
-            set, prefix, surface, part, gripper, backend, evaluate_s,
+            set,
+            prefix,
+            surface,
+            part,
+            gripper,
+            backend,
+            evaluate_s,
+            super::Outputs::ALL,
         )?);
     }
     let cages = pictures::surface_with_cages(&png::colour_image(surface), surface, report);

@@ -100,40 +100,18 @@ pub fn write_surface_dir(
     outputs: Outputs,
 ) -> Result<Vec<PathBuf>> {
     let mut set = AtomicDir::new(dir)?;
-    stage_surface_with(
+    stage_surface(
         &mut set, "", surface, part, gripper, backend, evaluate_s, outputs,
     )?;
     set.commit()
 }
 
-/// Stages every surface file (surface.npy, both heightmaps, surface.json last, as the
-/// folder's index) under `prefix` ("" or "before/") into a set that the caller commits,
+/// Stages the surface files (surface.npy, the heightmaps when `outputs` asks for them,
+/// surface.json last as the folder's index; its `heightmap` names no file when they are
+/// left out) under `prefix` ("" or "before/") into a set that the caller commits,
 /// possibly with more files.
-pub fn stage_surface(
-    set: &mut AtomicDir,
-    prefix: &str,
-    surface: &Surface,
-    part: &Part,
-    gripper: &Gripper,
-    backend: &BackendInfo,
-    evaluate_s: f64,
-) -> Result<Vec<PathBuf>> {
-    stage_surface_with(
-        set,
-        prefix,
-        surface,
-        part,
-        gripper,
-        backend,
-        evaluate_s,
-        Outputs::ALL,
-    )
-}
-
-/// [`stage_surface`] with the heightmaps only when `outputs` asks for them (surface.json's
-/// `heightmap` names no file then).
 #[allow(clippy::too_many_arguments)]
-pub fn stage_surface_with(
+pub fn stage_surface(
     set: &mut AtomicDir,
     prefix: &str,
     surface: &Surface,
