@@ -5,6 +5,7 @@
 pub mod grid;
 pub mod gripper;
 pub mod part;
+pub mod shapes;
 
 pub use grid::GridAxes;
 pub use gripper::{Gripper, Stroke};
