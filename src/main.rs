@@ -64,6 +64,24 @@ enum Cmd {
     Bench(BenchArgs),
     /// Run a batch manifest: parts x grippers x jobs, resumable, shardable.
     Batch(BatchArgs),
+    /// Read the outline of a DXF or SVG drawing and write it as a part file.
+    Import(ImportArgs),
+}
+
+#[derive(Args)]
+struct ImportArgs {
+    /// The drawing: PART.dxf or PART.svg.
+    drawing: PathBuf,
+    /// Largest distance between a curve and its polygon, in the drawing's units
+    /// (default: 1e-4 of the outline's diameter).
+    #[arg(long, value_name = "T")]
+    chord_tol: Option<f64>,
+    /// Only the entities on this DXF layer (SVG: inside the group or path with this id).
+    #[arg(long, value_name = "NAME")]
+    layer: Option<String>,
+    /// The part file to write (default: the drawing's name with .json).
+    #[arg(long, value_name = "PART.json")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -106,8 +124,9 @@ struct BatchArgs {
 
 #[derive(Args, Clone)]
 struct PartArgs {
-    /// Part file: {"name": ..., "units": "mm", "vertices": [[x, y], ...]}.
-    #[arg(long, value_name = "PART.json")]
+    /// Part file {"name": ..., "units": "mm", "vertices": [[x, y], ...]}, or a DXF or SVG
+    /// drawing of its outline (see `formcage import`).
+    #[arg(long, value_name = "PART.json|dxf|svg")]
     object: Option<PathBuf>,
     /// Gripper file (TOML or JSON): fingers = [F1, F2, F3, F4], finger_radius, stroke.
     #[arg(long, value_name = "FILE")]
@@ -365,6 +384,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Cmd::GpuInfo => ok(out!("{}", formcage::eval::gpu::gpu_info_text())),
         Cmd::Bench(a) => ok(cmd_bench(a)),
         Cmd::Batch(a) => ok(cmd_batch(a)),
+        Cmd::Import(a) => ok(cmd_import(a)),
         Cmd::Parts => ok((|| {
             for (name, pj, _) in pipeline::bundled::PARTS {
                 let desc = serde_json::from_str::<serde_json::Value>(pj)
@@ -442,6 +462,46 @@ fn parse_pair(s: &str, what: &str) -> Result<(f64, f64)> {
         bail!("{what} '{s}' must be two finite numbers MIN:MAX");
     }
     Ok((a, b))
+}
+
+fn cmd_import(a: ImportArgs) -> Result<()> {
+    use formcage::model::cad::{self, ImportOptions};
+    let opts = ImportOptions {
+        chord_tol: a.chord_tol,
+        layer: a.layer.clone(),
+    };
+    let out = match a.out {
+        Some(o) => o,
+        None => {
+            let o = a.drawing.with_extension("json");
+            if o == a.drawing {
+                bail!(
+                    "{} already ends in .json; give the drawing (.dxf, .svg) or --out",
+                    a.drawing.display()
+                );
+            }
+            o
+        }
+    };
+    let outline = cad::load_outline(&a.drawing, &opts)?;
+    // The polygon written is one the other commands accept.
+    let part = Part::from_outline(&outline, &a.drawing, Origin::File)?;
+    for w in part.warnings() {
+        eprintln!("warning: {}: {w}", a.drawing.display());
+    }
+    let text = cad::part_json(&outline, &a.drawing);
+    formcage::output::write_atomic(&out, |w| w.write_all(text.as_bytes()))?;
+    outln!(
+        "{}: {}, {} vertices, units {}, chord tolerance {:.3e}, {} hole{} ignored -> {}",
+        a.drawing.display(),
+        outline.entity,
+        part.vertices().len(),
+        outline.units,
+        outline.chord_tol,
+        outline.ignored.len(),
+        if outline.ignored.len() == 1 { "" } else { "s" },
+        out.display()
+    )
 }
 
 fn load_inputs(a: &PartArgs) -> Result<(Part, Gripper)> {

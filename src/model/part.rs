@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::cad::{self, Format, ImportOptions, Outline};
 use crate::error::{Error, PartFault, Result};
 
 /// Where the object frame's origin sits.
@@ -225,10 +226,48 @@ impl Part {
         })
     }
 
-    /// Reads and validates a part file `{"name": ..., "units": ..., "vertices": [[x, y], ...]}`.
+    /// Reads and validates a part: a part file `{"name": ..., "units": ..., "vertices":
+    /// [[x, y], ...]}`, or the outline of a DXF or SVG drawing (by the extension, else by
+    /// the content: [`Format::detect`]) read with the default [`ImportOptions`].
     pub fn load(path: &Path, origin: Origin) -> Result<Part> {
-        let text = crate::input::read_text(path)?;
-        Self::parse(&text, path, origin)
+        Self::load_with(path, origin, &ImportOptions::default())
+    }
+
+    /// [`Part::load`] with the options of reading a drawing (a part file ignores them).
+    pub fn load_with(path: &Path, origin: Origin, opts: &ImportOptions) -> Result<Part> {
+        let bytes = crate::input::read_bytes(path, crate::input::MAX_TEXT_BYTES)?;
+        match Format::detect(path, &bytes) {
+            Format::Json => {
+                let text = String::from_utf8(bytes).map_err(|e| Error::Format {
+                    path: path.to_path_buf(),
+                    message: format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),
+                })?;
+                Self::parse(&text, path, origin)
+            }
+            format => {
+                let outline = cad::read_outline(path, &bytes, format, opts)?;
+                Self::from_outline(&outline, path, origin)
+            }
+        }
+    }
+
+    /// The part of an outline read from a drawing, with the drawing's warnings.
+    pub fn from_outline(outline: &Outline, path: &Path, origin: Origin) -> Result<Part> {
+        let mut part = Part::from_vertices(
+            outline.name.clone(),
+            outline.units.clone(),
+            &outline.vertices,
+            origin,
+        )
+        .map_err(|fault| Error::Format {
+            path: path.to_path_buf(),
+            message: format!(
+                "the outer loop {} (flattened within {:e}) is not a valid polygon: {fault}",
+                outline.entity, outline.chord_tol
+            ),
+        })?;
+        part.warnings.splice(0..0, outline.warnings.iter().cloned());
+        Ok(part)
     }
 
     /// Parses part JSON; `path` names the source in errors.

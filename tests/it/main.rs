@@ -19,5 +19,6 @@ mod eval_cpu;
 mod figures;
 mod hardening;
 mod identities;
+mod import;
 mod numerics;
 mod outputs;

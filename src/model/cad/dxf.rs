@@ -1,0 +1,335 @@
+//! DXF drawings (through the `dxf` crate): LWPOLYLINE and POLYLINE with bulges, LINE,
+//! ARC, CIRCLE, ELLIPSE and SPLINE entities of model space become pieces, in the units of
+//! the header's `$INSUNITS`. Entities are seen from +Z: those whose extrusion direction is
+//! -Z (mirrored object coordinates) are mirrored back, any other tilt is refused.
+
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+use ::dxf::entities::{EntityType, Polyline};
+use ::dxf::enums::Units;
+use ::dxf::{Point, Vector};
+
+use super::flatten::{BSpline, Piece, Seg};
+use super::Drawing;
+
+/// The unit label of `$INSUNITS`, `None` when the drawing is unitless.
+fn unit_name(u: Units) -> Option<&'static str> {
+    Some(match u {
+        Units::Unitless => return None,
+        Units::Inches => "in",
+        Units::Feet => "ft",
+        Units::Miles => "mi",
+        Units::Millimeters => "mm",
+        Units::Centimeters => "cm",
+        Units::Meters => "m",
+        Units::Kilometers => "km",
+        Units::Microinches => "uin",
+        Units::Mils => "mil",
+        Units::Yards => "yd",
+        Units::Angstroms => "angstrom",
+        Units::Nanometers => "nm",
+        Units::Microns => "um",
+        Units::Decimeters => "dm",
+        Units::Decameters => "dam",
+        Units::Hectometers => "hm",
+        Units::Gigameters => "Gm",
+        Units::AstronomicalUnits => "au",
+        Units::LightYears => "ly",
+        Units::Parsecs => "pc",
+        Units::USSurveyFeet => "ft (US survey)",
+        Units::USSurveyInch => "in (US survey)",
+        Units::USSurveyYard => "yd (US survey)",
+        Units::USSurveyMile => "mi (US survey)",
+    })
+}
+
+fn kind(e: &EntityType) -> String {
+    match e {
+        EntityType::Arc(_) => "ARC".into(),
+        EntityType::Circle(_) => "CIRCLE".into(),
+        EntityType::Ellipse(_) => "ELLIPSE".into(),
+        EntityType::Insert(_) => "INSERT".into(),
+        EntityType::Line(_) => "LINE".into(),
+        EntityType::LwPolyline(_) => "LWPOLYLINE".into(),
+        EntityType::Polyline(_) => "POLYLINE".into(),
+        EntityType::Spline(_) => "SPLINE".into(),
+        // The crate's variant name: "Text(...)" -> "TEXT".
+        other => {
+            let d = format!("{other:?}");
+            d.split(['(', ' ', '{'])
+                .next()
+                .unwrap_or("entity")
+                .to_ascii_uppercase()
+        }
+    }
+}
+
+/// +1 for entities seen from +Z, -1 for those drawn with extrusion -Z (their object
+/// coordinates are mirrored in x).
+fn facing(n: &Vector, entity: &str) -> Result<f64, String> {
+    let len = (n.x * n.x + n.y * n.y + n.z * n.z).sqrt();
+    if len > 0.0 && n.x.abs() <= 1e-9 * len && n.y.abs() <= 1e-9 * len {
+        return Ok(n.z.signum());
+    }
+    Err(format!(
+        "{entity} is not in the XY plane (extrusion direction ({}, {}, {})); formcage reads outlines drawn in XY",
+        n.x, n.y, n.z
+    ))
+}
+
+fn finite(p: [f64; 2], entity: &str) -> Result<[f64; 2], String> {
+    if p[0].is_finite() && p[1].is_finite() {
+        Ok(p)
+    } else {
+        Err(format!(
+            "{entity} has a non-finite coordinate ({}, {})",
+            p[0], p[1]
+        ))
+    }
+}
+
+/// An arc given in object coordinates (counter-clockwise about the extrusion), in world
+/// coordinates seen from +Z (`s` = -1 mirrors x and so the sense).
+fn arc(c: [f64; 2], r: f64, a0: f64, sweep: f64, s: f64) -> Seg {
+    let (c, a0, sweep) = if s < 0.0 {
+        ([-c[0], c[1]], PI - a0, -sweep)
+    } else {
+        (c, a0, sweep)
+    };
+    let at = |a: f64| [c[0] + r * a.cos(), c[1] + r * a.sin()];
+    Seg::Arc {
+        c,
+        r,
+        a0,
+        sweep,
+        from: at(a0),
+        to: at(a0 + sweep),
+    }
+}
+
+/// The segment from `p` to `q` (object coordinates) with the DXF bulge `b` = tan(theta /
+/// 4), theta the included angle (positive: counter-clockwise).
+fn bulge_seg(p: [f64; 2], q: [f64; 2], b: f64, s: f64) -> Seg {
+    let m = |v: [f64; 2]| [s * v[0], v[1]];
+    if b == 0.0 || !b.is_finite() {
+        return Seg::Line(m(p), m(q));
+    }
+    let d = [q[0] - p[0], q[1] - p[1]];
+    let chord = d[0].hypot(d[1]);
+    let k = (1.0 - b * b) / (4.0 * b);
+    let c = [
+        0.5 * (p[0] + q[0]) - k * d[1],
+        0.5 * (p[1] + q[1]) + k * d[0],
+    ];
+    let r = chord * (1.0 + b * b) / (4.0 * b.abs());
+    let a0 = (p[1] - c[1]).atan2(p[0] - c[0]);
+    let mut seg = arc(c, r, a0, 4.0 * b.atan(), s);
+    // The exact vertices as the arc's ends, so consecutive segments share them.
+    if let Seg::Arc { from, to, .. } = &mut seg {
+        *from = m(p);
+        *to = m(q);
+    }
+    seg
+}
+
+fn vertices_to_segs(v: &[([f64; 2], f64)], closed: bool, s: f64) -> Vec<Seg> {
+    let n = v.len();
+    let count = if closed { n } else { n.saturating_sub(1) };
+    (0..count)
+        .filter_map(|i| {
+            let (p, b) = v[i];
+            let (q, _) = v[(i + 1) % n];
+            (p != q).then(|| bulge_seg(p, q, b, s))
+        })
+        .collect()
+}
+
+fn xy(p: &Point) -> [f64; 2] {
+    [p.x, p.y]
+}
+
+fn polyline(p: &Polyline, entity: &str) -> Result<Option<Vec<Seg>>, String> {
+    if p.is_3d_polygon_mesh() || p.is_polyface_mesh() {
+        return Ok(None);
+    }
+    let three_d = p.is_3d_polyline();
+    let s = if three_d {
+        1.0
+    } else {
+        facing(&p.normal, entity)?
+    };
+    let mut v = Vec::new();
+    for vx in p.vertices() {
+        // A spline-fit polyline lists its frame (control) vertices beside the fitted
+        // ones; the fitted ones are the curve.
+        if vx.is_spline_frame_control_point() {
+            continue;
+        }
+        let bulge = if three_d { 0.0 } else { vx.bulge };
+        v.push((finite(xy(&vx.location), entity)?, bulge));
+    }
+    Ok(Some(vertices_to_segs(&v, p.is_closed(), s)))
+}
+
+pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String> {
+    let d = ::dxf::Drawing::load(&mut &bytes[..]).map_err(|e| format!("not a DXF drawing: {e}"))?;
+    let mut warnings = Vec::new();
+    let units = match unit_name(d.header.default_drawing_units) {
+        Some(u) => u.to_string(),
+        None => {
+            warnings.push(
+                "the drawing has no units ($INSUNITS is 0, unitless): the coordinates are used as drawn"
+                    .to_string(),
+            );
+            "unitless".to_string()
+        }
+    };
+    let mut pieces = Vec::new();
+    let mut ignored: BTreeMap<String, usize> = BTreeMap::new();
+    let mut layers: BTreeMap<String, usize> = BTreeMap::new();
+    for (index, e) in d.entities().enumerate() {
+        if e.common.is_in_paper_space {
+            continue;
+        }
+        *layers.entry(e.common.layer.clone()).or_default() += 1;
+        if layer.is_some_and(|l| l != e.common.layer) {
+            continue;
+        }
+        let k = kind(&e.specific);
+        let entity = if e.common.handle.is_empty() {
+            format!("{k} (entity {index}, no handle)")
+        } else {
+            format!("{k} (handle {})", e.common.handle.as_string())
+        };
+        let segs: Option<Vec<Seg>> = match &e.specific {
+            EntityType::Line(l) => {
+                let (a, b) = (finite(xy(&l.p1), &entity)?, finite(xy(&l.p2), &entity)?);
+                (a != b).then(|| vec![Seg::Line(a, b)])
+            }
+            EntityType::Arc(a) => {
+                let s = facing(&a.normal, &entity)?;
+                let c = finite(xy(&a.center), &entity)?;
+                radius(a.radius, &entity)?;
+                let mut sweep = (a.end_angle - a.start_angle).rem_euclid(360.0);
+                if sweep == 0.0 {
+                    sweep = 360.0;
+                }
+                Some(vec![arc(
+                    c,
+                    a.radius,
+                    a.start_angle.to_radians(),
+                    sweep.to_radians(),
+                    s,
+                )])
+            }
+            EntityType::Circle(ci) => {
+                let s = facing(&ci.normal, &entity)?;
+                let c = finite(xy(&ci.center), &entity)?;
+                radius(ci.radius, &entity)?;
+                let mut seg = arc(c, ci.radius, 0.0, 2.0 * PI, s);
+                // Exactly closed.
+                if let Seg::Arc { from, to, .. } = &mut seg {
+                    *to = *from;
+                }
+                Some(vec![seg])
+            }
+            EntityType::Ellipse(el) => {
+                let nz = facing(&el.normal, &entity)?;
+                let c = finite(xy(&el.center), &entity)?;
+                let major = finite([el.major_axis.x, el.major_axis.y], &entity)?;
+                let ratio = el.minor_axis_ratio;
+                if !(ratio.is_finite() && ratio > 0.0 && major[0].hypot(major[1]) > 0.0) {
+                    return Err(format!("{entity} has a degenerate axis"));
+                }
+                // minor = ratio (normal x major).
+                let minor = [-nz * ratio * major[1], nz * ratio * major[0]];
+                let mut sweep = (el.end_parameter - el.start_parameter).rem_euclid(2.0 * PI);
+                if sweep == 0.0 {
+                    sweep = 2.0 * PI;
+                }
+                Some(vec![Seg::Ellipse {
+                    c,
+                    major,
+                    minor,
+                    t0: el.start_parameter,
+                    sweep,
+                }])
+            }
+            EntityType::LwPolyline(p) => {
+                let s = facing(&p.extrusion_direction, &entity)?;
+                let v = p
+                    .vertices
+                    .iter()
+                    .map(|v| Ok((finite([v.x, v.y], &entity)?, v.bulge)))
+                    .collect::<Result<Vec<_>, String>>()?;
+                Some(vertices_to_segs(&v, p.is_closed(), s))
+            }
+            EntityType::Polyline(p) => polyline(p, &entity)?,
+            EntityType::Spline(sp) => {
+                if sp.control_points.is_empty() {
+                    return Err(format!(
+                        "{entity} has {} fit points and no control points; formcage reads splines by their control points (save the drawing with them)",
+                        sp.fit_points.len()
+                    ));
+                }
+                let ctrl = sp
+                    .control_points
+                    .iter()
+                    .map(|p| finite(xy(p), &entity))
+                    .collect::<Result<Vec<_>, String>>()?;
+                let degree = usize::try_from(sp.degree_of_curve).unwrap_or(0);
+                let b = BSpline::new(
+                    degree,
+                    sp.knot_values.clone(),
+                    ctrl,
+                    sp.weight_values.clone(),
+                )
+                .map_err(|m| format!("{entity} {m}"))?;
+                Some(vec![Seg::Spline(b)])
+            }
+            _ => None,
+        };
+        match segs {
+            Some(segs) if !segs.is_empty() => pieces.push(Piece { entity, segs }),
+            Some(_) => {}
+            None => *ignored.entry(k).or_default() += 1,
+        }
+    }
+    if let Some(l) = layer {
+        if !layers.contains_key(l) {
+            let names: Vec<&str> = layers.keys().map(String::as_str).collect();
+            return Err(format!(
+                "no entity on layer '{l}' (the layers with entities: {})",
+                names.join(", ")
+            ));
+        }
+    }
+    if !ignored.is_empty() {
+        let list: Vec<String> = ignored.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        let inserts = if ignored.contains_key("INSERT") {
+            " (block references are not expanded: explode them in the CAD program)"
+        } else {
+            ""
+        };
+        warnings.push(format!(
+            "entities that are not outlines were ignored: {}{inserts}",
+            list.join(", ")
+        ));
+    }
+    Ok(Drawing {
+        pieces,
+        units,
+        warnings,
+    })
+}
+
+fn radius(r: f64, entity: &str) -> Result<(), String> {
+    if r.is_finite() && r > 0.0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "{entity} has radius {r}; it must be finite and > 0"
+        ))
+    }
+}

@@ -1,0 +1,517 @@
+//! The curves of a drawing and their polygons within a chord tolerance: every vertex lies
+//! on the curve, and no point of the curve is farther than the tolerance from the polygon.
+//! Each kind of curve gets as few vertices as its bound allows: arcs by their sagitta,
+//! Beziers by the bound on their second derivative, ellipse arcs and B-splines by an
+//! adaptive split whose pieces are sized from the measured error (chord error grows as the
+//! square of the parameter step).
+
+/// One curve, in the drawing's units, y up.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Seg {
+    Line([f64; 2], [f64; 2]),
+    /// A circular arc about `c` of radius `r` from angle `a0` through the signed `sweep`
+    /// (radians, positive counter-clockwise), starting at `from` and ending at `to` (the
+    /// exact end points, so joints between pieces do not drift).
+    Arc {
+        c: [f64; 2],
+        r: f64,
+        a0: f64,
+        sweep: f64,
+        from: [f64; 2],
+        to: [f64; 2],
+    },
+    Quad([[f64; 2]; 3]),
+    Cubic([[f64; 2]; 4]),
+    /// `c + cos(t) major + sin(t) minor` for t from `t0` through `sweep`.
+    Ellipse {
+        c: [f64; 2],
+        major: [f64; 2],
+        minor: [f64; 2],
+        t0: f64,
+        sweep: f64,
+    },
+    Spline(BSpline),
+}
+
+/// A (possibly rational) B-spline, checked by [`BSpline::new`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct BSpline {
+    degree: usize,
+    knots: Vec<f64>,
+    ctrl: Vec<[f64; 2]>,
+    weights: Vec<f64>,
+}
+
+impl BSpline {
+    /// `knots` must have `ctrl.len() + degree + 1` non-decreasing values, `weights` be
+    /// empty or one positive value per control point.
+    pub fn new(
+        degree: usize,
+        knots: Vec<f64>,
+        ctrl: Vec<[f64; 2]>,
+        weights: Vec<f64>,
+    ) -> Result<BSpline, String> {
+        if degree == 0 || degree > 16 {
+            return Err(format!(
+                "has degree {degree}; formcage reads degrees 1 to 16"
+            ));
+        }
+        if ctrl.len() <= degree {
+            return Err(format!(
+                "has {} control points; degree {degree} needs at least {}",
+                ctrl.len(),
+                degree + 1
+            ));
+        }
+        if knots.len() != ctrl.len() + degree + 1 {
+            return Err(format!(
+                "has {} knots; {} control points of degree {degree} need {}",
+                knots.len(),
+                ctrl.len(),
+                ctrl.len() + degree + 1
+            ));
+        }
+        if knots.windows(2).any(|w| !(w[0] <= w[1])) || knots.iter().any(|k| !k.is_finite()) {
+            return Err("has knots that are not finite and non-decreasing".into());
+        }
+        let weights = if weights.is_empty() {
+            vec![1.0; ctrl.len()]
+        } else {
+            weights
+        };
+        if weights.len() != ctrl.len() || weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err(format!(
+                "has {} weights for {} control points, or a weight that is not positive",
+                weights.len(),
+                ctrl.len()
+            ));
+        }
+        if ctrl.iter().any(|p| !(p[0].is_finite() && p[1].is_finite())) {
+            return Err("has a control point that is not finite".into());
+        }
+        let s = BSpline {
+            degree,
+            knots,
+            ctrl,
+            weights,
+        };
+        let (a, b) = s.domain();
+        if !(a < b) {
+            return Err("has an empty parameter range (all knots equal)".into());
+        }
+        Ok(s)
+    }
+
+    fn domain(&self) -> (f64, f64) {
+        (self.knots[self.degree], self.knots[self.ctrl.len()])
+    }
+
+    /// de Boor's algorithm in homogeneous coordinates.
+    fn point(&self, t: f64) -> [f64; 2] {
+        let p = self.degree;
+        let n = self.ctrl.len();
+        // The span k with knots[k] <= t < knots[k + 1], k in p..n (the last non-empty one
+        // at the end of the range).
+        let mut k = p;
+        while k + 1 < n && self.knots[k + 1] <= t {
+            k += 1;
+        }
+        let mut d: Vec<[f64; 3]> = (0..=p)
+            .map(|j| {
+                let i = j + k - p;
+                let w = self.weights[i];
+                [self.ctrl[i][0] * w, self.ctrl[i][1] * w, w]
+            })
+            .collect();
+        for r in 1..=p {
+            for j in (r..=p).rev() {
+                let i = j + k - p;
+                let den = self.knots[i + p + 1 - r] - self.knots[i];
+                let alpha = if den > 0.0 {
+                    (t - self.knots[i]) / den
+                } else {
+                    0.0
+                };
+                for c in 0..3 {
+                    d[j][c] = (1.0 - alpha) * d[j - 1][c] + alpha * d[j][c];
+                }
+            }
+        }
+        [d[p][0] / d[p][2], d[p][1] / d[p][2]]
+    }
+}
+
+/// A curve made of segments end to end, named after the entity it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Piece {
+    /// "LWPOLYLINE (handle 2F)", "element id=\"slot\""...
+    pub entity: String,
+    pub segs: Vec<Seg>,
+}
+
+impl Seg {
+    pub fn start(&self) -> [f64; 2] {
+        match self {
+            Seg::Line(a, _) => *a,
+            Seg::Arc { from, .. } => *from,
+            Seg::Quad(p) => p[0],
+            Seg::Cubic(p) => p[0],
+            Seg::Ellipse {
+                c,
+                major,
+                minor,
+                t0,
+                ..
+            } => ellipse_point(*c, *major, *minor, *t0),
+            Seg::Spline(s) => s.point(s.domain().0),
+        }
+    }
+
+    pub fn end(&self) -> [f64; 2] {
+        match self {
+            Seg::Line(_, b) => *b,
+            Seg::Arc { to, .. } => *to,
+            Seg::Quad(p) => p[2],
+            Seg::Cubic(p) => p[3],
+            Seg::Ellipse {
+                c,
+                major,
+                minor,
+                t0,
+                sweep,
+            } => ellipse_point(*c, *major, *minor, t0 + sweep),
+            Seg::Spline(s) => s.point(s.domain().1),
+        }
+    }
+
+    /// Points whose bounding box holds the curve.
+    fn for_each_control_point(&self, f: &mut impl FnMut([f64; 2])) {
+        match self {
+            Seg::Line(a, b) => {
+                f(*a);
+                f(*b);
+            }
+            Seg::Arc { c, r, from, to, .. } => {
+                f(*from);
+                f(*to);
+                // The whole circle's box: enough for an extent.
+                f([c[0] - r, c[1] - r]);
+                f([c[0] + r, c[1] + r]);
+            }
+            Seg::Quad(p) => p.iter().for_each(|q| f(*q)),
+            Seg::Cubic(p) => p.iter().for_each(|q| f(*q)),
+            Seg::Ellipse {
+                c, major, minor, ..
+            } => {
+                let e = [
+                    major[0].abs() + minor[0].abs(),
+                    major[1].abs() + minor[1].abs(),
+                ];
+                f([c[0] - e[0], c[1] - e[1]]);
+                f([c[0] + e[0], c[1] + e[1]]);
+            }
+            Seg::Spline(s) => s.ctrl.iter().for_each(|q| f(*q)),
+        }
+    }
+
+    /// Appends the polygon of this curve after its start point (the end point last).
+    fn flatten(&self, tol: f64, out: &mut Vec<[f64; 2]>, budget: usize) -> Result<(), String> {
+        let room = |n: usize| {
+            if n > budget {
+                Err(super::too_many(tol))
+            } else {
+                Ok(n)
+            }
+        };
+        match self {
+            Seg::Line(_, b) => out.push(*b),
+            Seg::Arc {
+                c,
+                r,
+                a0,
+                sweep,
+                to,
+                ..
+            } => {
+                // A chord of angle d sits r (1 - cos(d / 2)) = 2 r sin^2(d / 4) inside the
+                // arc; at most a third of a turn per chord keeps a circle a triangle.
+                let d = if tol >= *r {
+                    f64::INFINITY
+                } else {
+                    4.0 * (tol / (2.0 * r)).sqrt().min(1.0).asin()
+                };
+                let d = d.min(2.0 * std::f64::consts::PI / 3.0);
+                let n = room(((sweep.abs() / d).ceil() as usize).max(1))?;
+                for k in 1..n {
+                    let a = a0 + sweep * k as f64 / n as f64;
+                    out.push([c[0] + r * a.cos(), c[1] + r * a.sin()]);
+                }
+                out.push(*to);
+            }
+            Seg::Quad(p) => {
+                // |B - chord| <= h^2 / 8 max|B''|, B'' = 2 (p0 - 2 p1 + p2).
+                let dd = norm(second_diff(p[0], p[1], p[2]));
+                let n = room(steps(2.0 * dd, tol))?;
+                for k in 1..n {
+                    let t = k as f64 / n as f64;
+                    let u = 1.0 - t;
+                    out.push(lin3([u * u, 2.0 * u * t, t * t], [p[0], p[1], p[2]]));
+                }
+                out.push(p[2]);
+            }
+            Seg::Cubic(p) => {
+                // max|B''| <= 6 max(|p0 - 2 p1 + p2|, |p1 - 2 p2 + p3|).
+                let dd =
+                    norm(second_diff(p[0], p[1], p[2])).max(norm(second_diff(p[1], p[2], p[3])));
+                let n = room(steps(6.0 * dd, tol))?;
+                for k in 1..n {
+                    let t = k as f64 / n as f64;
+                    let u = 1.0 - t;
+                    let b = [u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t];
+                    out.push([
+                        b[0] * p[0][0] + b[1] * p[1][0] + b[2] * p[2][0] + b[3] * p[3][0],
+                        b[0] * p[0][1] + b[1] * p[1][1] + b[2] * p[2][1] + b[3] * p[3][1],
+                    ]);
+                }
+                out.push(p[3]);
+            }
+            Seg::Ellipse {
+                c,
+                major,
+                minor,
+                t0,
+                sweep,
+            } => {
+                let f = |t: f64| ellipse_point(*c, *major, *minor, t);
+                // Quarter turns at most, so no piece's chord misses a bulge in between.
+                let m = ((sweep.abs() / (std::f64::consts::PI / 2.0)).ceil() as usize).max(1);
+                let ts: Vec<f64> = (0..=m).map(|k| t0 + sweep * k as f64 / m as f64).collect();
+                adaptive(&f, &ts, tol, out, budget)?;
+            }
+            Seg::Spline(s) => {
+                let (a, b) = s.domain();
+                let mut ts: Vec<f64> = s.knots[s.degree..=s.ctrl.len()].to_vec();
+                ts.dedup();
+                debug_assert!(ts[0] == a && ts[ts.len() - 1] == b);
+                // Each knot span split in four before measuring: a span of a cubic can
+                // curve back within itself.
+                let mut fine = Vec::with_capacity(4 * ts.len());
+                for w in ts.windows(2) {
+                    for k in 0..4 {
+                        fine.push(w[0] + (w[1] - w[0]) * k as f64 / 4.0);
+                    }
+                }
+                fine.push(b);
+                adaptive(&|t| s.point(t), &fine, tol, out, budget)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Piece {
+    pub fn start(&self) -> [f64; 2] {
+        self.segs[0].start()
+    }
+
+    pub fn end(&self) -> [f64; 2] {
+        self.segs[self.segs.len() - 1].end()
+    }
+
+    pub(crate) fn for_each_control_point(&self, mut f: impl FnMut([f64; 2])) {
+        for s in &self.segs {
+            s.for_each_control_point(&mut f);
+        }
+    }
+
+    /// The polygon of the piece from its start to its end point, within `tol`, of at most
+    /// `budget` vertices.
+    pub fn flatten(&self, tol: f64, budget: usize) -> Result<Vec<[f64; 2]>, String> {
+        let mut out = vec![self.start()];
+        for s in &self.segs {
+            let left = budget.saturating_sub(out.len());
+            s.flatten(tol, &mut out, left)?;
+            if out.len() > budget {
+                return Err(super::too_many(tol));
+            }
+        }
+        out.dedup();
+        Ok(out)
+    }
+}
+
+fn ellipse_point(c: [f64; 2], major: [f64; 2], minor: [f64; 2], t: f64) -> [f64; 2] {
+    let (s, co) = t.sin_cos();
+    [
+        c[0] + co * major[0] + s * minor[0],
+        c[1] + co * major[1] + s * minor[1],
+    ]
+}
+
+fn second_diff(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
+    [a[0] - 2.0 * b[0] + c[0], a[1] - 2.0 * b[1] + c[1]]
+}
+
+fn norm(v: [f64; 2]) -> f64 {
+    v[0].hypot(v[1])
+}
+
+fn lin3(w: [f64; 3], p: [[f64; 2]; 3]) -> [f64; 2] {
+    [
+        w[0] * p[0][0] + w[1] * p[1][0] + w[2] * p[2][0],
+        w[0] * p[0][1] + w[1] * p[1][1] + w[2] * p[2][1],
+    ]
+}
+
+/// Uniform steps that keep h^2 / 8 * `max_second` (h = 1 / n) within `tol`.
+fn steps(max_second: f64, tol: f64) -> usize {
+    let n = (max_second / (8.0 * tol)).sqrt().ceil();
+    if n.is_finite() && n >= 1.0 {
+        n.min(usize::MAX as f64) as usize
+    } else {
+        1
+    }
+}
+
+/// Distance from `p` to the segment a-b.
+fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - a[0] - t * d[0]).hypot(p[1] - a[1] - t * d[1])
+}
+
+/// Flattens the parametric curve `f` through the parameters `ts` (increasing or
+/// decreasing), appending the points after `f(ts[0])`. An interval whose chord misses the
+/// curve by e > tol (sampled at its quarter points) is cut into ceil(sqrt(e / tol)) equal
+/// parts, since the chord error scales as the square of the step.
+fn adaptive(
+    f: &dyn Fn(f64) -> [f64; 2],
+    ts: &[f64],
+    tol: f64,
+    out: &mut Vec<[f64; 2]>,
+    budget: usize,
+) -> Result<(), String> {
+    let start = out.len();
+    // (t0, t1, depth), processed in order.
+    let mut stack: Vec<(f64, f64, u32)> = ts.windows(2).rev().map(|w| (w[0], w[1], 0)).collect();
+    while let Some((t0, t1, depth)) = stack.pop() {
+        let (p0, p1) = (f(t0), f(t1));
+        let e = [0.25, 0.5, 0.75]
+            .iter()
+            .map(|&s| seg_dist(f(t0 + (t1 - t0) * s), p0, p1))
+            .fold(0.0, f64::max);
+        if e <= tol || depth >= 40 {
+            out.push(p1);
+            if out.len() - start > budget {
+                return Err(super::too_many(tol));
+            }
+            continue;
+        }
+        let m = ((e / tol).sqrt().ceil() as usize).clamp(2, 64);
+        for k in (0..m).rev() {
+            let a = t0 + (t1 - t0) * k as f64 / m as f64;
+            let b = t0 + (t1 - t0) * (k + 1) as f64 / m as f64;
+            stack.push((a, b, depth + 1));
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::PI;
+
+    fn max_radial_error(pts: &[[f64; 2]], r: f64) -> f64 {
+        // Between consecutive vertices on a circle about 0, the chord's midpoint is the
+        // farthest point from the circle.
+        pts.windows(2)
+            .map(|w| r - (0.5 * (w[0][0] + w[1][0])).hypot(0.5 * (w[0][1] + w[1][1])))
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn arc_vertex_count_is_the_fewest_within_the_sagitta() {
+        let (r, tol) = (10.0, 1e-3);
+        let seg = Seg::Arc {
+            c: [0.0, 0.0],
+            r,
+            a0: 0.0,
+            sweep: PI,
+            from: [r, 0.0],
+            to: [-r, 0.0],
+        };
+        let mut out = vec![seg.start()];
+        seg.flatten(tol, &mut out, usize::MAX).unwrap();
+        let err = max_radial_error(&out, r);
+        assert!(err <= tol && err > 0.7 * tol, "{err}");
+        // One chord fewer would exceed the tolerance.
+        let n = out.len() - 1;
+        let sag = r * (1.0 - (PI / (n - 1) as f64 / 2.0).cos());
+        assert!(sag > tol, "{n} chords, {sag}");
+    }
+
+    #[test]
+    fn cubic_quarter_circle_is_within_tolerance() {
+        // The classic quarter-circle cubic (radial error 2.7e-4 r): flatten at a looser
+        // tolerance than that and compare with the cubic itself, densely sampled.
+        let k = 0.552_284_749_831;
+        let p = [[1.0, 0.0], [1.0, k], [k, 1.0], [0.0, 1.0]];
+        let tol = 1e-3;
+        let seg = Seg::Cubic(p);
+        let mut out = vec![seg.start()];
+        seg.flatten(tol, &mut out, usize::MAX).unwrap();
+        for i in 0..=1000 {
+            let t = i as f64 / 1000.0;
+            let u = 1.0 - t;
+            let b = [u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t];
+            let q = [
+                (0..4).map(|j| b[j] * p[j][0]).sum::<f64>(),
+                (0..4).map(|j| b[j] * p[j][1]).sum::<f64>(),
+            ];
+            let d = out
+                .windows(2)
+                .map(|w| seg_dist(q, w[0], w[1]))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= tol, "{t}: {d}");
+        }
+        assert!(out.len() < 20, "{}", out.len());
+    }
+
+    #[test]
+    fn rational_quadratic_spline_is_a_circle() {
+        // A full circle as 4 rational quadratic spans (weights sqrt(2)/2 on the corners).
+        let w = std::f64::consts::FRAC_1_SQRT_2;
+        let ctrl = vec![
+            [1.0, 0.0],
+            [1.0, 1.0],
+            [0.0, 1.0],
+            [-1.0, 1.0],
+            [-1.0, 0.0],
+            [-1.0, -1.0],
+            [0.0, -1.0],
+            [1.0, -1.0],
+            [1.0, 0.0],
+        ];
+        let weights = vec![1.0, w, 1.0, w, 1.0, w, 1.0, w, 1.0];
+        let knots = vec![0., 0., 0., 1., 1., 2., 2., 3., 3., 4., 4., 4.];
+        let s = BSpline::new(2, knots, ctrl, weights).unwrap();
+        for i in 0..=100 {
+            let q = s.point(4.0 * i as f64 / 100.0);
+            assert!((q[0].hypot(q[1]) - 1.0).abs() < 1e-12, "{q:?}");
+        }
+        let seg = Seg::Spline(s);
+        let mut out = vec![seg.start()];
+        seg.flatten(1e-4, &mut out, usize::MAX).unwrap();
+        let err = max_radial_error(&out, 1.0);
+        assert!(err <= 1e-4, "{err}");
+        // The optimum is ~2 pi / (4 asin(sqrt(5e-5))) = 222 chords.
+        assert!(out.len() < 2 * 222, "{}", out.len());
+        assert!(BSpline::new(2, vec![0.0; 5], vec![[0.0; 2]; 3], vec![]).is_err());
+    }
+}

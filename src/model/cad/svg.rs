@@ -1,0 +1,209 @@
+//! SVG drawings (through `usvg`): every path, rect, circle, ellipse, polygon and line,
+//! with its transforms, its `use` copies and the viewBox applied by usvg, becomes pieces
+//! (one per subpath) in mm or inches, y up from the page's lower-left corner. usvg hands over lines and Beziers: it turns an
+//! elliptical arc into cubics within 0.1 user unit or 2.7e-4 of its radius (four per turn
+//! at least), and keeps coordinates in f32 (~6e-8 of their magnitude).
+
+use usvg::tiny_skia_path::PathSegment;
+use usvg::{Node, Transform};
+
+use super::flatten::{Piece, Seg};
+use super::Drawing;
+
+/// CSS pixels per inch, as usvg resolves lengths.
+const PX_PER_IN: f64 = 96.0;
+
+/// The output unit and its size in CSS px, from the root's `width` (its unit: mm, cm or
+/// Q read as mm; in, pt or pc as inches; px or none as mm at 96 px per inch).
+fn units(text: &str) -> Result<(String, f64, Option<String>), String> {
+    let opt = usvg::roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
+    let doc = usvg::roxmltree::Document::parse_with_options(text, opt)
+        .map_err(|e| format!("not an SVG drawing: {e}"))?;
+    let root = doc.root_element();
+    if root.tag_name().name() != "svg" {
+        return Err(format!(
+            "not an SVG drawing: the root element is <{}>",
+            root.tag_name().name()
+        ));
+    }
+    let width = root.attribute("width").unwrap_or("").trim();
+    let unit: String = width
+        .trim_start_matches(|c: char| c.is_ascii_digit() || "+-.eE".contains(c))
+        .trim()
+        .to_ascii_lowercase();
+    let mm = ("mm".to_string(), PX_PER_IN / 25.4, None);
+    Ok(match unit.as_str() {
+        "mm" | "cm" | "q" => mm,
+        "in" | "pt" | "pc" => ("in".to_string(), PX_PER_IN, None),
+        "px" => mm,
+        _ => (
+            mm.0,
+            mm.1,
+            Some(format!(
+                "the SVG's width {:?} has no length unit: its user units are read as px (96 per inch) and given in mm; write width and height in mm or in to have the drawing's own units",
+                width
+            )),
+        ),
+    })
+}
+
+/// A point of the path in the page's frame: from its lower-left corner, y up, in the
+/// output unit. SVG's y points down from the top: flipped, the part reads as drawn.
+fn map(t: &Transform, p: usvg::tiny_skia_path::Point, page: &Page) -> [f64; 2] {
+    let (x, y) = (p.x as f64, p.y as f64);
+    let gx = t.sx as f64 * x + t.kx as f64 * y + t.tx as f64;
+    let gy = t.ky as f64 * x + t.sy as f64 * y + t.ty as f64;
+    // (+ 0.0 turns -0 into 0 for the messages.)
+    [gx / page.scale + 0.0, (page.height - gy) / page.scale + 0.0]
+}
+
+/// The page: px per output unit, and its height in px.
+struct Page {
+    scale: f64,
+    height: f64,
+}
+
+struct Walk<'a> {
+    layer: Option<&'a str>,
+    page: Page,
+    count: usize,
+    found_layer: bool,
+    pieces: Vec<Piece>,
+    invalid: Option<String>,
+}
+
+impl Walk<'_> {
+    fn group(&mut self, g: &usvg::Group, in_layer: bool) {
+        for node in g.children() {
+            match node {
+                Node::Group(c) => {
+                    let hit = self.layer.is_some_and(|l| l == c.id());
+                    self.found_layer |= hit;
+                    self.group(c, in_layer || hit);
+                }
+                Node::Path(p) => {
+                    self.count += 1;
+                    let hit = self.layer.is_some_and(|l| l == p.id());
+                    self.found_layer |= hit;
+                    if p.is_visible() && (self.layer.is_none() || in_layer || hit) {
+                        self.path(p);
+                    }
+                }
+                Node::Image(_) | Node::Text(_) => {}
+            }
+        }
+    }
+
+    fn path(&mut self, p: &usvg::Path) {
+        // usvg has made every shape a path; the id is the element's own.
+        let name = if p.id().is_empty() {
+            format!("shape {} (no id)", self.count)
+        } else {
+            format!("element id=\"{}\"", p.id())
+        };
+        let t = p.abs_transform();
+        let s = &self.page;
+        // Subpaths, closed or not: joining decides (an open one may meet another's end).
+        let mut subpaths: Vec<Vec<Seg>> = Vec::new();
+        let mut cur: Vec<Seg> = Vec::new();
+        let mut start = [0.0; 2];
+        let mut at = [0.0; 2];
+        let flush = |cur: &mut Vec<Seg>, out: &mut Vec<Vec<Seg>>| {
+            if !cur.is_empty() {
+                out.push(std::mem::take(cur));
+            }
+        };
+        for seg in p.data().segments() {
+            match seg {
+                PathSegment::MoveTo(q) => {
+                    flush(&mut cur, &mut subpaths);
+                    start = map(&t, q, s);
+                    at = start;
+                }
+                PathSegment::LineTo(q) => {
+                    let q = map(&t, q, s);
+                    if q != at {
+                        cur.push(Seg::Line(at, q));
+                    }
+                    at = q;
+                }
+                PathSegment::QuadTo(a, q) => {
+                    let q = map(&t, q, s);
+                    cur.push(Seg::Quad([at, map(&t, a, s), q]));
+                    at = q;
+                }
+                PathSegment::CubicTo(a, b, q) => {
+                    let q = map(&t, q, s);
+                    cur.push(Seg::Cubic([at, map(&t, a, s), map(&t, b, s), q]));
+                    at = q;
+                }
+                PathSegment::Close => {
+                    if at != start {
+                        cur.push(Seg::Line(at, start));
+                    }
+                    at = start;
+                }
+            }
+        }
+        flush(&mut cur, &mut subpaths);
+        let many = subpaths.len() > 1;
+        for (k, segs) in subpaths.into_iter().enumerate() {
+            if segs.iter().any(|s| !finite(s)) {
+                self.invalid = Some(format!("{name} has a non-finite coordinate"));
+                return;
+            }
+            let entity = if many {
+                format!("{name} subpath {}", k + 1)
+            } else {
+                name.clone()
+            };
+            self.pieces.push(Piece { entity, segs });
+        }
+    }
+}
+
+fn finite(s: &Seg) -> bool {
+    let ok = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
+    match s {
+        Seg::Line(a, b) => ok(a) && ok(b),
+        Seg::Quad(p) => p.iter().all(ok),
+        Seg::Cubic(p) => p.iter().all(ok),
+        _ => true,
+    }
+}
+
+pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String> {
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| format!("is not UTF-8 text (byte {})", e.valid_up_to()))?;
+    let (unit, px_per_unit, note) = units(text)?;
+    let tree = usvg::Tree::from_str(text, &usvg::Options::default())
+        .map_err(|e| format!("not an SVG drawing: {e}"))?;
+    let mut walk = Walk {
+        layer,
+        page: Page {
+            scale: px_per_unit,
+            height: tree.size().height() as f64,
+        },
+        count: 0,
+        found_layer: false,
+        pieces: Vec::new(),
+        invalid: None,
+    };
+    walk.group(tree.root(), false);
+    if let Some(m) = walk.invalid {
+        return Err(m);
+    }
+    if let Some(l) = layer {
+        if !walk.found_layer {
+            return Err(format!("no group or path with id '{l}' (--layer)"));
+        }
+    }
+    Ok(Drawing {
+        pieces: walk.pieces,
+        units: unit,
+        warnings: note.into_iter().collect(),
+    })
+}
