@@ -474,6 +474,23 @@ fn what_is_not_one_outline_is_refused_naming_the_entity() {
 }
 
 #[test]
+fn an_outer_loop_that_crosses_itself_is_refused_naming_it() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("bowtie.svg");
+    std::fs::write(
+        &p,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="20mm" height="20mm" viewBox="0 0 20 20">
+  <path id="bowtie" d="M 0 0 L 20 20 L 20 0 L 0 20 Z"/></svg>"#,
+    )
+    .unwrap();
+    let e = Part::load(&p, Origin::Centroid).unwrap_err().to_string();
+    assert!(
+        e.contains("bowtie.svg") && e.contains("element id=\"bowtie\"") && e.contains("cross"),
+        "{e}"
+    );
+}
+
+#[test]
 fn the_chord_tolerance_is_checked_and_bounds_the_vertex_count() {
     let coarse = load_with("slot_lwpolyline.dxf", Some(0.05), None).unwrap();
     let fine = load_with("slot_lwpolyline.dxf", Some(1e-4), None).unwrap();

@@ -132,8 +132,9 @@ impl BSpline {
                 } else {
                     0.0
                 };
-                for c in 0..3 {
-                    d[j][c] = (1.0 - alpha) * d[j - 1][c] + alpha * d[j][c];
+                let prev = d[j - 1];
+                for (v, q) in d[j].iter_mut().zip(prev) {
+                    *v = (1.0 - alpha) * q + alpha * *v;
                 }
             }
         }
@@ -480,7 +481,44 @@ mod tests {
                 .fold(f64::INFINITY, f64::min);
             assert!(d <= tol, "{t}: {d}");
         }
-        assert!(out.len() < 20, "{}", out.len());
+        // Near the fewest chords of sagitta tol on a unit quarter circle (18).
+        let fewest = (PI / 2.0 / (4.0 * (tol / 2.0).sqrt().asin())).ceil() as usize;
+        assert!(
+            out.len() - 1 <= fewest * 5 / 4,
+            "{} chords, {fewest}",
+            out.len() - 1
+        );
+    }
+
+    #[test]
+    fn ellipse_arcs_are_within_tolerance() {
+        // Semi-axes 5 and 2, turned by 30 degrees, from t = 0.3 through 4 radians.
+        let (s, c) = (PI / 6.0).sin_cos();
+        let major = [5.0 * c, 5.0 * s];
+        let minor = [-2.0 * s, 2.0 * c];
+        let (t0, sweep) = (0.3, 4.0);
+        let seg = Seg::Ellipse {
+            c: [1.0, -1.0],
+            major,
+            minor,
+            t0,
+            sweep,
+        };
+        let tol = 1e-4;
+        let mut out = vec![seg.start()];
+        seg.flatten(tol, &mut out, usize::MAX).unwrap();
+        let f = |t: f64| ellipse_point([1.0, -1.0], major, minor, t);
+        assert_eq!(out[out.len() - 1], f(t0 + sweep));
+        let mut worst: f64 = 0.0;
+        for i in 0..=20_000 {
+            let q = f(t0 + sweep * i as f64 / 20_000.0);
+            let d = out
+                .windows(2)
+                .map(|w| seg_dist(q, w[0], w[1]))
+                .fold(f64::INFINITY, f64::min);
+            worst = worst.max(d);
+        }
+        assert!(worst <= tol && worst > 0.3 * tol, "{worst}");
     }
 
     #[test]
