@@ -1,9 +1,12 @@
-//! Splits the CPU evaluator's time into its two stages on one thread (a development aid).
+//! Splits the CPU evaluator's time into its two stages on one thread (a development aid):
+//! `cargo run --release --example timing -- PART [NX [NTHETA]]`, PART a bundled part or
+//! `regular-N` / `jagged-N` (model::shapes, radius 40, with convex39's gripper).
 use formcage::eval::{
     cpu,
     profile::{RowProfiles, RowScratch},
 };
-use formcage::{pipeline, GridAxes, Origin};
+use formcage::model::shapes;
+use formcage::{pipeline, GridAxes, Gripper, Origin};
 use std::time::Instant;
 
 fn main() {
@@ -12,15 +15,27 @@ fn main() {
         .nth(2)
         .and_then(|s| s.parse().ok())
         .unwrap_or(4096);
-    let (part, gripper) = pipeline::bundled_part(&name, Origin::Centroid).unwrap();
+    let nt: usize = std::env::args()
+        .nth(3)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(n);
+    let shape = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|k| k.parse::<usize>().ok())
+    };
+    let (part, gripper) = match (shape("regular-"), shape("jagged-")) {
+        (Some(k), _) => (shapes::regular(k, 40.0), convex39_gripper()),
+        (_, Some(k)) => (shapes::jagged(k, 40.0), convex39_gripper()),
+        _ => pipeline::bundled_part(&name, Origin::Centroid).unwrap(),
+    };
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
-    let axes = GridAxes::new(lo, hi, n, n).unwrap();
-    let params = cpu::params_for(&gripper, &axes, 0, n);
+    let axes = GridAxes::new(lo, hi, n, nt).unwrap();
+    let params = cpu::params_for(&gripper, &axes, 0, nt);
     let mut scratch = RowScratch::default();
     let mut rp = RowProfiles::default();
     let mut row = vec![0f32; n];
     let (mut tb, mut te) = (0.0, 0.0);
-    for j in 0..n {
+    for j in 0..nt {
         let t0 = Instant::now();
         rp.clear();
         rp.push_row(&part, &gripper, &axes, j, &mut scratch);
@@ -29,5 +44,11 @@ fn main() {
         te += t1.elapsed().as_secs_f64();
         tb += (t1 - t0).as_secs_f64();
     }
-    println!("{name} {n}^2 one thread: build {:.1} ms ({:.2} us/row), eval {:.1} ms ({:.2} ns/cell); slabs/row {}", tb * 1e3, tb * 1e6 / n as f64, te * 1e3, te * 1e9 / (n * n) as f64, rp.slabs.len());
+    println!("{name} {n} x {nt} one thread: build {:.1} ms ({:.2} us/row), eval {:.1} ms ({:.2} ns/cell); slabs/row {}", tb * 1e3, tb * 1e6 / nt as f64, te * 1e3, te * 1e9 / (n * nt) as f64, rp.slabs.len());
+}
+
+fn convex39_gripper() -> Gripper {
+    pipeline::bundled_part("convex39", Origin::Centroid)
+        .unwrap()
+        .1
 }

@@ -170,13 +170,14 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
 /// thread.
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
     let mut data = vec![0f32; axes.cells()];
-    let unit = Frame::of(part).unit;
+    let frame = Frame::of(part);
+    let unit = frame.unit;
     let params = params_in(gripper, axes, 0, axes.ntheta(), unit);
     data.par_chunks_mut(axes.nx()).enumerate().for_each_init(
         || (RowScratch::default(), RowProfiles::default()),
         |(scratch, rp), (j, row)| {
             rp.clear();
-            rp.push_row(part, gripper, axes, j, scratch);
+            rp.push_row_in(part, frame, gripper, axes, j, scratch);
             eval_row(rp, 0, &params, row);
             to_part_units(row, unit);
         },

@@ -110,6 +110,7 @@ impl Piece {
         }
     }
 
+    #[inline]
     fn at(&self, u: f64, r: f64) -> f64 {
         match *self {
             Piece::Line { u0, y0, slope, .. } => y0 + (u - u0) * slope,
@@ -118,6 +119,227 @@ impl Piece {
                 cy + (r * r - w * w).max(0.0).sqrt()
             }
         }
+    }
+
+    /// The value for the dominance tests: arcs as sqrt((r - w)(r + w)), which keeps its
+    /// precision near the vertical tangents where r^2 - w^2 cancels.
+    #[inline]
+    fn at_precise(&self, u: f64, r: f64) -> f64 {
+        match *self {
+            Piece::Line { .. } => self.at(u, r),
+            Piece::Arc { cx, cy } => {
+                let w = u - cx;
+                cy + ((r - w) * (r + w)).max(0.0).sqrt()
+            }
+        }
+    }
+}
+
+/// Whether piece p lies above piece q (to within `tol`) on all of [lo, hi], both spanning
+/// it. Exact tests for the three shapes of p - q: line - line and arc - arc (two arcs of one
+/// radius are translates of one concave graph, so their difference is monotone) take their
+/// extremes at the ends; arc - line is concave, so its minimum is at an end and its maximum
+/// at the point where the arc's slope equals the line's, clamped into the interval.
+fn dominates(p: &Piece, q: &Piece, lo: f64, hi: f64, r: f64, tol: f64) -> bool {
+    let above = |u: f64| p.at_precise(u, r) >= q.at_precise(u, r) - tol;
+    match (*p, *q) {
+        (Piece::Line { slope, .. }, Piece::Arc { cx, .. }) => {
+            // The arc's slope is -w / sqrt(r^2 - w^2) at w = u - cx: equal to `slope` at
+            // w = -slope r / sqrt(1 + slope^2).
+            let w = -slope * r / slope.hypot(1.0);
+            above((cx + w).clamp(lo, hi))
+        }
+        _ => above(lo) && above(hi),
+    }
+}
+
+/// The members of `p` and `q` (pieces spanning [lo, hi]) that none of the others dominates
+/// on [lo, hi], into `keep` (of two that dominate each other, the lower index stays).
+#[allow(clippy::too_many_arguments)]
+fn prune(
+    pieces: &[Piece],
+    cands: &mut Vec<u32>,
+    keep: &mut Vec<u32>,
+    lo: f64,
+    hi: f64,
+    p: &[u32],
+    q: &[u32],
+    r: f64,
+    tol: f64,
+) {
+    cands.clear();
+    cands.extend_from_slice(p);
+    cands.extend_from_slice(q);
+    keep.clear();
+    if cands.len() <= 1 {
+        keep.extend_from_slice(cands);
+        return;
+    }
+    for (k, &ck) in cands.iter().enumerate() {
+        let pk = &pieces[ck as usize];
+        let beaten = cands.iter().enumerate().any(|(l, &cl)| {
+            let pl = &pieces[cl as usize];
+            l != k
+                && dominates(pl, pk, lo, hi, r, tol)
+                && (cl < ck || !dominates(pk, pl, lo, hi, r, tol))
+        });
+        if !beaten {
+            keep.push(ck);
+        }
+    }
+}
+
+/// Calls `at` with the abscissae where pieces p and q (of one radius r) may cross: closed
+/// forms, used only as places to cut an interval (a cut anywhere is harmless; the members
+/// of each part are then tested exactly by [`prune`]).
+fn crossings(p: &Piece, q: &Piece, r: f64, at: &mut impl FnMut(f64)) {
+    match (*p, *q) {
+        (
+            Piece::Line {
+                u0, y0, slope: s, ..
+            },
+            Piece::Line {
+                u0: v0,
+                y0: z0,
+                slope: t,
+                ..
+            },
+        ) => {
+            if s != t {
+                at(((z0 - t * v0) - (y0 - s * u0)) / (s - t));
+            }
+        }
+        (Piece::Arc { cx, cy }, Piece::Arc { cx: dx, cy: dy }) => {
+            // The circles meet on the perpendicular bisector of their centres.
+            let (ex, ey) = (dx - cx, dy - cy);
+            let d2 = ex * ex + ey * ey;
+            if d2 > 0.0 && d2 <= 4.0 * r * r {
+                let h = ((r * r - 0.25 * d2) / d2).sqrt();
+                let mx = cx + 0.5 * ex;
+                at(mx - h * ey);
+                at(mx + h * ey);
+            }
+        }
+        (Piece::Line { u0, y0, slope, .. }, Piece::Arc { cx, cy })
+        | (Piece::Arc { cx, cy }, Piece::Line { u0, y0, slope, .. }) => {
+            // w = u - cx on the circle w^2 + (e + slope w)^2 = r^2, e the line's height
+            // above cy at u = cx.
+            let e = y0 + (cx - u0) * slope - cy;
+            let k = 1.0 + slope * slope;
+            let disc = k * r * r - e * e;
+            if disc >= 0.0 {
+                let sq = disc.sqrt();
+                at(cx + (-slope * e - sq) / k);
+                at(cx + (-slope * e + sq) / k);
+            }
+        }
+    }
+}
+
+/// No member (a gap in an envelope of some of the pieces).
+const NONE: u32 = u32::MAX;
+
+/// The slack of the dominance tests for disc fingers: 2^-40 of the row's magnitudes (its
+/// coordinates plus r). Far below what the f32 primitives resolve (2^-24), it only keeps a
+/// piece that touches another (an edge's offset segment is tangent to the arcs at its ends)
+/// from staying beside it by a rounding of the f64 test.
+fn disc_tolerance(poly: &[[f64; 2]], r: f64) -> f64 {
+    let m = poly
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
+    (m + r) * (-40.0f64).exp2()
+}
+
+/// Copies envelope n of `src` (the odd one out of a level) into `dst`.
+fn copy_node(src: &Level, n: Node, dst: &mut Level, lines: bool) -> Node {
+    let xs = src.xs_of(n);
+    let mut node = dst.open(xs[0]);
+    for k in 0..n.n as usize {
+        let s = n.s0 as usize + k;
+        if lines {
+            dst.push_m(&mut node, xs[k + 1], src.ms[s]);
+        } else {
+            let [a, l] = src.sets[s];
+            dst.push_set(
+                &mut node,
+                xs[k + 1],
+                &src.pool[a as usize..(a + l) as usize],
+            );
+        }
+    }
+    node
+}
+
+/// One envelope in a [`Level`]: boundaries xs[x0 ..= x0 + n] (strictly increasing) and the
+/// member (r = 0) or member set (r > 0) of each of its n intervals from s0 on.
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    x0: u32,
+    s0: u32,
+    n: u32,
+}
+
+/// The envelopes of one level of the divide and conquer, in flat buffers reused per row.
+#[derive(Debug, Default, Clone)]
+struct Level {
+    nodes: Vec<Node>,
+    xs: Vec<f64>,
+    /// r = 0: the one piece highest on each interval ([`NONE`] in a gap).
+    ms: Vec<u32>,
+    /// r > 0: each interval's members, pool[start .. start + len].
+    sets: Vec<[u32; 2]>,
+    pool: Vec<u32>,
+}
+
+impl Level {
+    fn clear(&mut self) {
+        self.nodes.clear();
+        self.xs.clear();
+        self.ms.clear();
+        self.sets.clear();
+        self.pool.clear();
+    }
+
+    fn xs_of(&self, n: Node) -> &[f64] {
+        &self.xs[n.x0 as usize..(n.x0 + n.n + 1) as usize]
+    }
+
+    /// Starts a node at boundary x.
+    fn open(&mut self, x: f64) -> Node {
+        self.xs.push(x);
+        Node {
+            x0: self.xs.len() as u32 - 1,
+            s0: self.ms.len().max(self.sets.len()) as u32,
+            n: 0,
+        }
+    }
+
+    /// Appends the interval (last boundary, hi) with member m to `node` (r = 0), merged
+    /// into the previous interval when that has the same member.
+    #[inline]
+    fn push_m(&mut self, node: &mut Node, hi: f64, m: u32) {
+        if node.n > 0 && self.ms[self.ms.len() - 1] == m {
+            *self.xs.last_mut().unwrap() = hi;
+        } else {
+            self.xs.push(hi);
+            self.ms.push(m);
+            node.n += 1;
+        }
+    }
+
+    /// The same for a member set (r > 0), given as a slice of piece indices.
+    fn push_set(&mut self, node: &mut Node, hi: f64, set: &[u32]) {
+        if node.n > 0 {
+            let [s, l] = self.sets[self.sets.len() - 1];
+            if self.pool[s as usize..(s + l) as usize] == *set {
+                *self.xs.last_mut().unwrap() = hi;
+                return;
+            }
+        }
+        self.xs.push(hi);
+        self.sets.push([self.pool.len() as u32, set.len() as u32]);
+        self.pool.extend_from_slice(set);
+        node.n += 1;
     }
 }
 
@@ -130,110 +352,375 @@ pub struct UProfile {
     starts: Vec<u32>,
     members: Vec<u32>,
     r: f64,
-    // Sweep scratch, kept to avoid allocating per row.
-    order: Vec<u32>,
-    ranges: Vec<(f64, f64)>,
-    active: Vec<u32>,
+    // Divide-and-conquer scratch (two levels, used in turn), kept to avoid allocating
+    // per row.
+    levels: [Level; 2],
+    cands: Vec<u32>,
+    keep: Vec<u32>,
+    split: Vec<u32>,
+    cuts: Vec<f64>,
     tmp: std::cell::RefCell<Vec<Prim>>,
 }
 
 impl UProfile {
     /// Rebuilds the profile as the top of `poly` (already rotated, object at x = 0) swept
-    /// by a disc of radius r.
+    /// by a disc of radius r: the upper envelope of its pieces, by divide and conquer (see
+    /// the module docs).
     pub fn build_top(&mut self, poly: &[[f64; 2]], r: f64) {
         self.pieces.clear();
         self.breaks.clear();
         self.starts.clear();
         self.members.clear();
         self.r = r;
+        let mut lv = std::mem::take(&mut self.levels);
+        lv[0].clear();
+        if r == 0.0 {
+            self.line_leaves(poly, &mut lv[0]);
+        } else {
+            self.disc_leaves(poly, r, &mut lv[0]);
+        }
+        // Merge neighbours (in the order of the boundary, so that they lie near each other)
+        // level by level until one envelope is left.
+        let tol = if r > 0.0 {
+            disc_tolerance(poly, r)
+        } else {
+            0.0
+        };
+        let mut cur = 0;
+        while lv[cur].nodes.len() > 1 {
+            let (a, b) = lv.split_at_mut(1);
+            let (src, dst) = if cur == 0 {
+                (&a[0], &mut b[0])
+            } else {
+                (&b[0], &mut a[0])
+            };
+            dst.clear();
+            for pair in src.nodes.chunks(2) {
+                let node = match *pair {
+                    [x, y] if r == 0.0 => self.merge_lines(src, x, y, dst),
+                    [x, y] => self.merge_sets(src, x, y, dst, r, tol),
+                    [x] => copy_node(src, x, dst, r == 0.0),
+                    _ => unreachable!(),
+                };
+                dst.nodes.push(node);
+            }
+            cur = 1 - cur;
+        }
+        let top = &lv[cur];
+        if let Some(&node) = top.nodes.first() {
+            self.breaks.extend_from_slice(top.xs_of(node));
+            self.starts.push(0);
+            for k in 0..node.n as usize {
+                let s = node.s0 as usize + k;
+                if r == 0.0 {
+                    if top.ms[s] != NONE {
+                        self.members.push(top.ms[s]);
+                    }
+                } else {
+                    let [a, l] = top.sets[s];
+                    self.members
+                        .extend_from_slice(&top.pool[a as usize..(a + l) as usize]);
+                }
+                self.starts.push(self.members.len() as u32);
+            }
+        }
+        self.levels = lv;
+    }
+
+    /// Point fingers: the pieces are the non-vertical edges, and the leaves are the
+    /// maximal x-monotone chains of the boundary (a chain's envelope is the chain itself:
+    /// a convex part has three, and needs no sorting at all).
+    fn line_leaves(&mut self, poly: &[[f64; 2]], out: &mut Level) {
         let n = poly.len();
-        for k in 0..n {
-            let (a, b) = (poly[k], poly[(k + 1) % n]);
-            if a[0] == b[0] {
-                // A vertical edge adds nothing between breakpoints, and at its own x the
-                // point value is taken as the max of the neighbouring slabs (see emit).
+        // Edge k runs from poly[k] to poly[k + 1]; a chain is a run of consecutive edges
+        // with the same sign of dx (vertical edges end chains: they add no piece, and at
+        // their own x the point value is the max of the neighbouring slabs, see emit).
+        // (No `% n` in these loops: an integer division per edge cost a tenth of the row.)
+        let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
+        let dir = |k: usize| (poly[next(k)][0] - poly[k][0]).partial_cmp(&0.0);
+        let mut k = 0;
+        while k < n {
+            let d = dir(k);
+            if d == Some(std::cmp::Ordering::Equal) || d.is_none() {
+                k += 1;
                 continue;
             }
-            let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
-            if r == 0.0 {
+            let mut l = k + 1;
+            while l < n && dir(l) == d {
+                l += 1;
+            }
+            // Edges k..l, as pieces first..first + (l - k).
+            let first = self.pieces.len() as u32;
+            for e in k..l {
+                let (a, b) = (poly[e], poly[next(e)]);
+                let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
                 self.pieces.push(Piece::Line {
                     u0: a[0],
                     y0: a[1],
                     u1: b[0],
                     slope: (b[1] - a[1]) / (b[0] - a[0]),
                 });
+            }
+            let rightwards = d == Some(std::cmp::Ordering::Greater);
+            let mut node = out.open(if rightwards {
+                poly[k][0]
             } else {
-                // The segment offset by r along its upward normal; the arcs at the vertices
-                // cover the rest of the capsule's top.
-                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-                let len = dx.hypot(dy);
-                let (nx, ny) = (-dy / len * r, dx / len * r);
-                let (u0, u1) = (a[0] + nx, b[0] + nx);
-                if u0 < u1 {
-                    self.pieces.push(Piece::Line {
-                        u0,
-                        y0: a[1] + ny,
-                        u1,
-                        slope: (b[1] - a[1]) / (b[0] - a[0]),
-                    });
-                }
+                poly[next(l - 1)][0]
+            });
+            for t in 0..(l - k) {
+                let (e, v) = if rightwards {
+                    (k + t, next(k + t))
+                } else {
+                    (l - 1 - t, l - 1 - t)
+                };
+                out.push_m(&mut node, poly[v][0], first + (e - k) as u32);
             }
+            out.nodes.push(node);
+            k = l;
         }
-        if r > 0.0 {
-            for p in poly {
-                self.pieces.push(Piece::Arc { cx: p[0], cy: p[1] });
-            }
-        }
-        if r == 0.0 {
-            // Every piece starts and ends at a vertex, and the vertices of vertical edges
-            // are breakpoints too (the part's extent may end on one).
-            self.breaks.extend(poly.iter().map(|p| p[0]));
-        } else {
-            for p in &self.pieces {
-                let (lo, hi) = p.range(r);
-                self.breaks.push(lo);
-                self.breaks.push(hi);
-            }
-        }
-        self.breaks.sort_unstable_by(f64::total_cmp);
-        self.breaks.dedup();
+    }
 
-        // Sweep the slabs left to right with the set of pieces spanning each.
-        self.order.clear();
-        self.order.extend(0..self.pieces.len() as u32);
-        let pieces = &self.pieces;
-        self.ranges.clear();
-        self.ranges.extend(pieces.iter().map(|p| p.range(r)));
-        let ranges = &self.ranges;
-        self.order
-            .sort_unstable_by(|&a, &b| ranges[a as usize].0.total_cmp(&ranges[b as usize].0));
-        self.active.clear();
-        let mut next = 0;
-        self.starts.push(0);
-        for s in 0..self.breaks.len().saturating_sub(1) {
-            let (lo, hi) = (self.breaks[s], self.breaks[s + 1]);
-            while next < self.order.len() && ranges[self.order[next] as usize].0 <= lo {
-                self.active.push(self.order[next]);
-                next += 1;
+    /// Disc fingers: each edge's segment offset by r along its upward normal, and an arc at
+    /// every vertex (the rest of the capsules' tops); each piece is a leaf, in boundary
+    /// order.
+    fn disc_leaves(&mut self, poly: &[[f64; 2]], r: f64, out: &mut Level) {
+        let n = poly.len();
+        for k in 0..n {
+            let p = poly[k];
+            self.pieces.push(Piece::Arc { cx: p[0], cy: p[1] });
+            let (a, b) = (poly[k], poly[if k + 1 == n { 0 } else { k + 1 }]);
+            if a[0] == b[0] {
+                // A vertical edge's offset is vertical: the arcs at its ends cover it.
+                continue;
             }
-            self.active.retain(|&p| ranges[p as usize].1 > lo);
-            if r == 0.0 {
-                // Edges of a simple polygon do not cross, so the edge highest at the
-                // slab's middle is highest across the slab.
-                let mid = 0.5 * (lo + hi);
-                if let Some(&best) = self.active.iter().max_by(|&&a, &&b| {
-                    pieces[a as usize]
-                        .at(mid, r)
-                        .total_cmp(&pieces[b as usize].at(mid, r))
-                }) {
-                    self.members.push(best);
-                }
-            } else {
-                // Disc-swept pieces of different edges may cross: keep them all.
-                self.members.extend_from_slice(&self.active);
+            let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len = dx.hypot(dy);
+            let (nx, ny) = (-dy / len * r, dx / len * r);
+            let (u0, u1) = (a[0] + nx, b[0] + nx);
+            if u0 < u1 {
+                self.pieces.push(Piece::Line {
+                    u0,
+                    y0: a[1] + ny,
+                    u1,
+                    slope: (b[1] - a[1]) / (b[0] - a[0]),
+                });
             }
-            self.starts.push(self.members.len() as u32);
         }
+        for (i, p) in self.pieces.iter().enumerate() {
+            let (lo, hi) = p.range(r);
+            let mut node = out.open(lo);
+            out.push_set(&mut node, hi, &[i as u32]);
+            out.nodes.push(node);
+        }
+    }
+
+    /// Merges envelopes a and b of `src` (point fingers: one member per interval; edges of
+    /// a simple polygon do not cross, so where both have a member the one higher at the
+    /// interval's middle is higher across it).
+    fn merge_lines(&self, src: &Level, a: Node, b: Node, dst: &mut Level) -> Node {
+        let (a, b) = if src.xs[b.x0 as usize] < src.xs[a.x0 as usize] {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        let (ax, bx) = (src.xs_of(a), src.xs_of(b));
+        let am = &src.ms[a.s0 as usize..(a.s0 + a.n) as usize];
+        let bm = &src.ms[b.s0 as usize..(b.s0 + b.n) as usize];
+        let (na, nb) = (am.len(), bm.len());
+        let mut node = dst.open(ax[0]);
+        // A's intervals wholly before B begins.
+        let mut i = 0;
+        while i < na && ax[i + 1] <= bx[0] {
+            dst.push_m(&mut node, ax[i + 1], am[i]);
+            i += 1;
+        }
+        if i < na && ax[i] < bx[0] {
+            dst.push_m(&mut node, bx[0], am[i]);
+        } else if i == na && ax[na] < bx[0] {
+            dst.push_m(&mut node, bx[0], NONE);
+        }
+        // Both overlap from x on.
+        let mut x = bx[0];
+        let mut j = 0;
+        let pieces = &self.pieces;
+        while i < na && j < nb {
+            let (ha, hb) = (ax[i + 1], bx[j + 1]);
+            let hi = ha.min(hb);
+            let (pa, pb) = (am[i], bm[j]);
+            let m = if pa == NONE {
+                pb
+            } else if pb == NONE {
+                pa
+            } else {
+                let mid = 0.5 * (x + hi);
+                if pieces[pa as usize].at(mid, 0.0) >= pieces[pb as usize].at(mid, 0.0) {
+                    pa
+                } else {
+                    pb
+                }
+            };
+            dst.push_m(&mut node, hi, m);
+            x = hi;
+            i += (ha == hi) as usize;
+            j += (hb == hi) as usize;
+        }
+        for i in i..na {
+            dst.push_m(&mut node, ax[i + 1], am[i]);
+        }
+        for j in j..nb {
+            dst.push_m(&mut node, bx[j + 1], bm[j]);
+        }
+        node
+    }
+
+    /// Merges envelopes a and b of `src` (disc fingers): each interval keeps the members of
+    /// both that no other member dominates on the whole interval ([`dominates`]); where
+    /// neither of two dominates (they cross inside) both stay, and the evaluators take the
+    /// max.
+    fn merge_sets(
+        &mut self,
+        src: &Level,
+        a: Node,
+        b: Node,
+        dst: &mut Level,
+        r: f64,
+        tol: f64,
+    ) -> Node {
+        let (a, b) = if src.xs[b.x0 as usize] < src.xs[a.x0 as usize] {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        let (ax, bx) = (src.xs_of(a), src.xs_of(b));
+        let set = |n: Node, k: usize| {
+            let [s, l] = src.sets[n.s0 as usize + k];
+            &src.pool[s as usize..(s + l) as usize]
+        };
+        let (na, nb) = (a.n as usize, b.n as usize);
+        let mut node = dst.open(ax[0]);
+        let mut i = 0;
+        while i < na && ax[i + 1] <= bx[0] {
+            dst.push_set(&mut node, ax[i + 1], set(a, i));
+            i += 1;
+        }
+        if i < na && ax[i] < bx[0] {
+            self.push_pruned(dst, &mut node, ax[i], bx[0], set(a, i), &[], r, tol);
+        } else if i == na && ax[na] < bx[0] {
+            dst.push_set(&mut node, bx[0], &[]);
+        }
+        let mut x = bx[0];
+        let mut j = 0;
+        while i < na && j < nb {
+            let (ha, hb) = (ax[i + 1], bx[j + 1]);
+            let hi = ha.min(hb);
+            self.push_pruned(dst, &mut node, x, hi, set(a, i), set(b, j), r, tol);
+            x = hi;
+            i += (ha == hi) as usize;
+            j += (hb == hi) as usize;
+        }
+        if i < na {
+            if ax[i] < x {
+                self.push_pruned(dst, &mut node, x, ax[i + 1], set(a, i), &[], r, tol);
+                i += 1;
+            }
+            for i in i..na {
+                dst.push_set(&mut node, ax[i + 1], set(a, i));
+            }
+        }
+        if j < nb {
+            if bx[j] < x {
+                self.push_pruned(dst, &mut node, x, bx[j + 1], set(b, j), &[], r, tol);
+                j += 1;
+            }
+            for j in j..nb {
+                dst.push_set(&mut node, bx[j + 1], set(b, j));
+            }
+        }
+        node
+    }
+
+    /// Appends the interval (last boundary, hi) of `node` with the members of `p` and `q`
+    /// that survive [`prune`] on it. Where several survive (they cross inside), the
+    /// interval is first cut at their crossings, so that each part keeps the one piece
+    /// highest on it (two where a crossing's rounding leaves doubt): a slab holds a
+    /// handful of members however many pieces span it.
+    #[allow(clippy::too_many_arguments)]
+    fn push_pruned(
+        &mut self,
+        dst: &mut Level,
+        node: &mut Node,
+        lo: f64,
+        hi: f64,
+        p: &[u32],
+        q: &[u32],
+        r: f64,
+        tol: f64,
+    ) {
+        let pieces = &self.pieces;
+        prune(
+            pieces,
+            &mut self.cands,
+            &mut self.keep,
+            lo,
+            hi,
+            p,
+            q,
+            r,
+            tol,
+        );
+        if self.keep.len() < 2 {
+            dst.push_set(node, hi, &self.keep);
+            return;
+        }
+        self.cuts.clear();
+        for (k, &a) in self.keep.iter().enumerate() {
+            for &b in &self.keep[k + 1..] {
+                crossings(&pieces[a as usize], &pieces[b as usize], r, &mut |u| {
+                    if lo < u && u < hi {
+                        self.cuts.push(u);
+                    }
+                });
+            }
+        }
+        if self.cuts.is_empty() {
+            dst.push_set(node, hi, &self.keep);
+            return;
+        }
+        self.cuts.sort_unstable_by(f64::total_cmp);
+        self.cuts.dedup();
+        self.cuts.push(hi);
+        std::mem::swap(&mut self.keep, &mut self.split);
+        let mut x = lo;
+        for &c in &self.cuts {
+            prune(
+                pieces,
+                &mut self.cands,
+                &mut self.keep,
+                x,
+                c,
+                &self.split,
+                &[],
+                r,
+                tol,
+            );
+            dst.push_set(node, c, &self.keep);
+            x = c;
+        }
+    }
+
+    /// The number of slabs (intervals between breakpoints).
+    pub fn slab_count(&self) -> usize {
+        self.breaks.len().saturating_sub(1)
+    }
+
+    /// The most members any slab holds (what each cell of that slab evaluates).
+    pub fn max_members(&self) -> usize {
+        self.starts
+            .windows(2)
+            .map(|w| (w[1] - w[0]) as usize)
+            .max()
+            .unwrap_or(0)
     }
 
     fn slab_value(&self, s: usize, u: f64) -> f64 {
@@ -329,14 +816,53 @@ impl UProfile {
         let b = &self.breaks;
         let mut cur = 0;
         if !b.is_empty() {
-            let m = b.len() - 1;
-            let end = first(cur, b[m], false);
+            // Cells before the profile's right end: the finger misses.
+            let end = first(cur, b[b.len() - 1], false);
             push(slabs, cur, end, &[]);
             cur = end;
-            for s in (0..=m).rev() {
-                let end = first(cur, b[s], true);
-                if end > cur {
-                    let v = sign * self.point_value(s);
+            // Walk the cells (u decreasing) rather than the breakpoints: from the slab of
+            // one run of cells, the next run's breakpoint is found by a galloping search,
+            // so a profile with far more breakpoints than cells costs O(n_x log) per finger,
+            // and one with few costs O(breakpoints).
+            // Invariant: u(cur) <= b[s].
+            let mut s = b.len() - 1;
+            while cur < nx {
+                let uc = u(cur);
+                // The smallest t <= s with b[t] >= uc.
+                let t = {
+                    let mut hi = s; // b[hi] >= uc
+                    let mut step = 1;
+                    let mut lo = loop {
+                        if hi < step {
+                            break 0;
+                        }
+                        let probe = hi - step;
+                        if b[probe] < uc {
+                            break probe;
+                        }
+                        hi = probe;
+                        step *= 2;
+                    };
+                    // b[lo] < uc <= b[hi], or lo = 0 (b[0] may be >= uc).
+                    if lo == 0 && b[0] >= uc {
+                        0
+                    } else {
+                        while hi - lo > 1 {
+                            let mid = lo + (hi - lo) / 2;
+                            if b[mid] < uc {
+                                lo = mid;
+                            } else {
+                                hi = mid;
+                            }
+                        }
+                        hi
+                    }
+                };
+                s = t;
+                if b[t] == uc {
+                    // Cells exactly on a breakpoint: its point value.
+                    let end = first(cur, b[t], true);
+                    let v = sign * self.point_value(t);
                     push(
                         slabs,
                         cur,
@@ -348,41 +874,43 @@ impl UProfile {
                             c: 0.0,
                         }],
                     );
+                    cur = end;
+                    continue;
                 }
-                cur = end;
-                if s == 0 {
+                if t == 0 {
+                    // Past the profile's left end.
                     break;
                 }
-                let end = first(cur, b[s - 1], false);
-                if end > cur {
-                    tmp.clear();
-                    let (ia, ib) = (cur, end - 1);
-                    let (ua, ub) = (u(ia), u(ib));
-                    let (p0, p1) = (self.starts[s - 1] as usize, self.starts[s] as usize);
-                    for &pi in &self.members[p0..p1] {
-                        let piece = self.pieces[pi as usize];
-                        tmp.push(match piece {
-                            Piece::Line { slope, .. } => Prim {
-                                kind: PRIM_LINE,
-                                a: (sign * piece.at(ua, r)) as f32,
-                                b: (-sign * slope * dx * inv_unit) as f32,
-                                c: 0.0,
+                // Cells inside slab t - 1, up to its left breakpoint.
+                let end = first(cur, b[t - 1], false);
+                tmp.clear();
+                let (ia, ib) = (cur, end - 1);
+                let (ua, ub) = (u(ia), u(ib));
+                let (p0, p1) = (self.starts[t - 1] as usize, self.starts[t] as usize);
+                for &pi in &self.members[p0..p1] {
+                    let piece = self.pieces[pi as usize];
+                    tmp.push(match piece {
+                        Piece::Line { slope, .. } => Prim {
+                            kind: PRIM_LINE,
+                            a: (sign * piece.at(ua, r)) as f32,
+                            b: (-sign * slope * dx * inv_unit) as f32,
+                            c: 0.0,
+                        },
+                        Piece::Arc { cx, cy } => Prim {
+                            kind: if sign > 0.0 {
+                                PRIM_ARC_UP
+                            } else {
+                                PRIM_ARC_DOWN
                             },
-                            Piece::Arc { cx, cy } => Prim {
-                                kind: if sign > 0.0 {
-                                    PRIM_ARC_UP
-                                } else {
-                                    PRIM_ARC_DOWN
-                                },
-                                a: (sign * cy) as f32,
-                                b: (r - (ua - cx)).max(0.0) as f32,
-                                c: (r + (ub - cx)).max(0.0) as f32,
-                            },
-                        });
-                    }
-                    push(slabs, cur, end, &tmp);
+                            a: (sign * cy) as f32,
+                            b: (r - (ua - cx)).max(0.0) as f32,
+                            c: (r + (ub - cx)).max(0.0) as f32,
+                        },
+                    });
                 }
+                push(slabs, cur, end, &tmp);
                 cur = end;
+                s = t - 1;
             }
         }
         push(slabs, cur, nx, &[]);
@@ -445,10 +973,23 @@ impl RowProfiles {
         j: usize,
         scratch: &mut RowScratch,
     ) {
+        self.push_row_in(part, Frame::of(part), gripper, axes, j, scratch);
+    }
+
+    /// [`push_row`](Self::push_row) with the part's [`Frame`] computed once by the caller
+    /// (it is O(N); a grid of many rows should not pay it per row).
+    pub fn push_row_in(
+        &mut self,
+        part: &Part,
+        frame: Frame,
+        gripper: &Gripper,
+        axes: &GridAxes,
+        j: usize,
+        scratch: &mut RowScratch,
+    ) {
         if self.offsets.is_empty() {
             self.offsets.push(0);
         }
-        let frame = Frame::of(part);
         self.unit = frame.unit;
         let inv_unit = 1.0 / frame.unit;
         let c0 = frame.centre;
@@ -498,19 +1039,20 @@ impl RowProfiles {
     ) -> RowProfiles {
         use rayon::prelude::*;
         let chunk = ((j1 - j0) / (4 * rayon::current_num_threads()).max(1)).max(1);
+        let frame = Frame::of(part);
         let parts: Vec<RowProfiles> = (j0..j1)
             .collect::<Vec<_>>()
             .par_chunks(chunk)
             .map_init(RowScratch::default, |scratch, rows| {
                 let mut rp = RowProfiles::default();
                 for &j in rows {
-                    rp.push_row(part, gripper, axes, j, scratch);
+                    rp.push_row_in(part, frame, gripper, axes, j, scratch);
                 }
                 rp
             })
             .collect();
         let mut out = RowProfiles {
-            unit: Frame::of(part).unit,
+            unit: frame.unit,
             ..RowProfiles::default()
         };
         out.offsets.push(0);

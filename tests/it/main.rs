@@ -15,6 +15,7 @@ mod batch;
 mod bench;
 mod cli;
 mod design;
+mod envelope;
 mod eval_cpu;
 mod figures;
 mod hardening;

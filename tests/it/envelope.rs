@@ -1,0 +1,169 @@
+//! The row profiles' upper envelope (eval::profile, built by divide and conquer) against
+//! the reference's `top` on jagged, comb-shaped and random parts, point and disc fingers;
+//! and the property that makes it fast: a slab holds few members even where a vertical
+//! line crosses the part hundreds of times.
+
+use crate::common::*;
+use formcage::eval::{cpu, profile::UProfile, reference};
+use formcage::model::shapes;
+use formcage::{Gripper, Origin, Part, Stroke};
+
+/// A comb: `teeth` thin teeth of height 1 on a base, so that turned by theta the teeth
+/// overhang each other and caves open sideways (not star-shaped, unlike `star`).
+fn comb(teeth: usize) -> Vec<[f64; 2]> {
+    let w = 1.0 / teeth as f64;
+    let mut v = vec![[0.0, -0.2], [1.0, -0.2]];
+    for t in (0..teeth).rev() {
+        let x0 = t as f64 * w;
+        v.push([x0 + 0.8 * w, 0.0]);
+        v.push([x0 + 0.6 * w, 1.0]);
+        v.push([x0 + 0.3 * w, 1.0]);
+        v.push([x0 + 0.2 * w, 0.0]);
+    }
+    v
+}
+
+fn random_star(seed: u64, n: usize) -> Vec<[f64; 2]> {
+    star(&mut Rng(seed), n, 0.2, 10.0).vertices().to_vec()
+}
+
+/// The profile's value against reference::top at random u, at every vertex's x and just
+/// inside and outside the ends of every vertex arc (vertex x +- r: there the top jumps, so
+/// its value at the exact end is decided by rounding, here and in the reference alike);
+/// returns the largest error relative to the part's size.
+fn check_profile(poly: &[[f64; 2]], r: f64, seed: u64) -> f64 {
+    let mut prof = UProfile::default();
+    prof.build_top(poly, r);
+    let lo = poly.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - r;
+    let hi = poly.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) + r;
+    let size = hi - lo;
+    let mut rng = Rng(seed);
+    let mut us: Vec<f64> = (0..400)
+        .map(|_| rng.range(lo - 0.05 * size, hi + 0.05 * size))
+        .collect();
+    for p in poly {
+        us.push(p[0]);
+        if r > 0.0 {
+            for f in [1.0 - 1e-7, 1.0 + 1e-7] {
+                us.extend([p[0] - f * r, p[0] + f * r]);
+            }
+        }
+    }
+    let mut worst = 0.0f64;
+    for u in us {
+        let want = reference::top(poly, u, r);
+        let got = prof.value(u);
+        if want.is_infinite() || got.is_infinite() {
+            assert_eq!(want, got, "u = {u}: reference {want}, profile {got}");
+        } else {
+            worst = worst.max((want - got).abs() / size);
+        }
+    }
+    worst
+}
+
+/// The part turned by theta about its own origin (the object at x = 0), as a row sees it.
+fn turned(v: &[[f64; 2]], theta: f64) -> Vec<[f64; 2]> {
+    let (s, c) = theta.sin_cos();
+    v.iter()
+        .map(|p| [c * p[0] - s * p[1], s * p[0] + c * p[1]])
+        .collect()
+}
+
+#[test]
+fn envelope_matches_reference_top_point_fingers() {
+    let parts = [
+        shapes::jagged_vertices(600, 40.0),
+        shapes::regular_vertices(500, 40.0),
+        comb(40),
+        random_star(7, 300),
+        random_star(8, 31),
+    ];
+    for (k, v) in parts.iter().enumerate() {
+        for t in 0..24 {
+            let th = 0.2618 * t as f64 + 0.01;
+            let poly = turned(v, th);
+            let e = check_profile(&poly, 0.0, 100 * k as u64 + t);
+            assert!(e <= 1e-12, "part {k}, theta {th}: error {e:e} of the size");
+        }
+    }
+}
+
+#[test]
+fn envelope_matches_reference_top_disc_fingers() {
+    let parts = [
+        (shapes::jagged_vertices(400, 40.0), 0.7),
+        (shapes::jagged_vertices(400, 40.0), 6.0),
+        (shapes::regular_vertices(300, 40.0), 2.5),
+        (comb(25), 0.004),
+        (comb(25), 0.03),
+        (random_star(9, 200), 0.3),
+        (random_star(10, 17), 2.0),
+    ];
+    for (k, (v, r)) in parts.iter().enumerate() {
+        for t in 0..16 {
+            let th = 0.3927 * t as f64 + 0.013;
+            let poly = turned(v, th);
+            let e = check_profile(&poly, *r, 1000 + 100 * k as u64 + t);
+            // Arcs near their vertical tangents lose half their digits to sqrt in f64
+            // (the reference's own formula); far below the surfaces' 1e-5 rule.
+            assert!(
+                e <= 1e-9,
+                "part {k}, r {r}, theta {th}: error {e:e} of the size"
+            );
+        }
+    }
+}
+
+/// Where a vertical line crosses the jagged part hundreds of times, a slab still holds a
+/// handful of members (the pieces that cross inside it), not every piece spanning it: the
+/// cost of a row does not grow with the crossings.
+#[test]
+fn jagged_slabs_hold_few_members() {
+    let v = shapes::jagged_vertices(4000, 40.0);
+    for r in [0.0, 0.2, 3.0] {
+        for t in 0..6 {
+            let th = 0.5 * t as f64 + 0.1;
+            let mut prof = UProfile::default();
+            prof.build_top(&turned(&v, th), r);
+            let m = prof.max_members();
+            assert!(m <= 3, "r {r}, theta {th}: a slab holds {m} members");
+            assert!(m >= 1);
+            // The envelope's slabs stay O(N) too (pieces, their ends and crossings).
+            let slabs = prof.slab_count();
+            assert!(slabs <= 4 * 8000, "r {r}: {slabs} slabs");
+        }
+    }
+}
+
+/// The whole fast path on jagged and comb parts against the reference (the surface rule of
+/// the other comparisons: 1e-5 of the diameter), point and disc fingers.
+#[test]
+fn jagged_and_comb_surfaces_match_the_reference() {
+    let parts = [
+        Part::from_vertices(
+            "jagged",
+            "mm",
+            &shapes::jagged_vertices(120, 40.0),
+            Origin::Centroid,
+        )
+        .unwrap(),
+        Part::from_vertices("comb", "mm", &comb(12), Origin::Centroid).unwrap(),
+    ];
+    for part in &parts {
+        let s = part.radius();
+        for r in [0.0, 0.03 * s] {
+            let g = Gripper::new(
+                [-0.3 * s, 0.4 * s, -0.5 * s, 0.2 * s],
+                r,
+                Stroke::new(0.0, 3.0 * s).unwrap(),
+            )
+            .unwrap();
+            let axes = axes_for(part, &g, 53, 41);
+            let surf = cpu::evaluate(part, &g, &axes);
+            let bad = compare(part, &g, &surf);
+            assert!(bad.is_empty(), "r {r}: {}", bad.join("\n"));
+            assert!(surf.escape_cells() < surf.data.len());
+        }
+    }
+}
