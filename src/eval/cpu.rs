@@ -106,6 +106,104 @@ pub fn combine(t1: f32, t2: f32, b3: f32, b4: f32, params: &EvalParams) -> f32 {
     }
 }
 
+/// Cells per step of the vectorised sweep: two SSE registers of f32 on baseline x86-64,
+/// one AVX register where the CPU has AVX2.
+const LANES: usize = 16;
+
+/// The point-finger sweep: G at every cell of `seg`, where finger k's height at cell n of
+/// the run is `a[k] + b[k] (s0[k] + n)` (one line per finger; an empty slab has a = -inf or
+/// +inf and b = 0). The same arithmetic as `prim_value` and `combine`, cell for cell and bit
+/// for bit (s0[k] + n is an exact integer, as `(i - start) as f32` is), written lane-wise so
+/// that the compiler evaluates [`LANES`] cells per instruction; AVX2 is used where the CPU
+/// has it (chosen at run time: the binary targets baseline x86-64).
+fn sweep_lines(a: &[f32; 4], b: &[f32; 4], s0: &[f32; 4], params: &EvalParams, seg: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { sweep_lines_avx2(a, b, s0, params, seg) };
+            return;
+        }
+    }
+    sweep_lines_lanes(a, b, s0, params, seg);
+}
+
+/// [`sweep_lines_lanes`] compiled for AVX2 (no FMA: a fused multiply-add would round
+/// differently from the scalar twin).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sweep_lines_avx2(
+    a: &[f32; 4],
+    b: &[f32; 4],
+    s0: &[f32; 4],
+    params: &EvalParams,
+    seg: &mut [f32],
+) {
+    sweep_lines_lanes(a, b, s0, params, seg);
+}
+
+#[inline(always)]
+fn sweep_lines_lanes(
+    a: &[f32; 4],
+    b: &[f32; 4],
+    s0: &[f32; 4],
+    params: &EvalParams,
+    seg: &mut [f32],
+) {
+    // `combine`'s escape test with the flag folded in: g > +inf never holds.
+    let d_max = if params.flags & FLAG_HAS_D_MAX != 0 {
+        params.d_max
+    } else {
+        f32::INFINITY
+    };
+    let d_min = params.d_min;
+    let lane: [f32; LANES] = std::array::from_fn(|l| l as f32);
+    let ([a0, a1, a2, a3], [b0, b1, b2, b3], [s00, s01, s02, s03]) = (*a, *b, *s0);
+    // One cell per lane, all four fingers in registers (no array of heights in memory).
+    let step = |base: f32, chunk: &mut [f32; LANES]| {
+        for l in 0..LANES {
+            let n = base + lane[l];
+            let upper = (a0 + b0 * (s00 + n)).max(a1 + b1 * (s01 + n));
+            let lower = (a2 + b2 * (s02 + n)).min(a3 + b3 * (s03 + n));
+            let g = upper - lower;
+            let escape = (upper == f32::NEG_INFINITY) | (lower == f32::INFINITY) | (g > d_max);
+            chunk[l] = if escape { f32::INFINITY } else { g.max(d_min) };
+        }
+    };
+    let mut chunks = seg.chunks_exact_mut(LANES);
+    let mut base = 0f32;
+    for chunk in &mut chunks {
+        step(base, chunk.try_into().unwrap());
+        base += LANES as f32;
+    }
+    // The last few cells through one more full step (runs are often short: a whole
+    // scalar tail would cost as much as the vector part).
+    let rest = chunks.into_remainder();
+    if !rest.is_empty() {
+        let mut tail = [0f32; LANES];
+        step(base, &mut tail);
+        let k = rest.len();
+        rest.copy_from_slice(&tail[..k]);
+    }
+}
+
+/// Band row r of `rp` cell by cell through `finger_height` and `combine` alone: the plain
+/// twin of the shader, which [`eval_row`] must equal bit for bit (tests/it/eval_cpu.rs).
+pub fn eval_row_scalar(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
+    let fingers: [&[Slab]; 4] = std::array::from_fn(|k| rp.finger(r, k));
+    let mut at = [0usize; 4];
+    for (i, o) in out.iter_mut().enumerate().take(params.nx as usize) {
+        let i = i as u32;
+        let h: [f32; 4] = std::array::from_fn(|k| {
+            while fingers[k][at[k]].end <= i {
+                at[k] += 1;
+            }
+            finger_height(k, &fingers[k][at[k]], &rp.prims, i, params.dx)
+        });
+        *o = combine(h[0], h[1], h[2], h[3], params);
+    }
+}
+
 /// Evaluates band row r of `rp` into `out` (one row of nx cells), in `rp`'s unit: `params`
 /// must be in it too (`params_in`), and [`to_part_units`] turns the row into G.
 pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
@@ -122,8 +220,7 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
                 || (s.prim_count == 1 && rp.prims[s.prim_start as usize].kind == PRIM_LINE)
         });
         if simple {
-            // The common case (point fingers): every finger on at most one line. The loop
-            // below is branch-free and vectorises.
+            // The common case (point fingers): every finger on at most one line.
             let mut a = [0f32; 4];
             let mut b = [0f32; 4];
             let mut s0 = [0f32; 4];
@@ -143,13 +240,7 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
                 }
                 s0[k] = (i - s.start) as f32;
             }
-            let seg = &mut out[i as usize..end as usize];
-            for (n, o) in seg.iter_mut().enumerate() {
-                let n = n as f32;
-                // An empty slab has b = 0, so a + 0 * s keeps its infinity.
-                let h: [f32; 4] = std::array::from_fn(|k| a[k] + b[k] * (s0[k] + n));
-                *o = combine(h[0], h[1], h[2], h[3], params);
-            }
+            sweep_lines(&a, &b, &s0, params, &mut out[i as usize..end as usize]);
         } else {
             for c in i..end {
                 let h: [f32; 4] =

@@ -24,9 +24,29 @@
 //!   the part's size (exact in binary floating point), so the f32 squares of the disc
 //!   primitives neither overflow nor underflow; the evaluators multiply G back.
 //!
-//! Cost per row: O(N log N) to sort the breakpoints, O(N k) for the sweep (k = the most
-//! pieces one vertical line meets: 2 for a convex part with point fingers), O(N) slabs per
-//! finger. The cells are then swept through the slabs in O(n_x) by the evaluators.
+//! The envelope is built by divide and conquer: the pieces are cut into leaves, leaves are
+//! merged pairwise, level by level, in the order of the boundary (so that merged envelopes
+//! lie near each other), each merge a linear walk over both lists of breakpoints.
+//!
+//! - *Point fingers* (r = 0): the pieces are the edges, and a leaf is a maximal x-monotone
+//!   chain of them (its envelope is the chain itself). Edges of a simple polygon do not
+//!   cross, so where two envelopes overlap the piece higher at the middle of a sub-interval
+//!   is higher across it: every slab holds one member.
+//! - *Disc fingers* (r > 0): the pieces are each edge's segment offset by r and an arc at
+//!   every vertex; they can cross. A merged sub-interval keeps the members that no other
+//!   member dominates on all of it (exact tests: line against line and arc against arc at
+//!   both ends, a line against an arc also at their tangency point, clamped); where several
+//!   stay, the interval is cut at their crossings first. A slab thus holds one member, or
+//!   two where rounding leaves a crossing in doubt (the evaluators take the max).
+//!
+//! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
+//! chains: three for a convex part, which costs O(N) and no sorting; about N for a jagged
+//! one), whatever the number k of pieces a vertical line meets. The result has O(N) slabs
+//! (O(N alpha(N)) for discs). Emitting a finger's slabs walks the cells, finding each run's
+//! breakpoint by a galloping search: O(min(slabs, n_x log slabs)) per finger. The cells are
+//! then swept through the slabs in O(n_x) by the evaluators. (Until this version the sweep
+//! kept every piece spanning each slab: O(N k) per row, 40x slower on a jagged 10,000-gon
+//! than on a regular one.)
 
 use crate::model::{GridAxes, Gripper, Part};
 

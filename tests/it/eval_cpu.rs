@@ -67,3 +67,46 @@ proptest::proptest! {
         proptest::prop_assume!(s.escape_cells() < s.data.len());
     }
 }
+
+/// The vectorised sweep of `eval_row` (16 cells a step, AVX2 where the CPU has it) equals
+/// its scalar twin (`finger_height` and `combine` per cell, as the shader computes) bit for
+/// bit, on random parts with point and disc fingers and on a 100-spike jagged part.
+#[test]
+fn vectorised_row_equals_the_scalar_twin_bit_for_bit() {
+    use formcage::eval::profile::RowProfiles;
+    let mut cases: Vec<(formcage::Part, formcage::Gripper)> = (0..24)
+        .map(|s| {
+            seeded_case(
+                5000 + s,
+                3 + (s as usize % 30),
+                if s % 2 == 0 { 0.3 } else { 1.0 },
+                if s % 3 == 0 { 0.05 } else { 0.0 },
+            )
+        })
+        .collect();
+    let (_, g) = seeded_case(1, 8, 0.5, 0.0);
+    let jag = formcage::model::shapes::jagged(200, 1.0);
+    cases.push((jag, g));
+    for (n, (part, g)) in cases.iter().enumerate() {
+        for nx in [2, 15, 16, 17, 333] {
+            let axes = axes_for(part, g, nx, 9);
+            let rp = RowProfiles::build(part, g, &axes, 0, axes.ntheta());
+            let params = cpu::params_in(g, &axes, 0, axes.ntheta(), rp.unit());
+            for r in 0..axes.ntheta() {
+                let mut fast = vec![0f32; nx];
+                let mut plain = vec![1f32; nx];
+                cpu::eval_row(&rp, r, &params, &mut fast);
+                cpu::eval_row_scalar(&rp, r, &params, &mut plain);
+                for i in 0..nx {
+                    assert_eq!(
+                        fast[i].to_bits(),
+                        plain[i].to_bits(),
+                        "case {n}, nx {nx}, row {r}, cell {i}: {} vs {}",
+                        fast[i],
+                        plain[i]
+                    );
+                }
+            }
+        }
+    }
+}
