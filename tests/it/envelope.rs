@@ -81,7 +81,7 @@ fn envelope_matches_reference_top_point_fingers() {
     ];
     for (k, v) in parts.iter().enumerate() {
         for t in 0..24 {
-            let th = 0.2618 * t as f64 + 0.01;
+            let th = std::f64::consts::PI / 12.0 * t as f64 + 0.01;
             let poly = turned(v, th);
             let e = check_profile(&poly, 0.0, 100 * k as u64 + t);
             assert!(e <= 1e-12, "part {k}, theta {th}: error {e:e} of the size");
@@ -102,7 +102,7 @@ fn envelope_matches_reference_top_disc_fingers() {
     ];
     for (k, (v, r)) in parts.iter().enumerate() {
         for t in 0..16 {
-            let th = 0.3927 * t as f64 + 0.013;
+            let th = std::f64::consts::FRAC_PI_8 * t as f64 + 0.013;
             let poly = turned(v, th);
             let e = check_profile(&poly, *r, 1000 + 100 * k as u64 + t);
             // Arcs near their vertical tangents lose half their digits to sqrt in f64
