@@ -4,6 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::edge_tree::{Cost, EdgeTree};
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
 
@@ -62,48 +63,80 @@ impl Default for BottomOptions {
     }
 }
 
-/// G at a point u = (x, rho theta).
+/// G at a point u = (x, rho theta), bit for bit the reference evaluator, in O(log N) per
+/// call for a part of N edges: the finger heights come from an [`EdgeTree`] built once
+/// here (see `edge_tree`'s docs for why the bits are the reference's).
 pub struct Exact<'a> {
     pub part: &'a Part,
     pub gripper: &'a Gripper,
     pub rho: f64,
+    tree: EdgeTree<'a>,
 }
 
 impl<'a> Exact<'a> {
     pub fn new(part: &'a Part, gripper: &'a Gripper) -> Self {
         let rho = part.radius().max(f64::MIN_POSITIVE);
-        Exact { part, gripper, rho }
+        Exact {
+            part,
+            gripper,
+            rho,
+            tree: EdgeTree::new(part.vertices()),
+        }
     }
     /// G at u, bit for bit the reference evaluator's `g` (see [`heights`](Self::heights)).
     #[inline]
     pub fn g(&self, u: [f64; 2]) -> f64 {
         reference::combine(self.heights(u), self.gripper)
     }
-    /// The four finger heights at u, bit for bit `reference::finger_heights`: the same
-    /// arithmetic per edge, without its allocations, and skipping the edges whose swept
-    /// capsule cannot reach the finger's line (they give -inf there).
+    /// The four finger heights at u, bit for bit `reference::finger_heights`.
     pub fn heights(&self, u: [f64; 2]) -> [f64; 4] {
+        self.heights_counted(u, &mut Cost::default())
+    }
+    /// [`heights`](Self::heights), adding the work done to `cost` (tests and
+    /// measurements: nodes tested and edges evaluated per call).
+    pub fn heights_counted(&self, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
         let (x, theta) = (u[0], u[1] / self.rho);
-        let verts = self.part.vertices();
-        let mut stack = [[0.0f64; 2]; 64];
-        let mut heap = Vec::new();
-        let poly: &mut [[f64; 2]] = if verts.len() <= stack.len() {
-            &mut stack[..verts.len()]
-        } else {
-            heap.resize(verts.len(), [0.0; 2]);
-            &mut heap
-        };
         let (s, c) = theta.sin_cos();
-        for (q, p) in poly.iter_mut().zip(verts) {
-            *q = [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]];
-        }
         let f = self.gripper.fingers();
         let r = self.gripper.finger_radius();
+        let verts = self.part.vertices();
+        if verts.len() <= SMALL {
+            // A small part: place it once and loop over its edges (cheaper than the
+            // tree's node tests at this size).
+            let mut poly = [[0.0f64; 2]; SMALL];
+            let poly = &mut poly[..verts.len()];
+            for (q, p) in poly.iter_mut().zip(verts) {
+                *q = [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]];
+            }
+            cost.edges += 4 * verts.len();
+            return [
+                small_top(poly, f[0], r, false),
+                small_top(poly, f[1], r, false),
+                -small_top(poly, f[2], r, true),
+                -small_top(poly, f[3], r, true),
+            ];
+        }
+        let t = &self.tree;
         [
-            fast_top(poly, f[0], r, false),
-            fast_top(poly, f[1], r, false),
-            -fast_top(poly, f[2], r, true),
-            -fast_top(poly, f[3], r, true),
+            t.top(s, c, x, f[0], r, false, cost),
+            t.top(s, c, x, f[1], r, false, cost),
+            -t.top(s, c, x, f[2], r, true, cost),
+            -t.top(s, c, x, f[3], r, true, cost),
+        ]
+    }
+    /// The same heights by the plain loop over every edge (O(N) per call): the baseline
+    /// the index is measured against.
+    pub fn heights_linear(&self, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
+        let (x, theta) = (u[0], u[1] / self.rho);
+        let (s, c) = theta.sin_cos();
+        let f = self.gripper.fingers();
+        let r = self.gripper.finger_radius();
+        let t = &self.tree;
+        [
+            t.top_linear(s, c, x, f[0], r, false, cost),
+            t.top_linear(s, c, x, f[1], r, false, cost),
+            -t.top_linear(s, c, x, f[2], r, true, cost),
+            -t.top_linear(s, c, x, f[3], r, true, cost),
         ]
     }
     pub fn to_pose(&self, u: [f64; 2]) -> (f64, f64) {
@@ -114,9 +147,13 @@ impl<'a> Exact<'a> {
     }
 }
 
+/// Parts of at most this many vertices are evaluated by the plain loop.
+const SMALL: usize = 64;
+
 /// `reference::top` of the placed polygon (mirrored in y when `flip`, as
-/// `reference::bot` does), skipping edges whose capsule misses the line x = f.
-fn fast_top(poly: &[[f64; 2]], f: f64, r: f64, flip: bool) -> f64 {
+/// `reference::bot` does), skipping edges whose capsule misses the line x = f (they give
+/// -inf there).
+fn small_top(poly: &[[f64; 2]], f: f64, r: f64, flip: bool) -> f64 {
     let n = poly.len();
     // Half-width of an edge's capsule beyond its x range, with room for rounding.
     let reach = if r > 0.0 {

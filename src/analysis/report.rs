@@ -378,14 +378,8 @@ pub fn analyze(
             let m = opts.squeeze_samples.min(n);
             let c = cage.cells[(s * n + n / 2) / m.max(1)] as usize;
             let (i, j) = (c % ax.nx(), c / ax.nx());
-            let (start, end, steps) = squeeze::squeeze(
-                part,
-                gripper,
-                ax.x(i),
-                ax.theta(j),
-                0.5 * spacing,
-                &opts.bottom,
-            );
+            let (start, end, steps) =
+                squeeze::squeeze_with(&ex, ax.x(i), ax.theta(j), 0.5 * spacing, &opts.bottom);
             let mut end = end;
             end.theta = wrap_theta(end.theta, ax.theta_0());
             let reached = reached_basin(&ex, &out, &which, ci, &end);

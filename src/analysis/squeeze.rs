@@ -43,10 +43,21 @@ pub fn squeeze(
     h0: f64,
     opts: &BottomOptions,
 ) -> (PoseG, PoseG, usize) {
-    let ex = Exact::new(part, gripper);
+    squeeze_with(&Exact::new(part, gripper), x, theta, h0, opts)
+}
+
+/// [`squeeze`] with an exact evaluator already built (its edge index is built once per
+/// analysis, not once per squeeze).
+pub fn squeeze_with(
+    ex: &Exact,
+    x: f64,
+    theta: f64,
+    h0: f64,
+    opts: &BottomOptions,
+) -> (PoseG, PoseG, usize) {
     let u0 = ex.from_pose(x, theta);
     let g0 = ex.g(u0);
-    let (u, g, steps, _) = refine_counted(&ex, u0, h0, opts);
+    let (u, g, steps, _) = refine_counted(ex, u0, h0, opts);
     let (xe, te) = ex.to_pose(u);
     (
         PoseG { x, theta, g: g0 },

@@ -6,6 +6,7 @@
 mod common;
 
 mod analysis_basins;
+mod analysis_exact;
 mod analysis_parts;
 mod analysis_report;
 mod analysis_screen;

@@ -1,0 +1,366 @@
+//! The index that makes the analysis's exact evaluator cheap for parts with many edges: a
+//! tree of bounding circles over the part's edges, queried for the highest capsule top on
+//! a finger's line in O(log N) node tests for a convex part (instead of every edge).
+//!
+//! `reference::top` is the maximum of `reference::capsule_top` over every edge of the
+//! placed polygon: O(N) per finger per call. The refinement of minima calls G hundreds of
+//! thousands of times, so on a 10,000-gon that was nearly all of `analyze`'s time. Here
+//! the edges, in boundary order, are cut into runs of [`LEAF`] edges; each run, and each
+//! node above (the union of two consecutive runs), keeps a circle holding all its
+//! vertices, in the part's own frame. A rotation moves a circle's centre and keeps its
+//! radius, so one tree serves every pose: at pose (x, theta) a node's vertices lie within
+//! `rad` of its centre placed at that pose, which bounds both where its edges can meet a
+//! vertical line and how high any capsule top of theirs can be there. A query descends
+//! from the root, skipping nodes whose circle (grown by the disc radius and a rounding
+//! margin) misses the line or whose highest possible top is below the best value found so
+//! far, and visiting the more promising child first.
+//!
+//! **Bit for bit the reference.** The surviving edges are evaluated with the very same
+//! arithmetic (`reference::place`'s formula for each vertex, then
+//! `reference::capsule_top`), and f64 `max` is exact, so the maximum over a subset of
+//! edges that contains every edge attaining it is the reference's value. A skipped edge
+//! is strictly below a value already found, so it cannot attain the maximum. The one way
+//! evaluation order could show is a tie of +0 and -0 from two edges (equal values,
+//! different bits, where `max` returns whichever the reference's index order gives);
+//! when a query meets such a tie it recomputes the top in the reference's order over all
+//! edges ([`Cost::fallbacks`] counts these).
+//!
+//! Costs: building is O(N log N) (each level computes its circles from the vertices),
+//! once per [`Exact`](super::bottom::Exact); memory about 2N / LEAF nodes. A query is
+//! O(log N) node tests plus the leaves the line meets near the top; a jagged outline that
+//! a line meets k times costs at most O(k log N), and the height test prunes most of
+//! those (only crossings near the highest can hold the maximum).
+
+use crate::eval::reference;
+
+/// Edges per leaf: small enough that a leaf the line meets costs a few capsule tops,
+/// large enough that the tree stays shallow.
+pub const LEAF: usize = 8;
+
+/// Work done by queries, for tests and measurements: tree nodes tested, edges evaluated
+/// (capsule tops computed, or in a fallback every edge of the part) and fallbacks to the
+/// reference's order.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Cost {
+    pub nodes: usize,
+    pub edges: usize,
+    pub fallbacks: usize,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Node {
+    /// The axis of the node's capsule, in the part's frame: every vertex of the node's
+    /// edges (so every point of them) lies within `rad` of the segment p q (the query's
+    /// margin covers the rounding of this and of the placements). A capsule rather than a
+    /// circle: a run of edges is long and thin (a stretch of outline, a spike), and the
+    /// capsule's height on a line is close to the run's own.
+    p: [f64; 2],
+    q: [f64; 2],
+    rad: f64,
+    /// The node's edges are `lo..hi` (edge k runs from vertex k to vertex k + 1 mod n).
+    lo: usize,
+    hi: usize,
+    /// Children (inner nodes only; a leaf has `left == NONE`).
+    left: usize,
+    right: usize,
+}
+
+const NONE: usize = usize::MAX;
+
+/// The bounding-circle tree over a polygon's edges (see the module docs).
+#[derive(Debug, Clone)]
+pub struct EdgeTree<'a> {
+    verts: &'a [[f64; 2]],
+    nodes: Vec<Node>,
+    /// The largest |p| over the vertices: the scale of the rounding margin.
+    radius: f64,
+}
+
+/// The vertex `p` placed at pose (x, theta) with (s, c) = theta.sin_cos(): the very
+/// expression of `reference::place`, so every coordinate has the same bits.
+#[inline(always)]
+fn place(p: [f64; 2], s: f64, c: f64, x: f64) -> [f64; 2] {
+    [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]]
+}
+
+impl<'a> EdgeTree<'a> {
+    /// Builds the tree over the closed polygon `verts` (at least 1 vertex).
+    pub fn new(verts: &'a [[f64; 2]]) -> Self {
+        let n = verts.len();
+        let radius = verts.iter().map(|p| p[0].hypot(p[1])).fold(0.0, f64::max);
+        let mut nodes = Vec::with_capacity(2 * n.div_ceil(LEAF) + 1);
+        if n > 0 {
+            build(verts, 0, n, &mut nodes);
+        }
+        EdgeTree {
+            verts,
+            nodes,
+            radius,
+        }
+    }
+
+    /// The highest capsule top of radius `r` on the line x = f over the polygon placed at
+    /// (x, theta), (s, c) = theta.sin_cos(), mirrored in y when `flip`: bit for bit
+    /// `reference::top(&reference::place(..), f, r)` (with `flip`, that of the mirrored
+    /// polygon, i.e. `-reference::bot`). `-inf` when the line misses.
+    #[allow(clippy::too_many_arguments)]
+    pub fn top(&self, s: f64, c: f64, x: f64, f: f64, r: f64, flip: bool, cost: &mut Cost) -> f64 {
+        let n = self.verts.len();
+        if n == 0 {
+            return f64::NEG_INFINITY;
+        }
+        let ys = if flip { -1.0 } else { 1.0 };
+        // Rounding margin: every computed coordinate is within a few ulps of its exact
+        // value at this scale; 1e-9 of it is millions of ulps and far below any edge.
+        let slop = 1e-9 * (x.abs() + self.radius + f.abs() + r);
+        let grow = r + slop;
+        // The same per-edge reach as the plain loop: beyond it the capsule gives -inf.
+        let reach = if r > 0.0 {
+            2.0 * r + 1e-9 * (f.abs() + 1.0)
+        } else {
+            0.0
+        };
+        let mut best = f64::NEG_INFINITY;
+        let mut tie = false;
+        // Depth-first, each node at most once; the stack holds at most one pending sibling
+        // per level, and the depth is below 64 for any polygon that fits in memory.
+        let mut stack = [(0usize, 0.0f64); 128];
+        let mut top_of_stack = 0;
+        // (node, the highest top any of its edges can reach), or None when it misses.
+        let bound = |k: usize, cost: &mut Cost| -> Option<f64> {
+            cost.nodes += 1;
+            let nd = &self.nodes[k];
+            let (p, q) = (place(nd.p, s, c, x), place(nd.q, s, c, x));
+            capsule_bound([p[0], ys * p[1]], [q[0], ys * q[1]], f, nd.rad + grow)
+                .map(|ub| ub + slop)
+        };
+        if let Some(ub) = bound(0, cost) {
+            stack[0] = (0, ub);
+            top_of_stack = 1;
+        }
+        while top_of_stack > 0 {
+            top_of_stack -= 1;
+            let (k, ub) = stack[top_of_stack];
+            // Strictly below what is found: none of its edges can attain the maximum.
+            if ub < best {
+                continue;
+            }
+            let nd = self.nodes[k];
+            if nd.left != NONE {
+                let a = bound(nd.left, cost).map(|ub| (nd.left, ub));
+                let b = bound(nd.right, cost).map(|ub| (nd.right, ub));
+                // The more promising child last, so it is taken first.
+                let (first, second) = match (a, b) {
+                    (Some(a), Some(b)) if a.1 > b.1 => (Some(b), Some(a)),
+                    other => other,
+                };
+                for e in [first, second].into_iter().flatten() {
+                    if e.1 >= best {
+                        stack[top_of_stack] = e;
+                        top_of_stack += 1;
+                    }
+                }
+                continue;
+            }
+            let mut a = place(self.verts[nd.lo], s, c, x);
+            for e in nd.lo..nd.hi {
+                let b = place(self.verts[(e + 1) % n], s, c, x);
+                let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
+                if !(f < lo - reach || f > hi + reach) {
+                    cost.edges += 1;
+                    let v = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
+                    if v > best {
+                        best = v;
+                    } else if v == best && v.to_bits() != best.to_bits() {
+                        tie = true;
+                    }
+                }
+                a = b;
+            }
+        }
+        if tie {
+            cost.fallbacks += 1;
+            return self.top_linear(s, c, x, f, r, flip, cost);
+        }
+        best
+    }
+
+    /// The same top by the plain loop over every edge in the reference's order (the
+    /// fallback for a +0/-0 tie, and the baseline the tests compare the tree's cost with).
+    #[allow(clippy::too_many_arguments)]
+    pub fn top_linear(
+        &self,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        r: f64,
+        flip: bool,
+        cost: &mut Cost,
+    ) -> f64 {
+        let n = self.verts.len();
+        let ys = if flip { -1.0 } else { 1.0 };
+        let mut best = f64::NEG_INFINITY;
+        for e in 0..n {
+            let a = place(self.verts[e], s, c, x);
+            let b = place(self.verts[(e + 1) % n], s, c, x);
+            cost.edges += 1;
+            best = best.max(reference::capsule_top(
+                [a[0], ys * a[1]],
+                [b[0], ys * b[1]],
+                f,
+                r,
+            ));
+        }
+        best
+    }
+
+    /// Nodes in the tree.
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+}
+
+/// An upper bound of the heights of the capsule of radius `rho` about segment (p, q) on
+/// the line x = f, or None when the line misses it: the highest end of the part of the
+/// axis within `rho` of the line in x, plus `rho`. Rounding: within a few ulps of the
+/// coordinates' scale, which the caller's margin covers (a steep axis is taken whole, so
+/// no division by a tiny dx magnifies the error).
+#[inline]
+fn capsule_bound(p: [f64; 2], q: [f64; 2], f: f64, rho: f64) -> Option<f64> {
+    let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+    if dx.abs() * 1e6 <= dy.abs() {
+        if p[0].min(q[0]) - rho > f || p[0].max(q[0]) + rho < f {
+            return None;
+        }
+        return Some(p[1].max(q[1]) + rho);
+    }
+    let ta = (f - rho - p[0]) / dx;
+    let tb = (f + rho - p[0]) / dx;
+    let lo = ta.min(tb).max(0.0);
+    let hi = ta.max(tb).min(1.0);
+    if lo > hi {
+        return None;
+    }
+    Some((p[1] + lo * dy).max(p[1] + hi * dy) + rho)
+}
+
+/// Builds the node for edges `lo..hi` and its subtree; returns its index.
+fn build(verts: &[[f64; 2]], lo: usize, hi: usize, nodes: &mut Vec<Node>) -> usize {
+    let n = verts.len();
+    let at = nodes.len();
+    // The capsule along the principal axis of the node's vertices lo..=hi.
+    let ring = || (lo..=hi).map(|k| verts[k % n]);
+    let count = (hi - lo + 1) as f64;
+    let mut m = [0.0, 0.0];
+    for p in ring() {
+        m[0] += p[0] / count;
+        m[1] += p[1] / count;
+    }
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in ring() {
+        let (a, b) = (p[0] - m[0], p[1] - m[1]);
+        sxx += a * a;
+        sxy += a * b;
+        syy += b * b;
+    }
+    let phi = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let d = [phi.cos(), phi.sin()];
+    let (mut t0, mut t1) = (f64::INFINITY, f64::NEG_INFINITY);
+    for p in ring() {
+        let t = (p[0] - m[0]) * d[0] + (p[1] - m[1]) * d[1];
+        t0 = t0.min(t);
+        t1 = t1.max(t);
+    }
+    let p = [m[0] + t0 * d[0], m[1] + t0 * d[1]];
+    let q = [m[0] + t1 * d[0], m[1] + t1 * d[1]];
+    // The radius from the actual distances to the segment (not the perpendicular
+    // offsets), so it holds whatever the rounding of the axis.
+    let rad = ring().map(|v| seg_dist(v, p, q)).fold(0.0, f64::max);
+    nodes.push(Node {
+        p,
+        q,
+        rad,
+        lo,
+        hi,
+        left: NONE,
+        right: NONE,
+    });
+    if hi - lo > LEAF {
+        let mid = lo + (hi - lo) / 2;
+        let left = build(verts, lo, mid, nodes);
+        let right = build(verts, mid, hi, nodes);
+        nodes[at].left = left;
+        nodes[at].right = right;
+    }
+    at
+}
+
+/// Distance from v to the segment (p, q).
+fn seg_dist(v: [f64; 2], p: [f64; 2], q: [f64; 2]) -> f64 {
+    let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
+    let l2 = dx * dx + dy * dy;
+    let t = if l2 > 0.0 {
+        (((v[0] - p[0]) * dx + (v[1] - p[1]) * dy) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (v[0] - p[0] - t * dx).hypot(v[1] - p[1] - t * dy)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A +0 / -0 tie between two edges is resolved in the reference's order: the query
+    /// falls back and gives the reference's bits, whichever zero that is.
+    #[test]
+    fn signed_zero_ties_follow_the_reference() {
+        let vals = [-1.0, -0.0, 0.0, 1.0];
+        let mut fallbacks = 0;
+        let mut checked = 0;
+        // Triangles and quadrilaterals with coordinates in {-1, -0, 0, 1}, at poses and
+        // finger lines through their vertices, where two edges meet the line at height 0.
+        for code in 0..4usize.pow(8) {
+            let p: Vec<[f64; 2]> = (0..4)
+                .map(|k| [vals[(code >> (4 * k)) & 3], vals[(code >> (4 * k + 2)) & 3]])
+                .collect();
+            for n in [3, 4] {
+                let v = &p[..n];
+                let tree = EdgeTree::new(v);
+                for theta in [0.0f64, -0.0] {
+                    let (s, c) = theta.sin_cos();
+                    for x in [0.0, -0.0] {
+                        for f in [-1.0, -0.0, 0.0, 1.0] {
+                            for flip in [false, true] {
+                                let mut cost = Cost::default();
+                                let got = tree.top(s, c, x, f, 0.0, flip, &mut cost);
+                                let poly: Vec<[f64; 2]> = reference_place(v, x, theta)
+                                    .into_iter()
+                                    .map(|q| if flip { [q[0], -q[1]] } else { q })
+                                    .collect();
+                                let want = reference::top(&poly, f, 0.0);
+                                assert_eq!(got.to_bits(), want.to_bits(), "{v:?} {x} {theta} {f}");
+                                fallbacks += cost.fallbacks;
+                                checked += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 0);
+        assert!(fallbacks > 0, "no +0/-0 tie met: the fallback is untested");
+    }
+
+    fn reference_place(v: &[[f64; 2]], x: f64, theta: f64) -> Vec<[f64; 2]> {
+        let (s, c) = theta.sin_cos();
+        v.iter()
+            .map(|p| [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]])
+            .collect()
+    }
+}
