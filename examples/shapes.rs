@@ -10,7 +10,9 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let out = PathBuf::from(args.next().unwrap_or_else(|| "target/shapes".into()));
     let ns: Vec<usize> = {
-        let v: Vec<usize> = args.map(|a| a.parse().expect("N: a whole number")).collect();
+        let v: Vec<usize> = args
+            .map(|a| a.parse().expect("N: a whole number"))
+            .collect();
         if v.is_empty() {
             vec![10_000, 100_000]
         } else {
