@@ -1,0 +1,85 @@
+"""Type stubs of the formcage package (the native module formcage._native)."""
+
+import os
+from typing import Any, Literal, Optional, Sequence, Tuple, TypedDict, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+class Error(ValueError):
+    """Anything formcage refuses or fails at; the message is the CLI's one-line error."""
+
+class Part:
+    """A validated polygon as formcage uses it: counter-clockwise, repeats dropped, in the
+    object frame (centroid at the origin unless origin="file")."""
+
+    def __init__(
+        self,
+        vertices: npt.ArrayLike,
+        name: str = "part",
+        units: str = "mm",
+        origin: Literal["centroid", "file"] = "centroid",
+    ) -> None: ...
+    @property
+    def name(self) -> str: ...
+    @property
+    def units(self) -> str: ...
+    @property
+    def vertices(self) -> npt.NDArray[np.float64]:
+        """A new (N, 2) float64 array of the vertices as used."""
+    @property
+    def origin_shift(self) -> Tuple[float, float]: ...
+    @property
+    def reversed(self) -> bool: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """surface.json's "object" record: name, units, vertices, origin_shift, reversed."""
+
+class Axes(TypedDict):
+    """surface.json's "axes" with its "dx" and "dtheta"."""
+
+    x_min: float
+    x_max: float
+    nx: int
+    theta_0: float
+    ntheta: int
+    dx: float
+    dtheta: float
+
+Backend = Literal["auto", "cpu", "gpu", "reference"]
+Stroke = Union[None, str, Tuple[float], Tuple[float, Optional[float]], Sequence[Optional[float]]]
+
+def load_part(
+    path: Union[str, "os.PathLike[str]"], origin: Literal["centroid", "file"] = "centroid"
+) -> Part:
+    """Reads and validates a part file (as --object does)."""
+
+def surface(
+    vertices: Union[Part, npt.ArrayLike],
+    fingers: npt.ArrayLike,
+    finger_radius: float = 0.0,
+    stroke: Stroke = None,
+    x_range: Optional[Tuple[float, float]] = None,
+    nx: int = 512,
+    ntheta: int = 720,
+    backend: Backend = "auto",
+) -> Tuple[npt.NDArray[np.float32], Axes]:
+    """G(x, theta) as a (ntheta, nx) float32 array (no copy; +inf = escape) and its axes."""
+
+def analyze(
+    vertices: Union[Part, npt.ArrayLike],
+    fingers: npt.ArrayLike,
+    finger_radius: float = 0.0,
+    stroke: Stroke = None,
+    x_range: Optional[Tuple[float, float]] = None,
+    nx: int = 512,
+    ntheta: int = 720,
+    backend: Backend = "auto",
+    dv: Optional[float] = None,
+    persistence: Optional[float] = None,
+    max_basins: int = 100,
+) -> dict[str, Any]:
+    """report.json's content: part, gripper, grid, basins, notes..."""

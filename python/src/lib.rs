@@ -1,0 +1,490 @@
+//! The native half of the `formcage` Python package (`formcage._native`, re-exported by
+//! `formcage/__init__.py`): the library's part, gripper, evaluators and analysis behind
+//! four Python calls, `Part`, `load_part`, `surface` and `analyze`.
+//!
+//! Each call builds its inputs exactly as the CLI does (same constructors, same default x
+//! range, same checks and messages), so its results equal the CLI's files bit for bit on
+//! the deterministic backends. Every error the library reports raises `formcage.Error`, a
+//! `ValueError` whose message is the CLI's one line; the GIL is released while a surface or
+//! an analysis is computed (and while a part file is read).
+
+use std::ffi::CString;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use numpy::ndarray::Array2;
+use numpy::{PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyUserWarning, PyValueError};
+use pyo3::prelude::*;
+
+use formcage::analysis::AnalyzeOptions;
+use formcage::model::grid::{ANALYZE_BYTES_PER_CELL, SURFACE_BYTES_PER_CELL};
+use formcage::{pipeline, BackendChoice, Evaluator, GpuOptions, GridAxes, Gripper, Origin, Stroke};
+
+pyo3::create_exception!(
+    formcage,
+    Error,
+    PyValueError,
+    "Anything formcage refuses or fails at: a bad polygon, gripper, grid or file. The \
+     message is the command line's one-line error."
+);
+
+fn lib_err(e: formcage::Error) -> PyErr {
+    Error::new_err(e.to_string())
+}
+
+fn invalid(msg: impl Into<String>) -> PyErr {
+    Error::new_err(msg.into())
+}
+
+/// A Python `warnings.warn(message, UserWarning)`: where the CLI prints `warning: ...`.
+fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
+    let c = CString::new(message.replace('\0', " ")).expect("NULs were replaced");
+    PyErr::warn(py, py.get_type::<PyUserWarning>().as_any(), &c, 1)
+}
+
+fn parse_origin(origin: &str) -> PyResult<Origin> {
+    match origin {
+        "centroid" => Ok(Origin::Centroid),
+        "file" => Ok(Origin::File),
+        _ => Err(invalid(format!(
+            "origin '{origin}' must be 'centroid' or 'file'"
+        ))),
+    }
+}
+
+/// A shape as Python prints it: `(3,)`, `(4, 3)`.
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!(
+            "({})",
+            shape
+                .iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Any array-like (list, tuple, numpy array of any numeric dtype) as a float64 array, via
+/// `numpy.asarray`; `what` names the argument in errors.
+fn float_array<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let py = obj.py();
+    let arr = py
+        .import("numpy")?
+        .call_method1("asarray", (obj, "float64"))
+        .map_err(|e| invalid(format!("{what}: not an array of numbers: {}", e.value(py))))?;
+    Ok(arr.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// Vertices `[[x, y], ...]` of shape (N, 2), in the given order (validated by
+/// `formcage::Part`, which names faults on these indices).
+fn read_vertices(obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
+    let arr = float_array(obj, "vertices")?;
+    let shape = arr.shape().to_vec();
+    if shape.len() != 2 || shape[1] != 2 {
+        return Err(invalid(format!(
+            "vertices must have shape (N, 2) (one x, y row per vertex), got shape {}",
+            shape_text(&shape)
+        )));
+    }
+    let ro = arr.readonly();
+    Ok(ro
+        .as_array()
+        .rows()
+        .into_iter()
+        .map(|r| [r[0], r[1]])
+        .collect())
+}
+
+/// Exactly `N` numbers (shape (N,)).
+fn read_numbers<const N: usize>(
+    obj: &Bound<'_, PyAny>,
+    what: &str,
+    form: &str,
+) -> PyResult<[f64; N]> {
+    let arr = float_array(obj, what)?;
+    let shape = arr.shape().to_vec();
+    if shape != [N] {
+        return Err(invalid(format!(
+            "{what} must be {N} numbers {form}, got shape {}",
+            shape_text(&shape)
+        )));
+    }
+    let ro = arr.readonly();
+    let a = ro.as_array();
+    Ok(std::array::from_fn(|i| a[i]))
+}
+
+fn count(n: i64, what: &str) -> PyResult<usize> {
+    usize::try_from(n).map_err(|_| invalid(format!("{what} = {n} must be a non-negative integer")))
+}
+
+/// A polygon with its name and units, validated and normalised as formcage uses it:
+/// counter-clockwise, repeated consecutive vertices dropped, in the object frame (the
+/// area centroid at the origin unless `origin="file"`).
+///
+/// ``Part(vertices, name="part", units="mm", origin="centroid")`` validates `vertices`
+/// (an (N, 2) array-like of x, y in either orientation); faults raise `formcage.Error`
+/// naming the vertex or edges. `load_part` reads one from a file.
+#[pyclass(frozen, name = "Part", module = "formcage")]
+struct Part {
+    inner: formcage::Part,
+}
+
+impl Part {
+    fn build(py: Python<'_>, inner: formcage::Part, context: Option<&str>) -> PyResult<Part> {
+        for w in inner.warnings() {
+            match context {
+                Some(c) => warn(py, &format!("{c}: {w}"))?,
+                None => warn(py, w)?,
+            }
+        }
+        Ok(Part { inner })
+    }
+}
+
+#[pymethods]
+impl Part {
+    #[new]
+    #[pyo3(signature = (vertices, name = "part".to_string(), units = "mm".to_string(), origin = "centroid"))]
+    fn new(
+        py: Python<'_>,
+        vertices: &Bound<'_, PyAny>,
+        name: String,
+        units: String,
+        origin: &str,
+    ) -> PyResult<Part> {
+        let origin = parse_origin(origin)?;
+        let raw = read_vertices(vertices)?;
+        let inner = formcage::Part::from_vertices(name, units, &raw, origin)
+            .map_err(|fault| lib_err(formcage::Error::InvalidPart { path: None, fault }))?;
+        Part::build(py, inner, None)
+    }
+
+    /// The part's name (a file's stem when the file gives none).
+    #[getter]
+    fn name(&self) -> &str {
+        self.inner.name()
+    }
+
+    /// The length unit of the coordinates (free text, "mm" by default).
+    #[getter]
+    fn units(&self) -> &str {
+        self.inner.units()
+    }
+
+    /// The vertices as used, a new float64 array of shape (N, 2): counter-clockwise,
+    /// repeats dropped, vertex = input vertex - origin_shift.
+    #[getter]
+    fn vertices<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let v = self.inner.vertices();
+        let flat: Vec<f64> = v.iter().flatten().copied().collect();
+        let a = Array2::from_shape_vec((v.len(), 2), flat).expect("two numbers per vertex");
+        PyArray2::from_owned_array(py, a)
+    }
+
+    /// The point of the input's frame that became the origin, (x, y).
+    #[getter]
+    fn origin_shift(&self) -> (f64, f64) {
+        let s = self.inner.origin_shift();
+        (s[0], s[1])
+    }
+
+    /// True when the input listed the vertices clockwise and they were reversed.
+    #[getter]
+    fn reversed(&self) -> bool {
+        self.inner.reversed()
+    }
+
+    /// Notes about the input that did not stop it (dropped repeated vertices); each was
+    /// also issued as a UserWarning.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.inner.warnings().to_vec()
+    }
+
+    /// The part as surface.json's and report.json's "object"/"part" record: name, units,
+    /// vertices, origin_shift, reversed (and warnings when there are any).
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        json_to_py(py, &self.inner)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Part(name={:?}, units={:?}, {} vertices)",
+            self.inner.name(),
+            self.inner.units(),
+            self.inner.vertices().len()
+        )
+    }
+}
+
+/// A serde record as Python objects, through JSON (so a dict equals the CLI's file).
+fn json_to_py<'py, T: serde::Serialize + ?Sized>(
+    py: Python<'py>,
+    v: &T,
+) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| invalid(format!("serialising: {e}")))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// Reads a part file (as `--object` does) and validates it.
+///
+/// `origin`: "centroid" (the default, as the CLI) puts the area centroid at the origin,
+/// "file" keeps the file's own origin. Returns a `Part`; its warnings (dropped repeated
+/// vertices) are issued as UserWarnings prefixed with the path. A missing or unreadable
+/// file, a file that is not a part, or an invalid polygon raises `formcage.Error`.
+#[pyfunction]
+#[pyo3(signature = (path, origin = "centroid"))]
+fn load_part(py: Python<'_>, path: PathBuf, origin: &str) -> PyResult<Part> {
+    let origin = parse_origin(origin)?;
+    let inner = py
+        .detach(|| formcage::Part::load(&path, origin))
+        .map_err(lib_err)?;
+    Part::build(py, inner, Some(&path.display().to_string()))
+}
+
+/// The inputs of one evaluation, built and checked as the CLI builds them.
+struct Job {
+    part: formcage::Part,
+    gripper: Gripper,
+    axes: GridAxes,
+    choice: BackendChoice,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn job(
+    vertices: &Bound<'_, PyAny>,
+    fingers: &Bound<'_, PyAny>,
+    finger_radius: f64,
+    stroke: Option<&Bound<'_, PyAny>>,
+    x_range: Option<&Bound<'_, PyAny>>,
+    nx: i64,
+    ntheta: i64,
+    backend: &str,
+) -> PyResult<Job> {
+    let py = vertices.py();
+    let part = match vertices.cast::<Part>() {
+        Ok(p) => p.get().inner.clone(),
+        Err(_) => Part::new(py, vertices, "part".into(), "mm".into(), "centroid")?.inner,
+    };
+    let fingers = read_numbers::<4>(
+        fingers,
+        "fingers",
+        "F1, F2 (upper plate), F3, F4 (lower plate)",
+    )?;
+    let stroke = match stroke {
+        None => Stroke::default(),
+        Some(s) => {
+            if let Ok(text) = s.extract::<String>() {
+                Stroke::parse(&text).map_err(lib_err)?
+            } else {
+                let list: Vec<Option<f64>> = s.extract().map_err(|_| {
+                    invalid("stroke must be (MIN, MAX), (MIN,) or 'MIN:MAX'; MAX None is unbounded")
+                })?;
+                Stroke::from_list(&list).map_err(lib_err)?
+            }
+        }
+    };
+    let gripper = Gripper::new(fingers, finger_radius, stroke).map_err(lib_err)?;
+    // Within the range f32 and f64 hold before a grid is built from them (fingers at 1e308
+    // would overflow the default x range), as the CLI checks.
+    formcage::eval::check_representable(&part, &gripper, None).map_err(lib_err)?;
+    let (lo, hi) = match x_range {
+        None => pipeline::default_x_range(&part, &gripper),
+        Some(r) => {
+            let [lo, hi] = read_numbers::<2>(r, "x_range", "(MIN, MAX)")?;
+            (lo, hi)
+        }
+    };
+    let axes =
+        GridAxes::new(lo, hi, count(nx, "nx")?, count(ntheta, "ntheta")?).map_err(lib_err)?;
+    let choice: BackendChoice = backend.parse().map_err(lib_err)?;
+    Ok(Job {
+        part,
+        gripper,
+        axes,
+        choice,
+    })
+}
+
+/// One evaluator per backend choice for the life of the process: opening one finds and
+/// sets up the GPU adapter, which a loop over many parts should pay once (as a CLI run
+/// does). A choice that fails to open is not kept, so it is tried again next time.
+static EVALUATORS: Mutex<Vec<(BackendChoice, Arc<Evaluator>)>> = Mutex::new(Vec::new());
+
+fn evaluator(choice: BackendChoice) -> formcage::Result<Arc<Evaluator>> {
+    // A panic elsewhere cannot leave the list half-changed (push is the only write).
+    let mut cache = EVALUATORS.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some((_, ev)) = cache.iter().find(|(c, _)| *c == choice) {
+        return Ok(ev.clone());
+    }
+    // As the CLI: `auto` takes a hardware adapter only, `gpu` any adapter.
+    let ev = Arc::new(Evaluator::open(choice, &GpuOptions::default())?);
+    cache.push((choice, ev.clone()));
+    Ok(ev)
+}
+
+/// Evaluates the job's surface with the GIL released; returns it and the evaluator's
+/// warnings (fallbacks) for the caller to issue.
+fn evaluate(
+    py: Python<'_>,
+    job: &Job,
+    bytes_per_cell: u64,
+) -> PyResult<(formcage::Surface, Vec<String>)> {
+    let (surface, warnings) = py
+        .detach(|| -> formcage::Result<_> {
+            job.axes.check_memory(bytes_per_cell)?;
+            let ev = evaluator(job.choice)?;
+            let result = ev.evaluate(&job.part, &job.gripper, &job.axes);
+            let warnings = ev.take_warnings();
+            Ok((result, warnings))
+        })
+        .map_err(lib_err)?;
+    for w in &warnings {
+        warn(py, w)?;
+    }
+    let (surface, _info) = surface.map_err(lib_err)?;
+    Ok((surface, warnings))
+}
+
+/// G(x, theta) of the part squeezed by the gripper over a grid, as `formcage surface` computes it.
+///
+/// `vertices`: a `Part` (from `load_part` or `Part(...)`, used as it is) or an (N, 2)
+/// array-like of x, y (validated as `Part(vertices)`: centroid origin). `fingers`: F1, F2
+/// (upper plate), F3, F4 (lower plate). `finger_radius`: the finger discs' radius (0:
+/// point fingers). `stroke`: None (unbounded), (MIN, MAX), (MIN,) or "MIN:MAX"; G never
+/// goes below MIN and above MAX is escape. `x_range`: (MIN, MAX), default wide enough to
+/// reach escape on both sides (the CLI's). `nx`, `ntheta`: samples along x (both ends
+/// included) and along theta over one turn (from -pi, periodic). `backend`: "auto" (a
+/// hardware GPU if there is one, else the CPU path), "cpu", "gpu" or "reference".
+///
+/// Returns `(G, axes)`: G a float32 array of shape (ntheta, nx), row j = theta_j, column
+/// i = x_i, +inf = escape, whose memory is the Rust result's own (no copy: `G.base` holds
+/// it, `G.flags.owndata` is False; writeable). axes: surface.json's "axes" (x_min, x_max,
+/// nx, theta_0, ntheta) with its "dx" and "dtheta". x_i = x_min + i dx, theta_j = theta_0 +
+/// j dtheta. The GIL is released while computing. Errors raise `formcage.Error`
+/// (a ValueError) with the CLI's message; fallbacks (a GPU fault on "auto") are issued as
+/// UserWarnings.
+#[pyfunction]
+#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = pipeline::DEFAULT_GRID.0 as i64, ntheta = pipeline::DEFAULT_GRID.1 as i64, backend = "auto"))]
+#[pyo3(
+    text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto')"
+)]
+#[allow(clippy::too_many_arguments)]
+fn surface<'py>(
+    py: Python<'py>,
+    vertices: &Bound<'py, PyAny>,
+    fingers: &Bound<'py, PyAny>,
+    finger_radius: f64,
+    stroke: Option<&Bound<'py, PyAny>>,
+    x_range: Option<&Bound<'py, PyAny>>,
+    nx: i64,
+    ntheta: i64,
+    backend: &str,
+) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyAny>)> {
+    let job = job(
+        vertices,
+        fingers,
+        finger_radius,
+        stroke,
+        x_range,
+        nx,
+        ntheta,
+        backend,
+    )?;
+    let (surface, _) = evaluate(py, &job, SURFACE_BYTES_PER_CELL)?;
+    let ax = surface.axes;
+    let mut axes = serde_json::to_value(ax).map_err(|e| invalid(format!("serialising: {e}")))?;
+    axes["dx"] = ax.dx().into();
+    axes["dtheta"] = ax.dtheta().into();
+    // Reshaped in place (row-major, as the Surface holds it) and handed over: numpy's
+    // array points into the Vec, which its base object owns.
+    let g = Array2::from_shape_vec((ax.ntheta(), ax.nx()), surface.data)
+        .expect("a surface holds ntheta x nx cells");
+    Ok((PyArray2::from_owned_array(py, g), json_to_py(py, &axes)?))
+}
+
+/// Evaluates the surface and analyses it as `formcage analyze` does; returns report.json's
+/// content as a dict (part, gripper, grid, basins with their bottoms, form closure and
+/// cages, notes...).
+///
+/// The arguments before `dv` are `surface`'s. `dv`: also run the paper's stepped
+/// Algorithm 2 with this level step. `persistence`: drop minima shallower than this
+/// (units of G; default 1e-4 of the part's diameter). `max_basins`: report at most this
+/// many distinct basins, the deepest. The GIL is released while computing; errors raise
+/// `formcage.Error`.
+#[pyfunction]
+#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = pipeline::DEFAULT_GRID.0 as i64, ntheta = pipeline::DEFAULT_GRID.1 as i64, backend = "auto", dv = None, persistence = None, max_basins = AnalyzeOptions::default().max_basins as i64))]
+#[pyo3(
+    text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto', dv=None, persistence=None, max_basins=100)"
+)]
+#[allow(clippy::too_many_arguments)]
+fn analyze<'py>(
+    py: Python<'py>,
+    vertices: &Bound<'py, PyAny>,
+    fingers: &Bound<'py, PyAny>,
+    finger_radius: f64,
+    stroke: Option<&Bound<'py, PyAny>>,
+    x_range: Option<&Bound<'py, PyAny>>,
+    nx: i64,
+    ntheta: i64,
+    backend: &str,
+    dv: Option<f64>,
+    persistence: Option<f64>,
+    max_basins: i64,
+) -> PyResult<Bound<'py, PyAny>> {
+    // The CLI's checks of --dv, --persistence and --max-basins, named as arguments here.
+    if max_basins < 1 {
+        return Err(invalid(format!(
+            "max_basins = {max_basins} must be at least 1"
+        )));
+    }
+    if let Some(v) = dv {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(invalid(format!("dv = {v} must be a positive number")));
+        }
+    }
+    if let Some(p) = persistence {
+        if !(p.is_finite() && p >= 0.0) {
+            return Err(invalid(format!(
+                "persistence = {p} must be a non-negative number"
+            )));
+        }
+    }
+    let opts = AnalyzeOptions {
+        dv,
+        persistence_tolerance: persistence,
+        max_basins: max_basins as usize,
+        ..Default::default()
+    };
+    let job = job(
+        vertices,
+        fingers,
+        finger_radius,
+        stroke,
+        x_range,
+        nx,
+        ntheta,
+        backend,
+    )?;
+    let (surface, _) = evaluate(py, &job, ANALYZE_BYTES_PER_CELL)?;
+    let report = py
+        .detach(|| formcage::analysis::analyze(&surface, &job.part, &job.gripper, &opts))
+        .map_err(lib_err)?;
+    json_to_py(py, &report)
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Part>()?;
+    m.add_function(wrap_pyfunction!(load_part, m)?)?;
+    m.add_function(wrap_pyfunction!(surface, m)?)?;
+    m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add("Error", m.py().get_type::<Error>())?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
