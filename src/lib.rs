@@ -24,6 +24,7 @@ pub mod input;
 pub mod model;
 pub mod output;
 pub mod pipeline;
+pub mod verify;
 
 pub use error::{Error, PartFault, Result};
 pub use eval::{Backend, BackendChoice, BackendInfo, Evaluator, GpuOptions, Surface};

@@ -1,0 +1,239 @@
+//! The checker of `verify`: where a squeeze came to rest against where the report says it
+//! must, with a tolerance per bottom class, and verify.json's schema (version 1).
+//!
+//! | bottom | position | turn | plate distance |
+//! | --- | --- | --- | --- |
+//! | `v` | 1e-3 D | 0.1 deg | 1e-3 D |
+//! | `round` | 1e-2 D | 1 deg | 1e-3 D |
+//! | `flat` | anywhere in the basin's cage box | any | 1e-3 D (and the exact G there too) |
+//!
+//! A V-bottom pins the part: the engine must put it there. A round bottom holds it with a
+//! restoring force that vanishes at the minimum, so a damped engine stops a little short.
+//! A flat bottom lets it rest anywhere along the level stretch.
+
+use serde::{Deserialize, Serialize};
+
+use super::engine::SqueezeEnd;
+use super::sample::StartKind;
+use crate::analysis::bottom::{Bottom, Exact};
+use crate::analysis::{BasinReport, Report};
+use crate::model::{Gripper, Part};
+
+/// verify.json's version.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The tolerances of one bottom class, as fractions of the part's diameter D and degrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    /// Position (x) in D; None: not checked (flat bottoms).
+    pub dx: Option<f64>,
+    /// Turn in degrees; None: not checked.
+    pub dtheta_deg: Option<f64>,
+    /// Plate distance in D.
+    pub dg: f64,
+}
+
+/// The tolerance for a basin of this bottom class (the table in the module doc).
+pub fn tolerance(bottom: Bottom) -> Tolerance {
+    match bottom {
+        Bottom::V => Tolerance {
+            dx: Some(1e-3),
+            dtheta_deg: Some(0.1),
+            dg: 1e-3,
+        },
+        Bottom::Round => Tolerance {
+            dx: Some(1e-2),
+            dtheta_deg: Some(1.0),
+            dg: 1e-3,
+        },
+        Bottom::Flat => Tolerance {
+            dx: None,
+            dtheta_deg: None,
+            dg: 1e-3,
+        },
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct XTheta {
+    pub x: f64,
+    pub theta: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct XThetaG {
+    pub x: f64,
+    pub theta: f64,
+    pub g: f64,
+}
+
+/// One squeeze in verify.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SqueezeRecord {
+    /// The basin (index in report.json's `basins`) the start was drawn for.
+    pub basin: usize,
+    pub start_kind: StartKind,
+    pub start: XTheta,
+    /// Where the part came to rest; `g` is the plate distance there.
+    pub end: XThetaG,
+    /// The report's exact minimum it must reach: the basin's own for a funnel start, the
+    /// nearest minimum of the same cage for a cage start.
+    pub predicted: XThetaG,
+    pub ok: bool,
+    pub escaped: bool,
+    pub contacts: usize,
+    pub steps: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub squeezes: usize,
+    pub ok: usize,
+    pub escaped: usize,
+    /// Largest |dx| (part units), |dtheta| (degrees) and |dg| (part units) over the
+    /// squeezes that did not escape (0 when every one escaped or there are none).
+    pub worst_dx: f64,
+    pub worst_dtheta_deg: f64,
+    pub worst_dg: f64,
+}
+
+/// verify.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct VerifyReport {
+    pub schema_version: u32,
+    pub engine: String,
+    pub squeezes: Vec<SqueezeRecord>,
+    pub summary: Summary,
+}
+
+/// theta difference the short way round, in (-pi, pi].
+pub fn dtheta(a: f64, b: f64) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let d = (a - b).rem_euclid(tau);
+    if d > std::f64::consts::PI {
+        d - tau
+    } else {
+        d
+    }
+}
+
+/// Whether a rest pose matches a basin's minimum within its class's tolerance.
+pub fn matches(
+    ex: &Exact,
+    basin: &BasinReport,
+    end: &SqueezeEnd,
+    predicted: &XThetaG,
+    diameter: f64,
+) -> bool {
+    let tol = tolerance(basin.bottom);
+    if end.escaped || !end.at_rest {
+        return false;
+    }
+    let dx = (end.x - predicted.x).abs();
+    let dt = dtheta(end.theta, predicted.theta).abs().to_degrees();
+    let dg = (end.g - predicted.g).abs();
+    if !(dg <= tol.dg * diameter) {
+        return false;
+    }
+    if let Some(t) = tol.dx {
+        if !(dx <= t * diameter) {
+            return false;
+        }
+    }
+    if let Some(t) = tol.dtheta_deg {
+        if !(dt <= t) {
+            return false;
+        }
+    }
+    if basin.bottom == Bottom::Flat {
+        // Anywhere along the flat bottom: G there is the minimum's, and the part is still
+        // in this basin's cage.
+        let g = ex.g(ex.from_pose(end.x, end.theta));
+        let bb = &basin.cage.bbox;
+        let span = bb.theta_max - bb.theta_min;
+        let t_in = bb.full_turn
+            || (end.theta - bb.theta_min).rem_euclid(std::f64::consts::TAU) <= span + 1e-12;
+        let x_in = end.x >= bb.x_min && end.x <= bb.x_max;
+        if !(g <= predicted.g + tol.dg * diameter && t_in && x_in) {
+            return false;
+        }
+    }
+    true
+}
+
+fn pose(b: &BasinReport) -> XThetaG {
+    XThetaG {
+        x: b.min.x,
+        theta: b.min.theta,
+        g: b.min.g,
+    }
+}
+
+/// Judges one squeeze from a start drawn for `basin` of `kind`.
+pub fn judge(
+    report: &Report,
+    part: &Part,
+    gripper: &Gripper,
+    basin: usize,
+    kind: StartKind,
+    start: XTheta,
+    end: &SqueezeEnd,
+) -> SqueezeRecord {
+    let ex = Exact::new(part, gripper);
+    let d = part.diameter();
+    let rho = ex.rho;
+    let own = &report.basins[basin];
+    let (predicted, ok) = match kind {
+        StartKind::Funnel => {
+            let p = pose(own);
+            (p, matches(&ex, own, end, &p, d))
+        }
+        StartKind::Cage => {
+            // The minima of the cage, nearest to the rest pose first; ok when the part
+            // rests at any of them.
+            let mut cands: Vec<&BasinReport> = report
+                .basins
+                .iter()
+                .filter(|b| b.cage.id == own.cage.id)
+                .collect();
+            let dist = |b: &BasinReport| {
+                (end.x - b.min.x).hypot(rho * dtheta(end.theta, b.min.theta))
+            };
+            cands.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
+            let hit = cands.iter().find(|b| matches(&ex, b, end, &pose(b), d));
+            match hit {
+                Some(b) => (pose(b), true),
+                None => (pose(cands.first().copied().unwrap_or(own)), false),
+            }
+        }
+    };
+    SqueezeRecord {
+        basin,
+        start_kind: kind,
+        start,
+        end: XThetaG {
+            x: end.x,
+            theta: end.theta,
+            g: end.g,
+        },
+        predicted,
+        ok,
+        escaped: end.escaped,
+        contacts: end.contacts,
+        steps: end.steps,
+    }
+}
+
+/// The summary of a list of squeezes.
+pub fn summarize(squeezes: &[SqueezeRecord]) -> Summary {
+    let held: Vec<&SqueezeRecord> = squeezes.iter().filter(|s| !s.escaped).collect();
+    let worst = |f: &dyn Fn(&SqueezeRecord) -> f64| held.iter().map(|s| f(s)).fold(0.0, f64::max);
+    Summary {
+        squeezes: squeezes.len(),
+        ok: squeezes.iter().filter(|s| s.ok).count(),
+        escaped: squeezes.len() - held.len(),
+        worst_dx: worst(&|s| (s.end.x - s.predicted.x).abs()),
+        worst_dtheta_deg: worst(&|s| dtheta(s.end.theta, s.predicted.theta).abs().to_degrees()),
+        worst_dg: worst(&|s| (s.end.g - s.predicted.g).abs()),
+    }
+}

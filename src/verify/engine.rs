@@ -1,0 +1,503 @@
+//! The rigid-body squeeze in rapier2d (its f64 build): the part, the two plates and their
+//! pegs, and the loop that closes the plates until everything is at rest.
+//!
+//! The part is one dynamic body made of convex pieces (the polygon itself when it is
+//! convex, otherwise an ear-clipping triangulation merged into convex pieces), with no
+//! friction, no gravity and strong damping, so that it moves quasi-statically. Each plate
+//! is a dynamic body on a prismatic joint along y carrying its two pegs: the tip (a ball of
+//! the finger radius, or a tiny one for point fingers) and the shaft behind it out to the
+//! plate (a cuboid as wide as the tip). A constant force pushes each plate towards the
+//! other. The plates are much heavier than the part. The engine runs in the part's units
+//! with `length_unit` set to its diameter, so every tolerance of the engine is a fraction of
+//! the part's size.
+
+use rapier2d_f64::parry::transformation::hertel_mehlhorn;
+use rapier2d_f64::prelude::*;
+
+use crate::analysis::bottom::Exact;
+use crate::model::{Gripper, Part};
+
+/// The engine as recorded in verify.json.
+pub const ENGINE: &str = "rapier2d-f64 0.36 (prismatic plates, frictionless, quasi-static)";
+
+/// Knobs of the simulation, all lengths as fractions of the part's diameter `D`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EngineOptions {
+    /// The plates start this far (in total) beyond touching the part at the start pose.
+    pub open_gap: f64,
+    /// Radius of a point finger's tip ball and half-width of its shaft.
+    pub point_radius: f64,
+    /// Time step (the engine's seconds; only the ratio to the time constants matters).
+    pub dt: f64,
+    /// Natural frequency of the contacts (the engine's default is 30 Hz).
+    pub contact_hz: f64,
+    /// Solver iterations per step.
+    pub iterations: usize,
+    /// The squeeze ends when the plates, the part and its turn (times the part's radius)
+    /// have all moved less than `rest_motion` D over each of two consecutive windows of
+    /// `rest_steps` steps.
+    pub rest_motion: f64,
+    pub rest_steps: usize,
+    /// The squeeze is given up (not at rest) after this many steps.
+    pub max_steps: usize,
+}
+
+impl Default for EngineOptions {
+    fn default() -> Self {
+        EngineOptions {
+            open_gap: 0.02,
+            point_radius: 1e-6,
+            dt: 1.0 / 30.0,
+            iterations: 16,
+            contact_hz: 60.0,
+            rest_motion: 1e-7,
+            rest_steps: 40,
+            max_steps: 20_000,
+        }
+    }
+}
+
+/// Masses and forces in the engine's units: the part weighs 1.
+const PART_MASS: f64 = 1.0;
+/// "Much heavier than the part".
+const PLATE_MASS: f64 = 100.0;
+/// The constant force on each plate (per unit of D, so the motion scales with the part).
+const PUSH: f64 = 5.0;
+/// Damping rates (1/s): the part's strong damping keeps it quasi-static; the plates' makes
+/// them close at a steady speed instead of accelerating into the part.
+const PART_LIN_DAMPING: f64 = 20.0;
+const PART_ANG_DAMPING: f64 = 20.0;
+const PLATE_DAMPING: f64 = 20.0;
+
+/// Where a body is at one moment: for the animation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    /// The part's pose (x, y, theta).
+    pub part: [f64; 3],
+    /// Heights of the upper and the lower plate's tip centres.
+    pub upper: f64,
+    pub lower: f64,
+}
+
+/// The end of one squeeze.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SqueezeEnd {
+    pub x: f64,
+    /// The part's height at rest (the model's y*).
+    pub y: f64,
+    pub theta: f64,
+    /// Plate distance at rest (between the two lines of tip centres).
+    pub g: f64,
+    /// The part left the gripper: one plate holds nothing, or the plates passed each
+    /// other.
+    pub escaped: bool,
+    /// The squeeze came to rest within `max_steps`.
+    pub at_rest: bool,
+    /// Contact points between the part and the pegs at rest.
+    pub contacts: usize,
+    pub steps: usize,
+    /// Every `record`-th step (empty when not recorded).
+    pub frames: Vec<Frame>,
+}
+
+/// Splits a counter-clockwise simple polygon into convex pieces (counter-clockwise): the
+/// polygon itself when it is convex, else an ear-clipping triangulation merged by
+/// Hertel-Mehlhorn.
+pub fn convex_pieces(poly: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
+    let n = poly.len();
+    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    if (0..n).all(|i| cross(poly[i], poly[(i + 1) % n], poly[(i + 2) % n]) >= 0.0) {
+        return vec![poly.to_vec()];
+    }
+    let tris = ear_clip(poly);
+    let pts: Vec<Vector> = poly.iter().map(|p| Vector::new(p[0], p[1])).collect();
+    hertel_mehlhorn(&pts, &tris)
+        .into_iter()
+        .map(|piece| piece.into_iter().map(|v| [v.x, v.y]).collect())
+        .collect()
+}
+
+/// Ear clipping of a counter-clockwise simple polygon: O(n^3) at worst, fine for parts of
+/// a few hundred vertices. A vertex is an ear when it is convex and no other remaining
+/// vertex lies in (or on) its triangle.
+fn ear_clip(poly: &[[f64; 2]]) -> Vec<[u32; 3]> {
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        robust::orient2d(
+            robust::Coord { x: a[0], y: a[1] },
+            robust::Coord { x: b[0], y: b[1] },
+            robust::Coord { x: c[0], y: c[1] },
+        )
+    };
+    let mut idx: Vec<usize> = (0..poly.len()).collect();
+    let mut tris = Vec::with_capacity(poly.len().saturating_sub(2));
+    while idx.len() > 3 {
+        let m = idx.len();
+        let ear = (0..m).find(|&k| {
+            let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
+            if orient(poly[a], poly[b], poly[c]) <= 0.0 {
+                return false;
+            }
+            idx.iter().all(|&v| {
+                v == a
+                    || v == b
+                    || v == c
+                    || !(orient(poly[a], poly[b], poly[v]) >= 0.0
+                        && orient(poly[b], poly[c], poly[v]) >= 0.0
+                        && orient(poly[c], poly[a], poly[v]) >= 0.0)
+            })
+        });
+        // A simple polygon always has an ear; rounding-level degeneracies (collinear
+        // runs) fall back to the first vertex, which only ever clips a zero-area sliver.
+        let k = ear.unwrap_or(0);
+        let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
+        tris.push([a as u32, b as u32, c as u32]);
+        idx.remove(k);
+    }
+    tris.push([idx[0] as u32, idx[1] as u32, idx[2] as u32]);
+    tris
+}
+
+/// The plate distance with the part placed at (x, y*, theta): G's prediction for the
+/// rest of the plates.
+fn start_heights(ex: &Exact, x: f64, theta: f64) -> (f64, f64) {
+    let h = ex.heights(ex.from_pose(x, theta));
+    let top = h[0].max(h[1]);
+    let bot = h[2].min(h[3]);
+    (top, bot)
+}
+
+/// One squeeze world.
+pub struct World {
+    world: PhysicsWorld,
+    part: RigidBodyHandle,
+    upper: RigidBodyHandle,
+    lower: RigidBodyHandle,
+    part_collider: ColliderHandle,
+    /// The part's diameter and radius.
+    diameter: f64,
+    rho: f64,
+    /// Offset of the tip-centre line from the nominal tip point (a point finger's ball
+    /// sits this far beyond the point it stands for, on each plate).
+    tip_offset: f64,
+    opts: EngineOptions,
+}
+
+const GROUP_PART: Group = Group::GROUP_1;
+const GROUP_PEGS: Group = Group::GROUP_2;
+
+impl World {
+    /// The part at (x, y*, theta) with the plates `opts.open_gap` D beyond touching it.
+    /// `fixed`: the part cannot move (the static check).
+    pub fn new(
+        part: &Part,
+        gripper: &Gripper,
+        x: f64,
+        theta: f64,
+        fixed: bool,
+        opts: &EngineOptions,
+    ) -> World {
+        let d = part.diameter();
+        let ex = Exact::new(part, gripper);
+        let (top, bot) = start_heights(&ex, x, theta);
+        // Centre the part between the plates (the model's y*); with both plates at equal
+        // speed they touch it together.
+        let y = if top.is_finite() && bot.is_finite() {
+            -(top + bot) / 2.0
+        } else {
+            0.0
+        };
+        let g0 = if top.is_finite() && bot.is_finite() {
+            top - bot
+        } else {
+            d
+        };
+        let r = gripper.finger_radius();
+        let (ball, tip_offset) = if r > 0.0 {
+            (r, 0.0)
+        } else {
+            let e = opts.point_radius * d;
+            (e, e)
+        };
+        let mut open = (g0 + opts.open_gap * d) / 2.0 + tip_offset;
+        let smax = gripper.stroke().max();
+        if smax.is_finite() {
+            open = open.min(smax / 2.0 + tip_offset);
+        }
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        let ip = &mut world.integration_parameters;
+        ip.length_unit = d;
+        ip.dt = opts.dt;
+        ip.num_solver_iterations = opts.iterations;
+        // The engine's slop and corrective limits are fractions of length_unit; its game
+        // defaults (half a percent of the part) are far coarser than the check needs.
+        ip.normalized_allowed_linear_error = 1e-7;
+        ip.normalized_prediction_distance = 0.01;
+        // Recycled contacts would keep a stale manifold while the part slides along a
+        // peg; each step's contacts are recomputed.
+        ip.contact_recycling = false;
+        // Stiffer contacts than the engine's 30 Hz: at rest each contact is a spring
+        // compressed by its share of the push, and at 30 Hz (with the push below) the
+        // part sank 2e-3 D into the pegs; at 60 Hz and a tenth of that push, below 1e-4 D.
+        // Stiffer still (300 Hz) no longer comes to rest at this step.
+        ip.contact_softness.natural_frequency = opts.contact_hz;
+
+        let ground = world.bodies.insert(RigidBodyBuilder::fixed());
+        let part_body = if fixed {
+            RigidBodyBuilder::fixed()
+        } else {
+            RigidBodyBuilder::dynamic()
+        }
+        .translation(Vector::new(x, y))
+        .rotation(theta)
+        .linear_damping(PART_LIN_DAMPING)
+        .angular_damping(PART_ANG_DAMPING)
+        .can_sleep(false)
+        .ccd_enabled(true);
+        let part_h = world.bodies.insert(part_body);
+        let pieces: Vec<(Pose, SharedShape)> = convex_pieces(part.vertices())
+            .into_iter()
+            .filter_map(|p| {
+                let pts: Vec<Vector> = p.iter().map(|q| Vector::new(q[0], q[1])).collect();
+                SharedShape::convex_polyline(pts).map(|s| (Pose::IDENTITY, s))
+            })
+            .collect();
+        let area: f64 = part.area();
+        let part_col = ColliderBuilder::compound(pieces)
+            .density(PART_MASS / area)
+            .friction(0.0)
+            .friction_combine_rule(CoefficientCombineRule::Min)
+            .restitution(0.0)
+            .collision_groups(InteractionGroups::new(
+                GROUP_PART,
+                GROUP_PEGS,
+                InteractionTestMode::And,
+            ));
+        let part_collider = world.colliders.insert_with_parent(part_col, part_h, &mut world.bodies);
+
+        let f = gripper.fingers();
+        // Shafts long enough that the part never reaches their far end (the plate).
+        let shaft = 2.0 * d;
+        let mut plate = |sign: f64, xs: [f64; 2]| {
+            // sign +1: the upper plate (pegs reach down to their tips), -1: the lower.
+            let body = RigidBodyBuilder::dynamic()
+                .translation(Vector::new(0.0, sign * open))
+                .linear_damping(PLATE_DAMPING)
+                // The joint alone is a soft constraint: a sharp corner pressing a shaft
+                // sideways moved a plate by a fifth of D. Locking x and the turn on the
+                // body itself makes "only y" exact; the joint stays as the slide.
+                .enabled_translations(false, true)
+                .lock_rotations()
+                .can_sleep(false);
+            let h = world.bodies.insert(body);
+            let groups = InteractionGroups::new(GROUP_PEGS, GROUP_PART, InteractionTestMode::And);
+            let n_col = 4.0;
+            for &fx in &xs {
+                let tip = ColliderBuilder::ball(ball)
+                    .translation(Vector::new(fx, 0.0))
+                    .friction(0.0)
+                    .restitution(0.0)
+                    .mass(PLATE_MASS / n_col)
+                    .collision_groups(groups);
+                world.colliders.insert_with_parent(tip, h, &mut world.bodies);
+                let sh = ColliderBuilder::cuboid(ball, shaft / 2.0)
+                    .translation(Vector::new(fx, sign * shaft / 2.0))
+                    .friction(0.0)
+                    .restitution(0.0)
+                    .mass(PLATE_MASS / n_col)
+                    .collision_groups(groups);
+                world.colliders.insert_with_parent(sh, h, &mut world.bodies);
+            }
+            // Only y motion: a prismatic joint to the ground along y through the plate's
+            // own origin.
+            let joint = PrismaticJointBuilder::new(Vector::Y)
+                .local_anchor1(Vector::new(0.0, sign * open))
+                .local_anchor2(Vector::ZERO)
+                // The plates may pass each other (that is an escape), but not fly off.
+                .limits([-(open + 2.0 * d), 2.0 * d]);
+            world.impulse_joints.insert(ground, h, joint, true);
+            if let Some(b) = world.bodies.get_mut(h) {
+                b.add_force(Vector::new(0.0, -sign * PUSH * d), true);
+            }
+            h
+        };
+        let upper = plate(1.0, [f[0], f[1]]);
+        let lower = plate(-1.0, [f[2], f[3]]);
+        World {
+            world,
+            part: part_h,
+            upper,
+            lower,
+            part_collider,
+            diameter: d,
+            rho: part.radius(),
+            tip_offset,
+            opts: *opts,
+        }
+    }
+
+    fn plate_y(&self, h: RigidBodyHandle) -> f64 {
+        self.world.bodies[h].translation().y
+    }
+
+    /// The plate distance between the nominal tip lines.
+    pub fn plate_distance(&self) -> f64 {
+        self.plate_y(self.upper) - self.plate_y(self.lower) - 2.0 * self.tip_offset
+    }
+
+    /// The part's pose (x, y, theta).
+    pub fn part_pose(&self) -> [f64; 3] {
+        let b = &self.world.bodies[self.part];
+        let t = b.translation();
+        [t.x, t.y, b.rotation().angle()]
+    }
+
+    /// How far each plate's origin has left its line x = 0, and its turn (the joint's
+    /// residual: zero for a joint that only allows y motion).
+    pub fn plate_drift(&self) -> f64 {
+        [self.upper, self.lower]
+            .iter()
+            .map(|&h| {
+                let b = &self.world.bodies[h];
+                b.translation().x.abs().max(b.rotation().angle().abs() * self.diameter)
+            })
+            .fold(0.0, f64::max)
+    }
+
+    fn frame(&self) -> Frame {
+        Frame {
+            part: self.part_pose(),
+            upper: self.plate_y(self.upper) - self.tip_offset,
+            lower: self.plate_y(self.lower) + self.tip_offset,
+        }
+    }
+
+    /// Contact points between the part and each plate's pegs, within the engine's contact
+    /// slop (a tiny fraction of D).
+    fn contacts(&self) -> (usize, usize) {
+        let tol = 1e-6 * self.diameter;
+        let mut up = 0;
+        let mut lo = 0;
+        for pair in self.world.narrow_phase.contact_pairs_with(self.part_collider) {
+            let other = if pair.collider1 == self.part_collider {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
+            let n: usize = pair
+                .manifolds()
+                .iter()
+                .map(|m| m.points.iter().filter(|p| p.dist <= tol).count())
+                .sum();
+            let is_upper = self.world.colliders[other].parent() == Some(self.upper);
+            if is_upper {
+                up += n;
+            } else {
+                lo += n;
+            }
+        }
+        (up, lo)
+    }
+
+    /// Closes the plates until everything is at rest, the part escapes, or `max_steps`.
+    /// Records a frame every `record` steps (0: none).
+    pub fn run(&mut self, record: usize) -> SqueezeEnd {
+        let d = self.diameter;
+        let lim = self.opts.rest_motion * d;
+        let mut frames = Vec::new();
+        let window = self.opts.rest_steps.max(1);
+        let mut anchor = (self.part_pose(), self.plate_distance());
+        let mut still = 0;
+        let mut steps = 0;
+        let mut escaped = false;
+        let mut at_rest = false;
+        if record > 0 {
+            frames.push(self.frame());
+        }
+        while steps < self.opts.max_steps {
+            self.world.step();
+            steps += 1;
+            if record > 0 && steps % record == 0 {
+                frames.push(self.frame());
+            }
+            let d_now = self.plate_distance();
+            // The plates have passed each other: nothing is between them any more.
+            if d_now < -0.05 * d {
+                escaped = true;
+                break;
+            }
+            if steps % window != 0 {
+                continue;
+            }
+            // At rest: over two whole windows in a row nothing moved more than the
+            // tolerance (a net displacement, so a contact's jitter of a few 1e-9 D per
+            // step, which never settles to exactly zero, does not keep a squeeze going).
+            let now = (self.part_pose(), d_now);
+            let moved = (now.0[0] - anchor.0[0])
+                .abs()
+                .max((now.0[1] - anchor.0[1]).abs())
+                .max((now.0[2] - anchor.0[2]).abs() * self.rho)
+                .max((now.1 - anchor.1).abs());
+            anchor = now;
+            if moved < lim {
+                still += 1;
+                if still >= 2 {
+                    at_rest = true;
+                    break;
+                }
+            } else {
+                still = 0;
+            }
+        }
+        if record > 0 && steps % record != 0 {
+            frames.push(self.frame());
+        }
+        let (up, lo) = self.contacts();
+        // At rest, a plate that touches nothing has let the part go.
+        if at_rest && (up == 0 || lo == 0) {
+            escaped = true;
+        }
+        let [x, y, theta] = self.part_pose();
+        SqueezeEnd {
+            x,
+            y,
+            theta,
+            g: self.plate_distance(),
+            escaped,
+            at_rest,
+            contacts: up + lo,
+            steps,
+            frames,
+        }
+    }
+}
+
+/// Squeezes the part from (x, theta).
+pub fn squeeze(
+    part: &Part,
+    gripper: &Gripper,
+    x: f64,
+    theta: f64,
+    opts: &EngineOptions,
+    record: usize,
+) -> SqueezeEnd {
+    World::new(part, gripper, x, theta, false, opts).run(record)
+}
+
+/// The static check: the part held fixed at (x, theta), the plates closed on it. Returns
+/// the end (its `g` is the plate distance at rest) and the plates' largest drift off their
+/// line x = 0 (the prismatic joints' residual), in the part's units.
+pub fn static_check(
+    part: &Part,
+    gripper: &Gripper,
+    x: f64,
+    theta: f64,
+    opts: &EngineOptions,
+) -> (SqueezeEnd, f64) {
+    let mut w = World::new(part, gripper, x, theta, true, opts);
+    let end = w.run(0);
+    (end, w.plate_drift())
+}

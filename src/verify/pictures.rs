@@ -1,0 +1,1 @@
+//! verify.png and the animated squeezes.

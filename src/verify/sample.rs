@@ -1,0 +1,198 @@
+//! The starts of `verify`: for each reported basin, poses inside its funnel (the component
+//! of G below the funnel level around its grid minimum: a squeeze from there must end at
+//! this basin's minimum) and inside its cage outside the funnel (it must end at some
+//! minimum of that cage). Regions are read on the report's grid; every start is a grid
+//! cell of the region jittered within the cell, kept only where the exact G is below the
+//! region's level, so no start lies on a rim the grid blurs. Deterministic for one seed.
+
+use std::collections::VecDeque;
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::bottom::Exact;
+use crate::analysis::Report;
+use crate::eval::Surface;
+use crate::model::{Gripper, Part};
+
+/// Where a start was drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StartKind {
+    Funnel,
+    Cage,
+}
+
+/// One start pose.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Start {
+    /// Index of the basin in the report.
+    pub basin: usize,
+    pub kind: StartKind,
+    pub x: f64,
+    pub theta: f64,
+    /// The exact G there.
+    pub g: f64,
+}
+
+/// SplitMix64: a small, fixed generator, so that one seed gives the same starts on every
+/// platform and with every version of the dependencies.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.unit() * n as f64) as usize % n.max(1)
+    }
+}
+
+/// The cells (i, j) of the 8-connected component of {G < level} that holds `seed`
+/// (theta wraps, x does not). Empty when the seed cell itself is not below the level.
+pub fn component(surface: &Surface, seed: (usize, usize), level: f64) -> Vec<(usize, usize)> {
+    let ax = &surface.axes;
+    let (nx, nt) = (ax.nx(), ax.ntheta());
+    let below = |i: usize, j: usize| (surface.get(i, j) as f64) < level;
+    if seed.0 >= nx || seed.1 >= nt || !below(seed.0, seed.1) {
+        return vec![];
+    }
+    let mut seen = vec![false; nx * nt];
+    let mut out = vec![];
+    let mut queue = VecDeque::from([seed]);
+    seen[seed.1 * nx + seed.0] = true;
+    while let Some((i, j)) = queue.pop_front() {
+        out.push((i, j));
+        for dj in [nt - 1, 0, 1] {
+            for di in [-1i64, 0, 1] {
+                let ii = i as i64 + di;
+                if ii < 0 || ii >= nx as i64 || (di == 0 && dj == 0) {
+                    continue;
+                }
+                let (ii, jj) = (ii as usize, (j + dj) % nt);
+                if !seen[jj * nx + ii] && below(ii, jj) {
+                    seen[jj * nx + ii] = true;
+                    queue.push_back((ii, jj));
+                }
+            }
+        }
+    }
+    out.sort_unstable_by_key(|&(i, j)| (j, i));
+    out
+}
+
+/// Draws up to `n` starts from `cells` (jittered within the cell, exact G below `level`).
+#[allow(clippy::too_many_arguments)]
+fn draw(
+    rng: &mut Rng,
+    ex: &Exact,
+    surface: &Surface,
+    cells: &[(usize, usize)],
+    level: f64,
+    n: usize,
+    basin: usize,
+    kind: StartKind,
+) -> Vec<Start> {
+    let ax = &surface.axes;
+    let mut out = Vec::with_capacity(n);
+    if cells.is_empty() {
+        return out;
+    }
+    let member: std::collections::HashSet<(usize, usize)> = cells.iter().copied().collect();
+    let nt = ax.ntheta();
+    // A region whose every cell sits at its rim in exact terms gives nothing: bounded.
+    let mut tries = 0;
+    while out.len() < n && tries < 50 * n {
+        tries += 1;
+        let (i, j) = cells[rng.below(cells.len())];
+        let x = ax.x(i) + (rng.unit() - 0.5) * ax.dx();
+        let theta = ax.theta(j) + (rng.unit() - 0.5) * ax.dtheta();
+        let x = x.clamp(ax.x_min(), ax.x_max());
+        // The jitter must not carry the start into a neighbouring cell of another region
+        // (across a wall thinner than a cell).
+        let ci = (((x - ax.x_min()) / ax.dx()).round() as usize).min(ax.nx() - 1);
+        let cj = (((theta - ax.theta_0()) / ax.dtheta()).round() as i64).rem_euclid(nt as i64);
+        if !member.contains(&(ci, cj as usize)) {
+            continue;
+        }
+        let g = ex.g(ex.from_pose(x, theta));
+        if g.is_finite() && g < level {
+            out.push(Start {
+                basin,
+                kind,
+                x,
+                theta,
+                g,
+            });
+        }
+    }
+    out
+}
+
+/// The starts for the first `basins` basins of `report` (all when None), `n` per basin:
+/// half (rounded up) in the funnel, the rest in the cage outside it; when one of the two
+/// regions is empty the other gets them all.
+pub fn starts(
+    report: &Report,
+    surface: &Surface,
+    part: &Part,
+    gripper: &Gripper,
+    n: usize,
+    basins: Option<usize>,
+    seed: u64,
+) -> Vec<Start> {
+    let ex = Exact::new(part, gripper);
+    let k = basins.unwrap_or(report.basins.len()).min(report.basins.len());
+    let mut out = vec![];
+    for (bi, b) in report.basins.iter().enumerate().take(k) {
+        // One stream per basin: the starts of basin 3 do not change with --basins.
+        let mut rng = Rng::new(seed ^ (bi as u64 + 1).wrapping_mul(0xA24B_AED4_963E_E407));
+        let seed_cell = (b.grid_min.i, b.grid_min.j);
+        let funnel = component(surface, seed_cell, b.funnel_level);
+        let cage = component(surface, seed_cell, b.capture_level);
+        let in_funnel: std::collections::HashSet<(usize, usize)> =
+            funnel.iter().copied().collect();
+        let outside: Vec<(usize, usize)> = cage
+            .into_iter()
+            .filter(|c| !in_funnel.contains(c))
+            .collect();
+        let (nf, nc) = match (funnel.is_empty(), outside.is_empty()) {
+            (false, false) => (n.div_ceil(2), n / 2),
+            (false, true) => (n, 0),
+            (true, false) => (0, n),
+            (true, true) => (0, 0),
+        };
+        out.extend(draw(
+            &mut rng,
+            &ex,
+            surface,
+            &funnel,
+            b.funnel_level,
+            nf,
+            bi,
+            StartKind::Funnel,
+        ));
+        out.extend(draw(
+            &mut rng,
+            &ex,
+            surface,
+            &outside,
+            b.capture_level,
+            nc,
+            bi,
+            StartKind::Cage,
+        ));
+    }
+    out
+}
