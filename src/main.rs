@@ -52,6 +52,9 @@ enum Cmd {
     Surface(SurfaceArgs),
     /// Find the basins, their bottoms, form closure and cages; write report.json and pictures.
     Analyze(AnalyzeArgs),
+    /// Squeeze the part in a rigid-body engine from starts in every basin's funnel and cage,
+    /// and check where it comes to rest against the report; write verify.json and pictures.
+    Verify(VerifyArgs),
     /// The paper's Algorithm 1: adjust the fingers until the part has a V-bottom.
     Adjust(AdjustArgs),
     /// One finger placement for a set of parts: every part gets a V-bottom in form closure.
@@ -188,6 +191,30 @@ struct AnalyzeArgs {
     /// report.json's `omitted`).
     #[arg(long, value_name = "N", default_value_t = formcage::analysis::AnalyzeOptions::default().max_basins)]
     max_basins: usize,
+    /// Also squeeze the part in the rigid-body engine from N starts per basin (see
+    /// `verify`): the summary goes into report.json, every squeeze into verify.json.
+    #[arg(long, value_name = "N")]
+    verify: Option<usize>,
+}
+
+#[derive(Args)]
+struct VerifyArgs {
+    /// The part, gripper and grid, as for `analyze` (analysed here first).
+    #[command(flatten)]
+    analyze: AnalyzeArgs,
+    /// Check the analysis folder DIR instead (its report.json, and its surface when it
+    /// holds one); verify.json and the pictures go to --out (default: DIR).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface"])]
+    report: Option<PathBuf>,
+    /// Starts per basin: half in its funnel, half in its cage outside the funnel.
+    #[arg(long, value_name = "N", default_value_t = formcage::verify::VerifyOptions::default().starts)]
+    starts: usize,
+    /// Seed of the starts (the same seed gives the same verify.json).
+    #[arg(long, value_name = "S", default_value_t = formcage::verify::VerifyOptions::default().seed)]
+    seed: u64,
+    /// Only the K deepest basins.
+    #[arg(long, value_name = "K")]
+    basins: Option<usize>,
 }
 
 /// Where the fingers may go (adjust and design).
@@ -359,6 +386,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.cmd {
         Cmd::Surface(a) => ok(cmd_surface(a)),
         Cmd::Analyze(a) => ok(cmd_analyze(a)),
+        Cmd::Verify(a) => ok(cmd_verify(a)),
         Cmd::Adjust(a) => cmd_adjust(a),
         Cmd::Design(a) => cmd_design(a),
         Cmd::Demo(a) => ok(cmd_demo(a)),
@@ -602,6 +630,19 @@ fn print_analysis(run: &pipeline::AnalyzeRun, out: &Path, json: bool) -> Result<
 }
 
 fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
+    let plan = a.verify.map(|_| VerifyPlan {
+        starts: None,
+        seed: formcage::verify::VerifyOptions::default().seed,
+        basins: None,
+    });
+    if a.verify == Some(0) {
+        bail!("--verify must be at least 1");
+    }
+    analyze_and_verify(a, plan)
+}
+
+/// `analyze`, and `verify` from analyze's flags.
+fn analyze_and_verify(a: AnalyzeArgs, verify: Option<VerifyPlan>) -> Result<()> {
     let opts = analyze_options(a.dv, a.persistence, a.max_basins)?;
     // Only a surface computed here needs an evaluator.
     let opened: Evaluator;
@@ -622,12 +663,128 @@ fn cmd_analyze(a: AnalyzeArgs) -> Result<()> {
             (part, gripper, axes, source, Some(&opened))
         }
     };
-    let out = a.out.unwrap_or_else(|| default_out(part.name(), ""));
-    let run = pipeline::analyze_job(&part, &gripper, &axes, source, &opts, &out)?;
+    let out = a.out.clone().unwrap_or_else(|| default_out(part.name(), ""));
+    let vopts = verify.map(|v| formcage::verify::VerifyOptions {
+        starts: v.starts.unwrap_or(a.verify.unwrap_or(0)),
+        seed: v.seed,
+        basins: v.basins,
+        ..Default::default()
+    });
+    let bar = SqueezeBar::new(a.json);
+    let (run, checked) = pipeline::analyze_verify_job(
+        &part,
+        &gripper,
+        &axes,
+        source,
+        &opts,
+        vopts.as_ref(),
+        &|n, total| bar.tick(n, total),
+        &out,
+    )?;
+    bar.finish();
     if let Some(ev) = ev {
         print_warnings(ev);
     }
-    print_analysis(&run, &out, a.json)
+    match (checked, verify) {
+        (Some(c), Some(v)) if v.starts.is_some() => print_verify(&c, &run.report, &out, a.json),
+        (Some(c), _) => {
+            print_analysis(&run, &out, a.json)?;
+            eprint!("verify: {}", c.report.summary_text(&run.report));
+            Ok(())
+        }
+        _ => print_analysis(&run, &out, a.json),
+    }
+}
+
+/// What `verify` adds to an analysis run.
+#[derive(Clone, Copy)]
+struct VerifyPlan {
+    /// Some: the `verify` command (its output is verify.json); None: `analyze --verify`.
+    starts: Option<usize>,
+    seed: u64,
+    basins: Option<usize>,
+}
+
+/// The progress of the squeezes: a bar on a terminal, nothing otherwise.
+struct SqueezeBar(Option<indicatif::ProgressBar>);
+
+impl SqueezeBar {
+    fn new(quiet: bool) -> SqueezeBar {
+        use std::io::IsTerminal;
+        SqueezeBar((!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = indicatif::ProgressBar::new(0);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} squeezes, {elapsed} elapsed, eta {eta}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        }))
+    }
+    fn tick(&self, n: usize, total: usize) {
+        if let Some(b) = &self.0 {
+            b.set_length(total as u64);
+            b.set_position(n as u64);
+        }
+    }
+    fn finish(&self) {
+        if let Some(b) = &self.0 {
+            b.finish_and_clear();
+        }
+    }
+}
+
+fn print_verify(
+    run: &formcage::verify::VerifyRun,
+    report: &formcage::analysis::Report,
+    out: &Path,
+    json: bool,
+) -> Result<()> {
+    let text = run.report.summary_text(report);
+    if json {
+        outln!("{}", serde_json::to_string_pretty(&run.report)?)?;
+        eprint!("{text}");
+    } else {
+        out!("{text}")?;
+    }
+    eprintln!("wrote {}/", out.display());
+    use formcage::output::names;
+    for n in [names::VERIFY_JSON, names::VERIFY_PNG, names::VERIFY_ANIMATION_PNG] {
+        eprintln!("  {n}");
+    }
+    Ok(())
+}
+
+fn cmd_verify(a: VerifyArgs) -> Result<()> {
+    if a.analyze.verify.is_some() {
+        bail!("--verify belongs to analyze; verify takes --starts N");
+    }
+    if a.starts == 0 {
+        bail!("--starts must be at least 1");
+    }
+    let plan = VerifyPlan {
+        starts: Some(a.starts),
+        seed: a.seed,
+        basins: a.basins,
+    };
+    let Some(dir) = &a.report else {
+        return analyze_and_verify(a.analyze, Some(plan));
+    };
+    let vopts = formcage::verify::VerifyOptions {
+        starts: a.starts,
+        seed: a.seed,
+        basins: a.basins,
+        ..Default::default()
+    };
+    let out = a.analyze.out.clone().unwrap_or_else(|| dir.clone());
+    // Only a folder without its surface needs an evaluator (the report's grid, again).
+    let ev = Evaluator::cpu();
+    let bar = SqueezeBar::new(a.analyze.json);
+    let (report, run, _) =
+        pipeline::verify_report_job(&ev, dir, &vopts, &|n, t| bar.tick(n, t), &out)?;
+    bar.finish();
+    print_verify(&run, &report, &out, a.analyze.json)
 }
 
 fn cmd_demo(a: DemoArgs) -> Result<()> {
@@ -643,15 +800,20 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         gripper.fingers()
     );
     let opts = formcage::analysis::AnalyzeOptions::default();
-    let run = pipeline::analyze_job(
+    // The demo checks its own report in the rigid-body engine too.
+    let vopts = formcage::verify::VerifyOptions::default();
+    let bar = SqueezeBar::new(false);
+    let (run, checked) = pipeline::analyze_verify_job(
         &part,
         &gripper,
         &axes,
         SurfaceSource::Evaluate(&ev),
         &opts,
+        Some(&vopts),
+        &|n, t| bar.tick(n, t),
         &a.out,
     )?;
-    print_warnings(&ev);
+    bar.finish();    print_warnings(&ev);
     if let Some(b) = &run.backend {
         eprintln!(
             "surface: {} x {} on {:?}{} in {:.3} s",
@@ -669,8 +831,11 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         }
     }
     print_analysis(&run, &a.out, false)?;
+    if let Some(c) = checked {
+        out!("verify (rigid-body squeezes):\n{}", c.report.summary_text(&run.report))?;
+    }
     outln!(
-        "files in {}/ (open surface_cages.png and pose_1.png first)",
+        "files in {}/ (open surface_cages.png, pose_1.png and verify.png first)",
         a.out.display()
     )?;
     Ok(())

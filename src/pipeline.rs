@@ -160,6 +160,24 @@ pub fn analyze_job(
     opts: &crate::analysis::AnalyzeOptions,
     out: &Path,
 ) -> Result<AnalyzeRun> {
+    analyze_verify_job(part, gripper, axes, source, opts, None, &|_, _| {}, out).map(|(run, _)| run)
+}
+
+/// [`analyze_job`], and when `verify` is given the rigid-body check of the report
+/// (`analyze --verify N`, `verify`, the batch's `verify` job): its summary goes into
+/// report.json, and verify.json, verify.png and the squeeze animation into the same
+/// folder. `tick` is called after each squeeze.
+#[allow(clippy::too_many_arguments)]
+pub fn analyze_verify_job(
+    part: &Part,
+    gripper: &Gripper,
+    axes: &GridAxes,
+    source: SurfaceSource,
+    opts: &crate::analysis::AnalyzeOptions,
+    verify: Option<&crate::verify::VerifyOptions>,
+    tick: &(dyn Fn(usize, usize) + Sync),
+    out: &Path,
+) -> Result<(AnalyzeRun, Option<crate::verify::VerifyRun>)> {
     output::figures::check_grid(axes.nx(), axes.ntheta())?;
     use crate::model::grid::{ANALYZE_BYTES_PER_CELL, SURFACE_BYTES_PER_CELL};
     axes.check_memory(match source {
@@ -176,8 +194,16 @@ pub fn analyze_job(
         }
     };
     let t0 = Instant::now();
-    let report = crate::analysis::analyze(&surface, part, gripper, opts)?;
+    let mut report = crate::analysis::analyze(&surface, part, gripper, opts)?;
     let analyze_s = t0.elapsed().as_secs_f64();
+    let checked = verify.map(|v| {
+        let run = crate::verify::verify(&report, &surface, v, tick);
+        report.verification = Some(run.report.summary.clone());
+        run
+    });
+    if let (Some(run), Some(v)) = (&checked, verify) {
+        crate::verify::stage(&mut set, "", &surface, &report, run, v)?;
+    }
     output::stage_analysis(
         &mut set,
         "",
@@ -188,12 +214,45 @@ pub fn analyze_job(
         &report,
     )?;
     let files = set.commit()?;
-    Ok(AnalyzeRun {
-        surface,
-        backend,
-        evaluate_s,
-        analyze_s,
-        report,
-        files,
-    })
+    Ok((
+        AnalyzeRun {
+            surface,
+            backend,
+            evaluate_s,
+            analyze_s,
+            report,
+            files,
+        },
+        checked,
+    ))
+}
+
+/// `verify --report DIR`: checks the report.json of an analysis folder. The surface comes
+/// from the folder when it holds one (surface.json and surface.npy), else it is evaluated
+/// again on the report's grid with `ev`. verify.json and the pictures go to `out` (which
+/// may be DIR itself); the report is read, not rewritten.
+pub fn verify_report_job(
+    ev: &Evaluator,
+    dir: &Path,
+    verify: &crate::verify::VerifyOptions,
+    tick: &(dyn Fn(usize, usize) + Sync),
+    out: &Path,
+) -> Result<(crate::analysis::Report, crate::verify::VerifyRun, Vec<PathBuf>)> {
+    let report = crate::verify::read_report(dir)?;
+    let surface = if dir.join(output::names::SURFACE_JSON).is_file() {
+        output::read_surface_dir(dir)?.0
+    } else {
+        ev.evaluate(&report.part, &report.gripper, &report.grid)?.0
+    };
+    if surface.axes != report.grid {
+        return Err(Error::Invalid(format!(
+            "{}: the surface's grid is not the report's",
+            dir.display()
+        )));
+    }
+    let mut set = output::AtomicDir::new(out)?;
+    let run = crate::verify::verify(&report, &surface, verify, tick);
+    crate::verify::stage(&mut set, "", &surface, &report, &run, verify)?;
+    let files = set.commit()?;
+    Ok((report, run, files))
 }

@@ -493,6 +493,7 @@ pub fn analyze(
         border_escape: border,
         notes,
         basins: out,
+        verification: None,
     })
 }
 

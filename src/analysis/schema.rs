@@ -116,6 +116,10 @@ pub struct Report {
     pub border_escape: bool,
     pub notes: Vec<String>,
     pub basins: Vec<BasinReport>,
+    /// The rigid-body check of these predictions (`analyze --verify N`, `verify`): its
+    /// summary; verify.json beside the report has every squeeze. Absent when not run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verification: Option<crate::verify::Summary>,
 }
 
 /// Why a grid minimum is not a basin of its own.

@@ -19,6 +19,8 @@ pub enum JobKind {
     Surface,
     Analyze,
     Adjust,
+    /// analyze with the rigid-body check (`formcage verify`).
+    Verify,
 }
 
 impl JobKind {
@@ -27,6 +29,7 @@ impl JobKind {
             JobKind::Surface => "surface",
             JobKind::Analyze => "analyze",
             JobKind::Adjust => "adjust",
+            JobKind::Verify => "verify",
         }
     }
 
@@ -35,8 +38,9 @@ impl JobKind {
             "surface" => Ok(JobKind::Surface),
             "analyze" => Ok(JobKind::Analyze),
             "adjust" => Ok(JobKind::Adjust),
+            "verify" => Ok(JobKind::Verify),
             _ => Err(Error::Invalid(format!(
-                "unknown job '{s}' (surface, analyze, adjust)"
+                "unknown job '{s}' (surface, analyze, adjust, verify)"
             ))),
         }
     }

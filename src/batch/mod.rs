@@ -195,6 +195,31 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
                 pictures.push(crate::output::names::pose_png(1));
             }
         }
+        JobKind::Verify => {
+            let opts = crate::analysis::AnalyzeOptions::default();
+            let vopts = crate::verify::VerifyOptions::default();
+            let (run, checked) = pipeline::analyze_verify_job(
+                part,
+                gripper,
+                axes,
+                SurfaceSource::Evaluate(ev),
+                &opts,
+                Some(&vopts),
+                &|_, _| {},
+                &job.dir,
+            )?;
+            numbers.insert("basins".into(), run.report.basins.len().into());
+            if let Some(c) = checked {
+                let s = &c.report.summary;
+                numbers.insert("squeezes".into(), s.squeezes.into());
+                numbers.insert("ok".into(), s.ok.into());
+                numbers.insert("escaped".into(), s.escaped.into());
+                numbers.insert("worst_dx".into(), s.worst_dx.into());
+                numbers.insert("worst_dtheta_deg".into(), s.worst_dtheta_deg.into());
+                numbers.insert("worst_dg".into(), s.worst_dg.into());
+            }
+            pictures.push(crate::output::names::VERIFY_PNG.to_string());
+        }
         JobKind::Adjust => {
             use crate::design::adjust;
             let opts = adjust::AdjustOptions {

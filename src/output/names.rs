@@ -25,6 +25,12 @@ pub const ADJUST_JSON: &str = "adjust.json";
 /// design's ranking of placements and its objective map.
 pub const DESIGN_JSON: &str = "design.json";
 pub const OBJECTIVE_PNG: &str = "objective.png";
+/// verify's record of every squeeze in the rigid-body engine and its verdict.
+pub const VERIFY_JSON: &str = "verify.json";
+/// The surface with each squeeze's start joined to its end.
+pub const VERIFY_PNG: &str = "verify.png";
+/// The animated PNG of one squeeze per basin.
+pub const VERIFY_ANIMATION_PNG: &str = "verify_squeezes.png";
 /// A batch job's record of completion (written last).
 pub const DONE_JSON: &str = "done.json";
 /// A batch job's record of failure.

@@ -51,7 +51,7 @@ pub fn line(img: &mut RgbaImage, (x0, y0): (f64, f64), (x1, y1): (f64, f64), c: 
     }
 }
 
-fn circle(img: &mut RgbaImage, (cx, cy): (f64, f64), r: f64, c: Rgba<u8>, fill: bool) {
+pub fn circle(img: &mut RgbaImage, (cx, cy): (f64, f64), r: f64, c: Rgba<u8>, fill: bool) {
     let r = r.max(1.0);
     let n = (r * 8.0).ceil().max(12.0) as usize;
     for k in 0..n {

@@ -237,3 +237,36 @@ pub fn summarize(squeezes: &[SqueezeRecord]) -> Summary {
         worst_dg: worst(&|s| (s.end.g - s.predicted.g).abs()),
     }
 }
+
+impl VerifyReport {
+    /// A few lines for people: per basin, how many squeezes of each kind ended where the
+    /// report says, then the totals.
+    pub fn summary_text(&self, report: &Report) -> String {
+        let mut out = String::new();
+        for (k, b) in report.basins.iter().enumerate() {
+            let of = |kind: StartKind| {
+                let all: Vec<&SqueezeRecord> = self
+                    .squeezes
+                    .iter()
+                    .filter(|s| s.basin == k && s.start_kind == kind)
+                    .collect();
+                (all.iter().filter(|s| s.ok).count(), all.len())
+            };
+            let (fo, fn_) = of(StartKind::Funnel);
+            let (co, cn) = of(StartKind::Cage);
+            if fn_ + cn == 0 {
+                continue;
+            }
+            out.push_str(&format!(
+                "basin {k} ({}, G {:.4}): funnel {fo}/{fn_} ok, cage {co}/{cn} ok\n",
+                b.bottom, b.min.g
+            ));
+        }
+        let s = &self.summary;
+        out.push_str(&format!(
+            "{} of {} squeezes ok, {} escaped; worst dx {:.3e}, dtheta {:.3e} deg, dg {:.3e}\n",
+            s.ok, s.squeezes, s.escaped, s.worst_dx, s.worst_dtheta_deg, s.worst_dg
+        ));
+        out
+    }
+}

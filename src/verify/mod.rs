@@ -52,14 +52,14 @@ pub struct VerifyRun {
     pub ends: Vec<SqueezeEnd>,
 }
 
-/// Squeezes from every start (in parallel) and judges each end. `tick` is called once per
-/// finished squeeze (the binary's progress bar). The records come in the order of the
+/// Squeezes from every start (in parallel) and judges each end. `tick(done, total)` is
+/// called once per finished squeeze (the binary's progress bar). The records come in the order of the
 /// starts whatever the thread count, so one seed gives one verify.json.
 pub fn verify(
     report: &Report,
     surface: &Surface,
     opts: &VerifyOptions,
-    tick: &(dyn Fn() + Sync),
+    tick: &(dyn Fn(usize, usize) + Sync),
 ) -> VerifyRun {
     let (part, gripper) = (&report.part, &report.gripper);
     let starts = sample::starts(
@@ -71,11 +71,16 @@ pub fn verify(
         opts.basins,
         opts.seed,
     );
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = starts.len();
     let ends: Vec<SqueezeEnd> = starts
         .par_iter()
         .map(|s| {
             let end = engine::squeeze(part, gripper, s.x, s.theta, &opts.engine, 0);
-            tick();
+            tick(
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                total,
+            );
             end
         })
         .collect();
@@ -119,4 +124,51 @@ pub fn judge_all(
             )
         })
         .collect()
+}
+
+/// Panels (basins) in the animation and their size in pixels.
+const ANIMATION_PANELS: usize = 4;
+const ANIMATION_PANEL_PX: u32 = 240;
+
+/// Stages verify.json, verify.png and the animation of one squeeze per basin under
+/// `prefix` in `set`.
+pub fn stage(
+    set: &mut crate::output::AtomicDir,
+    prefix: &str,
+    surface: &Surface,
+    report: &Report,
+    run: &VerifyRun,
+    opts: &VerifyOptions,
+) -> crate::Result<Vec<std::path::PathBuf>> {
+    use crate::output::{names, png};
+    let name = |n: &str| format!("{prefix}{n}");
+    let mut files = vec![];
+    let img = pictures::verify_png(surface, report, run);
+    files.push(set.stage(&name(names::VERIFY_PNG), |w| png::encode_png(&img, w))?);
+    files.push(set.stage(&name(names::VERIFY_ANIMATION_PNG), |w| {
+        pictures::squeeze_animation(
+            &report.part,
+            &report.gripper,
+            run,
+            &opts.engine,
+            ANIMATION_PANELS,
+            ANIMATION_PANEL_PX,
+            w,
+        )
+    })?);
+    files.push(set.stage(&name(names::VERIFY_JSON), |w| {
+        serde_json::to_writer_pretty(&mut *w, &run.report).map_err(std::io::Error::other)?;
+        std::io::Write::write_all(w, b"\n")
+    })?);
+    Ok(files)
+}
+
+/// Reads the report.json of an analysis folder.
+pub fn read_report(dir: &std::path::Path) -> crate::Result<Report> {
+    let path = dir.join(crate::output::names::REPORT_JSON);
+    let text = crate::input::read_text(&path)?;
+    serde_json::from_str(&text).map_err(|e| crate::Error::Format {
+        path,
+        message: format!("not a formcage report: {e}"),
+    })
 }

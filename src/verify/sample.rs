@@ -5,7 +5,7 @@
 //! cell of the region jittered within the cell, kept only where the exact G is below the
 //! region's level, so no start lies on a rim the grid blurs. Deterministic for one seed.
 
-use std::collections::VecDeque;
+use std::collections::{HashSet, VecDeque};
 
 use serde::{Deserialize, Serialize};
 
@@ -92,6 +92,44 @@ pub fn component(surface: &Surface, seed: (usize, usize), level: f64) -> Vec<(us
     out
 }
 
+/// The cells of `cells` whose 8 neighbours all belong to it as well: a start jittered
+/// within such a cell lies inside the region, not on its rim (a region narrower than three
+/// cells has none, and gets no starts).
+fn interior(surface: &Surface, cells: &[(usize, usize)]) -> Vec<(usize, usize)> {
+    let (nx, nt) = (surface.axes.nx(), surface.axes.ntheta());
+    let set: HashSet<(usize, usize)> = cells.iter().copied().collect();
+    cells
+        .iter()
+        .copied()
+        .filter(|&(i, j)| {
+            i > 0
+                && i + 1 < nx
+                && [nt - 1, 0, 1].iter().all(|&dj| {
+                    (i - 1..=i + 1).all(|ii| set.contains(&(ii, (j + dj) % nt)))
+                })
+        })
+        .collect()
+}
+
+/// Keeps the cells inside a cage's bounding box (the report's own cage: where the grid's
+/// capture level and its cage disagree, the box is the cage's).
+fn in_bbox(surface: &Surface, cells: Vec<(usize, usize)>, bb: &crate::analysis::report::BBox) -> Vec<(usize, usize)> {
+    let ax = &surface.axes;
+    let tau = std::f64::consts::TAU;
+    let eps = 1e-9 * ax.dtheta();
+    cells
+        .into_iter()
+        .filter(|&(i, j)| {
+            let x = ax.x(i);
+            let t = ax.theta(j);
+            x >= bb.x_min - eps
+                && x <= bb.x_max + eps
+                && (bb.full_turn
+                    || (t - bb.theta_min).rem_euclid(tau) <= bb.theta_max - bb.theta_min + eps)
+        })
+        .collect()
+}
+
 /// Draws up to `n` starts from `cells` (jittered within the cell, exact G below `level`).
 #[allow(clippy::too_many_arguments)]
 fn draw(
@@ -109,7 +147,7 @@ fn draw(
     if cells.is_empty() {
         return out;
     }
-    let member: std::collections::HashSet<(usize, usize)> = cells.iter().copied().collect();
+    let member: HashSet<(usize, usize)> = cells.iter().copied().collect();
     let nt = ax.ntheta();
     // A region whose every cell sits at its rim in exact terms gives nothing: bounded.
     let mut tries = 0;
@@ -159,14 +197,17 @@ pub fn starts(
         // One stream per basin: the starts of basin 3 do not change with --basins.
         let mut rng = Rng::new(seed ^ (bi as u64 + 1).wrapping_mul(0xA24B_AED4_963E_E407));
         let seed_cell = (b.grid_min.i, b.grid_min.j);
-        let funnel = component(surface, seed_cell, b.funnel_level);
-        let cage = component(surface, seed_cell, b.capture_level);
-        let in_funnel: std::collections::HashSet<(usize, usize)> =
-            funnel.iter().copied().collect();
-        let outside: Vec<(usize, usize)> = cage
+        let bb = &b.cage.bbox;
+        let funnel = in_bbox(surface, component(surface, seed_cell, b.funnel_level), bb);
+        let cage = in_bbox(surface, component(surface, seed_cell, b.capture_level), bb);
+        let in_funnel: HashSet<(usize, usize)> = funnel.iter().copied().collect();
+        // Inside the cage (not on its rim) and outside the funnel: any minimum of the
+        // cage is a right end, so the funnel's rim is no concern here.
+        let outside: Vec<(usize, usize)> = interior(surface, &cage)
             .into_iter()
             .filter(|c| !in_funnel.contains(c))
             .collect();
+        let funnel = interior(surface, &funnel);
         let (nf, nc) = match (funnel.is_empty(), outside.is_empty()) {
             (false, false) => (n.div_ceil(2), n / 2),
             (false, true) => (n, 0),
