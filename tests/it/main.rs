@@ -21,3 +21,4 @@ mod hardening;
 mod identities;
 mod numerics;
 mod outputs;
+mod verify;

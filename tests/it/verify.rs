@@ -1,0 +1,157 @@
+//! `verify`: the rigid-body engine against G (the static check), the squeezes from every
+//! bundled part's funnels, the checker's verdict on a wrong prediction, and determinism.
+//! Few starts per basin on the coarse grid keep this cheap on CI's two cores.
+
+use crate::common::bundled_surface;
+use formcage::analysis::bottom::Exact;
+use formcage::analysis::{analyze, AnalyzeOptions, Report};
+use formcage::eval::Surface;
+use formcage::verify::{self, engine, StartKind, VerifyOptions};
+
+const GRID: (usize, usize) = formcage::pipeline::COARSE_GRID;
+
+fn names() -> impl Iterator<Item = &'static str> {
+    formcage::pipeline::bundled::PARTS.iter().map(|p| p.0)
+}
+
+fn analysed(name: &str) -> (Report, Surface) {
+    let (part, gripper, surface) = bundled_surface(name, GRID.0, GRID.1);
+    let r = analyze(&surface, &part, &gripper, &AnalyzeOptions::default()).unwrap();
+    (r, surface)
+}
+
+/// With the part held fixed, the plates close to G within 1e-4 of the diameter, and the
+/// prismatic plates do not leave their line.
+#[test]
+fn static_plates_close_to_g_on_every_bundled_part() {
+    let opts = engine::EngineOptions::default();
+    for name in names() {
+        let (part, gripper) = formcage::pipeline::bundled_part(name, formcage::Origin::Centroid)
+            .unwrap();
+        let ex = Exact::new(&part, &gripper);
+        let d = part.diameter();
+        let mut checked = 0;
+        for k in 0..12 {
+            let theta = -3.1 + k as f64 * 0.53;
+            let x = (k as f64 * 1.7).sin() * 0.1 * d;
+            let g = ex.g(ex.from_pose(x, theta));
+            if !g.is_finite() {
+                continue;
+            }
+            let (end, drift) = engine::static_check(&part, &gripper, x, theta, &opts);
+            assert!(end.at_rest && !end.escaped, "{name} at ({x}, {theta}): {end:?}");
+            assert!(
+                (end.g - g).abs() <= 1e-4 * d,
+                "{name} at ({x}, {theta}): plates at {} for G = {g} ({:.2e} D)",
+                end.g,
+                (end.g - g) / d
+            );
+            assert!(drift <= 1e-9 * d, "{name}: a plate left its line by {drift}");
+            checked += 1;
+        }
+        assert!(checked >= 8, "{name}: only {checked} poses hold the part");
+    }
+}
+
+/// Every funnel start of every bundled part ends at its basin's minimum.
+#[test]
+fn funnel_starts_end_at_their_minimum_on_every_bundled_part() {
+    let opts = VerifyOptions {
+        starts: 2,
+        ..Default::default()
+    };
+    for name in names() {
+        let (r, s) = analysed(name);
+        let run = verify::verify(&r, &s, &opts, &|_, _| {});
+        let funnel: Vec<_> = run
+            .report
+            .squeezes
+            .iter()
+            .filter(|q| q.start_kind == StartKind::Funnel)
+            .collect();
+        assert!(!funnel.is_empty(), "{name}: no funnel start");
+        for q in funnel {
+            assert!(q.ok && !q.escaped, "{name}: {q:?}");
+        }
+        eprintln!("{name}: {}", run.report.summary_text(&r));
+    }
+}
+
+/// The checker calls a squeeze that reaches the true minimum a miss when the report's
+/// minimum is moved away from it (10 times the V tolerance), and only those squeezes.
+#[test]
+fn a_shifted_prediction_is_a_miss() {
+    let (r, s) = analysed("convex39");
+    let opts = VerifyOptions {
+        starts: 2,
+        basins: Some(3),
+        ..Default::default()
+    };
+    let run = verify::verify(&r, &s, &opts, &|_, _| {});
+    assert!(run.report.squeezes.iter().all(|q| q.ok), "{:?}", run.report);
+    let mut wrong = r.clone();
+    let b = 0;
+    assert_eq!(wrong.basins[b].bottom, formcage::analysis::Bottom::V);
+    wrong.basins[b].min.x += 1e-2 * r.part.diameter();
+    let judged = verify::judge_all(&wrong, &r.part, &r.gripper, &run.starts, &run.ends);
+    let mut misses = 0;
+    for (q, s) in judged.iter().zip(&run.starts) {
+        if s.basin == b && s.kind == StartKind::Funnel {
+            assert!(!q.ok, "{q:?}");
+            misses += 1;
+        } else if s.kind == StartKind::Funnel {
+            assert!(q.ok, "{q:?}");
+        }
+    }
+    assert!(misses > 0);
+    assert!(verify::check::summarize(&judged).ok < run.report.summary.ok);
+}
+
+/// One seed gives one verify.json, through `verify --report` on an analysis folder; another
+/// seed other starts.
+#[test]
+fn same_seed_same_verify_json() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (part, gripper, surface) = bundled_surface("five_edge", GRID.0, GRID.1);
+    let dir = tmp.path().join("a");
+    formcage::pipeline::analyze_job(
+        &part,
+        &gripper,
+        &surface.axes,
+        formcage::pipeline::SurfaceSource::Reuse(surface.clone()),
+        &AnalyzeOptions::default(),
+        &dir,
+    )
+    .unwrap();
+    let ev = formcage::eval::Evaluator::cpu();
+    let opts = VerifyOptions {
+        starts: 2,
+        seed: 7,
+        basins: Some(3),
+        ..Default::default()
+    };
+    let read = |out: &std::path::Path| {
+        std::fs::read(out.join(formcage::output::names::VERIFY_JSON)).unwrap()
+    };
+    let mut files = vec![];
+    for (k, seed) in [7, 7, 8].into_iter().enumerate() {
+        let out = tmp.path().join(format!("v{k}"));
+        let o = VerifyOptions { seed, ..opts };
+        let (_, run, _) =
+            formcage::pipeline::verify_report_job(&ev, &dir, &o, &|_, _| {}, &out).unwrap();
+        assert_eq!(run.report.schema_version, 1);
+        files.push(read(&out));
+    }
+    assert_eq!(files[0], files[1]);
+    assert_ne!(files[0], files[2]);
+    let v: serde_json::Value = serde_json::from_slice(&files[0]).unwrap();
+    for key in ["schema_version", "engine", "squeezes", "summary"] {
+        assert!(v.get(key).is_some(), "verify.json lacks {key}");
+    }
+    let q = &v["squeezes"][0];
+    for key in [
+        "basin", "start_kind", "start", "end", "predicted", "ok", "escaped", "contacts", "steps",
+    ] {
+        assert!(q.get(key).is_some(), "a squeeze lacks {key}");
+    }
+}
