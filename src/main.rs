@@ -663,7 +663,10 @@ fn analyze_and_verify(a: AnalyzeArgs, verify: Option<VerifyPlan>) -> Result<()> 
             (part, gripper, axes, source, Some(&opened))
         }
     };
-    let out = a.out.clone().unwrap_or_else(|| default_out(part.name(), ""));
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| default_out(part.name(), ""));
     let vopts = verify.map(|v| formcage::verify::VerifyOptions {
         starts: v.starts.unwrap_or(a.verify.unwrap_or(0)),
         seed: v.seed,
@@ -748,9 +751,19 @@ fn print_verify(
     } else {
         out!("{text}")?;
     }
-    eprintln!("wrote {}/", out.display());
+    eprintln!(
+        "{} squeezes in {:.2} s on {} threads; wrote {}/",
+        run.starts.len(),
+        run.squeeze_s,
+        rayon::current_num_threads(),
+        out.display()
+    );
     use formcage::output::names;
-    for n in [names::VERIFY_JSON, names::VERIFY_PNG, names::VERIFY_ANIMATION_PNG] {
+    for n in [
+        names::VERIFY_JSON,
+        names::VERIFY_PNG,
+        names::VERIFY_ANIMATION_PNG,
+    ] {
         eprintln!("  {n}");
     }
     Ok(())
@@ -813,7 +826,8 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
         &|n, t| bar.tick(n, t),
         &a.out,
     )?;
-    bar.finish();    print_warnings(&ev);
+    bar.finish();
+    print_warnings(&ev);
     if let Some(b) = &run.backend {
         eprintln!(
             "surface: {} x {} on {:?}{} in {:.3} s",
@@ -832,7 +846,10 @@ fn cmd_demo(a: DemoArgs) -> Result<()> {
     }
     print_analysis(&run, &a.out, false)?;
     if let Some(c) = checked {
-        out!("verify (rigid-body squeezes):\n{}", c.report.summary_text(&run.report))?;
+        out!(
+            "verify (rigid-body squeezes):\n{}",
+            c.report.summary_text(&run.report)
+        )?;
     }
     outln!(
         "files in {}/ (open surface_cages.png, pose_1.png and verify.png first)",

@@ -237,7 +237,11 @@ pub fn verify_report_job(
     verify: &crate::verify::VerifyOptions,
     tick: &(dyn Fn(usize, usize) + Sync),
     out: &Path,
-) -> Result<(crate::analysis::Report, crate::verify::VerifyRun, Vec<PathBuf>)> {
+) -> Result<(
+    crate::analysis::Report,
+    crate::verify::VerifyRun,
+    Vec<PathBuf>,
+)> {
     let report = crate::verify::read_report(dir)?;
     let surface = if dir.join(output::names::SURFACE_JSON).is_file() {
         output::read_surface_dir(dir)?.0

@@ -196,9 +196,8 @@ pub fn judge(
                 .iter()
                 .filter(|b| b.cage.id == own.cage.id)
                 .collect();
-            let dist = |b: &BasinReport| {
-                (end.x - b.min.x).hypot(rho * dtheta(end.theta, b.min.theta))
-            };
+            let dist =
+                |b: &BasinReport| (end.x - b.min.x).hypot(rho * dtheta(end.theta, b.min.theta));
             cands.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
             let hit = cands.iter().find(|b| matches(&ex, b, end, &pose(b), d));
             match hit {

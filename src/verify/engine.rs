@@ -276,7 +276,9 @@ impl World {
                 GROUP_PEGS,
                 InteractionTestMode::And,
             ));
-        let part_collider = world.colliders.insert_with_parent(part_col, part_h, &mut world.bodies);
+        let part_collider = world
+            .colliders
+            .insert_with_parent(part_col, part_h, &mut world.bodies);
 
         let f = gripper.fingers();
         // Shafts long enough that the part never reaches their far end (the plate).
@@ -302,7 +304,9 @@ impl World {
                     .restitution(0.0)
                     .mass(PLATE_MASS / n_col)
                     .collision_groups(groups);
-                world.colliders.insert_with_parent(tip, h, &mut world.bodies);
+                world
+                    .colliders
+                    .insert_with_parent(tip, h, &mut world.bodies);
                 let sh = ColliderBuilder::cuboid(ball, shaft / 2.0)
                     .translation(Vector::new(fx, sign * shaft / 2.0))
                     .friction(0.0)
@@ -362,7 +366,10 @@ impl World {
             .iter()
             .map(|&h| {
                 let b = &self.world.bodies[h];
-                b.translation().x.abs().max(b.rotation().angle().abs() * self.diameter)
+                b.translation()
+                    .x
+                    .abs()
+                    .max(b.rotation().angle().abs() * self.diameter)
             })
             .fold(0.0, f64::max)
     }
@@ -381,7 +388,11 @@ impl World {
         let tol = 1e-6 * self.diameter;
         let mut up = 0;
         let mut lo = 0;
-        for pair in self.world.narrow_phase.contact_pairs_with(self.part_collider) {
+        for pair in self
+            .world
+            .narrow_phase
+            .contact_pairs_with(self.part_collider)
+        {
             let other = if pair.collider1 == self.part_collider {
                 pair.collider2
             } else {

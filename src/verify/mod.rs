@@ -14,7 +14,7 @@ pub mod sample;
 
 use rayon::prelude::*;
 
-pub use check::{Summary, SqueezeRecord, VerifyReport};
+pub use check::{SqueezeRecord, Summary, VerifyReport};
 pub use engine::{EngineOptions, SqueezeEnd};
 pub use sample::{Start, StartKind};
 
@@ -50,6 +50,8 @@ pub struct VerifyRun {
     pub report: VerifyReport,
     pub starts: Vec<Start>,
     pub ends: Vec<SqueezeEnd>,
+    /// Wall-clock seconds of the squeezes (all threads together).
+    pub squeeze_s: f64,
 }
 
 /// Squeezes from every start (in parallel) and judges each end. `tick(done, total)` is
@@ -71,6 +73,7 @@ pub fn verify(
         opts.basins,
         opts.seed,
     );
+    let t0 = std::time::Instant::now();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = starts.len();
     let ends: Vec<SqueezeEnd> = starts
@@ -84,6 +87,7 @@ pub fn verify(
             end
         })
         .collect();
+    let squeeze_s = t0.elapsed().as_secs_f64();
     let squeezes = judge_all(report, part, gripper, &starts, &ends);
     VerifyRun {
         report: VerifyReport {
@@ -94,6 +98,7 @@ pub fn verify(
         },
         starts,
         ends,
+        squeeze_s,
     }
 }
 

@@ -87,7 +87,10 @@ fn draw_panel(
     let [x, y, theta] = frame.part;
     let f = gripper.fingers();
     let r = (gripper.finger_radius() * scale).max(2.5);
-    for (h, fin, end) in [(frame.upper, [0, 1], 0.0), (frame.lower, [2, 3], size - 1.0)] {
+    for (h, fin, end) in [
+        (frame.upper, [0, 1], 0.0),
+        (frame.lower, [2, 3], size - 1.0),
+    ] {
         for k in fin {
             let c = to_px([f[k], h]);
             line(img, (c.0, c.1), (c.0, end), GREY);
@@ -146,14 +149,23 @@ pub fn squeeze_animation(
     let mut enc = png::Encoder::new(w, wpx, hpx);
     enc.set_color(png::ColorType::Rgba);
     enc.set_depth(png::BitDepth::Eight);
-    enc.set_animated(nframes as u32, 0).map_err(std::io::Error::other)?;
+    enc.set_animated(nframes as u32, 0)
+        .map_err(std::io::Error::other)?;
     enc.set_frame_delay(1, 12).map_err(std::io::Error::other)?;
     let mut writer = enc.write_header().map_err(std::io::Error::other)?;
     for t in 0..nframes {
         let mut img = RgbaImage::from_pixel(wpx, hpx, WHITE);
         for (k, m) in movies.iter().enumerate() {
             if let Some(fr) = m.get(t.min(m.len().saturating_sub(1))) {
-                draw_panel(&mut img, (k as u32 * size) as f64, size as f64, part, gripper, fr, half);
+                draw_panel(
+                    &mut img,
+                    (k as u32 * size) as f64,
+                    size as f64,
+                    part,
+                    gripper,
+                    fr,
+                    half,
+                );
             }
         }
         writer

@@ -104,16 +104,20 @@ fn interior(surface: &Surface, cells: &[(usize, usize)]) -> Vec<(usize, usize)> 
         .filter(|&(i, j)| {
             i > 0
                 && i + 1 < nx
-                && [nt - 1, 0, 1].iter().all(|&dj| {
-                    (i - 1..=i + 1).all(|ii| set.contains(&(ii, (j + dj) % nt)))
-                })
+                && [nt - 1, 0, 1]
+                    .iter()
+                    .all(|&dj| (i - 1..=i + 1).all(|ii| set.contains(&(ii, (j + dj) % nt))))
         })
         .collect()
 }
 
 /// Keeps the cells inside a cage's bounding box (the report's own cage: where the grid's
 /// capture level and its cage disagree, the box is the cage's).
-fn in_bbox(surface: &Surface, cells: Vec<(usize, usize)>, bb: &crate::analysis::report::BBox) -> Vec<(usize, usize)> {
+fn in_bbox(
+    surface: &Surface,
+    cells: Vec<(usize, usize)>,
+    bb: &crate::analysis::report::BBox,
+) -> Vec<(usize, usize)> {
     let ax = &surface.axes;
     let tau = std::f64::consts::TAU;
     let eps = 1e-9 * ax.dtheta();
@@ -191,7 +195,9 @@ pub fn starts(
     seed: u64,
 ) -> Vec<Start> {
     let ex = Exact::new(part, gripper);
-    let k = basins.unwrap_or(report.basins.len()).min(report.basins.len());
+    let k = basins
+        .unwrap_or(report.basins.len())
+        .min(report.basins.len());
     let mut out = vec![];
     for (bi, b) in report.basins.iter().enumerate().take(k) {
         // One stream per basin: the starts of basin 3 do not change with --basins.

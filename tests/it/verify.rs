@@ -26,8 +26,8 @@ fn analysed(name: &str) -> (Report, Surface) {
 fn static_plates_close_to_g_on_every_bundled_part() {
     let opts = engine::EngineOptions::default();
     for name in names() {
-        let (part, gripper) = formcage::pipeline::bundled_part(name, formcage::Origin::Centroid)
-            .unwrap();
+        let (part, gripper) =
+            formcage::pipeline::bundled_part(name, formcage::Origin::Centroid).unwrap();
         let ex = Exact::new(&part, &gripper);
         let d = part.diameter();
         let mut checked = 0;
@@ -39,14 +39,20 @@ fn static_plates_close_to_g_on_every_bundled_part() {
                 continue;
             }
             let (end, drift) = engine::static_check(&part, &gripper, x, theta, &opts);
-            assert!(end.at_rest && !end.escaped, "{name} at ({x}, {theta}): {end:?}");
+            assert!(
+                end.at_rest && !end.escaped,
+                "{name} at ({x}, {theta}): {end:?}"
+            );
             assert!(
                 (end.g - g).abs() <= 1e-4 * d,
                 "{name} at ({x}, {theta}): plates at {} for G = {g} ({:.2e} D)",
                 end.g,
                 (end.g - g) / d
             );
-            assert!(drift <= 1e-9 * d, "{name}: a plate left its line by {drift}");
+            assert!(
+                drift <= 1e-9 * d,
+                "{name}: a plate left its line by {drift}"
+            );
             checked += 1;
         }
         assert!(checked >= 8, "{name}: only {checked} poses hold the part");
@@ -150,7 +156,15 @@ fn same_seed_same_verify_json() {
     }
     let q = &v["squeezes"][0];
     for key in [
-        "basin", "start_kind", "start", "end", "predicted", "ok", "escaped", "contacts", "steps",
+        "basin",
+        "start_kind",
+        "start",
+        "end",
+        "predicted",
+        "ok",
+        "escaped",
+        "contacts",
+        "steps",
     ] {
         assert!(q.get(key).is_some(), "a squeeze lacks {key}");
     }
