@@ -487,6 +487,7 @@ pub fn analyze(
         border_escape: border,
         notes,
         basins: out,
+        verification: None,
     })
 }
 

@@ -24,3 +24,4 @@ mod identities;
 mod import;
 mod numerics;
 mod outputs;
+mod verify;

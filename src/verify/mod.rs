@@ -1,0 +1,179 @@
+//! `formcage verify`: squeezes the part in a rigid-body engine (rapier2d) from sampled
+//! starts in every basin's funnel and cage, and checks where it comes to rest against the
+//! report's predictions.
+//!
+//! - [`engine`]: the world (part, plates, pegs) and the squeeze loop;
+//! - [`sample`]: the starts, deterministic for one seed;
+//! - [`check`]: the tolerances per bottom class, the verdicts and verify.json's schema;
+//! - [`pictures`]: verify.png and the animated squeezes.
+
+pub mod check;
+pub mod engine;
+pub mod pictures;
+pub mod sample;
+
+use rayon::prelude::*;
+
+pub use check::{SqueezeRecord, Summary, VerifyReport};
+pub use engine::{EngineOptions, SqueezeEnd};
+pub use sample::{Start, StartKind};
+
+use crate::analysis::Report;
+use crate::eval::Surface;
+use crate::model::{Gripper, Part};
+
+/// Options of [`verify`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VerifyOptions {
+    /// Starts per basin (half in the funnel, half in the cage outside it).
+    pub starts: usize,
+    pub seed: u64,
+    /// Only the first (deepest) K basins; None: all.
+    pub basins: Option<usize>,
+    pub engine: EngineOptions,
+}
+
+impl Default for VerifyOptions {
+    fn default() -> Self {
+        VerifyOptions {
+            starts: 10,
+            seed: 1,
+            basins: None,
+            engine: EngineOptions::default(),
+        }
+    }
+}
+
+/// A verification: verify.json and, per squeeze, its start and where the engine left it.
+#[derive(Debug, Clone)]
+pub struct VerifyRun {
+    pub report: VerifyReport,
+    pub starts: Vec<Start>,
+    pub ends: Vec<SqueezeEnd>,
+    /// Wall-clock seconds of the squeezes (all threads together).
+    pub squeeze_s: f64,
+}
+
+/// Squeezes from every start (in parallel) and judges each end. `tick(done, total)` is
+/// called once per finished squeeze (the binary's progress bar). The records come in the order of the
+/// starts whatever the thread count, so one seed gives one verify.json.
+pub fn verify(
+    report: &Report,
+    surface: &Surface,
+    opts: &VerifyOptions,
+    tick: &(dyn Fn(usize, usize) + Sync),
+) -> VerifyRun {
+    let (part, gripper) = (&report.part, &report.gripper);
+    let starts = sample::starts(
+        report,
+        surface,
+        part,
+        gripper,
+        opts.starts,
+        opts.basins,
+        opts.seed,
+    );
+    let t0 = std::time::Instant::now();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = starts.len();
+    let ends: Vec<SqueezeEnd> = starts
+        .par_iter()
+        .map(|s| {
+            let end = engine::squeeze(part, gripper, s.x, s.theta, &opts.engine, 0);
+            tick(
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                total,
+            );
+            end
+        })
+        .collect();
+    let squeeze_s = t0.elapsed().as_secs_f64();
+    let squeezes = judge_all(report, part, gripper, &starts, &ends);
+    VerifyRun {
+        report: VerifyReport {
+            schema_version: check::SCHEMA_VERSION,
+            engine: engine::ENGINE.to_string(),
+            summary: check::summarize(&squeezes),
+            squeezes,
+        },
+        starts,
+        ends,
+        squeeze_s,
+    }
+}
+
+/// Judges every end against `report` (the checker alone: a report with a wrong minimum
+/// fed here turns the squeezes that reach the true one into misses).
+pub fn judge_all(
+    report: &Report,
+    part: &Part,
+    gripper: &Gripper,
+    starts: &[Start],
+    ends: &[SqueezeEnd],
+) -> Vec<SqueezeRecord> {
+    starts
+        .iter()
+        .zip(ends)
+        .map(|(s, e)| {
+            check::judge(
+                report,
+                part,
+                gripper,
+                s.basin,
+                s.kind,
+                check::XTheta {
+                    x: s.x,
+                    theta: s.theta,
+                },
+                e,
+            )
+        })
+        .collect()
+}
+
+/// Panels (basins) in the animation and their size in pixels.
+const ANIMATION_PANELS: usize = 4;
+const ANIMATION_PANEL_PX: u32 = 240;
+
+/// Stages verify.json, verify.png and the animation of one squeeze per basin under
+/// `prefix` in `set`.
+pub fn stage(
+    set: &mut crate::output::AtomicDir,
+    prefix: &str,
+    surface: &Surface,
+    report: &Report,
+    run: &VerifyRun,
+    opts: &VerifyOptions,
+) -> crate::Result<Vec<std::path::PathBuf>> {
+    use crate::output::{names, png};
+    let name = |n: &str| format!("{prefix}{n}");
+    let mut files = vec![];
+    let img = pictures::verify_png(surface, report, run);
+    files.push(set.stage(&name(names::VERIFY_PNG), |w| png::encode_png(&img, w))?);
+    files.push(set.stage(&name(names::VERIFY_ANIMATION_PNG), |w| {
+        pictures::squeeze_animation(
+            &report.part,
+            &report.gripper,
+            run,
+            &opts.engine,
+            ANIMATION_PANELS,
+            ANIMATION_PANEL_PX,
+            w,
+        )
+    })?);
+    files.push(set.stage(&name(names::VERIFY_JSON), |w| {
+        serde_json::to_writer_pretty(&mut *w, &run.report).map_err(std::io::Error::other)?;
+        std::io::Write::write_all(w, b"\n")
+    })?);
+    Ok(files)
+}
+
+/// Reads the report.json of an analysis folder.
+pub fn read_report(dir: &std::path::Path) -> crate::Result<Report> {
+    let path = dir.join(crate::output::names::REPORT_JSON);
+    let text = crate::input::read_text(&path)?;
+    serde_json::from_str(&text).map_err(|e| crate::Error::Format {
+        path,
+        message: format!("not a formcage report: {e}"),
+    })
+}
