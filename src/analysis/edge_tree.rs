@@ -1,19 +1,20 @@
 //! The index that makes the analysis's exact evaluator cheap for parts with many edges: a
-//! tree of bounding circles over the part's edges, queried for the highest capsule top on
-//! a finger's line in O(log N) node tests for a convex part (instead of every edge).
+//! tree of bounding capsules over the part's edges, queried for the highest capsule top
+//! on a finger's line in O(log N) node tests for a convex part (instead of every edge).
 //!
 //! `reference::top` is the maximum of `reference::capsule_top` over every edge of the
 //! placed polygon: O(N) per finger per call. The refinement of minima calls G hundreds of
 //! thousands of times, so on a 10,000-gon that was nearly all of `analyze`'s time. Here
 //! the edges, in boundary order, are cut into runs of [`LEAF`] edges; each run, and each
-//! node above (the union of two consecutive runs), keeps a circle holding all its
-//! vertices, in the part's own frame. A rotation moves a circle's centre and keeps its
-//! radius, so one tree serves every pose: at pose (x, theta) a node's vertices lie within
-//! `rad` of its centre placed at that pose, which bounds both where its edges can meet a
-//! vertical line and how high any capsule top of theirs can be there. A query descends
-//! from the root, skipping nodes whose circle (grown by the disc radius and a rounding
-//! margin) misses the line or whose highest possible top is below the best value found so
-//! far, and visiting the more promising child first.
+//! node above (the union of two consecutive runs), keeps a capsule (a segment along its
+//! vertices' principal axis and a radius) holding all its vertices, in the part's own
+//! frame. A rotation moves a capsule and keeps its shape, so one tree serves every pose
+//! (no window to leave or rebuild, nothing shared between threads): at pose (x, theta) a
+//! node's vertices lie within `rad` of its segment placed at that pose, which bounds both
+//! where its edges can meet a vertical line and how high any capsule top of theirs can be
+//! there. A query descends from the root, skipping nodes whose capsule (grown by the disc
+//! radius and a rounding margin) misses the line or whose highest possible top is below
+//! the best value found so far, and visiting the more promising child first.
 //!
 //! **Bit for bit the reference.** The surviving edges are evaluated with the very same
 //! arithmetic (`reference::place`'s formula for each vertex, then
@@ -25,7 +26,7 @@
 //! when a query meets such a tie it recomputes the top in the reference's order over all
 //! edges ([`Cost::fallbacks`] counts these).
 //!
-//! Costs: building is O(N log N) (each level computes its circles from the vertices),
+//! Costs: building is O(N log N) (each level computes its capsules from the vertices),
 //! once per [`Exact`](super::bottom::Exact); memory about 2N / LEAF nodes. A query is
 //! O(log N) node tests plus the leaves the line meets near the top; a jagged outline that
 //! a line meets k times costs at most O(k log N), and the height test prunes most of
@@ -67,7 +68,7 @@ struct Node {
 
 const NONE: usize = usize::MAX;
 
-/// The bounding-circle tree over a polygon's edges (see the module docs).
+/// The bounding-capsule tree over a polygon's edges (see the module docs).
 #[derive(Debug, Clone)]
 pub struct EdgeTree<'a> {
     verts: &'a [[f64; 2]],

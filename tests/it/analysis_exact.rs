@@ -76,7 +76,7 @@ fn exact_equals_reference_bitwise_on_random_parts() {
 
 #[test]
 fn exact_equals_reference_bitwise_on_jagged_parts() {
-    let mut rng = Rng(0x1a99_ed);
+    let mut rng = Rng(0x001a_99ed);
     for (n, radius) in [(2000, 0.0), (2000, 0.5), (10_000, 0.0), (10_000, 2.0)] {
         for part in [shapes::jagged(n, 40.0), shapes::regular(n, 40.0)] {
             for fingers in [[-15.0, 15.0, -15.0, 15.0], [-30.0, 2.0, -7.0, 38.0]] {
