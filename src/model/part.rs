@@ -433,7 +433,22 @@ fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
 
 /// Checks that no two edges meet except neighbours at their shared vertex. Edge k runs
 /// from vertex k to vertex k+1; `idx` maps kept vertices back to the file's indices.
+///
+/// A simple polygon is certified by a Shamos-Hoey sweep (`certify_simple`, O(n log n)
+/// exact orientation tests plus Vec shifts; the bounding-box sweep alone was O(n k), k
+/// the edges a vertical line meets: minutes for a jagged 100,000-gon). Only when that
+/// finds a fault or any doubt does the exhaustive sweep run, so the fault reported is
+/// the same as ever: the lowest-numbered faulty pair, found by the exact predicates.
 fn check_simple(p: &[[f64; 2]], idx: &[usize]) -> std::result::Result<(), PartFault> {
+    check_simple_with(p, idx, true)
+}
+
+/// `check_simple`, with the fast certificate (`fast`) or the exhaustive sweep only.
+fn check_simple_with(
+    p: &[[f64; 2]],
+    idx: &[usize],
+    fast: bool,
+) -> std::result::Result<(), PartFault> {
     let n = p.len();
     let edge = |k: usize| (p[k], p[(k + 1) % n]);
     let name = |k: usize| idx[k];
@@ -454,8 +469,26 @@ fn check_simple(p: &[[f64; 2]], idx: &[usize]) -> std::result::Result<(), PartFa
             }
         }
     }
-    // Bounding-box sweep over edges sorted by min x keeps this near O(n log n) for the
-    // usual parts, O(n^2) at worst.
+    // A Shamos-Hoey sweep certifies a simple polygon in O(n log n) orientation tests; it
+    // cannot name the lowest faulty pair, so any doubt falls back to the exhaustive sweep.
+    if fast && certify_simple(p, &mut 0) {
+        return Ok(());
+    }
+    exhaustive_simple(p, idx, &mut 0)
+}
+
+/// The exhaustive check of every pair of non-adjacent edges whose x-ranges overlap (a
+/// bounding-box sweep over edges sorted by min x): O(n k) segment tests, k the edges a
+/// vertical line meets, which is O(n^2) for a jagged star. It reports the lowest-numbered
+/// faulty pair, independent of sweep order; `tests` counts the segment tests.
+fn exhaustive_simple(
+    p: &[[f64; 2]],
+    idx: &[usize],
+    tests: &mut usize,
+) -> std::result::Result<(), PartFault> {
+    let n = p.len();
+    let edge = |k: usize| (p[k], p[(k + 1) % n]);
+    let name = |k: usize| idx[k];
     let mut order: Vec<usize> = (0..n).collect();
     let minx = |k: usize| edge(k).0[0].min(edge(k).1[0]);
     let maxx = |k: usize| edge(k).0[0].max(edge(k).1[0]);
@@ -469,6 +502,7 @@ fn check_simple(p: &[[f64; 2]], idx: &[usize]) -> std::result::Result<(), PartFa
             if j == i + 1 || (i == 0 && j == n - 1) {
                 continue;
             }
+            *tests += 1;
             if let Some(f) = segment_fault(edge(i), edge(j), name(i), name(j)) {
                 // Report the lowest-numbered pair, independent of sweep order.
                 if first.as_ref().is_none_or(|(a, b, _)| (i, j) < (*a, *b)) {
@@ -482,6 +516,105 @@ fn check_simple(p: &[[f64; 2]], idx: &[usize]) -> std::result::Result<(), PartFa
         Some((_, _, f)) => Err(f),
         None => Ok(()),
     }
+}
+
+/// Shamos-Hoey detection: true only when no two non-adjacent edges meet (neighbours
+/// folding back are checked before). Vertices are swept in lexicographic (x, y) order,
+/// which is a sweep line turned infinitesimally, so vertical edges and several vertices
+/// on one vertical need no special case. The status holds the active edges bottom to top
+/// in a sorted Vec; a vertex is placed by the exact sign of its orientation against them.
+/// Up to the first bad point (lexicographically) the order is consistent, and that point
+/// is found: a vertex on another edge shows as a zero sign when the vertex is placed, and
+/// a crossing of two edges' interiors makes them status neighbours first, tested when they
+/// became so. Anything unexpected (coincident vertices, a zero sign, a fault) returns
+/// false; the caller then runs the exhaustive sweep. O(n log n) orientation tests plus the
+/// Vec shifts; `tests` counts the segment tests (at most 2 per vertex).
+fn certify_simple(p: &[[f64; 2]], tests: &mut usize) -> bool {
+    let n = p.len();
+    if n < 3 || p.iter().any(|q| !q[0].is_finite() || !q[1].is_finite()) {
+        return false;
+    }
+    // partial_cmp: -0.0 and 0.0 are one coordinate here.
+    let cmp = |a: [f64; 2], b: [f64; 2]| {
+        a[0].partial_cmp(&b[0])
+            .unwrap_or(std::cmp::Ordering::Equal)
+            .then(a[1].partial_cmp(&b[1]).unwrap_or(std::cmp::Ordering::Equal))
+    };
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_unstable_by(|&a, &b| cmp(p[a], p[b]));
+    if order.windows(2).any(|w| p[w[0]] == p[w[1]]) {
+        return false;
+    }
+    let mut rank = vec![0usize; n];
+    for (r, &v) in order.iter().enumerate() {
+        rank[v] = r;
+    }
+    // Edge k as (left, right) vertex in sweep order.
+    let ends = |k: usize| {
+        let (a, b) = (k, (k + 1) % n);
+        if rank[a] < rank[b] {
+            (a, b)
+        } else {
+            (b, a)
+        }
+    };
+    let edge = |k: usize| (p[k], p[(k + 1) % n]);
+    // Positive: vertex v above edge k; zero: on its line.
+    let side = |k: usize, v: usize| {
+        let (l, r) = ends(k);
+        orient_exact(p[l], p[r], p[v])
+    };
+    let adjacent = |i: usize, j: usize| {
+        let d = i.abs_diff(j);
+        d == 1 || d == n - 1
+    };
+    let mut status: Vec<usize> = Vec::new();
+    for &v in &order {
+        let inc = [(v + n - 1) % n, v];
+        let ending = inc.iter().filter(|&&k| ends(k).1 == v).count();
+        let pos = status.partition_point(|&k| side(k, v) > 0.0);
+        let mut end = pos;
+        while end < status.len() && side(status[end], v) == 0.0 {
+            // Only the edges ending at v may pass through it.
+            if !inc.contains(&status[end]) || ends(status[end]).1 != v {
+                return false;
+            }
+            end += 1;
+        }
+        if end - pos != ending || (end < status.len() && side(status[end], v) > 0.0) {
+            return false;
+        }
+        status.drain(pos..end);
+        let mut new = [usize::MAX; 2];
+        let mut m = 0;
+        for &k in &inc {
+            if ends(k).0 == v {
+                new[m] = k;
+                m += 1;
+            }
+        }
+        if m == 2 {
+            let o = orient_exact(p[v], p[ends(new[0]).1], p[ends(new[1]).1]);
+            if o == 0.0 {
+                return false;
+            }
+            if o < 0.0 {
+                new.swap(0, 1);
+            }
+        }
+        status.splice(pos..pos, new[..m].iter().copied());
+        let mut pair = |i: usize, j: usize| {
+            *tests += 1;
+            adjacent(i, j) || segment_fault(edge(i), edge(j), i, j).is_none()
+        };
+        if pos > 0 && pos < status.len() && !pair(status[pos - 1], status[pos]) {
+            return false;
+        }
+        if m > 0 && pos + m < status.len() && !pair(status[pos + m - 1], status[pos + m]) {
+            return false;
+        }
+    }
+    true
 }
 
 fn segment_fault(
@@ -626,6 +759,118 @@ mod tests {
             mk(&[[0.0, 0.0], [4.0, 0.0], [4.0, 4.0], [2.0, 0.0], [0.0, 4.0]]).unwrap_err(),
             PartFault::EdgesTouch { .. }
         ));
+    }
+}
+
+#[cfg(test)]
+mod simple_sweep_tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn same(p: &[[f64; 2]]) {
+        let idx: Vec<usize> = (0..p.len()).collect();
+        let fast = check_simple_with(p, &idx, true);
+        let slow = check_simple_with(p, &idx, false);
+        assert_eq!(format!("{fast:?}"), format!("{slow:?}"), "{p:?}");
+        if slow.is_ok() {
+            assert!(
+                certify_simple(p, &mut 0),
+                "a simple polygon fell back: {p:?}"
+            );
+        }
+    }
+
+    fn grid(v: Vec<(i32, i32)>, scale: f64) -> Vec<[f64; 2]> {
+        v.into_iter()
+            .map(|(x, y)| [x as f64 * scale, y as f64 * scale])
+            .collect()
+    }
+
+    /// Grid points ordered by angle about a centre: star polygons, often simple, with
+    /// ties making collinear, touching and vertical edges.
+    fn star(v: Vec<(i32, i32)>, c: (f64, f64)) -> Vec<[f64; 2]> {
+        let mut p = grid(v, 1.0);
+        p.sort_by(|a, b| {
+            let ta = (a[1] - c.1).atan2(a[0] - c.0);
+            let tb = (b[1] - c.1).atan2(b[0] - c.0);
+            ta.total_cmp(&tb)
+        });
+        p.dedup();
+        p
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(4000))]
+        #[test]
+        fn random_grid_polygons_agree(v in prop::collection::vec((0i32..6, 0i32..6), 3..12)) {
+            let mut p = grid(v, 1.0);
+            p.dedup();
+            if p.len() >= 3 {
+                same(&p);
+            }
+        }
+
+        #[test]
+        fn random_star_polygons_agree(
+            v in prop::collection::vec((-5i32..6, -5i32..6), 3..24),
+            cx in -1.0f64..1.0,
+            cy in -1.0f64..1.0,
+        ) {
+            let p = star(v, (cx, cy));
+            if p.len() >= 3 {
+                same(&p);
+            }
+        }
+
+        #[test]
+        fn random_float_polygons_agree(
+            v in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0), 3..16),
+            cx in -0.2f64..0.2,
+        ) {
+            let mut p: Vec<[f64; 2]> = v.into_iter().map(|(x, y)| [x, y]).collect();
+            same(&p);
+            let c = [cx, 0.0];
+            p.sort_by(|a, b| {
+                (a[1] - c[1]).atan2(a[0] - c[0]).total_cmp(&(b[1] - c[1]).atan2(b[0] - c[0]))
+            });
+            same(&p);
+        }
+    }
+
+    #[test]
+    fn degenerate_cases_agree() {
+        // Vertical edges, a vertex on a vertical edge, several vertices on one vertical.
+        same(&grid(vec![(0, 0), (2, 0), (2, 2), (0, 2)], 1.0));
+        same(&grid(
+            vec![(0, 0), (2, 0), (2, 4), (1, 2), (2, 2), (0, 4)],
+            1.0,
+        ));
+        same(&grid(vec![(0, 0), (4, 0), (4, 4), (2, 0), (0, 4)], 1.0));
+        same(&grid(
+            vec![(0, 0), (1, 0), (1, 1), (1, 2), (1, 3), (0, 3)],
+            1.0,
+        ));
+        same(&grid(
+            vec![(0, 0), (2, 0), (2, 2), (0, 2), (1, 0), (1, 2)],
+            1.0,
+        ));
+        same(&[[-0.0, 1.0], [0.0, 0.0], [1.0, 0.0]]);
+    }
+
+    #[test]
+    fn jagged_star_is_certified_in_linear_tests() {
+        let p = crate::model::shapes::jagged_vertices(100_000, 40.0);
+        let n = p.len();
+        let mut tests = 0;
+        assert!(certify_simple(&p, &mut tests));
+        assert!(tests < 20 * n, "{tests} segment tests for {n} vertices");
+        // The exhaustive sweep needs far more on a smaller star.
+        let q = crate::model::shapes::jagged_vertices(2_000, 40.0);
+        let idx: Vec<usize> = (0..q.len()).collect();
+        let (mut fast, mut slow) = (0, 0);
+        assert!(certify_simple(&q, &mut fast));
+        assert!(exhaustive_simple(&q, &idx, &mut slow).is_ok());
+        assert!(slow > 10 * fast, "{slow} vs {fast}");
     }
 }
 
