@@ -2,7 +2,8 @@
 
 The attractive function G(x, theta) of a part squeezed by the gripper, computed by the
 formcage library (the same code as the ``formcage`` command line), as numpy arrays, and
-its analysis (basins, bottoms, form closure, cages) as report.json's dict.
+its analysis (basins, bottoms, form closure, cages) as report.json's dict, and its
+rigid-body verification (``verify``) as verify.json's.
 
     >>> import formcage
     >>> part = formcage.load_part("assets/parts/triangle.json")   # doctest: +SKIP
@@ -18,6 +19,6 @@ import os as _os
 # listed on a headless machine (backend "auto"); it adds nothing here (the CLI sets the same).
 _os.environ.setdefault("NODEVICE_SELECT", "1")
 
-from ._native import Error, Part, __version__, analyze, load_part, surface
+from ._native import Error, Part, __version__, analyze, load_part, surface, verify
 
-__all__ = ["Error", "Part", "__version__", "analyze", "load_part", "surface"]
+__all__ = ["Error", "Part", "__version__", "analyze", "load_part", "surface", "verify"]

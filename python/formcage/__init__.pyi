@@ -83,3 +83,25 @@ def analyze(
     max_basins: int = 100,
 ) -> dict[str, Any]:
     """report.json's content: part, gripper, grid, basins, notes..."""
+
+def verify(
+    vertices: Union[Part, npt.ArrayLike],
+    fingers: npt.ArrayLike,
+    finger_radius: float = 0.0,
+    stroke: Stroke = None,
+    x_range: Optional[Tuple[float, float]] = None,
+    nx: int = 512,
+    ntheta: int = 720,
+    backend: Backend = "auto",
+    dv: Optional[float] = None,
+    persistence: Optional[float] = None,
+    max_basins: int = 100,
+    starts: int = 10,
+    seed: int = 1,
+    basins: Optional[int] = None,
+) -> Tuple[dict[str, Any], dict[str, Any]]:
+    """`analyze`, then the rigid-body squeezes of `formcage verify`: `starts` per basin
+    (half in its funnel, half in its cage outside it) from `seed`, for the `basins`
+    deepest basins (None: all). Returns (report, verification): report.json's content
+    with the summary under "verification", and verify.json's (schema_version, engine,
+    squeezes, summary). The same seed gives the same result."""

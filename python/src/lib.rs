@@ -1,12 +1,12 @@
 //! The native half of the `formcage` Python package (`formcage._native`, re-exported by
 //! `formcage/__init__.py`): the library's part, gripper, evaluators and analysis behind
-//! four Python calls, `Part`, `load_part`, `surface` and `analyze`.
+//! five Python calls, `Part`, `load_part`, `surface`, `analyze` and `verify`.
 //!
 //! Each call builds its inputs exactly as the CLI does (same constructors, same default x
 //! range, same checks and messages), so its results equal the CLI's files bit for bit on
 //! the deterministic backends. Every error the library reports raises `formcage.Error`, a
-//! `ValueError` whose message is the CLI's one line; the GIL is released while a surface or
-//! an analysis is computed (and while a part file is read).
+//! `ValueError` whose message is the CLI's one line; the GIL is released while a surface,
+//! an analysis or a verification is computed (and while a part file is read).
 
 use std::ffi::CString;
 use std::path::PathBuf;
@@ -19,6 +19,7 @@ use pyo3::prelude::*;
 
 use formcage::analysis::AnalyzeOptions;
 use formcage::model::grid::{ANALYZE_BYTES_PER_CELL, SURFACE_BYTES_PER_CELL};
+use formcage::verify::VerifyOptions;
 use formcage::{pipeline, BackendChoice, Evaluator, GpuOptions, GridAxes, Gripper, Origin, Stroke};
 
 pyo3::create_exception!(
@@ -437,7 +438,27 @@ fn analyze<'py>(
     persistence: Option<f64>,
     max_basins: i64,
 ) -> PyResult<Bound<'py, PyAny>> {
-    // The CLI's checks of --dv, --persistence and --max-basins, named as arguments here.
+    let opts = analyze_options(dv, persistence, max_basins)?;
+    let job = job(
+        vertices,
+        fingers,
+        finger_radius,
+        stroke,
+        x_range,
+        nx,
+        ntheta,
+        backend,
+    )?;
+    let (_, report) = evaluate_and_analyze(py, &job, &opts)?;
+    json_to_py(py, &report)
+}
+
+/// The CLI's checks of --dv, --persistence and --max-basins, named as arguments here.
+fn analyze_options(
+    dv: Option<f64>,
+    persistence: Option<f64>,
+    max_basins: i64,
+) -> PyResult<AnalyzeOptions> {
     if max_basins < 1 {
         return Err(invalid(format!(
             "max_basins = {max_basins} must be at least 1"
@@ -455,10 +476,72 @@ fn analyze<'py>(
             )));
         }
     }
-    let opts = AnalyzeOptions {
+    Ok(AnalyzeOptions {
         dv,
         persistence_tolerance: persistence,
         max_basins: max_basins as usize,
+        ..Default::default()
+    })
+}
+
+/// The job's surface and its analysis, both computed with the GIL released.
+fn evaluate_and_analyze(
+    py: Python<'_>,
+    job: &Job,
+    opts: &AnalyzeOptions,
+) -> PyResult<(formcage::Surface, formcage::analysis::Report)> {
+    let (surface, _) = evaluate(py, job, ANALYZE_BYTES_PER_CELL)?;
+    let report = py
+        .detach(|| formcage::analysis::analyze(&surface, &job.part, &job.gripper, opts))
+        .map_err(lib_err)?;
+    Ok((surface, report))
+}
+
+/// Evaluates and analyses as `analyze`, then squeezes the part in the rigid-body engine
+/// from `starts` starts per basin and checks where each comes to rest, as `formcage
+/// verify` does (no files are written).
+///
+/// The arguments before `starts` are `analyze`'s. `starts`: starts per basin (half in its
+/// funnel, half in its cage outside the funnel), at least 1. `seed`: the starts' seed (one
+/// seed gives one result). `basins`: only the K deepest basins (None: all).
+///
+/// Returns `(report, verification)`: report.json's dict as `formcage verify` writes it
+/// (analyze's, with the summary under "verification") and verify.json's dict
+/// (schema_version, engine, squeezes, summary), which `formcage verify --json` prints.
+/// The GIL is released while computing; errors raise `formcage.Error`.
+#[pyfunction]
+#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = pipeline::DEFAULT_GRID.0 as i64, ntheta = pipeline::DEFAULT_GRID.1 as i64, backend = "auto", dv = None, persistence = None, max_basins = AnalyzeOptions::default().max_basins as i64, starts = VerifyOptions::default().starts as i64, seed = VerifyOptions::default().seed, basins = None))]
+#[pyo3(
+    text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto', dv=None, persistence=None, max_basins=100, starts=10, seed=1, basins=None)"
+)]
+#[allow(clippy::too_many_arguments)]
+fn verify<'py>(
+    py: Python<'py>,
+    vertices: &Bound<'py, PyAny>,
+    fingers: &Bound<'py, PyAny>,
+    finger_radius: f64,
+    stroke: Option<&Bound<'py, PyAny>>,
+    x_range: Option<&Bound<'py, PyAny>>,
+    nx: i64,
+    ntheta: i64,
+    backend: &str,
+    dv: Option<f64>,
+    persistence: Option<f64>,
+    max_basins: i64,
+    starts: i64,
+    seed: u64,
+    basins: Option<i64>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let opts = analyze_options(dv, persistence, max_basins)?;
+    // The CLI's check of --starts, named as an argument here.
+    if starts < 1 {
+        return Err(invalid(format!("starts = {starts} must be at least 1")));
+    }
+    let basins = basins.map(|k| count(k, "basins")).transpose()?;
+    let vopts = VerifyOptions {
+        starts: starts as usize,
+        seed,
+        basins,
         ..Default::default()
     };
     let job = job(
@@ -471,11 +554,12 @@ fn analyze<'py>(
         ntheta,
         backend,
     )?;
-    let (surface, _) = evaluate(py, &job, ANALYZE_BYTES_PER_CELL)?;
-    let report = py
-        .detach(|| formcage::analysis::analyze(&surface, &job.part, &job.gripper, &opts))
-        .map_err(lib_err)?;
-    json_to_py(py, &report)
+    let (surface, mut report) = evaluate_and_analyze(py, &job, &opts)?;
+    // As pipeline::analyze_verify_job: the report as analysed is checked, then carries
+    // the summary.
+    let run = py.detach(|| formcage::verify::verify(&report, &surface, &vopts, &|_, _| {}));
+    report.verification = Some(run.report.summary.clone());
+    Ok((json_to_py(py, &report)?, json_to_py(py, &run.report)?))
 }
 
 #[pymodule]
@@ -484,6 +568,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load_part, m)?)?;
     m.add_function(wrap_pyfunction!(surface, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
+    m.add_function(wrap_pyfunction!(verify, m)?)?;
     m.add("Error", m.py().get_type::<Error>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

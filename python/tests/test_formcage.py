@@ -180,6 +180,34 @@ def test_analyze_options_reach_the_analysis():
     assert tol["persistence_tolerance"] == 0.25
 
 
+def test_verify_equals_cli_verify(tmp_path):
+    name = "triangle"
+    g = gripper(name)
+    grid = ("--backend", "cpu", "--nx", "256", "--ntheta", "360")
+    r = cli(
+        "verify", "--object", str(part_file(name)),
+        "--gripper", str(REPO / "assets" / "grippers" / f"{name}.toml"),
+        *grid, "--starts", "2", "--seed", "3", "--json", "--out", str(tmp_path / "cli"),
+    )
+    assert r.returncode == 0, r.stderr
+    ref = json.loads(r.stdout)
+    kw = dict(finger_radius=g.get("finger_radius", 0.0), backend="cpu", nx=256, ntheta=360,
+              starts=2, seed=3)
+    report, verification = formcage.verify(formcage.load_part(part_file(name)), g["fingers"], **kw)
+    assert list(verification) == ["schema_version", "engine", "squeezes", "summary"]
+    assert verification == ref
+    assert verification == json.loads((tmp_path / "cli" / "verify.json").read_text())
+    assert report == json.loads((tmp_path / "cli" / "report.json").read_text())
+    assert report["verification"] == verification["summary"]
+    assert len(verification["squeezes"]) == 2 * len(report["basins"])
+    # Deterministic per seed; another seed, other starts; basins limits the basins checked.
+    assert formcage.verify(formcage.load_part(part_file(name)), g["fingers"], **kw) == (
+        report, verification)
+    _, one = formcage.verify(formcage.load_part(part_file(name)), g["fingers"],
+                             **{**kw, "basins": 1})
+    assert len(one["squeezes"]) == 2
+
+
 # --- errors: ValueError with the CLI's message ------------------------------------------
 
 
@@ -274,6 +302,30 @@ def test_errors_raise_value_error(vertices, fingers, kw, message):
 def test_analyze_errors(kw, message):
     with pytest.raises(formcage.Error, match=re.escape(message)):
         formcage.analyze([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], nx=32, ntheta=32, **kw)
+
+
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        (dict(starts=0), "starts = 0 must be at least 1"),
+        (dict(basins=-1), "basins = -1 must be a non-negative integer"),
+        (dict(max_basins=0), "max_basins = 0 must be at least 1"),
+        (dict(backend="bogus"), "unknown backend 'bogus' (auto, cpu, gpu or reference)"),
+    ],
+)
+def test_verify_errors(kw, message):
+    with pytest.raises(formcage.Error, match=re.escape(message)):
+        formcage.verify([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], nx=32, ntheta=32, **kw)
+
+
+def test_verify_bad_gripper_raises_the_cli_message(tmp_path):
+    tri = str(part_file("triangle"))
+    expected = cli_error("verify", "--object", tri, "--fingers=-10,10,-10,10",
+                         "--finger-radius=-1", "--out", str(tmp_path / "o"))
+    with pytest.raises(formcage.Error) as e:
+        formcage.verify(formcage.load_part(tri), [-10, 10, -10, 10], finger_radius=-1.0)
+    assert isinstance(e.value, ValueError)
+    assert str(e.value) == expected
 
 
 def test_part_checks_and_warnings(tmp_path):
