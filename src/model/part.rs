@@ -394,7 +394,8 @@ pub fn area_centroid(p: &[[f64; 2]]) -> (f64, [f64; 2]) {
     (a2 / 2.0, [o[0] + cx / (3.0 * a2), o[1] + cy / (3.0 * a2)])
 }
 
-fn bbox(p: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+/// The bounding box (lower-left, upper-right corners) of points `p`.
+pub(crate) fn bbox(p: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
     let mut lo = [f64::INFINITY; 2];
     let mut hi = [f64::NEG_INFINITY; 2];
     for q in p {

@@ -482,17 +482,7 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 
 type BBox = ([f64; 2], [f64; 2]);
 
-fn bbox(p: &[[f64; 2]]) -> BBox {
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for q in p {
-        for k in 0..2 {
-            lo[k] = lo[k].min(q[k]);
-            hi[k] = hi[k].max(q[k]);
-        }
-    }
-    (lo, hi)
-}
+use super::part::bbox;
 
 fn box_within(a: &BBox, b: &BBox) -> bool {
     (0..2).all(|k| a.0[k] >= b.0[k] && a.1[k] <= b.1[k])
