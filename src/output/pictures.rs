@@ -7,7 +7,7 @@ use image::{imageops, Rgba, RgbaImage};
 
 use crate::analysis::Report;
 use crate::eval::{reference, Surface};
-use crate::model::{Gripper, Part};
+use crate::model::{GridAxes, Gripper, Part};
 
 const RED: Rgba<u8> = Rgba([230, 20, 20, 255]);
 const WHITE: Rgba<u8> = Rgba([255, 255, 255, 255]);
@@ -83,6 +83,20 @@ fn cross_mark(img: &mut RgbaImage, (x, y): (f64, f64), s: f64) {
     }
 }
 
+/// Maps a pose (x, theta) to pixel coordinates of `img`, a heightmap of `ax` (row 0 =
+/// largest theta) possibly scaled up: cell (i, j) covers pixels [i sx, (i + 1) sx) x
+/// [(nt - 1 - j) sy, (nt - j) sy), and a cell's pose lands on its centre.
+pub fn pose_to_px(ax: &GridAxes, img: &RgbaImage) -> impl Fn(f64, f64) -> (f64, f64) {
+    let ax = *ax;
+    let sx = img.width() as f64 / ax.nx() as f64;
+    let sy = img.height() as f64 / ax.ntheta() as f64;
+    move |x: f64, theta: f64| {
+        let fi = (x - ax.x_min()) / ax.dx();
+        let fj = (theta - ax.theta_0()) / ax.dtheta();
+        ((fi + 0.5) * sx, (ax.ntheta() as f64 - 0.5 - fj) * sy)
+    }
+}
+
 /// The colour heightmap `base` (width nx, height ntheta, row 0 = largest theta, x right)
 /// with every cage outline in red and every refined minimum marked with a cross. Grids
 /// under 512 cells a side are scaled up (nearest) so the marks stay readable.
@@ -95,14 +109,7 @@ pub fn surface_with_cages(base: &RgbaImage, surface: &Surface, report: &Report) 
         base.height() * k,
         imageops::FilterType::Nearest,
     );
-    let sx = img.width() as f64 / ax.nx() as f64;
-    let sy = img.height() as f64 / ax.ntheta() as f64;
-    // Cell (i, j) covers pixels [i sx, (i + 1) sx) x [(nt - 1 - j) sy, (nt - j) sy).
-    let to_px = |x: f64, theta: f64| {
-        let fi = (x - ax.x_min()) / ax.dx();
-        let fj = (theta - ax.theta_0()) / ax.dtheta();
-        ((fi + 0.5) * sx, (ax.ntheta() as f64 - 0.5 - fj) * sy)
-    };
+    let to_px = pose_to_px(&ax, &img);
     let mut drawn = std::collections::HashSet::new();
     for b in &report.basins {
         if drawn.insert(b.cage.id) {

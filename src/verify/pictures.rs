@@ -13,7 +13,7 @@ use super::VerifyRun;
 use crate::analysis::Report;
 use crate::eval::{reference, Surface};
 use crate::model::{Gripper, Part};
-use crate::output::pictures::{circle, line, surface_with_cages};
+use crate::output::pictures::{circle, line, pose_to_px, surface_with_cages};
 use crate::output::png::colour_image;
 
 const RED: Rgba<u8> = Rgba([230, 20, 20, 255]);
@@ -39,13 +39,7 @@ const PALETTE: [[u8; 3]; 8] = [
 pub fn verify_png(surface: &Surface, report: &Report, run: &VerifyRun) -> RgbaImage {
     let ax = surface.axes;
     let mut img = surface_with_cages(&colour_image(surface), surface, report);
-    let sx = img.width() as f64 / ax.nx() as f64;
-    let sy = img.height() as f64 / ax.ntheta() as f64;
-    let to_px = |x: f64, theta: f64| {
-        let fi = (x - ax.x_min()) / ax.dx();
-        let fj = (theta - ax.theta_0()) / ax.dtheta();
-        ((fi + 0.5) * sx, (ax.ntheta() as f64 - 0.5 - fj) * sy)
-    };
+    let to_px = pose_to_px(&ax, &img);
     let tau = std::f64::consts::TAU;
     for s in &run.report.squeezes {
         let colour = if s.ok {
