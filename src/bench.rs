@@ -8,6 +8,12 @@
 //!
 //! Each backend is opened once, as exactly that backend ([`Evaluator::open`] with no
 //! `auto`), and its setup is not timed.
+//!
+//! The store floor ([`StoreFloor`]) of each grid size is measured in the same run: one
+//! thread filling a freshly allocated f32 array of the grid's size, as numpy's `np.full`
+//! does. It is the yardstick the CPU path is judged by, since absolute speeds differ by
+//! machine (the page faults of a fresh 64 MiB array cost more on some VMs than the
+//! writing).
 
 use std::path::Path;
 use std::time::Instant;
@@ -82,10 +88,43 @@ fn host_result(backend: Backend, n: usize, secs: f64) -> BenchResult {
     }
 }
 
-/// `{"results": [...]}`; the notes (skipped sizes, kernel-time source) go to the table.
+/// The store floor of an n x n grid: one thread writing a freshly allocated f32 array of
+/// that many values (what numpy's `np.full` does), the pace no evaluator that hands back
+/// a new surface can beat by much on this machine (its page faults included). The JSON
+/// field names are a contract.
+#[derive(Debug, Clone, Serialize)]
+pub struct StoreFloor {
+    pub nx: usize,
+    pub ntheta: usize,
+    /// Values stored per second (the best of the runs).
+    pub values_per_s: f64,
+    pub secs: f64,
+}
+
+/// Measures the [`StoreFloor`] of n x n.
+pub fn store_floor(n: usize, reps: usize) -> StoreFloor {
+    let cells = n * n;
+    let secs = best_of(reps, || {
+        // Not `vec![0.0; n]`: that is calloc, whose pages the kernel maps lazily and which
+        // nothing would ever write.
+        let v = vec![f32::INFINITY; cells];
+        std::hint::black_box(&v);
+    });
+    StoreFloor {
+        nx: n,
+        ntheta: n,
+        values_per_s: cells as f64 / secs,
+        secs,
+    }
+}
+
+/// `{"results": [...], "store_floor": [...]}`; the notes (skipped sizes, kernel-time
+/// source) go to the table.
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct BenchReport {
     pub results: Vec<BenchResult>,
+    /// The store floor of each grid size timed, measured in the same run.
+    pub store_floor: Vec<StoreFloor>,
     #[serde(skip)]
     pub notes: Vec<String>,
 }
@@ -184,6 +223,11 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
         for n in sizes {
             let axes = bench_axes(&opts.part, &opts.gripper, n)?;
             let cells = axes.cells() as f64;
+            if !report.store_floor.iter().any(|f| f.nx == n) {
+                report
+                    .store_floor
+                    .push(store_floor(n, reps(axes.cells()).max(3)));
+            }
             if b == Backend::Reference && n > REFERENCE_MAX_N {
                 report.notes.push(format!(
                     "reference skipped at {n}^2 (capped at {REFERENCE_MAX_N}^2: it is O(N) per cell in f64)"
@@ -266,6 +310,20 @@ impl BenchReport {
                 r.transfer_s,
                 r.total_s,
                 r.adapter.as_deref().unwrap_or("-")
+            ));
+        }
+        for f in &self.store_floor {
+            let of = |r: &BenchResult| r.points_per_s / f.values_per_s;
+            let cpu = self
+                .results
+                .iter()
+                .find(|r| r.backend == Backend::Cpu && r.nx == f.nx && r.ntheta == f.ntheta);
+            s.push_str(&format!(
+                "store floor {:>12}: {} values/s (one thread filling a fresh f32 array){}\n",
+                format!("{}x{}", f.nx, f.ntheta),
+                si(f.values_per_s),
+                cpu.map(|r| format!("; cpu end to end = {:.2} of it", of(r)))
+                    .unwrap_or_default()
             ));
         }
         for n in &self.notes {

@@ -99,7 +99,7 @@ struct BenchArgs {
     /// Small sizes, one repetition: under a minute on a laptop.
     #[arg(long)]
     quick: bool,
-    /// Print {"results": [...]} on stdout instead of the table.
+    /// Print {"results": [...], "store_floor": [...]} on stdout instead of the table.
     #[arg(long)]
     json: bool,
     /// Where to write the log-log plot of points/s against grid points.

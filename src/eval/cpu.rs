@@ -76,25 +76,50 @@ pub fn prim_value(p: &Prim, slab: &Slab, i: u32, dx: f32) -> f32 {
     }
 }
 
+/// The larger of two heights: `a > b ? a : b`, one `maxps` on x86 (`f32::max` also
+/// tests for NaN, three instructions). Heights are never NaN (a missing finger is -inf
+/// or +inf, a line's value is finite), so the two agree except on the sign of a zero
+/// tie; every CPU path uses this one, so the vectorised sweep and its scalar twin agree
+/// bit for bit (WGSL leaves that sign to the implementation).
+#[inline(always)]
+pub fn fmax(a: f32, b: f32) -> f32 {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// The smaller of two heights: `a < b ? a : b` (see [`fmax`]).
+#[inline(always)]
+pub fn fmin(a: f32, b: f32) -> f32 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Height seen by finger k (0, 1: upper plate, max of its primitives; 2, 3: lower plate,
 /// min) at cell i of `slab`; -inf / +inf where the finger misses.
 #[inline(always)]
 pub fn finger_height(k: usize, slab: &Slab, prims: &[Prim], i: u32, dx: f32) -> f32 {
     let ps = &prims[slab.prim_start as usize..(slab.prim_start + slab.prim_count) as usize];
     if k < 2 {
-        ps.iter()
-            .fold(f32::NEG_INFINITY, |m, p| m.max(prim_value(p, slab, i, dx)))
+        ps.iter().fold(f32::NEG_INFINITY, |m, p| {
+            fmax(m, prim_value(p, slab, i, dx))
+        })
     } else {
         ps.iter()
-            .fold(f32::INFINITY, |m, p| m.min(prim_value(p, slab, i, dx)))
+            .fold(f32::INFINITY, |m, p| fmin(m, prim_value(p, slab, i, dx)))
     }
 }
 
 /// G from the four heights (docs/model.md section 2).
 #[inline(always)]
 pub fn combine(t1: f32, t2: f32, b3: f32, b4: f32, params: &EvalParams) -> f32 {
-    let upper = t1.max(t2);
-    let lower = b3.min(b4);
+    let upper = fmax(t1, t2);
+    let lower = fmin(b3, b4);
     let g = upper - lower;
     let escape = upper == f32::NEG_INFINITY
         || lower == f32::INFINITY
@@ -102,20 +127,54 @@ pub fn combine(t1: f32, t2: f32, b3: f32, b4: f32, params: &EvalParams) -> f32 {
     if escape {
         f32::INFINITY
     } else {
-        g.max(params.d_min)
+        fmax(g, params.d_min)
     }
 }
 
-/// Cells per step of the vectorised sweep: two SSE registers of f32 on baseline x86-64,
-/// one AVX register where the CPU has AVX2.
+/// Cells per step of the portable sweep's main loop (four SSE registers of f32 on
+/// baseline x86-64; the AVX2 sweep takes 8 a register).
 const LANES: usize = 16;
+/// Cells per step of the portable sweep's remainder: a run's last cells go through steps
+/// of this many, the very last through one step into a scratch buffer (runs are short:
+/// about 50 cells for a 39-vertex part at 4096 columns, so the remainder is a third of
+/// the work).
+const TAIL_LANES: usize = 8;
 
-/// The point-finger sweep: G at every cell of `seg`, where finger k's height at cell n of
-/// the run is `a[k] + b[k] (s0[k] + n)` (one line per finger; an empty slab has a = -inf or
-/// +inf and b = 0). The same arithmetic as `prim_value` and `combine`, cell for cell and bit
-/// for bit (s0[k] + n is an exact integer, as `(i - start) as f32` is), written lane-wise so
-/// that the compiler evaluates [`LANES`] cells per instruction; AVX2 is used where the CPU
-/// has it (chosen at run time: the binary targets baseline x86-64).
+/// One step of the point-finger sweep: G at the `N` cells `base .. base + N` of the run,
+/// where finger k's height at cell n of the run is `a[k] + b[k] (s0[k] + n)` (one line per
+/// finger; an empty slab has a = -inf or +inf and b = 0). The same arithmetic as
+/// `prim_value` and `combine`, cell for cell and bit for bit (s0[k] + n is an exact
+/// integer, as `(i - start) as f32` is), written lane-wise so that the compiler evaluates
+/// the cells in vector registers.
+#[inline(always)]
+fn sweep_step<const N: usize>(
+    a: &[f32; 4],
+    b: &[f32; 4],
+    s0: &[f32; 4],
+    d_min: f32,
+    d_max: f32,
+    base: f32,
+    chunk: &mut [f32; N],
+) {
+    let ([a0, a1, a2, a3], [b0, b1, b2, b3], [s00, s01, s02, s03]) = (*a, *b, *s0);
+    let lane: [f32; N] = std::array::from_fn(|l| l as f32);
+    // One cell per lane, all four fingers in registers (no array of heights in memory).
+    for l in 0..N {
+        let n = base + lane[l];
+        let upper = fmax(a0 + b0 * (s00 + n), a1 + b1 * (s01 + n));
+        let lower = fmin(a2 + b2 * (s02 + n), a3 + b3 * (s03 + n));
+        let g = upper - lower;
+        let escape = (upper == f32::NEG_INFINITY) | (lower == f32::INFINITY) | (g > d_max);
+        chunk[l] = if escape {
+            f32::INFINITY
+        } else {
+            fmax(g, d_min)
+        };
+    }
+}
+
+/// The point-finger sweep over one run of cells `seg` (see [`sweep_step`]); AVX2 is used
+/// where the CPU has it (chosen at run time: the binary targets baseline x86-64).
 fn sweep_lines(a: &[f32; 4], b: &[f32; 4], s0: &[f32; 4], params: &EvalParams, seg: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -128,8 +187,22 @@ fn sweep_lines(a: &[f32; 4], b: &[f32; 4], s0: &[f32; 4], params: &EvalParams, s
     sweep_lines_lanes(a, b, s0, params, seg);
 }
 
-/// [`sweep_lines_lanes`] compiled for AVX2 (no FMA: a fused multiply-add would round
-/// differently from the scalar twin).
+/// The same sweep on the portable lane code alone (what a CPU without AVX2 runs).
+fn sweep_lines_portable(
+    a: &[f32; 4],
+    b: &[f32; 4],
+    s0: &[f32; 4],
+    params: &EvalParams,
+    seg: &mut [f32],
+) {
+    sweep_lines_lanes(a, b, s0, params, seg);
+}
+
+/// [`sweep_step`] in AVX2 intrinsics, eight cells a register: the same operations in the
+/// same order (`_mm256_max_ps(a, b)` is `a > b ? a : b`, [`fmax`] exactly; no FMA, which
+/// would round differently), so it equals the scalar twin bit for bit. Written out rather
+/// than left to the vectoriser, which compiled the lane loop to scalar code in some
+/// inlining contexts.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn sweep_lines_avx2(
@@ -139,7 +212,54 @@ fn sweep_lines_avx2(
     params: &EvalParams,
     seg: &mut [f32],
 ) {
-    sweep_lines_lanes(a, b, s0, params, seg);
+    use std::arch::x86_64::*;
+    let d_max = if params.flags & FLAG_HAS_D_MAX != 0 {
+        params.d_max
+    } else {
+        f32::INFINITY
+    };
+    let [a0, a1, a2, a3] = a.map(|v| _mm256_set1_ps(v));
+    let [b0, b1, b2, b3] = b.map(|v| _mm256_set1_ps(v));
+    let [c0, c1, c2, c3] = s0.map(|v| _mm256_set1_ps(v));
+    let (dmin, dmax) = (_mm256_set1_ps(params.d_min), _mm256_set1_ps(d_max));
+    let (inf, ninf) = (
+        _mm256_set1_ps(f32::INFINITY),
+        _mm256_set1_ps(f32::NEG_INFINITY),
+    );
+    let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+    let step = |base: f32| -> __m256 {
+        let n = _mm256_add_ps(_mm256_set1_ps(base), lane);
+        let h = |a: __m256, b: __m256, c: __m256| {
+            _mm256_add_ps(a, _mm256_mul_ps(b, _mm256_add_ps(c, n)))
+        };
+        let upper = _mm256_max_ps(h(a0, b0, c0), h(a1, b1, c1));
+        let lower = _mm256_min_ps(h(a2, b2, c2), h(a3, b3, c3));
+        let g = _mm256_sub_ps(upper, lower);
+        let escape = _mm256_or_ps(
+            _mm256_or_ps(
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(upper, ninf),
+                _mm256_cmp_ps::<_CMP_EQ_OQ>(lower, inf),
+            ),
+            _mm256_cmp_ps::<_CMP_GT_OQ>(g, dmax),
+        );
+        _mm256_blendv_ps(_mm256_max_ps(g, dmin), inf, escape)
+    };
+    let mut chunks = seg.chunks_exact_mut(8);
+    let mut base = 0f32;
+    for chunk in &mut chunks {
+        // SAFETY: `chunk` is 8 f32s; storeu takes any alignment.
+        unsafe { _mm256_storeu_ps(chunk.as_mut_ptr(), step(base)) };
+        base += 8.0;
+    }
+    let rest = chunks.into_remainder();
+    if !rest.is_empty() {
+        // The last 1..7 cells: one more step, stored through a mask of its first k lanes.
+        let k = _mm256_set1_epi32(rest.len() as i32);
+        let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mask = _mm256_cmpgt_epi32(k, lanes);
+        // SAFETY: the mask enables only lanes 0..rest.len(), all inside `rest`.
+        unsafe { _mm256_maskstore_ps(rest.as_mut_ptr(), mask, step(base)) };
+    }
 }
 
 #[inline(always)]
@@ -157,31 +277,23 @@ fn sweep_lines_lanes(
         f32::INFINITY
     };
     let d_min = params.d_min;
-    let lane: [f32; LANES] = std::array::from_fn(|l| l as f32);
-    let ([a0, a1, a2, a3], [b0, b1, b2, b3], [s00, s01, s02, s03]) = (*a, *b, *s0);
-    // One cell per lane, all four fingers in registers (no array of heights in memory).
-    let step = |base: f32, chunk: &mut [f32; LANES]| {
-        for l in 0..LANES {
-            let n = base + lane[l];
-            let upper = (a0 + b0 * (s00 + n)).max(a1 + b1 * (s01 + n));
-            let lower = (a2 + b2 * (s02 + n)).min(a3 + b3 * (s03 + n));
-            let g = upper - lower;
-            let escape = (upper == f32::NEG_INFINITY) | (lower == f32::INFINITY) | (g > d_max);
-            chunk[l] = if escape { f32::INFINITY } else { g.max(d_min) };
-        }
-    };
     let mut chunks = seg.chunks_exact_mut(LANES);
     let mut base = 0f32;
     for chunk in &mut chunks {
-        step(base, chunk.try_into().unwrap());
+        sweep_step::<LANES>(a, b, s0, d_min, d_max, base, chunk.try_into().unwrap());
         base += LANES as f32;
     }
-    // The last few cells through one more full step (runs are often short: a whole
-    // scalar tail would cost as much as the vector part).
-    let rest = chunks.into_remainder();
+    let mut tails = chunks.into_remainder().chunks_exact_mut(TAIL_LANES);
+    for chunk in &mut tails {
+        sweep_step::<TAIL_LANES>(a, b, s0, d_min, d_max, base, chunk.try_into().unwrap());
+        base += TAIL_LANES as f32;
+    }
+    // The last few cells through one more full step (a scalar tail would cost as much as
+    // the vector part).
+    let rest = tails.into_remainder();
     if !rest.is_empty() {
-        let mut tail = [0f32; LANES];
-        step(base, &mut tail);
+        let mut tail = [0f32; TAIL_LANES];
+        sweep_step::<TAIL_LANES>(a, b, s0, d_min, d_max, base, &mut tail);
         let k = rest.len();
         rest.copy_from_slice(&tail[..k]);
     }
@@ -207,6 +319,20 @@ pub fn eval_row_scalar(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mu
 /// Evaluates band row r of `rp` into `out` (one row of nx cells), in `rp`'s unit: `params`
 /// must be in it too (`params_in`), and [`to_part_units`] turns the row into G.
 pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
+    eval_row_with(rp, r, params, out, sweep_lines);
+}
+
+/// [`eval_row`] on the portable sweep, never the AVX2 one: for the test that holds both
+/// equal to the scalar twin on a machine that has AVX2.
+#[doc(hidden)]
+pub fn eval_row_portable(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
+    eval_row_with(rp, r, params, out, sweep_lines_portable);
+}
+
+type Sweep = fn(&[f32; 4], &[f32; 4], &[f32; 4], &EvalParams, &mut [f32]);
+
+#[inline(always)]
+fn eval_row_with(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32], sweep: Sweep) {
     let nx = params.nx;
     let dx = params.dx;
     let fingers: [&[Slab]; 4] = std::array::from_fn(|k| rp.finger(r, k));
@@ -240,7 +366,7 @@ pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]
                 }
                 s0[k] = (i - s.start) as f32;
             }
-            sweep_lines(&a, &b, &s0, params, &mut out[i as usize..end as usize]);
+            sweep(&a, &b, &s0, params, &mut out[i as usize..end as usize]);
         } else {
             for c in i..end {
                 let h: [f32; 4] =

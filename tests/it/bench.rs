@@ -33,7 +33,17 @@ fn small_bench_reports_and_plots() {
     );
     let v: serde_json::Value = serde_json::to_value(&r).unwrap();
     let obj = v.as_object().unwrap();
-    assert_eq!(obj.keys().collect::<Vec<_>>(), ["results"]);
+    assert_eq!(obj.keys().collect::<Vec<_>>(), ["results", "store_floor"]);
+    // One store floor per grid size, measured in the run, named in the table.
+    let floors: Vec<usize> = r.store_floor.iter().map(|f| f.nx).collect();
+    assert_eq!(floors, [64, 128]);
+    let floor = v["store_floor"][1].as_object().unwrap();
+    let mut keys: Vec<&str> = floor.keys().map(|k| k.as_str()).collect();
+    keys.sort();
+    assert_eq!(keys, ["ntheta", "nx", "secs", "values_per_s"]);
+    for f in &r.store_floor {
+        assert!(f.values_per_s > 0.0 && f.secs > 0.0, "{f:?}");
+    }
     let first = v["results"][0].as_object().unwrap();
     let mut keys: Vec<&str> = first.keys().map(|k| k.as_str()).collect();
     keys.sort();
@@ -56,6 +66,10 @@ fn small_bench_reports_and_plots() {
     let table = r.table();
     assert!(
         table.contains("cpu") && table.contains("128x128"),
+        "{table}"
+    );
+    assert!(
+        table.contains("store floor      128x128") && table.contains("of it"),
         "{table}"
     );
     let dir = tempfile::tempdir().unwrap();

@@ -68,9 +68,11 @@ proptest::proptest! {
     }
 }
 
-/// The vectorised sweep of `eval_row` (16 cells a step, AVX2 where the CPU has it) equals
-/// its scalar twin (`finger_height` and `combine` per cell, as the shader computes) bit for
-/// bit, on random parts with point and disc fingers and on a 100-spike jagged part.
+/// The vectorised sweep of `eval_row` (AVX2 intrinsics where the CPU has it) and the
+/// portable lane code (what runs without AVX2) each equal their scalar twin
+/// (`finger_height` and `combine` per cell, as the shader computes) bit for bit, on random
+/// parts with point and disc fingers and on a 100-spike jagged part, with rows whose
+/// lengths cover every remainder of the 8- and 16-cell steps.
 #[test]
 fn vectorised_row_equals_the_scalar_twin_bit_for_bit() {
     use formcage::eval::profile::RowProfiles;
@@ -88,23 +90,26 @@ fn vectorised_row_equals_the_scalar_twin_bit_for_bit() {
     let jag = formcage::model::shapes::jagged(200, 1.0);
     cases.push((jag, g));
     for (n, (part, g)) in cases.iter().enumerate() {
-        for nx in [2, 15, 16, 17, 333] {
+        for nx in [2, 7, 8, 9, 15, 16, 17, 23, 24, 25, 333] {
             let axes = axes_for(part, g, nx, 9);
             let rp = RowProfiles::build(part, g, &axes, 0, axes.ntheta());
             let params = cpu::params_in(g, &axes, 0, axes.ntheta(), rp.unit());
             for r in 0..axes.ntheta() {
                 let mut fast = vec![0f32; nx];
+                let mut portable = vec![2f32; nx];
                 let mut plain = vec![1f32; nx];
                 cpu::eval_row(&rp, r, &params, &mut fast);
+                cpu::eval_row_portable(&rp, r, &params, &mut portable);
                 cpu::eval_row_scalar(&rp, r, &params, &mut plain);
                 for i in 0..nx {
-                    assert_eq!(
-                        fast[i].to_bits(),
-                        plain[i].to_bits(),
-                        "case {n}, nx {nx}, row {r}, cell {i}: {} vs {}",
-                        fast[i],
-                        plain[i]
-                    );
+                    for (what, v) in [("vectorised", fast[i]), ("portable", portable[i])] {
+                        assert_eq!(
+                            v.to_bits(),
+                            plain[i].to_bits(),
+                            "{what}: case {n}, nx {nx}, row {r}, cell {i}: {v} vs {}",
+                            plain[i]
+                        );
+                    }
                 }
             }
         }
