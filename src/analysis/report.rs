@@ -77,6 +77,49 @@ fn cage_report(surface: &Surface, id: usize, cage: &GridCage) -> Cage {
     }
 }
 
+/// Whether each grid cage `cages[which[k]]` holds the exact minimum `mins[k]`: one of the
+/// four grid nodes around it (theta wrapping) is a cell of the cage. A minimum outside its
+/// cage is not resolved by the grid: its cage is a region it drains from, not the
+/// component of {G < capture} around it. Cages are disjoint, so the work is one pass over
+/// the cells of the cages asked about.
+fn cages_hold(surface: &Surface, cages: &[GridCage], which: &[usize], mins: &[PoseG]) -> Vec<bool> {
+    let ax = &surface.axes;
+    let (nx, nt) = (ax.nx(), ax.ntheta());
+    // The nodes around each minimum, and who asks about them.
+    let mut asked: std::collections::HashMap<u32, Vec<usize>> = Default::default();
+    for (k, m) in mins.iter().enumerate() {
+        let fi = (m.x - ax.x_min()) / ax.dx();
+        if !(fi >= 0.0 && fi <= (nx - 1) as f64) {
+            continue;
+        }
+        let fj = ((m.theta - ax.theta_0()) / ax.dtheta()).rem_euclid(nt as f64);
+        let (i0, j0) = (fi.floor() as usize, fj.floor() as usize % nt);
+        for j in [j0, (j0 + 1) % nt] {
+            for i in [i0, (i0 + 1).min(nx - 1)] {
+                let v = asked.entry((j * nx + i) as u32).or_default();
+                if !v.contains(&k) {
+                    v.push(k);
+                }
+            }
+        }
+    }
+    let mut holds = vec![false; mins.len()];
+    let mut done = vec![false; cages.len()];
+    for &c in which {
+        if std::mem::replace(&mut done[c], true) {
+            continue;
+        }
+        for cell in &cages[c].cells {
+            if let Some(ks) = asked.get(cell) {
+                for &k in ks {
+                    holds[k] |= which[k] == c;
+                }
+            }
+        }
+    }
+    holds
+}
+
 /// Reads the basins of `surface` (computed for `part` and `gripper`) into a report.
 pub fn analyze(
     surface: &Surface,
@@ -213,12 +256,18 @@ pub fn analyze(
         if gr.best == usize::MAX || refined[k].g < refined[gr.best].g {
             gr.best = k;
         }
-        // The cage is that of the member with the highest capture level among those
-        // whose grid cage holds the exact minimum (any member when none does).
+        // The cage is that of the member with the lowest capture level (of those whose
+        // grid cage holds the exact minimum, on a tie). Every member's exact descent
+        // reaches the minimum without climbing, and its own region escapes at its capture
+        // level, so each member's capture level bounds the minimum's from above: the
+        // lowest is the one to report. (The highest overstated the cage: a grid copy in a
+        // two-cell pocket beside the minimum, rimmed at 71.190, while the copy two cells
+        // away lies in a region that escapes at 71.151; convex39, 512 x 720.)
         let better = match gr.cage_of {
             usize::MAX => true,
             c => {
-                (cands[k].in_cage, sw.basins[k].capture) > (cands[c].in_cage, sw.basins[c].capture)
+                let key = |m: usize| (sw.basins[m].capture, !cands[m].in_cage);
+                key(k) < key(c)
             }
         };
         if better {
@@ -324,38 +373,52 @@ pub fn analyze(
         })
         .collect();
     let which: Vec<usize> = kept.iter().map(|&g| which[groups[g].cage_of]).collect();
+    let holds = cages_hold(
+        surface,
+        &cages,
+        &which,
+        &kept
+            .iter()
+            .map(|&g| refined[groups[g].best])
+            .collect::<Vec<_>>(),
+    );
     let mut out: Vec<BasinReport> = kept
         .iter()
         .zip(details)
         .zip(&which)
-        .map(|((&g, (class, slope, fc, stepped, resolved)), &ci)| {
-            let gr = &groups[g];
-            let min = refined[gr.best];
-            let cb = &sw.basins[gr.cage_of];
-            let gb = &sw.basins[gr.grid];
-            let capture = cb.capture as f64;
-            BasinReport {
-                min,
-                grid_min: GridCell {
-                    i: gb.i,
-                    j: gb.j,
-                    g: gb.min as f64,
-                },
-                grid_copies: gr.members.len(),
-                narrow: !resolved || gr.members.iter().all(|&k| !cands[k].in_cage),
-                depth: capture - min.g,
-                capture_level: capture,
-                funnel_level: funnels[g].map_or(capture, |v| (v as f64).min(capture)),
-                bottom: class,
-                min_slope: slope,
-                disagreement: (class == Bottom::V) != fc.closed,
-                form_closure: fc,
-                border_escape: cb.border_escape,
-                cage: cage_reports[ci].clone(),
-                squeeze: Vec::new(),
-                stepped,
-            }
-        })
+        .enumerate()
+        .map(
+            |(pos, ((&g, (class, slope, fc, stepped, resolved)), &ci))| {
+                let gr = &groups[g];
+                let min = refined[gr.best];
+                let cb = &sw.basins[gr.cage_of];
+                let gb = &sw.basins[gr.grid];
+                let capture = cb.capture as f64;
+                BasinReport {
+                    min,
+                    grid_min: GridCell {
+                        i: gb.i,
+                        j: gb.j,
+                        g: gb.min as f64,
+                    },
+                    grid_copies: gr.members.len(),
+                    narrow: !resolved
+                        || !holds[pos]
+                        || gr.members.iter().all(|&k| !cands[k].in_cage),
+                    depth: capture - min.g,
+                    capture_level: capture,
+                    funnel_level: funnels[g].map_or(capture, |v| (v as f64).min(capture)),
+                    bottom: class,
+                    min_slope: slope,
+                    disagreement: (class == Bottom::V) != fc.closed,
+                    form_closure: fc,
+                    border_escape: cb.border_escape,
+                    cage: cage_reports[ci].clone(),
+                    squeeze: Vec::new(),
+                    stepped,
+                }
+            },
+        )
         .collect();
     // Squeezes from sampled cage cells; an end counts as reaching a basin of the same cage
     // when it lies within 1e-4 rho of that basin's refined minimum (or, for a flat bottom,

@@ -62,8 +62,9 @@ pub struct BasinReport {
     pub grid_copies: usize,
     /// The basin is narrower than the grid: G is lower somewhere within two grid spacings
     /// of its minimum, or the minimum lies outside the grid cage of every grid minimum
-    /// that reaches it. Its cage and levels are those of the grid basin it was reached
-    /// from, and a finer or shifted grid may miss it (or resolve it).
+    /// that reaches it, or outside the reported cage (none of the four grid nodes around
+    /// it is a cell of the cage). Its cage and levels are those of the grid basin it was
+    /// reached from, and a finer or shifted grid may miss it (or resolve it).
     #[serde(default)]
     pub narrow: bool,
     /// capture_level - min.g.

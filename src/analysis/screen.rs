@@ -10,7 +10,8 @@
 //! grid does not resolve it; a finer grid does). Only a grid minimum whose refinement
 //! leaves its cage and never settles (G falling on towards the escape) is dropped as an
 //! artifact. Each merged or dropped grid minimum is recorded with where it was and why,
-//! so nothing disappears silently.
+//! so nothing disappears silently. A merged basin takes the capture level and cage of the
+//! member that escapes lowest (report.rs: each member's capture bounds the minimum's).
 
 use super::schema::BBox;
 use super::squeeze::PoseG;

@@ -59,3 +59,143 @@ fn reported_basins_are_distinct_and_inside_their_cages() {
         }
     }
 }
+
+/// The level at which each cell's region first reaches the escape set: the least, over
+/// grid paths from the cell to an escape cell or a border column (8-neighbours, theta
+/// wrapping), of the highest G along the path before it (a minimax Dijkstra from the
+/// escape set). For a grid minimum this is its grid capture level.
+fn escape_levels(s: &formcage::Surface) -> Vec<f32> {
+    use std::cmp::Reverse;
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
+    let mut level = vec![f32::INFINITY; nx * nt];
+    let mut heap = std::collections::BinaryHeap::new();
+    let key = |v: f32| Reverse(v.to_bits());
+    let escape = |c: usize| {
+        let i = c % nx;
+        i == 0 || i == nx - 1 || s.data[c] == f32::INFINITY
+    };
+    for (c, l) in level.iter_mut().enumerate() {
+        if escape(c) {
+            continue;
+        }
+        let (i, j) = (c % nx, c / nx);
+        let touches = (-1i64..=1).any(|dj| {
+            let jj = (j as i64 + dj).rem_euclid(nt as i64) as usize;
+            (i - 1..=i + 1).any(|ii| escape(jj * nx + ii))
+        });
+        if touches {
+            *l = s.data[c];
+            heap.push((key(s.data[c]), c));
+        }
+    }
+    // G is positive where finite, so the bit patterns order like the values.
+    while let Some((Reverse(bits), c)) = heap.pop() {
+        let v = f32::from_bits(bits);
+        if v > level[c] {
+            continue;
+        }
+        let (i, j) = (c % nx, c / nx);
+        for dj in -1i64..=1 {
+            let jj = (j as i64 + dj).rem_euclid(nt as i64) as usize;
+            for ii in i - 1..=i + 1 {
+                let nb = jj * nx + ii;
+                if escape(nb) {
+                    continue;
+                }
+                let w = s.data[nb].max(v);
+                if w < level[nb] {
+                    level[nb] = w;
+                    heap.push((key(w), nb));
+                }
+            }
+        }
+    }
+    level
+}
+
+/// The cells of {G < level} connected to `c0` (8-neighbours, theta wrapping, never the
+/// border columns): how the analysis floods a cage.
+fn flood(s: &formcage::Surface, c0: usize, level: f32) -> usize {
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
+    let mut seen = vec![false; nx * nt];
+    let mut q = vec![c0];
+    seen[c0] = true;
+    let mut n = 1;
+    while let Some(c) = q.pop() {
+        let (i, j) = (c % nx, c / nx);
+        for dj in -1i64..=1 {
+            let jj = (j as i64 + dj).rem_euclid(nt as i64) as usize;
+            for ii in i - 1..=i + 1 {
+                let nb = jj * nx + ii;
+                if ii == 0 || ii == nx - 1 || seen[nb] || s.data[nb] >= level {
+                    continue;
+                }
+                seen[nb] = true;
+                n += 1;
+                q.push(nb);
+            }
+        }
+    }
+    n
+}
+
+/// A basin's capture level is the lowest escape of the grid minima merged into it, and a
+/// basin not flagged `narrow` has its exact minimum inside its cage: one of the four grid
+/// nodes around the minimum floods to exactly the reported cage at the capture level.
+/// (Before, the highest capture of the copies won: on convex39 at 512 x 720 two round
+/// basins reported a two-cell pocket rimmed at 71.190 as their cage, while the copy that
+/// two cells away descends to the same minimum lies in a region escaping at 71.151.)
+#[test]
+fn capture_levels_are_the_lowest_escape_of_the_copies_and_cages_hold_their_minima() {
+    for (name, nx, nt) in [
+        ("convex39", 512, 720),
+        ("concave", 384, 540),
+        ("five_edge", 384, 540),
+    ] {
+        let (part, gripper, s) = bundled_surface(name, nx, nt);
+        let ax = s.axes;
+        let opts = AnalyzeOptions {
+            squeeze_samples: 0,
+            ..Default::default()
+        };
+        let r = analyze(&s, &part, &gripper, &opts).unwrap();
+        let esc = escape_levels(&s);
+        let mut held = 0;
+        for (k, b) in r.basins.iter().enumerate() {
+            let members = std::iter::once(b.grid_min).chain(
+                r.screened
+                    .minima
+                    .iter()
+                    .filter(|m| m.same_as == Some(k))
+                    .map(|m| m.grid_min),
+            );
+            for m in members {
+                let e = esc[m.j * nx + m.i] as f64;
+                assert!(
+                    b.capture_level <= e,
+                    "{name} #{k}: capture {} above the escape {e} of its copy at ({}, {})",
+                    b.capture_level,
+                    m.i,
+                    m.j
+                );
+            }
+            let fi = (b.min.x - ax.x_min()) / ax.dx();
+            let fj = ((b.min.theta - ax.theta_0()) / ax.dtheta()).rem_euclid(nt as f64);
+            let (i0, j0) = (fi.floor() as usize, fj.floor() as usize % nt);
+            let level = b.capture_level as f32;
+            let inside = [j0, (j0 + 1) % nt].iter().any(|&j| {
+                [i0, i0 + 1].iter().any(|&i| {
+                    let c = j * nx + i;
+                    s.data[c] < level && flood(&s, c, level) == b.cage.cells
+                })
+            });
+            assert!(
+                b.narrow || inside,
+                "{name} #{k}: not narrow, but its minimum is outside its cage ({} cells)",
+                b.cage.cells
+            );
+            held += inside as usize;
+        }
+        assert!(held > 0, "{name}: no cage holds its minimum");
+    }
+}
