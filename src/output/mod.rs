@@ -136,7 +136,7 @@ pub fn stage_surface(
     if outputs.png {
         files.push((
             name(names::SURFACE_GRAY_PNG),
-            Box::new(move |w| png::encode_heightmap_png(&png::gray16_image_in(surface, range), w)),
+            Box::new(move |w| png::encode_gray16_png(surface, range, w)),
         ));
         files.push((
             name(names::SURFACE_PNG),

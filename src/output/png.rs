@@ -81,6 +81,47 @@ pub fn gray16_image_in(s: &Surface, range: Option<(f32, f32)>) -> Gray16Image {
     ImageBuffer::from_raw(nx as u32, nt as u32, raw).expect("buffer of nx * ntheta pixels")
 }
 
+/// surface_gray16.png's file, written straight from the surface: the codes of
+/// [`gray16_image_in`] built row-parallel in PNG's big-endian order and handed to the png
+/// crate with the settings [`encode_heightmap_png`] gives it through image (fdeflate's
+/// fast path, [`HEIGHTMAP_FILTER`]), so the file is byte for byte that one. image would
+/// copy the 16-bit samples into big-endian order first, half the encoding's time at
+/// 4096^2 (BENCHMARKS.md, "Writing a surface folder").
+pub fn encode_gray16_png(
+    s: &Surface,
+    range: Option<(f32, f32)>,
+    w: &mut dyn Write,
+) -> std::io::Result<()> {
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
+    let (lo, hi) = range.unwrap_or((0.0, 0.0));
+    let mut raw = vec![0u8; 2 * nx * nt];
+    raw.par_chunks_mut((2 * nx).max(1))
+        .enumerate()
+        .for_each(|(y, out)| {
+            for (o, &v) in out.chunks_exact_mut(2).zip(s.row(nt - 1 - y)) {
+                o.copy_from_slice(&gray16_code(v, lo, hi).to_be_bytes());
+            }
+        });
+    let mut enc = ::png::Encoder::with_info(w, ::png::Info::with_size(nx as u32, nt as u32))
+        .map_err(std::io::Error::other)?;
+    enc.set_color(::png::ColorType::Grayscale);
+    enc.set_depth(::png::BitDepth::Sixteen);
+    enc.set_compression(::png::Compression::Fast);
+    enc.set_filter(match HEIGHTMAP_FILTER {
+        FilterType::Paeth => ::png::Filter::Paeth,
+        FilterType::Up => ::png::Filter::Up,
+        FilterType::Sub => ::png::Filter::Sub,
+        FilterType::Avg => ::png::Filter::Avg,
+        FilterType::NoFilter => ::png::Filter::NoFilter,
+        _ => ::png::Filter::Adaptive,
+    });
+    let mut writer = enc.write_header().map_err(std::io::Error::other)?;
+    writer
+        .write_image_data(&raw)
+        .map_err(std::io::Error::other)?;
+    writer.finish().map_err(std::io::Error::other)
+}
+
 /// The colour heightmap: viridis from G_min (dark) to G_max (yellow), escape transparent.
 pub fn colour_image(s: &Surface) -> RgbaImage {
     colour_image_in(s, s.finite_range())

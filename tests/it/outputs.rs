@@ -76,6 +76,14 @@ fn heightmaps_decode_to_the_in_memory_images() {
     );
     assert_eq!(meta.escape_cells, surface.escape_cells());
 
+    // The gray16 file is written straight from the surface (no image buffer), byte for
+    // byte what encoding the in-memory image through image gives.
+    let mut via_image = Vec::new();
+    png::encode_heightmap_png(&gray, &mut via_image).unwrap();
+    assert!(
+        std::fs::read(out.join("surface_gray16.png")).unwrap() == via_image,
+        "surface_gray16.png differs from the image crate's encoding of the same codes"
+    );
     let file_gray = image::open(out.join("surface_gray16.png")).unwrap();
     assert_eq!(file_gray.color(), image::ColorType::L16);
     assert_eq!(file_gray.into_luma16(), gray, "gray16 codes differ");
