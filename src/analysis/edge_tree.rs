@@ -46,6 +46,83 @@ pub struct Cost {
     pub nodes: usize,
     pub edges: usize,
     pub fallbacks: usize,
+    /// Queries answered from a window's candidates ([`EdgeTree::top_among`]), and the
+    /// candidates they placed.
+    pub windowed: usize,
+    pub placed: usize,
+    /// Window candidates looked at (a few comparisons each, no placement).
+    pub scanned: usize,
+}
+
+impl Cost {
+    /// Adds `o`'s counts to these.
+    pub fn add(&mut self, o: &Cost) {
+        self.nodes += o.nodes;
+        self.edges += o.edges;
+        self.fallbacks += o.fallbacks;
+        self.windowed += o.windowed;
+        self.placed += o.placed;
+        self.scanned += o.scanned;
+    }
+}
+
+/// One finger's candidates over a window of poses ([`EdgeTree::window`]), highest
+/// bound first; none (`tree`) when there were too many to hold, and the finger's
+/// queries go to the tree.
+#[derive(Debug, Clone, Default)]
+pub struct Candidates {
+    list: Vec<Candidate>,
+    tree: bool,
+}
+
+impl Candidates {
+    pub fn len(&self) -> usize {
+        self.list.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.list.is_empty()
+    }
+}
+
+/// An edge that may hold a finger's top over a window of poses: its ends in the part's
+/// frame and the highest its capsule top can be at any pose of the window.
+#[derive(Debug, Clone, Copy)]
+pub struct Candidate {
+    a: [f64; 2],
+    b: [f64; 2],
+    ub: f64,
+    /// At the window's centre (mirrored when the finger is below): the x range of the
+    /// placed edge, its highest end plus r, its line's height on the finger's line and
+    /// 1 + |slope| (+inf when steep). A query moved by at most mq from the centre finds
+    /// the edge's top below min(top + mq, line + grade (mq + r) + r), and the edge
+    /// missing the line when the range grown by mq does.
+    xlo: f64,
+    xhi: f64,
+    top: f64,
+    line: f64,
+    grade: f64,
+}
+
+impl Candidate {
+    fn new(va: [f64; 2], vb: [f64; 2], a: [f64; 2], b: [f64; 2], f: f64, r: f64, ub: f64) -> Self {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let (line, grade) = if dx.abs() * 1e4 > dy.abs() {
+            let k = dy / dx;
+            (a[1] + (f - a[0]) * k, 1.0 + k.abs())
+        } else {
+            (0.0, f64::INFINITY)
+        };
+        Candidate {
+            a: va,
+            b: vb,
+            ub,
+            xlo: a[0].min(b[0]),
+            xhi: a[0].max(b[0]),
+            top: a[1].max(b[1]) + r,
+            line,
+            grade,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -214,6 +291,206 @@ impl<'a> EdgeTree<'a> {
             ));
         }
         best
+    }
+
+    /// The candidates of one finger over a window of poses: every edge that can hold the
+    /// finger's top at some pose within `m` of the centre (x0, theta0), (s0, c0) =
+    /// theta0.sin_cos(), written to `out` highest bound first (see the module docs: the
+    /// window). `m` bounds how far any point of the part moves between the centre and a
+    /// pose of the window (|dx| + |p| |dtheta| for a vertex p). False, with `out` cut
+    /// short, when more than `cap` edges would be candidates.
+    #[allow(clippy::too_many_arguments)]
+    pub fn window(
+        &self,
+        s0: f64,
+        c0: f64,
+        x0: f64,
+        m: f64,
+        f: f64,
+        r: f64,
+        flip: bool,
+        cap: usize,
+        cands: &mut Candidates,
+        cost: &mut Cost,
+    ) -> bool {
+        let out = &mut cands.list;
+        out.clear();
+        cands.tree = true;
+        let n = self.verts.len();
+        if n == 0 || !(m >= 0.0 && m.is_finite()) {
+            return false;
+        }
+        let ys = if flip { -1.0 } else { 1.0 };
+        // The same kind of rounding margin as a query's, at the scale of the window too.
+        let slop = 1e-9 * (x0.abs() + m + self.radius + f.abs() + r);
+        // Every point of the part at a pose of the window lies within `mm` of where it is
+        // at the centre (rounding of both placements included).
+        let mm = m + slop;
+        let grow = r + mm + slop;
+        // The least top over the window found so far: an edge that crosses the line at
+        // every pose of the window, at no less than this height.
+        let mut lb = f64::NEG_INFINITY;
+        let mut stack = [(0usize, 0.0f64); 128];
+        let mut top_of_stack = 0;
+        let bound = |k: usize, cost: &mut Cost| -> Option<f64> {
+            cost.nodes += 1;
+            let nd = &self.nodes[k];
+            let (p, q) = (place(nd.p, s0, c0, x0), place(nd.q, s0, c0, x0));
+            capsule_bound([p[0], ys * p[1]], [q[0], ys * q[1]], f, nd.rad + grow)
+                .map(|ub| ub + slop)
+        };
+        if let Some(ub) = bound(0, cost) {
+            stack[0] = (0, ub);
+            top_of_stack = 1;
+        }
+        while top_of_stack > 0 {
+            top_of_stack -= 1;
+            let (k, ub) = stack[top_of_stack];
+            if ub < lb {
+                continue;
+            }
+            let nd = self.nodes[k];
+            if nd.left != NONE {
+                let a = bound(nd.left, cost).map(|ub| (nd.left, ub));
+                let b = bound(nd.right, cost).map(|ub| (nd.right, ub));
+                let (first, second) = match (a, b) {
+                    (Some(a), Some(b)) if a.1 > b.1 => (Some(b), Some(a)),
+                    other => other,
+                };
+                for e in [first, second].into_iter().flatten() {
+                    if e.1 >= lb {
+                        stack[top_of_stack] = e;
+                        top_of_stack += 1;
+                    }
+                }
+                continue;
+            }
+            let mut a = place(self.verts[nd.lo], s0, c0, x0);
+            a[1] *= ys;
+            for e in nd.lo..nd.hi {
+                let mut b = place(self.verts[(e + 1) % n], s0, c0, x0);
+                b[1] *= ys;
+                // The edge's highest possible top over the window: its segment grown by
+                // the finger's radius and the movement.
+                if let Some(ub) = capsule_bound(a, b, f, r + mm + slop).map(|ub| ub + slop) {
+                    if ub >= lb {
+                        let (l, h) = if a[0] <= b[0] { (a, b) } else { (b, a) };
+                        // Both ends clear of the line by more than any movement: the edge
+                        // crosses it at every pose of the window, no lower than its lowest
+                        // point within mm of the line at the centre, less mm.
+                        if l[0] < f - mm && h[0] > f + mm {
+                            let at = |x: f64| l[1] + (x - l[0]) / (h[0] - l[0]) * (h[1] - l[1]);
+                            let low = at(f - mm).min(at(f + mm)) - mm - slop;
+                            if low > lb {
+                                lb = low;
+                            }
+                        }
+                        out.push(Candidate::new(
+                            self.verts[e],
+                            self.verts[(e + 1) % n],
+                            a,
+                            b,
+                            f,
+                            r,
+                            ub,
+                        ));
+                    }
+                }
+                a = b;
+            }
+            if out.len() > 4 * cap {
+                out.retain(|c| c.ub >= lb);
+                if out.len() > cap {
+                    return false;
+                }
+            }
+        }
+        // The edge that gave `lb` is kept (its bound is at least its least top).
+        out.retain(|c| c.ub >= lb);
+        if out.len() > cap {
+            return false;
+        }
+        out.sort_by(|p, q| q.ub.total_cmp(&p.ub));
+        cands.tree = false;
+        true
+    }
+
+    /// [`top`](Self::top) at a pose of the window `cands` was made for (by
+    /// [`window`](Self::window), for the same `f`, `r` and `flip`): the same bits from the
+    /// candidates alone.
+    #[allow(clippy::too_many_arguments)]
+    pub fn top_among(
+        &self,
+        cands: &Candidates,
+        mq: f64,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        r: f64,
+        flip: bool,
+        cost: &mut Cost,
+    ) -> f64 {
+        if cands.tree {
+            return self.top(s, c, x, f, r, flip, cost);
+        }
+        let ys = if flip { -1.0 } else { 1.0 };
+        let slop = 1e-9 * (x.abs() + self.radius + f.abs() + r);
+        let reach = if r > 0.0 {
+            2.0 * r + 1e-9 * (f.abs() + 1.0)
+        } else {
+            0.0
+        };
+        // How far any point may be from where it is at the window's centre.
+        let mq = mq + 2.0 * slop;
+        let mut best = f64::NEG_INFINITY;
+        let mut tie = false;
+        cost.windowed += 1;
+        for cd in &cands.list {
+            // Highest bound first: the rest are strictly below what is found.
+            if cd.ub < best {
+                break;
+            }
+            cost.scanned += 1;
+            // Misses the line (so the leaf's test below would skip it too), or is strictly
+            // below what is found, whatever the rounding.
+            if f < cd.xlo - mq - reach || f > cd.xhi + mq + reach {
+                continue;
+            }
+            let high = (cd.top + mq).min(cd.line + cd.grade * (mq + r));
+            if high + slop < best {
+                continue;
+            }
+            cost.placed += 1;
+            let a = place(cd.a, s, c, x);
+            let b = place(cd.b, s, c, x);
+            let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
+            if f < lo - reach || f > hi + reach {
+                continue;
+            }
+            let (a, b) = ([a[0], ys * a[1]], [b[0], ys * b[1]]);
+            // No point of the capsule is higher than its highest end plus r.
+            if a[1].max(b[1]) + r + slop < best {
+                continue;
+            }
+            cost.edges += 1;
+            let v = reference::capsule_top(a, b, f, r);
+            if v > best {
+                best = v;
+            } else if v == best && v.to_bits() != best.to_bits() {
+                tie = true;
+            }
+        }
+        if tie {
+            cost.fallbacks += 1;
+            return self.top_linear(s, c, x, f, r, flip, cost);
+        }
+        best
+    }
+
+    /// The largest |p| over the vertices.
+    pub fn radius(&self) -> f64 {
+        self.radius
     }
 
     /// Nodes in the tree.
