@@ -4,7 +4,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::edge_tree::{Cost, EdgeTree};
+use std::cell::RefCell;
+use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
+
+use super::edge_tree::{Candidates, Cost, EdgeTree};
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
 
@@ -71,7 +74,14 @@ pub struct Exact<'a> {
     pub gripper: &'a Gripper,
     pub rho: f64,
     tree: EdgeTree<'a>,
+    /// Names this evaluator's windows in each thread's [`Local`] (never reused).
+    id: u64,
+    /// Whether calls go through the windows and the memo (else straight to the tree).
+    windows: bool,
 }
+
+/// Hands out [`Exact::id`]s.
+static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
 impl<'a> Exact<'a> {
     pub fn new(part: &'a Part, gripper: &'a Gripper) -> Self {
@@ -81,7 +91,15 @@ impl<'a> Exact<'a> {
             gripper,
             rho,
             tree: EdgeTree::new(part.vertices()),
+            id: NEXT_ID.fetch_add(1, AtomicOrdering::Relaxed),
+            windows: true,
         }
+    }
+    /// The same evaluator answering every call from the tree (no windows, no memo): the
+    /// baseline the windows are measured and tested against.
+    pub fn without_windows(mut self) -> Self {
+        self.windows = false;
+        self
     }
     /// G at u, bit for bit the reference evaluator's `g` (see [`heights`](Self::heights)).
     #[inline]
@@ -95,12 +113,12 @@ impl<'a> Exact<'a> {
     /// [`heights`](Self::heights), adding the work done to `cost` (tests and
     /// measurements: nodes tested and edges evaluated per call).
     pub fn heights_counted(&self, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
-        let (x, theta) = (u[0], u[1] / self.rho);
-        let (s, c) = theta.sin_cos();
-        let f = self.gripper.fingers();
-        let r = self.gripper.finger_radius();
         let verts = self.part.vertices();
         if verts.len() <= SMALL {
+            let (x, theta) = (u[0], u[1] / self.rho);
+            let (s, c) = theta.sin_cos();
+            let f = self.gripper.fingers();
+            let r = self.gripper.finger_radius();
             // A small part: place it once and loop over its edges (cheaper than the
             // tree's node tests at this size).
             let mut poly = [[0.0f64; 2]; SMALL];
@@ -116,6 +134,50 @@ impl<'a> Exact<'a> {
                 -small_top(poly, f[3], r, true),
             ];
         }
+        if !self.windows {
+            return self.heights_tree(u, cost);
+        }
+        LOCAL.with(|l| {
+            let mut l = l.borrow_mut();
+            if l.owner != self.id {
+                l.reset(self.id, self.rho);
+            }
+            let mut own = Cost::default();
+            let h = l.heights(self, u, &mut own);
+            l.stats.cost.add(&own);
+            cost.add(&own);
+            h
+        })
+    }
+    /// Tells this thread's evaluator that the calls to come lie within `r` (in lengths, x
+    /// and rho theta) of u: a window about u, built on the first of them, serves them
+    /// all. Speed only: G is the same wherever the calls are.
+    pub fn focus(&self, u: [f64; 2], r: f64) {
+        if !self.windows || self.part.vertices().len() <= SMALL {
+            return;
+        }
+        LOCAL.with(|l| {
+            let mut l = l.borrow_mut();
+            if l.owner != self.id {
+                l.reset(self.id, self.rho);
+            }
+            // A hair wider than r, so that rounding keeps every point at distance r in.
+            let f = (u[0], u[1] / self.rho, r * (1.0 + 1e-9) + 1e-12 * self.rho);
+            if l.focus != Some(f) {
+                l.focus = Some(f);
+                l.focus_refused = false;
+            }
+        })
+    }
+    /// [`heights_counted`](Self::heights_counted) by the tree alone (no window, no memo).
+    pub fn heights_tree(&self, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
+        let (x, theta) = (u[0], u[1] / self.rho);
+        let (s, c) = theta.sin_cos();
+        self.tree_heights(s, c, x, cost)
+    }
+    fn tree_heights(&self, s: f64, c: f64, x: f64, cost: &mut Cost) -> [f64; 4] {
+        let f = self.gripper.fingers();
+        let r = self.gripper.finger_radius();
         let t = &self.tree;
         [
             t.top(s, c, x, f[0], r, false, cost),
@@ -139,12 +201,289 @@ impl<'a> Exact<'a> {
             -t.top_linear(s, c, x, f[3], r, true, cost),
         ]
     }
+    /// This thread's window statistics for this evaluator since its first call here.
+    pub fn stats(&self) -> WindowStats {
+        LOCAL.with(|l| {
+            let l = l.borrow();
+            if l.owner == self.id {
+                l.stats
+            } else {
+                WindowStats::default()
+            }
+        })
+    }
     pub fn to_pose(&self, u: [f64; 2]) -> (f64, f64) {
         (u[0], u[1] / self.rho)
     }
     pub fn from_pose(&self, x: f64, theta: f64) -> [f64; 2] {
         [x, theta * self.rho]
     }
+}
+
+/// How the windows of one thread did for one evaluator ([`Exact::stats`]), for tests and
+/// measurements.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct WindowStats {
+    /// Calls answered from the memo of repeated points.
+    pub memo_hits: usize,
+    /// Calls answered from a window's candidates.
+    pub in_window: usize,
+    /// Calls answered by the tree (no window held them, and none was worth building).
+    pub by_tree: usize,
+    /// Windows built, and builds given up (too many candidates).
+    pub built: usize,
+    pub refused: usize,
+    /// The work of every call (tree nodes tested and window candidates looked at
+    /// included).
+    pub cost: Cost,
+}
+
+/// A box of poses |x - x0| <= wx, |theta - t0| <= wt (wx = rho wt), with each finger's
+/// candidates.
+struct Window {
+    x0: f64,
+    t0: f64,
+    wx: f64,
+    wt: f64,
+    cands: [Candidates; 4],
+}
+
+impl Window {
+    fn holds(&self, x: f64, theta: f64) -> bool {
+        (x - self.x0).abs() <= self.wx && (theta - self.t0).abs() <= self.wt
+    }
+}
+
+/// Windows kept per thread (the latest used first).
+const WINDOWS: usize = 3;
+/// Candidates per finger beyond which a focus window is refused (it serves a whole
+/// circle of calls, so it may hold many), and a window about a lone call.
+const FOCUS_CAP: usize = 256;
+const LONE_CAP: usize = 8;
+/// A focus window is built even where a held window holds the call when that one is
+/// more than this many times wider (it would hold more candidates than needed).
+const FOCUS_SHRINK: f64 = 8.0;
+/// Memo slots (a power of two).
+const MEMO: usize = 1024;
+
+/// One thread's windows and memo for the [`Exact`] named `owner` (see the module docs).
+struct Local {
+    owner: u64,
+    rho: f64,
+    windows: Vec<Window>,
+    /// Candidate lists of windows dropped, for the next ones.
+    spare: Vec<[Candidates; 4]>,
+    /// The half-width (a length: x and rho theta) of the next window about a lone call:
+    /// grown after each build, cut after each refusal.
+    w_lone: f64,
+    /// (owner, the bits of u) and the heights there.
+    memo: Vec<([u64; 3], [f64; 4])>,
+    stats: WindowStats,
+    /// Where the caller says the next calls lie: (x, theta, half-width in lengths), and
+    /// whether a window there was refused.
+    focus: Option<(f64, f64, f64)>,
+    focus_refused: bool,
+}
+
+thread_local! {
+    static LOCAL: RefCell<Local> = const {
+        RefCell::new(Local {
+            owner: 0,
+            rho: 1.0,
+            windows: Vec::new(),
+            spare: Vec::new(),
+            w_lone: 0.0,
+            memo: Vec::new(),
+            stats: WindowStats {
+                memo_hits: 0,
+                in_window: 0,
+                by_tree: 0,
+                built: 0,
+                refused: 0,
+                cost: Cost {
+                    nodes: 0,
+                    edges: 0,
+                    fallbacks: 0,
+                    windowed: 0,
+                    scanned: 0,
+                    placed: 0,
+                },
+            },
+            focus: None,
+            focus_refused: false,
+        })
+    };
+}
+
+impl Local {
+    /// Starts over for the evaluator `owner` (the memo's entries name their owner, so
+    /// they need no clearing).
+    fn reset(&mut self, owner: u64, rho: f64) {
+        self.owner = owner;
+        self.rho = rho;
+        while let Some(w) = self.windows.pop() {
+            self.spare.push(w.cands);
+        }
+        self.w_lone = 1e-3 * rho;
+        if self.memo.is_empty() {
+            self.memo = vec![([0; 3], [0.0; 4]); MEMO];
+        }
+        self.stats = WindowStats::default();
+        self.focus = None;
+        self.focus_refused = false;
+    }
+
+    fn heights(&mut self, ex: &Exact, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
+        let key = [self.owner, u[0].to_bits(), u[1].to_bits()];
+        let slot = (key[1].wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ key[2])
+            .wrapping_mul(0xff51_afd7_ed55_8ccd)
+            >> 40;
+        let slot = slot as usize & (MEMO - 1);
+        if self.memo[slot].0 == key {
+            self.stats.memo_hits += 1;
+            return self.memo[slot].1;
+        }
+        let (x, theta) = (u[0], u[1] / self.rho);
+        let (s, c) = theta.sin_cos();
+        let h = self.compute(ex, x, theta, s, c, cost);
+        self.memo[slot] = (key, h);
+        h
+    }
+
+    fn compute(
+        &mut self,
+        ex: &Exact,
+        x: f64,
+        theta: f64,
+        s: f64,
+        c: f64,
+        cost: &mut Cost,
+    ) -> [f64; 4] {
+        // Windows only where theta's rounding is far below their margins (the refinement
+        // stays within a few turns).
+        if !(x.is_finite() && theta.abs() <= 64.0) {
+            self.stats.by_tree += 1;
+            return ex.tree_heights(s, c, x, cost);
+        }
+        let hit = self.windows.iter().position(|w| w.holds(x, theta));
+        let mut in_focus = false;
+        if let Some((fx, ft, fw)) = self.focus {
+            if (x - fx).abs() <= fw && self.rho * (theta - ft).abs() <= fw {
+                in_focus = true;
+                let loose = hit.is_some_and(|k| self.windows[k].wx > FOCUS_SHRINK * fw);
+                if !self.focus_refused && (hit.is_none() || loose) {
+                    let (fs, fc) = ft.sin_cos();
+                    if let Some(win) = self.build(ex, fx, ft, fs, fc, fw, FOCUS_CAP, cost) {
+                        self.keep(win);
+                        self.stats.in_window += 1;
+                        return window_heights(ex, &self.windows[0], theta, s, c, x, cost);
+                    }
+                    self.focus_refused = true;
+                }
+            }
+        }
+        if let Some(k) = hit {
+            self.windows[..=k].rotate_right(1);
+            self.stats.in_window += 1;
+            return window_heights(ex, &self.windows[0], theta, s, c, x, cost);
+        }
+        if in_focus {
+            // Its window was refused: too many candidates for a circle this wide.
+            self.stats.by_tree += 1;
+            return ex.tree_heights(s, c, x, cost);
+        }
+        // A call outside the focus: a window about it, up to 4 times its distance from
+        // the last window's centre and as wide as the candidates allow (found by growing
+        // the width after each build and cutting it after each refusal).
+        let d = self.windows.first().map_or(f64::INFINITY, |w| {
+            (x - w.x0).abs().max(self.rho * (theta - w.t0).abs())
+        });
+        let mut w = (4.0 * d).min(self.w_lone).max(1e-9 * self.rho);
+        for _ in 0..2 {
+            if let Some(win) = self.build(ex, x, theta, s, c, w, LONE_CAP, cost) {
+                self.w_lone = (self.w_lone * 1.25).min(1e-1 * self.rho);
+                self.keep(win);
+                self.stats.in_window += 1;
+                return window_heights(ex, &self.windows[0], theta, s, c, x, cost);
+            }
+            w *= 0.125;
+            self.w_lone = w;
+        }
+        self.stats.by_tree += 1;
+        ex.tree_heights(s, c, x, cost)
+    }
+
+    /// Holds `win` first, dropping the least recently used window if need be.
+    fn keep(&mut self, win: Window) {
+        if self.windows.len() == WINDOWS {
+            let old = self.windows.pop().expect("full");
+            self.spare.push(old.cands);
+        }
+        self.windows.insert(0, win);
+        self.stats.built += 1;
+    }
+
+    /// The window of half-width `w` (a length) about (x, theta), (s, c) =
+    /// theta.sin_cos(), or None when a finger would have more than `cap` candidates.
+    #[allow(clippy::too_many_arguments)]
+    fn build(
+        &mut self,
+        ex: &Exact,
+        x: f64,
+        theta: f64,
+        s: f64,
+        c: f64,
+        w: f64,
+        cap: usize,
+        cost: &mut Cost,
+    ) -> Option<Window> {
+        let (wx, wt) = (w, w / self.rho);
+        // How far any point of the part moves between the centre and a pose of the box.
+        let m = wx + ex.tree.radius() * wt;
+        let f = ex.gripper.fingers();
+        let r = ex.gripper.finger_radius();
+        let mut cands = self.spare.pop().unwrap_or_default();
+        for k in 0..4 {
+            if !ex
+                .tree
+                .window(s, c, x, m, f[k], r, k >= 2, cap, &mut cands[k], cost)
+            {
+                self.spare.push(cands);
+                self.stats.refused += 1;
+                return None;
+            }
+        }
+        Some(Window {
+            x0: x,
+            t0: theta,
+            wx,
+            wt,
+            cands,
+        })
+    }
+}
+
+/// The four heights at a pose of `w` ((s, c) = theta.sin_cos()) from its candidates.
+fn window_heights(
+    ex: &Exact,
+    w: &Window,
+    theta: f64,
+    s: f64,
+    c: f64,
+    x: f64,
+    cost: &mut Cost,
+) -> [f64; 4] {
+    let f = ex.gripper.fingers();
+    let r = ex.gripper.finger_radius();
+    let t = &ex.tree;
+    // How far any point of the part is from where it is at the window's centre.
+    let mq = (x - w.x0).abs() + t.radius() * (theta - w.t0).abs();
+    [
+        t.top_among(&w.cands[0], mq, s, c, x, f[0], r, false, cost),
+        t.top_among(&w.cands[1], mq, s, c, x, f[1], r, false, cost),
+        -t.top_among(&w.cands[2], mq, s, c, x, f[2], r, true, cost),
+        -t.top_among(&w.cands[3], mq, s, c, x, f[3], r, true, cost),
+    ]
 }
 
 /// Parts of at most this many vertices are evaluated by the plain loop.
@@ -206,6 +545,7 @@ pub fn pattern_descent(
     while h >= h_min && steps < max_steps {
         let mut moved = false;
         for _ in 0..TRIES {
+            ex.focus(u, h);
             let mut lower: [(f64, [f64; 2]); DIRS] = [(f64::INFINITY, u); DIRS];
             for (k, slot) in lower.iter_mut().enumerate() {
                 let a = phase + k as f64 * std::f64::consts::TAU / DIRS as f64;
@@ -565,6 +905,7 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
         let p = add(u, [a.cos(), a.sin()], r);
         ((ex.g(p) - g0) / r, p)
     };
+    ex.focus(u, r);
     let step = std::f64::consts::TAU / n as f64;
     let samples: Vec<(f64, [f64; 2])> = (0..n).map(|k| slope(k as f64 * step)).collect();
     let mut best = (f64::INFINITY, u);
