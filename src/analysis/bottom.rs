@@ -1,6 +1,30 @@
 //! The exact minimum of a basin and the shape of its bottom, with the f64 reference
 //! evaluator. Distances are measured in (x, rho * theta), rho the part's radius about its
 //! origin, so both coordinates are lengths.
+//!
+//! **The exact evaluator's windows.** [`Exact`] answers a part of more than 64 edges from
+//! its [`EdgeTree`], and, because a refinement's calls cluster, mostly from windows of
+//! candidate edges (`edge_tree`'s docs: a box of poses, each finger's few edges that can
+//! hold its top there, the same bits as the tree). `Exact` is shared by the rayon threads
+//! that refine the minima, so each thread keeps its own state, in a thread-local named by
+//! the evaluator's id (never reused: a state met with another id starts over):
+//! - a memo of 1024 slots keyed by the bits of u: the refinement evaluates the same point
+//!   again (the current point at each round's start, the contact equations' Newton
+//!   steps), and a memo by bits is exact by construction;
+//! - the 3 windows used last. The pattern search and the rings say where their next calls
+//!   lie ([`Exact::focus`]: a circle of radius h about u), so the first of those calls
+//!   builds one window about u that holds them all (up to 256 candidates a finger; a
+//!   window held that is more than 8 times wider than the focus is replaced, as it holds
+//!   more candidates than needed). Where that window is refused (too many candidates: a
+//!   wide circle on a jagged part), the calls go to the tree. A call outside any focus gets
+//!   a window about itself, at most 4 times its distance from the last window's centre,
+//!   its width adapted (grown after each build, cut after each refusal) so that it holds
+//!   at most 8 candidates a finger.
+//!
+//! None of this changes a value: a window answers only the poses inside it, with the
+//! tree's bits, so G, every refinement path and report.json are those of the tree alone
+//! (`Exact::without_windows`, which the tests compare with). On the jagged 10,000-gon
+//! `analyze` runs about 6 times faster than on the tree alone (BENCHMARKS.md).
 
 use serde::{Deserialize, Serialize};
 
@@ -68,7 +92,8 @@ impl Default for BottomOptions {
 
 /// G at a point u = (x, rho theta), bit for bit the reference evaluator, in O(log N) per
 /// call for a part of N edges: the finger heights come from an [`EdgeTree`] built once
-/// here (see `edge_tree`'s docs for why the bits are the reference's).
+/// here (see `edge_tree`'s docs for why the bits are the reference's), or from a window
+/// of candidates and a memo this thread keeps (see the module docs).
 pub struct Exact<'a> {
     pub part: &'a Part,
     pub gripper: &'a Gripper,

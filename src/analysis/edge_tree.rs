@@ -31,6 +31,33 @@
 //! O(log N) node tests plus the leaves the line meets near the top; a jagged outline that
 //! a line meets k times costs at most O(k log N), and the height test prunes most of
 //! those (only crossings near the highest can hold the maximum).
+//!
+//! **Windows.** Even so, a query is a hundred-odd node tests on a jagged 10,000-gon
+//! (about 3 us for four fingers), and a refinement makes some 12,000 of them, nearly all
+//! within a small box of poses (a pattern's circle of samples, a ring). For such a box W
+//! of half-widths (wx, wt) about a centre pose, every point p of the part is within
+//! m = wx + |p|max wt of where it is at the centre, at every pose of W (a rotation by
+//! dtheta moves p by at most |p| |dtheta|). [`EdgeTree::window`] descends the tree once
+//! at the centre with every capsule grown by m and collects one finger's candidates:
+//! - the least top over W, `lb`: an edge whose ends lie beyond the line by more than m on
+//!   either side crosses it at every pose of W, no lower than its lowest point within m
+//!   of the line at the centre, less m;
+//! - every edge whose grown capsule can reach `lb` (an upper bound `ub` over W). Any other
+//!   edge is strictly below `lb` at every pose of W, so strictly below the edge that gave
+//!   it (itself a candidate): it cannot attain the maximum.
+//!
+//! [`EdgeTree::top_among`] answers a query inside W from the candidates alone, highest
+//! `ub` first (stopping at the first below what is found), with the leaves' very
+//! arithmetic (`place`'s formula, `reference::capsule_top`, the same reach test, the same
+//! +0/-0 tie detection and fallback), so its bits are the tree's. Before placing a
+//! candidate it rejects it by two bounds from its placement at the centre and the query's
+//! own distance mq from the centre: its x range grown by mq misses the line, or its
+//! highest end (or its line's height at the centre, by its slope) plus mq is below what
+//! is found. Every bound carries a rounding margin of 1e-9 of the coordinates' scale, far
+//! above the few ulps of error of any placement; the bounds need only be safe, not tight.
+//! A window with more than `cap` candidates for a finger is refused (the caller uses the
+//! tree). Which windows to build, and when, is the evaluator's business
+//! ([`Exact`](super::bottom::Exact)'s per-thread windows).
 
 use crate::eval::reference;
 
@@ -633,6 +660,56 @@ mod tests {
         }
         assert!(checked > 0);
         assert!(fallbacks > 0, "no +0/-0 tie met: the fallback is untested");
+    }
+
+    /// The same ties met through a window's candidates: the same fallback, the same bits.
+    #[test]
+    fn signed_zero_ties_follow_the_reference_in_windows() {
+        let vals = [-1.0, -0.0, 0.0, 1.0];
+        let mut fallbacks = 0;
+        let mut windowed = 0;
+        for code in 0..4usize.pow(8) {
+            let p: Vec<[f64; 2]> = (0..4)
+                .map(|k| [vals[(code >> (4 * k)) & 3], vals[(code >> (4 * k + 2)) & 3]])
+                .collect();
+            for n in [3, 4] {
+                let v = &p[..n];
+                let tree = EdgeTree::new(v);
+                for f in [-1.0, -0.0, 0.0, 1.0] {
+                    for flip in [false, true] {
+                        // A window about pose (0, 0) reaching 1e-3 in x and theta.
+                        let mut cands = Candidates::default();
+                        let mut cost = Cost::default();
+                        let m = 1e-3 + tree.radius() * 1e-3;
+                        if !tree.window(0.0, 1.0, 0.0, m, f, 0.0, flip, 64, &mut cands, &mut cost) {
+                            continue;
+                        }
+                        for theta in [0.0f64, -0.0, 1e-3, -1e-3] {
+                            let (s, c) = theta.sin_cos();
+                            for x in [0.0f64, -0.0, 1e-3, -1e-3] {
+                                let mq = x.abs() + tree.radius() * theta.abs();
+                                let mut cost = Cost::default();
+                                let got =
+                                    tree.top_among(&cands, mq, s, c, x, f, 0.0, flip, &mut cost);
+                                let poly: Vec<[f64; 2]> = reference_place(v, x, theta)
+                                    .into_iter()
+                                    .map(|q| if flip { [q[0], -q[1]] } else { q })
+                                    .collect();
+                                let want = reference::top(&poly, f, 0.0);
+                                assert_eq!(got.to_bits(), want.to_bits(), "{v:?} {x} {theta} {f}");
+                                fallbacks += cost.fallbacks;
+                                windowed += cost.windowed;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(windowed > 0);
+        assert!(
+            fallbacks > 0,
+            "no +0/-0 tie met in a window: the fallback is untested"
+        );
     }
 
     fn reference_place(v: &[[f64; 2]], x: f64, theta: f64) -> Vec<[f64; 2]> {

@@ -2,9 +2,12 @@
 //! `analysis::edge_tree`) against the reference, bit for bit, on random and jagged parts
 //! with many edges, at poses far apart (far outside the part, across theta's wrap, many
 //! turns away); and its cost per call on 10,000-gons, which the plain loop over every
-//! edge cannot meet.
+//! edge cannot meet. And the windows of candidates the refinement's calls go through
+//! (`Exact::focus`, `EdgeTree::window`): bit for bit the reference inside, at the edges
+//! of and beyond a window, on random, jagged, regular and comb-like parts; a refinement
+//! through them ends where one by the tree alone ends; and they do answer its calls.
 
-use formcage::analysis::bottom::Exact;
+use formcage::analysis::bottom::{self, BottomOptions, Exact};
 use formcage::analysis::edge_tree::Cost;
 use formcage::eval::reference;
 use formcage::model::shapes;
@@ -126,4 +129,185 @@ fn exact_examines_few_edges_per_call_on_a_10000_gon() {
             part.name()
         );
     }
+}
+
+/// A comb: a bar with `k` upright teeth of half the pitch, `width` wide in all: a line
+/// meets it at up to 2 k edges, and the teeth's tops tie in height.
+fn comb(k: usize, width: f64, height: f64) -> Part {
+    let p = width / k as f64;
+    let mut v = vec![[0.0, -0.5 * height], [(k as f64 - 0.5) * p, -0.5 * height]];
+    for i in (0..k).rev() {
+        let x = i as f64 * p;
+        v.extend([[x + 0.5 * p, height], [x, height]]);
+        if i > 0 {
+            v.extend([[x, 0.0], [x - 0.5 * p, 0.0]]);
+        }
+    }
+    Part::from_vertices(format!("comb-{k}"), "mm", &v, formcage::Origin::Centroid).unwrap()
+}
+
+/// The parts the window tests walk, each with grippers at its scale (point fingers and
+/// discs): random stars, a jagged and a regular 10,000-gon, a comb.
+fn window_cases(rng: &mut Rng) -> Vec<(Part, Gripper, f64)> {
+    let mut out = Vec::new();
+    for (n, rmin) in [(300, 0.3), (3000, 0.05), (1000, 1.0)] {
+        let scale = rng.range(0.1, 50.0);
+        for radius in [0.0, 0.05 * scale] {
+            let (part, g) = random_case(rng, n, rmin, scale, radius);
+            out.push((part, g, scale));
+        }
+    }
+    for part in [
+        shapes::jagged(10_000, 40.0),
+        shapes::regular(10_000, 40.0),
+        comb(400, 80.0, 10.0),
+    ] {
+        for (fingers, radius) in [
+            ([-15.0, 15.0, -15.0, 15.0], 0.0),
+            ([-30.0, 2.0, -7.0, 38.0], 0.5),
+            ([-20.0, -20.0, 10.0, 10.0], 0.0),
+        ] {
+            let g = Gripper::new(fingers, radius, Stroke::default()).unwrap();
+            out.push((part.clone(), g, 40.0));
+        }
+    }
+    out
+}
+
+/// Heights and G through the windows (focused calls on circles and boxes about a centre,
+/// at their very edges and just beyond, and unfocused walks) against the reference, bit
+/// for bit; and the windows answered most of them.
+#[test]
+fn windowed_exact_equals_reference_bitwise_in_and_at_the_edges_of_windows() {
+    let mut rng = Rng(0x0a1d_0b0e);
+    for (part, g, scale) in window_cases(&mut rng) {
+        let ex = Exact::new(&part, &g);
+        let what = format!("{} {:?} r {}", part.name(), g.fingers(), g.finger_radius());
+        let mut calls = 0;
+        let mut check = |u: [f64; 2]| {
+            calls += 1;
+            let (x, th) = ex.to_pose(u);
+            let want = reference::finger_heights(&part, &g, x, th);
+            let got = ex.heights(u);
+            for k in 0..4 {
+                assert_eq!(
+                    got[k].to_bits(),
+                    want[k].to_bits(),
+                    "{what}: finger {} at x {x}, theta {th}: {} vs {}",
+                    k + 1,
+                    got[k],
+                    want[k]
+                );
+            }
+            assert_eq!(
+                ex.g(u).to_bits(),
+                reference::g(&part, &g, x, th).to_bits(),
+                "{what}: G at x {x}, theta {th}"
+            );
+        };
+        for _ in 0..6 {
+            let c = ex.from_pose(rng.range(-1.0, 1.0) * scale, rng.range(-7.0, 7.0));
+            for h in [1e-10, 1e-7, 1e-4, 1e-2, 0.3].map(|f| f * scale) {
+                ex.focus(c, h);
+                // The circle, the box's corners and sides (the window's very edge), just
+                // beyond it, and inside.
+                for k in 0..12 {
+                    let a = k as f64 * std::f64::consts::TAU / 12.0 + 0.1;
+                    check([c[0] + h * a.cos(), c[1] + h * a.sin()]);
+                }
+                for (sx, st) in [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)] {
+                    check([c[0] + sx * h, c[1] + st * h]);
+                    check([c[0] + sx * h, c[1]]);
+                    check([c[0], c[1] + st * h]);
+                    check([c[0] + sx * h * 1.001, c[1] + st * h * 1.001]);
+                }
+                for _ in 0..8 {
+                    check([
+                        c[0] + rng.range(-1.0, 1.0) * h,
+                        c[1] + rng.range(-1.0, 1.0) * h,
+                    ]);
+                }
+            }
+            // Unfocused: a walk in shrinking steps (windows about lone calls), and the
+            // same points again (the memo).
+            let mut u = c;
+            let mut walk = Vec::new();
+            for k in 0..40 {
+                let step = scale * 1e-2 * 0.7f64.powi(k);
+                u = [
+                    u[0] + rng.range(-1.0, 1.0) * step,
+                    u[1] + rng.range(-1.0, 1.0) * step,
+                ];
+                walk.push(u);
+                check(u);
+            }
+            for &u in &walk {
+                check(u);
+            }
+        }
+        let st = ex.stats();
+        let answered = st.in_window + st.memo_hits + st.by_tree;
+        // `check` calls heights and g: two calls per point.
+        assert_eq!(answered, 2 * calls, "{what}: {st:?}");
+        assert!(
+            st.in_window + st.memo_hits >= calls,
+            "{what}: windows and memo answered too few calls: {st:?}"
+        );
+    }
+}
+
+/// The whole refinement through the windows ends where the refinement by the tree alone
+/// ends, bit for bit (the same G at every call, so the same path), on a jagged part.
+#[test]
+fn refinement_through_windows_equals_refinement_by_the_tree() {
+    let part = shapes::jagged(4000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
+    let ex = Exact::new(&part, &g);
+    let tree = Exact::new(&part, &g).without_windows();
+    let opts = BottomOptions::default();
+    let mut rng = Rng(0x7e1e);
+    for _ in 0..4 {
+        let u0 = ex.from_pose(rng.range(-20.0, 20.0), rng.range(-3.0, 3.0));
+        let a = bottom::refine_counted(&ex, u0, 0.3, &opts);
+        let b = bottom::refine_counted(&tree, u0, 0.3, &opts);
+        assert_eq!(
+            (a.0[0].to_bits(), a.0[1].to_bits(), a.1.to_bits(), a.2, a.3),
+            (b.0[0].to_bits(), b.0[1].to_bits(), b.1.to_bits(), b.2, b.3),
+            "from {u0:?}"
+        );
+    }
+    assert_eq!(
+        tree.stats(),
+        Default::default(),
+        "the tree-only evaluator held windows"
+    );
+}
+
+/// A refinement on the jagged 10,000-gon is answered from windows and the memo, not the
+/// tree: few tree calls, and a few candidates looked at per call where the tree tests
+/// about a hundred nodes. Fails if the window path is not taken.
+#[test]
+fn refinement_on_a_jagged_part_runs_on_windows() {
+    let part = shapes::jagged(10_000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
+    let ex = Exact::new(&part, &g);
+    let u0 = ex.from_pose(-15.05, -3.1);
+    bottom::refine_counted(&ex, u0, 0.35, &BottomOptions::default());
+    let st = ex.stats();
+    let calls = st.in_window + st.memo_hits + st.by_tree;
+    assert!(calls > 1000, "{st:?}");
+    assert!(
+        st.in_window + st.memo_hits >= 9 * calls / 10,
+        "most calls should be answered by windows: {st:?}"
+    );
+    let per_call = (st.cost.nodes + st.cost.scanned) as f64 / calls as f64;
+    assert!(
+        per_call <= 30.0,
+        "{per_call} nodes and candidates per call: {st:?}"
+    );
+    // The same calls by the tree: a hundred-odd node tests each.
+    let mut tree = Cost::default();
+    let t = Exact::new(&part, &g).without_windows();
+    t.heights_counted(u0, &mut tree);
+    assert!(tree.nodes as f64 > 2.0 * per_call, "{tree:?} vs {per_call}");
 }
