@@ -395,7 +395,27 @@ impl UProfile {
         let mut lv = std::mem::take(&mut self.levels);
         lv[0].clear();
         if r == 0.0 {
-            self.line_leaves(poly, &mut lv[0]);
+            // Only the edges along which the part lies below can be its top: an edge with
+            // the interior above it (dx > 0 on a counter-clockwise outline, dx < 0 on a
+            // clockwise one, such as the mirrored part whose top is the bottom profile)
+            // has part above it at every x inside its span. Leaving them out halves the
+            // leaves (a zig-zag outline has one chain per edge) and changes nothing: the
+            // envelope is the same function, and its breakpoints are where its member
+            // changes.
+            let twice_area: f64 = (0..poly.len())
+                .map(|k| {
+                    let (a, b) = (poly[k], poly[if k + 1 == poly.len() { 0 } else { k + 1 }]);
+                    a[0] * b[1] - b[0] * a[1]
+                })
+                .sum();
+            let keep = if twice_area > 0.0 {
+                Some(std::cmp::Ordering::Less)
+            } else if twice_area < 0.0 {
+                Some(std::cmp::Ordering::Greater)
+            } else {
+                None
+            };
+            self.line_leaves(poly, keep, &mut lv[0]);
         } else {
             self.disc_leaves(poly, r, &mut lv[0]);
         }
@@ -447,10 +467,16 @@ impl UProfile {
         self.levels = lv;
     }
 
-    /// Point fingers: the pieces are the non-vertical edges, and the leaves are the
-    /// maximal x-monotone chains of the boundary (a chain's envelope is the chain itself:
-    /// a convex part has three, and needs no sorting at all).
-    fn line_leaves(&mut self, poly: &[[f64; 2]], out: &mut Level) {
+    /// Point fingers: the pieces are the non-vertical edges (those whose dx has the sign
+    /// `keep`, when given: see build_top), and the leaves are the maximal x-monotone
+    /// chains of the boundary (a chain's envelope is the chain itself: a convex part has
+    /// one or two, and needs no sorting at all).
+    fn line_leaves(
+        &mut self,
+        poly: &[[f64; 2]],
+        keep: Option<std::cmp::Ordering>,
+        out: &mut Level,
+    ) {
         let n = poly.len();
         // Edge k runs from poly[k] to poly[k + 1]; a chain is a run of consecutive edges
         // with the same sign of dx (vertical edges end chains: they add no piece, and at
@@ -468,6 +494,10 @@ impl UProfile {
             let mut l = k + 1;
             while l < n && dir(l) == d {
                 l += 1;
+            }
+            if keep.is_some_and(|keep| d != Some(keep)) {
+                k = l;
+                continue;
             }
             // Edges k..l, as pieces first..first + (l - k).
             let first = self.pieces.len() as u32;
