@@ -204,6 +204,74 @@ impl<'a> EdgeTree<'a> {
         }
     }
 
+    /// The tree's depth-first descent, shared by [`top`](Self::top) and
+    /// [`window`](Self::window): from the root, every node whose capsule placed at pose
+    /// (s, c, x) (mirrored in y by `ys`), grown by its radius plus `grow`, meets the line
+    /// x = f with a highest possible top (plus `slop`) of at least `*floor`, the more
+    /// promising child first. `leaf` gets each leaf reached and may raise `*floor`; it
+    /// returns false to stop the walk, and then so does this.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn walk(
+        &self,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        ys: f64,
+        grow: f64,
+        slop: f64,
+        cost: &mut Cost,
+        floor: &mut f64,
+        mut leaf: impl FnMut(&Node, &mut f64, &mut Cost) -> bool,
+    ) -> bool {
+        // Depth-first, each node at most once; the stack holds at most one pending sibling
+        // per level, and the depth is below 64 for any polygon that fits in memory.
+        let mut stack = [(0usize, 0.0f64); 128];
+        let mut top_of_stack = 0;
+        // (node, the highest top any of its edges can reach), or None when it misses.
+        let bound = |k: usize, cost: &mut Cost| -> Option<f64> {
+            cost.nodes += 1;
+            let nd = &self.nodes[k];
+            let (p, q) = (place(nd.p, s, c, x), place(nd.q, s, c, x));
+            capsule_bound([p[0], ys * p[1]], [q[0], ys * q[1]], f, nd.rad + grow)
+                .map(|ub| ub + slop)
+        };
+        if let Some(ub) = bound(0, cost) {
+            stack[0] = (0, ub);
+            top_of_stack = 1;
+        }
+        while top_of_stack > 0 {
+            top_of_stack -= 1;
+            let (k, ub) = stack[top_of_stack];
+            // Strictly below the floor: none of its edges can attain the maximum.
+            if ub < *floor {
+                continue;
+            }
+            let nd = self.nodes[k];
+            if nd.left != NONE {
+                let a = bound(nd.left, cost).map(|ub| (nd.left, ub));
+                let b = bound(nd.right, cost).map(|ub| (nd.right, ub));
+                // The more promising child last, so it is taken first.
+                let (first, second) = match (a, b) {
+                    (Some(a), Some(b)) if a.1 > b.1 => (Some(b), Some(a)),
+                    other => other,
+                };
+                for e in [first, second].into_iter().flatten() {
+                    if e.1 >= *floor {
+                        stack[top_of_stack] = e;
+                        top_of_stack += 1;
+                    }
+                }
+                continue;
+            }
+            if !leaf(&nd, floor, cost) {
+                return false;
+            }
+        }
+        true
+    }
+
     /// The highest capsule top of radius `r` on the line x = f over the polygon placed at
     /// (x, theta), (s, c) = theta.sin_cos(), mirrored in y when `flip`: bit for bit
     /// `reference::top(&reference::place(..), f, r)` (with `flip`, that of the mirrored
@@ -227,62 +295,35 @@ impl<'a> EdgeTree<'a> {
         };
         let mut best = f64::NEG_INFINITY;
         let mut tie = false;
-        // Depth-first, each node at most once; the stack holds at most one pending sibling
-        // per level, and the depth is below 64 for any polygon that fits in memory.
-        let mut stack = [(0usize, 0.0f64); 128];
-        let mut top_of_stack = 0;
-        // (node, the highest top any of its edges can reach), or None when it misses.
-        let bound = |k: usize, cost: &mut Cost| -> Option<f64> {
-            cost.nodes += 1;
-            let nd = &self.nodes[k];
-            let (p, q) = (place(nd.p, s, c, x), place(nd.q, s, c, x));
-            capsule_bound([p[0], ys * p[1]], [q[0], ys * q[1]], f, nd.rad + grow)
-                .map(|ub| ub + slop)
-        };
-        if let Some(ub) = bound(0, cost) {
-            stack[0] = (0, ub);
-            top_of_stack = 1;
-        }
-        while top_of_stack > 0 {
-            top_of_stack -= 1;
-            let (k, ub) = stack[top_of_stack];
-            // Strictly below what is found: none of its edges can attain the maximum.
-            if ub < best {
-                continue;
-            }
-            let nd = self.nodes[k];
-            if nd.left != NONE {
-                let a = bound(nd.left, cost).map(|ub| (nd.left, ub));
-                let b = bound(nd.right, cost).map(|ub| (nd.right, ub));
-                // The more promising child last, so it is taken first.
-                let (first, second) = match (a, b) {
-                    (Some(a), Some(b)) if a.1 > b.1 => (Some(b), Some(a)),
-                    other => other,
-                };
-                for e in [first, second].into_iter().flatten() {
-                    if e.1 >= best {
-                        stack[top_of_stack] = e;
-                        top_of_stack += 1;
+        self.walk(
+            s,
+            c,
+            x,
+            f,
+            ys,
+            grow,
+            slop,
+            cost,
+            &mut best,
+            |nd, best, cost| {
+                let mut a = place(self.verts[nd.lo], s, c, x);
+                for e in nd.lo..nd.hi {
+                    let b = place(self.verts[(e + 1) % n], s, c, x);
+                    let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
+                    if !(f < lo - reach || f > hi + reach) {
+                        cost.edges += 1;
+                        let v = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
+                        if v > *best {
+                            *best = v;
+                        } else if v == *best && v.to_bits() != best.to_bits() {
+                            tie = true;
+                        }
                     }
+                    a = b;
                 }
-                continue;
-            }
-            let mut a = place(self.verts[nd.lo], s, c, x);
-            for e in nd.lo..nd.hi {
-                let b = place(self.verts[(e + 1) % n], s, c, x);
-                let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
-                if !(f < lo - reach || f > hi + reach) {
-                    cost.edges += 1;
-                    let v = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
-                    if v > best {
-                        best = v;
-                    } else if v == best && v.to_bits() != best.to_bits() {
-                        tie = true;
-                    }
-                }
-                a = b;
-            }
-        }
+                true
+            },
+        );
         if tie {
             cost.fallbacks += 1;
             return self.top_linear(s, c, x, f, r, flip, cost);
@@ -357,41 +398,7 @@ impl<'a> EdgeTree<'a> {
         // The least top over the window found so far: an edge that crosses the line at
         // every pose of the window, at no less than this height.
         let mut lb = f64::NEG_INFINITY;
-        let mut stack = [(0usize, 0.0f64); 128];
-        let mut top_of_stack = 0;
-        let bound = |k: usize, cost: &mut Cost| -> Option<f64> {
-            cost.nodes += 1;
-            let nd = &self.nodes[k];
-            let (p, q) = (place(nd.p, s0, c0, x0), place(nd.q, s0, c0, x0));
-            capsule_bound([p[0], ys * p[1]], [q[0], ys * q[1]], f, nd.rad + grow)
-                .map(|ub| ub + slop)
-        };
-        if let Some(ub) = bound(0, cost) {
-            stack[0] = (0, ub);
-            top_of_stack = 1;
-        }
-        while top_of_stack > 0 {
-            top_of_stack -= 1;
-            let (k, ub) = stack[top_of_stack];
-            if ub < lb {
-                continue;
-            }
-            let nd = self.nodes[k];
-            if nd.left != NONE {
-                let a = bound(nd.left, cost).map(|ub| (nd.left, ub));
-                let b = bound(nd.right, cost).map(|ub| (nd.right, ub));
-                let (first, second) = match (a, b) {
-                    (Some(a), Some(b)) if a.1 > b.1 => (Some(b), Some(a)),
-                    other => other,
-                };
-                for e in [first, second].into_iter().flatten() {
-                    if e.1 >= lb {
-                        stack[top_of_stack] = e;
-                        top_of_stack += 1;
-                    }
-                }
-                continue;
-            }
+        let complete = self.walk(s0, c0, x0, f, ys, grow, slop, cost, &mut lb, |nd, lb, _| {
             let mut a = place(self.verts[nd.lo], s0, c0, x0);
             a[1] *= ys;
             for e in nd.lo..nd.hi {
@@ -400,7 +407,7 @@ impl<'a> EdgeTree<'a> {
                 // The edge's highest possible top over the window: its segment grown by
                 // the finger's radius and the movement.
                 if let Some(ub) = capsule_bound(a, b, f, r + mm + slop).map(|ub| ub + slop) {
-                    if ub >= lb {
+                    if ub >= *lb {
                         let (l, h) = if a[0] <= b[0] { (a, b) } else { (b, a) };
                         // Both ends clear of the line by more than any movement: the edge
                         // crosses it at every pose of the window, no lower than its lowest
@@ -408,8 +415,8 @@ impl<'a> EdgeTree<'a> {
                         if l[0] < f - mm && h[0] > f + mm {
                             let at = |x: f64| l[1] + (x - l[0]) / (h[0] - l[0]) * (h[1] - l[1]);
                             let low = at(f - mm).min(at(f + mm)) - mm - slop;
-                            if low > lb {
-                                lb = low;
+                            if low > *lb {
+                                *lb = low;
                             }
                         }
                         out.push(Candidate::new(
@@ -426,11 +433,15 @@ impl<'a> EdgeTree<'a> {
                 a = b;
             }
             if out.len() > 4 * cap {
-                out.retain(|c| c.ub >= lb);
+                out.retain(|c| c.ub >= *lb);
                 if out.len() > cap {
                     return false;
                 }
             }
+            true
+        });
+        if !complete {
+            return false;
         }
         // The edge that gave `lb` is kept (its bound is at least its least top).
         out.retain(|c| c.ub >= lb);

@@ -198,6 +198,17 @@ fn sweep_lines_portable(
     sweep_lines_lanes(a, b, s0, params, seg);
 }
 
+/// `combine`'s escape test with the flag folded in, for the sweeps: G above this is
+/// escape (+inf without a stroke maximum, and g > +inf never holds).
+#[inline(always)]
+fn escape_above(params: &EvalParams) -> f32 {
+    if params.flags & FLAG_HAS_D_MAX != 0 {
+        params.d_max
+    } else {
+        f32::INFINITY
+    }
+}
+
 /// [`sweep_step`] in AVX2 intrinsics, eight cells a register: the same operations in the
 /// same order (`_mm256_max_ps(a, b)` is `a > b ? a : b`, [`fmax`] exactly; no FMA, which
 /// would round differently), so it equals the scalar twin bit for bit. Written out rather
@@ -213,11 +224,7 @@ fn sweep_lines_avx2(
     seg: &mut [f32],
 ) {
     use std::arch::x86_64::*;
-    let d_max = if params.flags & FLAG_HAS_D_MAX != 0 {
-        params.d_max
-    } else {
-        f32::INFINITY
-    };
+    let d_max = escape_above(params);
     let [a0, a1, a2, a3] = a.map(|v| _mm256_set1_ps(v));
     let [b0, b1, b2, b3] = b.map(|v| _mm256_set1_ps(v));
     let [c0, c1, c2, c3] = s0.map(|v| _mm256_set1_ps(v));
@@ -270,12 +277,7 @@ fn sweep_lines_lanes(
     params: &EvalParams,
     seg: &mut [f32],
 ) {
-    // `combine`'s escape test with the flag folded in: g > +inf never holds.
-    let d_max = if params.flags & FLAG_HAS_D_MAX != 0 {
-        params.d_max
-    } else {
-        f32::INFINITY
-    };
+    let d_max = escape_above(params);
     let d_min = params.d_min;
     let mut chunks = seg.chunks_exact_mut(LANES);
     let mut base = 0f32;
