@@ -19,12 +19,23 @@
 //!   wide circle on a jagged part), the calls go to the tree. A call outside any focus gets
 //!   a window about itself, at most 4 times its distance from the last window's centre,
 //!   its width adapted (grown after each build, cut after each refusal) so that it holds
-//!   at most 8 candidates a finger.
+//!   at most 8 candidates a finger. A window whose box lies inside a held window's box
+//!   is built from that window's candidates (`EdgeTree::window_from`) rather than by the
+//!   tree's walk: every other edge is below the top all over the larger box. A descent's
+//!   shrinking steps build most of their windows that way.
+//!
+//! Most samples of a descent only need to be known not to be lower than where it stands
+//! ([`Exact::g_below`]): there each finger's first candidate that meets its line bounds
+//! its height (it is one of the terms the reference's maximum runs over), and G from
+//! those four bounds is already at least the level for most of them (72 % of a jagged
+//! 10,000-gon's window calls), without the rest of the candidates.
 //!
 //! None of this changes a value: a window answers only the poses inside it, with the
-//! tree's bits, so G, every refinement path and report.json are those of the tree alone
-//! (`Exact::without_windows`, which the tests compare with). On the jagged 10,000-gon
-//! `analyze` runs about 6 times faster than on the tree alone (BENCHMARKS.md).
+//! tree's bits, and a bound answers only "not below", when that is certain; so G, every
+//! refinement path and report.json are those of the tree alone (`Exact::without_windows`,
+//! which the tests compare with). On the jagged 10,000-gon `analyze` runs about 6 times
+//! faster on windows than on the tree alone, and the bounds and the windows built from
+//! windows take a fifth off that (BENCHMARKS.md).
 
 use serde::{Deserialize, Serialize};
 
@@ -130,6 +141,30 @@ impl<'a> Exact<'a> {
     #[inline]
     pub fn g(&self, u: [f64; 2]) -> f64 {
         reference::combine(self.heights(u), self.gripper)
+    }
+    /// `Some(G(u))` when G(u) < `level`, else None: the same answer as comparing
+    /// [`g`](Self::g), often from far less work. Where a window answers u, each finger's
+    /// first candidate that meets its line gives a bound on its height (the top of one
+    /// edge the reference's maximum runs over: no higher than the upper fingers' heights,
+    /// no lower than the lower fingers'), and G computed from those bounds is no higher
+    /// than G (rounding is monotone): when that is already at least `level`, u is not
+    /// below it and nothing else is evaluated. The descents ask this of most of their
+    /// samples, and most are higher.
+    pub fn g_below(&self, u: [f64; 2], level: f64) -> Option<f64> {
+        if !self.windows || self.part.vertices().len() <= SMALL {
+            let g = self.g(u);
+            return (g < level).then_some(g);
+        }
+        LOCAL.with(|l| {
+            let mut l = l.borrow_mut();
+            if l.owner != self.id {
+                l.reset(self.id, self.rho);
+            }
+            let mut own = Cost::default();
+            let g = l.g_below(self, u, level, &mut own);
+            l.stats.cost.add(&own);
+            g
+        })
     }
     /// The four finger heights at u, bit for bit `reference::finger_heights`.
     pub fn heights(&self, u: [f64; 2]) -> [f64; 4] {
@@ -255,6 +290,10 @@ pub struct WindowStats {
     pub in_window: usize,
     /// Calls answered by the tree (no window held them, and none was worth building).
     pub by_tree: usize,
+    /// Calls of [`Exact::g_below`] answered "not below" from the bounds alone.
+    pub bounded: usize,
+    /// Windows built from a held window's candidates (inside its box) rather than the tree.
+    pub derived: usize,
     /// Windows built, and builds given up (too many candidates).
     pub built: usize,
     pub refused: usize,
@@ -323,6 +362,8 @@ thread_local! {
                 memo_hits: 0,
                 in_window: 0,
                 by_tree: 0,
+                bounded: 0,
+                derived: 0,
                 built: 0,
                 refused: 0,
                 cost: Cost {
@@ -360,10 +401,7 @@ impl Local {
 
     fn heights(&mut self, ex: &Exact, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
         let key = [self.owner, u[0].to_bits(), u[1].to_bits()];
-        let slot = (key[1].wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ key[2])
-            .wrapping_mul(0xff51_afd7_ed55_8ccd)
-            >> 40;
-        let slot = slot as usize & (MEMO - 1);
+        let slot = memo_slot(u);
         if self.memo[slot].0 == key {
             self.stats.memo_hits += 1;
             return self.memo[slot].1;
@@ -375,6 +413,36 @@ impl Local {
         h
     }
 
+    fn g_below(&mut self, ex: &Exact, u: [f64; 2], level: f64, cost: &mut Cost) -> Option<f64> {
+        let slot = memo_slot(u);
+        let key = [self.owner, u[0].to_bits(), u[1].to_bits()];
+        let h = if self.memo[slot].0 == key {
+            self.stats.memo_hits += 1;
+            self.memo[slot].1
+        } else {
+            let (x, theta) = (u[0], u[1] / self.rho);
+            let (s, c) = theta.sin_cos();
+            let h = if self.locate(ex, x, theta, s, c, cost) {
+                let w = &self.windows[0];
+                if not_below(
+                    window_bounds(ex, w, theta, s, c, x, cost),
+                    level,
+                    ex.gripper,
+                ) {
+                    self.stats.bounded += 1;
+                    return None;
+                }
+                window_heights(ex, w, theta, s, c, x, cost)
+            } else {
+                ex.tree_heights(s, c, x, cost)
+            };
+            self.memo[slot] = (key, h);
+            h
+        };
+        let g = reference::combine(h, ex.gripper);
+        (g < level).then_some(g)
+    }
+
     fn compute(
         &mut self,
         ex: &Exact,
@@ -384,11 +452,21 @@ impl Local {
         c: f64,
         cost: &mut Cost,
     ) -> [f64; 4] {
+        if self.locate(ex, x, theta, s, c, cost) {
+            window_heights(ex, &self.windows[0], theta, s, c, x, cost)
+        } else {
+            ex.tree_heights(s, c, x, cost)
+        }
+    }
+
+    /// Where the call at (x, theta) is answered: true when by the first window (found,
+    /// or built here), false when by the tree.
+    fn locate(&mut self, ex: &Exact, x: f64, theta: f64, s: f64, c: f64, cost: &mut Cost) -> bool {
         // Windows only where theta's rounding is far below their margins (the refinement
         // stays within a few turns).
         if !(x.is_finite() && theta.abs() <= 64.0) {
             self.stats.by_tree += 1;
-            return ex.tree_heights(s, c, x, cost);
+            return false;
         }
         let hit = self.windows.iter().position(|w| w.holds(x, theta));
         let mut in_focus = false;
@@ -401,7 +479,7 @@ impl Local {
                     if let Some(win) = self.build(ex, fx, ft, fs, fc, fw, FOCUS_CAP, cost) {
                         self.keep(win);
                         self.stats.in_window += 1;
-                        return window_heights(ex, &self.windows[0], theta, s, c, x, cost);
+                        return true;
                     }
                     self.focus_refused = true;
                 }
@@ -410,12 +488,12 @@ impl Local {
         if let Some(k) = hit {
             self.windows[..=k].rotate_right(1);
             self.stats.in_window += 1;
-            return window_heights(ex, &self.windows[0], theta, s, c, x, cost);
+            return true;
         }
         if in_focus {
             // Its window was refused: too many candidates for a circle this wide.
             self.stats.by_tree += 1;
-            return ex.tree_heights(s, c, x, cost);
+            return false;
         }
         // A call outside the focus: a window about it, up to 4 times its distance from
         // the last window's centre and as wide as the candidates allow (found by growing
@@ -429,13 +507,13 @@ impl Local {
                 self.w_lone = (self.w_lone * 1.25).min(1e-1 * self.rho);
                 self.keep(win);
                 self.stats.in_window += 1;
-                return window_heights(ex, &self.windows[0], theta, s, c, x, cost);
+                return true;
             }
             w *= 0.125;
             self.w_lone = w;
         }
         self.stats.by_tree += 1;
-        ex.tree_heights(s, c, x, cost)
+        false
     }
 
     /// Holds `win` first, dropping the least recently used window if need be.
@@ -468,11 +546,36 @@ impl Local {
         let f = ex.gripper.fingers();
         let r = ex.gripper.finger_radius();
         let mut cands = self.spare.pop().unwrap_or_default();
+        // A held window whose box holds this one has every edge that can be a top here
+        // among its candidates: build from those (the same window, far cheaper than the
+        // tree's walk).
+        let parent = self
+            .windows
+            .iter()
+            .find(|p| (x - p.x0).abs() + wx <= p.wx && (theta - p.t0).abs() + wt <= p.wt);
+        if parent.is_some() {
+            self.stats.derived += 1;
+        }
         for k in 0..4 {
-            if !ex
-                .tree
-                .window(s, c, x, m, f[k], r, k >= 2, cap, &mut cands[k], cost)
-            {
+            let ok = match parent {
+                Some(p) => ex.tree.window_from(
+                    &p.cands[k],
+                    s,
+                    c,
+                    x,
+                    m,
+                    f[k],
+                    r,
+                    k >= 2,
+                    cap,
+                    &mut cands[k],
+                    cost,
+                ),
+                None => ex
+                    .tree
+                    .window(s, c, x, m, f[k], r, k >= 2, cap, &mut cands[k], cost),
+            };
+            if !ok {
                 self.spare.push(cands);
                 self.stats.refused += 1;
                 return None;
@@ -486,6 +589,53 @@ impl Local {
             cands,
         })
     }
+}
+
+/// The memo slot of u (the bits of u, hashed).
+fn memo_slot(u: [f64; 2]) -> usize {
+    let slot = (u[0].to_bits().wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ u[1].to_bits())
+        .wrapping_mul(0xff51_afd7_ed55_8ccd)
+        >> 40;
+    slot as usize & (MEMO - 1)
+}
+
+/// Bounds on the four heights at a pose of `w` ((s, c) = theta.sin_cos()): no higher
+/// than the upper fingers' heights (0, 1), no lower than the lower fingers' (2, 3); see
+/// [`Exact::g_below`].
+fn window_bounds(
+    ex: &Exact,
+    w: &Window,
+    theta: f64,
+    s: f64,
+    c: f64,
+    x: f64,
+    cost: &mut Cost,
+) -> [f64; 4] {
+    let f = ex.gripper.fingers();
+    let r = ex.gripper.finger_radius();
+    let t = &ex.tree;
+    let mq = (x - w.x0).abs() + t.radius() * (theta - w.t0).abs();
+    [
+        t.top_among_first(&w.cands[0], mq, s, c, x, f[0], r, false, cost),
+        t.top_among_first(&w.cands[1], mq, s, c, x, f[1], r, false, cost),
+        -t.top_among_first(&w.cands[2], mq, s, c, x, f[2], r, true, cost),
+        -t.top_among_first(&w.cands[3], mq, s, c, x, f[3], r, true, cost),
+    ]
+}
+
+/// Whether G is surely at least `level` given bounds `b` on the heights (see
+/// [`window_bounds`]): `reference::combine` is monotone in each height (up in the upper
+/// ones, down in the lower ones, rounding included), so G from the bounds is no higher
+/// than G. False when the bounds do not decide it (a plate without a bound).
+fn not_below(b: [f64; 4], level: f64, gripper: &Gripper) -> bool {
+    let upper = b[0].max(b[1]);
+    let lower = b[2].min(b[3]);
+    if !(upper.is_finite() && lower.is_finite()) {
+        return false;
+    }
+    let g = upper - lower;
+    // Above the stroke G is +inf, which is below no level.
+    g > gripper.stroke().max() || g.max(gripper.stroke().min()) >= level
 }
 
 /// The four heights at a pose of `w` ((s, c) = theta.sin_cos()) from its candidates.
@@ -575,8 +725,7 @@ pub fn pattern_descent(
             for (k, slot) in lower.iter_mut().enumerate() {
                 let a = phase + k as f64 * std::f64::consts::TAU / DIRS as f64;
                 let p = add(u, [a.cos(), a.sin()], h);
-                let gp = ex.g(p);
-                if gp < g {
+                if let Some(gp) = ex.g_below(p, g) {
                     *slot = (gp, p);
                 }
             }
@@ -870,9 +1019,12 @@ pub fn along_vertex_lines(
             let b = placed_x(verts[(v + 1) % n], s0, c0) - placed_x(pv, s0, c0);
             // On a cliff, follow its foot on the side where the finger misses.
             let off = part_side(a, b) * eta;
-            let at = |t: f64| -> ([f64; 2], f64) {
+            let pose = |t: f64| -> [f64; 2] {
                 let (s, c) = t.sin_cos();
-                let uc = [line + off - placed_x(pv, s, c), t * ex.rho];
+                [line + off - placed_x(pv, s, c), t * ex.rho]
+            };
+            let at = |t: f64| -> ([f64; 2], f64) {
+                let uc = pose(t);
                 (uc, ex.g(uc))
             };
             let (mut ub, mut gb) = at(theta);
@@ -883,10 +1035,14 @@ pub fn along_vertex_lines(
             while step >= t_min && evals < 400 {
                 let mut moved = false;
                 for sgn in [1.0, -1.0] {
-                    let (uc, gc) = at(t + sgn * step);
+                    let uc = pose(t + sgn * step);
                     evals += 1;
-                    // Not across a wall: the midpoint on the curve must not be higher.
-                    if gc < gb && at(t + 0.5 * sgn * step).1 <= gb {
+                    // Lower, and not across a wall: the midpoint on the curve must not be
+                    // higher.
+                    let Some(gc) = ex.g_below(uc, gb) else {
+                        continue;
+                    };
+                    if at(t + 0.5 * sgn * step).1 <= gb {
                         t += sgn * step;
                         ub = uc;
                         gb = gc;

@@ -188,6 +188,47 @@ fn place(p: [f64; 2], s: f64, c: f64, x: f64) -> [f64; 2] {
     [c * p[0] - s * p[1] + x, s * p[0] + c * p[1]]
 }
 
+/// One edge's part of a window build: the edge (va, vb in the part's frame; a, b placed at
+/// the window's centre and mirrored for a lower finger) becomes a candidate when its
+/// highest possible top over the window reaches the least top `lb` found so far, and
+/// raises `lb` when it crosses the line at every pose of the window. `mm` bounds how far
+/// any point moves between the centre and a pose of the window (rounding included).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn window_edge(
+    va: [f64; 2],
+    vb: [f64; 2],
+    a: [f64; 2],
+    b: [f64; 2],
+    f: f64,
+    r: f64,
+    mm: f64,
+    slop: f64,
+    lb: &mut f64,
+    out: &mut Vec<Candidate>,
+) {
+    // The edge's highest possible top over the window: its segment grown by the finger's
+    // radius and the movement.
+    let Some(ub) = capsule_bound(a, b, f, r + mm + slop).map(|ub| ub + slop) else {
+        return;
+    };
+    if ub < *lb {
+        return;
+    }
+    let (l, h) = if a[0] <= b[0] { (a, b) } else { (b, a) };
+    // Both ends clear of the line by more than any movement: the edge crosses it at every
+    // pose of the window, no lower than its lowest point within mm of the line at the
+    // centre, less mm.
+    if l[0] < f - mm && h[0] > f + mm {
+        let at = |x: f64| l[1] + (x - l[0]) / (h[0] - l[0]) * (h[1] - l[1]);
+        let low = at(f - mm).min(at(f + mm)) - mm - slop;
+        if low > *lb {
+            *lb = low;
+        }
+    }
+    out.push(Candidate::new(va, vb, a, b, f, r, ub));
+}
+
 impl<'a> EdgeTree<'a> {
     /// Builds the tree over the closed polygon `verts` (at least 1 vertex).
     pub fn new(verts: &'a [[f64; 2]]) -> Self {
@@ -402,34 +443,10 @@ impl<'a> EdgeTree<'a> {
             let mut a = place(self.verts[nd.lo], s0, c0, x0);
             a[1] *= ys;
             for e in nd.lo..nd.hi {
-                let mut b = place(self.verts[(e + 1) % n], s0, c0, x0);
+                let (va, vb) = (self.verts[e], self.verts[(e + 1) % n]);
+                let mut b = place(vb, s0, c0, x0);
                 b[1] *= ys;
-                // The edge's highest possible top over the window: its segment grown by
-                // the finger's radius and the movement.
-                if let Some(ub) = capsule_bound(a, b, f, r + mm + slop).map(|ub| ub + slop) {
-                    if ub >= *lb {
-                        let (l, h) = if a[0] <= b[0] { (a, b) } else { (b, a) };
-                        // Both ends clear of the line by more than any movement: the edge
-                        // crosses it at every pose of the window, no lower than its lowest
-                        // point within mm of the line at the centre, less mm.
-                        if l[0] < f - mm && h[0] > f + mm {
-                            let at = |x: f64| l[1] + (x - l[0]) / (h[0] - l[0]) * (h[1] - l[1]);
-                            let low = at(f - mm).min(at(f + mm)) - mm - slop;
-                            if low > *lb {
-                                *lb = low;
-                            }
-                        }
-                        out.push(Candidate::new(
-                            self.verts[e],
-                            self.verts[(e + 1) % n],
-                            a,
-                            b,
-                            f,
-                            r,
-                            ub,
-                        ));
-                    }
-                }
+                window_edge(va, vb, a, b, f, r, mm, slop, lb, out);
                 a = b;
             }
             if out.len() > 4 * cap {
@@ -444,6 +461,56 @@ impl<'a> EdgeTree<'a> {
             return false;
         }
         // The edge that gave `lb` is kept (its bound is at least its least top).
+        out.retain(|c| c.ub >= lb);
+        if out.len() > cap {
+            return false;
+        }
+        out.sort_by(|p, q| q.ub.total_cmp(&p.ub));
+        cands.tree = false;
+        true
+    }
+
+    /// [`window`](Self::window) for a box of poses inside the box `parent` was made for
+    /// (same `f`, `r`, `flip`), from `parent`'s candidates instead of the tree: every
+    /// other edge is below the top at every pose of the parent's box, so of this one
+    /// too, and a window that leaves it out gives the same top. Cheaper than the walk
+    /// when a descent's steps shrink inside the window it started.
+    #[allow(clippy::too_many_arguments)]
+    pub fn window_from(
+        &self,
+        parent: &Candidates,
+        s0: f64,
+        c0: f64,
+        x0: f64,
+        m: f64,
+        f: f64,
+        r: f64,
+        flip: bool,
+        cap: usize,
+        cands: &mut Candidates,
+        cost: &mut Cost,
+    ) -> bool {
+        if parent.tree {
+            return self.window(s0, c0, x0, m, f, r, flip, cap, cands, cost);
+        }
+        let out = &mut cands.list;
+        out.clear();
+        cands.tree = true;
+        if !(m >= 0.0 && m.is_finite()) {
+            return false;
+        }
+        let ys = if flip { -1.0 } else { 1.0 };
+        let slop = 1e-9 * (x0.abs() + m + self.radius + f.abs() + r);
+        let mm = m + slop;
+        let mut lb = f64::NEG_INFINITY;
+        for cd in &parent.list {
+            cost.edges += 1;
+            let mut a = place(cd.a, s0, c0, x0);
+            let mut b = place(cd.b, s0, c0, x0);
+            a[1] *= ys;
+            b[1] *= ys;
+            window_edge(cd.a, cd.b, a, b, f, r, mm, slop, &mut lb, out);
+        }
         out.retain(|c| c.ub >= lb);
         if out.len() > cap {
             return false;
@@ -524,6 +591,55 @@ impl<'a> EdgeTree<'a> {
             return self.top_linear(s, c, x, f, r, flip, cost);
         }
         best
+    }
+
+    /// A lower bound of [`top_among`](Self::top_among) at the same pose, for a caller that
+    /// only needs to know whether G is below a level: the top of the first candidate, in
+    /// `top_among`'s order, whose placed edge meets the line. It is one of the terms whose
+    /// maximum the reference takes, computed from the same bits, so it is never above the
+    /// exact top. -inf when none meets the line, or when `cands` defers to the tree.
+    #[allow(clippy::too_many_arguments)]
+    pub fn top_among_first(
+        &self,
+        cands: &Candidates,
+        mq: f64,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        r: f64,
+        flip: bool,
+        cost: &mut Cost,
+    ) -> f64 {
+        if cands.tree {
+            return f64::NEG_INFINITY;
+        }
+        let ys = if flip { -1.0 } else { 1.0 };
+        let slop = 1e-9 * (x.abs() + self.radius + f.abs() + r);
+        let reach = if r > 0.0 {
+            2.0 * r + 1e-9 * (f.abs() + 1.0)
+        } else {
+            0.0
+        };
+        let mq = mq + 2.0 * slop;
+        for cd in &cands.list {
+            // Misses the line at this pose whatever the rounding (as in top_among).
+            if f < cd.xlo - mq - reach || f > cd.xhi + mq + reach {
+                continue;
+            }
+            cost.placed += 1;
+            let a = place(cd.a, s, c, x);
+            let b = place(cd.b, s, c, x);
+            if f < a[0].min(b[0]) - reach || f > a[0].max(b[0]) + reach {
+                continue;
+            }
+            cost.edges += 1;
+            let v = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
+            if v > f64::NEG_INFINITY {
+                return v;
+            }
+        }
+        f64::NEG_INFINITY
     }
 
     /// The largest |p| over the vertices.

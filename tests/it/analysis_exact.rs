@@ -311,3 +311,77 @@ fn refinement_on_a_jagged_part_runs_on_windows() {
     t.heights_counted(u0, &mut tree);
     assert!(tree.nodes as f64 > 2.0 * per_call, "{tree:?} vs {per_call}");
 }
+
+/// `Exact::g_below` (the descents' question "is G here below this level?", answered from
+/// bounds on the heights where they decide it) gives the answer of comparing the
+/// reference's G, bit for bit, at levels at, one ulp around and near G, on the window
+/// cases; and windows built from a held window's candidates (a focus shrinking inside
+/// the one before, as a descent's steps do) answer as the reference does. Fails if
+/// either path is not taken.
+#[test]
+fn bounded_calls_and_windows_from_windows_equal_the_reference() {
+    let mut rng = Rng(0xb0_4d5);
+    // Per part (over its grippers): calls decided by bounds, windows built from windows.
+    let mut taken: Vec<(String, usize, usize)> = Vec::new();
+    for (part, g, scale) in window_cases(&mut rng) {
+        let ex = Exact::new(&part, &g);
+        let what = format!("{} {:?} r {}", part.name(), g.fingers(), g.finger_radius());
+        for _ in 0..4 {
+            let c = ex.from_pose(rng.range(-1.0, 1.0) * scale, rng.range(-7.0, 7.0));
+            // Shrinking, as a pattern search's steps do: each focus lies in the last.
+            for h in [0.3, 1e-2, 1e-4, 1e-7, 1e-10].map(|f| f * scale) {
+                ex.focus(c, h);
+                for k in 0..24 {
+                    let a = k as f64 * std::f64::consts::TAU / 24.0 + 0.05;
+                    let rad = if k % 3 == 0 {
+                        rng.range(0.0, 1.0) * h
+                    } else {
+                        h
+                    };
+                    let u = [c[0] + rad * a.cos(), c[1] + rad * a.sin()];
+                    let (x, th) = ex.to_pose(u);
+                    let want = reference::g(&part, &g, x, th);
+                    let near = if want.is_finite() {
+                        want + rng.range(-1.0, 1.0) * 1e-9 * scale
+                    } else {
+                        rng.range(0.0, 3.0) * scale
+                    };
+                    let level = match k % 6 {
+                        0 => want,
+                        1 => want.next_up(),
+                        2 => want.next_down(),
+                        3 => near,
+                        4 => f64::INFINITY,
+                        _ => want - 1e-3 * scale,
+                    };
+                    // First, before the memo holds u (so the bounds are what answer).
+                    let got = ex.g_below(u, level);
+                    assert_eq!(
+                        got.map(f64::to_bits),
+                        (want < level).then_some(want.to_bits()),
+                        "{what}: G {want} at x {x}, theta {th}, level {level}"
+                    );
+                    assert_eq!(
+                        ex.g(u).to_bits(),
+                        want.to_bits(),
+                        "{what}: x {x}, theta {th}"
+                    );
+                }
+            }
+        }
+        let st = ex.stats();
+        match taken.iter_mut().find(|t| t.0 == part.name()) {
+            Some(t) => {
+                t.1 += st.bounded;
+                t.2 += st.derived;
+            }
+            None => taken.push((part.name().to_string(), st.bounded, st.derived)),
+        }
+    }
+    // (A gripper whose plates miss the part at most of these poses gives G = +inf, which
+    // the bounds leave to the full evaluation, so the count is over each part's grippers.)
+    for (name, bounded, derived) in taken {
+        assert!(bounded > 0, "{name}: no call was decided by bounds");
+        assert!(derived > 0, "{name}: no window was built from another");
+    }
+}
