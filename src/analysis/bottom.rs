@@ -347,6 +347,8 @@ struct Local {
     /// whether a window there was refused.
     focus: Option<(f64, f64, f64)>,
     focus_refused: bool,
+    /// The finger of each plate whose bound [`window_not_below`] tries first.
+    lead: [usize; 2],
 }
 
 thread_local! {
@@ -377,6 +379,7 @@ thread_local! {
             },
             focus: None,
             focus_refused: false,
+            lead: [0, 2],
         })
     };
 }
@@ -424,11 +427,7 @@ impl Local {
             let (s, c) = theta.sin_cos();
             let h = if self.locate(ex, x, theta, s, c, cost) {
                 let w = &self.windows[0];
-                if not_below(
-                    window_bounds(ex, w, theta, s, c, x, cost),
-                    level,
-                    ex.gripper,
-                ) {
+                if window_not_below(ex, w, theta, s, c, x, level, &mut self.lead, cost) {
                     self.stats.bounded += 1;
                     return None;
                 }
@@ -599,32 +598,62 @@ fn memo_slot(u: [f64; 2]) -> usize {
     slot as usize & (MEMO - 1)
 }
 
-/// Bounds on the four heights at a pose of `w` ((s, c) = theta.sin_cos()): no higher
-/// than the upper fingers' heights (0, 1), no lower than the lower fingers' (2, 3); see
-/// [`Exact::g_below`].
-fn window_bounds(
+/// Whether G at a pose of `w` ((s, c) = theta.sin_cos()) is surely at least `level`, from
+/// bounds on the heights (see [`Exact::g_below`]): each finger's first candidate that meets
+/// its line, no higher than an upper finger's height and no lower than a lower finger's.
+/// One finger of each plate is tried first, those in `lead` (the last to hold their
+/// plate), and the other two only when those do not decide it: at a V both fingers of a
+/// plate touch, and one of each already decides about half the directions around it.
+#[allow(clippy::too_many_arguments)]
+fn window_not_below(
     ex: &Exact,
     w: &Window,
     theta: f64,
     s: f64,
     c: f64,
     x: f64,
+    level: f64,
+    lead: &mut [usize; 2],
     cost: &mut Cost,
-) -> [f64; 4] {
+) -> bool {
     let f = ex.gripper.fingers();
     let r = ex.gripper.finger_radius();
     let t = &ex.tree;
     let mq = (x - w.x0).abs() + t.radius() * (theta - w.t0).abs();
-    [
-        t.top_among_first(&w.cands[0], mq, s, c, x, f[0], r, false, cost),
-        t.top_among_first(&w.cands[1], mq, s, c, x, f[1], r, false, cost),
-        -t.top_among_first(&w.cands[2], mq, s, c, x, f[2], r, true, cost),
-        -t.top_among_first(&w.cands[3], mq, s, c, x, f[3], r, true, cost),
-    ]
+    let mut bound = |k: usize| {
+        let v = t.top_among_first(&w.cands[k], mq, s, c, x, f[k], r, k >= 2, cost);
+        if k >= 2 {
+            -v
+        } else {
+            v
+        }
+    };
+    // Fingers not yet bounded take the values that leave their plate's max (upper) or
+    // min (lower) alone.
+    let mut b = [
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::INFINITY,
+    ];
+    let [up, low] = *lead;
+    b[up] = bound(up);
+    b[low] = bound(low);
+    if not_below(b, level, ex.gripper) {
+        return true;
+    }
+    b[1 - up] = bound(1 - up);
+    b[5 - low] = bound(5 - low);
+    // Next time lead with the finger of each plate that holds it here.
+    *lead = [
+        if b[0] >= b[1] { 0 } else { 1 },
+        if b[2] <= b[3] { 2 } else { 3 },
+    ];
+    not_below(b, level, ex.gripper)
 }
 
 /// Whether G is surely at least `level` given bounds `b` on the heights (see
-/// [`window_bounds`]): `reference::combine` is monotone in each height (up in the upper
+/// [`window_not_below`]): `reference::combine` is monotone in each height (up in the upper
 /// ones, down in the lower ones, rounding included), so G from the bounds is no higher
 /// than G. False when the bounds do not decide it (a plate without a bound).
 fn not_below(b: [f64; 4], level: f64, gripper: &Gripper) -> bool {
