@@ -603,7 +603,7 @@ fn memo_slot(u: [f64; 2]) -> usize {
 /// its line, no higher than an upper finger's height and no lower than a lower finger's.
 /// One finger of each plate is tried first, those in `lead` (the last to hold their
 /// plate), and the other two only when those do not decide it: at a V both fingers of a
-/// plate touch, and one of each already decides about half the directions around it.
+/// plate touch, so one finger of each plate can decide a sample on its own.
 #[allow(clippy::too_many_arguments)]
 fn window_not_below(
     ex: &Exact,
