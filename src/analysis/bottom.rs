@@ -292,7 +292,7 @@ pub struct WindowStats {
     pub by_tree: usize,
     /// Calls of [`Exact::g_below`] answered "not below" from the bounds alone.
     pub bounded: usize,
-    /// Windows built from a held window's candidates (inside its box) rather than the tree.
+    /// Window builds from a held window's candidates (inside its box) rather than the tree.
     pub derived: usize,
     /// Windows built, and builds given up (too many candidates).
     pub built: usize,
@@ -546,8 +546,8 @@ impl Local {
         let r = ex.gripper.finger_radius();
         let mut cands = self.spare.pop().unwrap_or_default();
         // A held window whose box holds this one has every edge that can be a top here
-        // among its candidates: build from those (the same window, far cheaper than the
-        // tree's walk).
+        // among its candidates: build from those (a window with the same answers, far
+        // cheaper than the tree's walk).
         let parent = self
             .windows
             .iter()

@@ -324,16 +324,8 @@ impl<'a> EdgeTree<'a> {
             return f64::NEG_INFINITY;
         }
         let ys = if flip { -1.0 } else { 1.0 };
-        // Rounding margin: every computed coordinate is within a few ulps of its exact
-        // value at this scale; 1e-9 of it is millions of ulps and far below any edge.
-        let slop = 1e-9 * (x.abs() + self.radius + f.abs() + r);
+        let (slop, reach) = self.margins(x, f, r);
         let grow = r + slop;
-        // The same per-edge reach as the plain loop: beyond it the capsule gives -inf.
-        let reach = if r > 0.0 {
-            2.0 * r + 1e-9 * (f.abs() + 1.0)
-        } else {
-            0.0
-        };
         let mut best = f64::NEG_INFINITY;
         let mut tie = false;
         self.walk(
@@ -540,12 +532,7 @@ impl<'a> EdgeTree<'a> {
             return self.top(s, c, x, f, r, flip, cost);
         }
         let ys = if flip { -1.0 } else { 1.0 };
-        let slop = 1e-9 * (x.abs() + self.radius + f.abs() + r);
-        let reach = if r > 0.0 {
-            2.0 * r + 1e-9 * (f.abs() + 1.0)
-        } else {
-            0.0
-        };
+        let (slop, reach) = self.margins(x, f, r);
         // How far any point may be from where it is at the window's centre.
         let mq = mq + 2.0 * slop;
         let mut best = f64::NEG_INFINITY;
@@ -615,12 +602,7 @@ impl<'a> EdgeTree<'a> {
             return f64::NEG_INFINITY;
         }
         let ys = if flip { -1.0 } else { 1.0 };
-        let slop = 1e-9 * (x.abs() + self.radius + f.abs() + r);
-        let reach = if r > 0.0 {
-            2.0 * r + 1e-9 * (f.abs() + 1.0)
-        } else {
-            0.0
-        };
+        let (slop, reach) = self.margins(x, f, r);
         let mq = mq + 2.0 * slop;
         for cd in &cands.list {
             // Misses the line at this pose whatever the rounding (as in top_among).
@@ -640,6 +622,21 @@ impl<'a> EdgeTree<'a> {
             }
         }
         f64::NEG_INFINITY
+    }
+
+    /// A query's rounding margin at pose x on the line x = f (every computed coordinate is
+    /// within a few ulps of its exact value at this scale; 1e-9 of it is millions of ulps
+    /// and far below any edge), and the per-edge reach of the plain loop (beyond it the
+    /// capsule gives -inf).
+    #[inline(always)]
+    fn margins(&self, x: f64, f: f64, r: f64) -> (f64, f64) {
+        let slop = 1e-9 * (x.abs() + self.radius + f.abs() + r);
+        let reach = if r > 0.0 {
+            2.0 * r + 1e-9 * (f.abs() + 1.0)
+        } else {
+            0.0
+        };
+        (slop, reach)
     }
 
     /// The largest |p| over the vertices.
