@@ -21,8 +21,8 @@
 //!   its width adapted (grown after each build, cut after each refusal) so that it holds
 //!   at most 8 candidates a finger. A window whose box lies inside a held window's box
 //!   is built from that window's candidates (`EdgeTree::window_from`) rather than by the
-//!   tree's walk: every other edge is below the top all over the larger box. A descent's
-//!   shrinking steps build most of their windows that way.
+//!   tree's walk: every other edge is below the top all over the larger box (two builds
+//!   in five on the jagged 10,000-gon).
 //!
 //! Most samples of a descent only need to be known not to be lower than where it stands
 //! ([`Exact::g_below`]): there each finger's first candidate that meets its line bounds
@@ -316,6 +316,11 @@ impl Window {
     fn holds(&self, x: f64, theta: f64) -> bool {
         (x - self.x0).abs() <= self.wx && (theta - self.t0).abs() <= self.wt
     }
+    /// How far any point of the part (within `radius` of the origin) is at pose
+    /// (x, theta) from where it is at the window's centre.
+    fn moved(&self, x: f64, theta: f64, radius: f64) -> f64 {
+        (x - self.x0).abs() + radius * (theta - self.t0).abs()
+    }
 }
 
 /// Windows kept per thread (the latest used first).
@@ -403,59 +408,48 @@ impl Local {
     }
 
     fn heights(&mut self, ex: &Exact, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
-        let key = [self.owner, u[0].to_bits(), u[1].to_bits()];
-        let slot = memo_slot(u);
-        if self.memo[slot].0 == key {
-            self.stats.memo_hits += 1;
-            return self.memo[slot].1;
-        }
-        let (x, theta) = (u[0], u[1] / self.rho);
-        let (s, c) = theta.sin_cos();
-        let h = self.compute(ex, x, theta, s, c, cost);
-        self.memo[slot] = (key, h);
-        h
+        self.heights_unless_above(ex, u, None, cost)
+            .expect("without a level the heights are always computed")
     }
 
     fn g_below(&mut self, ex: &Exact, u: [f64; 2], level: f64, cost: &mut Cost) -> Option<f64> {
-        let slot = memo_slot(u);
-        let key = [self.owner, u[0].to_bits(), u[1].to_bits()];
-        let h = if self.memo[slot].0 == key {
-            self.stats.memo_hits += 1;
-            self.memo[slot].1
-        } else {
-            let (x, theta) = (u[0], u[1] / self.rho);
-            let (s, c) = theta.sin_cos();
-            let h = if self.locate(ex, x, theta, s, c, cost) {
-                let w = &self.windows[0];
-                if window_not_below(ex, w, theta, s, c, x, level, &mut self.lead, cost) {
-                    self.stats.bounded += 1;
-                    return None;
-                }
-                window_heights(ex, w, theta, s, c, x, cost)
-            } else {
-                ex.tree_heights(s, c, x, cost)
-            };
-            self.memo[slot] = (key, h);
-            h
-        };
+        let h = self.heights_unless_above(ex, u, Some(level), cost)?;
         let g = reference::combine(h, ex.gripper);
         (g < level).then_some(g)
     }
 
-    fn compute(
+    /// The heights at u, from the memo or computed (and remembered). Given a `level`,
+    /// None instead where the window's bounds show that G(u) is at least that level
+    /// (nothing is remembered then).
+    fn heights_unless_above(
         &mut self,
         ex: &Exact,
-        x: f64,
-        theta: f64,
-        s: f64,
-        c: f64,
+        u: [f64; 2],
+        level: Option<f64>,
         cost: &mut Cost,
-    ) -> [f64; 4] {
-        if self.locate(ex, x, theta, s, c, cost) {
-            window_heights(ex, &self.windows[0], theta, s, c, x, cost)
+    ) -> Option<[f64; 4]> {
+        let key = [self.owner, u[0].to_bits(), u[1].to_bits()];
+        let slot = memo_slot(u);
+        if self.memo[slot].0 == key {
+            self.stats.memo_hits += 1;
+            return Some(self.memo[slot].1);
+        }
+        let (x, theta) = (u[0], u[1] / self.rho);
+        let (s, c) = theta.sin_cos();
+        let h = if self.locate(ex, x, theta, s, c, cost) {
+            let w = &self.windows[0];
+            if let Some(level) = level {
+                if window_not_below(ex, w, theta, s, c, x, level, &mut self.lead, cost) {
+                    self.stats.bounded += 1;
+                    return None;
+                }
+            }
+            window_heights(ex, w, theta, s, c, x, cost)
         } else {
             ex.tree_heights(s, c, x, cost)
-        }
+        };
+        self.memo[slot] = (key, h);
+        Some(h)
     }
 
     /// Where the call at (x, theta) is answered: true when by the first window (found,
@@ -619,7 +613,7 @@ fn window_not_below(
     let f = ex.gripper.fingers();
     let r = ex.gripper.finger_radius();
     let t = &ex.tree;
-    let mq = (x - w.x0).abs() + t.radius() * (theta - w.t0).abs();
+    let mq = w.moved(x, theta, t.radius());
     let mut bound = |k: usize| {
         let v = t.top_among_first(&w.cands[k], mq, s, c, x, f[k], r, k >= 2, cost);
         if k >= 2 {
@@ -680,8 +674,7 @@ fn window_heights(
     let f = ex.gripper.fingers();
     let r = ex.gripper.finger_radius();
     let t = &ex.tree;
-    // How far any point of the part is from where it is at the window's centre.
-    let mq = (x - w.x0).abs() + t.radius() * (theta - w.t0).abs();
+    let mq = w.moved(x, theta, t.radius());
     [
         t.top_among(&w.cands[0], mq, s, c, x, f[0], r, false, cost),
         t.top_among(&w.cands[1], mq, s, c, x, f[1], r, false, cost),

@@ -152,6 +152,35 @@ impl Candidate {
     }
 }
 
+impl Candidate {
+    /// Whether the edge misses the line x = f at every pose within `mq` of the window's
+    /// centre (`mq` including the rounding margin), whatever the rounding.
+    #[inline(always)]
+    fn misses(&self, f: f64, mq: f64, reach: f64) -> bool {
+        f < self.xlo - mq - reach || f > self.xhi + mq + reach
+    }
+
+    /// The edge placed at pose (s, c, x) and mirrored by `ys`, with the reference's bits;
+    /// None when its ends leave the line x = f beyond `reach` (the capsule gives -inf).
+    #[inline(always)]
+    fn place_on(
+        &self,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        reach: f64,
+        ys: f64,
+    ) -> Option<([f64; 2], [f64; 2])> {
+        let a = place(self.a, s, c, x);
+        let b = place(self.b, s, c, x);
+        if f < a[0].min(b[0]) - reach || f > a[0].max(b[0]) + reach {
+            return None;
+        }
+        Some(([a[0], ys * a[1]], [b[0], ys * b[1]]))
+    }
+}
+
 #[derive(Debug, Clone, Copy)]
 struct Node {
     /// The axis of the node's capsule, in the part's frame: every vertex of the node's
@@ -227,6 +256,20 @@ fn window_edge(
         }
     }
     out.push(Candidate::new(va, vb, a, b, f, r, ub));
+}
+
+/// The end of a window build whose candidates are in `cands.list` and whose least top is
+/// `lb`: the candidates that can reach it (the edge that gave `lb` is kept: its bound is at
+/// least its least top), highest bound first; false when more than `cap` are left.
+fn finish_window(cands: &mut Candidates, lb: f64, cap: usize) -> bool {
+    let out = &mut cands.list;
+    out.retain(|c| c.ub >= lb);
+    if out.len() > cap {
+        return false;
+    }
+    out.sort_by(|p, q| q.ub.total_cmp(&p.ub));
+    cands.tree = false;
+    true
 }
 
 impl<'a> EdgeTree<'a> {
@@ -422,11 +465,7 @@ impl<'a> EdgeTree<'a> {
             return false;
         }
         let ys = if flip { -1.0 } else { 1.0 };
-        // The same kind of rounding margin as a query's, at the scale of the window too.
-        let slop = 1e-9 * (x0.abs() + m + self.radius + f.abs() + r);
-        // Every point of the part at a pose of the window lies within `mm` of where it is
-        // at the centre (rounding of both placements included).
-        let mm = m + slop;
+        let (slop, mm) = self.window_margins(x0, m, f, r);
         let grow = r + mm + slop;
         // The least top over the window found so far: an edge that crosses the line at
         // every pose of the window, at no less than this height.
@@ -452,14 +491,7 @@ impl<'a> EdgeTree<'a> {
         if !complete {
             return false;
         }
-        // The edge that gave `lb` is kept (its bound is at least its least top).
-        out.retain(|c| c.ub >= lb);
-        if out.len() > cap {
-            return false;
-        }
-        out.sort_by(|p, q| q.ub.total_cmp(&p.ub));
-        cands.tree = false;
-        true
+        finish_window(cands, lb, cap)
     }
 
     /// [`window`](Self::window) for a box of poses inside the box `parent` was made for
@@ -492,8 +524,7 @@ impl<'a> EdgeTree<'a> {
             return false;
         }
         let ys = if flip { -1.0 } else { 1.0 };
-        let slop = 1e-9 * (x0.abs() + m + self.radius + f.abs() + r);
-        let mm = m + slop;
+        let (slop, mm) = self.window_margins(x0, m, f, r);
         let mut lb = f64::NEG_INFINITY;
         for cd in &parent.list {
             cost.edges += 1;
@@ -503,13 +534,7 @@ impl<'a> EdgeTree<'a> {
             b[1] *= ys;
             window_edge(cd.a, cd.b, a, b, f, r, mm, slop, &mut lb, out);
         }
-        out.retain(|c| c.ub >= lb);
-        if out.len() > cap {
-            return false;
-        }
-        out.sort_by(|p, q| q.ub.total_cmp(&p.ub));
-        cands.tree = false;
-        true
+        finish_window(cands, lb, cap)
     }
 
     /// [`top`](Self::top) at a pose of the window `cands` was made for (by
@@ -546,7 +571,7 @@ impl<'a> EdgeTree<'a> {
             cost.scanned += 1;
             // Misses the line (so the leaf's test below would skip it too), or is strictly
             // below what is found, whatever the rounding.
-            if f < cd.xlo - mq - reach || f > cd.xhi + mq + reach {
+            if cd.misses(f, mq, reach) {
                 continue;
             }
             let high = (cd.top + mq).min(cd.line + cd.grade * (mq + r));
@@ -554,13 +579,9 @@ impl<'a> EdgeTree<'a> {
                 continue;
             }
             cost.placed += 1;
-            let a = place(cd.a, s, c, x);
-            let b = place(cd.b, s, c, x);
-            let (lo, hi) = (a[0].min(b[0]), a[0].max(b[0]));
-            if f < lo - reach || f > hi + reach {
+            let Some((a, b)) = cd.place_on(s, c, x, f, reach, ys) else {
                 continue;
-            }
-            let (a, b) = ([a[0], ys * a[1]], [b[0], ys * b[1]]);
+            };
             // No point of the capsule is higher than its highest end plus r.
             if a[1].max(b[1]) + r + slop < best {
                 continue;
@@ -605,18 +626,15 @@ impl<'a> EdgeTree<'a> {
         let (slop, reach) = self.margins(x, f, r);
         let mq = mq + 2.0 * slop;
         for cd in &cands.list {
-            // Misses the line at this pose whatever the rounding (as in top_among).
-            if f < cd.xlo - mq - reach || f > cd.xhi + mq + reach {
+            if cd.misses(f, mq, reach) {
                 continue;
             }
             cost.placed += 1;
-            let a = place(cd.a, s, c, x);
-            let b = place(cd.b, s, c, x);
-            if f < a[0].min(b[0]) - reach || f > a[0].max(b[0]) + reach {
+            let Some((a, b)) = cd.place_on(s, c, x, f, reach, ys) else {
                 continue;
-            }
+            };
             cost.edges += 1;
-            let v = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
+            let v = reference::capsule_top(a, b, f, r);
             if v > f64::NEG_INFINITY {
                 return v;
             }
@@ -637,6 +655,15 @@ impl<'a> EdgeTree<'a> {
             0.0
         };
         (slop, reach)
+    }
+
+    /// A window build's rounding margin (a query's kind, at the scale of the window too)
+    /// and `mm`: every point of the part at a pose of the window lies within it of where
+    /// it is at the centre (rounding of both placements included).
+    #[inline(always)]
+    fn window_margins(&self, x0: f64, m: f64, f: f64, r: f64) -> (f64, f64) {
+        let slop = 1e-9 * (x0.abs() + m + self.radius + f.abs() + r);
+        (slop, m + slop)
     }
 
     /// The largest |p| over the vertices.

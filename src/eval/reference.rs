@@ -38,7 +38,7 @@ pub fn bot(poly: &[[f64; 2]], f: f64, r: f64) -> f64 {
 /// The top of segment (a, b) swept by a disc of radius r, on the line x = f: the capsule's
 /// boundary is the two end arcs and the segment offset by +-r along its normal. Public so
 /// the analysis's allocation-free evaluator computes the very same bits. (Always inlined:
-/// the exact evaluator's hot loops call it from two places.)
+/// the exact evaluator's hot loops call it from several places.)
 #[inline(always)]
 pub fn capsule_top(a: [f64; 2], b: [f64; 2], f: f64, r: f64) -> f64 {
     let mut best = segment_at(a, b, f);
