@@ -26,7 +26,11 @@
 //!
 //! The envelope is built by divide and conquer: the pieces are cut into leaves, leaves are
 //! merged pairwise, level by level, in the order of the boundary (so that merged envelopes
-//! lie near each other), each merge a linear walk over both lists of breakpoints.
+//! lie near each other), each merge a linear walk over both lists of breakpoints. For point
+//! fingers a level's merges write by index into room made once (`LineWriter`), and two
+//! single-edge envelopes, most of a zig-zag outline's first level, take a walk of their own
+//! with fewer branches: on a jagged 10,000-gon a row's thousands of tiny merges had cost
+//! more in setup and mispredicted branches than in their own work.
 //!
 //! - *Point fingers* (r = 0): the pieces are the edges, and a leaf is a maximal x-monotone
 //!   chain of them (its envelope is the chain itself). Edges of a simple polygon do not
@@ -270,22 +274,17 @@ fn disc_tolerance(poly: &[[f64; 2]], r: f64) -> f64 {
     (m + r) * (-40.0f64).exp2()
 }
 
-/// Copies envelope n of `src` (the odd one out of a level) into `dst`.
-fn copy_node(src: &Level, n: Node, dst: &mut Level, lines: bool) -> Node {
+/// Copies envelope n of `src` (the odd one out of a level) into `dst` (disc fingers).
+fn copy_node(src: &Level, n: Node, dst: &mut Level) -> Node {
     let xs = src.xs_of(n);
     let mut node = dst.open(xs[0]);
     for k in 0..n.n as usize {
-        let s = n.s0 as usize + k;
-        if lines {
-            dst.push_m(&mut node, xs[k + 1], src.ms[s]);
-        } else {
-            let [a, l] = src.sets[s];
-            dst.push_set(
-                &mut node,
-                xs[k + 1],
-                &src.pool[a as usize..(a + l) as usize],
-            );
-        }
+        let [a, l] = src.sets[n.s0 as usize + k];
+        dst.push_set(
+            &mut node,
+            xs[k + 1],
+            &src.pool[a as usize..(a + l) as usize],
+        );
     }
     node
 }
@@ -309,6 +308,78 @@ struct Level {
     /// r > 0: each interval's members, pool[start .. start + len].
     sets: Vec<[u32; 2]>,
     pool: Vec<u32>,
+    /// r = 0: how much of xs and ms is in use. These two only grow (see [`LineWriter`]),
+    /// and everything past these lengths is left over from earlier rows.
+    lx: usize,
+    lm: usize,
+}
+
+/// Point fingers: writes one level's envelopes into its `xs` and `ms` by index, into room
+/// made before the level (a `Vec::push` per interval kept the lengths in memory, and on a
+/// zig-zag outline, with a leaf per edge and thousands of tiny merges, cost more than
+/// the merges' own work).
+struct LineWriter<'a> {
+    xs: &'a mut [f64],
+    ms: &'a mut [u32],
+    kx: usize,
+    km: usize,
+}
+
+impl LineWriter<'_> {
+    /// Starts a node at boundary x.
+    #[inline]
+    fn open(&mut self, x: f64) -> Node {
+        self.xs[self.kx] = x;
+        self.kx += 1;
+        Node {
+            x0: self.kx as u32 - 1,
+            s0: self.km as u32,
+            n: 0,
+        }
+    }
+
+    /// Appends the interval (last boundary, hi) with member m to `node`, merged into the
+    /// previous interval when that has the same member.
+    #[inline]
+    fn push(&mut self, node: &mut Node, hi: f64, m: u32) {
+        if node.n > 0 && self.ms[self.km - 1] == m {
+            self.xs[self.kx - 1] = hi;
+        } else {
+            self.xs[self.kx] = hi;
+            self.ms[self.km] = m;
+            self.kx += 1;
+            self.km += 1;
+            node.n += 1;
+        }
+    }
+
+    /// Appends intervals with right boundaries `his` and members `ms`, consecutive
+    /// intervals of one envelope (so only the first can repeat the node's last member):
+    /// the same as a [`LineWriter::push`] per interval.
+    #[inline]
+    fn extend(&mut self, node: &mut Node, his: &[f64], ms: &[u32]) {
+        let Some((&m, rest)) = ms.split_first() else {
+            return;
+        };
+        self.push(node, his[0], m);
+        let k = rest.len();
+        if k <= 8 {
+            // A call of memcpy costs more than a few moves (most merges of a zig-zag
+            // outline's first levels copy one to three intervals).
+            for (&h, &m) in his[1..].iter().zip(rest) {
+                self.xs[self.kx] = h;
+                self.ms[self.km] = m;
+                self.kx += 1;
+                self.km += 1;
+            }
+        } else {
+            self.xs[self.kx..self.kx + k].copy_from_slice(&his[1..]);
+            self.ms[self.km..self.km + k].copy_from_slice(rest);
+            self.kx += k;
+            self.km += k;
+        }
+        node.n += k as u32;
+    }
 }
 
 impl Level {
@@ -318,36 +389,50 @@ impl Level {
         self.ms.clear();
         self.sets.clear();
         self.pool.clear();
+        (self.lx, self.lm) = (0, 0);
+    }
+
+    /// Point fingers: empties the level and returns its writer, with room for `room_x`
+    /// boundaries and `room_m` members, and the level's node list.
+    fn lines(&mut self, room_x: usize, room_m: usize) -> (LineWriter<'_>, &mut Vec<Node>) {
+        // Grown, never shrunk: a level's room is made (and zeroed) once, not per row.
+        if self.xs.len() < room_x {
+            self.xs.resize(room_x, 0.0);
+        }
+        if self.ms.len() < room_m {
+            self.ms.resize(room_m, 0);
+        }
+        self.nodes.clear();
+        let w = LineWriter {
+            xs: &mut self.xs,
+            ms: &mut self.ms,
+            kx: 0,
+            km: 0,
+        };
+        (w, &mut self.nodes)
     }
 
     fn xs_of(&self, n: Node) -> &[f64] {
         &self.xs[n.x0 as usize..(n.x0 + n.n + 1) as usize]
     }
 
-    /// Starts a node at boundary x.
+    /// The members of node n's intervals (point fingers).
+    fn ms_of(&self, n: Node) -> &[u32] {
+        &self.ms[n.s0 as usize..(n.s0 + n.n) as usize]
+    }
+
+    /// Starts a node at boundary x (disc fingers).
     fn open(&mut self, x: f64) -> Node {
         self.xs.push(x);
         Node {
             x0: self.xs.len() as u32 - 1,
-            s0: self.ms.len().max(self.sets.len()) as u32,
+            s0: self.sets.len() as u32,
             n: 0,
         }
     }
 
-    /// Appends the interval (last boundary, hi) with member m to `node` (r = 0), merged
-    /// into the previous interval when that has the same member.
-    #[inline]
-    fn push_m(&mut self, node: &mut Node, hi: f64, m: u32) {
-        if node.n > 0 && self.ms[self.ms.len() - 1] == m {
-            *self.xs.last_mut().unwrap() = hi;
-        } else {
-            self.xs.push(hi);
-            self.ms.push(m);
-            node.n += 1;
-        }
-    }
-
-    /// The same for a member set (r > 0), given as a slice of piece indices.
+    /// Appends the interval (last boundary, hi) with the member set `set` (r > 0, piece
+    /// indices) to `node`, merged into the previous interval when that has the same set.
     fn push_set(&mut self, node: &mut Node, hi: f64, set: &[u32]) {
         if node.n > 0 {
             let [s, l] = self.sets[self.sets.len() - 1];
@@ -367,7 +452,12 @@ impl Level {
 /// [breaks[s], breaks[s+1]] and holds pieces members[starts[s]..starts[s+1]].
 #[derive(Debug, Default, Clone)]
 pub struct UProfile {
+    /// r > 0: the pieces.
     pieces: Vec<Piece>,
+    /// r = 0: the pieces, each edge's line as (u0, y0, slope) (all that a point finger's
+    /// piece needs: [`UProfile::piece`]), and after them one more at minus infinity that
+    /// a gap is read as in the merges (`higher`).
+    lines: Vec<[f64; 3]>,
     breaks: Vec<f64>,
     starts: Vec<u32>,
     members: Vec<u32>,
@@ -388,12 +478,12 @@ impl UProfile {
     /// the module docs).
     pub fn build_top(&mut self, poly: &[[f64; 2]], r: f64) {
         self.pieces.clear();
+        self.lines.clear();
         self.breaks.clear();
         self.starts.clear();
         self.members.clear();
         self.r = r;
         let mut lv = std::mem::take(&mut self.levels);
-        lv[0].clear();
         if r == 0.0 {
             // Only the edges along which the part lies below can be its top: an edge with
             // the interior above it (dx > 0 on a counter-clockwise outline, dx < 0 on a
@@ -415,8 +505,16 @@ impl UProfile {
             } else {
                 None
             };
-            self.line_leaves(poly, keep, &mut lv[0]);
+            // Each kept edge is one interval and each chain one node with one boundary
+            // more than it has edges.
+            let n = poly.len();
+            let (mut w, nodes) = lv[0].lines(2 * n + 1, n);
+            self.line_leaves(poly, keep, &mut w, nodes);
+            (lv[0].lx, lv[0].lm) = (w.kx, w.km);
+            // The line a gap is read as in the merges (`higher`); no slab holds it.
+            self.lines.push([0.0, f64::NEG_INFINITY, 0.0]);
         } else {
+            lv[0].clear();
             self.disc_leaves(poly, r, &mut lv[0]);
         }
         // Merge neighbours (in the order of the boundary, so that they lie near each other)
@@ -434,15 +532,35 @@ impl UProfile {
             } else {
                 (&b[0], &mut a[0])
             };
-            dst.clear();
-            for pair in src.nodes.chunks(2) {
-                let node = match *pair {
-                    [x, y] if r == 0.0 => self.merge_lines(src, x, y, dst),
-                    [x, y] => self.merge_sets(src, x, y, dst, r, tol),
-                    [x] => copy_node(src, x, dst, r == 0.0),
-                    _ => unreachable!(),
-                };
-                dst.nodes.push(node);
+            if r == 0.0 {
+                // A merge of a and b has at most a's and b's boundaries (its own first one
+                // and a gap's end stand for the two firsts), and one member more than the
+                // two: the level needs no more room than its source had.
+                let (mut w, nodes) = dst.lines(src.lx, src.lm + src.nodes.len());
+                for pair in src.nodes.chunks(2) {
+                    nodes.push(match *pair {
+                        [x, y] if x.n == 1 && y.n == 1 => self.merge_two(src, x, y, &mut w),
+                        [x, y] => self.merge_lines(src, x, y, &mut w),
+                        [x] => {
+                            let xs = src.xs_of(x);
+                            let mut node = w.open(xs[0]);
+                            w.extend(&mut node, &xs[1..], src.ms_of(x));
+                            node
+                        }
+                        _ => unreachable!(),
+                    });
+                }
+                (dst.lx, dst.lm) = (w.kx, w.km);
+            } else {
+                dst.clear();
+                for pair in src.nodes.chunks(2) {
+                    let node = match *pair {
+                        [x, y] => self.merge_sets(src, x, y, dst, r, tol),
+                        [x] => copy_node(src, x, dst),
+                        _ => unreachable!(),
+                    };
+                    dst.nodes.push(node);
+                }
             }
             cur = 1 - cur;
         }
@@ -475,7 +593,8 @@ impl UProfile {
         &mut self,
         poly: &[[f64; 2]],
         keep: Option<std::cmp::Ordering>,
-        out: &mut Level,
+        out: &mut LineWriter<'_>,
+        nodes: &mut Vec<Node>,
     ) {
         let n = poly.len();
         // Edge k runs from poly[k] to poly[k + 1]; a chain is a run of consecutive edges
@@ -500,16 +619,11 @@ impl UProfile {
                 continue;
             }
             // Edges k..l, as pieces first..first + (l - k).
-            let first = self.pieces.len() as u32;
+            let first = self.lines.len() as u32;
             for e in k..l {
                 let (a, b) = (poly[e], poly[next(e)]);
                 let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
-                self.pieces.push(Piece::Line {
-                    u0: a[0],
-                    y0: a[1],
-                    u1: b[0],
-                    slope: (b[1] - a[1]) / (b[0] - a[0]),
-                });
+                self.lines.push([a[0], a[1], (b[1] - a[1]) / (b[0] - a[0])]);
             }
             let rightwards = d == Some(std::cmp::Ordering::Greater);
             let mut node = out.open(if rightwards {
@@ -523,9 +637,9 @@ impl UProfile {
                 } else {
                     (l - 1 - t, l - 1 - t)
                 };
-                out.push_m(&mut node, poly[v][0], first + (e - k) as u32);
+                out.push(&mut node, poly[v][0], first + (e - k) as u32);
             }
-            out.nodes.push(node);
+            nodes.push(node);
             k = l;
         }
     }
@@ -565,61 +679,120 @@ impl UProfile {
         }
     }
 
+    /// Piece p (from `lines` for point fingers: their u1 is not kept, and only the disc
+    /// leaves read it).
+    #[inline]
+    fn piece(&self, p: u32) -> Piece {
+        if self.r == 0.0 {
+            let [u0, y0, slope] = self.lines[p as usize];
+            Piece::Line {
+                u0,
+                y0,
+                u1: u0,
+                slope,
+            }
+        } else {
+            self.pieces[p as usize]
+        }
+    }
+
+    /// Of two members of an interval (point fingers; either may be [`NONE`], a gap), the
+    /// one higher at its middle `mid` (a on a tie): edges do not cross, so it is higher
+    /// across the interval. A gap is read as the last of `lines`, at minus infinity: so a
+    /// member beats a gap, and a gap over a gap stays one, without a branch on either
+    /// (where one of two envelopes has a gap is as good as random).
+    #[inline]
+    fn higher(&self, pa: u32, pb: u32, mid: f64) -> u32 {
+        let gap = self.lines.len() - 1;
+        let at = |p: u32| {
+            let [u0, y0, slope] = self.lines[(p as usize).min(gap)];
+            y0 + (mid - u0) * slope
+        };
+        if at(pa) >= at(pb) {
+            pa
+        } else {
+            pb
+        }
+    }
+
     /// Merges envelopes a and b of `src` (point fingers: one member per interval; edges of
     /// a simple polygon do not cross, so where both have a member the one higher at the
     /// interval's middle is higher across it).
-    fn merge_lines(&self, src: &Level, a: Node, b: Node, dst: &mut Level) -> Node {
+    fn merge_lines(&self, src: &Level, a: Node, b: Node, w: &mut LineWriter<'_>) -> Node {
         let (a, b) = if src.xs[b.x0 as usize] < src.xs[a.x0 as usize] {
             (b, a)
         } else {
             (a, b)
         };
         let (ax, bx) = (src.xs_of(a), src.xs_of(b));
-        let am = &src.ms[a.s0 as usize..(a.s0 + a.n) as usize];
-        let bm = &src.ms[b.s0 as usize..(b.s0 + b.n) as usize];
+        let (am, bm) = (src.ms_of(a), src.ms_of(b));
         let (na, nb) = (am.len(), bm.len());
-        let mut node = dst.open(ax[0]);
+        let mut node = w.open(ax[0]);
         // A's intervals wholly before B begins.
         let mut i = 0;
         while i < na && ax[i + 1] <= bx[0] {
-            dst.push_m(&mut node, ax[i + 1], am[i]);
             i += 1;
         }
+        w.extend(&mut node, &ax[1..=i], &am[..i]);
         if i < na && ax[i] < bx[0] {
-            dst.push_m(&mut node, bx[0], am[i]);
+            w.push(&mut node, bx[0], am[i]);
         } else if i == na && ax[na] < bx[0] {
-            dst.push_m(&mut node, bx[0], NONE);
+            w.push(&mut node, bx[0], NONE);
         }
         // Both overlap from x on.
         let mut x = bx[0];
         let mut j = 0;
-        let pieces = &self.pieces;
         while i < na && j < nb {
             let (ha, hb) = (ax[i + 1], bx[j + 1]);
-            let hi = ha.min(hb);
+            let hi = if hb < ha { hb } else { ha };
             let (pa, pb) = (am[i], bm[j]);
-            let m = if pa == NONE {
-                pb
-            } else if pb == NONE {
-                pa
-            } else {
-                let mid = 0.5 * (x + hi);
-                if pieces[pa as usize].at(mid, 0.0) >= pieces[pb as usize].at(mid, 0.0) {
-                    pa
-                } else {
-                    pb
-                }
-            };
-            dst.push_m(&mut node, hi, m);
+            w.push(&mut node, hi, self.higher(pa, pb, 0.5 * (x + hi)));
             x = hi;
             i += (ha == hi) as usize;
             j += (hb == hi) as usize;
         }
-        for i in i..na {
-            dst.push_m(&mut node, ax[i + 1], am[i]);
+        w.extend(&mut node, &ax[i + 1..], &am[i..]);
+        w.extend(&mut node, &bx[j + 1..], &bm[j..]);
+        node
+    }
+
+    /// [`UProfile::merge_lines`] for two envelopes of one interval each (on a zig-zag
+    /// outline, most leaves are single edges): the same intervals and members, with fewer
+    /// branches to mispredict.
+    #[inline]
+    fn merge_two(&self, src: &Level, a: Node, b: Node, w: &mut LineWriter<'_>) -> Node {
+        let (a, b) = if src.xs[b.x0 as usize] < src.xs[a.x0 as usize] {
+            (b, a)
+        } else {
+            (a, b)
+        };
+        let (a0, a1, pa) = (
+            src.xs[a.x0 as usize],
+            src.xs[a.x0 as usize + 1],
+            src.ms[a.s0 as usize],
+        );
+        let (b0, b1, pb) = (
+            src.xs[b.x0 as usize],
+            src.xs[b.x0 as usize + 1],
+            src.ms[b.s0 as usize],
+        );
+        let mut node = w.open(a0);
+        if a1 <= b0 {
+            w.push(&mut node, a1, pa);
+            if a1 < b0 {
+                w.push(&mut node, b0, NONE);
+            }
+            w.push(&mut node, b1, pb);
+            return node;
         }
-        for j in j..nb {
-            dst.push_m(&mut node, bx[j + 1], bm[j]);
+        if a0 < b0 {
+            w.push(&mut node, b0, pa);
+        }
+        let hi = if b1 < a1 { b1 } else { a1 };
+        w.push(&mut node, hi, self.higher(pa, pb, 0.5 * (b0 + hi)));
+        let (end, last) = if b1 < a1 { (a1, pa) } else { (b1, pb) };
+        if hi < end {
+            w.push(&mut node, end, last);
         }
         node
     }
@@ -777,7 +950,7 @@ impl UProfile {
         let (a, b) = (self.starts[s] as usize, self.starts[s + 1] as usize);
         self.members[a..b]
             .iter()
-            .map(|&p| self.pieces[p as usize].at(u, self.r))
+            .map(|&p| self.piece(p).at(u, self.r))
             .fold(f64::NEG_INFINITY, f64::max)
     }
 
@@ -938,7 +1111,7 @@ impl UProfile {
                 let (ua, ub) = (u(ia), u(ib));
                 let (p0, p1) = (self.starts[t - 1] as usize, self.starts[t] as usize);
                 for &pi in &self.members[p0..p1] {
-                    let piece = self.pieces[pi as usize];
+                    let piece = self.piece(pi);
                     tmp.push(match piece {
                         Piece::Line { slope, .. } => Prim {
                             kind: PRIM_LINE,
