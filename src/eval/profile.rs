@@ -448,6 +448,15 @@ impl Level {
     }
 }
 
+/// Which way an outline turns (the sign of its signed area).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Turning {
+    /// Counter-clockwise (positive area): a stored part, and each of its rows.
+    Ccw,
+    /// Clockwise: the part mirrored in y, whose top is the part's bottom profile.
+    Cw,
+}
+
 /// The upper envelope of one side of a rotated part: slab s spans
 /// [breaks[s], breaks[s+1]] and holds pieces members[starts[s]..starts[s+1]].
 #[derive(Debug, Default, Clone)]
@@ -477,6 +486,27 @@ impl UProfile {
     /// by a disc of radius r: the upper envelope of its pieces, by divide and conquer (see
     /// the module docs).
     pub fn build_top(&mut self, poly: &[[f64; 2]], r: f64) {
+        let twice_area: f64 = (0..poly.len())
+            .map(|k| {
+                let (a, b) = (poly[k], poly[if k + 1 == poly.len() { 0 } else { k + 1 }]);
+                a[0] * b[1] - b[0] * a[1]
+            })
+            .sum();
+        let turning = if twice_area > 0.0 {
+            Some(Turning::Ccw)
+        } else if twice_area < 0.0 {
+            Some(Turning::Cw)
+        } else {
+            None
+        };
+        self.build_top_turning(poly, r, turning);
+    }
+
+    /// [`build_top`](Self::build_top) for an outline whose turning is known (`None`: not
+    /// known): a part's rows are its outline turned (counter-clockwise, as stored) and
+    /// mirrored (clockwise), and summing the signed area of every row cost a fifth of a
+    /// regular 10,000-gon's profile.
+    pub fn build_top_turning(&mut self, poly: &[[f64; 2]], r: f64, turning: Option<Turning>) {
         self.pieces.clear();
         self.lines.clear();
         self.breaks.clear();
@@ -492,19 +522,10 @@ impl UProfile {
             // leaves (a zig-zag outline has one chain per edge) and changes nothing: the
             // envelope is the same function, and its breakpoints are where its member
             // changes.
-            let twice_area: f64 = (0..poly.len())
-                .map(|k| {
-                    let (a, b) = (poly[k], poly[if k + 1 == poly.len() { 0 } else { k + 1 }]);
-                    a[0] * b[1] - b[0] * a[1]
-                })
-                .sum();
-            let keep = if twice_area > 0.0 {
-                Some(std::cmp::Ordering::Less)
-            } else if twice_area < 0.0 {
-                Some(std::cmp::Ordering::Greater)
-            } else {
-                None
-            };
+            let keep = turning.map(|t| match t {
+                Turning::Ccw => std::cmp::Ordering::Less,
+                Turning::Cw => std::cmp::Ordering::Greater,
+            });
             // Each kept edge is one interval and each chain one node with one boundary
             // more than it has edges.
             let n = poly.len();
@@ -1230,8 +1251,13 @@ impl RowProfiles {
             scratch.mirrored.push([q[0], -q[1]]);
         }
         let r = gripper.finger_radius() * inv_unit;
-        scratch.top.build_top(&scratch.rotated, r);
-        scratch.bot.build_top(&scratch.mirrored, r);
+        // A part is stored counter-clockwise; turning keeps that, and mirroring reverses it.
+        scratch
+            .top
+            .build_top_turning(&scratch.rotated, r, Some(Turning::Ccw));
+        scratch
+            .bot
+            .build_top_turning(&scratch.mirrored, r, Some(Turning::Cw));
         let shift = frame.x_shift(s, c);
         for (k, &f) in gripper.fingers().iter().enumerate() {
             let line = FingerLine {
