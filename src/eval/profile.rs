@@ -467,6 +467,8 @@ pub struct UProfile {
     /// piece needs: [`UProfile::piece`]), and after them one more at minus infinity that
     /// a gap is read as in the merges (`higher`).
     lines: Vec<[f64; 3]>,
+    /// r = 0: scratch, the sign of each edge's dx.
+    signs: Vec<i8>,
     breaks: Vec<f64>,
     starts: Vec<u32>,
     members: Vec<u32>,
@@ -586,20 +588,26 @@ impl UProfile {
             cur = 1 - cur;
         }
         let top = &lv[cur];
-        if let Some(&node) = top.nodes.first() {
+        if let (Some(&node), true) = (top.nodes.first(), r == 0.0) {
+            // Point fingers: the slabs' members are the envelope's, gaps left out.
+            self.breaks.extend_from_slice(top.xs_of(node));
+            let ms = top.ms_of(node);
+            self.members.resize(ms.len(), 0);
+            self.starts.resize(ms.len() + 1, 0);
+            let mut c = 0;
+            for (k, &m) in ms.iter().enumerate() {
+                self.members[c] = m;
+                c += (m != NONE) as usize;
+                self.starts[k + 1] = c as u32;
+            }
+            self.members.truncate(c);
+        } else if let Some(&node) = top.nodes.first() {
             self.breaks.extend_from_slice(top.xs_of(node));
             self.starts.push(0);
             for k in 0..node.n as usize {
-                let s = node.s0 as usize + k;
-                if r == 0.0 {
-                    if top.ms[s] != NONE {
-                        self.members.push(top.ms[s]);
-                    }
-                } else {
-                    let [a, l] = top.sets[s];
-                    self.members
-                        .extend_from_slice(&top.pool[a as usize..(a + l) as usize]);
-                }
+                let [a, l] = top.sets[node.s0 as usize + k];
+                self.members
+                    .extend_from_slice(&top.pool[a as usize..(a + l) as usize]);
                 self.starts.push(self.members.len() as u32);
             }
         }
@@ -623,30 +631,46 @@ impl UProfile {
         // their own x the point value is the max of the neighbouring slabs, see emit).
         // (No `% n` in these loops: an integer division per edge cost a tenth of the row.)
         let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
-        let dir = |k: usize| (poly[next(k)][0] - poly[k][0]).partial_cmp(&0.0);
+        // The sign of each edge's dx (0 for a vertical edge, or NaN), in a pass of its own
+        // that the compiler vectorises: comparing an `Option<Ordering>` per edge, twice,
+        // was a third of a regular 10,000-gon's profile.
+        let sign = |d: f64| (d > 0.0) as i8 - (d < 0.0) as i8;
+        let mut signs = std::mem::take(&mut self.signs);
+        signs.clear();
+        signs.extend(poly.windows(2).map(|w| sign(w[1][0] - w[0][0])));
+        if n > 0 {
+            signs.push(sign(poly[0][0] - poly[n - 1][0]));
+        }
+        let want = match keep {
+            Some(std::cmp::Ordering::Less) => -1,
+            Some(std::cmp::Ordering::Greater) => 1,
+            _ => 0,
+        };
+        self.lines.reserve(n + 1);
         let mut k = 0;
         while k < n {
-            let d = dir(k);
-            if d == Some(std::cmp::Ordering::Equal) || d.is_none() {
+            let d = signs[k];
+            if d == 0 {
                 k += 1;
                 continue;
             }
             let mut l = k + 1;
-            while l < n && dir(l) == d {
+            while l < n && signs[l] == d {
                 l += 1;
             }
-            if keep.is_some_and(|keep| d != Some(keep)) {
+            if want != 0 && d != want {
                 k = l;
                 continue;
             }
             // Edges k..l, as pieces first..first + (l - k).
             let first = self.lines.len() as u32;
-            for e in k..l {
+            // (`extend` over a range: one length update for the chain, not one per edge.)
+            self.lines.extend((k..l).map(|e| {
                 let (a, b) = (poly[e], poly[next(e)]);
                 let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
-                self.lines.push([a[0], a[1], (b[1] - a[1]) / (b[0] - a[0])]);
-            }
-            let rightwards = d == Some(std::cmp::Ordering::Greater);
+                [a[0], a[1], (b[1] - a[1]) / (b[0] - a[0])]
+            }));
+            let rightwards = d > 0;
             let mut node = out.open(if rightwards {
                 poly[k][0]
             } else {
@@ -663,6 +687,7 @@ impl UProfile {
             nodes.push(node);
             k = l;
         }
+        self.signs = signs;
     }
 
     /// Disc fingers: each edge's segment offset by r along its upward normal, and an arc at
