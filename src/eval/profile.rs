@@ -1265,16 +1265,18 @@ impl RowProfiles {
         let (s, c) = axes.theta(j).sin_cos();
         scratch.rotated.clear();
         scratch.mirrored.clear();
-        for p in part.vertices() {
+        // (`extend` over the vertices' iterator: one length update, not one per vertex.)
+        scratch.rotated.extend(part.vertices().iter().map(|p| {
             // R(theta) (p - c), in the frame's unit.
             let d = [p[0] - c0[0], p[1] - c0[1]];
-            let q = [
+            [
                 (c * d[0] - s * d[1]) * inv_unit,
                 (s * d[0] + c * d[1]) * inv_unit,
-            ];
-            scratch.rotated.push(q);
-            scratch.mirrored.push([q[0], -q[1]]);
-        }
+            ]
+        }));
+        scratch
+            .mirrored
+            .extend(scratch.rotated.iter().map(|q| [q[0], -q[1]]));
         let r = gripper.finger_radius() * inv_unit;
         // A part is stored counter-clockwise; turning keeps that, and mirroring reverses it.
         scratch
