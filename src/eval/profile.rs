@@ -30,7 +30,7 @@
 //! fingers a level's merges write by index into room made once (`LineWriter`), and two
 //! single-edge envelopes, most of a zig-zag outline's first level, take a walk of their own
 //! with fewer branches: on a jagged 10,000-gon a row's thousands of tiny merges had cost
-//! more in setup and mispredicted branches than in their own work.
+//! far more per merge (setup, pushes, branches) than per interval merged.
 //!
 //! - *Point fingers* (r = 0): the pieces are the edges, and a leaf is a maximal x-monotone
 //!   chain of them (its envelope is the chain itself). Edges of a simple polygon do not
@@ -315,9 +315,9 @@ struct Level {
 }
 
 /// Point fingers: writes one level's envelopes into its `xs` and `ms` by index, into room
-/// made before the level (a `Vec::push` per interval kept the lengths in memory, and on a
-/// zig-zag outline, with a leaf per edge and thousands of tiny merges, cost more than
-/// the merges' own work).
+/// made before the level. A `Vec::push` per interval (its length and capacity kept up
+/// each time) made a zig-zag outline's profile, with a leaf per edge and thousands of
+/// tiny merges, 30 % slower (BENCHMARKS.md, "Row profiles of many-vertex parts").
 struct LineWriter<'a> {
     xs: &'a mut [f64],
     ms: &'a mut [u32],
@@ -631,9 +631,8 @@ impl UProfile {
         // their own x the point value is the max of the neighbouring slabs, see emit).
         // (No `% n` in these loops: an integer division per edge cost a tenth of the row.)
         let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
-        // The sign of each edge's dx (0 for a vertical edge, or NaN), in a pass of its own
-        // that the compiler vectorises: comparing an `Option<Ordering>` per edge, twice,
-        // was a third of a regular 10,000-gon's profile.
+        // The sign of each edge's dx (0 for a vertical edge, or NaN), in a pass of its own,
+        // rather than an `Option<Ordering>` made and compared per edge, twice.
         let sign = |d: f64| (d > 0.0) as i8 - (d < 0.0) as i8;
         let mut signs = std::mem::take(&mut self.signs);
         signs.clear();
