@@ -308,10 +308,6 @@ struct Level {
     /// r > 0: each interval's members, pool[start .. start + len].
     sets: Vec<[u32; 2]>,
     pool: Vec<u32>,
-    /// r = 0: how much of xs and ms is in use. These two only grow (see [`LineWriter`]),
-    /// and everything past these lengths is left over from earlier rows.
-    lx: usize,
-    lm: usize,
 }
 
 /// Point fingers: writes one level's envelopes into its `xs` and `ms` by index, into room
@@ -390,7 +386,6 @@ impl Level {
         self.ms.clear();
         self.sets.clear();
         self.pool.clear();
-        (self.lx, self.lm) = (0, 0);
     }
 
     /// Point fingers: empties the level and returns its writer, with room for `room_x`
@@ -415,6 +410,24 @@ impl Level {
 
     fn xs_of(&self, n: Node) -> &[f64] {
         &self.xs[n.x0 as usize..(n.x0 + n.n + 1) as usize]
+    }
+
+    /// Point fingers: how much of xs and ms the level's nodes use (the two vectors only
+    /// grow, see [`LineWriter`]; past these lengths lies what earlier rows left).
+    fn lines_in_use(&self) -> (usize, usize) {
+        self.nodes.last().map_or((0, 0), |n| {
+            ((n.x0 + n.n + 1) as usize, (n.s0 + n.n) as usize)
+        })
+    }
+
+    /// Nodes a and b, the one that starts further left first (a when they start together):
+    /// the order every merge walks them in.
+    fn ordered(&self, a: Node, b: Node) -> (Node, Node) {
+        if self.xs[b.x0 as usize] < self.xs[a.x0 as usize] {
+            (b, a)
+        } else {
+            (a, b)
+        }
     }
 
     /// The members of node n's intervals (point fingers).
@@ -534,7 +547,6 @@ impl UProfile {
             let n = poly.len();
             let (mut w, nodes) = lv[0].lines(2 * n + 1, n);
             self.line_leaves(poly, keep, &mut w, nodes);
-            (lv[0].lx, lv[0].lm) = (w.kx, w.km);
             // The line a gap is read as in the merges (`higher`); no slab holds it.
             self.lines.push([0.0, f64::NEG_INFINITY, 0.0]);
         } else {
@@ -560,7 +572,8 @@ impl UProfile {
                 // A merge of a and b has at most a's and b's boundaries (its own first one
                 // and a gap's end stand for the two firsts), and one member more than the
                 // two: the level needs no more room than its source had.
-                let (mut w, nodes) = dst.lines(src.lx, src.lm + src.nodes.len());
+                let (lx, lm) = src.lines_in_use();
+                let (mut w, nodes) = dst.lines(lx, lm + src.nodes.len());
                 for pair in src.nodes.chunks(2) {
                     nodes.push(match *pair {
                         [x, y] if x.n == 1 && y.n == 1 => self.merge_two(src, x, y, &mut w),
@@ -574,7 +587,6 @@ impl UProfile {
                         _ => unreachable!(),
                     });
                 }
-                (dst.lx, dst.lm) = (w.kx, w.km);
             } else {
                 dst.clear();
                 for pair in src.nodes.chunks(2) {
@@ -765,11 +777,7 @@ impl UProfile {
     /// a simple polygon do not cross, so where both have a member the one higher at the
     /// interval's middle is higher across it).
     fn merge_lines(&self, src: &Level, a: Node, b: Node, w: &mut LineWriter<'_>) -> Node {
-        let (a, b) = if src.xs[b.x0 as usize] < src.xs[a.x0 as usize] {
-            (b, a)
-        } else {
-            (a, b)
-        };
+        let (a, b) = src.ordered(a, b);
         let (ax, bx) = (src.xs_of(a), src.xs_of(b));
         let (am, bm) = (src.ms_of(a), src.ms_of(b));
         let (na, nb) = (am.len(), bm.len());
@@ -804,14 +812,10 @@ impl UProfile {
 
     /// [`UProfile::merge_lines`] for two envelopes of one interval each (on a zig-zag
     /// outline, most leaves are single edges): the same intervals and members, with fewer
-    /// branches to mispredict.
+    /// branches and no loops to set up.
     #[inline]
     fn merge_two(&self, src: &Level, a: Node, b: Node, w: &mut LineWriter<'_>) -> Node {
-        let (a, b) = if src.xs[b.x0 as usize] < src.xs[a.x0 as usize] {
-            (b, a)
-        } else {
-            (a, b)
-        };
+        let (a, b) = src.ordered(a, b);
         let (a0, a1, pa) = (
             src.xs[a.x0 as usize],
             src.xs[a.x0 as usize + 1],
@@ -856,11 +860,7 @@ impl UProfile {
         r: f64,
         tol: f64,
     ) -> Node {
-        let (a, b) = if src.xs[b.x0 as usize] < src.xs[a.x0 as usize] {
-            (b, a)
-        } else {
-            (a, b)
-        };
+        let (a, b) = src.ordered(a, b);
         let (ax, bx) = (src.xs_of(a), src.xs_of(b));
         let set = |n: Node, k: usize| {
             let [s, l] = src.sets[n.s0 as usize + k];
