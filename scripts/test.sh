@@ -6,5 +6,8 @@ cd "$(dirname "$0")/.."
 scripts/setup.sh
 # Mesa's device-select layer prints XDG_RUNTIME_DIR noise on headless machines.
 export NODEVICE_SELECT="${NODEVICE_SELECT:-1}"
-cargo test --all-targets "$@"
-cargo test --doc
+# --workspace: the Python extension's dependencies take part in the feature resolution, so
+# that its build (scripts/test-python.sh) reuses this build's compiled crates (see the
+# feature pins in python/Cargo.toml). The extension itself has no Rust tests.
+cargo test --workspace --all-targets "$@"
+cargo test --workspace --doc

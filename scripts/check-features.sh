@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Checks that the Python extension's build resolves every shared dependency with the same
+# features as the test build (`cargo test --workspace`). Where one differs, cargo compiles
+# it and everything above it again for `pip install ./python` (wgpu, rapier: six minutes
+# of CI on 2 cores). The fix is a feature pin in python/Cargo.toml (or, for a feature only
+# the extension's tree enables, nothing: `--workspace` unifies it into the test build).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tree() {
+    cargo tree -q "$@" -f '{p}|{f}' --prefix none | sed 's/ (\*)$//' | sort -u -t'|' -k1,1
+}
+tests=$(tree --workspace -e normal,build,dev)
+ext=$(tree -p formcage-python -e normal,build)
+diff=$(join -t'|' -j1 <(echo "$tests") <(echo "$ext") |
+    awk -F'|' '$2 != $3 { printf "  %s\n    test build: %s\n    extension:  %s\n", $1, $2, $3 }')
+if [ -n "$diff" ]; then
+    echo "check-features: the Python extension's build and the test build resolve these"
+    echo "dependencies with different features (pin them in python/Cargo.toml):"
+    echo "$diff"
+    exit 1
+fi
+echo "check-features: the extension's $(echo "$ext" | wc -l) crates agree with the test build"
