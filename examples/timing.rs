@@ -3,7 +3,7 @@
 //! `regular-N` / `jagged-N` (model::shapes, radius 40, with convex39's gripper).
 use formcage::eval::{
     cpu,
-    profile::{Frame, RowProfiles, RowScratch},
+    profile::{RowProfiles, RowScratch, RowSetup},
 };
 use formcage::model::shapes;
 use formcage::{pipeline, GridAxes, Gripper, Origin};
@@ -34,13 +34,13 @@ fn main() {
     let mut scratch = RowScratch::default();
     let mut rp = RowProfiles::default();
     let mut row = vec![0f32; n];
-    // The frame once, as `RowProfiles::build` does (`push_row` computes it per row: O(N)).
-    let frame = Frame::of(&part);
+    // The setup once, as `RowProfiles::build` does (`push_row` makes it per row).
+    let setup = RowSetup::of(&part);
     let (mut tb, mut te) = (0.0, 0.0);
     for j in 0..nt {
         let t0 = Instant::now();
         rp.clear();
-        rp.push_row_in(&part, frame, &gripper, &axes, j, &mut scratch);
+        rp.push_row_in(&part, &setup, &gripper, &axes, j, &mut scratch);
         let t1 = Instant::now();
         cpu::eval_row(&rp, 0, &params, &mut row);
         te += t1.elapsed().as_secs_f64();

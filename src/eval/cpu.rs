@@ -10,7 +10,7 @@ use crate::model::{GridAxes, Gripper, Part};
 use super::params::{
     EvalParams, Prim, Slab, FLAG_HAS_D_MAX, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE,
 };
-use super::profile::{Frame, RowProfiles, RowScratch};
+use super::profile::{RowProfiles, RowScratch, RowSetup};
 use super::Surface;
 
 /// The parameters of a dispatch over rows [row0, row0 + rows) of `axes`, in the part's own
@@ -389,14 +389,14 @@ fn eval_row_with(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32
 /// thread.
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
     let mut data = vec![0f32; axes.cells()];
-    let frame = Frame::of(part);
-    let unit = frame.unit;
+    let setup = RowSetup::of(part);
+    let unit = setup.frame.unit;
     let params = params_in(gripper, axes, 0, axes.ntheta(), unit);
     data.par_chunks_mut(axes.nx()).enumerate().for_each_init(
         || (RowScratch::default(), RowProfiles::default()),
         |(scratch, rp), (j, row)| {
             rp.clear();
-            rp.push_row_in(part, frame, gripper, axes, j, scratch);
+            rp.push_row_in(part, &setup, gripper, axes, j, scratch);
             eval_row(rp, 0, &params, row);
             to_part_units(row, unit);
         },

@@ -24,6 +24,19 @@
 //!   the part's size (exact in binary floating point), so the f32 squares of the disc
 //!   primitives neither overflow nor underflow; the evaluators multiply G back.
 //!
+//! *Point fingers, pocket by pocket.* Nothing of the part lies above its convex hull, so
+//! between two vertices that follow each other along the upper hull a vertical line meets
+//! the part first on the boundary between them (the pocket's chain under that hull edge,
+//! its lid); the lids cover the part's width. A row's point-finger envelope is therefore
+//! the concatenation of its pockets' envelopes, each cut to its lid's span, and the
+//! boundary along the lower hull takes no part ([`UProfile::build_top_hull`]; the hull is
+//! found once per part, [`RowSetup`], as turning and mirroring keep its vertices). Runs of
+//! one-edge pockets (a convex stretch) and two-edge pockets (a zig-zag outline's teeth) are
+//! written out directly, longer chains (a spiral's turns, a comb's caves) enveloped on their
+//! own as below. A zig-zag 10,000-gon's row thus costs about what a regular one's does,
+//! where the envelope of the whole boundary cost 4 times as much: O(N log N), its upper
+//! levels merging envelopes that lie side by side, copied whole.
+//!
 //! The envelope is built by divide and conquer: the pieces are cut into leaves, leaves are
 //! merged pairwise, level by level, in the order of the boundary (so that merged envelopes
 //! lie near each other), each merge a linear walk over both lists of breakpoints. For point
@@ -45,7 +58,8 @@
 //!
 //! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
 //! chains: three for a convex part, which costs O(N) and no sorting; about N for a jagged
-//! one), whatever the number k of pieces a vertical line meets. The result has O(N) slabs
+//! one), whatever the number k of pieces a vertical line meets; for point fingers on the
+//! hull, O(h + sum of c log c) over the upper hull's h pockets of c edges each. The result has O(N) slabs
 //! (O(N alpha(N)) for discs). Emitting a finger's slabs walks the cells, finding each run's
 //! breakpoint by a galloping search: O(min(slabs, n_x log slabs)) per finger. The cells are
 //! then swept through the slabs in O(n_x) by the evaluators. (Until this version the sweep
@@ -110,6 +124,36 @@ pub struct FingerLine {
     pub shift: f64,
     /// The frame's unit.
     pub unit: f64,
+}
+
+/// What every row of a part shares: its [`Frame`] and its convex hull (turning and
+/// mirroring keep the hull's vertices, so it is found once: the point-finger rows build
+/// their envelopes pocket by pocket on it, [`UProfile::build_top_hull`]).
+#[derive(Debug, Clone)]
+pub struct RowSetup {
+    /// The frame the rows are built in.
+    pub frame: Frame,
+    /// The hull's vertices, indices into the part's vertices, increasing.
+    hull: Vec<u32>,
+}
+
+impl RowSetup {
+    /// The setup for `part`: O(N log N), once per grid (or tile).
+    pub fn of(part: &Part) -> RowSetup {
+        let mut hull: Vec<u32> = crate::model::part::hull_indices(part.vertices())
+            .into_iter()
+            .map(|k| k as u32)
+            .collect();
+        // A stored part is simple and counter-clockwise, so its hull's vertices come in the
+        // boundary's order; were they not, the rows would keep the whole-boundary envelope.
+        if !hull.windows(2).all(|w| w[0] < w[1]) {
+            hull.clear();
+        }
+        RowSetup {
+            frame: Frame::of(part),
+            hull,
+        }
+    }
 }
 
 /// A piece of the upper envelope in u-space (f64), in the "top" sense.
@@ -262,6 +306,24 @@ fn crossings(p: &Piece, q: &Piece, r: f64, at: &mut impl FnMut(f64)) {
 
 /// No member (a gap in an envelope of some of the pieces).
 const NONE: u32 = u32::MAX;
+
+/// The sign of an edge's dx: 1, -1, or 0 (vertical, or NaN).
+#[inline]
+fn dx_sign(d: f64) -> i8 {
+    (d > 0.0) as i8 - (d < 0.0) as i8
+}
+
+/// Edge k of `poly` (from poly[k] to the next vertex) as a point finger's piece: its line
+/// (u0, y0, slope) from its left end.
+#[inline]
+fn edge_line(poly: &[[f64; 2]], k: usize) -> [f64; 3] {
+    let (a, b) = (poly[k], poly[if k + 1 == poly.len() { 0 } else { k + 1 }]);
+    let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
+    [a[0], a[1], (b[1] - a[1]) / (b[0] - a[0])]
+}
+
+/// The line a gap is read as in the merges (`UProfile::higher`): minus infinity.
+const GAP_LINE: [f64; 3] = [0.0, f64::NEG_INFINITY, 0.0];
 
 /// The slack of the dominance tests for disc fingers: 2^-40 of the row's magnitudes (its
 /// coordinates plus r). Far below what the f32 primitives resolve (2^-24), it only keeps a
@@ -471,6 +533,34 @@ pub enum Turning {
     Cw,
 }
 
+/// The envelope as [`UProfile::build_top_hull`] writes it, left to right: its breaks, the
+/// members of the intervals that have one (not gaps), and where each interval's members
+/// start; `last` is the last interval's member.
+struct Envelope<'a> {
+    breaks: &'a mut Vec<f64>,
+    members: &'a mut Vec<u32>,
+    starts: &'a mut Vec<u32>,
+    last: u32,
+}
+
+impl Envelope<'_> {
+    /// Appends the interval (last break, hi) with member m (NONE: a gap), merged into the
+    /// previous interval when that has the same member.
+    #[inline]
+    fn put(&mut self, hi: f64, m: u32) {
+        if self.starts.len() > 1 && self.last == m {
+            *self.breaks.last_mut().unwrap() = hi;
+            return;
+        }
+        self.breaks.push(hi);
+        if m != NONE {
+            self.members.push(m);
+        }
+        self.starts.push(self.members.len() as u32);
+        self.last = m;
+    }
+}
+
 /// The upper envelope of one side of a rotated part: slab s spans
 /// [breaks[s], breaks[s+1]] and holds pieces members[starts[s]..starts[s+1]].
 #[derive(Debug, Default, Clone)]
@@ -546,60 +636,20 @@ impl UProfile {
             // more than it has edges.
             let n = poly.len();
             let (mut w, nodes) = lv[0].lines(2 * n + 1, n);
-            self.line_leaves(poly, keep, &mut w, nodes);
+            self.line_leaves(poly, (0, n), keep, &mut w, nodes);
             // The line a gap is read as in the merges (`higher`); no slab holds it.
-            self.lines.push([0.0, f64::NEG_INFINITY, 0.0]);
+            self.lines.push(GAP_LINE);
         } else {
             lv[0].clear();
             self.disc_leaves(poly, r, &mut lv[0]);
         }
         // Merge neighbours (in the order of the boundary, so that they lie near each other)
         // level by level until one envelope is left.
-        let tol = if r > 0.0 {
-            disc_tolerance(poly, r)
+        let cur = if r == 0.0 {
+            self.merge_all_lines(&mut lv)
         } else {
-            0.0
+            self.merge_all_sets(&mut lv, disc_tolerance(poly, r), r)
         };
-        let mut cur = 0;
-        while lv[cur].nodes.len() > 1 {
-            let (a, b) = lv.split_at_mut(1);
-            let (src, dst) = if cur == 0 {
-                (&a[0], &mut b[0])
-            } else {
-                (&b[0], &mut a[0])
-            };
-            if r == 0.0 {
-                // A merge of a and b has at most a's and b's boundaries (its own first one
-                // and a gap's end stand for the two firsts), and one member more than the
-                // two: the level needs no more room than its source had.
-                let (lx, lm) = src.lines_in_use();
-                let (mut w, nodes) = dst.lines(lx, lm + src.nodes.len());
-                for pair in src.nodes.chunks(2) {
-                    nodes.push(match *pair {
-                        [x, y] if x.n == 1 && y.n == 1 => self.merge_two(src, x, y, &mut w),
-                        [x, y] => self.merge_lines(src, x, y, &mut w),
-                        [x] => {
-                            let xs = src.xs_of(x);
-                            let mut node = w.open(xs[0]);
-                            w.extend(&mut node, &xs[1..], src.ms_of(x));
-                            node
-                        }
-                        _ => unreachable!(),
-                    });
-                }
-            } else {
-                dst.clear();
-                for pair in src.nodes.chunks(2) {
-                    let node = match *pair {
-                        [x, y] => self.merge_sets(src, x, y, dst, r, tol),
-                        [x] => copy_node(src, x, dst),
-                        _ => unreachable!(),
-                    };
-                    dst.nodes.push(node);
-                }
-            }
-            cur = 1 - cur;
-        }
         let top = &lv[cur];
         if let (Some(&node), true) = (top.nodes.first(), r == 0.0) {
             // Point fingers: the slabs' members are the envelope's, gaps left out.
@@ -627,72 +677,357 @@ impl UProfile {
         self.levels = lv;
     }
 
-    /// Point fingers: the pieces are the non-vertical edges (those whose dx has the sign
-    /// `keep`, when given: see build_top), and the leaves are the maximal x-monotone
-    /// chains of the boundary (a chain's envelope is the chain itself: a convex part has
-    /// one or two, and needs no sorting at all).
+    /// Point fingers (r = 0): [`build_top_turning`](Self::build_top_turning) for an outline
+    /// whose convex hull is known (`hull`: the hull's vertices as indices into `poly`,
+    /// increasing, as [`hull_indices`](crate::model::part::hull_indices) gives them for a
+    /// counter-clockwise part; turning and mirroring the part keeps them). The same
+    /// envelope, built pocket by pocket:
+    ///
+    /// Between two hull vertices that follow each other along the upper hull, nothing of
+    /// the part lies above the hull edge (the lid), so a vertical line through the lid
+    /// first meets the part on the boundary between the two vertices (the pocket's chain),
+    /// and only there. The upper hull's lids cover the part's whole width, so the envelope
+    /// is the concatenation, left to right, of each pocket chain's own envelope on its
+    /// lid's span, and the boundary below (the lower hull's pockets) takes no part. A chain
+    /// of one or two edges (a convex part, a zig-zag outline's teeth) is written out
+    /// directly; a longer one is enveloped by divide and conquer on its own. Cost per row:
+    /// O(h + sum of c log c) over the chains c of the upper hull's pockets, O(N) for a
+    /// jagged outline whose teeth each fill a pocket, where the divide and conquer over the
+    /// whole boundary was O(N log N) (its upper levels merged envelopes that lie side by
+    /// side, copying them whole).
+    pub fn build_top_hull(&mut self, poly: &[[f64; 2]], hull: &[u32], turning: Turning) {
+        if hull.len() < 3 {
+            return self.build_top_turning(poly, 0.0, Some(turning));
+        }
+        self.pieces.clear();
+        self.lines.clear();
+        self.breaks.clear();
+        self.starts.clear();
+        self.members.clear();
+        self.r = 0.0;
+        let mut lv = std::mem::take(&mut self.levels);
+        let (n, m) = (poly.len(), hull.len());
+        let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
+        let hu = |p: usize| poly[hull[p] as usize][0];
+        // The hull's leftmost and rightmost vertices (the first of equals).
+        let (mut il, mut ir) = (0, 0);
+        for p in 1..m {
+            let u = hu(p);
+            if u < hu(il) {
+                il = p;
+            }
+            if u > hu(ir) {
+                ir = p;
+            }
+        }
+        // Only edges with the part below them (see build_top_turning) can be the top.
+        let (want, keep) = match turning {
+            Turning::Ccw => (-1, std::cmp::Ordering::Less),
+            Turning::Cw => (1, std::cmp::Ordering::Greater),
+        };
+        // The envelope, left to right: breaks, and each interval's member (NONE: a gap,
+        // which only rounding can leave between lids).
+        // (Taken out of self for the walk, which builds and merges the longer chains' leaves
+        // in self.)
+        let mut cur = hu(il);
+        let mut breaks = std::mem::take(&mut self.breaks);
+        let mut members = std::mem::take(&mut self.members);
+        let mut starts = std::mem::take(&mut self.starts);
+        breaks.push(cur);
+        starts.push(0);
+        let mut out = Envelope {
+            breaks: &mut breaks,
+            members: &mut members,
+            starts: &mut starts,
+            last: NONE,
+        };
+        // Along the upper hull from its left end: a counter-clockwise outline's upper hull
+        // runs right to left in the boundary's order, a clockwise one's left to right.
+        let step = |p: usize| match turning {
+            Turning::Ccw => {
+                if p == 0 {
+                    m - 1
+                } else {
+                    p - 1
+                }
+            }
+            Turning::Cw => {
+                if p + 1 == m {
+                    0
+                } else {
+                    p + 1
+                }
+            }
+        };
+        let fore = next;
+        let mut p = il;
+        while p != ir {
+            // A run of one-edge pockets (a convex stretch of the outline; all of a regular
+            // polygon) is one chain: its lines, breaks and members are written in a pass
+            // each, as the whole-boundary envelope writes a chain.
+            let (mut run, mut pp, mut u_end) = (0usize, p, cur);
+            while pp != ir {
+                let qq = step(pp);
+                let (a, b) = (hull[pp] as usize, hull[qq] as usize);
+                let single = match turning {
+                    Turning::Ccw => fore(b) == a,
+                    Turning::Cw => fore(a) == b,
+                };
+                let ub = poly[b][0];
+                if !(single && ub > u_end) {
+                    break;
+                }
+                (run, pp, u_end) = (run + 1, qq, ub);
+            }
+            if run > 1 {
+                let a0 = hull[p] as usize;
+                // Edge t of the run and the vertex at its right end.
+                let at = |t: usize| match turning {
+                    Turning::Ccw => {
+                        let e = if a0 > t { a0 - 1 - t } else { a0 + n - 1 - t };
+                        (e, e)
+                    }
+                    Turning::Cw => {
+                        let e = if a0 + t >= n { a0 + t - n } else { a0 + t };
+                        (e, fore(e))
+                    }
+                };
+                let first = self.lines.len() as u32;
+                self.lines
+                    .extend((0..run).map(|t| edge_line(poly, at(t).0)));
+                out.breaks.extend((0..run).map(|t| poly[at(t).1][0]));
+                let c0 = out.members.len() as u32;
+                out.members.extend(first..first + run as u32);
+                out.starts.extend((1..=run as u32).map(|t| c0 + t));
+                out.last = first + run as u32 - 1;
+                (p, cur) = (pp, u_end);
+                continue;
+            }
+            let q = step(p);
+            let (a, b) = (hull[p] as usize, hull[q] as usize);
+            p = q;
+            // The pocket's chain, edges first..first + count of the boundary.
+            let (first, end) = match turning {
+                Turning::Ccw => (b, a),
+                Turning::Cw => (a, b),
+            };
+            let count = if end > first {
+                end - first
+            } else {
+                end + n - first
+            };
+            // The lid's span, kept from going back where rounding turned a steep lid.
+            let (lo, hi) = (poly[a][0].max(cur), poly[b][0]);
+            if !(hi > lo) {
+                continue;
+            }
+            cur = hi;
+            let kept = |e: usize| dx_sign(poly[next(e)][0] - poly[e][0]) == want;
+            let mut line = |e: usize| {
+                self.lines.push(edge_line(poly, e));
+                self.lines.len() as u32 - 1
+            };
+            if count == 1 {
+                let mm = if kept(first) { line(first) } else { NONE };
+                out.put(hi, mm);
+                continue;
+            }
+            if count == 2 {
+                let (e1, e2) = (first, next(first));
+                match (kept(e1), kept(e2)) {
+                    (true, true) => {
+                        // One chain, monotone in x: left to right, e2 then e1 when it runs
+                        // leftwards (counter-clockwise), e1 then e2 otherwise.
+                        let (l1, l2) = (line(e1), line(e2));
+                        let (left, right) = match turning {
+                            Turning::Ccw => (l2, l1),
+                            Turning::Cw => (l1, l2),
+                        };
+                        let uv = poly[e2][0];
+                        if uv > lo {
+                            out.put(uv.min(hi), left);
+                        }
+                        if uv < hi {
+                            out.put(hi, right);
+                        }
+                    }
+                    // The other edge turns back under the lid's neighbour: this one spans
+                    // the whole lid.
+                    (true, false) => out.put(hi, line(e1)),
+                    (false, true) => out.put(hi, line(e2)),
+                    (false, false) => out.put(hi, NONE),
+                }
+                continue;
+            }
+            let (mut w, nodes) = lv[0].lines(2 * count + 1, count);
+            self.line_leaves(poly, (first, count), Some(keep), &mut w, nodes);
+            self.lines.push(GAP_LINE);
+            let c = self.merge_all_lines(&mut lv);
+            self.lines.pop();
+            let Some(&node) = lv[c].nodes.first() else {
+                out.put(hi, NONE);
+                continue;
+            };
+            // The chain's envelope on the lid's span (the chain may reach past it, under
+            // the neighbouring lids, where other chains are higher).
+            let (xs, ms) = (lv[c].xs_of(node), lv[c].ms_of(node));
+            if xs[0] > lo {
+                out.put(xs[0].min(hi), NONE);
+            }
+            for (k, &mm) in ms.iter().enumerate() {
+                if xs[k + 1] <= lo {
+                    continue;
+                }
+                if xs[k] >= hi {
+                    break;
+                }
+                out.put(xs[k + 1].min(hi), mm);
+            }
+            if xs[xs.len() - 1] < hi {
+                out.put(hi, NONE);
+            }
+        }
+        self.lines.push(GAP_LINE);
+        self.levels = lv;
+        (self.breaks, self.members, self.starts) = (breaks, members, starts);
+    }
+
+    /// Point fingers: merges the leaves in `lv[0]` (neighbours first, level by level) into
+    /// one envelope; returns the level that holds it. The last of `lines` must be
+    /// [`GAP_LINE`].
+    fn merge_all_lines(&self, lv: &mut [Level; 2]) -> usize {
+        let mut cur = 0;
+        while lv[cur].nodes.len() > 1 {
+            let (a, b) = lv.split_at_mut(1);
+            let (src, dst) = if cur == 0 {
+                (&a[0], &mut b[0])
+            } else {
+                (&b[0], &mut a[0])
+            };
+            // A merge of a and b has at most a's and b's boundaries (its own first one and
+            // a gap's end stand for the two firsts), and one member more than the two: the
+            // level needs no more room than its source had.
+            let (lx, lm) = src.lines_in_use();
+            let (mut w, nodes) = dst.lines(lx, lm + src.nodes.len());
+            for pair in src.nodes.chunks(2) {
+                nodes.push(match *pair {
+                    [x, y] if x.n == 1 && y.n == 1 => self.merge_two(src, x, y, &mut w),
+                    [x, y] => self.merge_lines(src, x, y, &mut w),
+                    [x] => {
+                        let xs = src.xs_of(x);
+                        let mut node = w.open(xs[0]);
+                        w.extend(&mut node, &xs[1..], src.ms_of(x));
+                        node
+                    }
+                    _ => unreachable!(),
+                });
+            }
+            cur = 1 - cur;
+        }
+        cur
+    }
+
+    /// Disc fingers: [`merge_all_lines`](Self::merge_all_lines) for member sets.
+    fn merge_all_sets(&mut self, lv: &mut [Level; 2], tol: f64, r: f64) -> usize {
+        let mut cur = 0;
+        while lv[cur].nodes.len() > 1 {
+            let (a, b) = lv.split_at_mut(1);
+            let (src, dst) = if cur == 0 {
+                (&a[0], &mut b[0])
+            } else {
+                (&b[0], &mut a[0])
+            };
+            dst.clear();
+            for pair in src.nodes.chunks(2) {
+                let node = match *pair {
+                    [x, y] => self.merge_sets(src, x, y, dst, r, tol),
+                    [x] => copy_node(src, x, dst),
+                    _ => unreachable!(),
+                };
+                dst.nodes.push(node);
+            }
+            cur = 1 - cur;
+        }
+        cur
+    }
+
+    /// Point fingers: the pieces are the non-vertical edges among the `count` edges from
+    /// edge `start` on (cyclically; edge k runs from poly[k] to poly[k + 1]), those whose
+    /// dx has the sign `keep` when given (see build_top), and the leaves are the maximal
+    /// x-monotone chains among them (a chain's envelope is the chain itself: a convex part
+    /// has one or two, and needs no sorting at all).
     fn line_leaves(
         &mut self,
         poly: &[[f64; 2]],
+        (start, count): (usize, usize),
         keep: Option<std::cmp::Ordering>,
         out: &mut LineWriter<'_>,
         nodes: &mut Vec<Node>,
     ) {
         let n = poly.len();
-        // Edge k runs from poly[k] to poly[k + 1]; a chain is a run of consecutive edges
-        // with the same sign of dx (vertical edges end chains: they add no piece, and at
-        // their own x the point value is the max of the neighbouring slabs, see emit).
+        // A chain is a run of consecutive edges with the same sign of dx (vertical edges
+        // end chains: they add no piece, and at their own x the point value is the max of
+        // the neighbouring slabs, see emit).
         // (No `% n` in these loops: an integer division per edge cost a tenth of the row.)
         let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
+        let edge = |t: usize| {
+            if start + t >= n {
+                start + t - n
+            } else {
+                start + t
+            }
+        };
         // The sign of each edge's dx (0 for a vertical edge, or NaN), in a pass of its own,
         // rather than an `Option<Ordering>` made and compared per edge, twice.
-        let sign = |d: f64| (d > 0.0) as i8 - (d < 0.0) as i8;
         let mut signs = std::mem::take(&mut self.signs);
         signs.clear();
-        signs.extend(poly.windows(2).map(|w| sign(w[1][0] - w[0][0])));
-        if n > 0 {
-            signs.push(sign(poly[0][0] - poly[n - 1][0]));
+        if start == 0 && count == n {
+            signs.extend(poly.windows(2).map(|w| dx_sign(w[1][0] - w[0][0])));
+            if n > 0 {
+                signs.push(dx_sign(poly[0][0] - poly[n - 1][0]));
+            }
+        } else {
+            signs.extend((0..count).map(|t| {
+                let e = edge(t);
+                dx_sign(poly[next(e)][0] - poly[e][0])
+            }));
         }
         let want = match keep {
             Some(std::cmp::Ordering::Less) => -1,
             Some(std::cmp::Ordering::Greater) => 1,
             _ => 0,
         };
-        self.lines.reserve(n + 1);
+        self.lines.reserve(count + 1);
         let mut k = 0;
-        while k < n {
+        while k < count {
             let d = signs[k];
             if d == 0 {
                 k += 1;
                 continue;
             }
             let mut l = k + 1;
-            while l < n && signs[l] == d {
+            while l < count && signs[l] == d {
                 l += 1;
             }
             if want != 0 && d != want {
                 k = l;
                 continue;
             }
-            // Edges k..l, as pieces first..first + (l - k).
+            // Edges k..l of the range, as pieces first..first + (l - k).
             let first = self.lines.len() as u32;
             // (`extend` over a range: one length update for the chain, not one per edge.)
-            self.lines.extend((k..l).map(|e| {
-                let (a, b) = (poly[e], poly[next(e)]);
-                let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
-                [a[0], a[1], (b[1] - a[1]) / (b[0] - a[0])]
-            }));
+            self.lines.extend((k..l).map(|t| edge_line(poly, edge(t))));
             let rightwards = d > 0;
             let mut node = out.open(if rightwards {
-                poly[k][0]
+                poly[edge(k)][0]
             } else {
-                poly[next(l - 1)][0]
+                poly[next(edge(l - 1))][0]
             });
             for t in 0..(l - k) {
                 let (e, v) = if rightwards {
-                    (k + t, next(k + t))
+                    (k + t, next(edge(k + t)))
                 } else {
-                    (l - 1 - t, l - 1 - t)
+                    (l - 1 - t, edge(l - 1 - t))
                 };
                 out.push(&mut node, poly[v][0], first + (e - k) as u32);
             }
@@ -1242,15 +1577,15 @@ impl RowProfiles {
         j: usize,
         scratch: &mut RowScratch,
     ) {
-        self.push_row_in(part, Frame::of(part), gripper, axes, j, scratch);
+        self.push_row_in(part, &RowSetup::of(part), gripper, axes, j, scratch);
     }
 
-    /// [`push_row`](Self::push_row) with the part's [`Frame`] computed once by the caller
-    /// (it is O(N); a grid of many rows should not pay it per row).
+    /// [`push_row`](Self::push_row) with the part's [`RowSetup`] made once by the caller
+    /// (it is O(N log N); a grid of many rows should not pay it per row).
     pub fn push_row_in(
         &mut self,
         part: &Part,
-        frame: Frame,
+        setup: &RowSetup,
         gripper: &Gripper,
         axes: &GridAxes,
         j: usize,
@@ -1259,6 +1594,7 @@ impl RowProfiles {
         if self.offsets.is_empty() {
             self.offsets.push(0);
         }
+        let frame = setup.frame;
         self.unit = frame.unit;
         let inv_unit = 1.0 / frame.unit;
         let c0 = frame.centre;
@@ -1279,12 +1615,21 @@ impl RowProfiles {
             .extend(scratch.rotated.iter().map(|q| [q[0], -q[1]]));
         let r = gripper.finger_radius() * inv_unit;
         // A part is stored counter-clockwise; turning keeps that, and mirroring reverses it.
-        scratch
-            .top
-            .build_top_turning(&scratch.rotated, r, Some(Turning::Ccw));
-        scratch
-            .bot
-            .build_top_turning(&scratch.mirrored, r, Some(Turning::Cw));
+        if r == 0.0 && !setup.hull.is_empty() {
+            scratch
+                .top
+                .build_top_hull(&scratch.rotated, &setup.hull, Turning::Ccw);
+            scratch
+                .bot
+                .build_top_hull(&scratch.mirrored, &setup.hull, Turning::Cw);
+        } else {
+            scratch
+                .top
+                .build_top_turning(&scratch.rotated, r, Some(Turning::Ccw));
+            scratch
+                .bot
+                .build_top_turning(&scratch.mirrored, r, Some(Turning::Cw));
+        }
         let shift = frame.x_shift(s, c);
         for (k, &f) in gripper.fingers().iter().enumerate() {
             let line = FingerLine {
@@ -1315,20 +1660,20 @@ impl RowProfiles {
     ) -> RowProfiles {
         use rayon::prelude::*;
         let chunk = ((j1 - j0) / (4 * rayon::current_num_threads()).max(1)).max(1);
-        let frame = Frame::of(part);
+        let setup = RowSetup::of(part);
         let parts: Vec<RowProfiles> = (j0..j1)
             .collect::<Vec<_>>()
             .par_chunks(chunk)
             .map_init(RowScratch::default, |scratch, rows| {
                 let mut rp = RowProfiles::default();
                 for &j in rows {
-                    rp.push_row_in(part, frame, gripper, axes, j, scratch);
+                    rp.push_row_in(part, &setup, gripper, axes, j, scratch);
                 }
                 rp
             })
             .collect();
         let mut out = RowProfiles {
-            unit: frame.unit,
+            unit: setup.frame.unit,
             ..RowProfiles::default()
         };
         out.offsets.push(0);

@@ -374,6 +374,49 @@ impl Part {
     }
 }
 
+/// The vertices of the convex hull of the points `p`, as indices into `p`:
+/// counter-clockwise, without points that lie on a hull edge (exact orientation tests),
+/// starting from the smallest index. Of equal points only the first index can appear. For
+/// a simple counter-clockwise polygon the indices increase (its hull vertices lie on its
+/// boundary in the hull's order). Andrew's monotone chain, O(N log N).
+pub fn hull_indices(p: &[[f64; 2]]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..p.len()).collect();
+    // (A stable sort: of equal points, the first index comes first and is the one kept.)
+    idx.sort_by(|&a, &b| {
+        p[a][0]
+            .total_cmp(&p[b][0])
+            .then(p[a][1].total_cmp(&p[b][1]))
+    });
+    idx.dedup_by(|b, a| p[*a] == p[*b]);
+    if idx.len() < 3 {
+        idx.sort_unstable();
+        return idx;
+    }
+    let mut h: Vec<usize> = Vec::with_capacity(idx.len() + 1);
+    // The lower hull left to right, then the upper hull right to left.
+    for pass in 0..2 {
+        let start = h.len();
+        let mut add = |q: usize| {
+            while h.len() >= start + 2
+                && orient_exact(p[h[h.len() - 2]], p[h[h.len() - 1]], p[q]) <= 0.0
+            {
+                h.pop();
+            }
+            h.push(q);
+        };
+        if pass == 0 {
+            idx.iter().for_each(|&q| add(q));
+        } else {
+            idx.iter().rev().for_each(|&q| add(q));
+        }
+        // Each pass ends where the other begins.
+        h.pop();
+    }
+    let first = (0..h.len()).min_by_key(|&k| h[k]).unwrap_or(0);
+    h.rotate_left(first);
+    h
+}
+
 /// Signed area and area centroid of a closed polygon (shoelace).
 pub fn area_centroid(p: &[[f64; 2]]) -> (f64, [f64; 2]) {
     // Shift by the first vertex to keep the cross products well conditioned.

@@ -167,3 +167,124 @@ fn jagged_and_comb_surfaces_match_the_reference() {
         }
     }
 }
+
+/// A spiral band, `turns` turns of width 0.1 about the origin: its hull's pockets hold
+/// whole turns, chains that reach past their lid's span under the neighbouring lids.
+fn spiral(turns: f64, k: usize) -> Vec<[f64; 2]> {
+    let at = |t: usize, dr: f64| {
+        let a = std::f64::consts::TAU * turns * t as f64 / k as f64;
+        let r = 1.0 + 0.15 * a - dr;
+        [r * a.cos(), r * a.sin()]
+    };
+    let mut v: Vec<[f64; 2]> = (0..=k).map(|t| at(t, 0.0)).collect();
+    v.extend((0..=k).rev().map(|t| at(t, 0.1)));
+    v
+}
+
+/// Parts whose rows the pocket-by-pocket envelope is checked on, counter-clockwise as
+/// stored: convex, zig-zag, comb, random stars, spirals, and a square with vertices on its
+/// edges (collinear with the hull's lids).
+fn pocket_parts() -> Vec<(String, Vec<[f64; 2]>)> {
+    let mut square = Vec::new();
+    for k in 0..4 {
+        let (a, b) = (
+            [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]][k],
+            [[1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]][k],
+        );
+        for t in 0..5 {
+            let s = [0.0, 0.1, 0.45, 0.5, 0.9][t];
+            square.push([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]);
+        }
+    }
+    let raw = vec![
+        ("regular-60".to_string(), shapes::regular_vertices(60, 5.0)),
+        ("jagged-400".to_string(), shapes::jagged_vertices(400, 5.0)),
+        ("comb-25".to_string(), comb(25)),
+        ("star-200".to_string(), random_star(21, 200)),
+        ("star-31".to_string(), random_star(22, 31)),
+        ("spiral-2".to_string(), spiral(2.0, 300)),
+        ("spiral-3.4".to_string(), spiral(3.4, 500)),
+        ("square".to_string(), square),
+    ];
+    raw.into_iter()
+        .map(|(name, v)| {
+            let p = Part::from_vertices(&name, "mm", &v, Origin::File).expect("a simple part");
+            (name, p.vertices().to_vec())
+        })
+        .collect()
+}
+
+/// The hull's vertices (`hull_indices`) enclose every vertex, turn left at each, and come
+/// in the boundary's order (so the rows can walk the pockets along it).
+#[test]
+fn hull_indices_are_the_hull_in_boundary_order() {
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        let p = |q: [f64; 2]| robust::Coord { x: q[0], y: q[1] };
+        robust::orient2d(p(a), p(b), p(c))
+    };
+    for (name, v) in pocket_parts() {
+        let h = formcage::model::part::hull_indices(&v);
+        assert!(h.len() >= 3, "{name}");
+        assert!(h.windows(2).all(|w| w[0] < w[1]), "{name}: {h:?}");
+        for k in 0..h.len() {
+            let (a, b, c) = (v[h[k]], v[h[(k + 1) % h.len()]], v[h[(k + 2) % h.len()]]);
+            assert!(
+                orient(a, b, c) > 0.0,
+                "{name}: no strict turn at hull vertex {}",
+                h[(k + 1) % h.len()]
+            );
+            for (i, &q) in v.iter().enumerate() {
+                assert!(
+                    orient(a, b, q) >= 0.0,
+                    "{name}: vertex {i} outside hull edge {k}"
+                );
+            }
+        }
+    }
+    // The square's hull is its four corners, not the vertices on its edges.
+    let square = &pocket_parts()[7].1;
+    let h = formcage::model::part::hull_indices(square);
+    assert_eq!(h.len(), 4, "{h:?}");
+}
+
+/// The rows' point-finger envelope built pocket by pocket on the hull (`build_top_hull`)
+/// is the whole boundary's (`build_top_turning`): the same number of slabs and bit for
+/// bit the same value at every vertex's x, between each two neighbouring ones and at
+/// random u, turned to 24 angles, for the top (counter-clockwise) and for the bottom
+/// (mirrored, clockwise).
+#[test]
+fn hull_pockets_give_the_whole_boundary_envelope() {
+    use formcage::eval::profile::Turning;
+    let mut rng = Rng(77);
+    for (name, v) in pocket_parts() {
+        let hull: Vec<u32> = formcage::model::part::hull_indices(&v)
+            .into_iter()
+            .map(|k| k as u32)
+            .collect();
+        for t in 0..24 {
+            let th = std::f64::consts::TAU * t as f64 / 24.0 + 0.021 * (t % 3) as f64;
+            let rot = turned(&v, th);
+            let mir: Vec<[f64; 2]> = rot.iter().map(|q| [q[0], -q[1]]).collect();
+            for (poly, turning) in [(&rot, Turning::Ccw), (&mir, Turning::Cw)] {
+                let (mut whole, mut pockets) = (UProfile::default(), UProfile::default());
+                whole.build_top_turning(poly, 0.0, Some(turning));
+                pockets.build_top_hull(poly, &hull, turning);
+                let at = format!("{name}, theta {th}, {turning:?}");
+                assert_eq!(whole.slab_count(), pockets.slab_count(), "{at}: slabs");
+                let mut us: Vec<f64> = poly.iter().map(|q| q[0]).collect();
+                us.sort_by(f64::total_cmp);
+                let mids: Vec<f64> = us.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+                let (lo, hi) = (us[0], us[us.len() - 1]);
+                let random: Vec<f64> = (0..200).map(|_| rng.range(lo, hi)).collect();
+                for &u in us.iter().chain(&mids).chain(&random) {
+                    let (a, b) = (whole.value(u), pockets.value(u));
+                    assert_eq!(
+                        a.to_bits(),
+                        b.to_bits(),
+                        "{at}: u {u}: whole {a}, pockets {b}"
+                    );
+                }
+            }
+        }
+    }
+}
