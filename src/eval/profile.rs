@@ -159,25 +159,14 @@ impl RowSetup {
 /// A piece of the upper envelope in u-space (f64), in the "top" sense.
 #[derive(Debug, Clone, Copy)]
 enum Piece {
-    /// The segment from (u0, y0) to (u1, y0 + slope (u1 - u0)), u0 < u1.
-    Line {
-        u0: f64,
-        y0: f64,
-        u1: f64,
-        slope: f64,
-    },
+    /// The line through (u0, y0) with this slope (a segment: its span is its leaf's, or
+    /// the slab's that holds it).
+    Line { u0: f64, y0: f64, slope: f64 },
     /// The upper half of the circle of radius r about (cx, cy).
     Arc { cx: f64, cy: f64 },
 }
 
 impl Piece {
-    fn range(&self, r: f64) -> (f64, f64) {
-        match *self {
-            Piece::Line { u0, u1, .. } => (u0, u1),
-            Piece::Arc { cx, .. } => (cx - r, cx + r),
-        }
-    }
-
     #[inline]
     fn at(&self, u: f64, r: f64) -> f64 {
         match *self {
@@ -337,6 +326,42 @@ fn disc_tolerance(poly: &[[f64; 2]], r: f64) -> f64 {
 }
 
 /// Copies envelope n of `src` (the odd one out of a level) into `dst` (disc fingers).
+/// Disc fingers: the part of vertex v's arc (the upper half of the circle of radius r about
+/// v, between its neighbours `prev` and `next` on the boundary) that can be the swept
+/// part's top, as the range [t0, t1] of (u - v.x) / r, or None where no part of it can.
+///
+/// A point v + r w of the circle (w a unit vector) with w . (next - v) > 0 lies at less
+/// than r from the edge (v, next): inside that edge's capsule, which is convex, so the
+/// capsule reaches higher at its u; likewise with w . (prev - v) > 0. Only the directions
+/// with w . (v - prev) >= 0 and w . (v - next) >= 0 remain: for a convex vertex the wedge
+/// between its edges' outward normals, for a reflex one nothing above the horizontal. On
+/// the upper half circle each condition keeps one interval of t = w.x, ending where w is
+/// perpendicular to the edge. Cutting the arc's leaf to the wedge (widened by 1e-9 so that
+/// rounding leaves no gap between an arc and its edges' offsets) changes nothing of the
+/// envelope but spares the merges the arc's full width 2r: on a finely tessellated
+/// outline, with edges far shorter than r, each arc had overlapped dozens of pieces.
+fn arc_wedge(prev: [f64; 2], v: [f64; 2], next: [f64; 2]) -> Option<(f64, f64)> {
+    // The directions w (upper half) with w . d >= 0, as an interval of t = w.x.
+    let keeps = |d: [f64; 2]| -> (f64, f64) {
+        let len = d[0].hypot(d[1]);
+        if d[0] > 0.0 {
+            (-d[1] / len, 1.0)
+        } else if d[0] < 0.0 {
+            (-1.0, d[1] / len)
+        } else if d[1] > 0.0 {
+            (-1.0, 1.0)
+        } else {
+            // Only the horizontal ends (t = -1, 1) keep w . d >= 0: no interval.
+            (1.0, -1.0)
+        }
+    };
+    const MARGIN: f64 = 1e-9;
+    let (a0, a1) = keeps([v[0] - prev[0], v[1] - prev[1]]);
+    let (b0, b1) = keeps([v[0] - next[0], v[1] - next[1]]);
+    let (t0, t1) = (a0.max(b0) - MARGIN, a1.min(b1) + MARGIN);
+    (t0 <= t1).then(|| (t0.max(-1.0), t1.min(1.0)))
+}
+
 fn copy_node(src: &Level, n: Node, dst: &mut Level) -> Node {
     let xs = src.xs_of(n);
     let mut node = dst.open(xs[0]);
@@ -620,18 +645,18 @@ impl UProfile {
         self.members.clear();
         self.r = r;
         let mut lv = std::mem::take(&mut self.levels);
+        // Only the edges along which the part lies below can be its top: an edge with the
+        // interior above it (dx > 0 on a counter-clockwise outline, dx < 0 on a clockwise
+        // one, such as the mirrored part whose top is the bottom profile) has part above it
+        // at every x inside its span (and its disc-offset segment lies inside the swept
+        // part). Leaving them out halves the leaves (a zig-zag outline has one chain per
+        // edge) and changes nothing: the envelope is the same function, and its
+        // breakpoints are where its member changes.
+        let keep = turning.map(|t| match t {
+            Turning::Ccw => std::cmp::Ordering::Less,
+            Turning::Cw => std::cmp::Ordering::Greater,
+        });
         if r == 0.0 {
-            // Only the edges along which the part lies below can be its top: an edge with
-            // the interior above it (dx > 0 on a counter-clockwise outline, dx < 0 on a
-            // clockwise one, such as the mirrored part whose top is the bottom profile)
-            // has part above it at every x inside its span. Leaving them out halves the
-            // leaves (a zig-zag outline has one chain per edge) and changes nothing: the
-            // envelope is the same function, and its breakpoints are where its member
-            // changes.
-            let keep = turning.map(|t| match t {
-                Turning::Ccw => std::cmp::Ordering::Less,
-                Turning::Cw => std::cmp::Ordering::Greater,
-            });
             // Each kept edge is one interval and each chain one node with one boundary
             // more than it has edges.
             let n = poly.len();
@@ -641,7 +666,7 @@ impl UProfile {
             self.lines.push(GAP_LINE);
         } else {
             lv[0].clear();
-            self.disc_leaves(poly, r, &mut lv[0]);
+            self.disc_leaves(poly, r, keep, &mut lv[0]);
         }
         // Merge neighbours (in the order of the boundary, so that they lie near each other)
         // level by level until one envelope is left.
@@ -1037,17 +1062,40 @@ impl UProfile {
         self.signs = signs;
     }
 
-    /// Disc fingers: each edge's segment offset by r along its upward normal, and an arc at
-    /// every vertex (the rest of the capsules' tops); each piece is a leaf, in boundary
-    /// order.
-    fn disc_leaves(&mut self, poly: &[[f64; 2]], r: f64, out: &mut Level) {
+    /// Disc fingers: each edge's segment offset by r along its upward normal (only the
+    /// edges with dx of the sign `keep`, when given: see build_top_turning), and an arc at
+    /// every vertex (the rest of the capsules' tops), each arc's leaf cut to the wedge of
+    /// directions in which it can be the top ([`arc_wedge`]); each piece is a leaf, in
+    /// boundary order.
+    fn disc_leaves(
+        &mut self,
+        poly: &[[f64; 2]],
+        r: f64,
+        keep: Option<std::cmp::Ordering>,
+        out: &mut Level,
+    ) {
         let n = poly.len();
+        let want = match keep {
+            Some(std::cmp::Ordering::Less) => -1,
+            Some(std::cmp::Ordering::Greater) => 1,
+            _ => 0,
+        };
         for k in 0..n {
             let p = poly[k];
-            self.pieces.push(Piece::Arc { cx: p[0], cy: p[1] });
+            let prev = poly[if k == 0 { n - 1 } else { k - 1 }];
             let (a, b) = (poly[k], poly[if k + 1 == n { 0 } else { k + 1 }]);
+            if let Some((t0, t1)) = arc_wedge(prev, p, b) {
+                let i = self.pieces.len() as u32;
+                self.pieces.push(Piece::Arc { cx: p[0], cy: p[1] });
+                let mut node = out.open(p[0] + r * t0);
+                out.push_set(&mut node, p[0] + r * t1, &[i]);
+                out.nodes.push(node);
+            }
             if a[0] == b[0] {
                 // A vertical edge's offset is vertical: the arcs at its ends cover it.
+                continue;
+            }
+            if want != 0 && dx_sign(b[0] - a[0]) != want {
                 continue;
             }
             let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
@@ -1056,34 +1104,25 @@ impl UProfile {
             let (nx, ny) = (-dy / len * r, dx / len * r);
             let (u0, u1) = (a[0] + nx, b[0] + nx);
             if u0 < u1 {
+                let i = self.pieces.len() as u32;
                 self.pieces.push(Piece::Line {
                     u0,
                     y0: a[1] + ny,
-                    u1,
                     slope: (b[1] - a[1]) / (b[0] - a[0]),
                 });
+                let mut node = out.open(u0);
+                out.push_set(&mut node, u1, &[i]);
+                out.nodes.push(node);
             }
-        }
-        for (i, p) in self.pieces.iter().enumerate() {
-            let (lo, hi) = p.range(r);
-            let mut node = out.open(lo);
-            out.push_set(&mut node, hi, &[i as u32]);
-            out.nodes.push(node);
         }
     }
 
-    /// Piece p (from `lines` for point fingers: their u1 is not kept, and only the disc
-    /// leaves read it).
+    /// Piece p (from `lines` for point fingers).
     #[inline]
     fn piece(&self, p: u32) -> Piece {
         if self.r == 0.0 {
             let [u0, y0, slope] = self.lines[p as usize];
-            Piece::Line {
-                u0,
-                y0,
-                u1: u0,
-                slope,
-            }
+            Piece::Line { u0, y0, slope }
         } else {
             self.pieces[p as usize]
         }
