@@ -343,7 +343,9 @@ fn disc_tolerance(poly: &[[f64; 2]], r: f64) -> f64 {
 fn arc_wedge(prev: [f64; 2], v: [f64; 2], next: [f64; 2]) -> Option<(f64, f64)> {
     // The directions w (upper half) with w . d >= 0, as an interval of t = w.x.
     let keeps = |d: [f64; 2]| -> (f64, f64) {
-        let len = d[0].hypot(d[1]);
+        // (sqrt, not hypot: the margin covers its rounding, and hypot cost a tenth of the
+        // profile.)
+        let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
         if d[0] > 0.0 {
             (-d[1] / len, 1.0)
         } else if d[0] < 0.0 {
@@ -537,7 +539,10 @@ impl Level {
     fn push_set(&mut self, node: &mut Node, hi: f64, set: &[u32]) {
         if node.n > 0 {
             let [s, l] = self.sets[self.sets.len() - 1];
-            if self.pool[s as usize..(s + l) as usize] == *set {
+            // (Element by element: sets hold one to three members, and a slice's `==`
+            // called memcmp, a quarter of a finely tessellated part's disc profile.)
+            let last = &self.pool[s as usize..(s + l) as usize];
+            if last.len() == set.len() && last.iter().zip(set).all(|(a, b)| a == b) {
                 *self.xs.last_mut().unwrap() = hi;
                 return;
             }
