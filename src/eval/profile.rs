@@ -54,7 +54,12 @@
 //!   member dominates on all of it (exact tests: line against line and arc against arc at
 //!   both ends, a line against an arc also at their tangency point, clamped); where several
 //!   stay, the interval is cut at their crossings first. A slab thus holds one member, or
-//!   two where rounding leaves a crossing in doubt (the evaluators take the max).
+//!   two where rounding leaves a crossing in doubt (the evaluators take the max). The
+//!   edges with the part above them are left out as for point fingers (their offsets lie
+//!   inside the swept part), and each vertex's arc is a leaf only over the wedge of
+//!   directions in which it can be the top (`arc_wedge`: elsewhere it lies inside a
+//!   neighbouring edge's capsule): on a finely tessellated outline an arc of full width
+//!   2r had overlapped dozens of pieces in every merge.
 //!
 //! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
 //! chains: three for a convex part, which costs O(N) and no sorting; about N for a jagged

@@ -344,14 +344,7 @@ impl Part {
 
     /// Largest distance between two vertices.
     pub fn diameter(&self) -> f64 {
-        let v = &self.vertices;
-        let mut d2: f64 = 0.0;
-        for i in 0..v.len() {
-            for j in i + 1..v.len() {
-                d2 = d2.max((v[i][0] - v[j][0]).powi(2) + (v[i][1] - v[j][1]).powi(2));
-            }
-        }
-        d2.sqrt()
+        diameter(&self.vertices)
     }
 
     /// The object's radius about its origin (rho of docs/model.md section 4): max |p|.
@@ -372,6 +365,55 @@ impl Part {
         }
         p
     }
+}
+
+/// The largest distance between two of the points `p`. Up to 64 points, every pair; else
+/// the pairs of the convex hull's vertices (the farthest pair is one), and past 1024 of
+/// those the antipodal pairs by rotating calipers, each with its neighbours on either side
+/// (a regular 100,000-gon's pairs differ by far more than rounding except across the
+/// hull, where the calipers stand). The distances are computed as between every pair, so
+/// the value is the same: every pair had made `analyze` of a 100,000-vertex part spend
+/// 4 s here, on one thread.
+pub fn diameter(p: &[[f64; 2]]) -> f64 {
+    let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+    let all_pairs = |q: &[[f64; 2]]| {
+        let mut m: f64 = 0.0;
+        for i in 0..q.len() {
+            for j in i + 1..q.len() {
+                m = m.max(d2(q[i], q[j]));
+            }
+        }
+        m
+    };
+    if p.len() <= 64 {
+        return all_pairs(p).sqrt();
+    }
+    let h: Vec<[f64; 2]> = hull_indices(p).into_iter().map(|k| p[k]).collect();
+    let m = h.len();
+    if m <= 1024 {
+        return all_pairs(&h).sqrt();
+    }
+    let at = |k: usize| h[k % m];
+    // Twice the area of (a, b, c): how far c lies from the line through a and b.
+    let area = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    let mut best: f64 = 0.0;
+    let mut j = 1;
+    for i in 0..m {
+        let (a, b) = (at(i), at(i + 1));
+        // The vertex farthest from edge (a, b), walked to as i turns (at most 2m steps
+        // in all).
+        let mut steps = 0;
+        while steps < m && area(a, b, at(j + 1)) > area(a, b, at(j)) {
+            j += 1;
+            steps += 1;
+        }
+        for k in [j + m - 1, j, j + 1] {
+            best = best.max(d2(a, at(k))).max(d2(b, at(k)));
+        }
+    }
+    best.sqrt()
 }
 
 /// The vertices of the convex hull of the points `p`, as indices into `p`:

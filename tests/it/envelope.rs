@@ -288,3 +288,44 @@ fn hull_pockets_give_the_whole_boundary_envelope() {
         }
     }
 }
+
+/// `diameter` (all pairs up to 64 points, the hull's pairs up to 1024 hull vertices, then
+/// rotating calipers) is bit for bit the largest distance over every pair of vertices.
+#[test]
+fn diameter_is_the_farthest_pair_bit_for_bit() {
+    let brute = |v: &[[f64; 2]]| {
+        let mut m: f64 = 0.0;
+        for i in 0..v.len() {
+            for j in i + 1..v.len() {
+                m = m.max((v[i][0] - v[j][0]).powi(2) + (v[i][1] - v[j][1]).powi(2));
+            }
+        }
+        m.sqrt()
+    };
+    let mut rng = Rng(5);
+    let mut parts: Vec<(String, Vec<[f64; 2]>)> = pocket_parts();
+    for n in [3000, 4096, 6001] {
+        parts.push((format!("regular-{n}"), shapes::regular_vertices(n, 7.0)));
+    }
+    parts.push(("jagged-5000".into(), shapes::jagged_vertices(5000, 3.0)));
+    for k in 0..6 {
+        let n = [70, 500, 1500, 2500, 3000, 4000][k];
+        let rmin = [0.2, 0.9, 0.99, 0.999, 1.0, 1.0][k];
+        let off = [rng.range(-50.0, 50.0), rng.range(-50.0, 50.0)];
+        let p = star(&mut rng, n, rmin, 10.0);
+        let v: Vec<[f64; 2]> = p
+            .vertices()
+            .iter()
+            .map(|q| [q[0] + off[0], q[1] + off[1]])
+            .collect();
+        parts.push((format!("star-{n}-{rmin}"), v));
+    }
+    for (name, v) in parts {
+        let (want, got) = (brute(&v), formcage::model::part::diameter(&v));
+        assert_eq!(
+            want.to_bits(),
+            got.to_bits(),
+            "{name}: every pair {want}, diameter {got}"
+        );
+    }
+}
