@@ -369,6 +369,17 @@ fn arc_wedge(prev: [f64; 2], v: [f64; 2], next: [f64; 2]) -> Option<(f64, f64)> 
     (t0 <= t1).then(|| (t0.max(-1.0), t1.min(1.0)))
 }
 
+/// The divide and conquer's two levels, used in turn: level `cur` (the source of the next
+/// merges) and the other (their destination).
+fn source_and_next(lv: &mut [Level; 2], cur: usize) -> (&Level, &mut Level) {
+    let (a, b) = lv.split_at_mut(1);
+    if cur == 0 {
+        (&a[0], &mut b[0])
+    } else {
+        (&b[0], &mut a[0])
+    }
+}
+
 fn copy_node(src: &Level, n: Node, dst: &mut Level) -> Node {
     let xs = src.xs_of(n);
     let mut node = dst.open(xs[0]);
@@ -794,7 +805,6 @@ impl UProfile {
                 }
             }
         };
-        let fore = next;
         let mut p = il;
         while p != ir {
             // A run of one-edge pockets (a convex stretch of the outline; all of a regular
@@ -805,8 +815,8 @@ impl UProfile {
                 let qq = step(pp);
                 let (a, b) = (hull[pp] as usize, hull[qq] as usize);
                 let single = match turning {
-                    Turning::Ccw => fore(b) == a,
-                    Turning::Cw => fore(a) == b,
+                    Turning::Ccw => next(b) == a,
+                    Turning::Cw => next(a) == b,
                 };
                 let ub = poly[b][0];
                 if !(single && ub > u_end) {
@@ -824,7 +834,7 @@ impl UProfile {
                     }
                     Turning::Cw => {
                         let e = if a0 + t >= n { a0 + t - n } else { a0 + t };
-                        (e, fore(e))
+                        (e, next(e))
                     }
                 };
                 let first = self.lines.len() as u32;
@@ -933,12 +943,7 @@ impl UProfile {
     fn merge_all_lines(&self, lv: &mut [Level; 2]) -> usize {
         let mut cur = 0;
         while lv[cur].nodes.len() > 1 {
-            let (a, b) = lv.split_at_mut(1);
-            let (src, dst) = if cur == 0 {
-                (&a[0], &mut b[0])
-            } else {
-                (&b[0], &mut a[0])
-            };
+            let (src, dst) = source_and_next(lv, cur);
             // A merge of a and b has at most a's and b's boundaries (its own first one and
             // a gap's end stand for the two firsts), and one member more than the two: the
             // level needs no more room than its source had.
@@ -966,12 +971,7 @@ impl UProfile {
     fn merge_all_sets(&mut self, lv: &mut [Level; 2], tol: f64, r: f64) -> usize {
         let mut cur = 0;
         while lv[cur].nodes.len() > 1 {
-            let (a, b) = lv.split_at_mut(1);
-            let (src, dst) = if cur == 0 {
-                (&a[0], &mut b[0])
-            } else {
-                (&b[0], &mut a[0])
-            };
+            let (src, dst) = source_and_next(lv, cur);
             dst.clear();
             for pair in src.nodes.chunks(2) {
                 let node = match *pair {
