@@ -348,8 +348,8 @@ fn disc_tolerance(poly: &[[f64; 2]], r: f64) -> f64 {
 fn arc_wedge(prev: [f64; 2], v: [f64; 2], next: [f64; 2]) -> Option<(f64, f64)> {
     // The directions w (upper half) with w . d >= 0, as an interval of t = w.x.
     let keeps = |d: [f64; 2]| -> (f64, f64) {
-        // (sqrt, not hypot: the margin covers its rounding, and hypot cost a tenth of the
-        // profile.)
+        // (sqrt, not hypot: the margin covers its rounding, and hypot, two calls per vertex
+        // here and one per kept edge's offset, had taken a tenth of the profile.)
         let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
         if d[0] > 0.0 {
             (-d[1] / len, 1.0)
