@@ -64,12 +64,12 @@
 //! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
 //! chains: three for a convex part, which costs O(N) and no sorting; about N for a jagged
 //! one), whatever the number k of pieces a vertical line meets; for point fingers on the
-//! hull, O(h + sum of c log c) over the upper hull's h pockets of c edges each. The result has O(N) slabs
-//! (O(N alpha(N)) for discs). Emitting a finger's slabs walks the cells, finding each run's
-//! breakpoint by a galloping search: O(min(slabs, n_x log slabs)) per finger. The cells are
-//! then swept through the slabs in O(n_x) by the evaluators. (Until this version the sweep
-//! kept every piece spanning each slab: O(N k) per row, 40x slower on a jagged 10,000-gon
-//! than on a regular one.)
+//! hull, O(h + sum of c log c) over the upper hull's h pockets of c edges each. The
+//! result has O(N) slabs (O(N alpha(N)) for discs). Emitting a finger's slabs walks the
+//! cells, finding each run's breakpoint by a galloping search: O(min(slabs, n_x log
+//! slabs)) per finger. The cells are then swept through the slabs in O(n_x) by the
+//! evaluators. (Before the envelope the sweep kept every piece spanning each slab: O(N k)
+//! per row, 40x slower on a jagged 10,000-gon than on a regular one.)
 
 use crate::model::{GridAxes, Gripper, Part};
 
@@ -579,6 +579,18 @@ pub enum Turning {
     Cw,
 }
 
+impl Turning {
+    /// The sign of dx of the edges along which an outline of this turning lies below (the
+    /// only ones that can be its top, see `UProfile::build_top_turning`): -1 for
+    /// counter-clockwise, 1 for clockwise.
+    fn kept_dx(self) -> i8 {
+        match self {
+            Turning::Ccw => -1,
+            Turning::Cw => 1,
+        }
+    }
+}
+
 /// The envelope as [`UProfile::build_top_hull`] writes it, left to right: its breaks, the
 /// members of the intervals that have one (not gaps), and where each interval's members
 /// start; `last` is the last interval's member.
@@ -673,21 +685,18 @@ impl UProfile {
         // part). Leaving them out halves the leaves (a zig-zag outline has one chain per
         // edge) and changes nothing: the envelope is the same function, and its
         // breakpoints are where its member changes.
-        let keep = turning.map(|t| match t {
-            Turning::Ccw => std::cmp::Ordering::Less,
-            Turning::Cw => std::cmp::Ordering::Greater,
-        });
+        let want = turning.map_or(0, Turning::kept_dx);
         if r == 0.0 {
             // Each kept edge is one interval and each chain one node with one boundary
             // more than it has edges.
             let n = poly.len();
             let (mut w, nodes) = lv[0].lines(2 * n + 1, n);
-            self.line_leaves(poly, (0, n), keep, &mut w, nodes);
+            self.line_leaves(poly, (0, n), want, &mut w, nodes);
             // The line a gap is read as in the merges (`higher`); no slab holds it.
             self.lines.push(GAP_LINE);
         } else {
             lv[0].clear();
-            self.disc_leaves(poly, r, keep, &mut lv[0]);
+            self.disc_leaves(poly, r, want, &mut lv[0]);
         }
         // Merge neighbours (in the order of the boundary, so that they lie near each other)
         // level by level until one envelope is left.
@@ -767,10 +776,7 @@ impl UProfile {
             }
         }
         // Only edges with the part below them (see build_top_turning) can be the top.
-        let (want, keep) = match turning {
-            Turning::Ccw => (-1, std::cmp::Ordering::Less),
-            Turning::Cw => (1, std::cmp::Ordering::Greater),
-        };
+        let want = turning.kept_dx();
         // The envelope, left to right: breaks, and each interval's member (NONE: a gap,
         // which only rounding can leave between lids).
         // (Taken out of self for the walk, which builds and merges the longer chains' leaves
@@ -905,7 +911,7 @@ impl UProfile {
                 continue;
             }
             let (mut w, nodes) = lv[0].lines(2 * count + 1, count);
-            self.line_leaves(poly, (first, count), Some(keep), &mut w, nodes);
+            self.line_leaves(poly, (first, count), want, &mut w, nodes);
             self.lines.push(GAP_LINE);
             let c = self.merge_all_lines(&mut lv);
             self.lines.pop();
@@ -988,14 +994,14 @@ impl UProfile {
 
     /// Point fingers: the pieces are the non-vertical edges among the `count` edges from
     /// edge `start` on (cyclically; edge k runs from poly[k] to poly[k + 1]), those whose
-    /// dx has the sign `keep` when given (see build_top), and the leaves are the maximal
-    /// x-monotone chains among them (a chain's envelope is the chain itself: a convex part
-    /// has one or two, and needs no sorting at all).
+    /// dx has the sign `want` (any, where it is 0: see build_top_turning), and the leaves
+    /// are the maximal x-monotone chains among them (a chain's envelope is the chain
+    /// itself: a convex part has one or two, and needs no sorting at all).
     fn line_leaves(
         &mut self,
         poly: &[[f64; 2]],
         (start, count): (usize, usize),
-        keep: Option<std::cmp::Ordering>,
+        want: i8,
         out: &mut LineWriter<'_>,
         nodes: &mut Vec<Node>,
     ) {
@@ -1027,11 +1033,6 @@ impl UProfile {
                 dx_sign(poly[next(e)][0] - poly[e][0])
             }));
         }
-        let want = match keep {
-            Some(std::cmp::Ordering::Less) => -1,
-            Some(std::cmp::Ordering::Greater) => 1,
-            _ => 0,
-        };
         self.lines.reserve(count + 1);
         let mut k = 0;
         while k < count {
@@ -1073,23 +1074,12 @@ impl UProfile {
     }
 
     /// Disc fingers: each edge's segment offset by r along its upward normal (only the
-    /// edges with dx of the sign `keep`, when given: see build_top_turning), and an arc at
-    /// every vertex (the rest of the capsules' tops), each arc's leaf cut to the wedge of
-    /// directions in which it can be the top ([`arc_wedge`]); each piece is a leaf, in
-    /// boundary order.
-    fn disc_leaves(
-        &mut self,
-        poly: &[[f64; 2]],
-        r: f64,
-        keep: Option<std::cmp::Ordering>,
-        out: &mut Level,
-    ) {
+    /// edges with dx of the sign `want`, where it is not 0: see build_top_turning), and an
+    /// arc at every vertex (the rest of the capsules' tops), each arc's leaf cut to the
+    /// wedge of directions in which it can be the top ([`arc_wedge`]); each piece is a
+    /// leaf, in boundary order.
+    fn disc_leaves(&mut self, poly: &[[f64; 2]], r: f64, want: i8, out: &mut Level) {
         let n = poly.len();
-        let want = match keep {
-            Some(std::cmp::Ordering::Less) => -1,
-            Some(std::cmp::Ordering::Greater) => 1,
-            _ => 0,
-        };
         for k in 0..n {
             let p = poly[k];
             let prev = poly[if k == 0 { n - 1 } else { k - 1 }];
@@ -1707,16 +1697,28 @@ impl RowProfiles {
         j0: usize,
         j1: usize,
     ) -> RowProfiles {
+        Self::build_in(part, &RowSetup::of(part), gripper, axes, j0, j1)
+    }
+
+    /// [`build`](Self::build) with the part's [`RowSetup`] made once by the caller (the
+    /// GPU path builds a part's rows tile by tile).
+    pub fn build_in(
+        part: &Part,
+        setup: &RowSetup,
+        gripper: &Gripper,
+        axes: &GridAxes,
+        j0: usize,
+        j1: usize,
+    ) -> RowProfiles {
         use rayon::prelude::*;
         let chunk = ((j1 - j0) / (4 * rayon::current_num_threads()).max(1)).max(1);
-        let setup = RowSetup::of(part);
         let parts: Vec<RowProfiles> = (j0..j1)
             .collect::<Vec<_>>()
             .par_chunks(chunk)
             .map_init(RowScratch::default, |scratch, rows| {
                 let mut rp = RowProfiles::default();
                 for &j in rows {
-                    rp.push_row_in(part, &setup, gripper, axes, j, scratch);
+                    rp.push_row_in(part, setup, gripper, axes, j, scratch);
                 }
                 rp
             })

@@ -15,7 +15,7 @@ use std::time::Instant;
 use crate::error::{Error, Result};
 use crate::eval::cpu::{params_in, to_part_units};
 use crate::eval::params::{EvalParams, Prim, Slab};
-use crate::eval::profile::{Frame, RowProfiles};
+use crate::eval::profile::{Frame, RowProfiles, RowSetup};
 use crate::eval::Surface;
 use crate::model::{GridAxes, Gripper, Part};
 
@@ -450,9 +450,12 @@ impl GpuEvaluator {
         let mut profiles = RowProfiles::default();
         profiles.offsets.push(0);
         let mut row0 = Vec::with_capacity(tiles.len());
+        // Each job's setup (frame and hull, O(N log N)) once, not once per tile.
+        let mut setups: Vec<Option<RowSetup>> = vec![None; jobs.len()];
         for t in tiles {
             let (part, gripper) = jobs[t.job];
-            let rp = RowProfiles::build(part, gripper, axes, t.j0, t.j1);
+            let setup = setups[t.job].get_or_insert_with(|| RowSetup::of(part));
+            let rp = RowProfiles::build_in(part, setup, gripper, axes, t.j0, t.j1);
             // Four fingers, so four offsets (plus the shared leading 0) per row.
             row0.push((profiles.offsets.len() - 1) / 4);
             let (sb, pb) = (profiles.slabs.len() as u32, profiles.prims.len() as u32);

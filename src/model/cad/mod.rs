@@ -352,7 +352,7 @@ fn assemble(
     }
     let tol = match chord_tol {
         Some(t) => t,
-        None => DEFAULT_CHORD_TOL * diameter(&polys[o]),
+        None => DEFAULT_CHORD_TOL * crate::model::part::diameter(&polys[o]),
     };
     let mut vertices = loops[o].flatten(&pieces, tol)?;
     if vertices.len() < 3 {
@@ -545,24 +545,4 @@ fn signed_area(p: &[[f64; 2]]) -> f64 {
         a2 += (a[0] - o[0]) * (b[1] - o[1]) - (b[0] - o[0]) * (a[1] - o[1]);
     }
     a2 / 2.0
-}
-
-/// The largest distance between two vertices (on the classification polygon: within its
-/// tolerance of the curve's), over the convex hull's vertices.
-fn diameter(p: &[[f64; 2]]) -> f64 {
-    let h = hull(p);
-    let mut d: f64 = 0.0;
-    for i in 0..h.len() {
-        for j in i + 1..h.len() {
-            d = d.max(dist(h[i], h[j]));
-        }
-    }
-    d
-}
-
-fn hull(p: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    crate::model::part::hull_indices(p)
-        .into_iter()
-        .map(|k| p[k])
-        .collect()
 }
