@@ -43,6 +43,7 @@ use std::cell::RefCell;
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 
 use super::edge_tree::{Candidates, Cost, EdgeTree};
+use super::floor;
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
 
@@ -109,11 +110,14 @@ pub struct Exact<'a> {
     pub part: &'a Part,
     pub gripper: &'a Gripper,
     pub rho: f64,
-    tree: EdgeTree<'a>,
+    pub(crate) tree: EdgeTree<'a>,
     /// Names this evaluator's windows in each thread's [`Local`] (never reused).
     id: u64,
     /// Whether calls go through the windows and the memo (else straight to the tree).
     windows: bool,
+    /// Whether the descents skip samples a proof of `floor` answers (see
+    /// [`without_proofs`](Self::without_proofs)).
+    proofs: bool,
 }
 
 /// Hands out [`Exact::id`]s.
@@ -129,13 +133,25 @@ impl<'a> Exact<'a> {
             tree: EdgeTree::new(part.vertices()),
             id: NEXT_ID.fetch_add(1, AtomicOrdering::Relaxed),
             windows: true,
+            proofs: true,
         }
+    }
+    /// The same evaluator, with every descent and ring sampling all its points (no
+    /// `floor` proofs): the baseline the proofs are tested against, which must give the
+    /// same refinement bit for bit.
+    pub fn without_proofs(mut self) -> Self {
+        self.proofs = false;
+        self
     }
     /// The same evaluator answering every call from the tree (no windows, no memo): the
     /// baseline the windows are measured and tested against.
     pub fn without_windows(mut self) -> Self {
         self.windows = false;
         self
+    }
+    /// Names this evaluator in per-thread state (never reused).
+    pub(crate) fn id(&self) -> u64 {
+        self.id
     }
     /// G at u, bit for bit the reference evaluator's `g` (see [`heights`](Self::heights)).
     #[inline]
@@ -739,6 +755,9 @@ pub fn pattern_descent(
     let mut h = h0;
     let mut phase = 0.0f64;
     let mut steps = 0;
+    // The radius up to which G >= g is proven about u (`floor`), once asked.
+    let mut proven: Option<f64> = None;
+    let mut stuck = 0usize;
     while h >= h_min && steps < max_steps {
         let mut moved = false;
         for _ in 0..TRIES {
@@ -771,12 +790,31 @@ pub fn pattern_descent(
         if moved {
             // Grow back a little after a success, so long slides stay cheap.
             h = (h * 1.5).min(h0);
+            proven = None;
+            stuck = 0;
         } else {
             h *= 0.5;
+            // Stuck at u: if G is proven at least g at every sample the smaller steps
+            // would take, none of them can move the descent, and it ends here as it would
+            // after all of them (the same u, g and step count). Asked only after a few
+            // failed steps: a descent crawling along a narrow valley is stuck for one to
+            // three halvings at a time, where no proof can hold.
+            stuck += 1;
+            if ex.proofs && h >= h_min && stuck >= PROVE_AFTER {
+                let r = *proven.get_or_insert_with(|| floor::proven_radius(ex, u, g, h_min, h));
+                if h <= r {
+                    break;
+                }
+            }
         }
     }
     (u, g, steps)
 }
+
+/// Failed steps in a row after which a stuck pattern descent asks for a proof that it
+/// is at a minimum (on the jagged 10,000-gon, 88 % of the stops that end in a move again
+/// last at most three halvings).
+const PROVE_AFTER: usize = 3;
 
 /// Newton on the contact equations t1 = t2, b3 = b4 (the four-contact V-bottom), with a
 /// finite-difference Jacobian. None when it does not converge.
@@ -1229,6 +1267,12 @@ pub fn refine_counted(
         // Anything lower nearby?
         let mut lower = None;
         for &r in &[1e-8, opts.radii[0], opts.radii[1], 1e-3] {
+            // A ring finds something lower only at a point below g - settle: where G is
+            // proven at least that all round, the ring would come back empty.
+            let rr = r * ex.rho;
+            if ex.proofs && floor::proven_between(ex, u, g - settle, rr, rr) {
+                continue;
+            }
             let (s, p) = ring(ex, u, g, r * ex.rho, opts.directions);
             if s < 0.0 && ex.g(p) < g - settle {
                 lower = Some(p);

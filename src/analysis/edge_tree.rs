@@ -109,6 +109,12 @@ impl Candidates {
     pub fn is_empty(&self) -> bool {
         self.list.is_empty()
     }
+    /// The candidate edges' ends in the part's frame, in the order of the list (an edge
+    /// runs from vertex k to vertex k + 1, so two candidates that share a vertex share
+    /// its bits).
+    pub fn edges(&self) -> impl Iterator<Item = ([f64; 2], [f64; 2])> + '_ {
+        self.list.iter().map(|c| (c.a, c.b))
+    }
 }
 
 /// An edge that may hold a finger's top over a window of poses: its ends in the part's

@@ -8,6 +8,7 @@ pub mod basins;
 pub mod bottom;
 pub mod closure;
 pub mod edge_tree;
+pub mod floor;
 pub mod report;
 pub mod schema;
 pub mod screen;

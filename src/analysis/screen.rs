@@ -63,33 +63,67 @@ pub fn pose_dist(a: &PoseG, b: &PoseG, rho: f64) -> f64 {
 /// minimum it reached, or founds a group of its own where its refinement converged (else
 /// it is an artifact: None). Returns each candidate's group and the number of groups;
 /// group numbers follow the order of their first member.
-pub fn group(
+///
+/// A candidate joins the first group (by number) whose founder is `same` as it. Only the
+/// founders filed under one of the keys `keys(c, true, ..)` probes are asked, each group
+/// being filed under its founder's `keys(founder, false, ..)`: the caller's keys must be
+/// such that `same(r, c)` implies a shared key (buckets of poses, the cage). With 4,760
+/// grid minima and some 3,000 groups (the jagged 10,000-gon) asking every founder took
+/// 15 million calls.
+pub fn group<K: std::hash::Hash + Eq>(
     cands: &[Candidate],
+    keys: impl Fn(&Candidate, bool, &mut Vec<K>),
     same: impl Fn(&Candidate, &Candidate) -> bool,
 ) -> (Vec<Option<usize>>, usize) {
     let mut of: Vec<Option<usize>> = vec![None; cands.len()];
-    // Representative (first member) of each group.
+    // Founder (first member) of each group, and the groups filed under each key.
     let mut reps: Vec<usize> = Vec::new();
+    let mut filed: std::collections::HashMap<K, Vec<usize>> = std::collections::HashMap::new();
+    let mut ks: Vec<K> = Vec::new();
+    let mut asked: Vec<usize> = Vec::new();
+    let mut find = |c: &Candidate,
+                    reps: &[usize],
+                    filed: &std::collections::HashMap<K, Vec<usize>>,
+                    ks: &mut Vec<K>| {
+        ks.clear();
+        keys(c, true, ks);
+        asked.clear();
+        for k in ks.iter() {
+            if let Some(gs) = filed.get(k) {
+                asked.extend_from_slice(gs);
+            }
+        }
+        asked.sort_unstable();
+        asked.dedup();
+        asked.iter().copied().find(|&g| same(&cands[reps[g]], c))
+    };
+    let found = |k: usize,
+                 reps: &mut Vec<usize>,
+                 filed: &mut std::collections::HashMap<K, Vec<usize>>,
+                 ks: &mut Vec<K>| {
+        let g = reps.len();
+        reps.push(k);
+        ks.clear();
+        keys(&cands[k], false, ks);
+        for key in ks.drain(..) {
+            filed.entry(key).or_default().push(g);
+        }
+        g
+    };
     for (k, c) in cands.iter().enumerate() {
         if !c.in_cage {
             continue;
         }
-        match reps.iter().position(|&r| same(&cands[r], c)) {
-            Some(g) => of[k] = Some(g),
-            None => {
-                of[k] = Some(reps.len());
-                reps.push(k);
-            }
-        }
+        of[k] = Some(match find(c, &reps, &filed, &mut ks) {
+            Some(g) => g,
+            None => found(k, &mut reps, &mut filed, &mut ks),
+        });
     }
     for (k, c) in cands.iter().enumerate() {
         if !c.in_cage {
-            match reps.iter().position(|&r| same(&cands[r], c)) {
+            match find(c, &reps, &filed, &mut ks) {
                 Some(g) => of[k] = Some(g),
-                None if c.converged => {
-                    of[k] = Some(reps.len());
-                    reps.push(k);
-                }
+                None if c.converged => of[k] = Some(found(k, &mut reps, &mut filed, &mut ks)),
                 None => {}
             }
         }

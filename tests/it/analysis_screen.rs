@@ -199,3 +199,68 @@ fn capture_levels_are_the_lowest_escape_of_the_copies_and_cages_hold_their_minim
         assert!(held > 0, "{name}: no cage holds its minimum");
     }
 }
+
+/// The keyed grouping finds the group the plain scan of every founder finds: poses in a
+/// cloud straddling theta's seam and bunched within the match distance, with every
+/// candidate probing its buckets' neighbours, against one key for all.
+#[test]
+fn keyed_grouping_matches_the_scan_of_every_founder() {
+    use formcage::analysis::screen::{group, Candidate};
+    use formcage::analysis::PoseG;
+    let mut rng = crate::common::Rng(0x6709);
+    let (rho, dist) = (10.0, 0.05);
+    let tau = std::f64::consts::TAU;
+    let n_turn = ((tau * rho / dist).floor() as i64).max(1);
+    let cands: Vec<Candidate> = (0..600)
+        .map(|k| {
+            let theta = if k % 2 == 0 {
+                rng.range(-0.01, 0.01)
+            } else {
+                rng.range(0.0, tau)
+            };
+            Candidate {
+                exact: PoseG {
+                    x: rng.range(-0.2, 0.2),
+                    theta,
+                    g: 1.0,
+                },
+                cage: k % 3,
+                in_cage: k % 5 != 0,
+                converged: k % 7 != 0,
+            }
+        })
+        .collect();
+    let same = |a: &Candidate, b: &Candidate| {
+        formcage::analysis::screen::pose_dist(&a.exact, &b.exact, rho) <= dist
+    };
+    let bucket = |m: &PoseG| {
+        let t = m.theta.rem_euclid(tau) / tau * n_turn as f64;
+        (
+            (m.x / dist).floor() as i64,
+            (t.floor() as i64).clamp(0, n_turn - 1),
+        )
+    };
+    let keyed = group(
+        &cands,
+        |c, probe, out: &mut Vec<(i64, i64)>| {
+            let (bx, bt) = bucket(&c.exact);
+            if !probe {
+                out.push((bx, bt));
+                return;
+            }
+            for dx in -1..=1 {
+                for dt in -1..=1 {
+                    out.push((bx + dx, (bt + dt).rem_euclid(n_turn)));
+                }
+            }
+        },
+        same,
+    );
+    let scan = group(&cands, |_, _, out: &mut Vec<u8>| out.push(0), same);
+    assert_eq!(keyed, scan);
+    assert!(
+        scan.1 > 20 && scan.1 < 500,
+        "{} groups: not a test of merging",
+        scan.1
+    );
+}

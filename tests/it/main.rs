@@ -19,6 +19,7 @@ mod design;
 mod envelope;
 mod eval_cpu;
 mod figures;
+mod floor;
 mod hardening;
 mod identities;
 mod import;
