@@ -8,10 +8,11 @@ use serde::{Deserialize, Serialize};
 use super::basins::{self, GridCage};
 use super::bottom::{self, Bottom, BottomOptions, Exact};
 use super::closure;
+use super::edge_tree::Cost;
 use super::screen;
 use super::squeeze::{self, PoseG, SqueezeRun};
 use crate::error::{Error, Result};
-use crate::eval::Surface;
+use crate::eval::{reference, Surface};
 use crate::model::{Gripper, Part};
 
 // The report.json types are described in `schema`; re-exported here, where they have
@@ -263,9 +264,18 @@ pub fn analyze(
         if dt > 0.5 * tau_r {
             dt -= tau_r;
         }
-        (1..32).all(|k| {
+        // The 31 points in bisection order (the middle, farthest from both minima, first:
+        // where the segment leaves the level it mostly does so there), each by the tree
+        // (they lie far apart: a window about each would not be reused). The same
+        // points and the same bits as in order, so the same answer.
+        const ORDER: [u32; 31] = [
+            16, 8, 24, 4, 12, 20, 28, 2, 6, 10, 14, 18, 22, 26, 30, 1, 3, 5, 7, 9, 11, 13, 15, 17,
+            19, 21, 23, 25, 27, 29, 31,
+        ];
+        ORDER.iter().all(|&k| {
             let t = k as f64 / 32.0;
-            ex.g([ua[0] + t * (ub[0] - ua[0]), ua[1] + t * dt]) <= top
+            let p = [ua[0] + t * (ub[0] - ua[0]), ua[1] + t * dt];
+            reference::combine(ex.heights_tree(p, &mut Cost::default()), gripper) <= top
         })
     });
     // Per group: its members, the lowest exact minimum, the grid basin with the highest

@@ -73,7 +73,7 @@ pub fn pose_dist(a: &PoseG, b: &PoseG, rho: f64) -> f64 {
 pub fn group<K: std::hash::Hash + Eq>(
     cands: &[Candidate],
     keys: impl Fn(&Candidate, bool, &mut Vec<K>),
-    same: impl Fn(&Candidate, &Candidate) -> bool,
+    same: impl Fn(&Candidate, &Candidate) -> bool + Sync,
 ) -> (Vec<Option<usize>>, usize) {
     let mut of: Vec<Option<usize>> = vec![None; cands.len()];
     // Founder (first member) of each group, and the groups filed under each key.
@@ -95,7 +95,18 @@ pub fn group<K: std::hash::Hash + Eq>(
         }
         asked.sort_unstable();
         asked.dedup();
-        asked.iter().copied().find(|&g| same(&cands[reps[g]], c))
+        // The first match, by group number; many founders to ask (a part whose minima
+        // share their cage and level: the flat test evaluates G between each pair) are
+        // asked on every thread.
+        if asked.len() > 16 {
+            use rayon::prelude::*;
+            asked
+                .par_iter()
+                .copied()
+                .find_first(|&g| same(&cands[reps[g]], c))
+        } else {
+            asked.iter().copied().find(|&g| same(&cands[reps[g]], c))
+        }
     };
     let found = |k: usize,
                  reps: &mut Vec<usize>,
