@@ -211,36 +211,24 @@ pub fn analyze(
     let flat_tol = 1e-9 * ex.rho;
     // Every pair `same` accepts shares a key: poses within same_dist lie in one or two
     // neighbouring buckets of (x, rho theta) (at least same_dist wide, theta's turn cut
-    // into whole buckets), and a flat bottom's two ends lie in one cage at levels within
-    // flat_tol.
+    // into whole buckets: some six million, same_dist being 1e-6 rho), and a flat
+    // bottom's two ends lie in one cage at levels within flat_tol.
     let tau = std::f64::consts::TAU;
-    let n_turn = ((tau * ex.rho / same_dist).floor() as i64).max(1);
-    let bucket = |m: &PoseG| {
-        let t = m.theta.rem_euclid(tau) / tau * n_turn as f64;
-        (
-            (m.x / same_dist).floor() as i64,
-            (t.floor() as i64).clamp(0, n_turn - 1),
-        )
-    };
+    let n_turn = (tau * ex.rho / same_dist).floor() as i64;
     let keys = |c: &screen::Candidate, probe: bool, out: &mut Vec<(i64, i64, usize)>| {
-        // A flat bottom: one cage, G within flat_tol (buckets of G that wide).
-        let bg = (c.exact.g / flat_tol).floor() as i64;
-        if probe {
-            out.extend((-1..=1).map(|d| (i64::MIN, bg.saturating_add(d), c.cage)));
-        } else {
-            out.push((i64::MIN, bg, c.cage));
-        }
-        let (bx, bt) = bucket(&c.exact);
-        if !probe || n_turn < 3 {
-            out.push((bx, if n_turn < 3 { 0 } else { bt }, usize::MAX));
-            if probe {
-                out.extend([(bx - 1, 0, usize::MAX), (bx + 1, 0, usize::MAX)]);
-            }
+        let m = &c.exact;
+        let bg = (m.g / flat_tol).floor() as i64;
+        let bx = (m.x / same_dist).floor() as i64;
+        let bt =
+            ((m.theta.rem_euclid(tau) / tau * n_turn as f64).floor() as i64).clamp(0, n_turn - 1);
+        if !probe {
+            out.extend([(i64::MIN, bg, c.cage), (bx, bt, usize::MAX)]);
             return;
         }
-        for dx in -1..=1 {
-            for dt in -1..=1 {
-                out.push((bx + dx, (bt + dt).rem_euclid(n_turn), usize::MAX));
+        for d in -1..=1 {
+            out.push((i64::MIN, bg.saturating_add(d), c.cage));
+            for e in -1..=1 {
+                out.push((bx + d, (bt + e).rem_euclid(n_turn), usize::MAX));
             }
         }
     };

@@ -69,7 +69,7 @@ pub fn pose_dist(a: &PoseG, b: &PoseG, rho: f64) -> f64 {
 /// being filed under its founder's `keys(founder, false, ..)`: the caller's keys must be
 /// such that `same(r, c)` implies a shared key (buckets of poses, the cage). With 4,760
 /// grid minima and some 3,000 groups (the jagged 10,000-gon) asking every founder took
-/// 15 million calls.
+/// millions of calls.
 pub fn group<K: std::hash::Hash + Eq>(
     cands: &[Candidate],
     keys: impl Fn(&Candidate, bool, &mut Vec<K>),
