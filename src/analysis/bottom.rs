@@ -1273,7 +1273,7 @@ pub fn refine_counted(
             if ex.proofs && floor::proven_between(ex, u, g - settle, rr, rr) {
                 continue;
             }
-            let (s, p) = ring(ex, u, g, r * ex.rho, opts.directions);
+            let (s, p) = ring(ex, u, g, rr, opts.directions);
             if s < 0.0 && ex.g(p) < g - settle {
                 lower = Some(p);
                 break;

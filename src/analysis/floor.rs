@@ -131,6 +131,16 @@ impl Poly {
     fn verts(&self) -> &[[f64; 2]] {
         &self.v[..self.n]
     }
+    /// The least and the greatest value of `h` at the vertices (over the polygon: `h` is
+    /// affine).
+    fn range(&self, h: &Half) -> (f64, f64) {
+        self.verts()
+            .iter()
+            .map(|&d| h.at(d))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    }
 }
 
 /// What a clip leaves (returned by value: a cell is small and lives on the stack).
@@ -292,7 +302,8 @@ fn end_half(fr: &Frame, p: [f64; 2], pr: [f64; 2], f: f64, ys: f64, left: bool) 
     }
 }
 
-/// Finger `k`'s pieces over the square of `fr` (false when its window was refused).
+/// Finger `k`'s pieces over the square of `fr` (none when its window was refused: the
+/// finger then bounds nothing, which leaves every other bound valid).
 fn finger_pieces(
     ex: &Exact,
     fr: &Frame,
@@ -300,7 +311,7 @@ fn finger_pieces(
     cands: &mut Candidates,
     lines: &mut Vec<EdgeLine>,
     out: &mut Vec<Piece>,
-) -> bool {
+) {
     let f = ex.gripper.fingers()[k];
     let ys = if k >= 2 { -1.0 } else { 1.0 };
     let mut cost = Cost::default();
@@ -318,7 +329,7 @@ fn finger_pieces(
         cands,
         &mut cost,
     ) {
-        return false;
+        return;
     }
     lines.clear();
     lines.extend(
@@ -326,7 +337,7 @@ fn finger_pieces(
             .edges()
             .filter_map(|(a, b)| edge_line(fr, a, b, f, ys)),
     );
-    for (i, e) in lines.iter().enumerate() {
+    for e in lines.iter() {
         // Beyond a corner the neighbour's height stands in for this edge's: its errors
         // count too.
         let mut err = e.err;
@@ -334,16 +345,14 @@ fn finger_pieces(
         let mut right_end = (e.br, e.r);
         // A reflex corner at either end (seen from the finger's side: the edge beyond it
         // rises more steeply): this edge's line stays below that edge over its span, so
-        // the bound holds there too.
-        for (j, o) in lines.iter().enumerate() {
-            if j == i {
-                continue;
-            }
-            if o.br == e.bl && o.l[0] < e.l[0] && o.m0 + o.dm < e.m0 - e.dm {
+        // the bound holds there too. An edge whose right end is this one's left end lies
+        // left of it (every edge here runs left to right by more than the errors).
+        for o in lines.iter() {
+            if o.br == e.bl && o.m0 + o.dm < e.m0 - e.dm {
                 left_end = (o.bl, o.l);
                 err += o.err;
             }
-            if o.bl == e.br && o.r[0] > e.r[0] && o.m0 - o.dm > e.m0 + e.dm {
+            if o.bl == e.br && o.m0 - o.dm > e.m0 + e.dm {
                 right_end = (o.br, o.r);
                 err += o.err;
             }
@@ -358,18 +367,11 @@ fn finger_pieces(
             plate: k / 2,
         });
     }
-    true
 }
 
 /// Whether G >= `level` at every pose with r1 <= |q - u| <= r2 (see the module docs).
+/// Point fingers and 0 < r1 <= r2 (see [`proven_radius`]).
 fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch) -> bool {
-    if ex.gripper.finger_radius() > 0.0 || !(r1 > 0.0 && r2 >= r1 && level.is_finite()) {
-        return false;
-    }
-    // G is never below the stroke's least value (or it is +inf).
-    if level <= ex.gripper.stroke().min() {
-        return true;
-    }
     let fr = Frame::new(ex, u, r2);
     sc.pieces.clear();
     for k in 0..4 {
@@ -381,10 +383,7 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
     sc.pieces.retain(|p| {
         let mut keep = true;
         for h in &p.valid {
-            let vals = sq.verts().iter().map(|&d| h.at(d));
-            let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            });
+            let (lo, hi) = sq.range(h);
             if lo > 0.0 {
                 keep = false;
             } else if hi > 0.0 {
@@ -406,10 +405,7 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
         let eta = 64.0 * EPS * (h.k0.abs() + (h.k[0].abs() + h.k[1].abs()) * fr.rs) + 1e-300;
         let mut next = Vec::with_capacity(cells.len() * 2);
         for c in &cells {
-            let vals = c.verts().iter().map(|&d| h.at(d));
-            let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-                (a.min(v), b.max(v))
-            });
+            let (lo, hi) = c.range(h);
             if hi <= -eta || lo >= -2.0 * eta {
                 next.push(*c);
                 continue;
@@ -507,8 +503,12 @@ fn slack(u: [f64; 2], h: f64) -> f64 {
 /// can form with `h_lo` <= h' <= h (a direction e, rounding included), or 0 when not even
 /// h = `h_lo` is proven. Shells are proven from the inside out up to the first that fails.
 pub fn proven_radius(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> f64 {
-    if !(h_lo > 0.0 && h_hi >= h_lo) {
+    if ex.gripper.finger_radius() > 0.0 || !(h_lo > 0.0 && h_hi >= h_lo && level.is_finite()) {
         return 0.0;
+    }
+    // G is never below the stroke's least value (or it is +inf).
+    if level <= ex.gripper.stroke().min() {
+        return h_hi;
     }
     let key = [
         u[0].to_bits(),
