@@ -75,6 +75,8 @@ pub fn surface_job(
     axes.check_memory(crate::model::grid::SURFACE_BYTES_PER_CELL)?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = evaluate_timed(ev, part, gripper, axes)?;
+    // An analysis of an earlier surface in this folder describes that one: it goes.
+    set.replaces("", output::names::is_analysis_file);
     output::stage_surface(
         &mut set, "", &surface, part, gripper, &backend, evaluate_s, outputs,
     )?;

@@ -109,8 +109,9 @@ pub fn stage_figures(
 
 /// Stages a whole analysis folder under `prefix`: the surface files when `computed` gives
 /// the backend and the evaluation time (a surface computed with the analysis), report.json,
-/// the cages picture, the pose pictures and the figures. Pose pictures and figures of an
-/// earlier run that this one does not draw are removed when the set is committed.
+/// the cages picture, the pose pictures and the figures. Pose pictures, figures and
+/// verify's files of an earlier run that this one does not write are removed when the
+/// set is committed.
 pub fn stage_analysis(
     set: &mut AtomicDir,
     prefix: &str,
@@ -121,8 +122,9 @@ pub fn stage_analysis(
     report: &Report,
 ) -> Result<Vec<PathBuf>> {
     let name = |n: &str| format!("{prefix}{n}");
+    // verify's files of an earlier report go too, unless this run stages its own.
     set.replaces(prefix, |n| {
-        names::is_pose_png(n) || n == names::FIGURE_BOWL_PNG
+        names::is_pose_png(n) || n == names::FIGURE_BOWL_PNG || names::is_verify_file(n)
     });
     let mut files = Vec::new();
     if let Some((backend, evaluate_s)) = computed {

@@ -100,6 +100,8 @@ pub fn write_surface_dir(
     outputs: Outputs,
 ) -> Result<Vec<PathBuf>> {
     let mut set = AtomicDir::new(dir)?;
+    // An analysis of an earlier surface in this folder describes that one: it goes.
+    set.replaces("", names::is_analysis_file);
     stage_surface(
         &mut set, "", surface, part, gripper, backend, evaluate_s, outputs,
     )?;
@@ -133,6 +135,10 @@ pub fn stage_surface(
         name(names::SURFACE_NPY),
         Box::new(move |w| npy::write_f32(w, shape, &surface.data)),
     )];
+    // Heightmaps of an earlier surface are not left beside this one.
+    set.replaces(prefix, |n| {
+        n == names::SURFACE_GRAY_PNG || n == names::SURFACE_PNG
+    });
     if outputs.png {
         files.push((
             name(names::SURFACE_GRAY_PNG),

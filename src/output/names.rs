@@ -51,6 +51,29 @@ pub fn is_pose_png(name: &str) -> bool {
         .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// True for a file of verify's (verify.json and its pictures): they describe squeezes
+/// against one report, so a new report without them removes them.
+pub fn is_verify_file(name: &str) -> bool {
+    [VERIFY_JSON, VERIFY_PNG, VERIFY_ANIMATION_PNG].contains(&name)
+}
+
+/// True for a file an analysis writes beside its surface (report.json, the cages picture,
+/// the figures, the pose pictures, verify's files): all of them describe one surface, so
+/// a new surface written into the folder removes them.
+pub fn is_analysis_file(name: &str) -> bool {
+    [
+        REPORT_JSON,
+        CAGES_PNG,
+        FIGURE_PNG,
+        FIGURE_3D_PNG,
+        FIGURE_3D_SVG,
+        FIGURE_BOWL_PNG,
+    ]
+    .contains(&name)
+        || is_pose_png(name)
+        || is_verify_file(name)
+}
+
 /// A part's name as one safe path component: letters, digits, '_', '-' and '.' are kept,
 /// anything else (a '/', a space, "..") becomes '_', a leading '.' becomes '_' (no hidden
 /// or parent folders), and an empty name becomes "part": `../../etc/evil` becomes

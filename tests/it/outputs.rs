@@ -348,3 +348,95 @@ fn library_write_surface_dir_honours_outputs() {
     assert_eq!(back.data, s.data);
     assert!(meta.heightmap.gray16.is_none() && meta.heightmap.colour.is_none());
 }
+
+fn analyze_into(out: &Path, part: &str, extra: &[&str]) -> Output {
+    let a = assets();
+    let obj = a.join(format!("parts/{part}.json"));
+    let grip = a.join(format!("grippers/{part}.toml"));
+    let mut args = vec![
+        "analyze",
+        "--object",
+        obj.to_str().unwrap(),
+        "--gripper",
+        grip.to_str().unwrap(),
+        "--nx",
+        "160",
+        "--ntheta",
+        "120",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    run(&args)
+}
+
+#[test]
+fn a_new_surface_removes_the_analysis_and_heightmaps_of_the_old_one() {
+    // analyze writes a whole analysis folder (verify's files too); a surface of another
+    // part into the same folder must not leave a word or a picture of the old one.
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("f");
+    let o = analyze_into(&out, "triangle", &["--verify", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let before = names_in(&out);
+    for n in [
+        "report.json",
+        "verify.json",
+        "surface.png",
+        "pose_1.png",
+        "figure_3d.svg",
+    ] {
+        assert!(before.iter().any(|b| b == n), "{n} missing from {before:?}");
+    }
+    // A file the user put there is not formcage's and stays.
+    std::fs::write(out.join("notes.txt"), b"mine").unwrap();
+    let o = convex39_surface(&out, &["--outputs", "npy,json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        names_in(&out),
+        ["notes.txt", "surface.json", "surface.npy"],
+        "left beside the new surface"
+    );
+    let (s, _) = output::read_surface_dir(&out).unwrap();
+    assert_eq!((s.axes.nx(), s.axes.ntheta()), (301, 211));
+    // With the heightmaps asked for, they are the new surface's.
+    let o = convex39_surface(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        names_in(&out),
+        [
+            "notes.txt",
+            "surface.json",
+            "surface.npy",
+            "surface.png",
+            "surface_gray16.png"
+        ]
+    );
+}
+
+#[test]
+fn an_analysis_without_verify_removes_the_old_verify_files() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("f");
+    let o = analyze_into(&out, "triangle", &["--verify", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let verify_json = std::fs::read(out.join("verify.json")).unwrap();
+    // Verified again: its own verify files, in place.
+    let o = analyze_into(&out, "triangle", &["--verify", "4"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_ne!(std::fs::read(out.join("verify.json")).unwrap(), verify_json);
+    // Not verified: the report has no verification, and no verify file of the old one is
+    // left to contradict it.
+    let o = analyze_into(&out, "triangle", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names = names_in(&out);
+    for n in ["verify.json", "verify.png", "verify_squeezes.png"] {
+        assert!(!names.iter().any(|b| b == n), "{n} left in {names:?}");
+    }
+    assert!(names.iter().any(|b| b == "report.json"));
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
+    assert!(report.get("verification").is_none_or(|v| v.is_null()));
+}
