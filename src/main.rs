@@ -712,7 +712,7 @@ fn analyze_and_verify(a: AnalyzeArgs, verify: Option<VerifyPlan>) -> Result<()> 
             if a.part.object.is_some() || a.part.fingers.is_some() || a.part.gripper.is_some() {
                 eprintln!("warning: --surface given: the part, gripper and grid come from {}/surface.json", dir.display());
             }
-            let source = SurfaceSource::Reuse(s);
+            let source = SurfaceSource::Reuse(s, Some(dir));
             (meta.object, meta.gripper, meta.axes, source, None)
         }
         None => {

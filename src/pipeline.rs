@@ -146,8 +146,10 @@ pub struct AnalyzeRun {
 pub enum SurfaceSource<'a> {
     /// Computed here with the run's evaluator (and written with the analysis).
     Evaluate(&'a Evaluator),
-    /// Computed before (a surface folder read back, an adjustment's evaluation).
-    Reuse(Surface),
+    /// Computed before (a surface folder read back, an adjustment's evaluation), with the
+    /// folder it was read from, if any: an analysis written to another folder removes the
+    /// surface files of an earlier run there, which would not be this report's surface.
+    Reuse(Surface, Option<&'a Path>),
 }
 
 /// Analyses the surface of `source` and writes the analysis folder `out`: the surface
@@ -185,11 +187,17 @@ pub fn analyze_verify_job(
     axes.check_memory(match source {
         SurfaceSource::Evaluate(_) => ANALYZE_BYTES_PER_CELL,
         // The surface is held already (and its files are not written again).
-        SurfaceSource::Reuse(_) => ANALYZE_BYTES_PER_CELL - SURFACE_BYTES_PER_CELL + 4,
+        SurfaceSource::Reuse(..) => ANALYZE_BYTES_PER_CELL - SURFACE_BYTES_PER_CELL + 4,
     })?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = match source {
-        SurfaceSource::Reuse(s) => (s, None, 0.0),
+        SurfaceSource::Reuse(s, from) => {
+            let same = |a: &Path| std::fs::canonicalize(a).ok();
+            if from.is_none_or(|d| same(d).is_none() || same(d) != same(out)) {
+                set.replaces("", output::names::is_surface_file);
+            }
+            (s, None, 0.0)
+        }
         SurfaceSource::Evaluate(ev) => {
             let (s, b, t) = evaluate_timed(ev, part, gripper, axes)?;
             (s, Some(b), t)

@@ -51,6 +51,11 @@ pub fn is_pose_png(name: &str) -> bool {
         .is_some_and(|k| !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()))
 }
 
+/// True for a surface folder's file (surface.npy, surface.json, the heightmaps).
+pub fn is_surface_file(name: &str) -> bool {
+    [SURFACE_NPY, SURFACE_JSON, SURFACE_GRAY_PNG, SURFACE_PNG].contains(&name)
+}
+
 /// True for a file of verify's (verify.json and its pictures): they describe squeezes
 /// against one report, so a new report without them removes them.
 pub fn is_verify_file(name: &str) -> bool {

@@ -440,3 +440,41 @@ fn an_analysis_without_verify_removes_the_old_verify_files() {
         serde_json::from_slice(&std::fs::read(out.join("report.json")).unwrap()).unwrap();
     assert!(report.get("verification").is_none_or(|v| v.is_null()));
 }
+
+#[test]
+fn an_analysis_of_a_surface_folder_elsewhere_removes_the_old_surface_files() {
+    let d = tempfile::tempdir().unwrap();
+    let (old, surf) = (d.path().join("old"), d.path().join("surf"));
+    let o = analyze_into(&old, "triangle", &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = convex39_surface(&surf, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let surf_s = surf.to_str().unwrap();
+    // In place: the surface folder keeps its surface, and gains the analysis.
+    let o = run(&["analyze", "--surface", surf_s, "--out", surf_s]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names = names_in(&surf);
+    for n in ["report.json", "surface.json", "surface.npy", "surface.png"] {
+        assert!(names.iter().any(|b| b == n), "{n} missing from {names:?}");
+    }
+    // Into the triangle's old analysis folder: the triangle's surface files must not stay
+    // beside convex39's report (verify --report would check it against them).
+    let old_s = old.to_str().unwrap();
+    let o = run(&["analyze", "--surface", surf_s, "--out", old_s]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let names = names_in(&old);
+    for n in [
+        "surface.json",
+        "surface.npy",
+        "surface.png",
+        "surface_gray16.png",
+    ] {
+        assert!(!names.iter().any(|b| b == n), "{n} left in {names:?}");
+    }
+    let report: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(old.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["part"]["name"], "convex39");
+    // verify then evaluates the report's own surface again.
+    let o = run(&["verify", "--report", old_s, "--starts", "2"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

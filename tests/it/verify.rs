@@ -124,7 +124,7 @@ fn same_seed_same_verify_json() {
         &part,
         &gripper,
         &surface.axes,
-        formcage::pipeline::SurfaceSource::Reuse(surface.clone()),
+        formcage::pipeline::SurfaceSource::Reuse(surface.clone(), None),
         &AnalyzeOptions::default(),
         &dir,
     )
