@@ -75,10 +75,8 @@ pub fn surface_job(
     axes.check_memory(crate::model::grid::SURFACE_BYTES_PER_CELL)?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = evaluate_timed(ev, part, gripper, axes)?;
-    // An analysis of an earlier surface in this folder describes that one: it goes.
-    set.replaces("", output::names::is_analysis_file);
-    output::stage_surface(
-        &mut set, "", &surface, part, gripper, &backend, evaluate_s, outputs,
+    output::stage_surface_folder(
+        &mut set, &surface, part, gripper, &backend, evaluate_s, outputs,
     )?;
     let files = set.commit()?;
     Ok(SurfaceRun {
@@ -192,8 +190,11 @@ pub fn analyze_verify_job(
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = match source {
         SurfaceSource::Reuse(s, from) => {
-            let same = |a: &Path| std::fs::canonicalize(a).ok();
-            if from.is_none_or(|d| same(d).is_none() || same(d) != same(out)) {
+            // Analysed in place, the folder's surface is this report's; elsewhere an old
+            // surface there is not.
+            let canon = |a: &Path| std::fs::canonicalize(a).ok();
+            let in_place = from.and_then(canon).is_some_and(|d| Some(d) == canon(out));
+            if !in_place {
                 set.replaces("", output::names::is_surface_file);
             }
             (s, None, 0.0)

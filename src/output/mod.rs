@@ -100,12 +100,29 @@ pub fn write_surface_dir(
     outputs: Outputs,
 ) -> Result<Vec<PathBuf>> {
     let mut set = AtomicDir::new(dir)?;
-    // An analysis of an earlier surface in this folder describes that one: it goes.
-    set.replaces("", names::is_analysis_file);
-    stage_surface(
-        &mut set, "", surface, part, gripper, backend, evaluate_s, outputs,
+    stage_surface_folder(
+        &mut set, surface, part, gripper, backend, evaluate_s, outputs,
     )?;
     set.commit()
+}
+
+/// A surface folder's files staged into `set` ([`stage_surface`] at its top), and every
+/// analysis file of an earlier run there marked for removal: it describes that surface,
+/// not this one. What `surface` and a batch's surface job write.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn stage_surface_folder(
+    set: &mut AtomicDir,
+    surface: &Surface,
+    part: &Part,
+    gripper: &Gripper,
+    backend: &BackendInfo,
+    evaluate_s: f64,
+    outputs: Outputs,
+) -> Result<Vec<PathBuf>> {
+    set.replaces("", names::is_analysis_file);
+    stage_surface(
+        set, "", surface, part, gripper, backend, evaluate_s, outputs,
+    )
 }
 
 /// Stages the surface files (surface.npy, the heightmaps when `outputs` asks for them,
