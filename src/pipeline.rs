@@ -75,8 +75,8 @@ pub fn surface_job(
     axes.check_memory(crate::model::grid::SURFACE_BYTES_PER_CELL)?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = evaluate_timed(ev, part, gripper, axes)?;
-    output::stage_surface_folder(
-        &mut set, &surface, part, gripper, &backend, evaluate_s, outputs,
+    output::stage_surface(
+        &mut set, "", &surface, part, gripper, &backend, evaluate_s, outputs,
     )?;
     let files = set.commit()?;
     Ok(SurfaceRun {

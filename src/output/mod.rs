@@ -100,29 +100,10 @@ pub fn write_surface_dir(
     outputs: Outputs,
 ) -> Result<Vec<PathBuf>> {
     let mut set = AtomicDir::new(dir)?;
-    stage_surface_folder(
-        &mut set, surface, part, gripper, backend, evaluate_s, outputs,
+    stage_surface(
+        &mut set, "", surface, part, gripper, backend, evaluate_s, outputs,
     )?;
     set.commit()
-}
-
-/// A surface folder's files staged into `set` ([`stage_surface`] at its top), and every
-/// analysis file of an earlier run there marked for removal: it describes that surface,
-/// not this one. What `surface` and a batch's surface job write.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn stage_surface_folder(
-    set: &mut AtomicDir,
-    surface: &Surface,
-    part: &Part,
-    gripper: &Gripper,
-    backend: &BackendInfo,
-    evaluate_s: f64,
-    outputs: Outputs,
-) -> Result<Vec<PathBuf>> {
-    set.replaces("", names::is_analysis_file);
-    stage_surface(
-        set, "", surface, part, gripper, backend, evaluate_s, outputs,
-    )
 }
 
 /// Stages the surface files (surface.npy, the heightmaps when `outputs` asks for them,
@@ -152,9 +133,11 @@ pub fn stage_surface(
         name(names::SURFACE_NPY),
         Box::new(move |w| npy::write_f32(w, shape, &surface.data)),
     )];
-    // Heightmaps of an earlier surface are not left beside this one.
+    // Nothing that describes an earlier surface under `prefix` is left beside this one:
+    // its heightmaps (written again unless `outputs` leaves them out) and any analysis
+    // of it (an analysis folder stages its own after this, and those are kept).
     set.replaces(prefix, |n| {
-        n == names::SURFACE_GRAY_PNG || n == names::SURFACE_PNG
+        n == names::SURFACE_GRAY_PNG || n == names::SURFACE_PNG || names::is_analysis_file(n)
     });
     if outputs.png {
         files.push((
