@@ -59,11 +59,17 @@
 //!   inside the swept part), and each vertex's arc is a leaf only over the wedge of
 //!   directions in which it can be the top (`arc_wedge`: elsewhere it lies inside a
 //!   neighbouring edge's capsule): on a finely tessellated outline an arc of full width
-//!   2r had overlapped dozens of pieces in every merge.
+//!   2r had overlapped dozens of pieces in every merge. The leaves are chains of pieces:
+//!   walked left to right along the top, a piece that overlaps only the last intervals of
+//!   the chain before it is merged into that chain's tail at once (along a convex stretch
+//!   each offset edge meets the next arc at a tangent, and the joint costs one dominance
+//!   test), so a convex part's disc envelope is one or two leaves built in O(N), where a
+//!   leaf per piece had cost some fifteen levels of merges copying the whole top.
 //!
 //! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
-//! chains: three for a convex part, which costs O(N) and no sorting; about N for a jagged
-//! one), whatever the number k of pieces a vertical line meets; for point fingers on the
+//! chains, or chains of disc pieces: one to three for a convex part, which costs O(N) and
+//! no sorting; about N for a jagged one with point fingers, a third of its pieces with
+//! discs), whatever the number k of pieces a vertical line meets; for point fingers on the
 //! hull, O(h + sum of c log c) over the upper hull's h pockets of c edges each. The
 //! result has O(N) slabs (O(N alpha(N)) for discs). Emitting a finger's slabs walks the
 //! cells, finding each run's breakpoint by a galloping search: O(min(slabs, n_x log
@@ -369,6 +375,34 @@ fn arc_wedge(prev: [f64; 2], v: [f64; 2], next: [f64; 2]) -> Option<(f64, f64)> 
     (t0 <= t1).then(|| (t0.max(-1.0), t1.min(1.0)))
 }
 
+/// Disc fingers: the most intervals at the end of a leaf that a piece may overlap and still
+/// be merged into it (`UProfile::disc_leaves`); a piece reaching further back starts a new
+/// leaf, so that adding a piece stays O(1).
+const TAIL: usize = 2;
+
+/// Disc fingers: the edge from a to b offset by r along its upward normal, as a piece and
+/// its span, when it can be the top: not vertical (the arcs at its ends cover a vertical
+/// edge's offset), with dx of the sign `want` where that is not 0 (see
+/// `UProfile::build_top_turning`), and of positive width after the offset.
+fn edge_offset(a: [f64; 2], b: [f64; 2], r: f64, want: i8) -> Option<(Piece, f64, f64)> {
+    if a[0] == b[0] || (want != 0 && dx_sign(b[0] - a[0]) != want) {
+        return None;
+    }
+    let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = dx.hypot(dy);
+    let (nx, ny) = (-dy / len * r, dx / len * r);
+    let (u0, u1) = (a[0] + nx, b[0] + nx);
+    (u0 < u1).then(|| {
+        let piece = Piece::Line {
+            u0,
+            y0: a[1] + ny,
+            slope: (b[1] - a[1]) / (b[0] - a[0]),
+        };
+        (piece, u0, u1)
+    })
+}
+
 /// The divide and conquer's two levels, used in turn: level `cur` (the source of the next
 /// merges) and the other (their destination).
 fn source_and_next(lv: &mut [Level; 2], cur: usize) -> (&Level, &mut Level) {
@@ -642,6 +676,11 @@ pub struct UProfile {
     keep: Vec<u32>,
     split: Vec<u32>,
     cuts: Vec<f64>,
+    /// Disc fingers: the tail of a leaf and the piece merged into it (`disc_leaves`).
+    tail: Level,
+    /// The leaves of the last divide and conquer (`build_top_turning`), for tests and
+    /// measurements; 0 after `build_top_hull`.
+    leaves: usize,
     tmp: std::cell::RefCell<Vec<Prim>>,
 }
 
@@ -696,8 +735,9 @@ impl UProfile {
             self.lines.push(GAP_LINE);
         } else {
             lv[0].clear();
-            self.disc_leaves(poly, r, want, &mut lv[0]);
+            self.disc_leaves(poly, r, want, disc_tolerance(poly, r), &mut lv[0]);
         }
+        self.leaves = lv[0].nodes.len();
         // Merge neighbours (in the order of the boundary, so that they lie near each other)
         // level by level until one envelope is left.
         let cur = if r == 0.0 {
@@ -760,6 +800,7 @@ impl UProfile {
         self.starts.clear();
         self.members.clear();
         self.r = 0.0;
+        self.leaves = 0;
         let mut lv = std::mem::take(&mut self.levels);
         let (n, m) = (poly.len(), hull.len());
         let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
@@ -1073,48 +1114,117 @@ impl UProfile {
         self.signs = signs;
     }
 
-    /// Disc fingers: each edge's segment offset by r along its upward normal (only the
-    /// edges with dx of the sign `want`, where it is not 0: see build_top_turning), and an
-    /// arc at every vertex (the rest of the capsules' tops), each arc's leaf cut to the
-    /// wedge of directions in which it can be the top ([`arc_wedge`]); each piece is a
-    /// leaf, in boundary order.
-    fn disc_leaves(&mut self, poly: &[[f64; 2]], r: f64, want: i8, out: &mut Level) {
+    /// Disc fingers: the pieces (each kept edge's segment offset by r, each vertex's arc
+    /// over its wedge, [`arc_wedge`]) and the leaves of the divide and conquer, into `out`.
+    ///
+    /// The boundary is walked in the direction in which its kept edges run left to right
+    /// (backwards on a counter-clockwise outline, whose top runs right to left), so that
+    /// along a convex stretch each piece begins where the one before it ends. A piece that
+    /// overlaps no more than the last [`TAIL`] intervals of the leaf before it is merged
+    /// into that leaf at once: the tail alone is merged with the piece, exactly as
+    /// [`merge_sets`](Self::merge_sets) would merge the whole leaf with it (the intervals
+    /// before the piece are copied unchanged by that merge). Any other piece starts a new
+    /// leaf. A convex part is thus one or two leaves, built in O(N), where a leaf per piece
+    /// had cost some fifteen levels of merges copying the whole boundary (three quarters of
+    /// a regular 10,000-gon's disc surface); a jagged outline's teeth chain the same way.
+    fn disc_leaves(&mut self, poly: &[[f64; 2]], r: f64, want: i8, tol: f64, out: &mut Level) {
         let n = poly.len();
-        for k in 0..n {
+        let backwards = want < 0;
+        let mut tail = std::mem::take(&mut self.tail);
+        for step in 0..n {
+            let k = if backwards { n - 1 - step } else { step };
             let p = poly[k];
             let prev = poly[if k == 0 { n - 1 } else { k - 1 }];
-            let (a, b) = (poly[k], poly[if k + 1 == n { 0 } else { k + 1 }]);
-            if let Some((t0, t1)) = arc_wedge(prev, p, b) {
+            let next = poly[if k + 1 == n { 0 } else { k + 1 }];
+            let arc = arc_wedge(prev, p, next).map(|(t0, t1)| {
+                (
+                    Piece::Arc { cx: p[0], cy: p[1] },
+                    p[0] + r * t0,
+                    p[0] + r * t1,
+                )
+            });
+            let line = edge_offset(p, next, r, want);
+            let (first, second) = if backwards { (line, arc) } else { (arc, line) };
+            for (piece, lo, hi) in [first, second].into_iter().flatten() {
                 let i = self.pieces.len() as u32;
-                self.pieces.push(Piece::Arc { cx: p[0], cy: p[1] });
-                let mut node = out.open(p[0] + r * t0);
-                out.push_set(&mut node, p[0] + r * t1, &[i]);
-                out.nodes.push(node);
-            }
-            if a[0] == b[0] {
-                // A vertical edge's offset is vertical: the arcs at its ends cover it.
-                continue;
-            }
-            if want != 0 && dx_sign(b[0] - a[0]) != want {
-                continue;
-            }
-            let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len = dx.hypot(dy);
-            let (nx, ny) = (-dy / len * r, dx / len * r);
-            let (u0, u1) = (a[0] + nx, b[0] + nx);
-            if u0 < u1 {
-                let i = self.pieces.len() as u32;
-                self.pieces.push(Piece::Line {
-                    u0,
-                    y0: a[1] + ny,
-                    slope: (b[1] - a[1]) / (b[0] - a[0]),
-                });
-                let mut node = out.open(u0);
-                out.push_set(&mut node, u1, &[i]);
-                out.nodes.push(node);
+                self.pieces.push(piece);
+                self.chain_piece(out, &mut tail, i, lo, hi, r, tol);
             }
         }
+        self.tail = tail;
+    }
+
+    /// Adds piece i, spanning [lo, hi], to the leaves in `out` (see
+    /// [`disc_leaves`](Self::disc_leaves)); `tail` is scratch.
+    #[allow(clippy::too_many_arguments)]
+    fn chain_piece(
+        &mut self,
+        out: &mut Level,
+        tail: &mut Level,
+        i: u32,
+        lo: f64,
+        hi: f64,
+        r: f64,
+        tol: f64,
+    ) {
+        if let Some(&leaf) = out.nodes.last() {
+            let xs = out.xs_of(leaf);
+            let n = leaf.n as usize;
+            // The leaf's intervals from i0 on reach past lo (none when i0 = n).
+            let mut i0 = n;
+            while i0 > 0 && xs[i0] > lo && n - i0 <= TAIL {
+                i0 -= 1;
+            }
+            if lo >= xs[0] && n - i0 <= TAIL {
+                let mut node = leaf;
+                let [a, l] = out.sets[(leaf.s0 + leaf.n) as usize - 1];
+                let last = (l == 1).then(|| out.pool[a as usize]);
+                if let (true, Some(q)) = (i0 + 1 == n && hi > xs[n], last) {
+                    // The common joint of a convex stretch (an edge's offset and the next
+                    // vertex's arc, tangent where they meet): the piece overlaps only the
+                    // leaf's last interval, held by one piece q, and q lies above it
+                    // there. The merge would keep q on the overlap (q, the lower index,
+                    // stays where each lies above the other) and add the rest of the
+                    // piece: so does this, without the merge.
+                    let (pq, pi) = (&self.pieces[q as usize], &self.pieces[i as usize]);
+                    if dominates(pq, pi, lo.max(xs[n - 1]), xs[n], r, tol) {
+                        out.push_set(&mut node, hi, &[i]);
+                        *out.nodes.last_mut().unwrap() = node;
+                        return;
+                    }
+                }
+                if i0 == n {
+                    // At or past the leaf's end: merge_sets would add a gap, then the piece.
+                    if xs[n] < lo {
+                        out.push_set(&mut node, lo, &[]);
+                    }
+                    out.push_set(&mut node, hi, &[i]);
+                } else {
+                    // The tail and the piece, as two envelopes of a level of their own.
+                    tail.clear();
+                    let mut t = tail.open(xs[i0]);
+                    for k in i0..n {
+                        let [a, l] = out.sets[leaf.s0 as usize + k];
+                        let set = &out.pool[a as usize..(a + l) as usize];
+                        tail.push_set(&mut t, xs[k + 1], set);
+                    }
+                    let mut q = tail.open(lo);
+                    tail.push_set(&mut q, hi, &[i]);
+                    // The leaf is the last node of `out`: its tail is the end of each buffer.
+                    let first = out.sets[leaf.s0 as usize + i0][0];
+                    out.xs.truncate(leaf.x0 as usize + i0 + 1);
+                    out.sets.truncate(leaf.s0 as usize + i0);
+                    out.pool.truncate(first as usize);
+                    node.n = i0 as u32;
+                    self.merge_sets_into(tail, t, q, out, &mut node, r, tol);
+                }
+                *out.nodes.last_mut().unwrap() = node;
+                return;
+            }
+        }
+        let mut node = out.open(lo);
+        out.push_set(&mut node, hi, &[i]);
+        out.nodes.push(node);
     }
 
     /// Piece p (from `lines` for point fingers).
@@ -1235,52 +1345,69 @@ impl UProfile {
         tol: f64,
     ) -> Node {
         let (a, b) = src.ordered(a, b);
+        let mut node = dst.open(src.xs_of(a)[0]);
+        self.merge_sets_into(src, a, b, dst, &mut node, r, tol);
+        node
+    }
+
+    /// [`merge_sets`](Self::merge_sets) appending to `node`, the last node of `dst`, whose
+    /// last boundary is where the merge begins (the leftmost start of a and b).
+    #[allow(clippy::too_many_arguments)]
+    fn merge_sets_into(
+        &mut self,
+        src: &Level,
+        a: Node,
+        b: Node,
+        dst: &mut Level,
+        node: &mut Node,
+        r: f64,
+        tol: f64,
+    ) {
+        let (a, b) = src.ordered(a, b);
         let (ax, bx) = (src.xs_of(a), src.xs_of(b));
         let set = |n: Node, k: usize| {
             let [s, l] = src.sets[n.s0 as usize + k];
             &src.pool[s as usize..(s + l) as usize]
         };
         let (na, nb) = (a.n as usize, b.n as usize);
-        let mut node = dst.open(ax[0]);
         let mut i = 0;
         while i < na && ax[i + 1] <= bx[0] {
-            dst.push_set(&mut node, ax[i + 1], set(a, i));
+            dst.push_set(node, ax[i + 1], set(a, i));
             i += 1;
         }
         if i < na && ax[i] < bx[0] {
-            self.push_pruned(dst, &mut node, ax[i], bx[0], set(a, i), &[], r, tol);
+            self.push_pruned(dst, node, ax[i], bx[0], set(a, i), &[], r, tol);
         } else if i == na && ax[na] < bx[0] {
-            dst.push_set(&mut node, bx[0], &[]);
+            dst.push_set(node, bx[0], &[]);
         }
         let mut x = bx[0];
         let mut j = 0;
         while i < na && j < nb {
             let (ha, hb) = (ax[i + 1], bx[j + 1]);
             let hi = ha.min(hb);
-            self.push_pruned(dst, &mut node, x, hi, set(a, i), set(b, j), r, tol);
+            self.push_pruned(dst, node, x, hi, set(a, i), set(b, j), r, tol);
             x = hi;
             i += (ha == hi) as usize;
             j += (hb == hi) as usize;
         }
         if i < na {
             if ax[i] < x {
-                self.push_pruned(dst, &mut node, x, ax[i + 1], set(a, i), &[], r, tol);
+                self.push_pruned(dst, node, x, ax[i + 1], set(a, i), &[], r, tol);
                 i += 1;
             }
             for i in i..na {
-                dst.push_set(&mut node, ax[i + 1], set(a, i));
+                dst.push_set(node, ax[i + 1], set(a, i));
             }
         }
         if j < nb {
             if bx[j] < x {
-                self.push_pruned(dst, &mut node, x, bx[j + 1], set(b, j), &[], r, tol);
+                self.push_pruned(dst, node, x, bx[j + 1], set(b, j), &[], r, tol);
                 j += 1;
             }
             for j in j..nb {
-                dst.push_set(&mut node, bx[j + 1], set(b, j));
+                dst.push_set(node, bx[j + 1], set(b, j));
             }
         }
-        node
     }
 
     /// Appends the interval (last boundary, hi) of `node` with the members of `p` and `q`
@@ -1350,6 +1477,15 @@ impl UProfile {
             dst.push_set(node, c, &self.keep);
             x = c;
         }
+    }
+
+    /// The leaves the last [`build_top`](Self::build_top) or
+    /// [`build_top_turning`](Self::build_top_turning) merged (0 after
+    /// [`build_top_hull`](Self::build_top_hull), whose pockets are enveloped on their own):
+    /// for point fingers its x-monotone chains, for disc fingers its chains of pieces
+    /// ([`disc_leaves`](Self::disc_leaves)).
+    pub fn leaf_count(&self) -> usize {
+        self.leaves
     }
 
     /// The number of slabs (intervals between breakpoints).

@@ -136,6 +136,49 @@ fn jagged_slabs_hold_few_members() {
     }
 }
 
+/// Disc fingers on a convex outline: the pieces along its top (offset edges and the arcs
+/// between them) chain into one or two leaves, built in one pass, not a leaf per piece
+/// merged level by level; the envelope still matches the reference. A jagged outline's
+/// pieces chain too, into fewer leaves than it has pieces.
+#[test]
+fn disc_pieces_of_a_convex_outline_chain_into_few_leaves() {
+    let convex = shapes::regular_vertices(3000, 40.0);
+    for t in 0..8 {
+        let th = 0.37 * t as f64 + 0.05;
+        let poly = turned(&convex, th);
+        for r in [0.01, 1.0, 15.0] {
+            let mut prof = UProfile::default();
+            prof.build_top(&poly, r);
+            let leaves = prof.leaf_count();
+            assert!(
+                (1..=3).contains(&leaves),
+                "r {r}, theta {th}: {leaves} leaves"
+            );
+            let e = check_profile(&poly, r, 7000 + t);
+            assert!(e <= 1e-9, "r {r}, theta {th}: error {e:e} of the size");
+            // The bottom profile (the part mirrored, a clockwise outline) likewise.
+            let mirrored: Vec<[f64; 2]> = poly.iter().map(|p| [p[0], -p[1]]).collect();
+            prof.build_top(&mirrored, r);
+            let leaves = prof.leaf_count();
+            assert!(
+                (1..=3).contains(&leaves),
+                "mirrored, r {r}: {leaves} leaves"
+            );
+            let e = check_profile(&mirrored, r, 8000 + t);
+            assert!(
+                e <= 1e-9,
+                "mirrored, r {r}, theta {th}: error {e:e} of the size"
+            );
+        }
+    }
+    let jagged = turned(&shapes::jagged_vertices(2000, 40.0), 0.3);
+    let mut prof = UProfile::default();
+    prof.build_top(&jagged, 0.7);
+    // Its top has 2993 pieces (a leaf each without the chains); chained, 948 leaves.
+    let leaves = prof.leaf_count();
+    assert!(leaves < 1500, "{leaves} leaves");
+}
+
 /// The whole fast path on jagged and comb parts against the reference (the surface rule of
 /// the other comparisons: 1e-5 of the diameter), point and disc fingers.
 #[test]
