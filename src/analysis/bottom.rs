@@ -39,7 +39,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
 
 use super::edge_tree::{Candidates, Cost, EdgeTree};
@@ -249,17 +249,27 @@ impl<'a> Exact<'a> {
     pub fn heights_tree(&self, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
         let (x, theta) = (u[0], u[1] / self.rho);
         let (s, c) = theta.sin_cos();
-        self.tree_heights(s, c, x, cost)
+        self.tree_heights(s, c, x, None, cost)
     }
-    fn tree_heights(&self, s: f64, c: f64, x: f64, cost: &mut Cost) -> [f64; 4] {
+    /// The heights by the tree's walk; with `leads`, each finger's walk tries the edge
+    /// that held its top last first (`EdgeTree::top_led`: the same bits).
+    fn tree_heights(
+        &self,
+        s: f64,
+        c: f64,
+        x: f64,
+        leads: Option<&[Cell<u32>; 4]>,
+        cost: &mut Cost,
+    ) -> [f64; 4] {
         let f = self.gripper.fingers();
         let r = self.gripper.finger_radius();
         let t = &self.tree;
+        let l = |k: usize| leads.map(|l| &l[k]);
         [
-            t.top(s, c, x, f[0], r, false, cost),
-            t.top(s, c, x, f[1], r, false, cost),
-            -t.top(s, c, x, f[2], r, true, cost),
-            -t.top(s, c, x, f[3], r, true, cost),
+            t.top_led(s, c, x, f[0], r, false, l(0), cost),
+            t.top_led(s, c, x, f[1], r, false, l(1), cost),
+            -t.top_led(s, c, x, f[2], r, true, l(2), cost),
+            -t.top_led(s, c, x, f[3], r, true, l(3), cost),
         ]
     }
     /// The same heights by the plain loop over every edge (O(N) per call): the baseline
@@ -370,6 +380,9 @@ struct Local {
     focus_refused: bool,
     /// The finger of each plate whose bound [`window_not_below`] tries first.
     lead: [usize; 2],
+    /// Each finger's edge that held its top at the last call answered by the tree (a
+    /// hint for `EdgeTree::top_led`).
+    tree_leads: [Cell<u32>; 4],
 }
 
 thread_local! {
@@ -401,6 +414,7 @@ thread_local! {
             focus: None,
             focus_refused: false,
             lead: [0, 2],
+            tree_leads: [const { Cell::new(0) }; 4],
         })
     };
 }
@@ -462,7 +476,7 @@ impl Local {
             }
             window_heights(ex, w, theta, s, c, x, cost)
         } else {
-            ex.tree_heights(s, c, x, cost)
+            ex.tree_heights(s, c, x, Some(&self.tree_leads), cost)
         };
         self.memo[slot] = (key, h);
         Some(h)

@@ -58,6 +58,28 @@
 //! A window with more than `cap` candidates for a finger is refused (the caller uses the
 //! tree). Which windows to build, and when, is the evaluator's business
 //! ([`Exact`](super::bottom::Exact)'s per-thread windows).
+//!
+//! **Disc fingers on fine outlines.** A disc of radius r resting on a finely tessellated
+//! outline has hundreds of edges within r of its contact whose capsule tops lie close
+//! below the top. Three things keep a call to a few of them, none of which changes a bit:
+//! - a node's (and a window candidate's) bound on a disc's line is its capsule's own top
+//!   (`round_capsule_bound`: the box bound, the axis's highest point within the radius
+//!   plus the radius, rises r tan(slope) too high over every node within r of a sloped
+//!   contact), with a margin for the square roots' rounding;
+//! - each finger's query first tries the edge that held its top at the last query
+//!   ([`Candidates`]' lead in a window, a per-thread lead for the tree: `top_led`): the
+//!   window's bounds, over the whole window, ranked the candidates nearly backwards at
+//!   most poses, so the scan had found them one higher than the other; from the lead's
+//!   height the rest fall under the bounds. The maximum is the same in any order, and a
+//!   +0/-0 tie is caught at whichever of the two comes second;
+//! - the bound of `top_among_first` (is G surely at least a level?) starts from the lead,
+//!   the best lower bound there is; on a regular 10,000-gon with r = 1 it decides 94 % of
+//!   a squeeze's samples, where it had decided none.
+//! - an edge that crosses the line at every pose of a window raises its least top by r
+//!   (a disc about its crossing point reaches r higher), less the same margin.
+//!
+//! Point fingers keep the plain order (their windows' first candidate is mostly the top
+//! already; the lead measured a few per cent slower on the zig-zag 10,000-gon).
 
 use crate::eval::reference;
 
@@ -100,6 +122,9 @@ impl Cost {
 pub struct Candidates {
     list: Vec<Candidate>,
     tree: bool,
+    /// The candidate that held the top at the last query ([`EdgeTree::top_among`]), tried
+    /// first at the next: a hint, which only decides how soon a scan ends.
+    lead: std::cell::Cell<u32>,
 }
 
 impl Candidates {
@@ -243,20 +268,32 @@ fn window_edge(
     out: &mut Vec<Candidate>,
 ) {
     // The edge's highest possible top over the window: its segment grown by the finger's
-    // radius and the movement.
-    let Some(ub) = capsule_bound(a, b, f, r + mm + slop).map(|ub| ub + slop) else {
+    // radius and the movement (for disc fingers the capsule's own top, see
+    // `round_capsule_bound`).
+    let rho = r + mm + slop;
+    let Some(mut ub) = capsule_bound(a, b, f, rho) else {
         return;
     };
+    if r > 0.0 {
+        if let Some(v) = round_capsule_bound(a, b, f, rho) {
+            ub = ub.min(v);
+        }
+    }
+    let ub = ub + slop;
     if ub < *lb {
         return;
     }
     let (l, h) = if a[0] <= b[0] { (a, b) } else { (b, a) };
     // Both ends clear of the line by more than any movement: the edge crosses it at every
     // pose of the window, no lower than its lowest point within mm of the line at the
-    // centre, less mm.
+    // centre, less mm; and a disc about that point reaches r higher on the line (less
+    // the square roots' rounding, as in `round_capsule_bound`).
     if l[0] < f - mm && h[0] > f + mm {
         let at = |x: f64| l[1] + (x - l[0]) / (h[0] - l[0]) * (h[1] - l[1]);
-        let low = at(f - mm).min(at(f + mm)) - mm - slop;
+        let mut low = at(f - mm).min(at(f + mm)) - mm - slop;
+        if r > 0.0 {
+            low += r - 1e-7 * (r + f.abs() + l[0].abs().max(h[0].abs()));
+        }
         if low > *lb {
             *lb = low;
         }
@@ -275,6 +312,7 @@ fn finish_window(cands: &mut Candidates, lb: f64, cap: usize) -> bool {
     }
     out.sort_by(|p, q| q.ub.total_cmp(&p.ub));
     cands.tree = false;
+    cands.lead.set(0);
     true
 }
 
@@ -299,7 +337,10 @@ impl<'a> EdgeTree<'a> {
     /// (s, c, x) (mirrored in y by `ys`), grown by its radius plus `grow`, meets the line
     /// x = f with a highest possible top (plus `slop`) of at least `*floor`, the more
     /// promising child first. `leaf` gets each leaf reached and may raise `*floor`; it
-    /// returns false to stop the walk, and then so does this.
+    /// returns false to stop the walk, and then so does this. With `disc` (r > 0) a
+    /// node's bound is also its capsule's own top (`round_capsule_bound`); point fingers
+    /// keep the box bound alone (their capsules are thin, the box is nearly as tight, and
+    /// the square roots had made the zig-zag 10,000-gon's `analyze` a third slower).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn walk(
@@ -311,6 +352,7 @@ impl<'a> EdgeTree<'a> {
         ys: f64,
         grow: f64,
         slop: f64,
+        disc: bool,
         cost: &mut Cost,
         floor: &mut f64,
         mut leaf: impl FnMut(&Node, &mut f64, &mut Cost) -> bool,
@@ -324,8 +366,13 @@ impl<'a> EdgeTree<'a> {
             cost.nodes += 1;
             let nd = &self.nodes[k];
             let (p, q) = (place(nd.p, s, c, x), place(nd.q, s, c, x));
-            capsule_bound([p[0], ys * p[1]], [q[0], ys * q[1]], f, nd.rad + grow)
-                .map(|ub| ub + slop)
+            let (p, q) = ([p[0], ys * p[1]], [q[0], ys * q[1]]);
+            let rho = nd.rad + grow;
+            let ub = capsule_bound(p, q, f, rho)?;
+            if !disc {
+                return Some(ub + slop);
+            }
+            Some(round_capsule_bound(p, q, f, rho).map_or(ub, |v| v.min(ub)) + slop)
         };
         if let Some(ub) = bound(0, cost) {
             stack[0] = (0, ub);
@@ -368,6 +415,27 @@ impl<'a> EdgeTree<'a> {
     /// polygon, i.e. `-reference::bot`). `-inf` when the line misses.
     #[allow(clippy::too_many_arguments)]
     pub fn top(&self, s: f64, c: f64, x: f64, f: f64, r: f64, flip: bool, cost: &mut Cost) -> f64 {
+        self.top_led(s, c, x, f, r, flip, None, cost)
+    }
+
+    /// [`top`](Self::top), for disc fingers (r > 0) with the edge that held the top at the
+    /// last query (`lead`, updated here) tried first: the same bits, the maximum being the
+    /// same in any order (a +0/-0 tie is caught at whichever of the two comes second).
+    /// Where a disc rests on a finely tessellated outline, hundreds of edges lie within the
+    /// nodes' bounds of the top and the walk, finding them one higher than the other, went
+    /// through most of them; from the lead's height it prunes them.
+    #[allow(clippy::too_many_arguments)]
+    pub fn top_led(
+        &self,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        r: f64,
+        flip: bool,
+        lead: Option<&std::cell::Cell<u32>>,
+        cost: &mut Cost,
+    ) -> f64 {
         let n = self.verts.len();
         if n == 0 {
             return f64::NEG_INFINITY;
@@ -377,6 +445,16 @@ impl<'a> EdgeTree<'a> {
         let grow = r + slop;
         let mut best = f64::NEG_INFINITY;
         let mut tie = false;
+        let lead = lead.filter(|_| r > 0.0);
+        let mut won = None;
+        if let Some(e) = lead.map(|l| l.get() as usize).filter(|&e| e < n) {
+            let a = place(self.verts[e], s, c, x);
+            let b = place(self.verts[(e + 1) % n], s, c, x);
+            if !(f < a[0].min(b[0]) - reach || f > a[0].max(b[0]) + reach) {
+                cost.edges += 1;
+                best = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
+            }
+        }
         self.walk(
             s,
             c,
@@ -385,6 +463,7 @@ impl<'a> EdgeTree<'a> {
             ys,
             grow,
             slop,
+            r > 0.0,
             cost,
             &mut best,
             |nd, best, cost| {
@@ -397,6 +476,7 @@ impl<'a> EdgeTree<'a> {
                         let v = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
                         if v > *best {
                             *best = v;
+                            won = Some(e);
                         } else if v == *best && v.to_bits() != best.to_bits() {
                             tie = true;
                         }
@@ -406,6 +486,9 @@ impl<'a> EdgeTree<'a> {
                 true
             },
         );
+        if let (Some(l), Some(e)) = (lead, won) {
+            l.set(e as u32);
+        }
         if tie {
             cost.fallbacks += 1;
             return self.top_linear(s, c, x, f, r, flip, cost);
@@ -476,24 +559,37 @@ impl<'a> EdgeTree<'a> {
         // The least top over the window found so far: an edge that crosses the line at
         // every pose of the window, at no less than this height.
         let mut lb = f64::NEG_INFINITY;
-        let complete = self.walk(s0, c0, x0, f, ys, grow, slop, cost, &mut lb, |nd, lb, _| {
-            let mut a = place(self.verts[nd.lo], s0, c0, x0);
-            a[1] *= ys;
-            for e in nd.lo..nd.hi {
-                let (va, vb) = (self.verts[e], self.verts[(e + 1) % n]);
-                let mut b = place(vb, s0, c0, x0);
-                b[1] *= ys;
-                window_edge(va, vb, a, b, f, r, mm, slop, lb, out);
-                a = b;
-            }
-            if out.len() > 4 * cap {
-                out.retain(|c| c.ub >= *lb);
-                if out.len() > cap {
-                    return false;
+        let disc = r > 0.0;
+        let complete = self.walk(
+            s0,
+            c0,
+            x0,
+            f,
+            ys,
+            grow,
+            slop,
+            disc,
+            cost,
+            &mut lb,
+            |nd, lb, _| {
+                let mut a = place(self.verts[nd.lo], s0, c0, x0);
+                a[1] *= ys;
+                for e in nd.lo..nd.hi {
+                    let (va, vb) = (self.verts[e], self.verts[(e + 1) % n]);
+                    let mut b = place(vb, s0, c0, x0);
+                    b[1] *= ys;
+                    window_edge(va, vb, a, b, f, r, mm, slop, lb, out);
+                    a = b;
                 }
-            }
-            true
-        });
+                if out.len() > 4 * cap {
+                    out.retain(|c| c.ub >= *lb);
+                    if out.len() > cap {
+                        return false;
+                    }
+                }
+                true
+            },
+        );
         if !complete {
             return false;
         }
@@ -569,10 +665,36 @@ impl<'a> EdgeTree<'a> {
         let mut best = f64::NEG_INFINITY;
         let mut tie = false;
         cost.windowed += 1;
-        for cd in &cands.list {
+        // The edge that held the top at the last query first. A descent's queries lie near
+        // each other, so it mostly holds it again, and the scan below, in the order of the
+        // window's bounds, then ends at the first bound under it. (In that order alone the
+        // scan of a disc on a finely tessellated outline went through dozens of edges, each
+        // higher than the one before: the bounds, over the whole window, rank them nearly
+        // backwards at most poses.) The maximum is the same in any order; a +0/-0 tie is
+        // caught as before, at whichever of the two comes second.
+        let lead = if r > 0.0 {
+            cands.lead.get() as usize
+        } else {
+            usize::MAX
+        };
+        let mut won = lead;
+        if let Some(cd) = cands.list.get(lead) {
+            cost.scanned += 1;
+            if !cd.misses(f, mq, reach) {
+                cost.placed += 1;
+                if let Some((a, b)) = cd.place_on(s, c, x, f, reach, ys) {
+                    cost.edges += 1;
+                    best = reference::capsule_top(a, b, f, r);
+                }
+            }
+        }
+        for (k, cd) in cands.list.iter().enumerate() {
             // Highest bound first: the rest are strictly below what is found.
             if cd.ub < best {
                 break;
+            }
+            if k == lead {
+                continue;
             }
             cost.scanned += 1;
             // Misses the line (so the leaf's test below would skip it too), or is strictly
@@ -596,9 +718,13 @@ impl<'a> EdgeTree<'a> {
             let v = reference::capsule_top(a, b, f, r);
             if v > best {
                 best = v;
+                won = k;
             } else if v == best && v.to_bits() != best.to_bits() {
                 tie = true;
             }
+        }
+        if r > 0.0 {
+            cands.lead.set(won as u32);
         }
         if tie {
             cost.fallbacks += 1;
@@ -631,16 +757,29 @@ impl<'a> EdgeTree<'a> {
         let ys = if flip { -1.0 } else { 1.0 };
         let (slop, reach) = self.margins(x, f, r);
         let mq = mq + 2.0 * slop;
-        for cd in &cands.list {
+        // The edge that held the top at the last full query first (`top_among`'s lead):
+        // near it, it mostly holds the top again, the best bound there is.
+        let meets = |cd: &Candidate, cost: &mut Cost| {
             if cd.misses(f, mq, reach) {
-                continue;
+                return f64::NEG_INFINITY;
             }
             cost.placed += 1;
             let Some((a, b)) = cd.place_on(s, c, x, f, reach, ys) else {
-                continue;
+                return f64::NEG_INFINITY;
             };
             cost.edges += 1;
-            let v = reference::capsule_top(a, b, f, r);
+            reference::capsule_top(a, b, f, r)
+        };
+        if r > 0.0 {
+            if let Some(cd) = cands.list.get(cands.lead.get() as usize) {
+                let v = meets(cd, cost);
+                if v > f64::NEG_INFINITY {
+                    return v;
+                }
+            }
+        }
+        for cd in &cands.list {
+            let v = meets(cd, cost);
             if v > f64::NEG_INFINITY {
                 return v;
             }
@@ -709,6 +848,24 @@ fn capsule_bound(p: [f64; 2], q: [f64; 2], f: f64, rho: f64) -> Option<f64> {
         return None;
     }
     Some((p[1] + lo * dy).max(p[1] + hi * dy) + rho)
+}
+
+/// For a wide capsule (disc fingers, or a window's reach): the capsule's own top on the
+/// line x = f, a tighter bound than [`capsule_bound`]'s (which adds the radius to the axis's
+/// highest point within the radius of the line, as if the capsule were a box). Where a disc
+/// rests on a finely tessellated outline that box reaches up to r tan(slope) too high over
+/// every node within r of the contact, and the walk went through hundreds of edges a
+/// finger; the capsule's top is too high only by the node's radius.
+///
+/// Rounding: `reference::capsule_top` near a vertical tangent of an end arc or of an
+/// offset segment loses up to sqrt(12 eps) rho + sqrt(4 eps rho |x|) < 7e-8 (rho + |x|)
+/// to the square root's cancellation; 1e-7 (rho + |f| + |x|) is added. None where the
+/// computed top is not finite (the line grazes the capsule): the box bound stands there.
+#[inline]
+fn round_capsule_bound(p: [f64; 2], q: [f64; 2], f: f64, rho: f64) -> Option<f64> {
+    let v = reference::capsule_top(p, q, f, rho);
+    v.is_finite()
+        .then(|| v + 1e-7 * (rho + f.abs() + p[0].abs().max(q[0].abs())))
 }
 
 /// Builds the node for edges `lo..hi` and its subtree; returns its index.

@@ -385,3 +385,60 @@ fn bounded_calls_and_windows_from_windows_equal_the_reference() {
         assert!(derived > 0, "{name}: no window was built from another");
     }
 }
+
+/// Disc fingers on a finely tessellated convex part: near the contact dozens of edges lie
+/// within a window's slack of the top, and the window's bounds rank them nearly backwards.
+/// A descent's calls try the edge that held the top last first (the candidates' lead), so
+/// a call computes a few capsules, not dozens; and a bound from that edge decides most of
+/// the samples that are not lower. The squeeze (a descent sliding some 15 mm, thousands of
+/// calls) ends where the tree alone ends it, bit for bit. Fails without the lead (149
+/// capsules a call, and not one sample decided by a bound; with it 12, and 94 % bounded).
+#[test]
+fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
+    let part = shapes::regular(10_000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
+    let ex = Exact::new(&part, &g);
+    let u0 = ex.from_pose(-14.88, 2.57);
+    let (u, gu, steps, _) = bottom::refine_counted(&ex, u0, 0.06, &BottomOptions::default());
+    let st = ex.stats();
+    let calls = st.in_window + st.memo_hits + st.by_tree;
+    let per_call = st.cost.edges as f64 / calls as f64;
+    assert!(calls > 1000, "{st:?}");
+    assert!(per_call <= 20.0, "{per_call} capsules per call: {st:?}");
+    assert!(
+        4 * st.bounded >= 3 * st.in_window,
+        "few calls bounded: {st:?}"
+    );
+    let t = Exact::new(&part, &g).without_windows();
+    let (ut, gt, steps_t, _) = bottom::refine_counted(&t, u0, 0.06, &BottomOptions::default());
+    assert_eq!(
+        (u[0].to_bits(), u[1].to_bits(), gu.to_bits()),
+        (ut[0].to_bits(), ut[1].to_bits(), gt.to_bits())
+    );
+    assert_eq!(steps, steps_t);
+}
+
+/// The tree's walk for disc fingers on a finely tessellated convex part: a node's bound is
+/// its capsule's own top on the finger's line (not its axis's highest point within the
+/// radius plus the radius, a box that rises r tan(slope) too high over every node within r
+/// of the contact), so a call computes a few dozen capsules (25 here) where the box bound
+/// had it compute hundreds (297); the heights are the plain loop's, bit for bit.
+#[test]
+fn tree_walks_for_discs_on_a_fine_convex_part_compute_few_capsules() {
+    let part = shapes::regular(20_000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
+    let ex = Exact::new(&part, &g).without_windows();
+    let mut rng = Rng(5);
+    let mut cost = Cost::default();
+    let m = 300;
+    for _ in 0..m {
+        let u = ex.from_pose(rng.range(-8.0, 8.0), rng.range(-3.1, 3.1));
+        let h = ex.heights_counted(u, &mut cost);
+        let hl = ex.heights_linear(u, &mut Cost::default());
+        for k in 0..4 {
+            assert_eq!(h[k].to_bits(), hl[k].to_bits());
+        }
+    }
+    let per_call = cost.edges as f64 / m as f64;
+    assert!(per_call <= 100.0, "{per_call} capsules per call: {cost:?}");
+}
