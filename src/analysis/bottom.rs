@@ -318,6 +318,9 @@ pub struct WindowStats {
     pub by_tree: usize,
     /// Calls of [`Exact::g_below`] answered "not below" from the bounds alone.
     pub bounded: usize,
+    /// Of those, the calls no window held (counted in `by_tree` too), answered from the
+    /// tops of the fingers' lead edges (disc fingers, `lead_not_below`).
+    pub tree_bounded: usize,
     /// Window builds from a held window's candidates (inside its box) rather than the tree.
     pub derived: usize,
     /// Windows built, and builds given up (too many candidates).
@@ -399,6 +402,7 @@ thread_local! {
                 in_window: 0,
                 by_tree: 0,
                 bounded: 0,
+                tree_bounded: 0,
                 derived: 0,
                 built: 0,
                 refused: 0,
@@ -476,6 +480,13 @@ impl Local {
             }
             window_heights(ex, w, theta, s, c, x, cost)
         } else {
+            if let Some(level) = level {
+                if lead_not_below(ex, &self.tree_leads, s, c, x, level, cost) {
+                    self.stats.bounded += 1;
+                    self.stats.tree_bounded += 1;
+                    return None;
+                }
+            }
             ex.tree_heights(s, c, x, Some(&self.tree_leads), cost)
         };
         self.memo[slot] = (key, h);
@@ -673,6 +684,40 @@ fn window_not_below(
         if b[0] >= b[1] { 0 } else { 1 },
         if b[2] <= b[3] { 2 } else { 3 },
     ];
+    not_below(b, level, ex.gripper)
+}
+
+/// [`window_not_below`] for a call the tree answers (disc fingers): the bounds are the tops
+/// of each finger's lead, the edge that held its top at the tree's last call here (one of
+/// the terms the reference's maximum runs over, so no higher than an upper finger's height
+/// and no lower than a lower finger's). Where a disc rests on a finely tessellated outline
+/// the windows are refused (thousands of edges near the contact stay candidates), and a
+/// squeeze's samples, most of them higher, had each cost four walks of the tree. Point
+/// fingers: false (their tree calls are cheap, and the leads are for discs).
+fn lead_not_below(
+    ex: &Exact,
+    leads: &[Cell<u32>; 4],
+    s: f64,
+    c: f64,
+    x: f64,
+    level: f64,
+    cost: &mut Cost,
+) -> bool {
+    let r = ex.gripper.finger_radius();
+    if r <= 0.0 {
+        return false;
+    }
+    let f = ex.gripper.fingers();
+    let b: [f64; 4] = std::array::from_fn(|k| {
+        let v = ex
+            .tree
+            .edge_top(leads[k].get() as usize, s, c, x, f[k], r, k >= 2, cost);
+        if k >= 2 {
+            -v
+        } else {
+            v
+        }
+    });
     not_below(b, level, ex.gripper)
 }
 

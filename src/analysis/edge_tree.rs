@@ -76,7 +76,10 @@
 //!   the best lower bound there is; on a regular 10,000-gon with r = 1 it decides 94 % of
 //!   a squeeze's samples, where it had decided none.
 //! - an edge that crosses the line at every pose of a window raises its least top by r
-//!   (a disc about its crossing point reaches r higher), less the same margin.
+//!   (a disc about its crossing point reaches r higher), less the same margin;
+//! - where no window holds a call (on a 100,000-gon no edge crosses a finger's line at
+//!   every pose of a window, and thousands stay candidates), the evaluator bounds G from
+//!   the tops of the tree's leads alone ([`EdgeTree::edge_top`]) before walking the tree.
 //!
 //! Point fingers keep the plain order (their windows' first candidate is mostly the top
 //! already; the lead measured a few per cent slower on the zig-zag 10,000-gon).
@@ -447,13 +450,8 @@ impl<'a> EdgeTree<'a> {
         let mut tie = false;
         let lead = lead.filter(|_| r > 0.0);
         let mut won = None;
-        if let Some(e) = lead.map(|l| l.get() as usize).filter(|&e| e < n) {
-            let a = place(self.verts[e], s, c, x);
-            let b = place(self.verts[(e + 1) % n], s, c, x);
-            if !(f < a[0].min(b[0]) - reach || f > a[0].max(b[0]) + reach) {
-                cost.edges += 1;
-                best = reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r);
-            }
+        if let Some(l) = lead {
+            best = self.edge_top(l.get() as usize, s, c, x, f, r, flip, cost);
         }
         self.walk(
             s,
@@ -494,6 +492,37 @@ impl<'a> EdgeTree<'a> {
             return self.top_linear(s, c, x, f, r, flip, cost);
         }
         best
+    }
+
+    /// The capsule top of edge e alone (e < N; -inf for any other e) at pose (s, c, x) on
+    /// the line x = f, mirrored when `flip`, with a leaf's very arithmetic and reach test:
+    /// one of the terms [`top`](Self::top) takes the maximum of, so never above it.
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    pub fn edge_top(
+        &self,
+        e: usize,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        r: f64,
+        flip: bool,
+        cost: &mut Cost,
+    ) -> f64 {
+        let n = self.verts.len();
+        if e >= n {
+            return f64::NEG_INFINITY;
+        }
+        let ys = if flip { -1.0 } else { 1.0 };
+        let (_, reach) = self.margins(x, f, r);
+        let a = place(self.verts[e], s, c, x);
+        let b = place(self.verts[(e + 1) % n], s, c, x);
+        if f < a[0].min(b[0]) - reach || f > a[0].max(b[0]) + reach {
+            return f64::NEG_INFINITY;
+        }
+        cost.edges += 1;
+        reference::capsule_top([a[0], ys * a[1]], [b[0], ys * b[1]], f, r)
     }
 
     /// The same top by the plain loop over every edge in the reference's order (the

@@ -442,3 +442,32 @@ fn tree_walks_for_discs_on_a_fine_convex_part_compute_few_capsules() {
     let per_call = cost.edges as f64 / m as f64;
     assert!(per_call <= 100.0, "{per_call} capsules per call: {cost:?}");
 }
+
+/// Disc fingers on a part so finely tessellated that the windows are refused (near the
+/// contact more edges stay candidates than a window holds): the calls go to the tree, and
+/// whether a sample is surely not below the descent's level is decided from the tops of
+/// each finger's lead edge (the one that held its top at the tree's last call), where each
+/// sample had cost four walks. The refinement ends where the tree alone (no windows, no
+/// leads, no bounds) ends it, bit for bit. Fails if the bound is not taken (here 96 % of
+/// the tree's calls are decided by it, and the refinement takes a seventh of the tree's
+/// time).
+#[test]
+fn disc_descents_on_a_very_fine_part_are_bounded_by_the_tree_leads() {
+    let part = shapes::regular(100_000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
+    let opts = BottomOptions::default();
+    let ex = Exact::new(&part, &g);
+    let u0 = ex.from_pose(-14.88, 2.57);
+    let (u, gu, steps, _) = bottom::refine_counted(&ex, u0, 0.06, &opts);
+    let st = ex.stats();
+    assert!(st.by_tree > 1000, "the windows were not refused: {st:?}");
+    assert!(
+        2 * st.tree_bounded >= st.by_tree,
+        "few tree calls bounded: {st:?}"
+    );
+    let t = Exact::new(&part, &g).without_windows();
+    let (ut, gt, steps_t, _) = bottom::refine_counted(&t, u0, 0.06, &opts);
+    let bits = |u: [f64; 2], g: f64| (u[0].to_bits(), u[1].to_bits(), g.to_bits());
+    assert_eq!(bits(u, gu), bits(ut, gt));
+    assert_eq!(steps, steps_t);
+}
