@@ -1483,7 +1483,7 @@ impl UProfile {
     /// [`build_top_turning`](Self::build_top_turning) merged (0 after
     /// [`build_top_hull`](Self::build_top_hull), whose pockets are enveloped on their own):
     /// for point fingers its x-monotone chains, for disc fingers its chains of pieces
-    /// ([`disc_leaves`](Self::disc_leaves)).
+    /// (see the module docs).
     pub fn leaf_count(&self) -> usize {
         self.leaves
     }
