@@ -61,7 +61,7 @@
 //!
 //! **Disc fingers on fine outlines.** A disc of radius r resting on a finely tessellated
 //! outline has hundreds of edges within r of its contact whose capsule tops lie close
-//! below the top. Three things keep a call to a few of them, none of which changes a bit:
+//! below the top. These keep a call to a few of them, and none changes a bit:
 //! - a node's (and a window candidate's) bound on a disc's line is its capsule's own top
 //!   (`round_capsule_bound`: the box bound, the axis's highest point within the radius
 //!   plus the radius, rises r tan(slope) too high over every node within r of a sloped
@@ -74,7 +74,7 @@
 //!   +0/-0 tie is caught at whichever of the two comes second;
 //! - the bound of `top_among_first` (is G surely at least a level?) starts from the lead,
 //!   the best lower bound there is; on a regular 10,000-gon with r = 1 it decides 94 % of
-//!   a squeeze's samples, where it had decided none.
+//!   a squeeze's samples, where it had decided none;
 //! - an edge that crosses the line at every pose of a window raises its least top by r
 //!   (a disc about its crossing point reaches r higher), less the same margin;
 //! - where no window holds a call (on a 100,000-gon no edge crosses a finger's line at
@@ -343,7 +343,7 @@ impl<'a> EdgeTree<'a> {
     /// returns false to stop the walk, and then so does this. With `disc` (r > 0) a
     /// node's bound is also its capsule's own top (`round_capsule_bound`); point fingers
     /// keep the box bound alone (their capsules are thin, the box is nearly as tight, and
-    /// the square roots had made the zig-zag 10,000-gon's `analyze` a third slower).
+    /// the square roots had cost the zig-zag 10,000-gon's `analyze` 20-35 % more CPU).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn walk(
