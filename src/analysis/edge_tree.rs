@@ -131,6 +131,16 @@ pub struct Candidates {
 }
 
 impl Candidates {
+    /// The index of the candidate a query with disc radius r tries first (its lead; none,
+    /// past the list, for point fingers: their first candidate mostly holds the top).
+    #[inline]
+    fn lead_for(&self, r: f64) -> usize {
+        if r > 0.0 {
+            self.lead.get() as usize
+        } else {
+            usize::MAX
+        }
+    }
     pub fn len(&self) -> usize {
         self.list.len()
     }
@@ -192,6 +202,34 @@ impl Candidate {
     #[inline(always)]
     fn misses(&self, f: f64, mq: f64, reach: f64) -> bool {
         f < self.xlo - mq - reach || f > self.xhi + mq + reach
+    }
+
+    /// The edge's capsule top on the line x = f at pose (s, c, x) (mirrored by `ys`), with
+    /// the reference's bits; -inf where it misses the line (a query moved by at most `mq`
+    /// from the window's centre).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn top_at(
+        &self,
+        s: f64,
+        c: f64,
+        x: f64,
+        f: f64,
+        r: f64,
+        mq: f64,
+        reach: f64,
+        ys: f64,
+        cost: &mut Cost,
+    ) -> f64 {
+        if self.misses(f, mq, reach) {
+            return f64::NEG_INFINITY;
+        }
+        cost.placed += 1;
+        let Some((a, b)) = self.place_on(s, c, x, f, reach, ys) else {
+            return f64::NEG_INFINITY;
+        };
+        cost.edges += 1;
+        reference::capsule_top(a, b, f, r)
     }
 
     /// The edge placed at pose (s, c, x) and mirrored by `ys`, with the reference's bits;
@@ -701,21 +739,11 @@ impl<'a> EdgeTree<'a> {
         // higher than the one before: the bounds, over the whole window, rank them nearly
         // backwards at most poses.) The maximum is the same in any order; a +0/-0 tie is
         // caught as before, at whichever of the two comes second.
-        let lead = if r > 0.0 {
-            cands.lead.get() as usize
-        } else {
-            usize::MAX
-        };
+        let lead = cands.lead_for(r);
         let mut won = lead;
         if let Some(cd) = cands.list.get(lead) {
             cost.scanned += 1;
-            if !cd.misses(f, mq, reach) {
-                cost.placed += 1;
-                if let Some((a, b)) = cd.place_on(s, c, x, f, reach, ys) {
-                    cost.edges += 1;
-                    best = reference::capsule_top(a, b, f, r);
-                }
-            }
+            best = cd.top_at(s, c, x, f, r, mq, reach, ys, cost);
         }
         for (k, cd) in cands.list.iter().enumerate() {
             // Highest bound first: the rest are strictly below what is found.
@@ -788,27 +816,9 @@ impl<'a> EdgeTree<'a> {
         let mq = mq + 2.0 * slop;
         // The edge that held the top at the last full query first (`top_among`'s lead):
         // near it, it mostly holds the top again, the best bound there is.
-        let meets = |cd: &Candidate, cost: &mut Cost| {
-            if cd.misses(f, mq, reach) {
-                return f64::NEG_INFINITY;
-            }
-            cost.placed += 1;
-            let Some((a, b)) = cd.place_on(s, c, x, f, reach, ys) else {
-                return f64::NEG_INFINITY;
-            };
-            cost.edges += 1;
-            reference::capsule_top(a, b, f, r)
-        };
-        if r > 0.0 {
-            if let Some(cd) = cands.list.get(cands.lead.get() as usize) {
-                let v = meets(cd, cost);
-                if v > f64::NEG_INFINITY {
-                    return v;
-                }
-            }
-        }
-        for cd in &cands.list {
-            let v = meets(cd, cost);
+        let lead = cands.list.get(cands.lead_for(r));
+        for cd in lead.into_iter().chain(&cands.list) {
+            let v = cd.top_at(s, c, x, f, r, mq, reach, ys, cost);
             if v > f64::NEG_INFINITY {
                 return v;
             }

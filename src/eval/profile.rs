@@ -1182,12 +1182,12 @@ impl UProfile {
                 if let (true, Some(q)) = (i0 + 1 == n && hi > xs[n], last) {
                     // The common joint of a convex stretch (an edge's offset and the next
                     // vertex's arc, tangent where they meet): the piece overlaps only the
-                    // leaf's last interval, held by one piece q, and q lies above it
-                    // there. The merge would keep q on the overlap (q, the lower index,
+                    // leaf's last interval (xs[n - 1] <= lo < xs[n]), held by one piece q,
+                    // and q lies above it there. The merge would keep q on the overlap (q, the lower index,
                     // stays where each lies above the other) and add the rest of the
                     // piece: so does this, without the merge.
                     let (pq, pi) = (&self.pieces[q as usize], &self.pieces[i as usize]);
-                    if dominates(pq, pi, lo.max(xs[n - 1]), xs[n], r, tol) {
+                    if dominates(pq, pi, lo, xs[n], r, tol) {
                         out.push_set(&mut node, hi, &[i]);
                         *out.nodes.last_mut().unwrap() = node;
                         return;

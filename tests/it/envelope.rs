@@ -146,29 +146,23 @@ fn disc_pieces_of_a_convex_outline_chain_into_few_leaves() {
     for t in 0..8 {
         let th = 0.37 * t as f64 + 0.05;
         let poly = turned(&convex, th);
-        for r in [0.01, 1.0, 15.0] {
-            let mut prof = UProfile::default();
-            prof.build_top(&poly, r);
-            let leaves = prof.leaf_count();
-            assert!(
-                (1..=3).contains(&leaves),
-                "r {r}, theta {th}: {leaves} leaves"
-            );
-            let e = check_profile(&poly, r, 7000 + t);
-            assert!(e <= 1e-9, "r {r}, theta {th}: error {e:e} of the size");
-            // The bottom profile (the part mirrored, a clockwise outline) likewise.
-            let mirrored: Vec<[f64; 2]> = poly.iter().map(|p| [p[0], -p[1]]).collect();
-            prof.build_top(&mirrored, r);
-            let leaves = prof.leaf_count();
-            assert!(
-                (1..=3).contains(&leaves),
-                "mirrored, r {r}: {leaves} leaves"
-            );
-            let e = check_profile(&mirrored, r, 8000 + t);
-            assert!(
-                e <= 1e-9,
-                "mirrored, r {r}, theta {th}: error {e:e} of the size"
-            );
+        // The top, and the bottom profile (the part mirrored, a clockwise outline).
+        let mirrored: Vec<[f64; 2]> = poly.iter().map(|p| [p[0], -p[1]]).collect();
+        for (side, outline, seed) in [("top", &poly, 7000), ("mirrored", &mirrored, 8000)] {
+            for r in [0.01, 1.0, 15.0] {
+                let mut prof = UProfile::default();
+                prof.build_top(outline, r);
+                let leaves = prof.leaf_count();
+                assert!(
+                    (1..=3).contains(&leaves),
+                    "{side}, r {r}, theta {th}: {leaves} leaves"
+                );
+                let e = check_profile(outline, r, seed + t);
+                assert!(
+                    e <= 1e-9,
+                    "{side}, r {r}, theta {th}: error {e:e} of the size"
+                );
+            }
         }
     }
     let jagged = turned(&shapes::jagged_vertices(2000, 40.0), 0.3);
