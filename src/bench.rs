@@ -9,11 +9,16 @@
 //! Each backend is opened once, as exactly that backend ([`Evaluator::open`] with no
 //! `auto`), and its setup is not timed.
 //!
-//! The store floor ([`StoreFloor`]) of each grid size is measured in the same run: one
-//! thread filling a freshly allocated f32 array of the grid's size, as numpy's `np.full`
-//! does. It is the yardstick the CPU path is judged by, since absolute speeds differ by
-//! machine (the page faults of a fresh 64 MiB array cost more on some VMs than the
-//! writing).
+//! Each backend but the reference is timed twice per grid: into a new surface (what
+//! `Evaluator::evaluate` hands back; `points_per_s`) and into the buffer of one evaluated
+//! before (`Evaluator::evaluate_into`; `reused_points_per_s`), which leaves out the
+//! kernel's zeroing and mapping of the output's pages.
+//!
+//! The store floor ([`StoreFloor`]) of each grid size is measured in the same run, the
+//! same two ways: one thread filling a freshly allocated f32 array of the grid's size (as
+//! numpy's `np.full` does) and one already written (as `a.fill(v)` does). It is the
+//! yardstick the CPU path is judged by, since absolute speeds differ by machine (the page
+//! faults of a fresh 64 MiB array cost more on some VMs than the writing).
 
 use std::path::Path;
 use std::time::Instant;
@@ -61,6 +66,11 @@ pub struct BenchResult {
     pub kernel_s: f64,
     pub transfer_s: f64,
     pub total_s: f64,
+    /// Grid points over `reused_s`; null for the reference (not timed that way).
+    pub reused_points_per_s: Option<f64>,
+    /// The time from the call to the surface in host memory when the output is the buffer
+    /// of a surface evaluated before (`Evaluator::evaluate_into`).
+    pub reused_s: Option<f64>,
 }
 
 /// The least wall time of `reps` runs of `f`.
@@ -75,7 +85,7 @@ fn best_of(reps: usize, mut f: impl FnMut()) -> f64 {
 }
 
 /// The result of a host backend (no transfers: kernel = total) on an n x n grid.
-fn host_result(backend: Backend, n: usize, secs: f64) -> BenchResult {
+fn host_result(backend: Backend, n: usize, secs: f64, reused_s: Option<f64>) -> BenchResult {
     BenchResult {
         backend,
         adapter: None,
@@ -85,20 +95,26 @@ fn host_result(backend: Backend, n: usize, secs: f64) -> BenchResult {
         kernel_s: secs,
         transfer_s: 0.0,
         total_s: secs,
+        reused_points_per_s: reused_s.map(|t| (n * n) as f64 / t),
+        reused_s,
     }
 }
 
 /// The store floor of an n x n grid: one thread writing a freshly allocated f32 array of
 /// that many values (what numpy's `np.full` does), the pace no evaluator that hands back
-/// a new surface can beat by much on this machine (its page faults included). The JSON
-/// field names are a contract.
+/// a new surface can beat by much on this machine (its page faults included); and one
+/// thread writing an array already written (numpy's `a.fill(v)`), the pace of an
+/// evaluation into a reused buffer. The JSON field names are a contract.
 #[derive(Debug, Clone, Serialize)]
 pub struct StoreFloor {
     pub nx: usize,
     pub ntheta: usize,
-    /// Values stored per second (the best of the runs).
+    /// Values stored per second into a fresh array (the best of the runs).
     pub values_per_s: f64,
     pub secs: f64,
+    /// Values stored per second into an array already written (the best of the runs).
+    pub reused_values_per_s: f64,
+    pub reused_secs: f64,
 }
 
 /// Measures the [`StoreFloor`] of n x n.
@@ -110,11 +126,21 @@ pub fn store_floor(n: usize, reps: usize) -> StoreFloor {
         let v = vec![f32::INFINITY; cells];
         std::hint::black_box(&v);
     });
+    let mut v = vec![0f32; cells];
+    v.fill(1.0);
+    let mut x = 2.0;
+    let reused_secs = best_of(reps, || {
+        v.fill(x);
+        std::hint::black_box(&mut v);
+        x += 1.0;
+    });
     StoreFloor {
         nx: n,
         ntheta: n,
         values_per_s: cells as f64 / secs,
         secs,
+        reused_values_per_s: cells as f64 / reused_secs,
+        reused_secs,
     }
 }
 
@@ -235,9 +261,15 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
                 continue;
             }
             let Some(g) = ev.gpu() else {
-                // A host backend: no transfers, kernel = total.
+                // A host backend: no transfers, kernel = total. The CPU path is timed three
+                // times up to 4096^2 (a fresh output's page faults vary from run to run).
+                let fresh_reps = if b == Backend::Cpu && !opts.quick && n <= 4096 {
+                    3
+                } else {
+                    reps(axes.cells())
+                };
                 let mut fault = None;
-                let best = best_of(reps(axes.cells()), || {
+                let best = best_of(fresh_reps, || {
                     if let Err(e) = ev.evaluate(&opts.part, &opts.gripper, &axes) {
                         fault.get_or_insert(e);
                     }
@@ -245,7 +277,23 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
                 if let Some(e) = fault {
                     return Err(e);
                 }
-                report.results.push(host_result(b, n, best));
+                let reused = if b == Backend::Reference {
+                    None
+                } else {
+                    // Into the buffer of the surface before (at least three times: the
+                    // first call writes the buffer's pages for the first time).
+                    let mut s = ev.evaluate(&opts.part, &opts.gripper, &axes)?.0;
+                    let t = best_of(reps(axes.cells()).max(3), || {
+                        if let Err(e) = ev.evaluate_into(&opts.part, &opts.gripper, &axes, &mut s) {
+                            fault.get_or_insert(e);
+                        }
+                    });
+                    if let Some(e) = fault {
+                        return Err(e);
+                    }
+                    Some(t)
+                };
+                report.results.push(host_result(b, n, best, reused));
                 continue;
             };
             let mut best: Option<GpuTiming> = None;
@@ -257,6 +305,15 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
                 }
             }
             let t = best.unwrap();
+            let mut s = g.evaluate(&opts.part, &opts.gripper, &axes)?.0;
+            let mut reused_s = f64::INFINITY;
+            for _ in 0..reps(axes.cells()).max(3) {
+                reused_s = reused_s.min(
+                    g.evaluate_into(&opts.part, &opts.gripper, &axes, &mut s)?
+                        .total_s,
+                );
+            }
+            drop(s);
             if !t.kernel_from_timestamps
                 && !report.notes.iter().any(|n| n.starts_with("gpu kernel"))
             {
@@ -273,6 +330,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
                 kernel_s: t.kernel_s,
                 transfer_s: t.upload_s + t.readback_s,
                 total_s: t.total_s,
+                reused_points_per_s: Some(cells / reused_s),
+                reused_s: Some(reused_s),
             });
         }
     }
@@ -288,10 +347,11 @@ impl BenchReport {
     /// The human table (points/s end to end, and of the kernel alone).
     pub fn table(&self) -> String {
         let mut s = format!(
-            "{:<10} {:>12} {:>14} {:>14} {:>11} {:>11} {:>11}  {}\n",
+            "{:<10} {:>12} {:>14} {:>14} {:>14} {:>11} {:>11} {:>11}  {}\n",
             "backend",
             "grid",
             "points/s",
+            "reused pts/s",
             "kernel pts/s",
             "kernel s",
             "transfer s",
@@ -301,10 +361,11 @@ impl BenchReport {
         for r in &self.results {
             let pts = (r.nx * r.ntheta) as f64;
             s.push_str(&format!(
-                "{:<10} {:>12} {:>14} {:>14} {:>11.5} {:>11.5} {:>11.5}  {}\n",
+                "{:<10} {:>12} {:>14} {:>14} {:>14} {:>11.5} {:>11.5} {:>11.5}  {}\n",
                 r.backend,
                 format!("{}x{}", r.nx, r.ntheta),
                 si(r.points_per_s),
+                r.reused_points_per_s.map(si).unwrap_or_else(|| "-".into()),
                 si(pts / r.kernel_s.max(1e-12)),
                 r.kernel_s,
                 r.transfer_s,
@@ -313,7 +374,6 @@ impl BenchReport {
             ));
         }
         for f in &self.store_floor {
-            let of = |r: &BenchResult| r.points_per_s / f.values_per_s;
             let cpu = self
                 .results
                 .iter()
@@ -322,7 +382,18 @@ impl BenchReport {
                 "store floor {:>12}: {} values/s (one thread filling a fresh f32 array){}\n",
                 format!("{}x{}", f.nx, f.ntheta),
                 si(f.values_per_s),
-                cpu.map(|r| format!("; cpu end to end = {:.2} of it", of(r)))
+                cpu.map(|r| format!(
+                    "; cpu end to end = {:.2} of it",
+                    r.points_per_s / f.values_per_s
+                ))
+                .unwrap_or_default()
+            ));
+            s.push_str(&format!(
+                "store floor {:>12}: {} values/s (one thread filling an f32 array written before){}\n",
+                format!("{}x{}", f.nx, f.ntheta),
+                si(f.reused_values_per_s),
+                cpu.and_then(|r| r.reused_points_per_s)
+                    .map(|p| format!("; cpu into a reused buffer = {:.2} of it", p / f.reused_values_per_s))
                     .unwrap_or_default()
             ));
         }

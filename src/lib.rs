@@ -21,6 +21,7 @@ pub mod design;
 pub mod error;
 pub mod eval;
 pub mod input;
+pub(crate) mod memory;
 pub mod model;
 pub mod output;
 pub mod pipeline;

@@ -248,6 +248,49 @@ fn gpu_choice_uses_the_gpu() {
 }
 
 #[test]
+fn evaluating_into_an_earlier_surface_equals_a_new_one() {
+    let Some(raw) = evaluator(Some(5 * 61)) else {
+        return;
+    };
+    let ev = Evaluator::open(BackendChoice::Gpu, &opts(Some(5 * 61))).unwrap();
+    let jobs: Vec<(Part, Gripper)> = (0..3u64)
+        .map(|s| seeded_case(730 + s, 6 + s as usize, 0.4, if s == 1 { 0.3 } else { 0.0 }))
+        .collect();
+    // Grids larger, smaller and equal in turn; small tiles, so several chunks write into
+    // the reused buffer.
+    let grids = [(61, 43), (29, 71), (61, 43)];
+    let mut reused = ev
+        .evaluate(
+            &jobs[0].0,
+            &jobs[0].1,
+            &formcage::GridAxes::new(-90.0, 90.0, 83, 97).unwrap(),
+        )
+        .unwrap()
+        .0;
+    let mut direct = reused.clone();
+    for ((p, g), &(nx, nt)) in jobs.iter().zip(&grids) {
+        let axes = formcage::GridAxes::new(-120.0, 120.0, nx, nt).unwrap();
+        let (fresh, info) = ev.evaluate(p, g, &axes).unwrap();
+        assert!(fresh.escape_cells() > 0 && fresh.escape_cells() < fresh.data.len());
+        assert_eq!(
+            ev.evaluate_into(p, g, &axes, &mut reused).unwrap().backend,
+            info.backend
+        );
+        assert_eq!(reused.axes, axes);
+        let same = |s: &formcage::Surface| {
+            s.data
+                .iter()
+                .zip(&fresh.data)
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+                && s.data.len() == fresh.data.len()
+        };
+        assert!(same(&reused), "{nx} x {nt}");
+        raw.evaluate_into(p, g, &axes, &mut direct).unwrap();
+        assert!(same(&direct), "{nx} x {nt}, GpuEvaluator::evaluate_into");
+    }
+}
+
+#[test]
 fn one_gpu_evaluator_evaluates_many_jobs() {
     if evaluator(None).is_none() {
         return;

@@ -36,16 +36,27 @@ enum Engine {
 }
 
 impl Engine {
-    /// The surfaces of `jobs` over `axes`, in order (inputs already checked).
-    fn run(&self, jobs: &[(&Part, &Gripper)], axes: &GridAxes) -> Result<Vec<Surface>> {
+    /// The surfaces of `jobs` over `axes` into `out`, in order (inputs already checked;
+    /// one surface per job, each reshaped to `axes` and every cell overwritten).
+    fn run_into(
+        &self,
+        jobs: &[(&Part, &Gripper)],
+        axes: &GridAxes,
+        out: &mut [Surface],
+    ) -> Result<()> {
         match self {
-            Engine::Reference => Ok(jobs
-                .iter()
-                .map(|(p, g)| reference::evaluate(p, g, axes))
-                .collect()),
-            Engine::Cpu => Ok(cpu_surfaces(jobs, axes)),
+            Engine::Reference => {
+                for ((p, g), s) in jobs.iter().zip(out) {
+                    reference::evaluate_into(p, g, axes, s);
+                }
+                Ok(())
+            }
+            Engine::Cpu => {
+                cpu_into(jobs, axes, out);
+                Ok(())
+            }
             // One batch: every job's rows are tiles of the same submissions.
-            Engine::Gpu(ev) => ev.evaluate_batch_timed(jobs, axes).map(|(s, _)| s),
+            Engine::Gpu(ev) => ev.evaluate_batch_into(jobs, axes, out).map(|_| ()),
             #[cfg(test)]
             Engine::Faulty => Err(Error::Gpu("device lost (test)".into())),
         }
@@ -74,10 +85,10 @@ impl Engine {
     }
 }
 
-fn cpu_surfaces(jobs: &[(&Part, &Gripper)], axes: &GridAxes) -> Vec<Surface> {
-    jobs.iter()
-        .map(|(p, g)| cpu::evaluate(p, g, axes))
-        .collect()
+fn cpu_into(jobs: &[(&Part, &Gripper)], axes: &GridAxes, out: &mut [Surface]) {
+    for ((p, g), s) in jobs.iter().zip(out) {
+        cpu::evaluate_into(p, g, axes, s);
+    }
 }
 
 /// What changes while a run goes on.
@@ -239,8 +250,25 @@ impl Evaluator {
         gripper: &Gripper,
         axes: &GridAxes,
     ) -> Result<(Surface, BackendInfo)> {
-        let mut v = self.run(&[(part, gripper)], axes)?;
+        let mut v = self.evaluate_many(&[(part, gripper)], axes)?;
         Ok(v.pop().expect("one job, one surface"))
+    }
+
+    /// Like [`Self::evaluate`], into `out` (any surface evaluated before, of any grid),
+    /// whose buffer is reused when it holds enough cells: a caller that evaluates many
+    /// surfaces of one size in turn saves the page faults of a fresh output, which on a
+    /// 4096^2 grid cost more than the CPU path's evaluation (BENCHMARKS.md). The result
+    /// equals [`Self::evaluate`]'s bit for bit. On an error `out`'s values are unspecified.
+    pub fn evaluate_into(
+        &self,
+        part: &Part,
+        gripper: &Gripper,
+        axes: &GridAxes,
+        out: &mut Surface,
+    ) -> Result<BackendInfo> {
+        let jobs = [(part, gripper)];
+        self.check(&jobs, axes)?;
+        self.run_into(&jobs, axes, std::slice::from_mut(out))
     }
 
     /// G over one grid for many (part, gripper) pairs (owned or borrowed), in order: one
@@ -252,16 +280,16 @@ impl Evaluator {
     ) -> Result<Vec<(Surface, BackendInfo)>> {
         let refs: Vec<(&Part, &Gripper)> =
             jobs.iter().map(|(p, g)| (p.borrow(), g.borrow())).collect();
-        self.run(&refs, axes)
+        self.check(&refs, axes)?;
+        let mut out: Vec<Surface> = refs.iter().map(|_| Surface::zeroed(axes)).collect();
+        let info = self.run_into(&refs, axes, &mut out)?;
+        Ok(out.into_iter().map(|s| (s, info.clone())).collect())
     }
 
-    fn run(
-        &self,
-        jobs: &[(&Part, &Gripper)],
-        axes: &GridAxes,
-    ) -> Result<Vec<(Surface, BackendInfo)>> {
-        // Parts, grippers and grids are valid by construction; what is left to refuse
-        // (memory) is an input error on every backend, never a reason to fall back.
+    /// Refuses what no backend can compute: a grid or a set of surfaces too large for
+    /// memory, a part too far out for f32 (an input error on every backend, never a
+    /// reason to fall back).
+    fn check(&self, jobs: &[(&Part, &Gripper)], axes: &GridAxes) -> Result<()> {
         axes.check_memory(4)?;
         for (part, gripper) in jobs {
             super::check_representable(part, gripper, Some(axes))?;
@@ -280,15 +308,27 @@ impl Evaluator {
                     ))
                 })?;
         }
+        Ok(())
+    }
+
+    /// Evaluates `jobs` (checked) into `out` (one surface each) on the backend opened, or
+    /// after a fallback on the CPU path; returns what computed them.
+    fn run_into(
+        &self,
+        jobs: &[(&Part, &Gripper)],
+        axes: &GridAxes,
+        out: &mut [Surface],
+    ) -> Result<BackendInfo> {
         if jobs.is_empty() {
-            return Ok(Vec::new());
+            return Ok(self.info());
         }
         let fallback = self.state().fallback.clone();
         if let Some(info) = fallback {
-            return Ok(with_info(cpu_surfaces(jobs, axes), &info));
+            cpu_into(jobs, axes, out);
+            return Ok(info);
         }
-        match self.engine.run(jobs, axes) {
-            Ok(s) => Ok(with_info(s, &self.opened)),
+        match self.engine.run_into(jobs, axes, out) {
+            Ok(()) => Ok(self.opened.clone()),
             Err(Error::Gpu(m)) if self.choice == BackendChoice::Auto => {
                 let info = {
                     let mut s = self.state();
@@ -301,15 +341,13 @@ impl Evaluator {
                     s.fallback = Some(info.clone());
                     info
                 };
-                Ok(with_info(cpu_surfaces(jobs, axes), &info))
+                // Every cell again: the GPU may have filled some tiles before it faulted.
+                cpu_into(jobs, axes, out);
+                Ok(info)
             }
             Err(e) => Err(e),
         }
     }
-}
-
-fn with_info(surfaces: Vec<Surface>, info: &BackendInfo) -> Vec<(Surface, BackendInfo)> {
-    surfaces.into_iter().map(|s| (s, info.clone())).collect()
 }
 
 #[cfg(test)]
@@ -368,6 +406,24 @@ mod tests {
             .iter()
             .all(|(_, i)| i.backend == Backend::Cpu && i.note.as_deref() == Some(note.as_str())));
         assert_eq!(ev.take_warnings().len(), 1);
+    }
+
+    #[test]
+    fn auto_falls_back_into_the_given_surface() {
+        let (p, g, axes) = square();
+        let ev = faulty(BackendChoice::Auto);
+        // An earlier surface of another grid, with other values.
+        let other = GridAxes::new(-2.0, 2.0, 9, 30).unwrap();
+        let mut s = cpu::evaluate(&p, &g, &other);
+        let info = ev.evaluate_into(&p, &g, &axes, &mut s).unwrap();
+        assert_eq!(info.backend, Backend::Cpu);
+        assert_eq!(s, cpu::evaluate(&p, &g, &axes));
+        assert_eq!(ev.warnings().len(), 1);
+        // The gpu choice refuses, as `evaluate` does.
+        let e = faulty(BackendChoice::Gpu)
+            .evaluate_into(&p, &g, &axes, &mut s)
+            .unwrap_err();
+        assert!(matches!(e, Error::Gpu(_)), "{e}");
     }
 
     #[test]

@@ -175,16 +175,41 @@ fn sweep_step<const N: usize>(
 
 /// The point-finger sweep over one run of cells `seg` (see [`sweep_step`]); AVX2 is used
 /// where the CPU has it (chosen at run time: the binary targets baseline x86-64).
-fn sweep_lines(a: &[f32; 4], b: &[f32; 4], s0: &[f32; 4], params: &EvalParams, seg: &mut [f32]) {
+/// The sweep of the runs of a row: AVX2 where the CPU has it (chosen at run time: the
+/// binary targets baseline x86-64), and on a [`tame_row`] the AVX2 sweep whose escape
+/// test is the stroke's alone ([`sweep_tame_avx2`]).
+fn sweep_for(params: &EvalParams, tame: bool) -> Sweep {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { sweep_lines_avx2(a, b, s0, params, seg) };
-            return;
+            // SAFETY (each arm): the CPU has AVX2 (checked just above).
+            return match (tame, escape_above(params).is_finite()) {
+                (true, false) => {
+                    |a, b, s0, p, seg| unsafe { sweep_tame_avx2::<false>(a, b, s0, p, seg) }
+                }
+                (true, true) => {
+                    |a, b, s0, p, seg| unsafe { sweep_tame_avx2::<true>(a, b, s0, p, seg) }
+                }
+                (false, _) => |a, b, s0, p, seg| unsafe { sweep_lines_avx2(a, b, s0, p, seg) },
+            };
         }
     }
-    sweep_lines_lanes(a, b, s0, params, seg);
+    sweep_lines_lanes
+}
+
+/// Whether every run of a row of `nx` cells over `prims` may take [`sweep_tame_avx2`]
+/// (given a line on each plate, which `eval_row_with` sees per run): every line stays far
+/// inside f32's range over the row (|a| + |b| 2 nx <= 2^100, false for NaN; s0 + n < 2
+/// nx), and 2 nx <= 2^24, so every s0 + n is an exact integer, the same whether summed as
+/// s0 + (base + lane) or stepped by 8. Then no height on a line is infinite, so with a
+/// line on each plate no upper height is -inf, no lower one +inf and G is finite at every
+/// cell: `combine`'s escape test reduces to `g > d_max`.
+fn tame_row(prims: &[Prim], nx: u32) -> bool {
+    let end = 2.0 * nx as f32;
+    end <= 16_777_216.0
+        && prims
+            .iter()
+            .all(|p| p.kind != PRIM_LINE || p.a.abs() + p.b.abs() * end <= 1.267_650_6e30_f32)
 }
 
 /// The same sweep on the portable lane code alone (what a CPU without AVX2 runs).
@@ -269,6 +294,61 @@ fn sweep_lines_avx2(
     }
 }
 
+/// [`sweep_lines_avx2`] for a run that [`tame_run`] admits: the escape test is `g >
+/// d_max` alone, and none at all without a stroke maximum (`BOUNDED` false: d_max is
+/// +inf, and `g > +inf` never holds). Each finger's cell index s0 + n is a vector stepped
+/// by 8, exact below 2^24 as the sum is. Every value is the one `sweep_step` computes,
+/// bit for bit; the vector registers then suffice for the loop without spills (the
+/// general sweep keeps four of its constants on the stack).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sweep_tame_avx2<const BOUNDED: bool>(
+    a: &[f32; 4],
+    b: &[f32; 4],
+    s0: &[f32; 4],
+    params: &EvalParams,
+    seg: &mut [f32],
+) {
+    use std::arch::x86_64::*;
+    let [a0, a1, a2, a3] = a.map(|v| _mm256_set1_ps(v));
+    let [b0, b1, b2, b3] = b.map(|v| _mm256_set1_ps(v));
+    let lane = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+    let [mut t0, mut t1, mut t2, mut t3] = s0.map(|v| _mm256_add_ps(_mm256_set1_ps(v), lane));
+    let eight = _mm256_set1_ps(8.0);
+    let dmin = _mm256_set1_ps(params.d_min);
+    let dmax = _mm256_set1_ps(escape_above(params));
+    let inf = _mm256_set1_ps(f32::INFINITY);
+    let step = |t0: __m256, t1: __m256, t2: __m256, t3: __m256| -> __m256 {
+        let h = |a: __m256, b: __m256, t: __m256| _mm256_add_ps(a, _mm256_mul_ps(b, t));
+        let upper = _mm256_max_ps(h(a0, b0, t0), h(a1, b1, t1));
+        let lower = _mm256_min_ps(h(a2, b2, t2), h(a3, b3, t3));
+        let g = _mm256_sub_ps(upper, lower);
+        let v = _mm256_max_ps(g, dmin);
+        if BOUNDED {
+            _mm256_blendv_ps(v, inf, _mm256_cmp_ps::<_CMP_GT_OQ>(g, dmax))
+        } else {
+            v
+        }
+    };
+    let mut chunks = seg.chunks_exact_mut(8);
+    for chunk in &mut chunks {
+        // SAFETY: `chunk` is 8 f32s; storeu takes any alignment.
+        unsafe { _mm256_storeu_ps(chunk.as_mut_ptr(), step(t0, t1, t2, t3)) };
+        t0 = _mm256_add_ps(t0, eight);
+        t1 = _mm256_add_ps(t1, eight);
+        t2 = _mm256_add_ps(t2, eight);
+        t3 = _mm256_add_ps(t3, eight);
+    }
+    let rest = chunks.into_remainder();
+    if !rest.is_empty() {
+        let k = _mm256_set1_epi32(rest.len() as i32);
+        let lanes = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+        let mask = _mm256_cmpgt_epi32(k, lanes);
+        // SAFETY: the mask enables only lanes 0..rest.len(), all inside `rest`.
+        unsafe { _mm256_maskstore_ps(rest.as_mut_ptr(), mask, step(t0, t1, t2, t3)) };
+    }
+}
+
 #[inline(always)]
 fn sweep_lines_lanes(
     a: &[f32; 4],
@@ -321,7 +401,8 @@ pub fn eval_row_scalar(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mu
 /// Evaluates band row r of `rp` into `out` (one row of nx cells), in `rp`'s unit: `params`
 /// must be in it too (`params_in`), and [`to_part_units`] turns the row into G.
 pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
-    eval_row_with(rp, r, params, out, sweep_lines);
+    let sweep = sweep_for(params, tame_row(&rp.prims, params.nx));
+    eval_row_with(rp, r, params, out, sweep);
 }
 
 /// [`eval_row`] on the portable sweep, never the AVX2 one: for the test that holds both
@@ -331,6 +412,7 @@ pub fn eval_row_portable(rp: &RowProfiles, r: usize, params: &EvalParams, out: &
     eval_row_with(rp, r, params, out, sweep_lines_portable);
 }
 
+/// A sweep over one run of cells (see [`sweep_step`]).
 type Sweep = fn(&[f32; 4], &[f32; 4], &[f32; 4], &EvalParams, &mut [f32]);
 
 #[inline(always)]
@@ -347,8 +429,14 @@ fn eval_row_with(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32
             s.prim_count == 0
                 || (s.prim_count == 1 && rp.prims[s.prim_start as usize].kind == PRIM_LINE)
         });
-        if simple {
-            // The common case (point fingers): every finger on at most one line.
+        let no_line = |k: usize| slab[k].prim_count == 0;
+        if simple && ((no_line(0) && no_line(1)) || (no_line(2) && no_line(3))) {
+            // A plate with no finger on the part: escape at every cell, as the sweep
+            // would find (its heights there are -inf + 0 * s = -inf, or +inf).
+            out[i as usize..end as usize].fill(f32::INFINITY);
+        } else if simple {
+            // The common case (point fingers): every finger on at most one line, and one
+            // on each plate (what the tame sweep needs besides `tame_row`).
             let mut a = [0f32; 4];
             let mut b = [0f32; 4];
             let mut s0 = [0f32; 4];
@@ -388,18 +476,69 @@ fn eval_row_with(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32
 /// The whole grid, rows in parallel; memory beyond the output is one row's profiles per
 /// thread.
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
-    let mut data = vec![0f32; axes.cells()];
+    let mut s = Surface::zeroed(axes);
+    fill(part, gripper, &mut s);
+    s
+}
+
+/// [`evaluate`] into `out`, whose buffer is reused when it holds enough cells (its old
+/// values are all overwritten): a caller evaluating many surfaces of one size saves the
+/// kernel's zeroing and mapping of a fresh output's pages, which at 4096^2 costs more
+/// than the evaluation (BENCHMARKS.md).
+pub fn evaluate_into(part: &Part, gripper: &Gripper, axes: &GridAxes, out: &mut Surface) {
+    out.reshape(axes);
+    fill(part, gripper, out);
+}
+
+/// Every cell of `out` (of its own axes).
+fn fill(part: &Part, gripper: &Gripper, out: &mut Surface) {
+    let axes = &out.axes;
     let setup = RowSetup::of(part);
     let unit = setup.frame.unit;
     let params = params_in(gripper, axes, 0, axes.ntheta(), unit);
-    data.par_chunks_mut(axes.nx()).enumerate().for_each_init(
-        || (RowScratch::default(), RowProfiles::default()),
-        |(scratch, rp), (j, row)| {
-            rp.clear();
-            rp.push_row_in(part, &setup, gripper, axes, j, scratch);
-            eval_row(rp, 0, &params, row);
-            to_part_units(row, unit);
-        },
-    );
-    Surface { axes: *axes, data }
+    out.data
+        .par_chunks_mut(axes.nx())
+        .enumerate()
+        .for_each_init(
+            || (RowScratch::default(), RowProfiles::default()),
+            |(scratch, rp), (j, row)| {
+                rp.clear();
+                rp.push_row_in(part, &setup, gripper, axes, j, scratch);
+                eval_row(rp, 0, &params, row);
+                to_part_units(row, unit);
+            },
+        );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(a: f32, b: f32) -> Prim {
+        Prim {
+            kind: PRIM_LINE,
+            a,
+            b,
+            c: 0.0,
+        }
+    }
+
+    #[test]
+    fn tame_rows_are_those_whose_lines_stay_finite() {
+        let arc = Prim {
+            kind: PRIM_ARC_UP,
+            a: 1.0,
+            b: f32::MAX,
+            c: 0.0,
+        };
+        assert!(tame_row(&[line(3.0, -0.25), line(-1e6, 1e3), arc], 4096));
+        assert!(tame_row(&[], 4096));
+        // A steep line that would overflow to infinity within two rows' length, NaN, and
+        // a row too long for exact cell indices in f32.
+        assert!(!tame_row(&[line(0.0, 1e27)], 4096));
+        assert!(!tame_row(&[line(0.0, 1.0), line(f32::NAN, 0.0)], 4096));
+        assert!(!tame_row(&[line(0.0, f32::NAN)], 4096));
+        assert!(!tame_row(&[line(0.0, 1.0)], (1 << 23) + 1));
+        assert!(tame_row(&[line(0.0, 1.0)], 1 << 23));
+    }
 }

@@ -99,6 +99,27 @@ pub struct Surface {
 }
 
 impl Surface {
+    /// A surface of `axes` with every cell 0 (see [`crate::memory::zeroed_f32`]), for an evaluator to
+    /// fill.
+    pub(crate) fn zeroed(axes: &GridAxes) -> Surface {
+        Surface {
+            axes: *axes,
+            data: crate::memory::zeroed_f32(axes.cells()),
+        }
+    }
+
+    /// Makes this surface one of `axes`, keeping its buffer where it is large enough (a
+    /// new one, [`crate::memory::zeroed_f32`], where it is not). The values are left as they were (or
+    /// 0): the caller overwrites every cell.
+    pub(crate) fn reshape(&mut self, axes: &GridAxes) {
+        self.axes = *axes;
+        if self.data.capacity() < axes.cells() {
+            self.data = crate::memory::zeroed_f32(axes.cells());
+        } else {
+            self.data.resize(axes.cells(), 0.0);
+        }
+    }
+
     #[inline]
     pub fn get(&self, i: usize, j: usize) -> f32 {
         self.data[j * self.axes.nx() + i]
@@ -247,5 +268,25 @@ impl BackendInfo {
             note: None,
             setup_s,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reshape_keeps_a_large_enough_buffer_and_replaces_a_small_one() {
+        let big = GridAxes::new(-1.0, 1.0, 64, 32).unwrap();
+        let small = GridAxes::new(-1.0, 1.0, 16, 8).unwrap();
+        let mut s = Surface::zeroed(&big);
+        let ptr = s.data.as_ptr();
+        s.reshape(&small);
+        assert_eq!((s.axes, s.data.len(), s.data.as_ptr()), (small, 128, ptr));
+        s.reshape(&big);
+        assert_eq!((s.axes, s.data.len(), s.data.as_ptr()), (big, 2048, ptr));
+        let larger = GridAxes::new(-1.0, 1.0, 128, 64).unwrap();
+        s.reshape(&larger);
+        assert_eq!(s.data.len(), larger.cells());
     }
 }

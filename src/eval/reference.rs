@@ -113,12 +113,22 @@ pub fn g(part: &Part, gripper: &Gripper, x: f64, theta: f64) -> f64 {
 
 /// The whole grid, cell by cell (single-threaded: it is the oracle, not a fast path).
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
-    let mut data = Vec::with_capacity(axes.cells());
+    let mut s = Surface {
+        axes: *axes,
+        data: Vec::with_capacity(axes.cells()),
+    };
+    evaluate_into(part, gripper, axes, &mut s);
+    s
+}
+
+/// [`evaluate`] into `out` (any earlier surface), reusing its buffer.
+pub fn evaluate_into(part: &Part, gripper: &Gripper, axes: &GridAxes, out: &mut Surface) {
+    out.axes = *axes;
+    out.data.clear();
     for j in 0..axes.ntheta() {
         let th = axes.theta(j);
         for i in 0..axes.nx() {
-            data.push(g(part, gripper, axes.x(i), th) as f32);
+            out.data.push(g(part, gripper, axes.x(i), th) as f32);
         }
     }
-    Surface { axes: *axes, data }
 }

@@ -40,9 +40,20 @@ fn small_bench_reports_and_plots() {
     let floor = v["store_floor"][1].as_object().unwrap();
     let mut keys: Vec<&str> = floor.keys().map(|k| k.as_str()).collect();
     keys.sort();
-    assert_eq!(keys, ["ntheta", "nx", "secs", "values_per_s"]);
+    assert_eq!(
+        keys,
+        [
+            "ntheta",
+            "nx",
+            "reused_secs",
+            "reused_values_per_s",
+            "secs",
+            "values_per_s"
+        ]
+    );
     for f in &r.store_floor {
         assert!(f.values_per_s > 0.0 && f.secs > 0.0, "{f:?}");
+        assert!(f.reused_values_per_s > 0.0 && f.reused_secs > 0.0, "{f:?}");
     }
     let first = v["results"][0].as_object().unwrap();
     let mut keys: Vec<&str> = first.keys().map(|k| k.as_str()).collect();
@@ -56,12 +67,23 @@ fn small_bench_reports_and_plots() {
             "ntheta",
             "nx",
             "points_per_s",
+            "reused_points_per_s",
+            "reused_s",
             "total_s",
             "transfer_s"
         ]
     );
     for x in &r.results {
         assert!(x.points_per_s > 0.0 && x.total_s > 0.0, "{x:?}");
+        // Every backend but the reference is also timed into a reused buffer.
+        match x.backend {
+            Backend::Reference => assert!(x.reused_s.is_none(), "{x:?}"),
+            _ => assert!(
+                x.reused_s.is_some_and(|t| t > 0.0)
+                    && x.reused_points_per_s == x.reused_s.map(|t| (x.nx * x.ntheta) as f64 / t),
+                "{x:?}"
+            ),
+        }
     }
     let table = r.table();
     assert!(
@@ -70,6 +92,10 @@ fn small_bench_reports_and_plots() {
     );
     assert!(
         table.contains("store floor      128x128") && table.contains("of it"),
+        "{table}"
+    );
+    assert!(
+        table.contains("reused pts/s") && table.contains("cpu into a reused buffer = "),
         "{table}"
     );
     let dir = tempfile::tempdir().unwrap();

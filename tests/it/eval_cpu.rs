@@ -89,6 +89,19 @@ fn vectorised_row_equals_the_scalar_twin_bit_for_bit() {
     let (_, g) = seeded_case(1, 8, 0.5, 0.0);
     let jag = formcage::model::shapes::jagged(200, 1.0);
     cases.push((jag, g));
+    // With a stroke (G clamped below, escape above a maximum inside the surface's range),
+    // which the AVX2 sweep tests apart from the unbounded case.
+    let stroked: Vec<_> = cases
+        .iter()
+        .step_by(3)
+        .map(|(p, g)| {
+            let d = 2.0 * p.radius();
+            let stroke = formcage::Stroke::new(0.3 * d, 0.8 * d).unwrap();
+            (p.clone(), g.with(None, None, Some(stroke)).unwrap())
+        })
+        .collect();
+    cases.extend(stroked);
+    let (mut clamped, mut escaped) = (0, 0);
     for (n, (part, g)) in cases.iter().enumerate() {
         for nx in [2, 7, 8, 9, 15, 16, 17, 23, 24, 25, 333] {
             let axes = axes_for(part, g, nx, 9);
@@ -101,7 +114,15 @@ fn vectorised_row_equals_the_scalar_twin_bit_for_bit() {
                 cpu::eval_row(&rp, r, &params, &mut fast);
                 cpu::eval_row_portable(&rp, r, &params, &mut portable);
                 cpu::eval_row_scalar(&rp, r, &params, &mut plain);
+                // The same row without the stroke's maximum, to count the cells it makes
+                // escape.
+                let mut unbounded = vec![1f32; nx];
+                let mut open = params;
+                open.flags &= !formcage::eval::params::FLAG_HAS_D_MAX;
+                cpu::eval_row_scalar(&rp, r, &open, &mut unbounded);
                 for i in 0..nx {
+                    clamped += usize::from(params.d_min > 0.0 && plain[i] == params.d_min);
+                    escaped += usize::from(plain[i].is_infinite() && unbounded[i].is_finite());
                     for (what, v) in [("vectorised", fast[i]), ("portable", portable[i])] {
                         assert_eq!(
                             v.to_bits(),
@@ -111,6 +132,58 @@ fn vectorised_row_equals_the_scalar_twin_bit_for_bit() {
                         );
                     }
                 }
+            }
+        }
+    }
+    // Both ends of the stroke were reached: cells clamped to its minimum, and cells that
+    // escape only because of its maximum.
+    assert!(
+        clamped > 0 && escaped > 0,
+        "clamped {clamped}, escaped {escaped}"
+    );
+}
+
+/// Bits of a surface, for exact comparison (+inf and -0 included).
+fn bits(s: &formcage::Surface) -> Vec<u32> {
+    s.data.iter().map(|v| v.to_bits()).collect()
+}
+
+#[test]
+fn evaluating_into_an_earlier_surface_equals_a_new_one_bit_for_bit() {
+    use formcage::eval::Evaluator;
+    // Point and disc fingers, convex and concave: each case evaluated into the surface of
+    // the case before, whose grid is larger, smaller or the same and whose values differ.
+    let cases: Vec<_> = [
+        (31u64, 9, 1.0, 0.0),
+        (32, 14, 0.35, 0.0),
+        (33, 7, 1.0, 0.4),
+        (34, 11, 0.4, 0.25),
+    ]
+    .iter()
+    .map(|&(seed, n, rmin, r)| seeded_case(seed, n, rmin, r))
+    .collect();
+    let grids = [(61, 47), (23, 90), (61, 47), (80, 12)];
+    for ev in [Evaluator::cpu(), Evaluator::reference()] {
+        let (p0, g0) = &cases[0];
+        let mut reused = ev.evaluate(p0, g0, &axes_for(p0, g0, 97, 53)).unwrap().0;
+        for ((p, g), &(nx, nt)) in cases.iter().zip(&grids) {
+            let axes = axes_for(p, g, nx, nt);
+            let (fresh, info) = ev.evaluate(p, g, &axes).unwrap();
+            assert!(fresh.escape_cells() > 0 && fresh.escape_cells() < fresh.data.len());
+            let cap = reused.data.capacity();
+            let ptr = reused.data.as_ptr();
+            let into = ev.evaluate_into(p, g, &axes, &mut reused).unwrap();
+            assert_eq!((into.backend, into.note), (info.backend, info.note));
+            assert_eq!(reused.axes, axes);
+            assert_eq!(
+                bits(&reused),
+                bits(&fresh),
+                "{:?} at {nx} x {nt}",
+                info.backend
+            );
+            if axes.cells() <= cap {
+                // The buffer was large enough: no new allocation.
+                assert_eq!(reused.data.as_ptr(), ptr);
             }
         }
     }

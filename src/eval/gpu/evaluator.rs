@@ -300,6 +300,29 @@ impl GpuEvaluator {
         self.run(jobs, axes)
     }
 
+    /// Like [`Self::evaluate`], into `out` (any earlier surface), whose buffer is reused
+    /// when it holds enough cells: the read-back then writes into pages already mapped.
+    pub fn evaluate_into(
+        &self,
+        part: &Part,
+        gripper: &Gripper,
+        axes: &GridAxes,
+        out: &mut Surface,
+    ) -> Result<GpuTiming> {
+        self.run_into(&[(part, gripper)], axes, std::slice::from_mut(out))
+    }
+
+    /// Like `evaluate_batch_timed`, into `out` (one earlier surface per job, reshaped to
+    /// `axes`).
+    pub(crate) fn evaluate_batch_into(
+        &self,
+        jobs: &[(&Part, &Gripper)],
+        axes: &GridAxes,
+        out: &mut [Surface],
+    ) -> Result<GpuTiming> {
+        self.run_into(jobs, axes, out)
+    }
+
     /// The largest tile in cells: the device's storage-binding and buffer limits, the
     /// dispatch limit, the default and `max_tile_cells`.
     fn tile_cells_limit(&self, nx: usize) -> Result<u64> {
@@ -327,16 +350,31 @@ impl GpuEvaluator {
         })
     }
 
-    /// G over `axes` for every job: cuts the grids into tiles, groups the tiles into
-    /// chunks and runs each chunk (`run_chunk`), streaming the results into the surfaces.
+    /// G over `axes` for every job, into new surfaces (see [`Self::run_into`]).
     fn run(
         &self,
         jobs: &[(&Part, &Gripper)],
         axes: &GridAxes,
     ) -> Result<(Vec<Surface>, GpuTiming)> {
-        let t_start = Instant::now();
         // The host surfaces must fit in memory (the device side is streamed).
         axes.check_memory(CELL_BYTES * jobs.len().max(1) as u64)?;
+        let mut out: Vec<Surface> = jobs.iter().map(|_| Surface::zeroed(axes)).collect();
+        let t = self.run_into(jobs, axes, &mut out)?;
+        Ok((out, t))
+    }
+
+    /// G over `axes` for every job into `out` (one surface per job, reshaped to `axes`):
+    /// cuts the grids into tiles, groups the tiles into chunks and runs each chunk
+    /// (`run_chunk`), streaming the results into the surfaces.
+    fn run_into(
+        &self,
+        jobs: &[(&Part, &Gripper)],
+        axes: &GridAxes,
+        out: &mut [Surface],
+    ) -> Result<GpuTiming> {
+        let t_start = Instant::now();
+        assert_eq!(jobs.len(), out.len(), "one output surface per job");
+        axes.check_memory(CELL_BYTES)?;
         self.check_faults()?;
         let nx = axes.nx();
         let rows_per_tile = (self.tile_cells_limit(nx)? / nx as u64).max(1) as usize;
@@ -349,13 +387,9 @@ impl GpuEvaluator {
                 j0 = j1;
             }
         }
-        let mut out: Vec<Surface> = jobs
-            .iter()
-            .map(|_| Surface {
-                axes: *axes,
-                data: vec![0f32; axes.cells()],
-            })
-            .collect();
+        for s in out.iter_mut() {
+            s.reshape(axes);
+        }
         let mut timing = GpuTiming {
             kernel_from_timestamps: self.timestamps,
             ..Default::default()
@@ -382,11 +416,11 @@ impl GpuEvaluator {
                 bytes += b.div_ceil(align) * align;
                 end += 1;
             }
-            self.run_chunk(jobs, axes, &tiles[k..end], &mut out, &mut timing)?;
+            self.run_chunk(jobs, axes, &tiles[k..end], out, &mut timing)?;
             k = end;
         }
         timing.total_s = t_start.elapsed().as_secs_f64();
-        Ok((out, timing))
+        Ok(timing)
     }
 
     /// The alignment of each tile's output in a chunk's output buffer: the device's
