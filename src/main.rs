@@ -601,8 +601,8 @@ fn grid_from(
 
 fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) -> Result<()> {
     let s = &run.surface;
-    let range = s
-        .finite_range()
+    let (range, escapes) = s.range_and_escapes();
+    let range = range
         .map(|(a, b)| format!("G from {a:.4} to {b:.4} {}", part.units()))
         .unwrap_or_else(|| "every cell is escape".into());
     let pts = s.axes.cells() as f64;
@@ -619,7 +619,7 @@ fn print_surface_summary(part: &Part, run: &pipeline::SurfaceRun, out: &Path) ->
         run.evaluate_s,
         pts / run.evaluate_s.max(1e-9) / 1e6,
         range,
-        s.escape_cells(),
+        escapes,
     );
     if let Some(n) = &run.backend.note {
         eprintln!("note: {n}");

@@ -146,11 +146,12 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
     match job.kind {
         JobKind::Surface => {
             let run = pipeline::surface_job(ev, part, gripper, axes, &job.dir, job.outputs)?;
-            if let Some((lo, hi)) = run.surface.finite_range() {
+            let (range, escapes) = run.surface.range_and_escapes();
+            if let Some((lo, hi)) = range {
                 numbers.insert("g_min".into(), lo.into());
                 numbers.insert("g_max".into(), hi.into());
             }
-            numbers.insert("escape_cells".into(), run.surface.escape_cells().into());
+            numbers.insert("escape_cells".into(), escapes.into());
             numbers.insert("evaluate_s".into(), run.evaluate_s.into());
             numbers.insert(
                 "backend".into(),

@@ -145,6 +145,33 @@ impl Surface {
     pub fn escape_cells(&self) -> usize {
         self.data.iter().filter(|v| !v.is_finite()).count()
     }
+
+    /// [`Self::finite_range`] and [`Self::escape_cells`] in one parallel pass: two serial
+    /// passes over a 4096^2 surface cost more than its evaluation. Min and max do not
+    /// depend on the order, so the range is the same.
+    pub fn range_and_escapes(&self) -> (Option<(f32, f32)>, usize) {
+        use rayon::prelude::*;
+        let (lo, hi, esc) = self
+            .data
+            .par_chunks(1 << 16)
+            .map(|c| {
+                c.iter().fold(
+                    (f32::INFINITY, f32::NEG_INFINITY, 0usize),
+                    |(lo, hi, e), &v| {
+                        if v.is_finite() {
+                            (lo.min(v), hi.max(v), e)
+                        } else {
+                            (lo, hi, e + 1)
+                        }
+                    },
+                )
+            })
+            .reduce(
+                || (f32::INFINITY, f32::NEG_INFINITY, 0),
+                |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 + b.2),
+            );
+        ((lo <= hi).then_some((lo, hi)), esc)
+    }
 }
 
 /// Which evaluator computes a surface (also the backends `formcage bench` times).
@@ -274,6 +301,22 @@ impl BackendInfo {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn range_and_escapes_agree_with_the_serial_passes() {
+        let axes = GridAxes::new(-1.0, 1.0, 300, 700).unwrap();
+        let mut s = Surface::zeroed(&axes);
+        for (k, v) in s.data.iter_mut().enumerate() {
+            // Finite values with their extremes far apart in memory, and escapes.
+            *v = match k % 7 {
+                0 => f32::INFINITY,
+                _ => ((k * 7919) % 10007) as f32 - 5000.5,
+            };
+        }
+        assert_eq!(s.range_and_escapes(), (s.finite_range(), s.escape_cells()));
+        s.data.fill(f32::INFINITY);
+        assert_eq!(s.range_and_escapes(), (None, s.data.len()));
+    }
 
     #[test]
     fn reshape_keeps_a_large_enough_buffer_and_replaces_a_small_one() {

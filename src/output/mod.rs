@@ -124,7 +124,7 @@ pub fn stage_surface(
     let t0 = Instant::now();
     let shape = (surface.axes.ntheta(), surface.axes.nx());
     let name = |n: &str| format!("{prefix}{n}");
-    let (range, escape_cells) = range_and_escapes(surface);
+    let (range, escape_cells) = surface.range_and_escapes();
     // Each file is built, encoded, written and synced on a thread of its own: at 4096^2
     // the gray16 encoding alone takes longer than the .npy's write, and serially the
     // three files took several times the evaluation (BENCHMARKS.md). Each image is built
@@ -146,7 +146,7 @@ pub fn stage_surface(
         ));
         files.push((
             name(names::SURFACE_PNG),
-            Box::new(move |w| png::encode_heightmap_png(&png::colour_image_in(surface, range), w)),
+            Box::new(move |w| png::encode_colour_png(surface, range, w)),
         ));
     }
     let mut staged = set.stage_parallel(files)?;
@@ -168,33 +168,6 @@ pub fn stage_surface(
         w.write_all(b"\n")
     })?);
     Ok(staged)
-}
-
-/// [`Surface::finite_range`] and [`Surface::escape_cells`] in one parallel pass: two
-/// serial passes over a 4096^2 surface cost about a third of the time the whole folder
-/// now takes to write. Min and max do not depend on the order, so the range is the same.
-fn range_and_escapes(s: &Surface) -> (Option<(f32, f32)>, usize) {
-    use rayon::prelude::*;
-    let (lo, hi, esc) = s
-        .data
-        .par_chunks(1 << 16)
-        .map(|c| {
-            c.iter().fold(
-                (f32::INFINITY, f32::NEG_INFINITY, 0usize),
-                |(lo, hi, e), &v| {
-                    if v.is_finite() {
-                        (lo.min(v), hi.max(v), e)
-                    } else {
-                        (lo, hi, e + 1)
-                    }
-                },
-            )
-        })
-        .reduce(
-            || (f32::INFINITY, f32::NEG_INFINITY, 0),
-            |a, b| (a.0.min(b.0), a.1.max(b.1), a.2 + b.2),
-        );
-    ((lo <= hi).then_some((lo, hi)), esc)
 }
 
 /// Reads a surface folder back (surface.json + surface.npy), checking that they agree.

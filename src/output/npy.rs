@@ -20,6 +20,11 @@ pub fn write_f32(w: &mut dyn Write, shape: (usize, usize), data: &[f32]) -> std:
     w.write_all(b"\x93NUMPY\x01\x00")?;
     w.write_all(&(header.len() as u16).to_le_bytes())?;
     w.write_all(header.as_bytes())?;
+    if cfg!(target_endian = "little") {
+        // The values are already '<f4' in memory: one write, which a buffered writer
+        // passes straight to the file (no copy of 64 MiB at 4096^2).
+        return w.write_all(bytemuck::cast_slice(data));
+    }
     // Chunks keep memory flat for big grids.
     let mut buf = Vec::with_capacity(1 << 16);
     for chunk in data.chunks(1 << 14) {

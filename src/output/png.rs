@@ -4,8 +4,10 @@
 //! right.
 //!
 //! The heightmaps of a large grid are the slowest part of writing a surface folder, so
-//! they are built row-parallel straight into the pixel buffers and encoded with the
-//! fastest settings that keep the files small ([`encode_heightmap_png`]).
+//! the files are streamed straight from the surface, a band of rows at a time, with the
+//! fastest settings that keep them small ([`encode_gray16_png`], [`encode_colour_png`]);
+//! the in-memory images ([`gray16_image`], [`colour_image`]) are for the pictures and the
+//! tests.
 
 use std::io::Write;
 
@@ -82,11 +84,10 @@ pub fn gray16_image_in(s: &Surface, range: Option<(f32, f32)>) -> Gray16Image {
 }
 
 /// surface_gray16.png's file, written straight from the surface: the codes of
-/// [`gray16_image_in`] built row-parallel in PNG's big-endian order and handed to the png
-/// crate with the settings [`encode_heightmap_png`] gives it through image (fdeflate's
-/// fast path, [`HEIGHTMAP_FILTER`]), so the file is byte for byte that one. image would
-/// copy the 16-bit samples into big-endian order first, half the encoding's time at
-/// 4096^2 (BENCHMARKS.md, "Writing a surface folder").
+/// [`gray16_image_in`] in PNG's big-endian order, encoded as [`encode_heightmap_png`]
+/// encodes the image (fdeflate's fast path, [`HEIGHTMAP_FILTER`]) but streamed band by
+/// band ([`encode_streamed`]): no image buffer, no compressed copy in memory. The pixels
+/// are those of the image; the IDAT chunking differs.
 pub fn encode_gray16_png(
     s: &Surface,
     range: Option<(f32, f32)>,
@@ -94,18 +95,55 @@ pub fn encode_gray16_png(
 ) -> std::io::Result<()> {
     let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let (lo, hi) = range.unwrap_or((0.0, 0.0));
-    let mut raw = crate::memory::zeroed_u8(2 * nx * nt);
-    raw.par_chunks_mut((2 * nx).max(1))
-        .enumerate()
-        .for_each(|(y, out)| {
-            for (o, &v) in out.chunks_exact_mut(2).zip(s.row(nt - 1 - y)) {
-                o.copy_from_slice(&gray16_code(v, lo, hi).to_be_bytes());
-            }
-        });
-    let mut enc = ::png::Encoder::with_info(w, ::png::Info::with_size(nx as u32, nt as u32))
-        .map_err(std::io::Error::other)?;
-    enc.set_color(::png::ColorType::Grayscale);
-    enc.set_depth(::png::BitDepth::Sixteen);
+    let info = (::png::ColorType::Grayscale, ::png::BitDepth::Sixteen, 2);
+    encode_streamed(w, nx, nt, info, |y, out| {
+        for (o, &v) in out.chunks_exact_mut(2).zip(s.row(nt - 1 - y)) {
+            o.copy_from_slice(&gray16_code(v, lo, hi).to_be_bytes());
+        }
+    })
+}
+
+/// surface.png's file, written straight from the surface: the pixels of
+/// [`colour_image_in`], streamed as [`encode_gray16_png`] streams its codes.
+pub fn encode_colour_png(
+    s: &Surface,
+    range: Option<(f32, f32)>,
+    w: &mut dyn Write,
+) -> std::io::Result<()> {
+    let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
+    let (lo, hi) = range.unwrap_or((0.0, 1.0));
+    let span = if hi > lo { hi - lo } else { 1.0 };
+    let info = (::png::ColorType::Rgba, ::png::BitDepth::Eight, 4);
+    encode_streamed(w, nx, nt, info, |y, out| {
+        for (o, &v) in out.chunks_exact_mut(4).zip(s.row(nt - 1 - y)) {
+            o.copy_from_slice(&colour_of(v, lo, span));
+        }
+    })
+}
+
+/// Rows per band of a streamed heightmap: a few hundred KiB of pixels at 4096 columns.
+const STREAM_BAND_ROWS: usize = 16;
+/// The size of each IDAT chunk of a streamed heightmap (and of the png crate's buffer).
+const STREAM_CHUNK_BYTES: usize = 1 << 20;
+
+/// Encodes a `width` x `height` image whose row y `row(y, out)` writes into `out` (`bytes`
+/// per pixel, PNG's sample order), with the heightmaps' settings: the png crate's fdeflate
+/// path ([`CompressionType::Fast`]) and [`HEIGHTMAP_FILTER`], the rows built a band at a
+/// time and handed to its stream writer. At 4096^2 that leaves out the 32 MiB (gray16)
+/// or 64 MiB (RGBA) image and the compressed copy the whole-image encoder builds, whose
+/// fresh pages cost more than their encoding on the 2-core VM of BENCHMARKS.md.
+fn encode_streamed(
+    w: &mut dyn Write,
+    width: usize,
+    height: usize,
+    (colour, depth, bytes): (::png::ColorType, ::png::BitDepth, usize),
+    row: impl Fn(usize, &mut [u8]),
+) -> std::io::Result<()> {
+    let io = std::io::Error::other;
+    let mut enc = ::png::Encoder::with_info(w, ::png::Info::with_size(width as u32, height as u32))
+        .map_err(io)?;
+    enc.set_color(colour);
+    enc.set_depth(depth);
     enc.set_compression(::png::Compression::Fast);
     enc.set_filter(match HEIGHTMAP_FILTER {
         FilterType::Paeth => ::png::Filter::Paeth,
@@ -115,11 +153,25 @@ pub fn encode_gray16_png(
         FilterType::NoFilter => ::png::Filter::NoFilter,
         _ => ::png::Filter::Adaptive,
     });
-    let mut writer = enc.write_header().map_err(std::io::Error::other)?;
-    writer
-        .write_image_data(&raw)
-        .map_err(std::io::Error::other)?;
-    writer.finish().map_err(std::io::Error::other)
+    let mut writer = enc.write_header().map_err(io)?;
+    let mut stream = writer
+        .stream_writer_with_size(STREAM_CHUNK_BYTES)
+        .map_err(io)?;
+    let row_bytes = width * bytes;
+    let mut band = vec![0u8; STREAM_BAND_ROWS * row_bytes];
+    for y0 in (0..height).step_by(STREAM_BAND_ROWS) {
+        let rows = STREAM_BAND_ROWS.min(height - y0);
+        for (k, out) in band
+            .chunks_exact_mut(row_bytes.max(1))
+            .take(rows)
+            .enumerate()
+        {
+            row(y0 + k, out);
+        }
+        stream.write_all(&band[..rows * row_bytes])?;
+    }
+    stream.finish().map_err(io)?;
+    writer.finish().map_err(io)
 }
 
 /// The colour heightmap: viridis from G_min (dark) to G_max (yellow), escape transparent.

@@ -76,14 +76,29 @@ fn heightmaps_decode_to_the_in_memory_images() {
     );
     assert_eq!(meta.escape_cells, surface.escape_cells());
 
-    // The gray16 file is written straight from the surface (no image buffer), byte for
-    // byte what encoding the in-memory image through image gives.
-    let mut via_image = Vec::new();
-    png::encode_heightmap_png(&gray, &mut via_image).unwrap();
-    assert!(
-        std::fs::read(out.join("surface_gray16.png")).unwrap() == via_image,
-        "surface_gray16.png differs from the image crate's encoding of the same codes"
-    );
+    // Both files are streamed straight from the surface (no image buffer): they decode to
+    // the in-memory images, and with the same filter and deflate settings they are within
+    // a few hundred bytes of the image crate's whole-image encoding of those images (only
+    // the IDAT chunking and the stream's block boundaries differ).
+    for (file, whole) in [
+        ("surface_gray16.png", {
+            let mut v = Vec::new();
+            png::encode_heightmap_png(&gray, &mut v).unwrap();
+            v
+        }),
+        ("surface.png", {
+            let mut v = Vec::new();
+            png::encode_heightmap_png(&colour, &mut v).unwrap();
+            v
+        }),
+    ] {
+        let n = std::fs::metadata(out.join(file)).unwrap().len() as f64;
+        let m = whole.len() as f64;
+        assert!(
+            (n - m).abs() <= 0.01 * m + 256.0,
+            "{file}: {n} bytes against {m}"
+        );
+    }
     let file_gray = image::open(out.join("surface_gray16.png")).unwrap();
     assert_eq!(file_gray.color(), image::ColorType::L16);
     assert_eq!(file_gray.into_luma16(), gray, "gray16 codes differ");
