@@ -101,8 +101,9 @@ fn host_result(backend: Backend, n: usize, secs: f64, reused_s: Option<f64>) -> 
 }
 
 /// The store floor of an n x n grid: one thread writing a freshly allocated f32 array of
-/// that many values (what numpy's `np.full` does), the pace no evaluator that hands back
-/// a new surface can beat by much on this machine (its page faults included); and one
+/// that many values (what numpy's `np.full` does, huge pages included where numpy would
+/// use them), the pace no evaluator that hands back a new surface can beat by much on this
+/// machine (its page faults included); and one
 /// thread writing an array already written (numpy's `a.fill(v)`), the pace of an
 /// evaluation into a reused buffer. The JSON field names are a contract.
 #[derive(Debug, Clone, Serialize)]
@@ -121,9 +122,10 @@ pub struct StoreFloor {
 pub fn store_floor(n: usize, reps: usize) -> StoreFloor {
     let cells = n * n;
     let secs = best_of(reps, || {
-        // Not `vec![0.0; n]`: that is calloc, whose pages the kernel maps lazily and which
-        // nothing would ever write.
-        let v = vec![f32::INFINITY; cells];
+        // numpy's `np.full`: a new array, advised for huge pages as numpy advises its large
+        // arrays (and as a surface is allocated), then filled.
+        let mut v = crate::memory::zeroed_f32(cells);
+        v.fill(f32::INFINITY);
         std::hint::black_box(&v);
     });
     let mut v = vec![0f32; cells];
