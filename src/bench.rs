@@ -282,8 +282,8 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
                 let reused = if b == Backend::Reference {
                     None
                 } else {
-                    // Into the buffer of the surface before (at least three times: the
-                    // first call writes the buffer's pages for the first time).
+                    // Into the buffer of a surface just evaluated (its pages already
+                    // written), the best of at least three.
                     let mut s = ev.evaluate(&opts.part, &opts.gripper, &axes)?.0;
                     let t = best_of(reps(axes.cells()).max(3), || {
                         if let Err(e) = ev.evaluate_into(&opts.part, &opts.gripper, &axes, &mut s) {

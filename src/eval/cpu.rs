@@ -173,9 +173,7 @@ fn sweep_step<const N: usize>(
     }
 }
 
-/// The point-finger sweep over one run of cells `seg` (see [`sweep_step`]); AVX2 is used
-/// where the CPU has it (chosen at run time: the binary targets baseline x86-64).
-/// The sweep of the runs of a row: AVX2 where the CPU has it (chosen at run time: the
+/// The point-finger sweep of the runs of a row (see [`sweep_step`]): AVX2 where the CPU has it (chosen at run time: the
 /// binary targets baseline x86-64), and on a [`tame_row`] the AVX2 sweep whose escape
 /// test is the stroke's alone ([`sweep_tame_avx2`]).
 fn sweep_for(params: &EvalParams, tame: bool) -> Sweep {
@@ -294,7 +292,7 @@ fn sweep_lines_avx2(
     }
 }
 
-/// [`sweep_lines_avx2`] for a run that [`tame_run`] admits: the escape test is `g >
+/// [`sweep_lines_avx2`] for a run of a [`tame_row`] with a line on each plate: the escape test is `g >
 /// d_max` alone, and none at all without a stroke maximum (`BOUNDED` false: d_max is
 /// +inf, and `g > +inf` never holds). Each finger's cell index s0 + n is a vector stepped
 /// by 8, exact below 2^24 as the sum is. Every value is the one `sweep_step` computes,

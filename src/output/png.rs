@@ -86,7 +86,7 @@ pub fn gray16_image_in(s: &Surface, range: Option<(f32, f32)>) -> Gray16Image {
 /// surface_gray16.png's file, written straight from the surface: the codes of
 /// [`gray16_image_in`] in PNG's big-endian order, encoded as [`encode_heightmap_png`]
 /// encodes the image (fdeflate's fast path, [`HEIGHTMAP_FILTER`]) but streamed band by
-/// band ([`encode_streamed`]): no image buffer, no compressed copy in memory. The pixels
+/// band (`encode_streamed`): no image buffer, no compressed copy in memory. The pixels
 /// are those of the image; the IDAT chunking differs.
 pub fn encode_gray16_png(
     s: &Surface,
