@@ -21,6 +21,12 @@ fn bench(c: &mut Criterion) {
         g.bench_with_input(BenchmarkId::new("cpu", n), &axes, |b, a| {
             b.iter(|| cpu::evaluate(&part, &gripper, a))
         });
+        // Into one surface's buffer, again and again (`Evaluator::evaluate_into`'s CPU
+        // path): no fresh output pages.
+        let mut reused = cpu::evaluate(&part, &gripper, &axes);
+        g.bench_with_input(BenchmarkId::new("cpu_reused_buffer", n), &axes, |b, a| {
+            b.iter(|| cpu::evaluate_into(&part, &gripper, a, &mut reused))
+        });
         g.bench_with_input(BenchmarkId::new("cpu_profiles_only", n), &axes, |b, a| {
             b.iter(|| RowProfiles::build(&part, &gripper, a, 0, a.ntheta()))
         });
