@@ -173,28 +173,6 @@ fn sweep_step<const N: usize>(
     }
 }
 
-/// The point-finger sweep of the runs of a row (see [`sweep_step`]): AVX2 where the CPU has it (chosen at run time: the
-/// binary targets baseline x86-64), and on a [`tame_row`] the AVX2 sweep whose escape
-/// test is the stroke's alone ([`sweep_tame_avx2`]).
-fn sweep_for(params: &EvalParams, tame: bool) -> Sweep {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY (each arm): the CPU has AVX2 (checked just above).
-            return match (tame, escape_above(params).is_finite()) {
-                (true, false) => {
-                    |a, b, s0, p, seg| unsafe { sweep_tame_avx2::<false>(a, b, s0, p, seg) }
-                }
-                (true, true) => {
-                    |a, b, s0, p, seg| unsafe { sweep_tame_avx2::<true>(a, b, s0, p, seg) }
-                }
-                (false, _) => |a, b, s0, p, seg| unsafe { sweep_lines_avx2(a, b, s0, p, seg) },
-            };
-        }
-    }
-    sweep_lines_lanes
-}
-
 /// Whether every run of a row of `nx` cells over `prims` may take [`sweep_tame_avx2`]
 /// (given a line on each plate, which `eval_row_with` sees per run): every line stays far
 /// inside f32's range over the row (|a| + |b| 2 nx <= 2^100, false for NaN; s0 + n < 2
@@ -397,10 +375,52 @@ pub fn eval_row_scalar(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mu
 }
 
 /// Evaluates band row r of `rp` into `out` (one row of nx cells), in `rp`'s unit: `params`
-/// must be in it too (`params_in`), and [`to_part_units`] turns the row into G.
+/// must be in it too (`params_in`), and [`to_part_units`] turns the row into G. The
+/// point-finger runs go through AVX2 where the CPU has it (chosen at run time: the binary
+/// targets baseline x86-64), through [`sweep_tame_avx2`] on a [`tame_row`], else through
+/// the portable lane code.
 pub fn eval_row(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
-    let sweep = sweep_for(params, tame_row(&rp.prims, params.nx));
-    eval_row_with(rp, r, params, out, sweep);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let tame = tame_row(&rp.prims, params.nx);
+            // SAFETY (each arm): the CPU has AVX2 (checked just above).
+            unsafe {
+                match (tame, escape_above(params).is_finite()) {
+                    (true, false) => eval_row_tame_avx2::<false>(rp, r, params, out),
+                    (true, true) => eval_row_tame_avx2::<true>(rp, r, params, out),
+                    (false, _) => eval_row_avx2(rp, r, params, out),
+                }
+            }
+            return;
+        }
+    }
+    eval_row_with(rp, r, params, out, sweep_lines_lanes);
+}
+
+/// [`eval_row`] on a [`tame_row`] with AVX2: the row's loop and [`sweep_tame_avx2`]
+/// compiled together, so the sweep is inlined into each run (no call, its constants set
+/// up once per row).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn eval_row_tame_avx2<const BOUNDED: bool>(
+    rp: &RowProfiles,
+    r: usize,
+    params: &EvalParams,
+    out: &mut [f32],
+) {
+    eval_row_with(rp, r, params, out, |a, b, s0, p, seg| {
+        sweep_tame_avx2::<BOUNDED>(a, b, s0, p, seg)
+    });
+}
+
+/// [`eval_row`] with AVX2 on any other row: [`sweep_lines_avx2`] in the row's loop.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn eval_row_avx2(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32]) {
+    eval_row_with(rp, r, params, out, |a, b, s0, p, seg| {
+        sweep_lines_avx2(a, b, s0, p, seg)
+    });
 }
 
 /// [`eval_row`] on the portable sweep, never the AVX2 one: for the test that holds both
@@ -410,11 +430,16 @@ pub fn eval_row_portable(rp: &RowProfiles, r: usize, params: &EvalParams, out: &
     eval_row_with(rp, r, params, out, sweep_lines_portable);
 }
 
-/// A sweep over one run of cells (see [`sweep_step`]).
-type Sweep = fn(&[f32; 4], &[f32; 4], &[f32; 4], &EvalParams, &mut [f32]);
-
+/// The row loop shared by every sweep: `sweep` evaluates one run of point-finger cells
+/// (see [`sweep_step`]); generic, so that each caller's sweep is inlined into it.
 #[inline(always)]
-fn eval_row_with(rp: &RowProfiles, r: usize, params: &EvalParams, out: &mut [f32], sweep: Sweep) {
+fn eval_row_with(
+    rp: &RowProfiles,
+    r: usize,
+    params: &EvalParams,
+    out: &mut [f32],
+    sweep: impl Fn(&[f32; 4], &[f32; 4], &[f32; 4], &EvalParams, &mut [f32]),
+) {
     let nx = params.nx;
     let dx = params.dx;
     let fingers: [&[Slab]; 4] = std::array::from_fn(|k| rp.finger(r, k));
