@@ -270,12 +270,12 @@ fn sweep_lines_avx2(
     }
 }
 
-/// [`sweep_lines_avx2`] for a run of a [`tame_row`] with a line on each plate: the escape test is `g >
-/// d_max` alone, and none at all without a stroke maximum (`BOUNDED` false: d_max is
-/// +inf, and `g > +inf` never holds). Each finger's cell index s0 + n is a vector stepped
-/// by 8, exact below 2^24 as the sum is. Every value is the one `sweep_step` computes,
-/// bit for bit; the vector registers then suffice for the loop without spills (the
-/// general sweep keeps four of its constants on the stack).
+/// [`sweep_lines_avx2`] for a run of a [`tame_row`] with a line on each plate: the
+/// escape test is `g > d_max` alone, and none at all without a stroke maximum (`BOUNDED`
+/// false: d_max is +inf, and `g > +inf` never holds). Each finger's cell index s0 + n is
+/// a vector stepped by 8, exact below 2^24 as the sum is. Every value is the one
+/// `sweep_step` computes, bit for bit; the vector registers then suffice for the loop
+/// without spills (the general sweep keeps four of its constants on the stack).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn sweep_tame_avx2<const BOUNDED: bool>(

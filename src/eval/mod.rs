@@ -99,8 +99,8 @@ pub struct Surface {
 }
 
 impl Surface {
-    /// A surface of `axes` with every cell 0 (see [`crate::memory::zeroed_f32`]), for an evaluator to
-    /// fill.
+    /// A surface of `axes` with every cell 0 (see [`crate::memory::zeroed_f32`]), for an
+    /// evaluator to fill.
     pub(crate) fn zeroed(axes: &GridAxes) -> Surface {
         Surface {
             axes: *axes,
@@ -109,8 +109,8 @@ impl Surface {
     }
 
     /// Makes this surface one of `axes`, keeping its buffer where it is large enough (a
-    /// new one, [`crate::memory::zeroed_f32`], where it is not). The values are left as they were (or
-    /// 0): the caller overwrites every cell.
+    /// new one, [`crate::memory::zeroed_f32`], where it is not). The values are left as
+    /// they were (or 0): the caller overwrites every cell.
     pub(crate) fn reshape(&mut self, axes: &GridAxes) {
         self.axes = *axes;
         if self.data.capacity() < axes.cells() {
