@@ -1,4 +1,4 @@
-//! Large buffers (surfaces, heightmap pixels) allocated for transparent huge pages.
+//! Large surface buffers allocated for transparent huge pages.
 //!
 //! A buffer the kernel maps page by page costs one page fault per 4 KiB on its first write:
 //! 16,384 for a 4096^2 surface, more time than the CPU path takes to evaluate it on the
@@ -16,13 +16,6 @@ pub fn zeroed_f32(n: usize) -> Vec<f32> {
     // `vec![0.0; n]` is calloc: a large one is fresh zero pages nothing has touched yet.
     let v = vec![0f32; n];
     advise(v.as_ptr().cast(), n * std::mem::size_of::<f32>());
-    v
-}
-
-/// `n` zeroed bytes (see the module docs).
-pub fn zeroed_u8(n: usize) -> Vec<u8> {
-    let v = vec![0u8; n];
-    advise(v.as_ptr(), n);
     v
 }
 
@@ -68,9 +61,6 @@ mod tests {
             let v = zeroed_f32(n / 4);
             assert_eq!(v.len(), n / 4);
             assert!(v.iter().all(|&x| x.to_bits() == 0));
-            let b = zeroed_u8(n);
-            assert_eq!(b.len(), n);
-            assert!(b.iter().all(|&x| x == 0));
         }
     }
 }

@@ -184,7 +184,7 @@ pub fn colour_image_in(s: &Surface, range: Option<(f32, f32)>) -> RgbaImage {
     let (nx, nt) = (s.axes.nx(), s.axes.ntheta());
     let (lo, hi) = range.unwrap_or((0.0, 1.0));
     let span = if hi > lo { hi - lo } else { 1.0 };
-    let mut raw = crate::memory::zeroed_u8(4 * nx * nt);
+    let mut raw = vec![0u8; 4 * nx * nt];
     raw.par_chunks_mut((4 * nx).max(1))
         .enumerate()
         .for_each(|(y, out)| {
