@@ -2,6 +2,17 @@
 //! evaluator. Distances are measured in (x, rho * theta), rho the part's radius about its
 //! origin, so both coordinates are lengths.
 //!
+//! **The descent.** With point fingers a refinement descends by the corner solve of
+//! [`kink`](super::kink): G near a pose is a sum of two maxima of the edges' smooth
+//! heights, so its V-shaped minima are solved for directly (a few dozen calls of G) rather
+//! than closed in on by a pattern search halving its step some thirty times (some 12,800
+//! calls per minimum on a zig-zag 10,000-gon). Its first trust region is a sixteenth of a
+//! grid spacing, so it stays in the basin it starts in, where the pattern search's first
+//! steps, a spacing long, crossed the rims of basins narrower than that. Where it does not
+//! converge (a round bottom, a stroke's clamp) and for disc fingers, the pattern search,
+//! the contact equations, the valley floors and the cliffs' feet go on as before
+//! ([`Exact::without_kinks`] refines that way throughout, the baseline of the tests).
+//!
 //! **The exact evaluator's windows.** [`Exact`] answers a part of more than 64 edges from
 //! its [`EdgeTree`], and, because a refinement's calls cluster, mostly from windows of
 //! candidate edges (`edge_tree`'s docs: a box of poses, each finger's few edges that can
@@ -118,6 +129,9 @@ pub struct Exact<'a> {
     /// Whether the descents skip samples a proof of `floor` answers (see
     /// [`without_proofs`](Self::without_proofs)).
     proofs: bool,
+    /// Whether a descent's last steps solve for the corner of G's pieces (`kink`; see
+    /// [`without_kinks`](Self::without_kinks)).
+    kinks: bool,
 }
 
 /// Hands out [`Exact::id`]s.
@@ -134,7 +148,15 @@ impl<'a> Exact<'a> {
             id: NEXT_ID.fetch_add(1, AtomicOrdering::Relaxed),
             windows: true,
             proofs: true,
+            kinks: true,
         }
+    }
+    /// The same evaluator, with every descent halving its pattern's step down to the
+    /// least step (no corner solve, `kink`): the refinement as it was before, which the
+    /// tests compare the corner solve's minima with.
+    pub fn without_kinks(mut self) -> Self {
+        self.kinks = false;
+        self
     }
     /// The same evaluator, with every descent and ring sampling all its points (no
     /// `floor` proofs): the baseline the proofs are tested against, which must give the
@@ -1023,6 +1045,39 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
     (u, g, steps)
 }
 
+/// The corner solve's first trust region is h0 / KDIV: a grid minimum lies within a
+/// spacing of its exact minimum, and a wider first step would cross the rim of a round
+/// basin narrower than a spacing (as the pattern search's first steps, a spacing long,
+/// did: convex39 at 256 x 360 showed 7 of its 10 basins) and hold many more candidate
+/// edges on a jagged outline.
+const KDIV: f64 = 16.0;
+
+/// The descent of a refinement round: the corner solve (`kink::solve`) from u0, its
+/// trust region starting at h0 / [`KDIV`] and growing to at most a grid spacing; where it
+/// converges, that corner is the descent's end (true: the round's cliff and vertex-line
+/// searches are not needed), else [`descend`] goes on from the lowest point it reached
+/// (and from u0 with h0 where it could not be built: disc fingers). G never increases.
+fn descend_quick(
+    ex: &Exact,
+    u0: [f64; 2],
+    h0: f64,
+    spacing: f64,
+    h_min: f64,
+) -> ([f64; 2], f64, usize, bool) {
+    let g0 = ex.g(u0);
+    match super::kink::solve(ex, u0, g0, h0 / KDIV, spacing, h_min) {
+        Some(s) if s.converged => (s.u, s.g, 1, true),
+        Some(s) => {
+            let (u, g, n) = descend(ex, s.u, h0 / KDIV, h_min);
+            (u, g, n + 1, false)
+        }
+        None => {
+            let (u, g, n) = descend(ex, u0, h0, h_min);
+            (u, g, n, false)
+        }
+    }
+}
+
 /// The vertical lines along which G has cliffs and kinks: each finger's line for point
 /// fingers, the two edges of each disc's strip.
 fn cliff_lines(gripper: &Gripper) -> Vec<f64> {
@@ -1264,19 +1319,43 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
 }
 
 /// The refined minimum near u0 = (x, rho theta) (a grid minimum, with `spacing` its grid
-/// spacing): pattern descent with a first step of one spacing, the contact equations
-/// where they hold, descent along vertex-on-line curves, the foot of any cliff within
-/// reach ([`snap_to_cliffs`]), and a check on rings around the result that nothing nearby
-/// is lower (if something is, the descent follows it). Returns the end, G there, the
-/// descent steps taken and whether it converged (it ended where no ring around the end is lower, rather than running out
-/// of rounds while G kept falling). The squeeze uses it too: a squeeze ends where this
-/// refinement ends, at a minimum that no ring around it can lower.
+/// spacing): the corner solve of `kink` (point fingers; where it does not converge, and
+/// for disc fingers, pattern descent with a first step of one spacing, the contact
+/// equations where they hold, descent along vertex-on-line curves and the foot of any
+/// cliff within reach, [`snap_to_cliffs`]), and a check on rings around the result that
+/// nothing nearby is lower (if something is, the descent follows it). Returns the end, G
+/// there, the descent steps taken and whether it converged (it ended where no ring around
+/// the end is lower, rather than running out of rounds while G kept falling). The squeeze
+/// uses it too: a squeeze ends where this refinement ends, at a minimum that no ring
+/// around it can lower.
 pub fn refine_counted(
     ex: &Exact,
     u0: [f64; 2],
     spacing: f64,
     opts: &BottomOptions,
 ) -> ([f64; 2], f64, usize, bool) {
+    let r = refine(ex, u0, spacing, opts);
+    (r.u, r.g, r.steps, r.converged)
+}
+
+/// What [`refine`] found.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Refined {
+    /// The end (x, rho theta) and G there.
+    pub u: [f64; 2],
+    pub g: f64,
+    /// Descent steps taken.
+    pub steps: usize,
+    /// It ended where no ring around the end is lower (rather than running out of rounds
+    /// while G kept falling).
+    pub converged: bool,
+    /// G is proven above g + 3 `flat_tol` rho at every pose between 1e-8 rho and
+    /// `radii[0]` rho of the end: a strict minimum, which no flat bottom runs through.
+    pub sharp: bool,
+}
+
+/// [`refine_counted`], with whether the end is a sharp minimum.
+pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> Refined {
     let h_min = opts.min_step * ex.rho;
     let mut u = u0;
     let mut h0 = spacing;
@@ -1289,8 +1368,14 @@ pub fn refine_counted(
     // The last foot of a cliff moved to, and G there.
     let mut anchor: Option<([f64; 2], f64)> = None;
     let mut converged = false;
+    let mut sharp = false;
     for _round in 0..120 {
-        let (uc, gc, n) = descend(ex, u, h0, h_min);
+        let (uc, gc, n, kinked) = if ex.kinks {
+            descend_quick(ex, u, h0, spacing, h_min)
+        } else {
+            let (a, b, c) = descend(ex, u, h0, h_min);
+            (a, b, c, false)
+        };
         steps += n;
         match anchor {
             Some((ua, ga)) if gc >= ga - settle => {
@@ -1303,8 +1388,11 @@ pub fn refine_counted(
             }
         }
         // At the foot of a cliff within reach? Descend on from there with small steps
-        // (the minimum may lie further along the cliff).
-        if anchor.is_none_or(|(ua, _)| ua != u) {
+        // (the minimum may lie further along the cliff). Not after a corner solve that
+        // converged: its walls hold the descent at a cliff's foot already, and its pieces
+        // follow a notch's valley to its end, so these two searches (each a scan of the
+        // whole outline) would find nothing lower.
+        if !kinked && anchor.is_none_or(|(ua, _)| ua != u) {
             if let Some((p, gp)) = snap_to_cliffs(ex, u, g + settle, 1e-4 * ex.rho) {
                 u = p;
                 g = gp;
@@ -1315,7 +1403,10 @@ pub fn refine_counted(
             }
         }
         // Along a valley or a cliff foot where a vertex sits on a finger's line?
-        if let Some((p, gp)) = along_vertex_lines(ex, u, g - settle, 1e-6 * ex.rho, h0) {
+        let along = (!kinked)
+            .then(|| along_vertex_lines(ex, u, g - settle, 1e-6 * ex.rho, h0))
+            .flatten();
+        if let Some((p, gp)) = along {
             u = p;
             g = gp;
             anchor = None;
@@ -1323,9 +1414,22 @@ pub fn refine_counted(
             h0 = (spacing * 0.25).max(h_min * 4.0);
             continue;
         }
-        // Anything lower nearby?
+        // Anything lower nearby? First whether G rises by more than the flat tolerance all
+        // round from 1e-8 rho out to the first radius: that answers the two inner rings
+        // (G is above g - settle there), and says the end is a strict minimum.
         let mut lower = None;
+        sharp = ex.proofs
+            && floor::proven_between(
+                ex,
+                u,
+                g + 3.0 * opts.flat_tol * ex.rho,
+                1e-8 * ex.rho,
+                opts.radii[0] * ex.rho,
+            );
         for &r in &[1e-8, opts.radii[0], opts.radii[1], 1e-3] {
+            if sharp && r <= opts.radii[0] {
+                continue;
+            }
             // A ring finds something lower only at a point below g - settle: where G is
             // proven at least that all round, the ring would come back empty.
             let rr = r * ex.rho;
@@ -1368,7 +1472,13 @@ pub fn refine_counted(
             }
         }
     }
-    (u, g, steps, converged)
+    Refined {
+        u,
+        g,
+        steps,
+        converged,
+        sharp: sharp && converged,
+    }
 }
 
 /// Classifies the bottom at the refined minimum u; returns the class and the least

@@ -9,6 +9,7 @@ pub mod bottom;
 pub mod closure;
 pub mod edge_tree;
 pub mod floor;
+pub mod kink;
 pub mod report;
 pub mod schema;
 pub mod screen;

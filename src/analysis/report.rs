@@ -180,7 +180,13 @@ pub fn analyze(
             sw.basins
                 .par_iter()
                 .map(|b| {
-                    let (u, g, _, converged) = bottom::refine_counted(
+                    let bottom::Refined {
+                        u,
+                        g,
+                        converged,
+                        sharp,
+                        ..
+                    } = bottom::refine(
                         &ex,
                         ex.from_pose(ax.x(b.i), ax.theta(b.j)),
                         spacing,
@@ -191,7 +197,7 @@ pub fn analyze(
                     // own turn [theta_0, theta_0 + 2 pi).
                     let theta = wrap_theta(theta, ax.theta_0());
                     let escapes = bottom::touches_escape(&ex, u);
-                    (PoseG { x, theta, g }, converged && !escapes, escapes)
+                    (PoseG { x, theta, g }, converged && !escapes, escapes, sharp)
                 })
                 .collect::<Vec<_>>()
         },
@@ -199,14 +205,15 @@ pub fn analyze(
     let cands: Vec<screen::Candidate> = refined
         .iter()
         .zip(&which)
-        .map(|((m, converged, escapes), &ci)| screen::Candidate {
+        .map(|((m, converged, escapes, sharp), &ci)| screen::Candidate {
             exact: *m,
             cage: ci,
             in_cage: !escapes && screen::in_box(m, &cage_reports[ci].bbox, &ax, 1.5),
             converged: *converged,
+            sharp: *sharp && *converged,
         })
         .collect();
-    let refined: Vec<PoseG> = refined.into_iter().map(|(m, _, _)| m).collect();
+    let refined: Vec<PoseG> = refined.into_iter().map(|(m, ..)| m).collect();
     let same_dist = 1e-6 * ex.rho;
     let flat_tol = 1e-9 * ex.rho;
     // Every pair `same` accepts shares a key: poses within same_dist lie in one or two
@@ -221,12 +228,18 @@ pub fn analyze(
         let bx = (m.x / same_dist).floor() as i64;
         let bt =
             ((m.theta.rem_euclid(tau) / tau * n_turn as f64).floor() as i64).clamp(0, n_turn - 1);
+        // A sharp minimum is one of no flat bottom: no level key.
         if !probe {
-            out.extend([(i64::MIN, bg, c.cage), (bx, bt, usize::MAX)]);
+            if !c.sharp {
+                out.push((i64::MIN, bg, c.cage));
+            }
+            out.push((bx, bt, usize::MAX));
             return;
         }
         for d in -1..=1 {
-            out.push((i64::MIN, bg.saturating_add(d), c.cage));
+            if !c.sharp {
+                out.push((i64::MIN, bg.saturating_add(d), c.cage));
+            }
             for e in -1..=1 {
                 out.push((bx + d, (bt + e).rem_euclid(n_turn), usize::MAX));
             }
@@ -237,8 +250,10 @@ pub fn analyze(
             return true;
         }
         // One flat bottom seen at two places: the same level, in one cage, and G stays at
-        // that level on the segment between them.
-        if a.cage != b.cage || (a.exact.g - b.exact.g).abs() > flat_tol {
+        // that level on the segment between them. Not where either is a strict minimum:
+        // G rises by more than the tolerance all round it, so no segment from it stays
+        // at the level (the samples below could only miss that rise).
+        if a.sharp || b.sharp || a.cage != b.cage || (a.exact.g - b.exact.g).abs() > flat_tol {
             return false;
         }
         let top = a.exact.g.max(b.exact.g) + flat_tol;

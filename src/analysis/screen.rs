@@ -31,6 +31,9 @@ pub struct Candidate {
     pub in_cage: bool,
     /// Whether its refinement ended at a minimum (no ring around the end lower).
     pub converged: bool,
+    /// Whether that minimum is strict (`bottom::Refined::sharp`): no flat bottom runs
+    /// through it.
+    pub sharp: bool,
 }
 
 /// Whether the exact minimum (x, theta) lies in the box, grown by `margin` cells (theta

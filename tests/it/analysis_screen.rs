@@ -227,6 +227,7 @@ fn keyed_grouping_matches_the_scan_of_every_founder() {
                 cage: k % 3,
                 in_cage: k % 5 != 0,
                 converged: k % 7 != 0,
+                sharp: k % 11 == 0,
             }
         })
         .collect();

@@ -110,6 +110,36 @@ fn bundled(name: &str, nx: usize, nt: usize) -> Report {
     analyze(&s, &part, &gripper, &opts).unwrap()
 }
 
+/// convex39 at 256 x 360 reports every basin the 512 x 720 grid does, with the same bottom
+/// and closure. Its round basins' grid minima lie within a grid spacing of the V-bottoms'
+/// valleys: the refinement without the corner solve took first steps a spacing long and
+/// crossed their rims, so 256 x 360 showed 7 of the 10 (the corner solve starts at a
+/// sixteenth of a spacing and stays in the basin it starts in).
+#[test]
+fn convex39_keeps_its_round_basins_on_the_coarse_grid() {
+    let coarse = bundled("convex39", 256, 360);
+    let fine = bundled("convex39", 512, 720);
+    assert_agree(&coarse, "convex39 256x360");
+    let rho = fine.part.radius();
+    assert_eq!(
+        coarse.basins.len(),
+        fine.basins.len(),
+        "{}",
+        coarse.summary()
+    );
+    for b in &fine.basins {
+        assert!(
+            coarse.basins.iter().any(|q| same_place(b, q, rho)
+                && q.bottom == b.bottom
+                && q.form_closure.closed == b.form_closure.closed),
+            "basin at {:?} ({:?}) missing on 256 x 360:\n{}",
+            b.min,
+            b.bottom,
+            coarse.summary()
+        );
+    }
+}
+
 /// The acceptance: at 512 x 720 every bundled part reports at least every basin
 /// that 128 x 180 reports, and on both grids every basin's `v` equals its closure.
 #[test]

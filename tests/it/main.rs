@@ -23,6 +23,7 @@ mod floor;
 mod hardening;
 mod identities;
 mod import;
+mod kink;
 mod numerics;
 mod outputs;
 mod verify;

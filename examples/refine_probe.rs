@@ -1,0 +1,87 @@
+//! Refines a part's grid minima with and without the corner solve (`analysis::kink`), one
+//! thread, and compares them (a development aid): `cargo run --release --example
+//! refine_probe -- PART [STRIDE [NX NTHETA]]`, PART a bundled part or `regular-N` /
+//! `jagged-N` (model::shapes, radius 40, with convex39's gripper).
+use formcage::analysis::{basins, bottom, BottomOptions};
+use formcage::eval::Evaluator;
+use formcage::model::shapes;
+use formcage::{pipeline, GridAxes, Origin};
+use std::time::Instant;
+
+fn main() {
+    let arg = |k: usize| std::env::args().nth(k);
+    let name = arg(1).unwrap_or_else(|| "jagged-10000".into());
+    let stride: usize = arg(2).and_then(|s| s.parse().ok()).unwrap_or(1);
+    let nx: usize = arg(3).and_then(|s| s.parse().ok()).unwrap_or(512);
+    let nt: usize = arg(4).and_then(|s| s.parse().ok()).unwrap_or(720);
+    let shape = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|k| k.parse::<usize>().ok())
+    };
+    let g39 = pipeline::bundled_part("convex39", Origin::Centroid)
+        .unwrap()
+        .1;
+    let (part, gripper) = match (shape("regular-"), shape("jagged-")) {
+        (Some(k), _) => (shapes::regular(k, 40.0), g39),
+        (_, Some(k)) => (shapes::jagged(k, 40.0), g39),
+        _ => pipeline::bundled_part(&name, Origin::Centroid).unwrap(),
+    };
+    let (lo, hi) = pipeline::default_x_range(&part, &gripper);
+    let axes = GridAxes::new(lo, hi, nx, nt).unwrap();
+    let (surface, _) = Evaluator::cpu().evaluate(&part, &gripper, &axes).unwrap();
+    let sw = basins::sweep(&surface, 1e-4 * part.diameter() / 16.0);
+    let opts = BottomOptions::default();
+    let new = bottom::Exact::new(&part, &gripper);
+    let old = bottom::Exact::new(&part, &gripper).without_kinks();
+    let spacing = axes.dx().max(new.rho * axes.dtheta());
+    let starts: Vec<[f64; 2]> = sw
+        .basins
+        .iter()
+        .step_by(stride)
+        .map(|b| new.from_pose(axes.x(b.i), axes.theta(b.j)))
+        .collect();
+    let run = |ex: &bottom::Exact| {
+        let t = Instant::now();
+        let r: Vec<bottom::Refined> = starts
+            .iter()
+            .map(|&u0| bottom::refine(ex, u0, spacing, &opts))
+            .collect();
+        (r, t.elapsed().as_secs_f64())
+    };
+    let (olds, t_old) = run(&old);
+    let (news, t_new) = run(&new);
+    let n = starts.len() as f64;
+    let (mut same, mut unsettled) = (0, 0);
+    for ((o, a), u0) in olds.iter().zip(&news).zip(&starts) {
+        let d = (o.u[0] - a.u[0]).hypot(o.u[1] - a.u[1]) / new.rho;
+        if d <= 1e-6 && (o.g - a.g).abs() <= 1e-9 * new.rho {
+            same += 1;
+        }
+        let (eo, ea) = (
+            bottom::touches_escape(&old, o.u),
+            bottom::touches_escape(&new, a.u),
+        );
+        if eo != ea {
+            eprintln!(
+                "escape differs from {u0:?}: new {:?} {} {} {ea} old {:?} {} {} {eo}",
+                a.u, a.g, a.converged, o.u, o.g, o.converged
+            );
+        }
+        if o.converged && !a.converged {
+            unsettled += 1;
+            eprintln!(
+                "unsettled from {u0:?}: new {:?} {} old {:?} {}",
+                a.u, a.g, o.u, o.g
+            );
+        }
+    }
+    println!(
+        "{name} {nx}x{nt}: {} of {} grid minima; {:.3} ms per minimum without the corner \
+         solve, {:.3} ms with; {same} end at the same minimum, {unsettled} unsettled where \
+         the old settled",
+        starts.len(),
+        sw.basins.len(),
+        1e3 * t_old / n,
+        1e3 * t_new / n
+    );
+}

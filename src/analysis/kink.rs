@@ -1,0 +1,530 @@
+//! The minimum of G where its smooth pieces meet, found directly instead of by halving a
+//! pattern's step some thirty times.
+//!
+//! Near a pose u each finger's top is the highest of the few edges of the part that cross
+//! its line there, and each such height is a smooth function of the pose. With point
+//! fingers, G = max(T0, T1) + max(T2, T3) (the lower plate's tops seen in the mirrored
+//! part), so near u G is a sum of two maxima of smooth pieces, and a V-shaped minimum (a
+//! form-closure bottom) is where three or four of them are equal. A pattern search closes
+//! in on such a point linearly, one halving of its step at a time (BENCHMARKS.md: some 28
+//! step sizes between a grid spacing and 1e-12 rho, 12,800 calls of G per minimum on a
+//! jagged 10,000-gon). Here each round linearises the pieces at u (their value and
+//! gradient from the edges' own geometry), minimises the model max + max over a trust
+//! region (a tiny linear program in two variables, solved by visiting the vertices of
+//! the pieces' arrangement), and moves there when G, evaluated exactly, is lower there and
+//! not higher halfway (the descent's rule against crossing a wall). The pieces are
+//! nearly linear at the scale of the last rounds, so the rounds converge quadratically
+//! onto the corner: a few dozen calls of G instead of thousands.
+//!
+//! The model only proposes; every accepted point is lower by the exact evaluator, so G
+//! never increases and the answer is a point the exact evaluator agrees is lower. Where
+//! the model does not describe G (a finger at the foot of a cliff, a disc finger, a round
+//! bottom, a stroke clamp) the rounds stall and the caller goes on with the pattern
+//! search from the lowest point found. Whether the end is a minimum is decided by the
+//! caller's checks, as for any descent.
+
+use super::bottom::Exact;
+use super::edge_tree::{Candidates, Cost};
+
+/// One smooth piece of a plate's height near u: its value there and its gradient in
+/// d = q - u (lengths: x and rho theta).
+#[derive(Debug, Clone, Copy)]
+struct Lin {
+    v: f64,
+    w: [f64; 2],
+}
+
+impl Lin {
+    #[inline]
+    fn at(&self, d: [f64; 2]) -> f64 {
+        self.v + self.w[0] * d[0] + self.w[1] * d[1]
+    }
+}
+
+/// Candidates per finger beyond which the solve gives up (the pieces would not be few).
+const CAP: usize = 256;
+/// Pieces of each plate the model keeps (the highest at u).
+const PER_PLATE: usize = 6;
+/// Rounds before the solve gives up.
+const ROUNDS: usize = 96;
+
+/// How a [`solve`] ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Solved {
+    /// The lowest point reached and G there (G(u) <= the start's G).
+    pub u: [f64; 2],
+    pub g: f64,
+    /// The model was stationary at `u`: no point of the trust region is lower by it (a
+    /// corner of the pieces, to rounding), rather than the trust region shrinking below
+    /// the least step.
+    pub converged: bool,
+    /// Calls of G made.
+    pub calls: usize,
+}
+
+/// Per-thread buffers.
+#[derive(Default)]
+struct Scratch {
+    cands: [Candidates; 4],
+    /// The box the candidates were built for: centre (x, theta) and half-width (a
+    /// length, x and rho theta).
+    built: Option<(f64, f64, f64)>,
+    plates: [Vec<Lin>; 2],
+    walls: Vec<(f64, [f64; 2])>,
+    edges: [Vec<Edge>; 4],
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
+/// One candidate edge of a finger at the current pose: its ends in the part's frame (left
+/// and right by placed x), and its line's height and gradient on the finger's line.
+#[derive(Debug, Clone, Copy)]
+struct Edge {
+    bl: [f64; 2],
+    br: [f64; 2],
+    /// The ends rotated (and mirrored) at the pose, not shifted: left and right.
+    l: [f64; 2],
+    r: [f64; 2],
+    m: f64,
+    lin: Lin,
+    spans: bool,
+}
+
+/// The candidate edges of one finger at pose (x, theta) with their pieces.
+fn edges_at(ex: &Exact, cands: &Candidates, k: usize, x: f64, s: f64, c: f64, out: &mut Vec<Edge>) {
+    out.clear();
+    let f = ex.gripper.fingers()[k];
+    let ys = if k >= 2 { -1.0 } else { 1.0 };
+    let rot = |p: [f64; 2]| [c * p[0] - s * p[1], ys * (s * p[0] + c * p[1])];
+    let tiny = 1e-12 * ex.tree.radius().max(1.0);
+    for (a, b) in cands.edges() {
+        let (pa, pb) = (rot(a), rot(b));
+        let (bl, br, l, r) = if pa[0] <= pb[0] {
+            (a, b, pa, pb)
+        } else {
+            (b, a, pb, pa)
+        };
+        let dxe = r[0] - l[0];
+        if !(dxe > tiny) {
+            // Upright on the line: a wall or a cliff, not a piece.
+            continue;
+        }
+        let m = (r[1] - l[1]) / dxe;
+        let lam = f - (l[0] + x);
+        let lin = Lin {
+            v: l[1] + lam * m,
+            w: [-m, ys * (l[0] + l[1] * m + lam * (1.0 + m * m)) / ex.rho],
+        };
+        out.push(Edge {
+            bl,
+            br,
+            l,
+            r,
+            m,
+            lin,
+            spans: (0.0..=dxe).contains(&lam),
+        });
+    }
+}
+
+/// The pieces of finger k's top near the pose: every candidate that crosses its line
+/// there, and beside each the neighbour across a reflex corner (a notch seen from the
+/// finger: the line of either edge stays below the other beyond the corner, so near the
+/// corner the top is the higher of the two lines).
+fn pieces(edges: &[Edge], out: &mut Vec<Lin>) {
+    for e in edges.iter().filter(|e| e.spans) {
+        out.push(e.lin);
+        for o in edges {
+            let reflex =
+                (o.br == e.bl && o.m < e.m && !o.spans) || (o.bl == e.br && o.m > e.m && !o.spans);
+            if reflex {
+                out.push(o.lin);
+            }
+        }
+    }
+}
+
+/// The walls of finger k's line (`f`) near the pose: a candidate that does not cross the
+/// line, whose end nearest the line has no other candidate edge going on across it (so
+/// the line reaching that end is no corner of the outline but a vertex the part pokes
+/// into the finger with: a cliff of G, the finger's shaft inside the part beyond it), and
+/// that stands above its plate's top (`plate`, the plate's pieces) where the line meets
+/// it, or may (both known to within how far that is). Each becomes the constraint that
+/// the end stays on its side, `eta` clear of the line (the foot of the cliff, where the
+/// finger misses the vertex), as a half-plane k0 + k . d <= 0. A finger whose line misses
+/// the part has walls too: where it meets the part, its top jumps from nothing to above
+/// its plate's. A vertex below the top is no wall (the top goes on from the plate's other
+/// edges), and is not made one: a wall that is not there would stop the descent short of
+/// the minimum, at a point it takes for one.
+#[allow(clippy::too_many_arguments)]
+fn walls(
+    edges: &[Edge],
+    f: f64,
+    x: f64,
+    ys: f64,
+    rho: f64,
+    delta: f64,
+    eta: f64,
+    plate: &[Lin],
+    out: &mut Vec<(f64, [f64; 2])>,
+) {
+    for e in edges.iter().filter(|e| !e.spans) {
+        // The end nearest the line, and which side the edge lies on.
+        let left_of = e.r[0] + x < f;
+        let (b, p) = if left_of { (e.br, e.r) } else { (e.bl, e.l) };
+        // The boundary goes on across the end's x (its other edge on the far side): the
+        // line reaching it is a corner of the outline, G stays continuous.
+        if edges
+            .iter()
+            .any(|o| if left_of { o.bl == b } else { o.br == b })
+        {
+            continue;
+        }
+        // x of the end at d: p.x + x + dx - ys p.y dw / rho.
+        let k = [1.0, -ys * p[1] / rho];
+        let gap = p[0] + x - f;
+        let wall = if left_of {
+            (gap + eta, k)
+        } else {
+            (-gap + eta, [-k[0], -k[1]])
+        };
+        // Out of reach of the region (within 1.02 delta of u), or met already (both
+        // edges of a cliff's vertex give it).
+        let reach = wall.1[0].abs() + wall.1[1].abs();
+        if wall.0 + 1.02 * delta * reach < 0.0 || out.contains(&wall) {
+            continue;
+        }
+        // Where the line meets the end, at least `dist` (max norm) from here: the end
+        // stands at most p.y + dist (1 + |p| / rho) there, the plate's top at least its
+        // highest piece less each piece's rise over dist.
+        let dist = (-wall.0).max(0.0) / reach;
+        let top = plate
+            .iter()
+            .map(|l| l.v - dist * (l.w[0].abs() + l.w[1].abs()))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if p[1] + dist * (1.0 + p[0].hypot(p[1]) / rho) < top {
+            continue;
+        }
+        out.push(wall);
+    }
+}
+
+/// The sides' normals of the trust region: a 16-gon about the circle |d| = delta. Round
+/// rather than square: where the pieces are one plane, the least point of the model is a
+/// vertex of the region, and a square's corners would turn every such step up to 45
+/// degrees off the way down (a descent led off sideways, down another valley than the
+/// pattern search's, whose 16 directions this matches).
+const SIDES: [[f64; 2]; 16] = {
+    // cos and sin of k pi / 8 (const fns have no trigonometry).
+    const C: [f64; 5] = [
+        1.0,
+        0.923_879_532_511_286_7,
+        std::f64::consts::FRAC_1_SQRT_2,
+        0.382_683_432_365_089_8,
+        0.0,
+    ];
+    let mut n = [[0.0; 2]; 16];
+    let mut k = 0;
+    while k < 16 {
+        // Quadrant q, step i within it: angle (4 q + i) pi / 8.
+        let (q, i) = (k / 4, k % 4);
+        let (c, s) = (C[i], C[4 - i]);
+        n[k] = match q {
+            0 => [c, s],
+            1 => [-s, c],
+            2 => [-c, -s],
+            _ => [s, -c],
+        };
+        k += 1;
+    }
+    n
+};
+
+/// The least of max(a) + max(b) over the 16-gon of inradius `delta` about 0 ([`SIDES`])
+/// and the walls' half-planes, and where (the point nearest 0 among equals). A convex
+/// piecewise-affine function on a convex polygon is least at a vertex of its pieces'
+/// arrangement: where two of the lines on which two pieces of one plate are equal, the
+/// walls and the region's sides, cross.
+fn model_min(a: &[Lin], b: &[Lin], walls: &[(f64, [f64; 2])], delta: f64) -> ([f64; 2], f64) {
+    let m = |d: [f64; 2]| {
+        a.iter().map(|p| p.at(d)).fold(f64::NEG_INFINITY, f64::max)
+            + b.iter().map(|p| p.at(d)).fold(f64::NEG_INFINITY, f64::max)
+    };
+    // Lines k0 + k . d = 0.
+    let mut lines: Vec<(f64, [f64; 2])> = Vec::with_capacity(40);
+    for pl in [a, b] {
+        for i in 0..pl.len() {
+            for j in i + 1..pl.len() {
+                lines.push((
+                    pl[i].v - pl[j].v,
+                    [pl[i].w[0] - pl[j].w[0], pl[i].w[1] - pl[j].w[1]],
+                ));
+            }
+        }
+    }
+    lines.extend_from_slice(walls);
+    lines.extend(SIDES.iter().map(|n| (-delta, *n)));
+    let lim = delta * (1.0 + 1e-12);
+    let mut best = ([0.0, 0.0], m([0.0, 0.0]));
+    let n2 = |d: [f64; 2]| d[0] * d[0] + d[1] * d[1];
+    for i in 0..lines.len() {
+        for j in i + 1..lines.len() {
+            let (p0, p) = lines[i];
+            let (q0, q) = lines[j];
+            let det = p[0] * q[1] - p[1] * q[0];
+            let scale = (p[0].abs() + p[1].abs()) * (q[0].abs() + q[1].abs());
+            if !(det.abs() > 1e-14 * scale) {
+                continue;
+            }
+            let d = [
+                (-p0 * q[1] + q0 * p[1]) / det,
+                (-p[0] * q0 + q[0] * p0) / det,
+            ];
+            if !SIDES.iter().all(|n| n[0] * d[0] + n[1] * d[1] <= lim) {
+                continue;
+            }
+            if walls
+                .iter()
+                .any(|w| w.0 + w.1[0] * d[0] + w.1[1] * d[1] > 1e-12 * (w.0.abs() + delta))
+            {
+                continue;
+            }
+            let v = m(d);
+            if v < best.1 || (v == best.1 && n2(d) < n2(best.0)) {
+                best = (d, v);
+            }
+        }
+    }
+    best
+}
+
+/// Keeps the `PER_PLATE` highest pieces at u (the others are lower than those by more
+/// than they can rise over the trust region, or few enough to matter less than the cap).
+fn trim(p: &mut Vec<Lin>, delta: f64) {
+    // The region lies within 1.02 delta of u.
+    let delta = 1.02 * delta;
+    let top = p.iter().map(|l| l.v).fold(f64::NEG_INFINITY, f64::max);
+    let floor = p
+        .iter()
+        .map(|l| l.v - delta * (l.w[0].abs() + l.w[1].abs()))
+        .fold(f64::NEG_INFINITY, f64::max);
+    // A piece that stays below another piece's least value over the region is never the
+    // plate's maximum there.
+    p.retain(|l| l.v + delta * (l.w[0].abs() + l.w[1].abs()) >= floor.min(top));
+    if p.len() > PER_PLATE {
+        p.sort_by(|x, y| y.v.total_cmp(&x.v));
+        p.truncate(PER_PLATE);
+    }
+}
+
+/// From u0 (G(u0) = g0), the corner of G's pieces that the model leads to, with trust
+/// regions (16-gons about circles) starting at radius `delta`, grown to at most
+/// `delta_max` while the model
+/// predicts well (a slide along a valley or a cliff's foot: the refinement gives a grid
+/// spacing, so that a slide's steps stay within one, as a pattern search's do) and ending
+/// below `h_min` (lengths). None where
+/// the model cannot be built (disc fingers, G at the stroke's least value, a finger with
+/// no piece or too many candidates): the caller's descent goes on as before.
+pub fn solve(
+    ex: &Exact,
+    u0: [f64; 2],
+    g0: f64,
+    delta: f64,
+    delta_max: f64,
+    h_min: f64,
+) -> Option<Solved> {
+    if ex.gripper.finger_radius() > 0.0
+        || !g0.is_finite()
+        || g0 <= ex.gripper.stroke().min()
+        || !(delta > 0.0)
+    {
+        return None;
+    }
+    SCRATCH.with(|sc| {
+        let mut sc = sc.borrow_mut();
+        let sc = &mut *sc;
+        sc.built = None;
+        let (mut u, mut g, mut delta) = (u0, g0, delta);
+        let mut calls = 0;
+        let big_r = ex.tree.radius();
+        for _ in 0..ROUNDS {
+            let (x, theta) = (u[0], u[1] / ex.rho);
+            // Candidates for a box of half-width 2 delta about the first pose, rebuilt when
+            // the trust region leaves it.
+            // The 16-gon lies within 1.02 delta of its centre.
+            let reach = 1.02 * delta;
+            let inside = sc.built.is_some_and(|(bx, bt, bw)| {
+                (x - bx).abs() + reach <= bw && ex.rho * (theta - bt).abs() + reach <= bw
+            });
+            if !inside {
+                let w = 2.0 * delta;
+                let (s0, c0) = theta.sin_cos();
+                let m = w + big_r * w / ex.rho;
+                let mut cost = Cost::default();
+                for k in 0..4 {
+                    let f = ex.gripper.fingers()[k];
+                    if !ex.tree.window(
+                        s0,
+                        c0,
+                        x,
+                        m,
+                        f,
+                        0.0,
+                        k >= 2,
+                        CAP,
+                        &mut sc.cands[k],
+                        &mut cost,
+                    ) {
+                        return None;
+                    }
+                }
+                sc.built = Some((x, theta, w));
+            }
+            let (s, c) = theta.sin_cos();
+            for p in &mut sc.plates {
+                p.clear();
+            }
+            sc.walls.clear();
+            let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + 1.0 + ex.rho));
+            for k in 0..4 {
+                edges_at(ex, &sc.cands[k], k, x, s, c, &mut sc.edges[k]);
+                pieces(&sc.edges[k], &mut sc.plates[k / 2]);
+            }
+            for k in 0..4 {
+                let ys = if k >= 2 { -1.0 } else { 1.0 };
+                walls(
+                    &sc.edges[k],
+                    ex.gripper.fingers()[k],
+                    x,
+                    ys,
+                    ex.rho,
+                    delta,
+                    eta,
+                    &sc.plates[k / 2],
+                    &mut sc.walls,
+                );
+            }
+            if sc.plates.iter().any(|p| p.is_empty()) {
+                return None;
+            }
+            for p in &mut sc.plates {
+                trim(p, delta);
+            }
+            let (d, mv) = model_min(&sc.plates[0], &sc.plates[1], &sc.walls, delta);
+            let m0: f64 = sc
+                .plates
+                .iter()
+                .map(|p| p.iter().map(|l| l.v).fold(f64::NEG_INFINITY, f64::max))
+                .sum();
+            let pred = m0 - mv;
+            let step = d[0].hypot(d[1]);
+            // Stationary: the model's least point is u, or within the least step of it
+            // (the pieces' values carry rounding of their gradients times the ulps of u,
+            // far above G's own).
+            if !(pred > 4.0 * f64::EPSILON * (g.abs() + 1.0)) || step <= h_min {
+                return Some(Solved {
+                    u,
+                    g,
+                    converged: true,
+                    calls,
+                });
+            }
+            let q = [u[0] + d[0], u[1] + d[1]];
+            calls += 1;
+            let lower = ex.g_below(q, g).filter(|_| {
+                calls += 1;
+                ex.g([u[0] + 0.5 * d[0], u[1] + 0.5 * d[1]]) <= g
+            });
+            match lower {
+                Some(gq) => {
+                    u = q;
+                    // Grow the region when the model was nearly right, so that a slide
+                    // along a valley stays cheap.
+                    if g - gq >= 0.5 * pred {
+                        delta = delta.max(2.0 * step).min(delta_max.max(delta));
+                    }
+                    g = gq;
+                }
+                None => delta = 0.25 * step,
+            }
+            if delta < h_min {
+                break;
+            }
+        }
+        Some(Solved {
+            u,
+            g,
+            converged: false,
+            calls,
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lin(v: f64, w: [f64; 2]) -> Lin {
+        Lin { v, w }
+    }
+
+    /// |dx - 0.1| + |dw + 0.2| as max + max: least at (0.1, -0.2), where it is 0.
+    #[test]
+    fn model_min_finds_the_corner_and_stays_in_the_region() {
+        let a = [lin(-0.1, [1.0, 0.0]), lin(0.1, [-1.0, 0.0])];
+        let b = [lin(0.2, [0.0, 1.0]), lin(-0.2, [0.0, -1.0])];
+        let (d, v) = model_min(&a, &b, &[], 1.0);
+        assert!(
+            (d[0] - 0.1).abs() < 1e-15 && (d[1] + 0.2).abs() < 1e-15,
+            "{d:?}"
+        );
+        assert!(v.abs() < 1e-15, "{v}");
+        // A region too small to reach it: the way down, along (1, -1), as far as the
+        // 16-gon goes (its side with that normal, at 0.05).
+        let (d, v) = model_min(&a, &b, &[], 0.05);
+        let want = 0.3 - 0.05 * std::f64::consts::SQRT_2;
+        assert!((v - want).abs() < 1e-15, "{v} {want}");
+        assert!(
+            d[0].hypot(d[1]) <= 0.05 * 1.02 && d[0] > 0.0 && d[1] < 0.0,
+            "{d:?}"
+        );
+    }
+
+    /// A wall (dx <= 0.04 here) holds the least point at its foot.
+    #[test]
+    fn model_min_stops_at_a_wall() {
+        let a = [lin(-0.1, [1.0, 0.0]), lin(0.1, [-1.0, 0.0])];
+        let b = [lin(0.2, [0.0, 1.0]), lin(-0.2, [0.0, -1.0])];
+        let (d, v) = model_min(&a, &b, &[(-0.04, [1.0, 0.0])], 1.0);
+        assert!(
+            (d[0] - 0.04).abs() < 1e-15 && (d[1] + 0.2).abs() < 1e-15,
+            "{d:?}"
+        );
+        assert!((v - 0.06).abs() < 1e-15, "{v}");
+    }
+
+    /// A plate of parallel pieces (a valley along dw) and a sloped one: the least point
+    /// nearest 0 of the segment where both are least.
+    #[test]
+    fn model_min_prefers_the_nearest_of_equal_points() {
+        let a = [lin(0.0, [1.0, 0.0]), lin(0.0, [-1.0, 0.0])];
+        let b = [lin(0.0, [0.0, 0.0])];
+        let (d, v) = model_min(&a, &b, &[], 1.0);
+        assert_eq!((d, v), ([0.0, 0.0], 0.0));
+    }
+
+    /// Pieces no higher than another's least over the region are dropped, the rest kept.
+    #[test]
+    fn trim_drops_pieces_that_cannot_be_the_top() {
+        let mut p = vec![
+            lin(1.0, [0.1, 0.0]),
+            lin(0.5, [0.1, 0.0]),
+            lin(0.95, [1.0, 0.0]),
+        ];
+        trim(&mut p, 0.1);
+        assert_eq!(p.len(), 2);
+        assert!(p.iter().all(|l| l.v > 0.9));
+    }
+}
