@@ -16,12 +16,16 @@
 //! nearly linear at the scale of the last rounds, so the rounds converge quadratically
 //! onto the corner: a few dozen calls of G instead of thousands.
 //!
+//! A cliff of G (a vertex the part would push into a finger's shaft) is a wall: the
+//! half-plane that keeps that vertex 1e-13 rho clear of the finger's line, the cliff's
+//! foot, where minima often lie.
+//!
 //! The model only proposes; every accepted point is lower by the exact evaluator, so G
 //! never increases and the answer is a point the exact evaluator agrees is lower. Where
-//! the model does not describe G (a finger at the foot of a cliff, a disc finger, a round
-//! bottom, a stroke clamp) the rounds stall and the caller goes on with the pattern
-//! search from the lowest point found. Whether the end is a minimum is decided by the
-//! caller's checks, as for any descent.
+//! the model does not describe G (a round bottom, a stroke's clamp, a wall the candidates
+//! do not show) the rounds stall and the caller goes on with the pattern search from the
+//! lowest point found; disc fingers are not modelled at all. Whether the end is a minimum
+//! is decided by the caller's checks (its rings), as for any descent.
 
 use super::bottom::Exact;
 use super::edge_tree::{Candidates, Cost};
@@ -321,12 +325,12 @@ fn trim(p: &mut Vec<Lin>, delta: f64) {
 
 /// From u0 (G(u0) = g0), the corner of G's pieces that the model leads to, with trust
 /// regions (16-gons about circles) starting at radius `delta`, grown to at most
-/// `delta_max` while the model
-/// predicts well (a slide along a valley or a cliff's foot: the refinement gives a grid
-/// spacing, so that a slide's steps stay within one, as a pattern search's do) and ending
-/// below `h_min` (lengths). None where
-/// the model cannot be built (disc fingers, G at the stroke's least value, a finger with
-/// no piece or too many candidates): the caller's descent goes on as before.
+/// `delta_max` while the model predicts well (a slide along a valley or a cliff's foot:
+/// the refinement gives a grid spacing, so that a slide's steps stay within one, as a
+/// pattern search's do) and ending below `h_min` (lengths). None where the model cannot
+/// be built at u0 (disc fingers, G at the stroke's least value, a plate with no piece, a
+/// finger with too many candidates): the caller's descent goes on as before. Where that
+/// happens after a step, the lowest point reached is returned, not converged.
 pub fn solve(
     ex: &Exact,
     u0: [f64; 2],
@@ -349,6 +353,15 @@ pub fn solve(
         let (mut u, mut g, mut delta) = (u0, g0, delta);
         let mut calls = 0;
         let big_r = ex.tree.radius();
+        // Giving up: nothing where no step was taken, else the lowest point reached.
+        let stop = |u: [f64; 2], g: f64, calls: usize| {
+            (u != u0).then_some(Solved {
+                u,
+                g,
+                converged: false,
+                calls,
+            })
+        };
         for _ in 0..ROUNDS {
             let (x, theta) = (u[0], u[1] / ex.rho);
             // Candidates for a box of half-width 2 delta about the first pose, rebuilt when
@@ -377,7 +390,7 @@ pub fn solve(
                         &mut sc.cands[k],
                         &mut cost,
                     ) {
-                        return None;
+                        return stop(u, g, calls);
                     }
                 }
                 sc.built = Some((x, theta, w));
@@ -407,7 +420,7 @@ pub fn solve(
                 );
             }
             if sc.plates.iter().any(|p| p.is_empty()) {
-                return None;
+                return stop(u, g, calls);
             }
             for p in &mut sc.plates {
                 trim(p, delta);
