@@ -194,13 +194,6 @@ impl Frame {
             rs,
         }
     }
-    /// A vertex rotated to theta0 (not shifted), mirrored in y by `ys`.
-    fn rot(&self, p: [f64; 2], ys: f64) -> [f64; 2] {
-        [
-            self.c0 * p[0] - self.s0 * p[1],
-            ys * (self.s0 * p[0] + self.c0 * p[1]),
-        ]
-    }
 }
 
 /// One candidate edge on a finger's line: what its bound and its half-planes need.
@@ -221,19 +214,76 @@ struct EdgeLine {
     err: f64,
 }
 
-fn edge_line(fr: &Frame, a: [f64; 2], b: [f64; 2], f: f64, ys: f64) -> Option<EdgeLine> {
-    let (pa, pb) = (fr.rot(a, ys), fr.rot(b, ys));
+/// An edge (ends `a`, `b` in the part's frame) on the line x = f at the pose (x0, theta0),
+/// (s0, c0) = theta0.sin_cos(), mirrored in y by `ys` (the lower plate): its ends left and
+/// right by placed x, in the part's frame (`bl`, `br`) and rotated, not shifted (`l`,
+/// `r`), their x distance `dxe`, the slope `m`, the line's offset `lam` past the left end,
+/// the height `y0` of the edge's line on the finger's line, and that height's gradient `w`
+/// in (x, rho theta): d/dx = -m, d/dtheta = ys (l.x + l.y m + lam (1 + m^2)). The bounds
+/// here and the corner solve's pieces (`kink`) are both made from it.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Placed {
+    pub bl: [f64; 2],
+    pub br: [f64; 2],
+    pub l: [f64; 2],
+    pub r: [f64; 2],
+    pub dxe: f64,
+    pub m: f64,
+    pub lam: f64,
+    pub y0: f64,
+    pub w: [f64; 2],
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn placed(
+    s0: f64,
+    c0: f64,
+    x0: f64,
+    rho: f64,
+    a: [f64; 2],
+    b: [f64; 2],
+    f: f64,
+    ys: f64,
+) -> Placed {
+    let rot = |p: [f64; 2]| [c0 * p[0] - s0 * p[1], ys * (s0 * p[0] + c0 * p[1])];
+    let (pa, pb) = (rot(a), rot(b));
     let (bl, br, l, r) = if pa[0] <= pb[0] {
         (a, b, pa, pb)
     } else {
         (b, a, pb, pa)
     };
     let dxe = r[0] - l[0];
+    let m = (r[1] - l[1]) / dxe;
+    let lam = f - (l[0] + x0);
+    Placed {
+        bl,
+        br,
+        l,
+        r,
+        dxe,
+        m,
+        lam,
+        y0: l[1] + lam * m,
+        w: [-m, ys * (l[0] + l[1] * m + lam * (1.0 + m * m)) / rho],
+    }
+}
+
+fn edge_line(fr: &Frame, a: [f64; 2], b: [f64; 2], f: f64, ys: f64) -> Option<EdgeLine> {
+    let Placed {
+        bl,
+        br,
+        l,
+        r,
+        dxe,
+        m: m0,
+        lam: lam0,
+        y0,
+        w,
+    } = placed(fr.s0, fr.c0, fr.x0, fr.rho, a, b, f, ys);
     // A steep or short edge: its height on the line is ill-conditioned; no bound.
     if !(dxe > 1e4 * fr.eps_pt) {
         return None;
     }
-    let m0 = (r[1] - l[1]) / dxe;
     // Steep edges are kept (a notch's walls, where the bounds are as steep as G): the
     // errors below grow with the slope as G's rise does.
     let phi = m0.abs().atan();
@@ -243,13 +293,7 @@ fn edge_line(fr: &Frame, a: [f64; 2], b: [f64; 2], f: f64, ys: f64) -> Option<Ed
     let big_m = (phi + fr.delta).tan();
     let m1 = 1.0 + big_m * big_m;
     let ra = a[0].hypot(a[1]).max(b[0].hypot(b[1]));
-    let lam0 = f - (l[0] + fr.x0);
     let lam_max = lam0.abs() + fr.rs + ra * fr.delta;
-    let y0 = l[1] + lam0 * m0;
-    let w = [
-        -m0,
-        ys * (l[0] + l[1] * m0 + lam0 * (1.0 + m0 * m0)) / fr.rho,
-    ];
     // Second derivatives over the region: d2/ddx2 = 0, |d2/ddx dtheta| <= 1 + M^2,
     // |d2/dtheta2| <= |a| (1 + M) + 2 |a| (1 + M^2) + 2 Lambda M (1 + M^2).
     let h_dd = ra * (1.0 + big_m) + 2.0 * ra * m1 + 2.0 * lam_max * big_m * m1;
@@ -613,7 +657,13 @@ mod tests {
                 ang
             };
             let b = [a[0] + len * ang.cos(), a[1] + len * ang.sin()];
-            let (pa, pb) = (fr.rot(a, ys), fr.rot(b, ys));
+            let rot = |p: [f64; 2]| {
+                [
+                    fr.c0 * p[0] - fr.s0 * p[1],
+                    ys * (fr.s0 * p[0] + fr.c0 * p[1]),
+                ]
+            };
+            let (pa, pb) = (rot(a), rot(b));
             let f = x0 + pa[0] + rng.range(0.0, 1.0) * (pb[0] - pa[0]);
             let Some(e) = edge_line(&fr, a, b, f, ys) else {
                 continue;

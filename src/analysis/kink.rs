@@ -29,6 +29,7 @@
 
 use super::bottom::Exact;
 use super::edge_tree::{Candidates, Cost};
+use super::floor;
 
 /// One smooth piece of a plate's height near u: its value there and its gradient in
 /// d = q - u (lengths: x and rho theta).
@@ -96,39 +97,27 @@ struct Edge {
     spans: bool,
 }
 
-/// The candidate edges of one finger at pose (x, theta) with their pieces.
+/// The candidate edges of one finger at pose (x, theta) with their pieces
+/// (`floor::placed`, the geometry the proofs bound).
 fn edges_at(ex: &Exact, cands: &Candidates, k: usize, x: f64, s: f64, c: f64, out: &mut Vec<Edge>) {
     out.clear();
     let f = ex.gripper.fingers()[k];
     let ys = if k >= 2 { -1.0 } else { 1.0 };
-    let rot = |p: [f64; 2]| [c * p[0] - s * p[1], ys * (s * p[0] + c * p[1])];
     let tiny = 1e-12 * ex.tree.radius().max(1.0);
     for (a, b) in cands.edges() {
-        let (pa, pb) = (rot(a), rot(b));
-        let (bl, br, l, r) = if pa[0] <= pb[0] {
-            (a, b, pa, pb)
-        } else {
-            (b, a, pb, pa)
-        };
-        let dxe = r[0] - l[0];
-        if !(dxe > tiny) {
+        let e = floor::placed(s, c, x, ex.rho, a, b, f, ys);
+        if !(e.dxe > tiny) {
             // Upright on the line: a wall or a cliff, not a piece.
             continue;
         }
-        let m = (r[1] - l[1]) / dxe;
-        let lam = f - (l[0] + x);
-        let lin = Lin {
-            v: l[1] + lam * m,
-            w: [-m, ys * (l[0] + l[1] * m + lam * (1.0 + m * m)) / ex.rho],
-        };
         out.push(Edge {
-            bl,
-            br,
-            l,
-            r,
-            m,
-            lin,
-            spans: (0.0..=dxe).contains(&lam),
+            bl: e.bl,
+            br: e.br,
+            l: e.l,
+            r: e.r,
+            m: e.m,
+            lin: Lin { v: e.y0, w: e.w },
+            spans: (0.0..=e.dxe).contains(&e.lam),
         });
     }
 }
