@@ -215,6 +215,9 @@ pub fn analyze(
         .collect();
     let refined: Vec<PoseG> = refined.into_iter().map(|(m, ..)| m).collect();
     let same_dist = 1e-6 * ex.rho;
+    // A sharp minimum (`bottom::Refined::sharp`) rises by 3 `BottomOptions::flat_tol` (by
+    // default 3 of this tolerance) all round it, so no segment from it stays within this
+    // tolerance of its level: it is on no flat bottom.
     let flat_tol = 1e-9 * ex.rho;
     // Every pair `same` accepts shares a key: poses within same_dist lie in one or two
     // neighbouring buckets of (x, rho theta) (at least same_dist wide, theta's turn cut
