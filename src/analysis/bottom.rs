@@ -4,7 +4,7 @@
 //!
 //! **The descent.** With point fingers a refinement descends by the corner solve of
 //! [`kink`](super::kink): G near a pose is a sum of two maxima of the edges' smooth
-//! heights, so its V-shaped minima are solved for directly (a few dozen calls of G) rather
+//! heights, so its V-shaped minima are solved for directly (a handful of calls of G) rather
 //! than closed in on by a pattern search halving its step some thirty times (some 12,800
 //! calls per minimum on a zig-zag 10,000-gon). Its first trust region is a sixteenth of a
 //! grid spacing, so it stays in the basin it starts in, where the pattern search's first

@@ -14,7 +14,7 @@
 //! the pieces' arrangement), and moves there when G, evaluated exactly, is lower there and
 //! not higher halfway (the descent's rule against crossing a wall). The pieces are
 //! nearly linear at the scale of the last rounds, so the rounds converge quadratically
-//! onto the corner: a few dozen calls of G instead of thousands.
+//! onto the corner: a handful of calls of G instead of thousands.
 //!
 //! A cliff of G (a vertex the part would push into a finger's shaft) is a wall: the
 //! half-plane that keeps that vertex 1e-13 rho clear of the finger's line, the cliff's

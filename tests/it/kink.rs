@@ -149,6 +149,10 @@ fn corner_solve_converges_on_the_jagged_part() {
             }
         }
     }
+    eprintln!(
+        "{converged} of {tried} solves converged, {:.1} calls of G each",
+        calls as f64 / converged.max(1) as f64
+    );
     assert!(tried >= 40, "{tried}");
     assert!(converged * 10 >= 9 * tried, "{converged} of {tried}");
     assert!(calls <= 40 * converged, "{calls} calls for {converged}");
