@@ -7,8 +7,9 @@
 //! heights, so its V-shaped minima are solved for directly (a handful of calls of G) rather
 //! than closed in on by a pattern search halving its step some thirty times (some 12,800
 //! calls per minimum on a zig-zag 10,000-gon). Its first trust region is a sixteenth of a
-//! grid spacing, so it stays in the basin it starts in, where the pattern search's first
-//! steps, a spacing long, crossed the rims of basins narrower than that. Where it does not
+//! grid spacing, and it keeps to the basin it starts in, where the pattern search (steps
+//! up to a spacing long, along the lowest of 16 directions) took some grid minima of
+//! convex39's round basins at 256 x 360 to a V-bottom 16 spacings away. Where it does not
 //! converge (a round bottom, a stroke's clamp) and for disc fingers, the pattern search,
 //! the contact equations, the valley floors and the cliffs' feet go on as before
 //! ([`Exact::without_kinks`] refines that way throughout, the baseline of the tests).
@@ -1046,10 +1047,8 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
 }
 
 /// The corner solve's first trust region is h0 / KDIV: a grid minimum lies within a
-/// spacing of its exact minimum, and a wider first step would cross the rim of a round
-/// basin narrower than a spacing (as the pattern search's first steps, a spacing long,
-/// did: convex39 at 256 x 360 showed 7 of its 10 basins) and hold many more candidate
-/// edges on a jagged outline.
+/// spacing of its exact minimum, a wider region holds many more candidate edges on a
+/// jagged outline, and a step that long may leave a basin narrower than a spacing.
 const KDIV: f64 = 16.0;
 
 /// The descent of a refinement round: the corner solve (`kink::solve`) from u0, its

@@ -83,42 +83,39 @@ thread_local! {
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
-/// One candidate edge of a finger at the current pose: its ends in the part's frame (left
-/// and right by placed x), and its line's height and gradient on the finger's line.
+/// One candidate edge of a finger at the current pose (`floor::placed`, the geometry the
+/// proofs bound) and whether it crosses the finger's line there.
 #[derive(Debug, Clone, Copy)]
 struct Edge {
-    bl: [f64; 2],
-    br: [f64; 2],
-    /// The ends rotated (and mirrored) at the pose, not shifted: left and right.
-    l: [f64; 2],
-    r: [f64; 2],
-    m: f64,
-    lin: Lin,
+    at: floor::Placed,
     spans: bool,
 }
 
-/// The candidate edges of one finger at pose (x, theta) with their pieces
-/// (`floor::placed`, the geometry the proofs bound).
+impl Edge {
+    /// Its height on the finger's line, as a piece.
+    fn lin(&self) -> Lin {
+        Lin {
+            v: self.at.y0,
+            w: self.at.w,
+        }
+    }
+}
+
+/// The candidate edges of one finger at pose (x, theta), less those upright on its line.
 fn edges_at(ex: &Exact, cands: &Candidates, k: usize, x: f64, s: f64, c: f64, out: &mut Vec<Edge>) {
     out.clear();
     let f = ex.gripper.fingers()[k];
     let ys = if k >= 2 { -1.0 } else { 1.0 };
     let tiny = 1e-12 * ex.tree.radius().max(1.0);
     for (a, b) in cands.edges() {
-        let e = floor::placed(s, c, x, ex.rho, a, b, f, ys);
-        if !(e.dxe > tiny) {
-            // Upright on the line: a wall or a cliff, not a piece.
-            continue;
+        let at = floor::placed(s, c, x, ex.rho, a, b, f, ys);
+        // Upright on the line: a wall or a cliff, not a piece.
+        if at.dxe > tiny {
+            out.push(Edge {
+                at,
+                spans: (0.0..=at.dxe).contains(&at.lam),
+            });
         }
-        out.push(Edge {
-            bl: e.bl,
-            br: e.br,
-            l: e.l,
-            r: e.r,
-            m: e.m,
-            lin: Lin { v: e.y0, w: e.w },
-            spans: (0.0..=e.dxe).contains(&e.lam),
-        });
     }
 }
 
@@ -128,14 +125,12 @@ fn edges_at(ex: &Exact, cands: &Candidates, k: usize, x: f64, s: f64, c: f64, ou
 /// corner the top is the higher of the two lines).
 fn pieces(edges: &[Edge], out: &mut Vec<Lin>) {
     for e in edges.iter().filter(|e| e.spans) {
-        out.push(e.lin);
-        for o in edges {
-            let reflex =
-                (o.br == e.bl && o.m < e.m && !o.spans) || (o.bl == e.br && o.m > e.m && !o.spans);
-            if reflex {
-                out.push(o.lin);
-            }
-        }
+        out.push(e.lin());
+        let (e, o) = (&e.at, edges.iter().filter(|o| !o.spans));
+        out.extend(
+            o.filter(|o| (o.at.br == e.bl && o.at.m < e.m) || (o.at.bl == e.br && o.at.m > e.m))
+                .map(Edge::lin),
+        );
     }
 }
 
@@ -163,7 +158,7 @@ fn walls(
     plate: &[Lin],
     out: &mut Vec<(f64, [f64; 2])>,
 ) {
-    for e in edges.iter().filter(|e| !e.spans) {
+    for e in edges.iter().filter(|e| !e.spans).map(|e| &e.at) {
         // The end nearest the line, and which side the edge lies on.
         let left_of = e.r[0] + x < f;
         let (b, p) = if left_of { (e.br, e.r) } else { (e.bl, e.l) };
@@ -171,7 +166,7 @@ fn walls(
         // line reaching it is a corner of the outline, G stays continuous.
         if edges
             .iter()
-            .any(|o| if left_of { o.bl == b } else { o.br == b })
+            .any(|o| if left_of { o.at.bl == b } else { o.at.br == b })
         {
             continue;
         }

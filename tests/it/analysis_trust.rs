@@ -38,6 +38,17 @@ fn same_place(a: &BasinReport, b: &BasinReport, rho: f64) -> bool {
             && dg <= 1e-5 * rho)
 }
 
+/// Whether `r` reports the basin `b` (another grid's): one at its place (`same_place`) with
+/// the same bottom and closure.
+fn reports(r: &Report, b: &BasinReport) -> bool {
+    let rho = r.part.radius();
+    r.basins.iter().any(|q| {
+        same_place(b, q, rho)
+            && q.bottom == b.bottom
+            && q.form_closure.closed == b.form_closure.closed
+    })
+}
+
 /// Whether some finger touches the basin's minimum through its shaft.
 fn on_shaft(b: &BasinReport) -> bool {
     b.form_closure
@@ -76,11 +87,7 @@ fn assert_found_again(coarse: &Report, fine: &Report, what: &str) -> usize {
             continue;
         }
         checked += 1;
-        let hit = fine.basins.iter().any(|q| {
-            same_place(b, q, rho)
-                && q.bottom == b.bottom
-                && q.form_closure.closed == b.form_closure.closed
-        });
+        let hit = reports(fine, b);
         assert!(
             hit,
             "{what}: basin at {:?} ({:?}, closed {}, depth {:.3e}) on {} x {} is missing on {} x {}; there: {:?}",
@@ -111,16 +118,15 @@ fn bundled(name: &str, nx: usize, nt: usize) -> Report {
 }
 
 /// convex39 at 256 x 360 reports every basin the 512 x 720 grid does, with the same bottom
-/// and closure. Its round basins' grid minima lie within a grid spacing of the V-bottoms'
-/// valleys: the refinement without the corner solve took first steps a spacing long and
-/// crossed their rims, so 256 x 360 showed 7 of the 10 (the corner solve starts at a
-/// sixteenth of a spacing and stays in the basin it starts in).
+/// and closure. The refinement without the corner solve took the grid minima of two of its
+/// round basins to a V-bottom 16 grid spacings away (their `screened` reason was "copy"),
+/// so 256 x 360 showed 7 of the 10; the corner solve, starting at a sixteenth of a
+/// spacing, keeps to the basin it starts in.
 #[test]
 fn convex39_keeps_its_round_basins_on_the_coarse_grid() {
     let coarse = bundled("convex39", 256, 360);
     let fine = bundled("convex39", 512, 720);
     assert_agree(&coarse, "convex39 256x360");
-    let rho = fine.part.radius();
     assert_eq!(
         coarse.basins.len(),
         fine.basins.len(),
@@ -129,9 +135,7 @@ fn convex39_keeps_its_round_basins_on_the_coarse_grid() {
     );
     for b in &fine.basins {
         assert!(
-            coarse.basins.iter().any(|q| same_place(b, q, rho)
-                && q.bottom == b.bottom
-                && q.form_closure.closed == b.form_closure.closed),
+            reports(&coarse, b),
             "basin at {:?} ({:?}) missing on 256 x 360:\n{}",
             b.min,
             b.bottom,
@@ -149,12 +153,9 @@ fn bundled_parts_agree_and_keep_their_basins_on_finer_grids() {
         let fine = bundled(name, 512, 720);
         assert_agree(&coarse, &format!("{name} 128x180"));
         assert_agree(&fine, &format!("{name} 512x720"));
-        let rho = coarse.part.radius();
         for b in &coarse.basins {
             assert!(
-                fine.basins.iter().any(|q| same_place(b, q, rho)
-                    && q.bottom == b.bottom
-                    && q.form_closure.closed == b.form_closure.closed),
+                reports(&fine, b),
                 "{name}: basin at {:?} lost at 512 x 720",
                 b.min
             );

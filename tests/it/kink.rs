@@ -31,9 +31,9 @@ fn ring_dip(ex: &bottom::Exact, u: [f64; 2], g: f64, radii: &[f64]) -> f64 {
 /// rings (nothing lower than 1e-10 rho below it); where the two end apart (more than
 /// 1e-6 rho, or G more than 1e-9 rho apart), they lie on one flat bottom (G at their level
 /// all along the segment between them) or on either side of a ridge (G higher somewhere
-/// on that segment than at both ends: the old descent's first steps, a grid spacing long,
-/// stepped over it to a farther minimum; the corner solve, whose trust square starts at a
-/// sixteenth of a spacing, stays with the nearer one), bar at most 1 % of the grid minima
+/// on that segment than at both ends: the old descent, its steps up to a grid spacing
+/// long, stepped over it to a farther minimum; the corner solve, whose trust region starts
+/// at a sixteenth of a spacing, stays with the nearer one), bar at most 1 % of the grid minima
 /// (grid minima where the old refinement ran out of rounds are not compared); and the new
 /// refinement settles wherever the old one did, bar at most 1 %.
 #[test]
