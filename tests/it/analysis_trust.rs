@@ -118,7 +118,7 @@ fn bundled(name: &str, nx: usize, nt: usize) -> Report {
 }
 
 /// convex39 at 256 x 360 reports every basin the 512 x 720 grid does, with the same bottom
-/// and closure. The refinement without the corner solve took the grid minima of two of its
+/// and closure. The refinement without the corner solve took the grid minima of three of its
 /// round basins to a V-bottom 16 grid spacings away (their `screened` reason was "copy"),
 /// so 256 x 360 showed 7 of the 10; the corner solve, starting at a sixteenth of a
 /// spacing, keeps to the basin it starts in.
