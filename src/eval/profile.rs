@@ -3,8 +3,8 @@
 //!
 //! For one theta row the part is rotated once; `top(u)` (the height at which a finger on
 //! the line x = u first touches it from above, object at x = 0) is a piecewise function of
-//! u with breakpoints at the vertices (r = 0) or at the ends of the disc-swept pieces
-//! (r > 0). A finger at f sees, at cell i, u_i = f - x_i, so each finger's profile becomes a
+//! u with breakpoints at the vertices (r = 0) or at the ends of the disc-swept arcs and
+//! offset edges (r > 0). A finger at f sees, at cell i, u_i = f - x_i, so each finger's profile becomes a
 //! list of slabs in cell-index space, each with its primitives anchored at the slab so that
 //! an f32 evaluation keeps the accuracy of these f64 values (a steep edge changes by at
 //! most its own height inside a slab; an arc near its vertical tangent is written as a
@@ -49,29 +49,27 @@
 //!   chain of them (its envelope is the chain itself). Edges of a simple polygon do not
 //!   cross, so where two envelopes overlap the piece higher at the middle of a sub-interval
 //!   is higher across it: every slab holds one member.
-//! - *Disc fingers* (r > 0): the pieces are each edge's segment offset by r and an arc at
-//!   every vertex; they can cross. A merged sub-interval keeps the members that no other
-//!   member dominates on all of it (exact tests: line against line and arc against arc at
-//!   both ends, a line against an arc also at their tangency point, clamped); where several
-//!   stay, the interval is cut at their crossings first. A slab thus holds one member, or
-//!   two where rounding leaves a crossing in doubt (the evaluators take the max). The
-//!   edges with the part above them are left out as for point fingers (their offsets lie
-//!   inside the swept part), and each vertex's arc is a leaf only over the wedge of
-//!   directions in which it can be the top (`arc_wedge`: elsewhere it lies inside a
-//!   neighbouring edge's capsule): on a finely tessellated outline an arc of full width
-//!   2r had overlapped dozens of pieces in every merge. The leaves are chains of pieces:
-//!   walked left to right along the top, a piece that overlaps only the last intervals of
-//!   the chain before it is merged into that chain's tail at once (along a convex stretch
-//!   each offset edge meets the next arc at a tangent, and the joint costs one dominance
-//!   test), so a convex part's disc envelope is one or two leaves built in O(N), where a
-//!   leaf per piece had cost some fifteen levels of merges copying the whole top.
+//!
+//! *Disc fingers* (r > 0) start from the point-finger top. A disc coming down on x = u
+//! first touches the part at the highest p.y + sqrt(r^2 - (p.x - u)^2) over the boundary's
+//! points p within r of the line, and for each p.x the highest such point lies on the point
+//! top: the disc's top is the point top swept by the disc ([`UProfile::dilate`]). Each
+//! stretch of the point top (a part of one edge between two breaks) sweeps a capsule: the
+//! arc about its left end, its segment offset by r, the arc about its right end. Two discs
+//! of one radius (their upper halves) cross at most once, the one centred further left
+//! higher before, so along u the capsules take their turns in the order of their
+//! stretches, and one pass with a stack finds where each begins (where the next overtakes
+//! it, in closed form) and drops those overtaken wherever they had been the top: O(S) for
+//! S stretches. Every slab holds one member, an arc or an offset line. On a zig-zag
+//! outline the disc's tip arcs overlap dozens of teeth; enveloping every edge's offset
+//! and every vertex's arc by divide and conquer, as before, had cost its rows 5 to 6 times
+//! a regular outline's, and a jagged 100,000-gon 20 times a regular one (BENCHMARKS.md).
 //!
 //! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
-//! chains, or chains of disc pieces: one to three for a convex part, which costs O(N) and
-//! no sorting; about N for a jagged one with point fingers, a third of its pieces with
-//! discs), whatever the number k of pieces a vertical line meets; for point fingers on the
-//! hull, O(h + sum of c log c) over the upper hull's h pockets of c edges each. The
-//! result has O(N) slabs (O(N alpha(N)) for discs). Emitting a finger's slabs walks the
+//! chains: one or two for a convex part, which costs O(N) and no sorting; about N for a
+//! jagged one), whatever the number k of pieces a vertical line meets; on the hull,
+//! O(h + sum of c log c) over the upper hull's h pockets of c edges each; for discs, O(S)
+//! more for the point top's S stretches. The result has O(N) slabs. Emitting a finger's slabs walks the
 //! cells, finding each run's breakpoint by a galloping search: O(min(slabs, n_x log
 //! slabs)) per finger. The cells are then swept through the slabs in O(n_x) by the
 //! evaluators. (Before the envelope the sweep kept every piece spanning each slab: O(N k)
@@ -203,74 +201,79 @@ impl Piece {
     }
 }
 
-/// Whether piece p lies above piece q (to within `tol`) on all of [lo, hi], both spanning
-/// it. Exact tests for the three shapes of p - q: line - line and arc - arc (two arcs of one
-/// radius are translates of one concave graph, so their difference is monotone) take their
-/// extremes at the ends; arc - line is concave, so its minimum is at an end and its maximum
-/// at the point where the arc's slope equals the line's, clamped into the interval.
-fn dominates(p: &Piece, q: &Piece, lo: f64, hi: f64, r: f64, tol: f64) -> bool {
-    let above = |u: f64| p.at_precise(u, r) >= q.at_precise(u, r) - tol;
-    match (*p, *q) {
-        (Piece::Line { slope, .. }, Piece::Arc { cx, .. }) => {
-            // The arc's slope is -w / sqrt(r^2 - w^2) at w = u - cx: equal to `slope` at
-            // w = -slope r / sqrt(1 + slope^2).
-            let w = -slope * r / slope.hypot(1.0);
-            above((cx + w).clamp(lo, hi))
+/// Disc fingers: one stretch of the point-finger top (a part of one edge, from `a` to `b`,
+/// a.x < b.x) swept by the disc: its capsule's top, the arc about `a` up to `t0`, the
+/// segment offset by r along its upward normal from `t0` to `t1`, the arc about `b` after.
+/// Over [a.x - r, b.x + r] it is the highest of the discs centred on the stretch.
+#[derive(Debug, Clone, Copy)]
+struct Capsule {
+    a: [f64; 2],
+    b: [f64; 2],
+    /// The offset segment's line.
+    line: Piece,
+    t0: f64,
+    t1: f64,
+}
+
+impl Capsule {
+    /// The stretch of the line (u0, y0, slope) from u = lo to hi, with end heights ya, yb.
+    fn new(lo: [f64; 2], hi: [f64; 2], [u0, y0, slope]: [f64; 3], r: f64) -> Capsule {
+        // The upward unit normal is (-slope, 1) / sqrt(1 + slope^2) (hypot only where the
+        // square would overflow: it is several times slower than sqrt).
+        let h = if slope.abs() < 1e150 {
+            (1.0 + slope * slope).sqrt()
+        } else {
+            slope.hypot(1.0)
+        };
+        let (nx, ny) = (-slope / h * r, r / h);
+        Capsule {
+            a: lo,
+            b: hi,
+            line: Piece::Line {
+                u0: u0 + nx,
+                y0: y0 + ny,
+                slope,
+            },
+            t0: lo[0] + nx,
+            t1: hi[0] + nx,
         }
-        _ => above(lo) && above(hi),
+    }
+
+    /// The primitive that is the capsule's top at u.
+    #[inline]
+    fn part(&self, u: f64) -> Piece {
+        if u < self.t0 {
+            Piece::Arc {
+                cx: self.a[0],
+                cy: self.a[1],
+            }
+        } else if u <= self.t1 {
+            self.line
+        } else {
+            Piece::Arc {
+                cx: self.b[0],
+                cy: self.b[1],
+            }
+        }
+    }
+
+    #[inline]
+    fn at(&self, u: f64, r: f64) -> f64 {
+        self.part(u).at_precise(u, r)
     }
 }
 
-/// The members of `p` and `q` (pieces spanning [lo, hi]) that none of the others dominates
-/// on [lo, hi], into `keep` (of two that dominate each other, the lower index stays).
-#[allow(clippy::too_many_arguments)]
-fn prune(
-    pieces: &[Piece],
-    cands: &mut Vec<u32>,
-    keep: &mut Vec<u32>,
-    lo: f64,
-    hi: f64,
-    p: &[u32],
-    q: &[u32],
-    r: f64,
-    tol: f64,
-) {
-    cands.clear();
-    cands.extend_from_slice(p);
-    cands.extend_from_slice(q);
-    keep.clear();
-    if cands.len() <= 1 {
-        keep.extend_from_slice(cands);
-        return;
-    }
-    for (k, &ck) in cands.iter().enumerate() {
-        let pk = &pieces[ck as usize];
-        let beaten = cands.iter().enumerate().any(|(l, &cl)| {
-            let pl = &pieces[cl as usize];
-            l != k
-                && dominates(pl, pk, lo, hi, r, tol)
-                && (cl < ck || !dominates(pk, pl, lo, hi, r, tol))
-        });
-        if !beaten {
-            keep.push(ck);
-        }
-    }
-}
-
-/// Calls `at` with the abscissae where pieces p and q (of one radius r) may cross: closed
-/// forms, used only as places to cut an interval (a cut anywhere is harmless; the members
-/// of each part are then tested exactly by [`prune`]).
-fn crossings(p: &Piece, q: &Piece, r: f64, at: &mut impl FnMut(f64)) {
+/// Calls `at` with the abscissae where primitives p and q (of one radius r) may meet: the
+/// full circles' and lines' meetings in closed form, a line's nearest approach to a
+/// circle where rounding leaves them just apart (a tangent).
+fn meetings(p: &Piece, q: &Piece, r: f64, at: &mut impl FnMut(f64)) {
     match (*p, *q) {
         (
-            Piece::Line {
-                u0, y0, slope: s, ..
-            },
+            Piece::Line { u0, y0, slope: s },
             Piece::Line {
                 u0: v0,
                 y0: z0,
                 slope: t,
-                ..
             },
         ) => {
             if s != t {
@@ -281,27 +284,98 @@ fn crossings(p: &Piece, q: &Piece, r: f64, at: &mut impl FnMut(f64)) {
             // The circles meet on the perpendicular bisector of their centres.
             let (ex, ey) = (dx - cx, dy - cy);
             let d2 = ex * ex + ey * ey;
-            if d2 > 0.0 && d2 <= 4.0 * r * r {
-                let h = ((r * r - 0.25 * d2) / d2).sqrt();
+            if d2 > 0.0 {
+                let h = ((r * r - 0.25 * d2) / d2).max(0.0).sqrt();
                 let mx = cx + 0.5 * ex;
                 at(mx - h * ey);
                 at(mx + h * ey);
             }
         }
-        (Piece::Line { u0, y0, slope, .. }, Piece::Arc { cx, cy })
-        | (Piece::Arc { cx, cy }, Piece::Line { u0, y0, slope, .. }) => {
+        (Piece::Line { u0, y0, slope }, Piece::Arc { cx, cy })
+        | (Piece::Arc { cx, cy }, Piece::Line { u0, y0, slope }) => {
             // w = u - cx on the circle w^2 + (e + slope w)^2 = r^2, e the line's height
             // above cy at u = cx.
             let e = y0 + (cx - u0) * slope - cy;
             let k = 1.0 + slope * slope;
-            let disc = k * r * r - e * e;
-            if disc >= 0.0 {
-                let sq = disc.sqrt();
-                at(cx + (-slope * e - sq) / k);
-                at(cx + (-slope * e + sq) / k);
-            }
+            let sq = (k * r * r - e * e).max(0.0).sqrt();
+            at(cx + (-slope * e - sq) / k);
+            at(cx + (-slope * e + sq) / k);
         }
     }
+}
+
+/// Where capsule q, whose stretch lies right of p's, begins to be higher than p on
+/// [lo, hi] (both defined there): the least u with q(u) > p(u), or hi where q never is.
+///
+/// Discs of one radius centred at c and at d with c.x <= d.x (their upper halves) cross at
+/// most once, the one about c higher before and the one about d after; so of two capsules
+/// whose stretches follow each other along the top, the later one is higher on a suffix of
+/// their common span, and this is where it begins (see [`UProfile::dilate`]). Both capsules
+/// are single primitives between their own joints (t0, t1), so the crossing is found in
+/// closed form ([`meetings`]) in the first such stretch where q ends higher, and checked
+/// there; bisection settles what rounding leaves in doubt.
+fn overtake(p: &Capsule, q: &Capsule, lo: f64, hi: f64, r: f64) -> f64 {
+    let d = |u: f64| q.at(u, r) - p.at(u, r);
+    // "Higher" is higher by more than rounding (2^-44 of the magnitudes, far below the
+    // f32 primitives' 2^-24): where the two agree to that, either is the top, and a
+    // rounding must not make q overtake p at the start of p's turn and drop p for good.
+    let scale = r + p.a[1].abs() + q.b[1].abs() + lo.abs() + hi.abs();
+    let tol = scale * (-44.0f64).exp2();
+    if d(lo) > tol {
+        return lo;
+    }
+    if q.a == p.b && q.t0 >= p.t1 {
+        // A convex joint (most of a convex outline's): p's last arc is q's first, one
+        // circle, and q's offset line leaves it at its tangent t0, above it from there on.
+        return q.t0.clamp(lo, hi);
+    }
+    let mut pts = [p.t0, p.t1, q.t0, q.t1, hi];
+    pts.sort_unstable_by(f64::total_cmp);
+    let mut prev = lo;
+    for &u in &pts {
+        if !(u > prev && u <= hi) {
+            continue;
+        }
+        if d(u) > tol {
+            let mid = 0.5 * (prev + u);
+            let (pp, qq) = (p.part(mid), q.part(mid));
+            // The crossing of the two primitives in [prev, u] (closed forms give the full
+            // circles' and lines' meetings, the lower halves' too: keep the one where the
+            // two tops agree best).
+            let mut best: Option<(f64, f64)> = None;
+            meetings(&pp, &qq, r, &mut |c| {
+                if c >= prev && c <= u {
+                    let e = d(c).abs();
+                    if best.is_none_or(|(_, b)| e < b) {
+                        best = Some((c, e));
+                    }
+                }
+            });
+            if let Some((c, _)) = best.filter(|&(_, e)| e <= tol) {
+                return c;
+            }
+            // Bisection: d(a) <= tol < d(b), until the two agree to rounding.
+            let (mut a, mut b) = (prev, u);
+            for _ in 0..64 {
+                let m = 0.5 * (a + b);
+                if !(m > a && m < b) {
+                    break;
+                }
+                let dm = d(m);
+                if dm.abs() <= tol {
+                    return m;
+                }
+                if dm > tol {
+                    b = m;
+                } else {
+                    a = m;
+                }
+            }
+            return b;
+        }
+        prev = u;
+    }
+    hi
 }
 
 /// No member (a gap in an envelope of some of the pieces).
@@ -325,84 +399,6 @@ fn edge_line(poly: &[[f64; 2]], k: usize) -> [f64; 3] {
 /// The line a gap is read as in the merges (`UProfile::higher`): minus infinity.
 const GAP_LINE: [f64; 3] = [0.0, f64::NEG_INFINITY, 0.0];
 
-/// The slack of the dominance tests for disc fingers: 2^-40 of the row's magnitudes (its
-/// coordinates plus r). Far below what the f32 primitives resolve (2^-24), it only keeps a
-/// piece that touches another (an edge's offset segment is tangent to the arcs at its ends)
-/// from staying beside it by a rounding of the f64 test.
-fn disc_tolerance(poly: &[[f64; 2]], r: f64) -> f64 {
-    let m = poly
-        .iter()
-        .fold(0.0f64, |m, p| m.max(p[0].abs()).max(p[1].abs()));
-    (m + r) * (-40.0f64).exp2()
-}
-
-/// Copies envelope n of `src` (the odd one out of a level) into `dst` (disc fingers).
-/// Disc fingers: the part of vertex v's arc (the upper half of the circle of radius r about
-/// v, between its neighbours `prev` and `next` on the boundary) that can be the swept
-/// part's top, as the range [t0, t1] of (u - v.x) / r, or None where no part of it can.
-///
-/// A point v + r w of the circle (w a unit vector) with w . (next - v) > 0 lies at less
-/// than r from the edge (v, next): inside that edge's capsule, which is convex, so the
-/// capsule reaches higher at its u; likewise with w . (prev - v) > 0. Only the directions
-/// with w . (v - prev) >= 0 and w . (v - next) >= 0 remain: for a convex vertex the wedge
-/// between its edges' outward normals, for a reflex one nothing above the horizontal. On
-/// the upper half circle each condition keeps one interval of t = w.x, ending where w is
-/// perpendicular to the edge. Cutting the arc's leaf to the wedge (widened by 1e-9 so that
-/// rounding leaves no gap between an arc and its edges' offsets) changes nothing of the
-/// envelope but spares the merges the arc's full width 2r: on a finely tessellated
-/// outline, with edges far shorter than r, each arc had overlapped dozens of pieces.
-fn arc_wedge(prev: [f64; 2], v: [f64; 2], next: [f64; 2]) -> Option<(f64, f64)> {
-    // The directions w (upper half) with w . d >= 0, as an interval of t = w.x.
-    let keeps = |d: [f64; 2]| -> (f64, f64) {
-        // (sqrt, not hypot: the margin covers its rounding, and hypot, two calls per vertex
-        // here and one per kept edge's offset, had taken a tenth of the profile.)
-        let len = (d[0] * d[0] + d[1] * d[1]).sqrt();
-        if d[0] > 0.0 {
-            (-d[1] / len, 1.0)
-        } else if d[0] < 0.0 {
-            (-1.0, d[1] / len)
-        } else if d[1] > 0.0 {
-            (-1.0, 1.0)
-        } else {
-            // Only the horizontal ends (t = -1, 1) keep w . d >= 0: no interval.
-            (1.0, -1.0)
-        }
-    };
-    const MARGIN: f64 = 1e-9;
-    let (a0, a1) = keeps([v[0] - prev[0], v[1] - prev[1]]);
-    let (b0, b1) = keeps([v[0] - next[0], v[1] - next[1]]);
-    let (t0, t1) = (a0.max(b0) - MARGIN, a1.min(b1) + MARGIN);
-    (t0 <= t1).then(|| (t0.max(-1.0), t1.min(1.0)))
-}
-
-/// Disc fingers: the most intervals at the end of a leaf that a piece may overlap and still
-/// be merged into it (`UProfile::disc_leaves`); a piece reaching further back starts a new
-/// leaf, so that adding a piece stays O(1).
-const TAIL: usize = 2;
-
-/// Disc fingers: the edge from a to b offset by r along its upward normal, as a piece and
-/// its span, when it can be the top: not vertical (the arcs at its ends cover a vertical
-/// edge's offset), with dx of the sign `want` where that is not 0 (see
-/// `UProfile::build_top_turning`), and of positive width after the offset.
-fn edge_offset(a: [f64; 2], b: [f64; 2], r: f64, want: i8) -> Option<(Piece, f64, f64)> {
-    if a[0] == b[0] || (want != 0 && dx_sign(b[0] - a[0]) != want) {
-        return None;
-    }
-    let (a, b) = if a[0] < b[0] { (a, b) } else { (b, a) };
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len = dx.hypot(dy);
-    let (nx, ny) = (-dy / len * r, dx / len * r);
-    let (u0, u1) = (a[0] + nx, b[0] + nx);
-    (u0 < u1).then(|| {
-        let piece = Piece::Line {
-            u0,
-            y0: a[1] + ny,
-            slope: (b[1] - a[1]) / (b[0] - a[0]),
-        };
-        (piece, u0, u1)
-    })
-}
-
 /// The divide and conquer's two levels, used in turn: level `cur` (the source of the next
 /// merges) and the other (their destination).
 fn source_and_next(lv: &mut [Level; 2], cur: usize) -> (&Level, &mut Level) {
@@ -414,22 +410,8 @@ fn source_and_next(lv: &mut [Level; 2], cur: usize) -> (&Level, &mut Level) {
     }
 }
 
-fn copy_node(src: &Level, n: Node, dst: &mut Level) -> Node {
-    let xs = src.xs_of(n);
-    let mut node = dst.open(xs[0]);
-    for k in 0..n.n as usize {
-        let [a, l] = src.sets[n.s0 as usize + k];
-        dst.push_set(
-            &mut node,
-            xs[k + 1],
-            &src.pool[a as usize..(a + l) as usize],
-        );
-    }
-    node
-}
-
 /// One envelope in a [`Level`]: boundaries xs[x0 ..= x0 + n] (strictly increasing) and the
-/// member (r = 0) or member set (r > 0) of each of its n intervals from s0 on.
+/// member of each of its n intervals from s0 on.
 #[derive(Debug, Clone, Copy)]
 struct Node {
     x0: u32,
@@ -442,11 +424,8 @@ struct Node {
 struct Level {
     nodes: Vec<Node>,
     xs: Vec<f64>,
-    /// r = 0: the one piece highest on each interval ([`NONE`] in a gap).
+    /// The one piece highest on each interval ([`NONE`] in a gap).
     ms: Vec<u32>,
-    /// r > 0: each interval's members, pool[start .. start + len].
-    sets: Vec<[u32; 2]>,
-    pool: Vec<u32>,
 }
 
 /// Point fingers: writes one level's envelopes into its `xs` and `ms` by index, into room
@@ -519,15 +498,7 @@ impl LineWriter<'_> {
 }
 
 impl Level {
-    fn clear(&mut self) {
-        self.nodes.clear();
-        self.xs.clear();
-        self.ms.clear();
-        self.sets.clear();
-        self.pool.clear();
-    }
-
-    /// Point fingers: empties the level and returns its writer, with room for `room_x`
+    /// Empties the level and returns its writer, with room for `room_x`
     /// boundaries and `room_m` members, and the level's node list.
     fn lines(&mut self, room_x: usize, room_m: usize) -> (LineWriter<'_>, &mut Vec<Node>) {
         // Grown, never shrunk: a level's room is made (and zeroed) once, not per row.
@@ -572,35 +543,6 @@ impl Level {
     /// The members of node n's intervals (point fingers).
     fn ms_of(&self, n: Node) -> &[u32] {
         &self.ms[n.s0 as usize..(n.s0 + n.n) as usize]
-    }
-
-    /// Starts a node at boundary x (disc fingers).
-    fn open(&mut self, x: f64) -> Node {
-        self.xs.push(x);
-        Node {
-            x0: self.xs.len() as u32 - 1,
-            s0: self.sets.len() as u32,
-            n: 0,
-        }
-    }
-
-    /// Appends the interval (last boundary, hi) with the member set `set` (r > 0, piece
-    /// indices) to `node`, merged into the previous interval when that has the same set.
-    fn push_set(&mut self, node: &mut Node, hi: f64, set: &[u32]) {
-        if node.n > 0 {
-            let [s, l] = self.sets[self.sets.len() - 1];
-            // (Element by element: sets hold one to three members, and a slice's `==`
-            // called memcmp, a quarter of a finely tessellated part's disc profile.)
-            let last = &self.pool[s as usize..(s + l) as usize];
-            if last.len() == set.len() && last.iter().zip(set).all(|(a, b)| a == b) {
-                *self.xs.last_mut().unwrap() = hi;
-                return;
-            }
-        }
-        self.xs.push(hi);
-        self.sets.push([self.pool.len() as u32, set.len() as u32]);
-        self.pool.extend_from_slice(set);
-        node.n += 1;
     }
 }
 
@@ -672,12 +614,10 @@ pub struct UProfile {
     // Divide-and-conquer scratch (two levels, used in turn), kept to avoid allocating
     // per row.
     levels: [Level; 2],
-    cands: Vec<u32>,
-    keep: Vec<u32>,
-    split: Vec<u32>,
-    cuts: Vec<f64>,
-    /// Disc fingers: the tail of a leaf and the piece merged into it (`disc_leaves`).
-    tail: Level,
+    /// Disc fingers: the capsules of the point-finger top's stretches and the envelope's
+    /// stack of (capsule, where it begins) (`dilate`).
+    caps: Vec<Capsule>,
+    stack: Vec<(u32, f64)>,
     /// The leaves of the last divide and conquer (`build_top_turning`), for tests and
     /// measurements; 0 after `build_top_hull`.
     leaves: usize,
@@ -686,8 +626,8 @@ pub struct UProfile {
 
 impl UProfile {
     /// Rebuilds the profile as the top of `poly` (already rotated, object at x = 0) swept
-    /// by a disc of radius r: the upper envelope of its pieces, by divide and conquer (see
-    /// the module docs).
+    /// by a disc of radius r: the upper envelope of its edges by divide and conquer, then
+    /// for r > 0 swept by the disc ([`dilate`](Self::dilate); see the module docs).
     pub fn build_top(&mut self, poly: &[[f64; 2]], r: f64) {
         let twice_area: f64 = (0..poly.len())
             .map(|k| {
@@ -710,44 +650,38 @@ impl UProfile {
     /// mirrored (clockwise), and summing the signed area of every row cost a fifth of a
     /// regular 10,000-gon's profile.
     pub fn build_top_turning(&mut self, poly: &[[f64; 2]], r: f64, turning: Option<Turning>) {
+        if r > 0.0 {
+            self.build_top_turning(poly, 0.0, turning);
+            return self.dilate(r);
+        }
         self.pieces.clear();
         self.lines.clear();
         self.breaks.clear();
         self.starts.clear();
         self.members.clear();
-        self.r = r;
+        self.r = 0.0;
         let mut lv = std::mem::take(&mut self.levels);
         // Only the edges along which the part lies below can be its top: an edge with the
         // interior above it (dx > 0 on a counter-clockwise outline, dx < 0 on a clockwise
         // one, such as the mirrored part whose top is the bottom profile) has part above it
-        // at every x inside its span (and its disc-offset segment lies inside the swept
-        // part). Leaving them out halves the leaves (a zig-zag outline has one chain per
-        // edge) and changes nothing: the envelope is the same function, and its
-        // breakpoints are where its member changes.
+        // at every x inside its span. Leaving them out halves the leaves (a zig-zag outline
+        // has one chain per edge) and changes nothing: the envelope is the same function,
+        // and its breakpoints are where its member changes.
         let want = turning.map_or(0, Turning::kept_dx);
-        if r == 0.0 {
-            // Each kept edge is one interval and each chain one node with one boundary
-            // more than it has edges.
-            let n = poly.len();
-            let (mut w, nodes) = lv[0].lines(2 * n + 1, n);
-            self.line_leaves(poly, (0, n), want, &mut w, nodes);
-            // The line a gap is read as in the merges (`higher`); no slab holds it.
-            self.lines.push(GAP_LINE);
-        } else {
-            lv[0].clear();
-            self.disc_leaves(poly, r, want, disc_tolerance(poly, r), &mut lv[0]);
-        }
+        // Each kept edge is one interval and each chain one node with one boundary more
+        // than it has edges.
+        let n = poly.len();
+        let (mut w, nodes) = lv[0].lines(2 * n + 1, n);
+        self.line_leaves(poly, (0, n), want, &mut w, nodes);
+        // The line a gap is read as in the merges (`higher`); no slab holds it.
+        self.lines.push(GAP_LINE);
         self.leaves = lv[0].nodes.len();
         // Merge neighbours (in the order of the boundary, so that they lie near each other)
         // level by level until one envelope is left.
-        let cur = if r == 0.0 {
-            self.merge_all_lines(&mut lv)
-        } else {
-            self.merge_all_sets(&mut lv, disc_tolerance(poly, r), r)
-        };
+        let cur = self.merge_all_lines(&mut lv);
         let top = &lv[cur];
-        if let (Some(&node), true) = (top.nodes.first(), r == 0.0) {
-            // Point fingers: the slabs' members are the envelope's, gaps left out.
+        if let Some(&node) = top.nodes.first() {
+            // The slabs' members are the envelope's, gaps left out.
             self.breaks.extend_from_slice(top.xs_of(node));
             let ms = top.ms_of(node);
             self.members.resize(ms.len(), 0);
@@ -759,15 +693,6 @@ impl UProfile {
                 self.starts[k + 1] = c as u32;
             }
             self.members.truncate(c);
-        } else if let Some(&node) = top.nodes.first() {
-            self.breaks.extend_from_slice(top.xs_of(node));
-            self.starts.push(0);
-            for k in 0..node.n as usize {
-                let [a, l] = top.sets[node.s0 as usize + k];
-                self.members
-                    .extend_from_slice(&top.pool[a as usize..(a + l) as usize]);
-                self.starts.push(self.members.len() as u32);
-            }
         }
         self.levels = lv;
     }
@@ -1014,25 +939,6 @@ impl UProfile {
         cur
     }
 
-    /// Disc fingers: [`merge_all_lines`](Self::merge_all_lines) for member sets.
-    fn merge_all_sets(&mut self, lv: &mut [Level; 2], tol: f64, r: f64) -> usize {
-        let mut cur = 0;
-        while lv[cur].nodes.len() > 1 {
-            let (src, dst) = source_and_next(lv, cur);
-            dst.clear();
-            for pair in src.nodes.chunks(2) {
-                let node = match *pair {
-                    [x, y] => self.merge_sets(src, x, y, dst, r, tol),
-                    [x] => copy_node(src, x, dst),
-                    _ => unreachable!(),
-                };
-                dst.nodes.push(node);
-            }
-            cur = 1 - cur;
-        }
-        cur
-    }
-
     /// Point fingers: the pieces are the non-vertical edges among the `count` edges from
     /// edge `start` on (cyclically; edge k runs from poly[k] to poly[k + 1]), those whose
     /// dx has the sign `want` (any, where it is 0: see build_top_turning), and the leaves
@@ -1112,119 +1018,6 @@ impl UProfile {
             k = l;
         }
         self.signs = signs;
-    }
-
-    /// Disc fingers: the pieces (each kept edge's segment offset by r, each vertex's arc
-    /// over its wedge, [`arc_wedge`]) and the leaves of the divide and conquer, into `out`.
-    ///
-    /// The boundary is walked in the direction in which its kept edges run left to right
-    /// (backwards on a counter-clockwise outline, whose top runs right to left), so that
-    /// along a convex stretch each piece begins where the one before it ends. A piece that
-    /// overlaps no more than the last [`TAIL`] intervals of the leaf before it is merged
-    /// into that leaf at once: the tail alone is merged with the piece, exactly as
-    /// [`merge_sets`](Self::merge_sets) would merge the whole leaf with it (the intervals
-    /// before the piece are copied unchanged by that merge). Any other piece starts a new
-    /// leaf. A convex part is thus one or two leaves, built in O(N), where a leaf per piece
-    /// had cost some fifteen levels of merges copying the whole boundary (three quarters of
-    /// a regular 10,000-gon's disc surface); a jagged outline's teeth chain the same way.
-    fn disc_leaves(&mut self, poly: &[[f64; 2]], r: f64, want: i8, tol: f64, out: &mut Level) {
-        let n = poly.len();
-        let backwards = want < 0;
-        let mut tail = std::mem::take(&mut self.tail);
-        for step in 0..n {
-            let k = if backwards { n - 1 - step } else { step };
-            let p = poly[k];
-            let prev = poly[if k == 0 { n - 1 } else { k - 1 }];
-            let next = poly[if k + 1 == n { 0 } else { k + 1 }];
-            let arc = arc_wedge(prev, p, next).map(|(t0, t1)| {
-                (
-                    Piece::Arc { cx: p[0], cy: p[1] },
-                    p[0] + r * t0,
-                    p[0] + r * t1,
-                )
-            });
-            let line = edge_offset(p, next, r, want);
-            let (first, second) = if backwards { (line, arc) } else { (arc, line) };
-            for (piece, lo, hi) in [first, second].into_iter().flatten() {
-                let i = self.pieces.len() as u32;
-                self.pieces.push(piece);
-                self.chain_piece(out, &mut tail, i, lo, hi, r, tol);
-            }
-        }
-        self.tail = tail;
-    }
-
-    /// Adds piece i, spanning [lo, hi], to the leaves in `out` (see
-    /// [`disc_leaves`](Self::disc_leaves)); `tail` is scratch.
-    #[allow(clippy::too_many_arguments)]
-    fn chain_piece(
-        &mut self,
-        out: &mut Level,
-        tail: &mut Level,
-        i: u32,
-        lo: f64,
-        hi: f64,
-        r: f64,
-        tol: f64,
-    ) {
-        if let Some(&leaf) = out.nodes.last() {
-            let xs = out.xs_of(leaf);
-            let n = leaf.n as usize;
-            // The leaf's intervals from i0 on reach past lo (none when i0 = n).
-            let mut i0 = n;
-            while i0 > 0 && xs[i0] > lo && n - i0 <= TAIL {
-                i0 -= 1;
-            }
-            if lo >= xs[0] && n - i0 <= TAIL {
-                let mut node = leaf;
-                let [a, l] = out.sets[(leaf.s0 + leaf.n) as usize - 1];
-                let last = (l == 1).then(|| out.pool[a as usize]);
-                if let (true, Some(q)) = (i0 + 1 == n && hi > xs[n], last) {
-                    // The common joint of a convex stretch (an edge's offset and the next
-                    // vertex's arc, tangent where they meet): the piece overlaps only the
-                    // leaf's last interval (xs[n - 1] <= lo < xs[n]), held by one piece q,
-                    // and q lies above it there. The merge would keep q on the overlap (q, the lower index,
-                    // stays where each lies above the other) and add the rest of the
-                    // piece: so does this, without the merge.
-                    let (pq, pi) = (&self.pieces[q as usize], &self.pieces[i as usize]);
-                    if dominates(pq, pi, lo, xs[n], r, tol) {
-                        out.push_set(&mut node, hi, &[i]);
-                        *out.nodes.last_mut().unwrap() = node;
-                        return;
-                    }
-                }
-                if i0 == n {
-                    // At or past the leaf's end: merge_sets would add a gap, then the piece.
-                    if xs[n] < lo {
-                        out.push_set(&mut node, lo, &[]);
-                    }
-                    out.push_set(&mut node, hi, &[i]);
-                } else {
-                    // The tail and the piece, as two envelopes of a level of their own.
-                    tail.clear();
-                    let mut t = tail.open(xs[i0]);
-                    for k in i0..n {
-                        let [a, l] = out.sets[leaf.s0 as usize + k];
-                        let set = &out.pool[a as usize..(a + l) as usize];
-                        tail.push_set(&mut t, xs[k + 1], set);
-                    }
-                    let mut q = tail.open(lo);
-                    tail.push_set(&mut q, hi, &[i]);
-                    // The leaf is the last node of `out`: its tail is the end of each buffer.
-                    let first = out.sets[leaf.s0 as usize + i0][0];
-                    out.xs.truncate(leaf.x0 as usize + i0 + 1);
-                    out.sets.truncate(leaf.s0 as usize + i0);
-                    out.pool.truncate(first as usize);
-                    node.n = i0 as u32;
-                    self.merge_sets_into(tail, t, q, out, &mut node, r, tol);
-                }
-                *out.nodes.last_mut().unwrap() = node;
-                return;
-            }
-        }
-        let mut node = out.open(lo);
-        out.push_set(&mut node, hi, &[i]);
-        out.nodes.push(node);
     }
 
     /// Piece p (from `lines` for point fingers).
@@ -1331,159 +1124,141 @@ impl UProfile {
         node
     }
 
-    /// Merges envelopes a and b of `src` (disc fingers): each interval keeps the members of
-    /// both that no other member dominates on the whole interval ([`dominates`]); where
-    /// neither of two dominates (they cross inside) both stay, and the evaluators take the
-    /// max.
-    fn merge_sets(
-        &mut self,
-        src: &Level,
-        a: Node,
-        b: Node,
-        dst: &mut Level,
-        r: f64,
-        tol: f64,
-    ) -> Node {
-        let (a, b) = src.ordered(a, b);
-        let mut node = dst.open(src.xs_of(a)[0]);
-        self.merge_sets_into(src, a, b, dst, &mut node, r, tol);
-        node
-    }
-
-    /// [`merge_sets`](Self::merge_sets) appending to `node`, the last node of `dst`, whose
-    /// last boundary is where the merge begins (the leftmost start of a and b).
-    #[allow(clippy::too_many_arguments)]
-    fn merge_sets_into(
-        &mut self,
-        src: &Level,
-        a: Node,
-        b: Node,
-        dst: &mut Level,
-        node: &mut Node,
-        r: f64,
-        tol: f64,
-    ) {
-        let (a, b) = src.ordered(a, b);
-        let (ax, bx) = (src.xs_of(a), src.xs_of(b));
-        let set = |n: Node, k: usize| {
-            let [s, l] = src.sets[n.s0 as usize + k];
-            &src.pool[s as usize..(s + l) as usize]
+    /// Disc fingers (r > 0): turns the point-finger envelope just built (`breaks`,
+    /// `members` and `lines`, r = 0, by [`build_top_turning`](Self::build_top_turning) or
+    /// [`build_top_hull`](Self::build_top_hull)) into the disc's. A disc coming down on the line x = u
+    /// first touches the part at the highest of the points p of the boundary with
+    /// |p.x - u| <= r, at p.y + sqrt(r^2 - (p.x - u)^2), and for each p.x the highest such
+    /// point is on the point-finger top: the disc's top is the point top swept by the disc.
+    /// Each stretch of the point top (a part of one edge between two breaks) is swept into
+    /// its capsule ([`Capsule`]); of two discs of one radius the one centred further left is
+    /// higher before their one crossing and the other after, so along u the capsules take
+    /// their turns as their stretches do along the top: each is higher than all before it
+    /// on a suffix of its span, or nowhere. One pass with a stack keeps the envelope
+    /// ([`overtake`] finds where the next capsule begins; capsules it beats from where they
+    /// begin are dropped), so a row costs O(S) for the point top's S stretches. A zig-zag
+    /// outline's flanks and tips overlap dozens of others within r, and their pairwise
+    /// merges had cost it 5 to 6 times a regular one's disc rows (BENCHMARKS.md).
+    ///
+    /// The ends of each stretch are the vertices' own coordinates where the stretch starts
+    /// at its edge's left vertex or the next one starts at its right one (so two
+    /// neighbouring capsules share one circle there, which `overtake` relies on), else the
+    /// edge's line at the break: a stretch cut short by a higher part (the top jumps there)
+    /// ends on its edge, and the arc about that end lies below the higher part's.
+    ///
+    /// Each slab of the result holds one member (none in a gap): an arc, or an offset line.
+    pub fn dilate(&mut self, r: f64) {
+        let mut caps = std::mem::take(&mut self.caps);
+        caps.clear();
+        let ns = self.breaks.len().saturating_sub(1);
+        let line_of = |s: usize| -> Option<[f64; 3]> {
+            let (a, b) = (self.starts[s], self.starts[s + 1]);
+            (b > a).then(|| self.lines[self.members[a as usize] as usize])
         };
-        let (na, nb) = (a.n as usize, b.n as usize);
-        let mut i = 0;
-        while i < na && ax[i + 1] <= bx[0] {
-            dst.push_set(node, ax[i + 1], set(a, i));
-            i += 1;
-        }
-        if i < na && ax[i] < bx[0] {
-            self.push_pruned(dst, node, ax[i], bx[0], set(a, i), &[], r, tol);
-        } else if i == na && ax[na] < bx[0] {
-            dst.push_set(node, bx[0], &[]);
-        }
-        let mut x = bx[0];
-        let mut j = 0;
-        while i < na && j < nb {
-            let (ha, hb) = (ax[i + 1], bx[j + 1]);
-            let hi = ha.min(hb);
-            self.push_pruned(dst, node, x, hi, set(a, i), set(b, j), r, tol);
-            x = hi;
-            i += (ha == hi) as usize;
-            j += (hb == hi) as usize;
-        }
-        if i < na {
-            if ax[i] < x {
-                self.push_pruned(dst, node, x, ax[i + 1], set(a, i), &[], r, tol);
-                i += 1;
+        for s in 0..ns {
+            let Some(l) = line_of(s) else {
+                continue;
+            };
+            let [u0, y0, slope] = l;
+            let (lo, hi) = (self.breaks[s], self.breaks[s + 1]);
+            // A stretch that begins at its edge's left vertex takes the vertex itself.
+            let at = |u: f64| if u == u0 { y0 } else { y0 + (u - u0) * slope };
+            let ya = at(lo);
+            let mut yb = at(hi);
+            // Where the next stretch begins at the vertex this one ends at, both take its
+            // coordinates, so that the two capsules' arcs there are one circle.
+            if let Some([v0, z0, _]) = (s + 1 < ns).then(|| line_of(s + 1)).flatten() {
+                if v0 == hi && (z0 - yb).abs() <= 1e-12 * (z0.abs() + yb.abs()) {
+                    yb = z0;
+                }
             }
-            for i in i..na {
-                dst.push_set(node, ax[i + 1], set(a, i));
+            caps.push(Capsule::new([lo, ya], [hi, yb], l, r));
+        }
+        let mut stack = std::mem::take(&mut self.stack);
+        stack.clear();
+        for (j, q) in caps.iter().enumerate() {
+            let (qlo, qhi) = (q.a[0] - r, q.b[0] + r);
+            // Where q begins: its own left end unless an earlier capsule is higher there.
+            let mut start = qlo;
+            // The end of the stack's top (where the capsule popped last began).
+            let mut limit = f64::INFINITY;
+            while let Some(&(pi, sp)) = stack.last() {
+                let p = &caps[pi as usize];
+                let pend = (p.b[0] + r).min(limit);
+                if qlo >= pend {
+                    break;
+                }
+                let x = overtake(p, q, qlo.max(sp), pend, r);
+                if x <= sp {
+                    // Higher than p wherever p was the top.
+                    stack.pop();
+                    limit = sp;
+                    continue;
+                }
+                start = x;
+                break;
+            }
+            if start < qhi {
+                stack.push((j as u32, start));
             }
         }
-        if j < nb {
-            if bx[j] < x {
-                self.push_pruned(dst, node, x, bx[j + 1], set(b, j), &[], r, tol);
-                j += 1;
+        self.r = r;
+        self.pieces.clear();
+        self.breaks.clear();
+        self.starts.clear();
+        self.members.clear();
+        let mut last: Option<Piece> = None;
+        for (k, &(ci, s)) in stack.iter().enumerate() {
+            let c = &caps[ci as usize];
+            let hi = c.b[0] + r;
+            let e = stack.get(k + 1).map_or(hi, |&(_, next)| hi.min(next));
+            match self.breaks.last() {
+                None => {
+                    self.breaks.push(s);
+                    self.starts.push(0);
+                }
+                Some(&b) if b < s => {
+                    // A gap: no capsule reaches here.
+                    self.breaks.push(s);
+                    self.starts.push(self.members.len() as u32);
+                    last = None;
+                }
+                _ => {}
             }
-            for j in j..nb {
-                dst.push_set(node, bx[j + 1], set(b, j));
-            }
-        }
-    }
-
-    /// Appends the interval (last boundary, hi) of `node` with the members of `p` and `q`
-    /// that survive [`prune`] on it. Where several survive (they cross inside), the
-    /// interval is first cut at their crossings, so that each part keeps the one piece
-    /// highest on it (two where a crossing's rounding leaves doubt): a slab holds a
-    /// handful of members however many pieces span it.
-    #[allow(clippy::too_many_arguments)]
-    fn push_pruned(
-        &mut self,
-        dst: &mut Level,
-        node: &mut Node,
-        lo: f64,
-        hi: f64,
-        p: &[u32],
-        q: &[u32],
-        r: f64,
-        tol: f64,
-    ) {
-        let pieces = &self.pieces;
-        prune(
-            pieces,
-            &mut self.cands,
-            &mut self.keep,
-            lo,
-            hi,
-            p,
-            q,
-            r,
-            tol,
-        );
-        if self.keep.len() < 2 {
-            dst.push_set(node, hi, &self.keep);
-            return;
-        }
-        self.cuts.clear();
-        for (k, &a) in self.keep.iter().enumerate() {
-            for &b in &self.keep[k + 1..] {
-                crossings(&pieces[a as usize], &pieces[b as usize], r, &mut |u| {
-                    if lo < u && u < hi {
-                        self.cuts.push(u);
+            let arc = |p: [f64; 2]| Piece::Arc { cx: p[0], cy: p[1] };
+            for (piece, lo, hi) in [
+                (arc(c.a), s, e.min(c.t0)),
+                (c.line, s.max(c.t0), e.min(c.t1)),
+                (arc(c.b), s.max(c.t1), e),
+            ] {
+                if !(hi > lo) {
+                    continue;
+                }
+                let same = match (last, piece) {
+                    (Some(Piece::Arc { cx, cy }), Piece::Arc { cx: dx, cy: dy }) => {
+                        cx == dx && cy == dy
                     }
-                });
+                    _ => false,
+                };
+                if same {
+                    *self.breaks.last_mut().unwrap() = hi;
+                    continue;
+                }
+                self.members.push(self.pieces.len() as u32);
+                self.pieces.push(piece);
+                self.breaks.push(hi);
+                self.starts.push(self.members.len() as u32);
+                last = Some(piece);
             }
         }
-        if self.cuts.is_empty() {
-            dst.push_set(node, hi, &self.keep);
-            return;
-        }
-        self.cuts.sort_unstable_by(f64::total_cmp);
-        self.cuts.dedup();
-        self.cuts.push(hi);
-        std::mem::swap(&mut self.keep, &mut self.split);
-        let mut x = lo;
-        for &c in &self.cuts {
-            prune(
-                pieces,
-                &mut self.cands,
-                &mut self.keep,
-                x,
-                c,
-                &self.split,
-                &[],
-                r,
-                tol,
-            );
-            dst.push_set(node, c, &self.keep);
-            x = c;
-        }
+        self.caps = caps;
+        self.stack = stack;
     }
 
     /// The leaves the last [`build_top`](Self::build_top) or
     /// [`build_top_turning`](Self::build_top_turning) merged (0 after
     /// [`build_top_hull`](Self::build_top_hull), whose pockets are enveloped on their own):
-    /// for point fingers its x-monotone chains, for disc fingers its chains of pieces
-    /// (see the module docs).
+    /// the point top's x-monotone chains (for discs too: the disc's top is swept from it).
     pub fn leaf_count(&self) -> usize {
         self.leaves
     }
@@ -1790,13 +1565,17 @@ impl RowProfiles {
             .extend(scratch.rotated.iter().map(|q| [q[0], -q[1]]));
         let r = gripper.finger_radius() * inv_unit;
         // A part is stored counter-clockwise; turning keeps that, and mirroring reverses it.
-        if r == 0.0 && !setup.hull.is_empty() {
+        if !setup.hull.is_empty() {
             scratch
                 .top
                 .build_top_hull(&scratch.rotated, &setup.hull, Turning::Ccw);
             scratch
                 .bot
                 .build_top_hull(&scratch.mirrored, &setup.hull, Turning::Cw);
+            if r > 0.0 {
+                scratch.top.dilate(r);
+                scratch.bot.dilate(r);
+            }
         } else {
             scratch
                 .top

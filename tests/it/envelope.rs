@@ -136,26 +136,32 @@ fn jagged_slabs_hold_few_members() {
     }
 }
 
-/// Disc fingers on a convex outline: the pieces along its top (offset edges and the arcs
-/// between them) chain into one or two leaves, built in one pass, not a leaf per piece
-/// merged level by level; the envelope still matches the reference. A jagged outline's
-/// pieces chain too, into fewer leaves than it has pieces.
+/// Disc fingers: the profile is the point-finger top swept by the disc, one capsule per
+/// stretch of it, each slab one arc or one offset line. On a convex outline every stretch
+/// is an edge whose offset and whose vertex arc both show: about twice the point top's
+/// slabs. On a zig-zag outline the disc rests on the outer tips only, and the envelope
+/// keeps their arcs and drops the rest: no more slabs than the point top's (one flank of
+/// each tooth, the other hidden behind the next tooth).
+/// The values match the reference throughout (the top and the mirrored outline's, which
+/// is the bottom profile).
 #[test]
-fn disc_pieces_of_a_convex_outline_chain_into_few_leaves() {
+fn disc_profiles_are_the_point_top_swept_by_the_disc() {
     let convex = shapes::regular_vertices(3000, 40.0);
     for t in 0..8 {
         let th = 0.37 * t as f64 + 0.05;
         let poly = turned(&convex, th);
-        // The top, and the bottom profile (the part mirrored, a clockwise outline).
         let mirrored: Vec<[f64; 2]> = poly.iter().map(|p| [p[0], -p[1]]).collect();
         for (side, outline, seed) in [("top", &poly, 7000), ("mirrored", &mirrored, 8000)] {
+            let mut point = UProfile::default();
+            point.build_top(outline, 0.0);
             for r in [0.01, 1.0, 15.0] {
                 let mut prof = UProfile::default();
                 prof.build_top(outline, r);
-                let leaves = prof.leaf_count();
+                assert_eq!(prof.max_members(), 1, "{side}, r {r}, theta {th}");
+                let (ps, ds) = (point.slab_count(), prof.slab_count());
                 assert!(
-                    (1..=3).contains(&leaves),
-                    "{side}, r {r}, theta {th}: {leaves} leaves"
+                    ds <= 2 * ps + 2 && ds >= ps,
+                    "{side}, r {r}, theta {th}: {ds} disc slabs, {ps} point slabs"
                 );
                 let e = check_profile(outline, r, seed + t);
                 assert!(
@@ -165,12 +171,57 @@ fn disc_pieces_of_a_convex_outline_chain_into_few_leaves() {
             }
         }
     }
+    // The zig-zag outline's tips alternate between radii 40 and 28, 0.25 apart: a disc of
+    // r = 0.7 touches the outer tips and nothing between them.
     let jagged = turned(&shapes::jagged_vertices(2000, 40.0), 0.3);
+    let mut point = UProfile::default();
+    point.build_top(&jagged, 0.0);
     let mut prof = UProfile::default();
     prof.build_top(&jagged, 0.7);
-    // Its top has 2993 pieces (a leaf each without the chains); chained, 948 leaves.
-    let leaves = prof.leaf_count();
-    assert!(leaves < 1500, "{leaves} leaves");
+    let (ps, ds) = (point.slab_count(), prof.slab_count());
+    assert!(ds <= ps + 2, "{ds} disc slabs against {ps} point slabs");
+    assert_eq!(prof.max_members(), 1);
+    assert!(check_profile(&jagged, 0.7, 9000) <= 1e-9);
+}
+
+/// An L-shaped part and a comb turned to exact multiples of a quarter turn: vertical
+/// edges, so the point top jumps (at an overhang's tip and at each tooth), and the discs'
+/// stretches end inside edges, under a higher vertex. Discs far smaller and far larger
+/// than the features.
+#[test]
+fn disc_profiles_over_vertical_edges_and_jumps() {
+    let ell = vec![
+        [0.0, 0.0],
+        [3.0, 0.0],
+        [3.0, 0.5],
+        [1.0, 0.5],
+        [1.0, 2.0],
+        [2.5, 2.0],
+        [2.5, 2.4],
+        [0.0, 2.4],
+    ];
+    for (name, v) in [("ell", ell), ("comb", comb(9))] {
+        for q in 0..4 {
+            let th = std::f64::consts::FRAC_PI_2 * q as f64;
+            // (Turned exactly: a quarter turn's sin and cos in f64 are not 0 and 1.)
+            let poly: Vec<[f64; 2]> = v
+                .iter()
+                .map(|p| match q {
+                    0 => *p,
+                    1 => [-p[1], p[0]],
+                    2 => [-p[0], -p[1]],
+                    _ => [p[1], -p[0]],
+                })
+                .collect();
+            let mirrored: Vec<[f64; 2]> = poly.iter().map(|p| [p[0], -p[1]]).collect();
+            for outline in [&poly, &mirrored] {
+                for r in [1e-3, 0.05, 0.3, 1.7, 40.0] {
+                    let e = check_profile(outline, r, 500 + q as u64);
+                    assert!(e <= 1e-9, "{name}, theta {th}, r {r}: error {e:e}");
+                }
+            }
+        }
+    }
 }
 
 /// The whole fast path on jagged and comb parts against the reference (the surface rule of
