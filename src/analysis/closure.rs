@@ -20,8 +20,13 @@ pub enum ContactKind {
     /// A point finger in a reflex corner: both edge normals act.
     ReflexVertex,
     /// A disc finger: the normal from the touched point toward the disc centre (one per
-    /// touched point).
+    /// touched point, all acting together: a disc in a notch touches both its sides).
     Disc,
+    /// A disc finger on a convex stretch of the outline that two or more places touch
+    /// equally, to the pose's precision (a disc on a vertex of a finely tessellated
+    /// arc): a strictly convex disc touches a convex outline at one point, so these are
+    /// alternatives, one normal each, and closure must hold for every choice.
+    DiscPatch,
     /// The part leaning on a finger's shaft from the side: a vertex exactly on the
     /// finger's line (or a disc's strip edge) beyond the tip with both edges on one side,
     /// or an edge along the line past the tip. Horizontal normals, all acting together.
@@ -47,7 +52,8 @@ pub struct FormClosure {
     pub contacts: Vec<Contact>,
     /// Wrenches of the (first) choice of normals.
     pub wrenches: usize,
-    /// Choices of normals tested (2 per convex-vertex contact).
+    /// Choices of normals tested (the product of the alternatives: 2 per convex-vertex
+    /// contact, one per place of a disc patch).
     pub choices: usize,
     /// The least spanning margin over the choices ([`spanning_margin`]): how firmly the
     /// worst-resisted motion is resisted, per unit of motion in (x, y, rho theta).
@@ -83,6 +89,105 @@ fn closest_on_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Of the places a disc's tip touches within the contact tolerance, how much closer than
+/// the nearest another must be to count as touching too, as a fraction of that tolerance
+/// (1e-9 rho: about a thousand times the refined minimum's precision).
+const DISC_TIE: f64 = 1e-2;
+
+/// The contacts of the disc centred at `c` (radius r, finger `finger`): each edge's
+/// closest point to the centre within `tol` of the circle touches. A disc is strictly
+/// convex, so it touches a convex stretch of the outline at one point: of the edges that
+/// touch and follow each other across convex vertices (on a finely tessellated arc, the
+/// edges next to the true contact lie within the tolerance too: a disc of radius r is
+/// within tol of a convex outline for about sqrt(2 r tol) either side) only the nearest
+/// touches, and places as near as it (to [`DISC_TIE`]) are alternatives
+/// ([`ContactKind::DiscPatch`]). Such stretches separated by a reflex vertex (a notch's
+/// two sides) or by edges that do not touch all act together: one `disc` contact with a
+/// point each where no stretch is in doubt, as before, else one contact per stretch.
+///
+/// (Counting every edge within the tolerance as a contact gave a 100,000-gon of radius
+/// 40 between four discs of r = 1 a fan of three normals per finger, a spanning margin of
+/// 1.7e-3, and form closure on a bottom whose least slope is 7.7e-6.)
+fn disc_contacts(poly: &[[f64; 2]], c: [f64; 2], r: f64, tol: f64, finger: usize) -> Vec<Contact> {
+    let n = poly.len();
+    // Each touching edge's closest point and its gap to the circle.
+    let touching: Vec<(usize, [f64; 2], f64)> = (0..n)
+        .filter_map(|e| {
+            let q = closest_on_segment(c, poly[e], poly[(e + 1) % n]);
+            let gap = dist(q, c) - r;
+            (gap.abs() <= tol).then_some((e, q, gap))
+        })
+        .collect();
+    if touching.is_empty() {
+        return Vec::new();
+    }
+    // Stretches: runs of touching edges that follow each other across convex vertices
+    // (cyclically: the run through vertex 0 joins the last edge's).
+    let convex_at = |v: usize| {
+        let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
+        cross(
+            [poly[v][0] - prev[0], poly[v][1] - prev[1]],
+            [next[0] - poly[v][0], next[1] - poly[v][1]],
+        ) > 0.0
+    };
+    let joined = |a: usize, b: usize| (a + 1) % n == b && convex_at(b);
+    let mut stretches: Vec<Vec<(usize, [f64; 2], f64)>> = Vec::new();
+    for &t in &touching {
+        match stretches.last_mut() {
+            Some(s) if joined(s[s.len() - 1].0, t.0) => s.push(t),
+            _ => stretches.push(vec![t]),
+        }
+    }
+    if stretches.len() > 1 {
+        let (first, last) = (&stretches[0], &stretches[stretches.len() - 1]);
+        if joined(last[last.len() - 1].0, first[0].0) {
+            let tail = stretches.pop().unwrap();
+            stretches[0].splice(0..0, tail);
+        }
+    }
+    let normal = |q: [f64; 2]| {
+        let d = dist(c, q);
+        [(c[0] - q[0]) / d, (c[1] - q[1]) / d]
+    };
+    // Each stretch's nearest place, and those as near (one point once: a disc on a
+    // vertex is the closest point of both its edges).
+    let mut picks: Vec<(usize, Vec<[f64; 2]>)> = Vec::new();
+    for s in &stretches {
+        let least = s.iter().map(|t| t.2).fold(f64::INFINITY, f64::min);
+        let mut points: Vec<[f64; 2]> = Vec::new();
+        for t in s {
+            if t.2 <= least + DISC_TIE * tol && !points.iter().any(|p| dist(*p, t.1) <= tol) {
+                points.push(t.1);
+            }
+        }
+        picks.push((s[0].0, points));
+    }
+    if picks.iter().all(|(_, p)| p.len() == 1) {
+        let points: Vec<[f64; 2]> = picks.iter().map(|(_, p)| p[0]).collect();
+        return vec![Contact {
+            finger,
+            kind: ContactKind::Disc,
+            normals: points.iter().map(|&q| normal(q)).collect(),
+            points,
+            feature: picks[0].0,
+        }];
+    }
+    picks
+        .into_iter()
+        .map(|(feature, points)| Contact {
+            finger,
+            kind: if points.len() == 1 {
+                ContactKind::Disc
+            } else {
+                ContactKind::DiscPatch
+            },
+            normals: points.iter().map(|&q| normal(q)).collect(),
+            points,
+            feature,
+        })
+        .collect()
 }
 
 /// The contacts at pose (x, theta): every place where the part touches a peg
@@ -122,33 +227,7 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
         let up = if is_upper { 1.0 } else { -1.0 };
         let mut tip: Option<Contact> = None;
         if r > 0.0 {
-            let mut points: Vec<[f64; 2]> = Vec::new();
-            let mut feature = 0;
-            for e in 0..n {
-                let q = closest_on_segment(c, poly[e], poly[(e + 1) % n]);
-                if (dist(q, c) - r).abs() <= tol && !points.iter().any(|p| dist(*p, q) <= tol) {
-                    if points.is_empty() {
-                        feature = e;
-                    }
-                    points.push(q);
-                }
-            }
-            if !points.is_empty() {
-                let normals = points
-                    .iter()
-                    .map(|q| {
-                        let d = dist(c, *q);
-                        [(c[0] - q[0]) / d, (c[1] - q[1]) / d]
-                    })
-                    .collect();
-                tip = Some(Contact {
-                    finger: k + 1,
-                    kind: ContactKind::Disc,
-                    points,
-                    normals,
-                    feature,
-                });
-            }
+            out.extend(disc_contacts(&poly, c, r, tol, k + 1));
         } else if let Some(v) = (0..n).find(|&v| dist(poly[v], c) <= tol) {
             let prev = poly[(v + n - 1) % n];
             let next = poly[(v + 1) % n];
@@ -458,22 +537,31 @@ pub fn form_closure(
         let f = [-nrm[0], -nrm[1]];
         [f[0], f[1], cross([p[0] - c[0], p[1] - c[1]], f) / rho]
     };
-    // Every choice of one normal per convex-vertex contact.
-    let choosers: Vec<usize> = (0..cs.len())
-        .filter(|&k| cs[k].kind == ContactKind::ConvexVertex)
-        .collect();
-    let choices = 1usize << choosers.len();
+    // Every choice of one alternative per contact that has them: a normal of a
+    // convex-vertex contact, a place of a disc patch.
+    let alternatives = |ct: &Contact| match ct.kind {
+        ContactKind::ConvexVertex => ct.normals.len(),
+        ContactKind::DiscPatch => ct.points.len(),
+        _ => 1,
+    };
+    let choices: usize = cs.iter().map(alternatives).product();
     let mut closed = true;
     let mut margin = f64::INFINITY;
     let mut first_count = 0;
-    for mask in 0..choices {
+    for choice in 0..choices {
         let mut ws = Vec::new();
-        for (k, ct) in cs.iter().enumerate() {
+        // The choice as mixed-radix digits, one per contact.
+        let mut rest = choice;
+        for ct in &cs {
+            let m = alternatives(ct);
+            let pick = rest % m;
+            rest /= m;
             match ct.kind {
                 ContactKind::ConvexVertex => {
-                    let bit = choosers.iter().position(|&q| q == k).unwrap();
-                    let pick = (mask >> bit) & 1;
                     ws.push(wrench(ct.points[0], ct.normals[pick]));
+                }
+                ContactKind::DiscPatch => {
+                    ws.push(wrench(ct.points[pick], ct.normals[pick]));
                 }
                 ContactKind::ReflexVertex => {
                     for nrm in &ct.normals {
@@ -487,7 +575,7 @@ pub fn form_closure(
                 }
             }
         }
-        if mask == 0 {
+        if choice == 0 {
             first_count = ws.len();
         }
         margin = margin.min(spanning_margin(&ws));

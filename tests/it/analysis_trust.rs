@@ -467,6 +467,95 @@ fn a_tip_on_a_convex_vertex_has_the_peg_corner_alternatives() {
     );
 }
 
+/// A disc on a finely tessellated round part touches one place: the edges beside it lie
+/// within the contact tolerance too (a disc of r = 1 stays within 4e-6 of a 100,000-gon
+/// of radius 40 for some 0.003 mm, a few of its 0.0025 mm edges), but a disc touches a
+/// convex outline at one point. Counted as contacts, those neighbours had given each
+/// finger a fan of three normals and the grasp form closure (margin 1.7e-3) on a bottom
+/// whose least slope is 7.7e-6: reported as a disagreement.
+#[test]
+fn a_disc_on_a_fine_round_part_touches_one_place() {
+    let part = formcage::model::shapes::regular(100_000, 40.0);
+    let g = Gripper::new(
+        [-15.0, 15.0, -15.0, 15.0],
+        1.0,
+        Stroke::new(0.0, 200.0).unwrap(),
+    )
+    .unwrap();
+    let tol = formcage::analysis::closure::CONTACT_TOL * part.radius();
+    for theta in [0.0, 1e-5, 0.7, -3.1334873445448497] {
+        let cs = contacts(&part, &g, 0.0, theta, tol);
+        assert_eq!(cs.len(), 4, "theta {theta}: {cs:?}");
+        for c in &cs {
+            assert_eq!(c.kind, ContactKind::Disc, "theta {theta}: {c:?}");
+            assert_eq!(c.points.len(), 1, "theta {theta}: {c:?}");
+        }
+        // The places within the tolerance that are not the contact: several, so the test
+        // is about them.
+        let poly = formcage::eval::reference::place(&part, 0.0, theta);
+        let h = formcage::eval::reference::finger_heights(&part, &g, 0.0, theta);
+        let centre = [-15.0, h[0].max(h[1])];
+        let near = (0..poly.len())
+            .filter(|&e| {
+                let (a, b) = (poly[e], poly[(e + 1) % poly.len()]);
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let t = (((centre[0] - a[0]) * dx + (centre[1] - a[1]) * dy) / (dx * dx + dy * dy))
+                    .clamp(0.0, 1.0);
+                let q = [a[0] + t * dx, a[1] + t * dy];
+                ((q[0] - centre[0]).hypot(q[1] - centre[1]) - 1.0).abs() <= tol
+            })
+            .count();
+        assert!(
+            near >= 3,
+            "theta {theta}: {near} edges within the tolerance"
+        );
+        let fc = form_closure(&part, &g, 0.0, theta, tol, DEFAULT_MIN_MARGIN);
+        assert!(!fc.closed, "theta {theta}: {fc:?}");
+        assert!(
+            fc.margin < DEFAULT_MIN_MARGIN,
+            "theta {theta}: {}",
+            fc.margin
+        );
+    }
+}
+
+/// A disc in a notch touches both its sides at once: across the reflex vertex the two
+/// places are separate contacts that act together, one `disc` contact with two points.
+#[test]
+fn a_disc_in_a_notch_touches_both_sides() {
+    // A square with a V-notch cut into its top: sides from (-1, 1) down to (0, 0) and up
+    // to (1, 1), at 45 degrees. A disc of r = 0.5 centred on the notch's axis rests on
+    // both sides at height sqrt(2) r = 0.7071.
+    let part = Part::from_vertices(
+        "notched",
+        "mm",
+        &[
+            [-2.0, -2.0],
+            [2.0, -2.0],
+            [2.0, 1.0],
+            [1.0, 1.0],
+            [0.0, 0.0],
+            [-1.0, 1.0],
+            [-2.0, 1.0],
+        ],
+        Origin::File,
+    )
+    .unwrap();
+    let g = Gripper::new([0.0, 5.0, 0.0, 5.0], 0.5, Stroke::new(0.0, 50.0).unwrap()).unwrap();
+    let cs = contacts(&part, &g, 0.0, 0.0, 1e-9);
+    let f1: Vec<_> = cs.iter().filter(|c| c.finger == 1).collect();
+    assert_eq!(f1.len(), 1, "{cs:?}");
+    assert_eq!(f1[0].kind, ContactKind::Disc);
+    assert_eq!(f1[0].points.len(), 2, "{f1:?}");
+    let s = 0.5f64.sqrt();
+    for n in &f1[0].normals {
+        assert!(
+            (n[0].abs() - s).abs() < 1e-12 && (n[1] - s).abs() < 1e-12,
+            "{n:?}"
+        );
+    }
+}
+
 /// The spanning margin: positive exactly for sets that positively span R^3, and the
 /// distance from the origin to their hull.
 #[test]
