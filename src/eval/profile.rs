@@ -216,7 +216,8 @@ struct Capsule {
 }
 
 impl Capsule {
-    /// The stretch of the line (u0, y0, slope) from u = lo to hi, with end heights ya, yb.
+    /// The capsule of the stretch from `lo` to `hi` (its ends, points of the line
+    /// (u0, y0, slope) or the vertices they stand for) swept by the disc of radius r.
     fn new(lo: [f64; 2], hi: [f64; 2], [u0, y0, slope]: [f64; 3], r: f64) -> Capsule {
         // The upward unit normal is (-slope, 1) / sqrt(1 + slope^2) (hypot only where the
         // square would overflow: it is several times slower than sqrt).
