@@ -519,20 +519,21 @@ pub const DEFAULT_MIN_MARGIN: f64 = 2.5e-5;
 /// solver all use it).
 pub const CONTACT_TOL: f64 = 1e-7;
 
-/// The analytic form-closure check at pose (x, theta). `tol` is the contact tolerance
-/// (absolute, in the part's units); `min_margin` the least [`spanning_margin`] that counts
-/// as closed (see [`DEFAULT_MIN_MARGIN`]).
-pub fn form_closure(
-    part: &Part,
-    gripper: &Gripper,
-    x: f64,
-    theta: f64,
-    tol: f64,
-    min_margin: f64,
-) -> FormClosure {
-    let cs = contacts(part, gripper, x, theta, tol);
-    let rho = part.radius().max(f64::MIN_POSITIVE);
-    let c = [x, 0.0];
+/// What [`span_contacts`] finds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Spanned {
+    closed: bool,
+    margin: f64,
+    /// Wrenches of the first choice.
+    wrenches: usize,
+    choices: usize,
+}
+
+/// Whether the pushing wrenches of contacts `cs` (the part's origin at `c`, radius `rho`)
+/// positively span R^3 with a margin above `min_margin`, for every choice of one
+/// alternative per contact that has them ([`FormClosure`]'s `closed`, `margin`,
+/// `wrenches` and `choices`).
+fn span_contacts(cs: &[Contact], c: [f64; 2], rho: f64, min_margin: f64) -> Spanned {
     let wrench = |p: [f64; 2], nrm: [f64; 2]| {
         let f = [-nrm[0], -nrm[1]];
         [f[0], f[1], cross([p[0] - c[0], p[1] - c[1]], f) / rho]
@@ -552,7 +553,7 @@ pub fn form_closure(
         let mut ws = Vec::new();
         // The choice as mixed-radix digits, one per contact.
         let mut rest = choice;
-        for ct in &cs {
+        for ct in cs {
             let m = alternatives(ct);
             let pick = rest % m;
             rest /= m;
@@ -587,6 +588,33 @@ pub fn form_closure(
     if cs.is_empty() {
         margin = 0.0;
     }
+    Spanned {
+        closed,
+        margin,
+        wrenches: first_count,
+        choices,
+    }
+}
+
+/// The analytic form-closure check at pose (x, theta). `tol` is the contact tolerance
+/// (absolute, in the part's units); `min_margin` the least [`spanning_margin`] that counts
+/// as closed (see [`DEFAULT_MIN_MARGIN`]).
+pub fn form_closure(
+    part: &Part,
+    gripper: &Gripper,
+    x: f64,
+    theta: f64,
+    tol: f64,
+    min_margin: f64,
+) -> FormClosure {
+    let cs = contacts(part, gripper, x, theta, tol);
+    let rho = part.radius().max(f64::MIN_POSITIVE);
+    let Spanned {
+        closed,
+        margin,
+        wrenches,
+        choices,
+    } = span_contacts(&cs, [x, 0.0], rho, min_margin);
     let poly = reference::place(part, x, theta);
     let lo = poly.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min) - gripper.finger_radius();
     let hi = poly.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max) + gripper.finger_radius();
@@ -600,9 +628,64 @@ pub fn form_closure(
     FormClosure {
         closed,
         contacts: cs,
-        wrenches: first_count,
+        wrenches,
         choices,
         margin,
         grazing,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A contact at `p` pushing along `-n` (n the part's outward normal there).
+    fn disc(finger: usize, kind: ContactKind, pts: &[([f64; 2], [f64; 2])]) -> Contact {
+        Contact {
+            finger,
+            kind,
+            points: pts.iter().map(|q| q.0).collect(),
+            normals: pts.iter().map(|q| q.1).collect(),
+            feature: 0,
+        }
+    }
+
+    /// The square [-1, 1]^2 held on each side: the right side at its middle, the bottom
+    /// and the left side at their middles and off them (at 0.9), the top at `top`. The
+    /// off-middle places push with torques -0.9 (left) and +0.9 (bottom).
+    fn square_with_top(top: Contact) -> Spanned {
+        let cs = [
+            top,
+            disc(2, ContactKind::Disc, &[([1.0, 0.0], [1.0, 0.0])]),
+            disc(
+                3,
+                ContactKind::Disc,
+                &[([0.0, -1.0], [0.0, -1.0]), ([0.9, -1.0], [0.0, -1.0])],
+            ),
+            disc(
+                4,
+                ContactKind::Disc,
+                &[([-1.0, 0.0], [-1.0, 0.0]), ([-1.0, 0.9], [-1.0, 0.0])],
+            ),
+        ];
+        span_contacts(&cs, [0.0, 0.0], 1.0, DEFAULT_MIN_MARGIN)
+    }
+
+    /// With the top pushed at its middle and at 0.9 off it, both acting (`disc`), the
+    /// grasp closes. As alternatives (`disc_patch`) it must close for each: with the
+    /// middle alone it does, but with the off-middle place alone the top's push down
+    /// comes with a torque of -0.9 that only the bottom's +0.9 (which pushes up) undoes,
+    /// so no combination pushes the square straight down: not closed, two choices.
+    #[test]
+    fn disc_patch_places_are_alternatives() {
+        let (middle, off) = (([0.0, 1.0], [0.0, 1.0]), ([0.9, 1.0], [0.0, 1.0]));
+        let both = square_with_top(disc(1, ContactKind::Disc, &[middle, off]));
+        assert!(both.closed, "{both:?}");
+        assert_eq!((both.choices, both.wrenches), (1, 7));
+        assert!(square_with_top(disc(1, ContactKind::Disc, &[middle])).closed);
+        assert!(!square_with_top(disc(1, ContactKind::Disc, &[off])).closed);
+        let patch = square_with_top(disc(1, ContactKind::DiscPatch, &[middle, off]));
+        assert_eq!((patch.choices, patch.wrenches), (2, 6));
+        assert!(!patch.closed, "{patch:?}");
     }
 }
