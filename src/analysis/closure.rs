@@ -99,13 +99,15 @@ const DISC_TIE: f64 = 1e-2;
 /// The contacts of the disc centred at `c` (radius r, finger `finger`): each edge's
 /// closest point to the centre within `tol` of the circle touches. A disc is strictly
 /// convex, so it touches a convex stretch of the outline at one point: of the edges that
-/// touch and follow each other across convex vertices (on a finely tessellated arc, the
+/// touch and follow each other across convex or straight vertices (on a finely tessellated arc, the
 /// edges next to the true contact lie within the tolerance too: a disc of radius r is
 /// within tol of a convex outline for about sqrt(2 r tol) either side) only the nearest
 /// touches, and places as near as it (to [`DISC_TIE`]) are alternatives
-/// ([`ContactKind::DiscPatch`]). Such stretches separated by a reflex vertex (a notch's
-/// two sides) or by edges that do not touch all act together: one `disc` contact with a
-/// point each where no stretch is in doubt, as before, else one contact per stretch.
+/// ([`ContactKind::DiscPatch`]). Stretches separated by a reflex vertex (a notch's two
+/// sides) or by edges that do not touch act together where they are as near as the
+/// nearest place of all (to [`DISC_TIE`]; the others are near misses, as inside a
+/// concave fillet wider than the disc): one `disc` contact with a point each where no
+/// stretch is in doubt, as before, else one contact per stretch.
 ///
 /// (Counting every edge within the tolerance as a contact gave a 100,000-gon of radius
 /// 40 between four discs of r = 1 a fan of three normals per finger, a spanning margin of
@@ -123,16 +125,18 @@ fn disc_contacts(poly: &[[f64; 2]], c: [f64; 2], r: f64, tol: f64, finger: usize
     if touching.is_empty() {
         return Vec::new();
     }
-    // Stretches: runs of touching edges that follow each other across convex vertices
-    // (cyclically: the run through vertex 0 joins the last edge's).
-    let convex_at = |v: usize| {
+    // Stretches: runs of touching edges that follow each other across convex (or
+    // straight: a side cut into several edges) vertices (cyclically: the run through
+    // vertex 0 joins the last edge's).
+    let not_reflex_at = |v: usize| {
         let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
-        cross(
+        let (d1, d2) = (
             [poly[v][0] - prev[0], poly[v][1] - prev[1]],
             [next[0] - poly[v][0], next[1] - poly[v][1]],
-        ) > 0.0
+        );
+        cross(d1, d2) >= -1e-12 * d1[0].hypot(d1[1]) * d2[0].hypot(d2[1])
     };
-    let joined = |a: usize, b: usize| (a + 1) % n == b && convex_at(b);
+    let joined = |a: usize, b: usize| (a + 1) % n == b && not_reflex_at(b);
     let mut stretches: Vec<Vec<(usize, [f64; 2], f64)>> = Vec::new();
     for &t in &touching {
         match stretches.last_mut() {
@@ -151,18 +155,23 @@ fn disc_contacts(poly: &[[f64; 2]], c: [f64; 2], r: f64, tol: f64, finger: usize
         let d = dist(c, q);
         [(c[0] - q[0]) / d, (c[1] - q[1]) / d]
     };
-    // Each stretch's nearest place, and those as near (one point once: a disc on a
-    // vertex is the closest point of both its edges).
+    // The nearest place, and those as near, in each stretch (one point once: a disc on a
+    // vertex is the closest point of both its edges). As near as the nearest of all: a
+    // disc in a notch touches both sides at once, but inside a finely tessellated concave
+    // fillet wider than the disc it touches one place and the edges beside it lie within
+    // the tolerance, across reflex vertices.
+    let least = touching.iter().map(|t| t.2).fold(f64::INFINITY, f64::min);
     let mut picks: Vec<(usize, Vec<[f64; 2]>)> = Vec::new();
     for s in &stretches {
-        let least = s.iter().map(|t| t.2).fold(f64::INFINITY, f64::min);
         let mut points: Vec<[f64; 2]> = Vec::new();
         for t in s {
             if t.2 <= least + DISC_TIE * tol && !points.iter().any(|p| dist(*p, t.1) <= tol) {
                 points.push(t.1);
             }
         }
-        picks.push((s[0].0, points));
+        if !points.is_empty() {
+            picks.push((s[0].0, points));
+        }
     }
     if picks.iter().all(|(_, p)| p.len() == 1) {
         let points: Vec<[f64; 2]> = picks.iter().map(|(_, p)| p[0]).collect();

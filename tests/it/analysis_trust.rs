@@ -519,6 +519,64 @@ fn a_disc_on_a_fine_round_part_touches_one_place() {
     }
 }
 
+/// Inside a finely tessellated concave fillet wider than the disc (a bay of radius 5
+/// cut into the top, 20,000 edges, a disc of r = 1), the edges beside the contact lie
+/// within the tolerance, across reflex vertices; they are near misses, not contacts. The
+/// disc touches one chord, or two where it sits in the shallow notch between them (to
+/// 1e-9 rho: where its line passes within about 1e-4 of the notch's bisector).
+#[test]
+fn a_disc_in_a_fine_concave_fillet_touches_only_its_nearest_places() {
+    let k = 20_000;
+    let mut v = vec![[10.0, -10.0], [10.0, 0.0]];
+    // The bay, from (5, 0) down around (0, 0) to (-5, 0).
+    v.extend((0..=k).map(|t| {
+        let a = -std::f64::consts::PI * t as f64 / k as f64;
+        [5.0 * a.cos(), 5.0 * a.sin()]
+    }));
+    v.extend([[-10.0, 0.0], [-10.0, -10.0]]);
+    let part = Part::from_vertices("bay", "mm", &v, Origin::File).unwrap();
+    let tol = formcage::analysis::closure::CONTACT_TOL * part.radius();
+    let poly = part.vertices();
+    let mut singles = 0;
+    for t in 0..10 {
+        let f = 0.3 + 1e-4 * t as f64;
+        let g = Gripper::new([f, 20.0, -5.0, 5.0], 1.0, Stroke::new(0.0, 50.0).unwrap()).unwrap();
+        let cs = contacts(&part, &g, 0.0, 0.0, tol);
+        let f1: Vec<_> = cs.iter().filter(|c| c.finger == 1).collect();
+        assert_eq!(f1.len(), 1, "{cs:?}");
+        assert_eq!(f1[0].kind, ContactKind::Disc);
+        let h = formcage::eval::reference::finger_heights(&part, &g, 0.0, 0.0);
+        let centre = [f, h[0]];
+        let gap = |q: [f64; 2]| (q[0] - centre[0]).hypot(q[1] - centre[1]) - 1.0;
+        let gaps: Vec<f64> = (0..poly.len())
+            .map(|e| {
+                let (a, b) = (poly[e], poly[(e + 1) % poly.len()]);
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                let t = (((centre[0] - a[0]) * dx + (centre[1] - a[1]) * dy) / (dx * dx + dy * dy))
+                    .clamp(0.0, 1.0);
+                gap([a[0] + t * dx, a[1] + t * dy])
+            })
+            .filter(|d| d.abs() <= tol)
+            .collect();
+        assert!(
+            gaps.len() >= 3,
+            "f {f}: {} edges within the tolerance",
+            gaps.len()
+        );
+        let least = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
+        let points = &f1[0].points;
+        assert!((1..=2).contains(&points.len()), "f {f}: {f1:?}");
+        for &q in points {
+            assert!(
+                gap(q) <= least + 1e-9 * part.radius(),
+                "f {f}: {q:?} is a near miss"
+            );
+        }
+        singles += (points.len() == 1) as usize;
+    }
+    assert!(singles >= 5, "{singles} of 10 positions touch one chord");
+}
+
 /// A disc in a notch touches both its sides at once: across the reflex vertex the two
 /// places are separate contacts that act together, one `disc` contact with two points.
 #[test]
