@@ -91,15 +91,26 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
+/// The edges into and out of vertex v (as vectors): their cross product is positive at a
+/// convex vertex of the counter-clockwise outline, negative at a reflex one.
+fn edges_at(poly: &[[f64; 2]], v: usize) -> ([f64; 2], [f64; 2]) {
+    let n = poly.len();
+    let (prev, p, next) = (poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]);
+    (
+        [p[0] - prev[0], p[1] - prev[1]],
+        [next[0] - p[0], next[1] - p[1]],
+    )
+}
+
 /// Of the places a disc's tip touches within the contact tolerance, how much closer than
 /// the nearest another must be to count as touching too, as a fraction of that tolerance
 /// (1e-9 rho: about a thousand times the refined minimum's precision).
 const DISC_TIE: f64 = 1e-2;
 
-/// The contacts of the disc centred at `c` (radius r, finger `finger`): each edge's
-/// closest point to the centre within `tol` of the circle touches. A disc is strictly
-/// convex, so it touches a convex stretch of the outline at one point: of the edges that
-/// touch and follow each other across convex or straight vertices (on a finely tessellated arc, the
+/// The contacts of the disc centred at `c` (radius r, finger `finger`), from the edges
+/// whose closest point to the centre lies within `tol` of the circle. A disc is strictly
+/// convex, so it touches a convex stretch of the outline at one point: of such edges that
+/// follow each other across convex or straight vertices (on a finely tessellated arc the
 /// edges next to the true contact lie within the tolerance too: a disc of radius r is
 /// within tol of a convex outline for about sqrt(2 r tol) either side) only the nearest
 /// touches, and places as near as it (to [`DISC_TIE`]) are alternatives
@@ -129,11 +140,7 @@ fn disc_contacts(poly: &[[f64; 2]], c: [f64; 2], r: f64, tol: f64, finger: usize
     // straight: a side cut into several edges) vertices (cyclically: the run through
     // vertex 0 joins the last edge's).
     let not_reflex_at = |v: usize| {
-        let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
-        let (d1, d2) = (
-            [poly[v][0] - prev[0], poly[v][1] - prev[1]],
-            [next[0] - poly[v][0], next[1] - poly[v][1]],
-        );
+        let (d1, d2) = edges_at(poly, v);
         cross(d1, d2) >= -1e-12 * d1[0].hypot(d1[1]) * d2[0].hypot(d2[1])
     };
     let joined = |a: usize, b: usize| (a + 1) % n == b && not_reflex_at(b);
@@ -204,7 +211,7 @@ fn disc_contacts(poly: &[[f64; 2]], c: [f64; 2], r: f64, tol: f64, finger: usize
 ///
 /// - the tip of each finger, at (f, plate height) for a point finger (a disc centred
 ///   there): on an edge (one normal), on a convex vertex (the alternatives below), in a
-///   reflex corner (both edge normals); a disc touches at every point at distance r;
+///   reflex corner (both edge normals); a disc at its nearest places ([`disc_contacts`]);
 /// - the shaft of each finger, the ray (or strip) from the tip back to its plate: a convex
 ///   vertex of the part exactly on the finger's line (or strip edge) above an upper tip /
 ///   below a lower one, with both its edges on one side, pushes horizontally (`shaft`); an
@@ -240,10 +247,8 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
         } else if let Some(v) = (0..n).find(|&v| dist(poly[v], c) <= tol) {
             let prev = poly[(v + n - 1) % n];
             let next = poly[(v + 1) % n];
-            let convex = cross(
-                [poly[v][0] - prev[0], poly[v][1] - prev[1]],
-                [next[0] - poly[v][0], next[1] - poly[v][1]],
-            ) > 0.0;
+            let (d1, d2) = edges_at(&poly, v);
+            let convex = cross(d1, d2) > 0.0;
             let (kind, normals) = if convex {
                 vertex_alternatives(prev, poly[v], next, [0.0, -up])
             } else {
@@ -304,10 +309,8 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
                 }
                 let prev = poly[(v + n - 1) % n];
                 let next = poly[(v + 1) % n];
-                let convex = cross(
-                    [p[0] - prev[0], p[1] - prev[1]],
-                    [next[0] - p[0], next[1] - p[1]],
-                ) > 0.0;
+                let (d1, d2) = edges_at(&poly, v);
+                let convex = cross(d1, d2) > 0.0;
                 if !convex {
                     continue;
                 }

@@ -166,7 +166,7 @@ impl RowSetup {
 }
 
 /// A piece of the upper envelope in u-space (f64), in the "top" sense.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum Piece {
     /// The line through (u0, y0) with this slope (a segment: its span is its leaf's, or
     /// the slab's that holds it).
@@ -1235,13 +1235,8 @@ impl UProfile {
                 if !(hi > lo) {
                     continue;
                 }
-                let same = match (last, piece) {
-                    (Some(Piece::Arc { cx, cy }), Piece::Arc { cx: dx, cy: dy }) => {
-                        cx == dx && cy == dy
-                    }
-                    _ => false,
-                };
-                if same {
+                // Two neighbouring capsules' shared arc is one piece.
+                if matches!(piece, Piece::Arc { .. }) && last == Some(piece) {
                     *self.breaks.last_mut().unwrap() = hi;
                     continue;
                 }

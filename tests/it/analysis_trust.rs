@@ -467,6 +467,23 @@ fn a_tip_on_a_convex_vertex_has_the_peg_corner_alternatives() {
     );
 }
 
+/// The gaps between the circle of radius r about `centre` and the edges of `poly` whose
+/// closest point to the centre lies within `tol` of it (the places the contact search
+/// weighs).
+fn gaps_within(poly: &[[f64; 2]], centre: [f64; 2], r: f64, tol: f64) -> Vec<f64> {
+    (0..poly.len())
+        .map(|e| {
+            let (a, b) = (poly[e], poly[(e + 1) % poly.len()]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let t = (((centre[0] - a[0]) * dx + (centre[1] - a[1]) * dy) / (dx * dx + dy * dy))
+                .clamp(0.0, 1.0);
+            let q = [a[0] + t * dx, a[1] + t * dy];
+            (q[0] - centre[0]).hypot(q[1] - centre[1]) - r
+        })
+        .filter(|d| d.abs() <= tol)
+        .collect()
+}
+
 /// A disc on a finely tessellated round part touches one place: the edges beside it lie
 /// within the contact tolerance too (a disc of r = 1 stays within 4e-6 of a 100,000-gon
 /// of radius 40 for some 0.003 mm, a few of its 0.0025 mm edges), but a disc touches a
@@ -495,16 +512,7 @@ fn a_disc_on_a_fine_round_part_touches_one_place() {
         let poly = formcage::eval::reference::place(&part, 0.0, theta);
         let h = formcage::eval::reference::finger_heights(&part, &g, 0.0, theta);
         let centre = [-15.0, h[0].max(h[1])];
-        let near = (0..poly.len())
-            .filter(|&e| {
-                let (a, b) = (poly[e], poly[(e + 1) % poly.len()]);
-                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-                let t = (((centre[0] - a[0]) * dx + (centre[1] - a[1]) * dy) / (dx * dx + dy * dy))
-                    .clamp(0.0, 1.0);
-                let q = [a[0] + t * dx, a[1] + t * dy];
-                ((q[0] - centre[0]).hypot(q[1] - centre[1]) - 1.0).abs() <= tol
-            })
-            .count();
+        let near = gaps_within(&poly, centre, 1.0, tol).len();
         assert!(
             near >= 3,
             "theta {theta}: {near} edges within the tolerance"
@@ -548,16 +556,7 @@ fn a_disc_in_a_fine_concave_fillet_touches_only_its_nearest_places() {
         let h = formcage::eval::reference::finger_heights(&part, &g, 0.0, 0.0);
         let centre = [f, h[0]];
         let gap = |q: [f64; 2]| (q[0] - centre[0]).hypot(q[1] - centre[1]) - 1.0;
-        let gaps: Vec<f64> = (0..poly.len())
-            .map(|e| {
-                let (a, b) = (poly[e], poly[(e + 1) % poly.len()]);
-                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-                let t = (((centre[0] - a[0]) * dx + (centre[1] - a[1]) * dy) / (dx * dx + dy * dy))
-                    .clamp(0.0, 1.0);
-                gap([a[0] + t * dx, a[1] + t * dy])
-            })
-            .filter(|d| d.abs() <= tol)
-            .collect();
+        let gaps = gaps_within(poly, centre, 1.0, tol);
         assert!(
             gaps.len() >= 3,
             "f {f}: {} edges within the tolerance",
