@@ -9,9 +9,11 @@
 //! calls per minimum on a zig-zag 10,000-gon). Its first trust region is a sixteenth of a
 //! grid spacing, and it keeps to the basin it starts in, where the pattern search (steps
 //! up to a spacing long, along the lowest of 16 directions) took some grid minima of
-//! convex39's round basins at 256 x 360 to a V-bottom 16 spacings away. Where it does not
-//! converge (a round bottom, a stroke's clamp) and for disc fingers, the pattern search,
-//! the contact equations, the valley floors and the cliffs' feet go on as before
+//! convex39's round basins at 256 x 360 to a V-bottom 16 spacings away. Disc fingers
+//! descend by the pattern search down to 1e-4 of its first step (it travels well, and a
+//! disc's solve travels slowly on a finely faceted round outline) and then by the corner
+//! solve. Where it does not converge (a round bottom, a stroke's clamp), the pattern
+//! search, the contact equations, the valley floors and the cliffs' feet go on as before
 //! ([`Exact::without_kinks`] refines that way throughout, the baseline of the tests).
 //!
 //! **The exact evaluator's windows.** [`Exact`] answers a part of more than 64 edges from
@@ -1055,7 +1057,8 @@ const KDIV: f64 = 16.0;
 /// trust region starting at h0 / [`KDIV`] and growing to at most a grid spacing; where it
 /// converges, that corner is the descent's end (true: the round's cliff and vertex-line
 /// searches are not needed), else [`descend`] goes on from the lowest point it reached
-/// (and from u0 with h0 where it could not be built: disc fingers). G never increases.
+/// (and from u0 with h0 where it could not be built). Disc fingers: [`descend_disc`]. G
+/// never increases.
 fn descend_quick(
     ex: &Exact,
     u0: [f64; 2],
@@ -1064,6 +1067,9 @@ fn descend_quick(
     h_min: f64,
 ) -> ([f64; 2], f64, usize, bool) {
     let g0 = ex.g(u0);
+    if ex.gripper.finger_radius() > 0.0 {
+        return descend_disc(ex, u0, h0, spacing, h_min);
+    }
     match super::kink::solve(ex, u0, g0, h0 / KDIV, spacing, h_min) {
         Some(s) if s.converged => (s.u, s.g, 1, true),
         Some(s) => {
@@ -1076,6 +1082,42 @@ fn descend_quick(
         }
     }
 }
+
+/// [`descend_quick`] for disc fingers. A disc on a finely faceted round outline rests
+/// within reach of hundreds of facets, so the corner solve's trust regions (their
+/// candidate edges capped) stay far below a spacing and it travels slowly; the pattern
+/// search travels there first, until its step is [`TRAVEL`] of the first, and the corner
+/// solve goes on from there, its first region [`KSTART`] of that step. There G has a
+/// crease (each plate's two fingers touching alike) rippled by the facets: the pattern
+/// search stalls against it (its descent cone along the crease is far narrower than its
+/// 16 directions' spacing) and crawled along it in thousands of steps, where the solve
+/// follows the crease to the ripple's corner in a few (`tests/it/kink.rs`).
+fn descend_disc(
+    ex: &Exact,
+    u0: [f64; 2],
+    h0: f64,
+    spacing: f64,
+    h_min: f64,
+) -> ([f64; 2], f64, usize, bool) {
+    let h_travel = (TRAVEL * h0).max(h_min);
+    let (u1, g1, n1) = pattern_descent(ex, u0, h0, h_travel, 50_000);
+    match super::kink::solve(ex, u1, g1, KSTART * h0, spacing, h_min) {
+        Some(s) if s.converged => (s.u, s.g, n1 + 1, true),
+        Some(s) => {
+            let (u, g, n) = descend(ex, s.u, KSTART * h0, h_min);
+            (u, g, n1 + n + 1, false)
+        }
+        None => {
+            let (u, g, n) = descend(ex, u1, h_travel, h_min);
+            (u, g, n1 + n, false)
+        }
+    }
+}
+/// Where a disc's pattern search hands over to the corner solve: its step, as a share of
+/// the first step.
+const TRAVEL: f64 = 1e-4;
+/// The disc corner solve's first trust region, as a share of the first step.
+const KSTART: f64 = 1e-2;
 
 /// The vertical lines along which G has cliffs and kinks: each finger's line for point
 /// fingers, the two edges of each disc's strip.
@@ -1318,9 +1360,9 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
 }
 
 /// The refined minimum near u0 = (x, rho theta) (a grid minimum, with `spacing` its grid
-/// spacing): the corner solve of `kink` (point fingers; where it does not converge, and
-/// for disc fingers, pattern descent with a first step of one spacing, the contact
-/// equations where they hold, descent along vertex-on-line curves and the foot of any
+/// spacing): the corner solve of `kink` (for disc fingers after a pattern search's
+/// travel; where it does not converge, pattern descent, the contact equations where they
+/// hold, descent along vertex-on-line curves and the foot of any
 /// cliff within reach, [`snap_to_cliffs`]), and a check on rings around the result that
 /// nothing nearby is lower (if something is, the descent follows it). Returns the end, G
 /// there, the descent steps taken and whether it converged (it ended where no ring around

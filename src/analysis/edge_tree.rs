@@ -339,6 +339,22 @@ fn window_edge(
             *lb = low;
         }
     }
+    // A disc finger: every point of the edge at a pose of the window is within mm of
+    // where it is at the centre, so the capsule there holds the centre's capsule of
+    // radius r - mm, and its top on the line is no lower than that one's (less the
+    // square roots' rounding of both, as in `round_capsule_bound`). The edge the disc
+    // rests on seldom crosses the disc's own line (on a round outline the contact lies
+    // r sin(slope) beside it), so the bound above alone left every edge within r tan
+    // of the slope's excess (hundreds on a finely faceted arc) as candidates.
+    if r > mm {
+        let v = reference::capsule_top(a, b, f, r - mm);
+        if v.is_finite() {
+            let low = v - 2e-7 * (r + f.abs() + a[0].abs().max(b[0].abs())) - slop;
+            if low > *lb {
+                *lb = low;
+            }
+        }
+    }
     out.push(Candidate::new(va, vb, a, b, f, r, ub));
 }
 

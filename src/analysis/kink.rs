@@ -17,15 +17,29 @@
 //! onto the corner: a handful of calls of G instead of thousands.
 //!
 //! A cliff of G (a vertex the part would push into a finger's shaft) is a wall: the
-//! half-plane that keeps that vertex 1e-13 rho clear of the finger's line, the cliff's
-//! foot, where minima often lie.
+//! half-plane that keeps that vertex 1e-13 rho clear of the finger's line (for a disc,
+//! of the edge of its strip |x - f| <= r), the cliff's foot, where minima often lie.
+//!
+//! **Disc fingers.** A disc's height is the highest of the candidates' capsules (each
+//! edge swept by the disc) on its line, and a capsule's top there is one of three smooth
+//! pieces: the disc about either end (within r of the line), or the edge's line moved
+//! out by r (where the disc's foot on it falls within the edge). Those are the pieces;
+//! each end's disc is given once. They are curved (an end's disc rises like a square root
+//! where the end enters the strip), so a model right to first order may be rejected at
+//! every step while its region shrinks: a disc's solve is stationary only where the
+//! model's least point lies well inside the region, not merely where the decrease it
+//! predicts has fallen to rounding. On a finely faceted round outline a disc rests within
+//! reach of hundreds of facets, so its regions stay small (their candidates are capped)
+//! and the solve travels slowly: the refinement lets the pattern search travel first
+//! (`bottom::descend_disc`). Where even the smallest region holds too many candidates,
+//! the solve shrinks it a quarter at a time before giving up.
 //!
 //! The model only proposes; every accepted point is lower by the exact evaluator, so G
 //! never increases and the answer is a point the exact evaluator agrees is lower. Where
 //! the model does not describe G (a round bottom, a stroke's clamp, a wall the candidates
 //! do not show) the rounds stall and the caller goes on with the pattern search from the
-//! lowest point found; disc fingers are not modelled at all. Whether the end is a minimum
-//! is decided by the caller's checks (its rings), as for any descent.
+//! lowest point found. Whether the end is a minimum is decided by the caller's checks
+//! (its rings), as for any descent.
 
 use super::bottom::Exact;
 use super::edge_tree::{Candidates, Cost};
@@ -102,21 +116,84 @@ impl Edge {
 }
 
 /// The candidate edges of one finger at pose (x, theta), less those upright on its line.
-fn edges_at(ex: &Exact, cands: &Candidates, k: usize, x: f64, s: f64, c: f64, out: &mut Vec<Edge>) {
+/// An edge spans when it crosses the finger's line, or for a disc of radius `rad` reaches
+/// into its strip |x - f| <= rad (else it lies wholly on one side of it).
+#[allow(clippy::too_many_arguments)]
+fn edges_at(
+    ex: &Exact,
+    cands: &Candidates,
+    k: usize,
+    x: f64,
+    s: f64,
+    c: f64,
+    rad: f64,
+    out: &mut Vec<Edge>,
+) {
     out.clear();
     let f = ex.gripper.fingers()[k];
     let ys = if k >= 2 { -1.0 } else { 1.0 };
     let tiny = 1e-12 * ex.tree.radius().max(1.0);
     for (a, b) in cands.edges() {
         let at = floor::placed(s, c, x, ex.rho, a, b, f, ys);
-        // Upright on the line: a wall or a cliff, not a piece.
+        // Upright on the line: a wall or a cliff, not a piece (a disc's arcs about its
+        // ends come from the edges beside it, which hold the same ends).
         if at.dxe > tiny {
             out.push(Edge {
                 at,
-                spans: (0.0..=at.dxe).contains(&at.lam),
+                spans: (-rad..=at.dxe + rad).contains(&at.lam),
             });
         }
     }
+}
+
+/// The pieces of a disc finger's height near the pose at x (radius `rad`, its line at
+/// f): the centre of a disc resting on the part is as high as the highest of the
+/// capsules (the edges swept by the disc) on its line, and a capsule's top there is the
+/// disc about one of its ends (where that end lies within `rad` of the line) or the
+/// edge's line moved out by `rad` (where the disc's foot on it falls within the edge).
+/// Each is a smooth function of the pose, as the point fingers' edge heights are; each
+/// end's disc is given once, though two edges hold it.
+fn disc_pieces(edges: &[Edge], f: f64, x: f64, rad: f64, rho: f64, ys: f64, out: &mut Vec<Lin>) {
+    let start = out.len();
+    for e in edges.iter().filter(|e| e.spans).map(|e| &e.at) {
+        // The edge's line moved out by rad: the foot of the disc resting on it lies
+        // rad m / q right of the disc's line (q the secant of the slope). Within the edge?
+        let q = e.m.hypot(1.0);
+        if (0.0..=e.dxe).contains(&(e.lam + rad * e.m / q)) {
+            out.push(Lin {
+                v: e.y0 + rad * q,
+                w: [-e.m, e.w[1] + ys * rad * e.m * q / rho],
+            });
+        }
+        // The discs about its ends: y + sqrt(rad^2 - dd^2), dd = f - the end's x (from
+        // the end itself, so that both edges at an end give the same bits).
+        for p in [e.l, e.r] {
+            let dd = f - (p[0] + x);
+            if dd.abs() < rad {
+                let root = ((rad - dd) * (rad + dd)).sqrt();
+                let t = dd / root;
+                out.push(Lin {
+                    v: p[1] + root,
+                    w: [t, ys * (p[0] - p[1] * t) / rho],
+                });
+            }
+        }
+    }
+    // An end held by two edges gives the same bits twice.
+    out[start..].sort_by(|a, b| {
+        (b.v.total_cmp(&a.v))
+            .then(a.w[0].total_cmp(&b.w[0]))
+            .then(a.w[1].total_cmp(&b.w[1]))
+    });
+    let mut kept = start;
+    for i in start..out.len() {
+        let l = out[i];
+        if kept == start || out[kept - 1].v != l.v || out[kept - 1].w != l.w {
+            out[kept] = l;
+            kept += 1;
+        }
+    }
+    out.truncate(kept);
 }
 
 /// The pieces of finger k's top near the pose: every candidate that crosses its line
@@ -150,6 +227,7 @@ fn pieces(edges: &[Edge], out: &mut Vec<Lin>) {
 fn walls(
     edges: &[Edge],
     f: f64,
+    rad: f64,
     x: f64,
     ys: f64,
     rho: f64,
@@ -159,7 +237,8 @@ fn walls(
     out: &mut Vec<(f64, [f64; 2])>,
 ) {
     for e in edges.iter().filter(|e| !e.spans).map(|e| &e.at) {
-        // The end nearest the line, and which side the edge lies on.
+        // The end nearest the line, and which side the edge lies on (a disc's strip
+        // reaches rad to either side of its line: the cliff is where an end enters it).
         let left_of = e.r[0] + x < f;
         let (b, p) = if left_of { (e.br, e.r) } else { (e.bl, e.l) };
         // The boundary goes on across the end's x (its other edge on the far side): the
@@ -172,7 +251,7 @@ fn walls(
         }
         // x of the end at d: p.x + x + dx - ys p.y dw / rho.
         let k = [1.0, -ys * p[1] / rho];
-        let gap = p[0] + x - f;
+        let gap = p[0] + x - if left_of { f - rad } else { f + rad };
         let wall = if left_of {
             (gap + eta, k)
         } else {
@@ -312,9 +391,9 @@ fn trim(p: &mut Vec<Lin>, delta: f64) {
 /// `delta_max` while the model predicts well (a slide along a valley or a cliff's foot:
 /// the refinement gives a grid spacing, so that a slide's steps stay within one, as a
 /// pattern search's do) and ending below `h_min` (lengths). None where the model cannot
-/// be built at u0 (disc fingers, G at the stroke's least value, a plate with no piece, a
-/// finger with too many candidates): the caller's descent goes on as before. Where that
-/// happens after a step, the lowest point reached is returned, not converged.
+/// be built at u0 (G at the stroke's least value, a plate with no piece, a finger with
+/// too many candidates): the caller's descent goes on as before. Where that happens after
+/// a step, the lowest point reached is returned, not converged.
 pub fn solve(
     ex: &Exact,
     u0: [f64; 2],
@@ -323,11 +402,8 @@ pub fn solve(
     delta_max: f64,
     h_min: f64,
 ) -> Option<Solved> {
-    if ex.gripper.finger_radius() > 0.0
-        || !g0.is_finite()
-        || g0 <= ex.gripper.stroke().min()
-        || !(delta > 0.0)
-    {
+    let rad = ex.gripper.finger_radius();
+    if !g0.is_finite() || g0 <= ex.gripper.stroke().min() || !(delta > 0.0) {
         return None;
     }
     SCRATCH.with(|sc| {
@@ -360,22 +436,29 @@ pub fn solve(
                 let (s0, c0) = theta.sin_cos();
                 let m = w + big_r * w / ex.rho;
                 let mut cost = Cost::default();
-                for k in 0..4 {
-                    let f = ex.gripper.fingers()[k];
-                    if !ex.tree.window(
+                let fits = (0..4).all(|k| {
+                    ex.tree.window(
                         s0,
                         c0,
                         x,
                         m,
-                        f,
-                        0.0,
+                        ex.gripper.fingers()[k],
+                        rad,
                         k >= 2,
                         CAP,
                         &mut sc.cands[k],
                         &mut cost,
-                    ) {
-                        return stop(u, g, calls);
+                    )
+                });
+                if !fits {
+                    // A disc on a finely faceted round outline rests within reach of
+                    // many facets: a smaller region holds fewer.
+                    if rad > 0.0 && delta > 64.0 * h_min {
+                        delta *= 0.25;
+                        sc.built = None;
+                        continue;
                     }
+                    return stop(u, g, calls);
                 }
                 sc.built = Some((x, theta, w));
             }
@@ -386,14 +469,22 @@ pub fn solve(
             sc.walls.clear();
             let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + 1.0 + ex.rho));
             for k in 0..4 {
-                edges_at(ex, &sc.cands[k], k, x, s, c, &mut sc.edges[k]);
-                pieces(&sc.edges[k], &mut sc.plates[k / 2]);
+                edges_at(ex, &sc.cands[k], k, x, s, c, rad, &mut sc.edges[k]);
+                if rad > 0.0 {
+                    let ys = if k >= 2 { -1.0 } else { 1.0 };
+                    let f = ex.gripper.fingers()[k];
+                    let plate = &mut sc.plates[k / 2];
+                    disc_pieces(&sc.edges[k], f, x, rad, ex.rho, ys, plate);
+                } else {
+                    pieces(&sc.edges[k], &mut sc.plates[k / 2]);
+                }
             }
             for k in 0..4 {
                 let ys = if k >= 2 { -1.0 } else { 1.0 };
                 walls(
                     &sc.edges[k],
                     ex.gripper.fingers()[k],
+                    rad,
                     x,
                     ys,
                     ex.rho,
@@ -420,7 +511,14 @@ pub fn solve(
             // Stationary: the model's least point is u, or within the least step of it
             // (the pieces' values carry rounding of their gradients times the ulps of u,
             // far above G's own).
-            if !(pred > 4.0 * f64::EPSILON * (g.abs() + 1.0)) || step <= h_min {
+            let stationary = !(pred > 4.0 * f64::EPSILON * (g.abs() + 1.0)) || step <= h_min;
+            // A disc's pieces are curved (its arcs, and the tilt of the moved-out
+            // edges), so a model that is right to first order can still be rejected at
+            // every step; its regions then shrink until any decrease it predicts is
+            // below rounding, though its least point stays on the region's rim (a slope
+            // too shallow to follow by that many halvings). Only a least point well
+            // inside the region is a corner.
+            if stationary && (rad == 0.0 || step <= 0.5 * delta) {
                 return Some(Solved {
                     u,
                     g,

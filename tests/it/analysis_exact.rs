@@ -397,7 +397,9 @@ fn bounded_calls_and_windows_from_windows_equal_the_reference() {
 fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
     let part = shapes::regular(10_000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
-    let ex = Exact::new(&part, &g);
+    // The pattern search throughout (the refinement's own ends with the corner solve,
+    // whose few calls are another mix: `kink::disc_refinement_on_a_fine_round_part_is_quick`).
+    let ex = Exact::new(&part, &g).without_kinks();
     let u0 = ex.from_pose(-14.88, 2.57);
     let (u, gu, steps, _) = bottom::refine_counted(&ex, u0, 0.06, &BottomOptions::default());
     let st = ex.stats();
@@ -409,7 +411,7 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
         4 * st.bounded >= 3 * st.in_window,
         "few calls bounded: {st:?}"
     );
-    let t = Exact::new(&part, &g).without_windows();
+    let t = Exact::new(&part, &g).without_windows().without_kinks();
     let (ut, gt, steps_t, _) = bottom::refine_counted(&t, u0, 0.06, &BottomOptions::default());
     assert_eq!(
         (u[0].to_bits(), u[1].to_bits(), gu.to_bits()),
@@ -443,29 +445,30 @@ fn tree_walks_for_discs_on_a_fine_convex_part_compute_few_capsules() {
     assert!(per_call <= 100.0, "{per_call} capsules per call: {cost:?}");
 }
 
-/// Disc fingers on a part so finely tessellated that the windows are refused (near the
-/// contact more edges stay candidates than a window holds): the calls go to the tree, and
-/// whether a sample is surely not below the descent's level is decided from the tops of
-/// each finger's lead edge (the one that held its top at the tree's last call), where each
-/// sample had cost four walks. The refinement ends where the tree alone (no windows, no
-/// leads, no bounds) ends it, bit for bit. Fails if the bound is not taken (here 96 % of
-/// the tree's calls are decided by it, and the refinement takes a seventh of the tree's
-/// time).
+/// Disc fingers on a very finely tessellated round part (a disc of radius 1 rests within
+/// reach of some 1,600 of its edges): the windows hold few candidates all the same, since
+/// each edge's least top over a window is its capsule's of radius r - m at the window's
+/// centre (every point moves at most m), and the edge the disc rests on bounds the top
+/// wherever it lies. The pattern search's calls are answered by the windows (before that
+/// bound, every window was refused and all 541,000 calls went to the tree: measured), and
+/// the refinement ends where the tree alone (no windows, no leads, no bounds) ends it,
+/// bit for bit.
 #[test]
-fn disc_descents_on_a_very_fine_part_are_bounded_by_the_tree_leads() {
+fn disc_descents_on_a_very_fine_part_run_on_windows() {
     let part = shapes::regular(100_000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
-    let ex = Exact::new(&part, &g);
+    // The pattern search throughout, as above.
+    let ex = Exact::new(&part, &g).without_kinks();
     let u0 = ex.from_pose(-14.88, 2.57);
     let (u, gu, steps, _) = bottom::refine_counted(&ex, u0, 0.06, &opts);
     let st = ex.stats();
-    assert!(st.by_tree > 1000, "the windows were not refused: {st:?}");
+    assert!(st.in_window > 100_000, "{st:?}");
     assert!(
-        2 * st.tree_bounded >= st.by_tree,
-        "few tree calls bounded: {st:?}"
+        st.in_window >= 50 * st.by_tree,
+        "the windows were refused: {st:?}"
     );
-    let t = Exact::new(&part, &g).without_windows();
+    let t = Exact::new(&part, &g).without_windows().without_kinks();
     let (ut, gt, steps_t, _) = bottom::refine_counted(&t, u0, 0.06, &opts);
     let bits = |u: [f64; 2], g: f64| (u[0].to_bits(), u[1].to_bits(), g.to_bits());
     assert_eq!(bits(u, gu), bits(ut, gt));

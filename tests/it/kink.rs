@@ -25,28 +25,38 @@ fn ring_dip(ex: &bottom::Exact, u: [f64; 2], g: f64, radii: &[f64]) -> f64 {
     least
 }
 
-/// Random convex and concave parts with point fingers, every grid minimum at 96 x 144,
-/// refined with the corner solve and without it (the pattern search to 1e-12 rho). The
-/// allowance, stated: every converged end of the new refinement is a minimum by the dense
-/// rings (nothing lower than 1e-10 rho below it); where the two end apart (more than
-/// 1e-6 rho, or G more than 1e-9 rho apart), they lie on one flat bottom (G at their level
-/// all along the segment between them) or on either side of a ridge (G higher somewhere
-/// on that segment than at both ends: the old descent, its steps up to a grid spacing
-/// long, stepped over it to a farther minimum; the corner solve, whose trust region starts
-/// at a sixteenth of a spacing, stays with the nearer one), bar at most 1 % of the grid minima
-/// (grid minima where the old refinement ran out of rounds are not compared); and the new
-/// refinement settles wherever the old one did, bar at most 1 %.
-#[test]
-fn corner_solve_ends_at_minima_and_apart_only_across_ridges() {
-    let mut rng = Rng(0x6b1e);
+/// How the refinements with and without the corner solve compared over random parts.
+#[derive(Debug, Default)]
+struct Tally {
+    total: usize,
+    same: usize,
+    flat: usize,
+    ridge: usize,
+    other: usize,
+    unsettled: usize,
+    old_unsettled: usize,
+    checked: usize,
+}
+
+/// Every grid minimum of 24 random convex and concave parts at 96 x 144 (fingers of
+/// radius `radius`), refined with the corner solve and without it (the pattern search to
+/// 1e-12 rho). Asserts that every converged end of the new refinement is a minimum by the
+/// dense rings (nothing lower than 1e-10 rho below it), and sorts the pairs: the same end
+/// (within 1e-6 rho, G within 1e-9 rho), ends apart on one flat bottom (G at their level
+/// all along the segment between them), on either side of a ridge (G higher somewhere on
+/// that segment than at both ends: the old descent, its steps up to a grid spacing long,
+/// stepped over it to a farther minimum; the corner solve, whose trust region starts at a
+/// sixteenth of a spacing, stays with the nearer one), apart otherwise, and the new
+/// unsettled where the old settled (grid minima where the old refinement ran out of rounds
+/// are not compared).
+fn compare_refinements(seed: u64, radius: f64) -> Tally {
+    let mut rng = Rng(seed);
     let opts = BottomOptions::default();
-    let (mut total, mut same, mut flat, mut ridge) = (0, 0, 0, 0);
-    let (mut other, mut unsettled, mut old_unsettled) = (0, 0, 0);
-    let mut checked = 0;
+    let mut n = Tally::default();
     for t in 0..24 {
-        let n = 5 + t % 9;
+        let k = 5 + t % 9;
         let rmin = if t % 2 == 0 { 1.0 } else { 0.45 };
-        let (p, g) = random_case(&mut rng, n, rmin, 10.0, 0.0);
+        let (p, g) = random_case(&mut rng, k, rmin, 10.0, radius);
         let axes = axes_for(&p, &g, 96, 144);
         let s = cpu::evaluate(&p, &g, &axes);
         let sw = basins::sweep(&s, 1e-6 * p.diameter());
@@ -58,7 +68,7 @@ fn corner_solve_ends_at_minima_and_apart_only_across_ridges() {
             let u0 = new.from_pose(axes.x(b.i), axes.theta(b.j));
             let a = bottom::refine(&new, u0, spacing, &opts);
             let o = bottom::refine(&old, u0, spacing, &opts);
-            total += 1;
+            n.total += 1;
             if a.converged && a.g.is_finite() {
                 let dip = ring_dip(&new, a.u, a.g, &WIDE);
                 assert!(
@@ -67,20 +77,20 @@ fn corner_solve_ends_at_minima_and_apart_only_across_ridges() {
                     a.u,
                     a.g
                 );
-                checked += 1;
+                n.checked += 1;
             }
             if o.converged && !a.converged {
-                unsettled += 1;
+                n.unsettled += 1;
                 continue;
             }
             let d = (a.u[0] - o.u[0]).hypot(a.u[1] - o.u[1]);
             if d <= 1e-6 * new.rho && (a.g - o.g).abs() <= tol {
-                same += 1;
+                n.same += 1;
                 continue;
             }
             if !o.converged {
                 // The old refinement ran out of rounds with G still falling.
-                old_unsettled += 1;
+                n.old_unsettled += 1;
                 continue;
             }
             // G along the segment between the two ends.
@@ -94,23 +104,28 @@ fn corner_solve_ends_at_minima_and_apart_only_across_ridges() {
                 })
                 .fold(f64::NEG_INFINITY, f64::max);
             if (a.g - o.g).abs() <= tol && top <= a.g.max(o.g) + tol {
-                flat += 1;
+                n.flat += 1;
             } else if top > a.g.max(o.g) + tol {
-                ridge += 1;
+                n.ridge += 1;
             } else {
-                other += 1;
+                n.other += 1;
             }
         }
     }
-    eprintln!(
-        "{total} grid minima: {same} end where they did, {flat} elsewhere on one flat \
-         bottom, {ridge} across a ridge, {other} otherwise, {unsettled} unsettled where \
-         the old settled, {old_unsettled} where the old did not; {checked} ends checked"
-    );
-    assert!(total > 150 && checked > 100, "{total} {checked}");
-    assert!(same * 100 >= 85 * total, "only {same} of {total} the same");
-    assert!(other * 100 <= total, "{other} of {total} apart otherwise");
-    assert!(unsettled * 100 <= total, "{unsettled} of {total} unsettled");
+    eprintln!("radius {radius}: {n:?}");
+    assert!(n.total > 150 && n.checked > 100, "{n:?}");
+    n
+}
+
+/// Point fingers: the allowance, stated: at least 85 % of the grid minima end where they
+/// did, at most 1 % apart otherwise than across a ridge or along a flat bottom, and at
+/// most 1 % unsettled where the old refinement settled.
+#[test]
+fn corner_solve_ends_at_minima_and_apart_only_across_ridges() {
+    let n = compare_refinements(0x6b1e, 0.0);
+    assert!(n.same * 100 >= 85 * n.total, "{n:?}");
+    assert!(n.other * 100 <= n.total, "{n:?}");
+    assert!(n.unsettled * 100 <= n.total, "{n:?}");
 }
 
 /// The refinement takes the corner solve: from grid minima of the jagged 10,000-gon it
@@ -158,29 +173,56 @@ fn corner_solve_converges_on_the_jagged_part() {
     assert!(calls <= 40 * converged, "{calls} calls for {converged}");
 }
 
-/// Disc fingers: no corner solve (their arcs are not pieces of it), and the refinement is
-/// the pattern search's, bit for bit.
+/// Disc fingers (the pattern search travels, the corner solve finishes: its pieces are
+/// the discs about the ends and the edges moved out by the radius), on the same kind of
+/// parts with discs of radius 0.4. A disc resting on an edge slides along it at one
+/// level, so flat bottoms are common (a tenth of the grid minima here) and either descent
+/// may stop anywhere on one. The allowance, stated: at least 90 % end where they did or
+/// elsewhere on the same flat bottom (measured: 230 and 26 of 273), at most 1 % apart
+/// otherwise than across a ridge or along a flat bottom (2) and at most 1 % unsettled
+/// where the old settled (0).
 #[test]
-fn disc_fingers_refine_as_before() {
-    let mut rng = Rng(0xd15c);
+fn disc_corner_solve_ends_at_minima_and_apart_only_across_ridges() {
+    let n = compare_refinements(0xd15c, 0.4);
+    assert!((n.same + n.flat) * 100 >= 90 * n.total, "{n:?}");
+    assert!(n.other * 100 <= n.total, "{n:?}");
+    assert!(n.unsettled * 100 <= n.total, "{n:?}");
+}
+
+/// Squeezes with discs on a finely faceted round part (a regular 20,000-gon, discs of
+/// radius 1): G there has a crease in x (where each plate's two fingers touch alike) and
+/// ripples of 1e-7 along it, one per facet, so the pattern search alone crawls along the
+/// crease to the ripple's bottom in thousands of steps. With the corner solve after the
+/// pattern search's travel, each squeeze ends at the same minimum (within 1e-6 rho, G
+/// within 1e-9 rho), a minimum by the dense rings, in at most a tenth of the calls of G
+/// (measured: 4,300 to 5,500 calls against 131,000 to 170,000).
+#[test]
+fn disc_refinement_on_a_fine_round_part_is_quick() {
+    let part = shapes::regular(20_000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
-    for t in 0..6 {
-        let (p, g) = random_case(&mut rng, 7, 0.5, 10.0, 0.4);
-        let axes = axes_for(&p, &g, 64, 96);
-        let s = cpu::evaluate(&p, &g, &axes);
-        let new = bottom::Exact::new(&p, &g);
-        let old = bottom::Exact::new(&p, &g).without_kinks();
-        let spacing = axes.dx().max(new.rho * axes.dtheta());
-        for b in basins::sweep(&s, 0.0).basins.iter().take(6) {
-            let u0 = new.from_pose(axes.x(b.i), axes.theta(b.j));
-            assert!(kink::solve(&new, u0, new.g(u0), spacing, spacing, 1e-12).is_none());
-            let a = bottom::refine(&new, u0, spacing, &opts);
-            let o = bottom::refine(&old, u0, spacing, &opts);
-            assert_eq!(
-                (a.u[0].to_bits(), a.u[1].to_bits(), a.g.to_bits(), a.steps),
-                (o.u[0].to_bits(), o.u[1].to_bits(), o.g.to_bits(), o.steps),
-                "part {t}"
-            );
-        }
+    let calls = |ex: &bottom::Exact| {
+        let st = ex.stats();
+        st.in_window + st.memo_hits + st.by_tree
+    };
+    for (x, theta) in [(-5.8, 1.08), (5.8, 1.79), (-14.88, 2.57), (9.1, -0.4)] {
+        let new = bottom::Exact::new(&part, &g);
+        let old = bottom::Exact::new(&part, &g).without_kinks();
+        let u0 = new.from_pose(x, theta);
+        // Each thread's window statistics follow the evaluator it last served.
+        let a = bottom::refine(&new, u0, 0.11, &opts);
+        let ca = calls(&new);
+        let o = bottom::refine(&old, u0, 0.11, &opts);
+        let co = calls(&old);
+        eprintln!("from ({x}, {theta}): {ca} calls, {co} without the corner solve");
+        assert!(a.converged && o.converged, "{a:?} {o:?}");
+        let d = (a.u[0] - o.u[0]).hypot(a.u[1] - o.u[1]);
+        assert!(
+            d <= 1e-6 * new.rho && (a.g - o.g).abs() <= 1e-9 * new.rho,
+            "from ({x}, {theta}): {a:?} against {o:?}"
+        );
+        let dip = ring_dip(&new, a.u, a.g, &WIDE);
+        assert!(dip >= -1e-10 * new.rho, "{:?}: {dip:e} lower nearby", a.u);
+        assert!(10 * ca <= co, "{ca} calls against {co}");
     }
 }

@@ -1,0 +1,67 @@
+//! Squeezes a part from a few starts, one thread, and prints the time, the steps and the
+//! exact evaluator's window statistics (a development aid): `cargo run --release
+//! --example squeeze_probe -- PART [R [N]]`, PART a bundled part or `regular-N` /
+//! `jagged-N` (model::shapes, radius 40, with convex39's gripper), R the finger radius.
+use formcage::analysis::{bottom, squeeze, BottomOptions};
+use formcage::model::{shapes, Gripper};
+use formcage::{pipeline, GridAxes, Origin};
+use std::time::Instant;
+
+fn main() {
+    let arg = |k: usize| std::env::args().nth(k);
+    let name = arg(1).unwrap_or_else(|| "regular-50000".into());
+    let radius: f64 = arg(2).and_then(|s| s.parse().ok()).unwrap_or(1.0);
+    let n: usize = arg(3).and_then(|s| s.parse().ok()).unwrap_or(8);
+    let shape = |prefix: &str| {
+        name.strip_prefix(prefix)
+            .and_then(|k| k.parse::<usize>().ok())
+    };
+    let g39 = pipeline::bundled_part("convex39", Origin::Centroid)
+        .unwrap()
+        .1;
+    let (part, gripper) = match (shape("regular-"), shape("jagged-")) {
+        (Some(k), _) => (shapes::regular(k, 40.0), g39),
+        (_, Some(k)) => (shapes::jagged(k, 40.0), g39),
+        _ => pipeline::bundled_part(&name, Origin::Centroid).unwrap(),
+    };
+    let gripper = Gripper::new(gripper.fingers(), radius, gripper.stroke()).unwrap();
+    let (lo, hi) = pipeline::default_x_range(&part, &gripper);
+    let axes = GridAxes::new(lo, hi, 512, 720).unwrap();
+    let ex = bottom::Exact::new(&part, &gripper);
+    let spacing = axes.dx().max(ex.rho * axes.dtheta());
+    let opts = BottomOptions::default();
+    if let Ok(at) = std::env::var("REFINE_AT") {
+        // REFINE_AT=i,j: refine from that grid cell and print each round (KDBG for more).
+        let v: Vec<usize> = at.split(',').map(|t| t.parse().unwrap()).collect();
+        let u0 = ex.from_pose(axes.x(v[0]), axes.theta(v[1]));
+        let r = bottom::refine(&ex, u0, spacing, &opts);
+        let (c, s) = bottom::classify(&ex, r.u, r.g, &opts);
+        println!(
+            "refine from {u0:?} G {}: {r:?}; {c:?} slope {s:e}",
+            ex.g(u0)
+        );
+        return;
+    }
+    let t = Instant::now();
+    for k in 0..n {
+        let x = lo + (hi - lo) * (0.3 + 0.4 * (k as f64 + 0.5) / n as f64);
+        let theta = 0.37 + 0.71 * k as f64;
+        let t1 = Instant::now();
+        let (s, e, steps) = squeeze::squeeze_with(&ex, x, theta, 0.5 * spacing, &opts);
+        println!(
+            "start ({:.4}, {:.4}) G {:.9} -> ({:.3e}, {:.6}) G {:.12}: {steps} steps, {:.1} ms",
+            s.x,
+            s.theta,
+            s.g,
+            e.x,
+            e.theta,
+            e.g,
+            1e3 * t1.elapsed().as_secs_f64()
+        );
+    }
+    println!(
+        "{name} r = {radius}: {n} squeezes in {:.3} s",
+        t.elapsed().as_secs_f64()
+    );
+    println!("{:?}", ex.stats());
+}
