@@ -394,13 +394,17 @@ pub fn analyze(
             let min = refined[gr.best];
             let u = ex.from_pose(min.x, min.theta);
             let (class, slope) = bottom::classify(&ex, u, min.g, &opts.bottom);
-            // Resolved by the grid: nothing lower within two grid spacings.
+            // Resolved by the grid: nothing lower within two grid spacings. Lower by less
+            // than the refinement's own settling tolerance (1e-10 rho) is not lower: on a
+            // flat floor the points along it are the minimum's level give or take an ulp,
+            // which had made the flag follow the rounding (of two mirror-image flat
+            // basins of the concave part with discs, one narrow and one not).
             let resolved = (0..64).all(|k| {
                 let a = k as f64 * std::f64::consts::TAU / 64.0;
                 ex.g([
                     u[0] + 2.0 * spacing * a.cos(),
                     u[1] + 2.0 * spacing * a.sin(),
-                ]) > min.g
+                ]) > min.g - 1e-10 * ex.rho
             });
             let fc = closure::form_closure(
                 part,
@@ -496,7 +500,11 @@ pub fn analyze(
                 squeeze::squeeze_with(&ex, ax.x(i), ax.theta(j), 0.5 * spacing, &opts.bottom);
             let mut end = end;
             end.theta = wrap_theta(end.theta, ax.theta_0());
-            let reached = reached_basin(&ex, &out, &which, ci, &end);
+            let (reached, copy) = match reached_basin(&ex, &out, &which, ci, &end) {
+                Some(q) => (Some(q), false),
+                None => (copy_of(&ex, &out, &which, ci, &end), true),
+            };
+            let copy = copy && reached.is_some();
             let reason = match reached {
                 Some(_) => None,
                 None => Some(unreached_reason(&ex, &end, &omitted_minima, tol)),
@@ -506,6 +514,7 @@ pub fn analyze(
                 end,
                 steps,
                 reached,
+                copy,
                 reason,
             }
         })
@@ -655,6 +664,28 @@ fn reached_basin(
         .or_else(|| (0..out.len()).find(|&q| within(ex, &out[q].min, end)))
 }
 
+/// The basin of cage `cage` whose minimum the squeeze's end is a copy of: a minimum
+/// (the squeeze ends where the refinement does, where no ring around it is lower) in the
+/// same cage at the same level to within 1e-8 rho. Its pose differs: on a regular
+/// 10,000-gon the basin's minima lie one facet apart all along the crease of G, their G
+/// equal to the last bits, and a squeeze settles in the one nearest its start (the
+/// barrier between two of them is far below the persistence tolerance, which is why the
+/// grid's basins merged them).
+fn copy_of(
+    ex: &Exact,
+    out: &[BasinReport],
+    which: &[usize],
+    cage: usize,
+    end: &PoseG,
+) -> Option<usize> {
+    (0..out.len())
+        .filter(|&q| which[q] == cage && (out[q].min.g - end.g).abs() <= 1e-8 * ex.rho)
+        .min_by(|&a, &b| {
+            let d = |q: usize| (out[q].min.g - end.g).abs();
+            d(a).total_cmp(&d(b)).then(a.cmp(&b))
+        })
+}
+
 impl Report {
     /// A short human summary.
     pub fn summary(&self) -> String {
@@ -684,10 +715,16 @@ impl Report {
                 .filter(|c| c.kind != super::closure::ContactKind::Shaft)
                 .count();
             let reached = b.squeeze.iter().filter(|r| r.reached.is_some()).count();
+            let copies = b.squeeze.iter().filter(|r| r.copy).count();
+            let copies = if copies > 0 {
+                format!(" ({copies} at a copy at its level)")
+            } else {
+                String::new()
+            };
             let _ = writeln!(
                 s,
                 "  #{k}: min x = {:.6}, theta = {:.4} deg, G = {:.6}; depth {:.6} (capture {:.6}, funnel {:.6}); \
-                 bottom {} (least slope {:.3e}); form closure {} (margin {:.2e}; {} tip, {} shaft contact(s)){}; cage {} cells; squeeze {}/{} reached a minimum{}{}",
+                 bottom {} (least slope {:.3e}); form closure {} (margin {:.2e}; {} tip, {} shaft contact(s)){}; cage {} cells; squeeze {}/{} reached a minimum{}{}{}",
                 b.min.x,
                 b.min.theta.to_degrees(),
                 b.min.g,
@@ -704,6 +741,7 @@ impl Report {
                 b.cage.cells,
                 reached,
                 b.squeeze.len(),
+                copies,
                 if b.border_escape { "; escapes only through the grid border" } else { "" },
                 if b.narrow { "; narrower than the grid" } else { "" },
             );

@@ -60,8 +60,9 @@ pub struct BasinReport {
     /// Grid minima merged into this basin (1: the grid saw it once).
     #[serde(default = "one")]
     pub grid_copies: usize,
-    /// The basin is narrower than the grid: G is lower somewhere within two grid spacings
-    /// of its minimum, or the minimum lies outside the grid cage of every grid minimum
+    /// The basin is narrower than the grid: G is lower (by more than 1e-10 rho) within two
+    /// grid spacings of its minimum, or the minimum lies outside the grid cage of every
+    /// grid minimum
     /// that reaches it, or outside the reported cage (none of the four grid nodes around
     /// it is a cell of the cage). Its cage and levels are those of the grid basin it was
     /// reached from, and a finer or shifted grid may miss it (or resolve it).

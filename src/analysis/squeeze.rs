@@ -25,6 +25,11 @@ pub struct SqueezeRun {
     /// Index (in the report's basin list) of the basin whose minimum the squeeze reached,
     /// or null when it ended elsewhere.
     pub reached: Option<usize>,
+    /// It reached that basin at a copy of its minimum: another minimum in the same cage
+    /// at the same level (within 1e-8 rho), such as a part's symmetry makes (a regular
+    /// polygon's minima one facet apart), rather than at the reported pose.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub copy: bool,
     /// Where it ended when that is no reported basin, in words.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,

@@ -342,6 +342,38 @@ fn every_squeeze_ends_at_a_basin_or_says_why() {
     }
 }
 
+/// A regular 10,000-gon held by discs: G's minima lie one facet apart all along its
+/// crease, their G equal to the last bits, and the grid's basins merge them (the barrier
+/// between two is about 1e-7, far below the persistence tolerance). Each squeeze settles
+/// at the one nearest its start: the report counts it as reaching the basin, at a copy
+/// of its minimum (same cage, the same level within 1e-8 rho), not as a miss (before,
+/// every squeeze of this part was reported as ending at no basin).
+#[test]
+fn squeezes_on_a_regular_polygon_reach_copies_of_its_minimum() {
+    let part = formcage::model::shapes::regular(10_000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
+    let (lo, hi) = pipeline::default_x_range(&part, &g);
+    let s = cpu::evaluate(&part, &g, &GridAxes::new(lo, hi, 256, 360).unwrap());
+    let r = analyze(&s, &part, &g, &AnalyzeOptions::default()).unwrap();
+    assert_eq!(r.basins.len(), 1, "{}", r.summary());
+    let b = &r.basins[0];
+    let rho = part.radius();
+    assert!(b.squeeze.len() >= 4);
+    let mut copies = 0;
+    for run in &b.squeeze {
+        assert_eq!(run.reached, Some(0), "{run:?}");
+        assert!(run.reason.is_none(), "{run:?}");
+        assert!((run.end.g - b.min.g).abs() <= 1e-8 * rho, "{run:?}");
+        copies += run.copy as usize;
+    }
+    assert!(copies >= 1, "no squeeze ended at a copy: {:?}", b.squeeze);
+    assert!(
+        r.summary().contains("at a copy at its level"),
+        "{}",
+        r.summary()
+    );
+}
+
 /// A trapezoid whose left side lies along F1's line (x = -1, the part a hair to the
 /// right) and rises above the upper plate's height (set by F2 on the sloping top edge):
 /// F1 touches through its shaft, at the side's top vertex and at its tip's point on the
