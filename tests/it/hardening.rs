@@ -271,17 +271,34 @@ fn start_and_catch_writing(out: &Path) -> std::process::Child {
 fn interrupted_runs_leave_no_temporaries() {
     let d = tempfile::tempdir().unwrap();
     for (k, signal) in ["TERM", "INT"].into_iter().enumerate() {
-        let out = d.path().join(format!("o{k}"));
-        let mut child = start_and_catch_writing(&out);
-        let killed = Command::new("kill")
-            .args([&format!("-{signal}"), &child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(killed.success());
-        let status = child.wait().unwrap();
-        assert_eq!(status.code(), Some(130), "SIG{signal}: {status:?}");
-        assert!(temporaries(&out).is_empty(), "{:?}", tree(&out));
-        assert!(!out.join("surface.json").exists());
+        // The run may finish its writing between the first temporary and the signal (a
+        // loaded machine delays the kill): then it exits 0 with the whole folder, which
+        // says nothing of an interruption, and is tried again in a fresh folder.
+        let mut caught = false;
+        for attempt in 0..5 {
+            let out = d.path().join(format!("o{k}-{attempt}"));
+            let mut child = start_and_catch_writing(&out);
+            let killed = Command::new("kill")
+                .args([&format!("-{signal}"), &child.id().to_string()])
+                .status()
+                .unwrap();
+            assert!(killed.success());
+            let status = child.wait().unwrap();
+            if status.success() {
+                assert!(out.join("surface.json").exists(), "{:?}", tree(&out));
+                assert!(temporaries(&out).is_empty(), "{:?}", tree(&out));
+                continue;
+            }
+            assert_eq!(status.code(), Some(130), "SIG{signal}: {status:?}");
+            assert!(temporaries(&out).is_empty(), "{:?}", tree(&out));
+            assert!(!out.join("surface.json").exists());
+            caught = true;
+            break;
+        }
+        assert!(
+            caught,
+            "SIG{signal} never arrived while the run was writing"
+        );
     }
     // SIGKILL cannot be caught: the next run into the folder removes what was left.
     let out = d.path().join("killed");
