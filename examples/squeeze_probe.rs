@@ -30,6 +30,29 @@ fn main() {
     let ex = bottom::Exact::new(&part, &gripper);
     let spacing = axes.dx().max(ex.rho * axes.dtheta());
     let opts = BottomOptions::default();
+    if let Ok(at) = std::env::var("RINGS_AT") {
+        // RINGS_AT=x,theta: the least slope of G on rings about that pose, radius by radius.
+        let v: Vec<f64> = at.split(',').map(|t| t.parse().unwrap()).collect();
+        let u = ex.from_pose(v[0], v[1]);
+        let g0 = ex.g(u);
+        for k in 0..=12 {
+            let r = 10f64.powf(-9.0 + 0.5 * k as f64);
+            let mut least = (f64::INFINITY, 0.0);
+            for d in 0..720 {
+                let a = d as f64 * std::f64::consts::TAU / 720.0;
+                let q = [u[0] + r * ex.rho * a.cos(), u[1] + r * ex.rho * a.sin()];
+                let s = (ex.g(q) - g0) / (r * ex.rho);
+                if s < least.0 {
+                    least = (s, a.to_degrees());
+                }
+            }
+            println!(
+                "radius {r:.1e} rho: least slope {:.4e} at {:.1} deg",
+                least.0, least.1
+            );
+        }
+        return;
+    }
     if let Ok(at) = std::env::var("REFINE_AT") {
         // REFINE_AT=i,j: refine from that grid cell and print each round (KDBG for more).
         let v: Vec<usize> = at.split(',').map(|t| t.parse().unwrap()).collect();

@@ -465,7 +465,9 @@ pub fn analyze(
                     funnel_level: funnels[g].map_or(capture, |v| (v as f64).min(capture)),
                     bottom: class,
                     min_slope: slope,
-                    disagreement: (class == Bottom::V) != fc.closed,
+                    disagreement: (class == Bottom::V) != fc.closed
+                        && !marginal(class, slope, fc.margin, &opts.bottom, opts.min_margin),
+                    marginal: marginal(class, slope, fc.margin, &opts.bottom, opts.min_margin),
                     form_closure: fc,
                     border_escape: cb.border_escape,
                     cage: cage_reports[ci].clone(),
@@ -550,6 +552,16 @@ pub fn analyze(
                 .to_string(),
         );
     }
+    let marg = out.iter().filter(|b| b.marginal).count();
+    if marg > 0 {
+        notes.push(format!(
+            "{marg} basin(s) marginal: the bottom class and the form-closure check disagree, \
+             each within a factor {MARGINAL_BAND} of its threshold (least slope {:.1e}, \
+             margin {:.1e}): a first-order V too shallow to call; treat the grasp as not \
+             secure",
+            opts.bottom.v_slope, opts.min_margin
+        ));
+    }
     let dis = out.iter().filter(|b| b.disagreement).count();
     if dis > 0 {
         notes.push(format!(
@@ -612,6 +624,40 @@ pub fn analyze(
         basins: out,
         verification: None,
     })
+}
+
+/// How far inside its threshold a test that disagrees with the other may lie and still
+/// count as at the edge of both ([`marginal`]).
+pub const MARGINAL_BAND: f64 = 4.0;
+
+/// Whether a bottom class and a closure margin that disagree (a `v` that does not close,
+/// or a closed grasp whose bottom is no `v`) are both at the edge of their tests rather
+/// than in conflict. Both say one thing, a first-order V, once their thresholds are set
+/// aside (G's least slope at the minimum is one to a few times the margin), and the
+/// thresholds cannot match for every geometry: a disc on a finely faceted round part sits
+/// in a V one facet wide, its least slope 2.6e-5 and its margin 3.4e-5 (both within a
+/// factor 4 of theirs, 1e-4 and 2.5e-5). Such a basin is `marginal`: a grasp too shallow
+/// to call secure, not a bug. Outside the band (a margin of 1.7e-3 on a bottom with a
+/// least slope of 7.7e-6, or a flat bottom that closes) they conflict: `disagreement`.
+pub fn marginal(
+    class: Bottom,
+    slope: f64,
+    margin: f64,
+    opts: &BottomOptions,
+    min_margin: f64,
+) -> bool {
+    match class {
+        // Shallower than a V, and closed only just.
+        Bottom::Round => slope > 0.0 && margin >= min_margin && margin < MARGINAL_BAND * min_margin,
+        // A V only just, and short of closing only just.
+        Bottom::V => {
+            slope < MARGINAL_BAND * opts.v_slope
+                && margin < min_margin
+                && margin > min_margin / MARGINAL_BAND
+        }
+        // G constant along a direction: no closure, however small its margin.
+        Bottom::Flat => false,
+    }
 }
 
 /// theta moved onto [theta_0, theta_0 + 2 pi).
@@ -737,7 +783,13 @@ impl Report {
                 b.form_closure.margin,
                 tips,
                 shafts,
-                if b.disagreement { " [DISAGREES with the bottom class]" } else { "" },
+                if b.disagreement {
+                    " [DISAGREES with the bottom class]"
+                } else if b.marginal {
+                    " [marginal: at the edge of both tests, not secure]"
+                } else {
+                    ""
+                },
                 b.cage.cells,
                 reached,
                 b.squeeze.len(),
@@ -757,5 +809,31 @@ impl Report {
             let _ = writeln!(s, "note: {n}");
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The band, case by case: the finely faceted round part's V (round, least slope
+    /// 2.6e-5, margin 3.4e-5) is marginal; the fault of the disc fan (a margin of 1.7e-3
+    /// on a bottom whose least slope is 7.7e-6) and a flat bottom that closes stay
+    /// disagreements; a V that misses closing by far, or whose slope is far above the
+    /// threshold, too.
+    #[test]
+    fn marginal_is_both_tests_at_their_edge() {
+        let o = BottomOptions::default();
+        let m = closure::DEFAULT_MIN_MARGIN;
+        assert!(marginal(Bottom::Round, 2.6e-5, 3.4e-5, &o, m));
+        assert!(!marginal(Bottom::Round, 7.7e-6, 1.7e-3, &o, m));
+        assert!(!marginal(Bottom::Round, 0.0, 3.4e-5, &o, m));
+        assert!(!marginal(Bottom::Flat, 2.6e-5, 3.4e-5, &o, m));
+        assert!(marginal(Bottom::V, 1.5e-4, 1.5e-5, &o, m));
+        assert!(!marginal(Bottom::V, 1.5e-4, 1e-6, &o, m));
+        assert!(!marginal(Bottom::V, 5e-3, 1.5e-5, &o, m));
+        // Agreeing tests are not marginal whatever their values: the caller asks only
+        // where they disagree, and the function says nothing of agreement.
+        assert!(!marginal(Bottom::Round, 2.6e-5, 1e-6, &o, m));
     }
 }

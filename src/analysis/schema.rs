@@ -75,8 +75,13 @@ pub struct BasinReport {
     pub bottom: Bottom,
     pub min_slope: f64,
     pub form_closure: FormClosure,
-    /// `bottom == v` and `form_closure.closed` disagree.
+    /// `bottom == v` and `form_closure.closed` disagree, and not both at the edge of their
+    /// tests (a bug: the two are one property in the model).
     pub disagreement: bool,
+    /// They disagree, each within a factor 4 of its threshold (`report::marginal`): a
+    /// first-order V too shallow to call, not counted as a secure grasp.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub marginal: bool,
     /// This basin reached the escape set only through the border columns (the grid is too
     /// narrow: the capture level is a lower bound).
     pub border_escape: bool,
