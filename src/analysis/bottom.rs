@@ -1285,6 +1285,8 @@ pub fn along_vertex_lines(
 /// from holds nothing.
 pub fn touches_escape(ex: &Exact, u: [f64; 2]) -> bool {
     [1e-9, 1e-6, 1e-4].iter().any(|&r| {
+        // One window about u serves the circle's 64 calls (speed only).
+        ex.focus(u, r * ex.rho);
         (0..64).any(|k| {
             let a = k as f64 * std::f64::consts::TAU / 64.0;
             ex.g(add(u, [a.cos(), a.sin()], r * ex.rho)) == f64::INFINITY

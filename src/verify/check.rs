@@ -9,7 +9,11 @@
 //!
 //! A V-bottom pins the part: the engine must put it there. A round bottom holds it with a
 //! restoring force that vanishes at the minimum, so a damped engine stops a little short.
-//! A flat bottom lets it rest anywhere along the level stretch.
+//! A flat bottom lets it rest anywhere along the level stretch. A basin whose minimum has
+//! copies (the report's squeezes reached some: other minima of its cage at its level,
+//! such as a regular polygon's one facet apart) lets it rest at any of them: the turn is
+//! not checked there, and the exact G at the rest pose must be the minimum's and the pose
+//! in the cage's box, as for a flat bottom.
 
 use serde::{Deserialize, Serialize};
 
@@ -129,6 +133,11 @@ pub fn matches(
     if end.escaped || !end.at_rest {
         return false;
     }
+    // The report's own squeezes ended at copies of this minimum (other minima of its cage
+    // at its level: a regular polygon's, one facet apart along theta): the part may rest
+    // at any of them, so the turn is not checked, but the exact G at the rest pose must
+    // be the minimum's and the pose in the cage's box, as on a flat bottom.
+    let copies = basin.squeeze.iter().any(|r| r.copy);
     let dx = (end.x - predicted.x).abs();
     let dt = dtheta(end.theta, predicted.theta).abs().to_degrees();
     let dg = (end.g - predicted.g).abs();
@@ -140,14 +149,14 @@ pub fn matches(
             return false;
         }
     }
-    if let Some(t) = tol.dtheta_deg {
+    if let Some(t) = tol.dtheta_deg.filter(|_| !copies) {
         if !(dt <= t) {
             return false;
         }
     }
-    if basin.bottom == Bottom::Flat {
-        // Anywhere along the flat bottom: G there is the minimum's, and the part is still
-        // in this basin's cage.
+    if basin.bottom == Bottom::Flat || copies {
+        // Anywhere along the flat bottom (or at any copy): G there is the minimum's, and
+        // the part is still in this basin's cage.
         let g = ex.g(ex.from_pose(end.x, end.theta));
         let bb = &basin.cage.bbox;
         let span = bb.theta_max - bb.theta_min;

@@ -113,6 +113,44 @@ fn a_shifted_prediction_is_a_miss() {
     assert!(verify::check::summarize(&judged).ok < run.report.summary.ok);
 }
 
+/// A basin whose report squeezes reached copies of its minimum lets the part rest at any
+/// of them: with the report's minimum turned 10 degrees away (x and G kept), the funnel
+/// squeezes that reach the true minimum are misses, unless the basin is marked as having
+/// copies (a squeeze at a copy), when the turn is not checked but the rest pose's exact G
+/// still is; moved in x as well, they are misses again.
+#[test]
+fn a_basin_with_copies_accepts_a_rest_at_another_turn() {
+    let (r, s) = analysed("convex39");
+    let opts = VerifyOptions {
+        starts: 2,
+        basins: Some(1),
+        ..Default::default()
+    };
+    let run = verify::verify(&r, &s, &opts, &|_, _| {});
+    assert!(run.report.squeezes.iter().all(|q| q.ok), "{:?}", run.report);
+    let b = 0;
+    let funnel = |rep: &Report| {
+        let judged = verify::judge_all(rep, &r.part, &r.gripper, &run.starts, &run.ends);
+        judged
+            .iter()
+            .zip(&run.starts)
+            .filter(|(_, st)| st.basin == b && st.kind == StartKind::Funnel)
+            .map(|(q, _)| q.ok)
+            .collect::<Vec<_>>()
+    };
+    let mut turned = r.clone();
+    turned.basins[b].min.theta += 10f64.to_radians();
+    let oks = funnel(&turned);
+    assert!(!oks.is_empty() && oks.iter().all(|ok| !ok), "{oks:?}");
+    assert!(!turned.basins[b].squeeze.is_empty());
+    turned.basins[b].squeeze[0].copy = true;
+    let oks = funnel(&turned);
+    assert!(oks.iter().all(|&ok| ok), "{oks:?}");
+    turned.basins[b].min.x += 1e-2 * r.part.diameter();
+    let oks = funnel(&turned);
+    assert!(oks.iter().all(|ok| !ok), "{oks:?}");
+}
+
 /// One seed gives one verify.json, through `verify --report` on an analysis folder; another
 /// seed other starts.
 #[test]
