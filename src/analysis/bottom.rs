@@ -1113,6 +1113,7 @@ fn descend_disc(
         }
     }
 }
+
 /// Where a disc's pattern search hands over to the corner solve: its step, as a share of
 /// the first step.
 const TRAVEL: f64 = 1e-4;

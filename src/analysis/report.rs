@@ -449,6 +449,7 @@ pub fn analyze(
                 let cb = &sw.basins[gr.cage_of];
                 let gb = &sw.basins[gr.grid];
                 let capture = cb.capture as f64;
+                let at_edge = marginal(class, slope, fc.margin, &opts.bottom, opts.min_margin);
                 BasinReport {
                     min,
                     grid_min: GridCell {
@@ -465,9 +466,8 @@ pub fn analyze(
                     funnel_level: funnels[g].map_or(capture, |v| (v as f64).min(capture)),
                     bottom: class,
                     min_slope: slope,
-                    disagreement: (class == Bottom::V) != fc.closed
-                        && !marginal(class, slope, fc.margin, &opts.bottom, opts.min_margin),
-                    marginal: marginal(class, slope, fc.margin, &opts.bottom, opts.min_margin),
+                    disagreement: (class == Bottom::V) != fc.closed && !at_edge,
+                    marginal: (class == Bottom::V) != fc.closed && at_edge,
                     form_closure: fc,
                     border_escape: cb.border_escape,
                     cage: cage_reports[ci].clone(),
@@ -504,9 +504,11 @@ pub fn analyze(
             end.theta = wrap_theta(end.theta, ax.theta_0());
             let (reached, copy) = match reached_basin(&ex, &out, &which, ci, &end) {
                 Some(q) => (Some(q), false),
-                None => (copy_of(&ex, &out, &which, ci, &end), true),
+                None => match copy_of(&ex, &out, &which, ci, &end) {
+                    Some(q) => (Some(q), true),
+                    None => (None, false),
+                },
             };
-            let copy = copy && reached.is_some();
             let reason = match reached {
                 Some(_) => None,
                 None => Some(unreached_reason(&ex, &end, &omitted_minima, tol)),
