@@ -445,8 +445,8 @@ fn tree_walks_for_discs_on_a_fine_convex_part_compute_few_capsules() {
     assert!(per_call <= 100.0, "{per_call} capsules per call: {cost:?}");
 }
 
-/// Disc fingers on a very finely tessellated round part (a disc of radius 1 rests within
-/// reach of some 1,600 of its edges): the windows hold few candidates all the same, since
+/// Disc fingers on a very finely tessellated round part (a disc of radius 1 spans some
+/// 800 of its 0.0025 mm edges): the windows hold few candidates all the same, since
 /// each edge's least top over a window is its capsule's of radius r - m at the window's
 /// centre (every point moves at most m), and the edge the disc rests on bounds the top
 /// wherever it lies. The pattern search's calls are answered by the windows (before that
