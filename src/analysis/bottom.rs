@@ -1057,8 +1057,17 @@ const KDIV: f64 = 16.0;
 /// trust region starting at h0 / [`KDIV`] and growing to at most a grid spacing; where it
 /// converges, that corner is the descent's end (true: the round's cliff and vertex-line
 /// searches are not needed), else [`descend`] goes on from the lowest point it reached
-/// (and from u0 with h0 where it could not be built). Disc fingers: [`descend_disc`]. G
-/// never increases.
+/// (and from u0 with h0 where it could not be built). G never increases.
+///
+/// Disc fingers: a disc on a finely faceted round outline rests within reach of hundreds
+/// of facets, so the solve's trust regions (their candidate edges capped) stay far below
+/// a spacing and it travels slowly. The pattern search travels there first, until its
+/// step is [`TRAVEL`] of the first, and the solve goes on from there, its first region
+/// [`KSTART`] of that step. There G has a crease (each plate's two fingers touching
+/// alike) rippled by the facets: the pattern search stalls against it (its descent cone
+/// along the crease is far narrower than its 16 directions' spacing) and crawled along it
+/// in thousands of steps, where the solve follows the crease to the ripple's corner in a
+/// few (`tests/it/kink.rs`).
 fn descend_quick(
     ex: &Exact,
     u0: [f64; 2],
@@ -1066,49 +1075,23 @@ fn descend_quick(
     spacing: f64,
     h_min: f64,
 ) -> ([f64; 2], f64, usize, bool) {
-    let g0 = ex.g(u0);
-    if ex.gripper.finger_radius() > 0.0 {
-        return descend_disc(ex, u0, h0, spacing, h_min);
-    }
-    match super::kink::solve(ex, u0, g0, h0 / KDIV, spacing, h_min) {
-        Some(s) if s.converged => (s.u, s.g, 1, true),
-        Some(s) => {
-            let (u, g, n) = descend(ex, s.u, h0 / KDIV, h_min);
-            (u, g, n + 1, false)
-        }
-        None => {
-            let (u, g, n) = descend(ex, u0, h0, h_min);
-            (u, g, n, false)
-        }
-    }
-}
-
-/// [`descend_quick`] for disc fingers. A disc on a finely faceted round outline rests
-/// within reach of hundreds of facets, so the corner solve's trust regions (their
-/// candidate edges capped) stay far below a spacing and it travels slowly; the pattern
-/// search travels there first, until its step is [`TRAVEL`] of the first, and the corner
-/// solve goes on from there, its first region [`KSTART`] of that step. There G has a
-/// crease (each plate's two fingers touching alike) rippled by the facets: the pattern
-/// search stalls against it (its descent cone along the crease is far narrower than its
-/// 16 directions' spacing) and crawled along it in thousands of steps, where the solve
-/// follows the crease to the ripple's corner in a few (`tests/it/kink.rs`).
-fn descend_disc(
-    ex: &Exact,
-    u0: [f64; 2],
-    h0: f64,
-    spacing: f64,
-    h_min: f64,
-) -> ([f64; 2], f64, usize, bool) {
-    let h_travel = (TRAVEL * h0).max(h_min);
-    let (u1, g1, n1) = pattern_descent(ex, u0, h0, h_travel, 50_000);
-    match super::kink::solve(ex, u1, g1, KSTART * h0, spacing, h_min) {
+    // Where the solve starts, after how many pattern steps, its first region, and the
+    // pattern search's first step where it cannot be built.
+    let (u1, g1, n1, delta, h_back) = if ex.gripper.finger_radius() > 0.0 {
+        let h_travel = (TRAVEL * h0).max(h_min);
+        let (u1, g1, n1) = pattern_descent(ex, u0, h0, h_travel, 50_000);
+        (u1, g1, n1, KSTART * h0, h_travel)
+    } else {
+        (u0, ex.g(u0), 0, h0 / KDIV, h0)
+    };
+    match super::kink::solve(ex, u1, g1, delta, spacing, h_min) {
         Some(s) if s.converged => (s.u, s.g, n1 + 1, true),
         Some(s) => {
-            let (u, g, n) = descend(ex, s.u, KSTART * h0, h_min);
+            let (u, g, n) = descend(ex, s.u, delta, h_min);
             (u, g, n1 + n + 1, false)
         }
         None => {
-            let (u, g, n) = descend(ex, u1, h_travel, h_min);
+            let (u, g, n) = descend(ex, u1, h_back, h_min);
             (u, g, n1 + n, false)
         }
     }
