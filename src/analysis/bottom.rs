@@ -1321,8 +1321,7 @@ fn escape_free(ex: &Exact, u: [f64; 2], r: f64) -> bool {
     // (with room for the circle's own rounding); the slop bounds the rounding of both
     // placements (theta itself, sin and cos, the products, the shift by x) many times over.
     let reach = r * (1.0 + 1e-6) * (1.0 + big / ex.rho);
-    let slop =
-        1e-12 * (big + u[0].abs() + fmax) + 64.0 * f64::EPSILON * big * (theta.abs() + 2.0);
+    let slop = 1e-12 * (big + u[0].abs() + fmax) + 64.0 * f64::EPSILON * big * (theta.abs() + 2.0);
     let (lo, hi) = (lo + u[0] + reach + slop, hi + u[0] - reach - slop);
     let inside = |v: f64| lo <= v && v <= hi;
     (inside(f[0]) || inside(f[1])) && (inside(f[2]) || inside(f[3]))
@@ -1693,7 +1692,12 @@ mod tests {
                 .collect();
             let part = Part::from_vertices("t", "mm", &v, Origin::Centroid).unwrap();
             let radius = [0.0, 0.0, 0.5][case % 3];
-            let f = [-8.0 - 6.0 * rnd(), 3.0 + 9.0 * rnd(), -5.0 - 9.0 * rnd(), 6.0 + 6.0 * rnd()];
+            let f = [
+                -8.0 - 6.0 * rnd(),
+                3.0 + 9.0 * rnd(),
+                -5.0 - 9.0 * rnd(),
+                6.0 + 6.0 * rnd(),
+            ];
             let g = Gripper::new(f, radius, Stroke::default()).unwrap();
             let ex = Exact::new(&part, &g);
             let no = Exact::new(&part, &g).without_proofs();
@@ -1712,7 +1716,11 @@ mod tests {
                 let left = rnd() < 0.5;
                 let mag = 10f64.powf(-9.0 + 7.0 * rnd()) * rho;
                 let gap = if rnd() < 0.8 { mag } else { -mag };
-                let x = if left { f[k] - gap - lo } else { f[k] + gap - hi };
+                let x = if left {
+                    f[k] - gap - lo
+                } else {
+                    f[k] + gap - hi
+                };
                 let u = ex.from_pose(x, th);
                 let said = escape_free(&ex, u, r);
                 // A finger of each plate more than twice the reach inside the extent.
@@ -1744,7 +1752,10 @@ mod tests {
                 }
             }
         }
-        assert!(free >= 200 && refused >= 100, "free {free}, refused {refused}");
+        assert!(
+            free >= 200 && refused >= 100,
+            "free {free}, refused {refused}"
+        );
         assert!(escaping >= 30, "only {escaping} refused poses touch escape");
         assert!(
             deep >= 200 && deep_free == deep,

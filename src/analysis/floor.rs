@@ -28,7 +28,11 @@
 //! bound plus a lower plate's) of affine functions, so where it is negative is the
 //! intersection of half-planes: the cell clipped by each pair's. The annulus
 //! r1 <= |d| <= r2 is proven when every cell's negative part lies inside the disc of
-//! radius r1. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`], each with
+//! radius r1. A cell wholly inside that disc or wholly beyond the circle of radius r2 holds
+//! no pose of the annulus and is dropped as soon as a cut makes it: for a ring (r1 close to
+//! r2, the refinement's "anything lower at this radius?") only the cells along the circle
+//! are kept and clipped, where the whole square's arrangement often had more cells than a
+//! shell takes. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`], each with
 //! the remainder and candidates for its own size.
 //!
 //! Point fingers only (a disc finger's arcs are not bounded here: no proof, every sample
@@ -130,6 +134,23 @@ impl Poly {
     }
     fn verts(&self) -> &[[f64; 2]] {
         &self.v[..self.n]
+    }
+    /// Whether the polygon lies wholly inside the disc |d| < `inner` (every vertex does:
+    /// the disc is convex) or wholly beyond the circle |d| = `outer` (a line across the
+    /// direction of its centroid separates them: every vertex is farther than `outer` along
+    /// that direction). Only a sufficient test for the second; both radii carry the
+    /// caller's room for rounding.
+    fn off_annulus(&self, inner: f64, outer: f64) -> bool {
+        let vs = self.verts();
+        if vs.iter().all(|d| d[0].hypot(d[1]) < inner) {
+            return true;
+        }
+        let n = vs.len() as f64;
+        let m = vs
+            .iter()
+            .fold([0.0, 0.0], |m, d| [m[0] + d[0] / n, m[1] + d[1] / n]);
+        let l = m[0].hypot(m[1]);
+        l > outer && vs.iter().all(|d| (m[0] * d[0] + m[1] * d[1]) / l > outer)
     }
     /// The least and the greatest value of `h` at the vertices (over the polygon: `h` is
     /// affine).
@@ -443,7 +464,12 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
         return false;
     }
     // The cells: each cut splits the cells it crosses into the side where it holds (with a
-    // margin, so the bound is valid all over) and the rest (overlapping the first).
+    // margin, so the bound is valid all over) and the rest (overlapping the first). A cell
+    // wholly inside the inner disc or wholly beyond the outer circle holds no pose to
+    // prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
+    // cells along the circle are kept, a few where the square's arrangement had many.
+    let inner = r1 * (1.0 - 1e-9);
+    let outer = r2 * (1.0 + 1e-9);
     let mut cells = vec![sq];
     for h in &cuts {
         let eta = 64.0 * EPS * (h.k0.abs() + (h.k[0].abs() + h.k[1].abs()) * fr.rs) + 1e-300;
@@ -456,6 +482,7 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
             }
             for side in [c.clip(|d| h.at(d) + eta), c.clip(|d| -h.at(d) - 2.0 * eta)] {
                 match side {
+                    Clip::Poly(p) if p.off_annulus(inner, outer) => {}
                     Clip::Poly(p) => next.push(p),
                     Clip::Empty => {}
                     Clip::Overflow => return false,
@@ -467,7 +494,6 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
             return false;
         }
     }
-    let inner = r1 * (1.0 - 1e-9);
     let inside = |p: &Poly| p.verts().iter().all(|d| d[0].hypot(d[1]) < inner);
     let mut up: Vec<&Piece> = Vec::new();
     let mut low: Vec<&Piece> = Vec::new();
@@ -634,6 +660,33 @@ mod tests {
     /// leaves' arithmetic) is at least the affine bound. Edges of every slope up to
     /// nearly upright, short and long, squares from 1e-10 to 1e-2 of rho, poses many
     /// turns away. Fails when an error term or the remainder is dropped.
+    /// A cell is off the annulus only when it is: squares inside the inner disc, beyond
+    /// the outer circle (also diagonally, where the centroid's direction separates them),
+    /// across either circle, and one corner-on that straddles the outer circle.
+    #[test]
+    fn off_annulus_only_where_no_pose_of_the_annulus_is() {
+        let sq = |cx: f64, cy: f64, h: f64| {
+            let mut p = Poly::square(h);
+            for v in p.v[..4].iter_mut() {
+                *v = [v[0] + cx, v[1] + cy];
+            }
+            p
+        };
+        let (inner, outer) = (1.0, 1.1);
+        assert!(sq(0.0, 0.0, 0.5).off_annulus(inner, outer));
+        assert!(sq(0.3, -0.2, 0.2).off_annulus(inner, outer));
+        assert!(sq(1.5, 0.0, 0.2).off_annulus(inner, outer));
+        assert!(sq(1.2, 1.2, 0.3).off_annulus(inner, outer));
+        assert!(!sq(0.0, 0.0, 0.8).off_annulus(inner, outer));
+        assert!(!sq(1.05, 0.0, 0.01).off_annulus(inner, outer));
+        assert!(!sq(1.2, 0.0, 0.15).off_annulus(inner, outer));
+        assert!(!sq(0.85, 0.85, 0.1).off_annulus(inner, outer));
+        assert!(!sq(0.0, 0.0, 5.0).off_annulus(inner, outer));
+        // The ring of a refinement: no inner disc to spare and a square about a point on
+        // the circle.
+        assert!(!sq(0.0, 1.05, 0.2).off_annulus(0.0, outer));
+    }
+
     #[test]
     fn edge_bounds_hold_at_the_evaluators_bits() {
         let mut rng = Rng(0x0123_4567_89ab_cdef);

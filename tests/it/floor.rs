@@ -13,9 +13,21 @@ use formcage::{Gripper, Part, Stroke};
 
 use crate::common::{axes_for, bundled_surface, star, Rng};
 
-/// Refined ends (u, G) of up to `count` grid minima of `part`'s surface on an nx x nt grid.
+/// Refined ends (u, G) of up to `count` grid minima of `part`'s surface on a 128 x 180 grid.
 fn refined_ends(part: &Part, g: &Gripper, count: usize, ex: &Exact) -> Vec<([f64; 2], f64)> {
-    let ax = axes_for(part, g, 128, 180);
+    refined_ends_on(part, g, count, ex, 128, 180)
+}
+
+/// [`refined_ends`] on an nx x nt grid.
+fn refined_ends_on(
+    part: &Part,
+    g: &Gripper,
+    count: usize,
+    ex: &Exact,
+    nx: usize,
+    nt: usize,
+) -> Vec<([f64; 2], f64)> {
+    let ax = axes_for(part, g, nx, nt);
     let s = cpu::evaluate(part, g, &ax);
     let sw = basins::sweep(&s, 1e-4 * part.diameter() / 16.0);
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
@@ -194,6 +206,56 @@ fn refinement_with_proofs_equals_refinement_without() {
     }
 }
 
+/// The wide rings of a refinement (1e-3 rho about its end, asked whether anything there
+/// is below the end's G less 1e-10 rho; and 1e-4 rho, checked but not counted), about
+/// 200 ends of grid minima at 512 x 720: where a proof says no, 1,000 samples on the
+/// circle agree, and on the jagged 10,000-gon three rings in four or more are proven
+/// (the shell keeps only its cells along the circle; with every cell of the square kept,
+/// 143 of its 200 were, against 161 now). Fails when a cell that holds samples is dropped
+/// as off the circle.
+#[test]
+fn ring_proofs_hold_and_are_made() {
+    let mut rng = Rng(0x0a11_e1e5);
+    let cases: Vec<(Part, &str)> = vec![
+        (shapes::jagged(10000, 40.0), "jagged 10000"),
+        (star(&mut rng, 300, 0.7, 30.0), "star 300"),
+        (bundled_surface("convex39", 8, 8).0, "convex39"),
+    ];
+    let g = point_gripper();
+    for (part, what) in &cases {
+        let ex = Exact::new(part, &g);
+        let ends = refined_ends_on(part, &g, 200, &ex, 512, 720);
+        let (mut asked, mut proven) = (0, 0);
+        for &(u, gu) in &ends {
+            let level = gu - 1e-10 * ex.rho;
+            for r in [1e-4, 1e-3] {
+                let h = r * ex.rho;
+                let wide = r == 1e-3;
+                asked += wide as usize;
+                if !floor::proven_between(&ex, u, level, h, h) {
+                    continue;
+                }
+                proven += wide as usize;
+                for k in 0..1000 {
+                    let a = k as f64 * std::f64::consts::TAU / 1000.0 + 1e-3 * rng.f64();
+                    let p = [u[0] + h * a.cos(), u[1] + h * a.sin()];
+                    let gp = ex.g(p);
+                    assert!(
+                        gp >= level,
+                        "{what}: ring {h:e} about {u:?} proven above {level}, but G = {gp} at angle {a}"
+                    );
+                }
+            }
+        }
+        if *what == "jagged 10000" {
+            assert!(
+                4 * proven >= 3 * asked && asked >= 150,
+                "{what}: {proven} of {asked} rings of 1e-3 rho proven"
+            );
+        }
+    }
+}
+
 /// No proof is made where a sample is below the level: on circles about refined minima
 /// and about poses that put a vertex on a finger's line (notches, ridges, the feet of
 /// cliffs), at one ulp above the lowest of 720 samples, a claim would be refuted by that
@@ -229,7 +291,7 @@ fn no_proof_where_a_sample_is_lower() {
             centres.push(ex.from_pose(f - (c * v[0] - s * v[1]) + off, th));
         }
         for u in centres {
-            for r in [1e-11, 1e-9, 1e-7, 1e-5, 1e-4] {
+            for r in [1e-11, 1e-9, 1e-7, 1e-5, 1e-4, 1e-3] {
                 let h = r * ex.rho;
                 let low = (0..720)
                     .map(|k| {
