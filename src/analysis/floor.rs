@@ -50,7 +50,7 @@ const SHELL: f64 = 32.0;
 /// Candidates per finger beyond which a shell is not tried.
 const CAP: usize = 24;
 /// Vertices of a cell (a square cut by at most `MAX_LINES` lines and clipped by pairs).
-const MAXV: usize = 64;
+const MAXV: usize = 16;
 const MAX_LINES: usize = 24;
 const MAX_CELLS: usize = 96;
 /// Bounds of each plate tried on a cell.
@@ -443,47 +443,61 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
         finger_pieces(ex, &fr, k, &mut sc.cands, &mut sc.lines, &mut sc.pieces);
     }
     let sq = Poly::square(r2);
-    // Drop pieces never valid on the square; collect the half-planes that cut it.
+    // Drop pieces never valid on the square; collect the half-planes that cut it, each
+    // kept piece noting (a bit per cut) the cuts on whose holding side it is valid.
     let mut cuts: Vec<Half> = Vec::new();
-    sc.pieces.retain(|p| {
-        let mut keep = true;
-        for h in &p.valid {
-            let (lo, hi) = sq.range(h);
-            if lo > 0.0 {
-                keep = false;
-            } else if hi > 0.0 {
+    let mut kept: Vec<(Piece, u32)> = Vec::with_capacity(sc.pieces.len());
+    for p in &sc.pieces {
+        let ranges = [sq.range(&p.valid[0]), sq.range(&p.valid[1])];
+        if ranges.iter().any(|r| r.0 > 0.0) {
+            continue;
+        }
+        let mut need = 0u32;
+        for (h, r) in p.valid.iter().zip(ranges) {
+            if r.1 > 0.0 {
+                if cuts.len() == MAX_LINES {
+                    return false;
+                }
+                need |= 1 << cuts.len();
                 cuts.push(*h);
             }
         }
-        keep
-    });
-    if !sc.pieces.iter().any(|p| p.plate == 0) || !sc.pieces.iter().any(|p| p.plate == 1) {
-        return false;
+        kept.push((*p, need));
     }
-    if cuts.len() > MAX_LINES {
+    if !kept.iter().any(|p| p.0.plate == 0) || !kept.iter().any(|p| p.0.plate == 1) {
         return false;
     }
     // The cells: each cut splits the cells it crosses into the side where it holds (with a
-    // margin, so the bound is valid all over) and the rest (overlapping the first). A cell
-    // wholly inside the inner disc or wholly beyond the outer circle holds no pose to
-    // prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
+    // margin, so the bound is valid all over) and the rest (overlapping the first); each
+    // cell carries the cuts on whose holding side it lies, so a piece is valid on it when
+    // its cuts are among them (a test of bits, not of every vertex against every piece).
+    // A cell wholly inside the inner disc or wholly beyond the outer circle holds no pose
+    // to prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
     // cells along the circle are kept, a few where the square's arrangement had many.
     let inner = r1 * (1.0 - 1e-9);
     let outer = r2 * (1.0 + 1e-9);
-    let mut cells = vec![sq];
-    for h in &cuts {
+    let mut cells = vec![(sq, 0u32)];
+    for (k, h) in cuts.iter().enumerate() {
+        let bit = 1u32 << k;
         let eta = 64.0 * EPS * (h.k0.abs() + (h.k[0].abs() + h.k[1].abs()) * fr.rs) + 1e-300;
         let mut next = Vec::with_capacity(cells.len() * 2);
-        for c in &cells {
+        for &(c, holds) in &cells {
             let (lo, hi) = c.range(h);
-            if hi <= -eta || lo >= -2.0 * eta {
-                next.push(*c);
+            if hi <= -eta {
+                next.push((c, holds | bit));
                 continue;
             }
-            for side in [c.clip(|d| h.at(d) + eta), c.clip(|d| -h.at(d) - 2.0 * eta)] {
+            if lo >= -2.0 * eta {
+                next.push((c, holds));
+                continue;
+            }
+            for (side, m) in [
+                (c.clip(|d| h.at(d) + eta), holds | bit),
+                (c.clip(|d| -h.at(d) - 2.0 * eta), holds),
+            ] {
                 match side {
                     Clip::Poly(p) if p.off_annulus(inner, outer) => {}
-                    Clip::Poly(p) => next.push(p),
+                    Clip::Poly(p) => next.push((p, m)),
                     Clip::Empty => {}
                     Clip::Overflow => return false,
                 }
@@ -497,14 +511,11 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
     let inside = |p: &Poly| p.verts().iter().all(|d| d[0].hypot(d[1]) < inner);
     let mut up: Vec<&Piece> = Vec::new();
     let mut low: Vec<&Piece> = Vec::new();
-    for c in &cells {
+    for (c, holds) in &cells {
         up.clear();
         low.clear();
-        for p in &sc.pieces {
-            if c.verts()
-                .iter()
-                .all(|&d| p.valid[0].at(d) <= 0.0 && p.valid[1].at(d) <= 0.0)
-            {
+        for (p, need) in &kept {
+            if holds & need == *need {
                 if p.plate == 0 {
                     up.push(p);
                 } else {
