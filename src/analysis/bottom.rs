@@ -1327,6 +1327,12 @@ fn escape_free(ex: &Exact, u: [f64; 2], r: f64) -> bool {
     (inside(f[0]) || inside(f[1])) && (inside(f[2]) || inside(f[3]))
 }
 
+/// Samples of a ring that one window serves: a window about an arc of 20 samples (of the
+/// refinement's 360 directions) holds far fewer candidates than one about the whole
+/// circle, whose scans grow with the teeth it spans (a ring of 1e-3 rho on the jagged
+/// 100,000-gon spans some 8 teeth: its analysis took a fifth longer with one window).
+const RING_ARC: usize = 20;
+
 /// Samples G on a circle of radius r around u: the least slope (G(u + r d) - G(u)) / r
 /// and the point where it is least. The best of `n` sampled directions is sharpened by a
 /// golden-section search on the angle (the least slope of a V sits at a kink, narrower
@@ -1336,9 +1342,24 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
         let p = add(u, [a.cos(), a.sin()], r);
         ((ex.g(p) - g0) / r, p)
     };
-    ex.focus(u, r);
     let step = std::f64::consts::TAU / n as f64;
-    let samples: Vec<(f64, [f64; 2])> = (0..n).map(|k| slope(k as f64 * step)).collect();
+    // The calls to come lie on the arc of `w` radians about angle a: one window there
+    // serves them (speed only).
+    let arc_focus = |a: f64, w: f64| {
+        ex.focus(
+            add(u, [a.cos(), a.sin()], r),
+            2.0 * r * (0.5 * w).sin() * (1.0 + 1e-6),
+        );
+    };
+    let samples: Vec<(f64, [f64; 2])> = (0..n)
+        .map(|k| {
+            if k % RING_ARC == 0 {
+                let m = RING_ARC.min(n - k);
+                arc_focus((k as f64 + 0.5 * (m - 1) as f64) * step, m as f64 * step);
+            }
+            slope(k as f64 * step)
+        })
+        .collect();
     let mut best = (f64::INFINITY, u);
     for s in &samples {
         if s.0 < best.0 {
@@ -1361,6 +1382,7 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
     let gr = (5f64.sqrt() - 1.0) / 2.0;
     for &k in local.iter().take(4) {
         let a0 = k as f64 * step;
+        arc_focus(a0, 2.0 * step);
         let (mut lo, mut hi) = (a0 - step, a0 + step);
         let mut m1 = hi - gr * (hi - lo);
         let mut m2 = lo + gr * (hi - lo);
