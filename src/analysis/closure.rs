@@ -87,6 +87,22 @@ fn closest_on_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] + t * dx, a[1] + t * dy]
 }
 
+/// Whether segment (a, b) lies surely farther than `tol` from c (`tol` is r + the
+/// contact tolerance for a disc's centre): c is outside its bounding
+/// box grown by twice `tol` and the rounding of a point of it (the closest point and its
+/// distance, as [`closest_on_segment`] and [`dist`] compute them, are then beyond `tol`).
+/// A pre-test that leaves every answer as the full computation gives it: a part of
+/// 100,000 edges has 100,000 distances per finger, almost all far.
+#[inline]
+fn far(a: [f64; 2], b: [f64; 2], c: [f64; 2], tol: f64) -> bool {
+    let m = 2.0 * tol
+        + 1e-12 * (c[0].abs() + c[1].abs() + a[0].abs() + a[1].abs() + b[0].abs() + b[1].abs());
+    c[0] < a[0].min(b[0]) - m
+        || c[0] > a[0].max(b[0]) + m
+        || c[1] < a[1].min(b[1]) - m
+        || c[1] > a[1].max(b[1]) + m
+}
+
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
@@ -128,7 +144,12 @@ fn disc_contacts(poly: &[[f64; 2]], c: [f64; 2], r: f64, tol: f64, finger: usize
     // Each touching edge's closest point and its gap to the circle.
     let touching: Vec<(usize, [f64; 2], f64)> = (0..n)
         .filter_map(|e| {
-            let q = closest_on_segment(c, poly[e], poly[(e + 1) % n]);
+            let (a, b) = (poly[e], poly[(e + 1) % n]);
+            // Farther than r + tol: no gap within the tolerance (the same answer).
+            if far(a, b, c, r + tol) {
+                return None;
+            }
+            let q = closest_on_segment(c, a, b);
             let gap = dist(q, c) - r;
             (gap.abs() <= tol).then_some((e, q, gap))
         })
@@ -244,7 +265,9 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
         let mut tip: Option<Contact> = None;
         if r > 0.0 {
             out.extend(disc_contacts(&poly, c, r, tol, k + 1));
-        } else if let Some(v) = (0..n).find(|&v| dist(poly[v], c) <= tol) {
+        } else if let Some(v) =
+            (0..n).find(|&v| !far(poly[v], poly[v], c, tol) && dist(poly[v], c) <= tol)
+        {
             let prev = poly[(v + n - 1) % n];
             let next = poly[(v + 1) % n];
             let (d1, d2) = edges_at(&poly, v);
@@ -267,7 +290,13 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
         } else {
             let mut best = (f64::INFINITY, 0);
             for e in 0..n {
-                let d = dist(closest_on_segment(c, poly[e], poly[(e + 1) % n]), c);
+                let (a, b) = (poly[e], poly[(e + 1) % n]);
+                // An edge farther than the tolerance cannot hold the contact (nor come
+                // nearest when one is within it): skipped without its distance.
+                if far(a, b, c, tol) {
+                    continue;
+                }
+                let d = dist(closest_on_segment(c, a, b), c);
                 if d < best.0 {
                     best = (d, e);
                 }
@@ -688,6 +717,48 @@ mod tests {
     /// middle alone it does, but with the off-middle place alone the top's push down
     /// comes with a torque of -0.9 that only the bottom's +0.9 (which pushes up) undoes,
     /// so no combination pushes the square straight down: not closed, two choices.
+    /// `far` says "farther than tol" only where the distance, as `contacts` computes it,
+    /// is beyond tol: random segments (points, short, long, axis-parallel) at scales from
+    /// 1e-3 to 1e6, points around them at distances near tol; and it does skip most
+    /// points well away (it is not vacuous).
+    #[test]
+    fn far_only_where_the_distance_is_beyond_the_tolerance() {
+        let mut seed = 0x5eed_f00d_u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut skipped, mut away) = (0, 0);
+        for k in 0..20_000 {
+            let scale = 10f64.powf(-3.0 + 9.0 * rnd());
+            let off = if k % 3 == 0 { 1e3 * scale } else { 0.0 };
+            let a = [off + scale * rnd(), scale * rnd()];
+            let b = match k % 4 {
+                0 => a,
+                1 => [a[0], a[1] + scale * rnd()],
+                _ => [a[0] + scale * (rnd() - 0.5), a[1] + scale * (rnd() - 0.5)],
+            };
+            let tol = scale * 10f64.powf(-9.0 + 6.0 * rnd());
+            let t = rnd();
+            let base = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            let ang = rnd() * std::f64::consts::TAU;
+            let d = tol * [0.5, 0.999, 1.001, 1.5, 3.0, 100.0][k % 6];
+            let c = [base[0] + d * ang.cos(), base[1] + d * ang.sin()];
+            let dd = dist(closest_on_segment(c, a, b), c);
+            if far(a, b, c, tol) {
+                skipped += 1;
+                assert!(dd > tol, "far at {dd} <= {tol}: {a:?} {b:?} {c:?}");
+            }
+            away += (dd > 4.0 * tol) as usize;
+        }
+        assert!(
+            skipped * 3 >= away,
+            "skipped {skipped} of {away} far points"
+        );
+    }
+
     #[test]
     fn disc_patch_places_are_alternatives() {
         let (middle, off) = (([0.0, 1.0], [0.0, 1.0]), ([0.9, 1.0], [0.0, 1.0]));
