@@ -1330,7 +1330,8 @@ fn escape_free(ex: &Exact, u: [f64; 2], r: f64) -> bool {
 /// Samples of a ring that one window serves: a window about an arc of 20 samples (of the
 /// refinement's 360 directions) holds far fewer candidates than one about the whole
 /// circle, whose scans grow with the teeth it spans (a ring of 1e-3 rho on the jagged
-/// 100,000-gon spans some 8 teeth: its analysis took a fifth longer with one window).
+/// 100,000-gon spans some 8 teeth: its analysis took 2.3 s with one window, 1.4 s so;
+/// arcs of 10 and 40 samples 1.47 and 1.43 s).
 const RING_ARC: usize = 20;
 
 /// Samples G on a circle of radius r around u: the least slope (G(u + r d) - G(u)) / r
@@ -1343,12 +1344,12 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
         ((ex.g(p) - g0) / r, p)
     };
     let step = std::f64::consts::TAU / n as f64;
-    // The calls to come lie on the arc of `w` radians about angle a: one window there
-    // serves them (speed only).
+    // The calls to come lie on the arc of `w` radians centred at angle a, within the half
+    // chord 2 r sin(w / 4) of its middle: one window there serves them (speed only).
     let arc_focus = |a: f64, w: f64| {
         ex.focus(
             add(u, [a.cos(), a.sin()], r),
-            2.0 * r * (0.5 * w).sin() * (1.0 + 1e-6),
+            2.0 * r * (0.25 * w).sin() * (1.0 + 1e-6),
         );
     };
     let samples: Vec<(f64, [f64; 2])> = (0..n)
@@ -1694,13 +1695,8 @@ mod tests {
     /// turn's reach (|p| r / rho) is dropped from the bound.
     #[test]
     fn escape_free_holds_where_it_says() {
-        let mut seed = 0x0bad_cafe_f00d_1234u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::verify::sample::Rng::new(0x0bad_cafe_f00d_1234);
+        let mut rnd = || rng.unit();
         let (mut free, mut refused, mut escaping, mut deep, mut deep_free) = (0, 0, 0, 0, 0);
         for case in 0..30 {
             let nv = [5, 12, 40, 90, 400][case % 5];

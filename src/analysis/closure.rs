@@ -723,13 +723,8 @@ mod tests {
     /// points well away (it is not vacuous).
     #[test]
     fn far_only_where_the_distance_is_beyond_the_tolerance() {
-        let mut seed = 0x5eed_f00d_u64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::verify::sample::Rng::new(0x5eed_f00d);
+        let mut rnd = || rng.unit();
         let (mut skipped, mut away) = (0, 0);
         for k in 0..20_000 {
             let scale = 10f64.powf(-3.0 + 9.0 * rnd());

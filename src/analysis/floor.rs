@@ -665,12 +665,6 @@ mod tests {
         [c * p[0] - s * p[1] + q[0], ys * (s * p[0] + c * p[1])]
     }
 
-    /// The building blocks, against the evaluator's own arithmetic at poses all over the
-    /// square: where an end's half-plane holds, the placed end is on its side of the
-    /// line; where both hold, the edge's height there (`reference::capsule_top`, the
-    /// leaves' arithmetic) is at least the affine bound. Edges of every slope up to
-    /// nearly upright, short and long, squares from 1e-10 to 1e-2 of rho, poses many
-    /// turns away. Fails when an error term or the remainder is dropped.
     /// A cell is off the annulus only when it is: squares inside the inner disc, beyond
     /// the outer circle (also diagonally, where the centroid's direction separates them),
     /// across either circle, and one corner-on that straddles the outer circle.
@@ -693,11 +687,16 @@ mod tests {
         assert!(!sq(1.2, 0.0, 0.15).off_annulus(inner, outer));
         assert!(!sq(0.85, 0.85, 0.1).off_annulus(inner, outer));
         assert!(!sq(0.0, 0.0, 5.0).off_annulus(inner, outer));
-        // The ring of a refinement: no inner disc to spare and a square about a point on
-        // the circle.
+        // No inner disc (r1 = 0): a square about a point of the circle is kept.
         assert!(!sq(0.0, 1.05, 0.2).off_annulus(0.0, outer));
     }
 
+    /// The building blocks, against the evaluator's own arithmetic at poses all over the
+    /// square: where an end's half-plane holds, the placed end is on its side of the
+    /// line; where both hold, the edge's height there (`reference::capsule_top`, the
+    /// leaves' arithmetic) is at least the affine bound. Edges of every slope up to
+    /// nearly upright, short and long, squares from 1e-10 to 1e-2 of rho, poses many
+    /// turns away. Fails when an error term or the remainder is dropped.
     #[test]
     fn edge_bounds_hold_at_the_evaluators_bits() {
         let mut rng = Rng(0x0123_4567_89ab_cdef);
