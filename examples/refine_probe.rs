@@ -4,9 +4,10 @@
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper).
 use formcage::analysis::{basins, bottom, BottomOptions};
 use formcage::eval::Evaluator;
-use formcage::model::shapes;
-use formcage::{pipeline, GridAxes, Origin};
+use formcage::{pipeline, GridAxes};
 use std::time::Instant;
+
+mod common;
 
 fn main() {
     let arg = |k: usize| std::env::args().nth(k);
@@ -14,18 +15,7 @@ fn main() {
     let stride: usize = arg(2).and_then(|s| s.parse().ok()).unwrap_or(1);
     let nx: usize = arg(3).and_then(|s| s.parse().ok()).unwrap_or(512);
     let nt: usize = arg(4).and_then(|s| s.parse().ok()).unwrap_or(720);
-    let shape = |prefix: &str| {
-        name.strip_prefix(prefix)
-            .and_then(|k| k.parse::<usize>().ok())
-    };
-    let g39 = pipeline::bundled_part("convex39", Origin::Centroid)
-        .unwrap()
-        .1;
-    let (part, gripper) = match (shape("regular-"), shape("jagged-")) {
-        (Some(k), _) => (shapes::regular(k, 40.0), g39),
-        (_, Some(k)) => (shapes::jagged(k, 40.0), g39),
-        _ => pipeline::bundled_part(&name, Origin::Centroid).unwrap(),
-    };
+    let (part, gripper) = common::part_named(&name);
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
     let axes = GridAxes::new(lo, hi, nx, nt).unwrap();
     let (surface, _) = Evaluator::cpu().evaluate(&part, &gripper, &axes).unwrap();

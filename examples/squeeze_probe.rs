@@ -3,27 +3,18 @@
 //! --example squeeze_probe -- PART [R [N]]`, PART a bundled part or `regular-N` /
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper), R the finger radius.
 use formcage::analysis::{bottom, squeeze, BottomOptions};
-use formcage::model::{shapes, Gripper};
-use formcage::{pipeline, GridAxes, Origin};
+use formcage::model::Gripper;
+use formcage::{pipeline, GridAxes};
 use std::time::Instant;
+
+mod common;
 
 fn main() {
     let arg = |k: usize| std::env::args().nth(k);
     let name = arg(1).unwrap_or_else(|| "regular-50000".into());
     let radius: f64 = arg(2).and_then(|s| s.parse().ok()).unwrap_or(1.0);
     let n: usize = arg(3).and_then(|s| s.parse().ok()).unwrap_or(8);
-    let shape = |prefix: &str| {
-        name.strip_prefix(prefix)
-            .and_then(|k| k.parse::<usize>().ok())
-    };
-    let g39 = pipeline::bundled_part("convex39", Origin::Centroid)
-        .unwrap()
-        .1;
-    let (part, gripper) = match (shape("regular-"), shape("jagged-")) {
-        (Some(k), _) => (shapes::regular(k, 40.0), g39),
-        (_, Some(k)) => (shapes::jagged(k, 40.0), g39),
-        _ => pipeline::bundled_part(&name, Origin::Centroid).unwrap(),
-    };
+    let (part, gripper) = common::part_named(&name);
     let gripper = Gripper::new(gripper.fingers(), radius, gripper.stroke()).unwrap();
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
     let axes = GridAxes::new(lo, hi, 512, 720).unwrap();

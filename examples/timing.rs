@@ -5,9 +5,10 @@ use formcage::eval::{
     cpu,
     profile::{RowProfiles, RowScratch, RowSetup},
 };
-use formcage::model::shapes;
-use formcage::{pipeline, GridAxes, Gripper, Origin};
+use formcage::{pipeline, GridAxes};
 use std::time::Instant;
+
+mod common;
 
 fn main() {
     let name = std::env::args().nth(1).unwrap_or_else(|| "convex39".into());
@@ -19,15 +20,7 @@ fn main() {
         .nth(3)
         .and_then(|s| s.parse().ok())
         .unwrap_or(n);
-    let shape = |prefix: &str| {
-        name.strip_prefix(prefix)
-            .and_then(|k| k.parse::<usize>().ok())
-    };
-    let (part, gripper) = match (shape("regular-"), shape("jagged-")) {
-        (Some(k), _) => (shapes::regular(k, 40.0), convex39_gripper()),
-        (_, Some(k)) => (shapes::jagged(k, 40.0), convex39_gripper()),
-        _ => pipeline::bundled_part(&name, Origin::Centroid).unwrap(),
-    };
+    let (part, gripper) = common::part_named(&name);
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
     let axes = GridAxes::new(lo, hi, n, nt).unwrap();
     let params = cpu::params_for(&gripper, &axes, 0, nt);
@@ -47,10 +40,4 @@ fn main() {
         tb += (t1 - t0).as_secs_f64();
     }
     println!("{name} {n} x {nt} one thread: build {:.1} ms ({:.2} us/row), eval {:.1} ms ({:.2} ns/cell); slabs/row {}", tb * 1e3, tb * 1e6 / nt as f64, te * 1e3, te * 1e9 / (n * nt) as f64, rp.slabs.len());
-}
-
-fn convex39_gripper() -> Gripper {
-    pipeline::bundled_part("convex39", Origin::Centroid)
-        .unwrap()
-        .1
 }

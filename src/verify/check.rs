@@ -133,10 +133,7 @@ pub fn matches(
     if end.escaped || !end.at_rest {
         return false;
     }
-    // The report's own squeezes ended at copies of this minimum (other minima of its cage
-    // at its level: a regular polygon's, one facet apart along theta): the part may rest
-    // at any of them, so the turn is not checked, but the exact G at the rest pose must
-    // be the minimum's and the pose in the cage's box, as on a flat bottom.
+    // The report's own squeezes ended at copies of this minimum (the module docs).
     let copies = basin.squeeze.iter().any(|r| r.copy);
     let dx = (end.x - predicted.x).abs();
     let dt = dtheta(end.theta, predicted.theta).abs().to_degrees();
