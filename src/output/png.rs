@@ -4,8 +4,10 @@
 //! right.
 //!
 //! The heightmaps of a large grid are the slowest part of writing a surface folder, so
-//! the files are streamed straight from the surface, a band of rows at a time, with the
-//! fastest settings that keep them small ([`encode_gray16_png`], [`encode_colour_png`]);
+//! the files are streamed straight from the surface, a band of rows at a time, each row's
+//! codes computed in vectorised blocks ([`gray16_codes`], [`colour_row`]: the per-value
+//! definitions [`gray16_code`] and [`colour_of`] a row at a time), with the fastest
+//! settings that keep them small ([`encode_gray16_png`], [`encode_colour_png`]);
 //! the in-memory images ([`gray16_image`], [`colour_image`]) are for the pictures and the
 //! tests.
 
@@ -29,7 +31,8 @@ fn round_nonneg(x: f32) -> u32 {
     i + u32::from(x - i as f32 >= 0.5)
 }
 
-/// The 16-bit code of a value: 0 for escape, 1..=65535 across [lo, hi].
+/// The 16-bit code of a value: 0 for escape, 1..=65535 across [lo, hi]. The definition
+/// that [`gray16_codes`] computes a row at a time.
 #[inline]
 pub fn gray16_code(v: f32, lo: f32, hi: f32) -> u16 {
     if !v.is_finite() {
@@ -44,9 +47,9 @@ pub fn gray16_code(v: f32, lo: f32, hi: f32) -> u16 {
 
 /// The RGBA colour of a value: viridis across [lo, lo + span] (as
 /// [`super::colormap::viridis`], with the rounding of [`round_nonneg`]), escape transparent
-/// black.
+/// black. The definition that [`colour_row`] computes a row at a time.
 #[inline]
-fn colour_of(v: f32, lo: f32, span: f32) -> [u8; 4] {
+pub fn colour_of(v: f32, lo: f32, span: f32) -> [u8; 4] {
     if v.is_finite() {
         let t = (v - lo) / span;
         let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
@@ -54,6 +57,99 @@ fn colour_of(v: f32, lo: f32, span: f32) -> [u8; 4] {
         [r, g, b, 255]
     } else {
         [0, 0, 0, 0]
+    }
+}
+
+/// Pixels per block of the row functions ([`gray16_codes`], [`gray16_row_be`],
+/// [`colour_row`]): each block's codes are computed first in a loop with no branch and no
+/// table, which the compiler vectorises, then stored or looked up.
+const BLOCK: usize = 64;
+
+/// The codes of a block: `1 + round(clamp((v - lo) / span, 0, 1) * scale)`, 0 for an
+/// escape, in [`gray16_code`]'s arithmetic with its branches as selects. `max(0).min(1)`
+/// is `clamp(0, 1)` wherever the code is kept, and, unlike `clamp`, turns a NaN (an
+/// escape's, whose code is 0) into a number, so `x` stays inside i32 and `as i32` (whose
+/// saturation never acts here) is the truncation of `round_nonneg`.
+#[allow(clippy::manual_clamp)]
+#[inline(always)]
+fn codes_of(vs: &[f32], lo: f32, span: f32, scale: f32, out: &mut [u16]) {
+    for (o, &v) in out.iter_mut().zip(vs) {
+        let x = ((v - lo) / span).max(0.0).min(1.0) * scale;
+        let i = x as i32;
+        let code = 1 + i + i32::from(x - i as f32 >= 0.5);
+        *o = if v.is_finite() { code as u16 } else { 0 };
+    }
+}
+
+/// [`codes_of`], compiled for AVX2 where the processor has it (8 values an instruction
+/// instead of SSE2's 4; the same operations, so the same codes).
+#[inline(always)]
+fn codes(vs: &[f32], lo: f32, span: f32, scale: f32, out: &mut [u16]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2 (checked just above).
+        return unsafe { codes_avx2(vs, lo, span, scale, out) };
+    }
+    codes_of(vs, lo, span, scale, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn codes_avx2(vs: &[f32], lo: f32, span: f32, scale: f32, out: &mut [u16]) {
+    codes_of(vs, lo, span, scale, out)
+}
+
+/// [`gray16_code`] of every value of `row` into `out` (as long).
+pub fn gray16_codes(row: &[f32], lo: f32, hi: f32, out: &mut [u16]) {
+    debug_assert_eq!(row.len(), out.len());
+    if hi <= lo {
+        for (o, &v) in out.iter_mut().zip(row) {
+            *o = u16::from(v.is_finite());
+        }
+        return;
+    }
+    for (vs, os) in row.chunks(BLOCK).zip(out.chunks_mut(BLOCK)) {
+        codes(vs, lo, hi - lo, 65534.0, os);
+    }
+}
+
+/// [`gray16_codes`] of `row` in PNG's big-endian byte order (`out` twice as long).
+pub fn gray16_row_be(row: &[f32], lo: f32, hi: f32, out: &mut [u8]) {
+    debug_assert_eq!(2 * row.len(), out.len());
+    let mut codes = [0u16; BLOCK];
+    for (vs, os) in row.chunks(BLOCK).zip(out.chunks_mut(2 * BLOCK)) {
+        let codes = &mut codes[..vs.len()];
+        gray16_codes(vs, lo, hi, codes);
+        for (o, c) in os.chunks_exact_mut(2).zip(codes.iter()) {
+            o.copy_from_slice(&c.to_be_bytes());
+        }
+    }
+}
+
+/// The colours of [`colour_of`] by code: 0 escape (transparent black), 1 + k viridis k.
+const COLOURS: [[u8; 4]; 257] = {
+    let mut t = [[0u8; 4]; 257];
+    let mut k = 0;
+    while k < 256 {
+        let [r, g, b] = VIRIDIS[k];
+        t[k + 1] = [r, g, b, 255];
+        k += 1;
+    }
+    t
+};
+
+/// [`colour_of`] of every value of `row` into `out` (RGBA, four times as long). The
+/// codes are those of [`gray16_code`]'s arithmetic on 255 steps: `(v - lo) / span` is
+/// NaN only where `v` is (an escape), so the NaN test of `colour_of` is the clamp's.
+pub fn colour_row(row: &[f32], lo: f32, span: f32, out: &mut [u8]) {
+    debug_assert_eq!(4 * row.len(), out.len());
+    let mut codes = [0u16; BLOCK];
+    for (vs, os) in row.chunks(BLOCK).zip(out.chunks_mut(4 * BLOCK)) {
+        let codes = &mut codes[..vs.len()];
+        self::codes(vs, lo, span, 255.0, codes);
+        for (o, &c) in os.chunks_exact_mut(4).zip(codes.iter()) {
+            o.copy_from_slice(&COLOURS[usize::from(c).min(256)]);
+        }
     }
 }
 
@@ -75,11 +171,7 @@ pub fn gray16_image_in(s: &Surface, range: Option<(f32, f32)>) -> Gray16Image {
     // Image row y holds surface row nt - 1 - y (row 0 is the largest theta).
     raw.par_chunks_mut(nx.max(1))
         .enumerate()
-        .for_each(|(y, out)| {
-            for (o, &v) in out.iter_mut().zip(s.row(nt - 1 - y)) {
-                *o = gray16_code(v, lo, hi);
-            }
-        });
+        .for_each(|(y, out)| gray16_codes(s.row(nt - 1 - y), lo, hi, out));
     ImageBuffer::from_raw(nx as u32, nt as u32, raw).expect("buffer of nx * ntheta pixels")
 }
 
@@ -97,9 +189,7 @@ pub fn encode_gray16_png(
     let (lo, hi) = range.unwrap_or((0.0, 0.0));
     let info = (::png::ColorType::Grayscale, ::png::BitDepth::Sixteen, 2);
     encode_streamed(w, nx, nt, info, |y, out| {
-        for (o, &v) in out.chunks_exact_mut(2).zip(s.row(nt - 1 - y)) {
-            o.copy_from_slice(&gray16_code(v, lo, hi).to_be_bytes());
-        }
+        gray16_row_be(s.row(nt - 1 - y), lo, hi, out)
     })
 }
 
@@ -115,9 +205,7 @@ pub fn encode_colour_png(
     let span = if hi > lo { hi - lo } else { 1.0 };
     let info = (::png::ColorType::Rgba, ::png::BitDepth::Eight, 4);
     encode_streamed(w, nx, nt, info, |y, out| {
-        for (o, &v) in out.chunks_exact_mut(4).zip(s.row(nt - 1 - y)) {
-            o.copy_from_slice(&colour_of(v, lo, span));
-        }
+        colour_row(s.row(nt - 1 - y), lo, span, out)
     })
 }
 
@@ -187,11 +275,7 @@ pub fn colour_image_in(s: &Surface, range: Option<(f32, f32)>) -> RgbaImage {
     let mut raw = vec![0u8; 4 * nx * nt];
     raw.par_chunks_mut((4 * nx).max(1))
         .enumerate()
-        .for_each(|(y, out)| {
-            for (o, &v) in out.chunks_exact_mut(4).zip(s.row(nt - 1 - y)) {
-                o.copy_from_slice(&colour_of(v, lo, span));
-            }
-        });
+        .for_each(|(y, out)| colour_row(s.row(nt - 1 - y), lo, span, out));
     ImageBuffer::from_raw(nx as u32, nt as u32, raw).expect("buffer of nx * ntheta pixels")
 }
 

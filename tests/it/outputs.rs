@@ -170,6 +170,66 @@ fn gray16_codes_round_as_f32_round_does() {
     assert_eq!(png::gray16_code(2.0, 2.0, 2.0), 1);
 }
 
+/// Values at and beside every rounding half of `steps` steps across [lo, hi], beyond both
+/// ends, escapes, a NaN and -0: where a row function's selects could part from the
+/// per-value definitions.
+fn rounding_edges(lo: f32, hi: f32, steps: u32) -> Vec<f32> {
+    let mut vals = vec![lo, hi, -0.0, lo - 1.0, hi + 1.0, f32::INFINITY, f32::NAN];
+    vals.extend([f32::NEG_INFINITY, f32::MAX, f32::MIN_POSITIVE, 1e-30]);
+    for k in 0..=steps {
+        let v = lo + (hi - lo) * ((k as f32 + 0.5) / steps as f32);
+        vals.extend([
+            v,
+            f32::from_bits(v.to_bits() - 1),
+            f32::from_bits(v.to_bits() + 1),
+        ]);
+        if k % 97 == 0 {
+            vals.push(f32::INFINITY);
+        }
+    }
+    vals
+}
+
+#[test]
+fn heightmap_rows_are_their_per_value_definitions() {
+    // The encoders and the in-memory images build rows with `gray16_codes` and
+    // `colour_row` (vectorised blocks of 64): each value must get what `gray16_code` and
+    // `colour_of` give it, in rows of every length around the block's (the tail).
+    for (lo, hi) in [
+        (0.0f32, 1.0f32),
+        (3.0, 10.0),
+        (71.3, 80.28),
+        (2.0, 2.0),
+        (5.0, 1.0),
+    ] {
+        let gray = rounding_edges(lo, hi, 65534);
+        let colour = rounding_edges(lo, hi, 255);
+        for vals in [&gray, &colour] {
+            for len in [0, 1, 63, 64, 65, 130, vals.len()] {
+                let row = &vals[..len];
+                let mut codes = vec![7u16; len];
+                png::gray16_codes(row, lo, hi, &mut codes);
+                let mut be = vec![7u8; 2 * len];
+                png::gray16_row_be(row, lo, hi, &mut be);
+                let span = if hi > lo { hi - lo } else { 1.0 };
+                let mut rgba = vec![7u8; 4 * len];
+                png::colour_row(row, lo, span, &mut rgba);
+                for (k, &v) in row.iter().enumerate() {
+                    let want = png::gray16_code(v, lo, hi);
+                    assert_eq!(codes[k], want, "gray16 of {v:e} over [{lo}, {hi}]");
+                    assert_eq!(be[2 * k..2 * k + 2], want.to_be_bytes(), "big-endian {v:e}");
+                    let want = png::colour_of(v, lo, span);
+                    assert_eq!(
+                        rgba[4 * k..4 * k + 4],
+                        want,
+                        "colour of {v:e} over [{lo}, {hi}]"
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn outputs_npy_json_writes_no_png_and_analyze_reads_it() {
     let d = tempfile::tempdir().unwrap();
