@@ -1,7 +1,8 @@
 //! Squeezes a part from a few starts, one thread, and prints the time, the steps and the
 //! exact evaluator's window statistics (a development aid): `cargo run --release
 //! --example squeeze_probe -- PART [R [N]]`, PART a bundled part or `regular-N` /
-//! `jagged-N` (model::shapes, radius 40, with convex39's gripper), R the finger radius.
+//! `jagged-N` (model::shapes, radius 40, with convex39's gripper), R the finger radius;
+//! `SQUEEZE_AT=x,theta` squeezes from that pose only.
 use formcage::analysis::{bottom, squeeze, BottomOptions};
 use formcage::model::Gripper;
 use formcage::{pipeline, GridAxes};
@@ -56,10 +57,15 @@ fn main() {
         );
         return;
     }
+    // SQUEEZE_AT=x,theta: squeeze from that pose only (N times).
+    let at: Option<Vec<f64>> = std::env::var("SQUEEZE_AT")
+        .ok()
+        .map(|s| s.split(',').map(|t| t.parse().unwrap()).collect());
     let t = Instant::now();
     for k in 0..n {
         let x = lo + (hi - lo) * (0.3 + 0.4 * (k as f64 + 0.5) / n as f64);
         let theta = 0.37 + 0.71 * k as f64;
+        let (x, theta) = at.as_ref().map_or((x, theta), |v| (v[0], v[1]));
         let t1 = Instant::now();
         let (s, e, steps) = squeeze::squeeze_with(&ex, x, theta, 0.5 * spacing, &opts);
         println!(

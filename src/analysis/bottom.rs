@@ -135,6 +135,9 @@ pub struct Exact<'a> {
     /// Whether a descent's last steps solve for the corner of G's pieces (`kink`; see
     /// [`without_kinks`](Self::without_kinks)).
     kinks: bool,
+    /// Whether a point-finger descent that crawls hands over to the corner solve
+    /// ([`descend_or_solve`]; see [`without_crawl_solve`](Self::without_crawl_solve)).
+    crawl_solve: bool,
     /// The part's convex hull (counter-clockwise), built on first use: where a finger of
     /// each plate lies inside its extent, no nearby pose escapes ([`touches_escape`]).
     hull: std::sync::OnceLock<Vec<[f64; 2]>>,
@@ -155,6 +158,7 @@ impl<'a> Exact<'a> {
             windows: true,
             proofs: true,
             kinks: true,
+            crawl_solve: true,
             hull: std::sync::OnceLock::new(),
         }
     }
@@ -163,6 +167,13 @@ impl<'a> Exact<'a> {
     /// tests compare the corner solve's minima with.
     pub fn without_kinks(mut self) -> Self {
         self.kinks = false;
+        self
+    }
+    /// The same evaluator, with a point-finger descent that crawls crawling on to its end
+    /// (no hand-over to the corner solve, [`descend_or_solve`]): the refinement as it was
+    /// before, which the tests compare the hand-over's ends with.
+    pub fn without_crawl_solve(mut self) -> Self {
+        self.crawl_solve = false;
         self
     }
     /// The same evaluator, with every descent and ring sampling all its points (no
@@ -835,6 +846,21 @@ pub fn pattern_descent(
     h_min: f64,
     max_steps: usize,
 ) -> ([f64; 2], f64, usize) {
+    let (u, g, steps, _) = pattern_descent_or_crawl(ex, u0, h0, h_min, max_steps, usize::MAX);
+    (u, g, steps)
+}
+
+/// [`pattern_descent`], stopped early where it crawls: after `crawl` steps taken with a
+/// step below [`TRAVEL`] of the first, it returns with the step it had then (Some). Up to
+/// that point, the same path to the same bits as `pattern_descent`.
+fn pattern_descent_or_crawl(
+    ex: &Exact,
+    u0: [f64; 2],
+    h0: f64,
+    h_min: f64,
+    max_steps: usize,
+    crawl: usize,
+) -> ([f64; 2], f64, usize, Option<f64>) {
     const DIRS: usize = 16;
     const TRIES: usize = 4;
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
@@ -846,6 +872,7 @@ pub fn pattern_descent(
     // The radius up to which G >= g is proven about u (`floor`), once asked.
     let mut proven: Option<f64> = None;
     let mut stuck = 0usize;
+    let mut crawled = 0usize;
     while h >= h_min && steps < max_steps {
         let mut moved = false;
         for _ in 0..TRIES {
@@ -876,6 +903,12 @@ pub fn pattern_descent(
             }
         }
         if moved {
+            if h < TRAVEL * h0 {
+                crawled += 1;
+                if crawled >= crawl {
+                    return (u, g, steps, Some(h));
+                }
+            }
             // Grow back a little after a success, so long slides stay cheap.
             h = (h * 1.5).min(h0);
             proven = None;
@@ -896,7 +929,7 @@ pub fn pattern_descent(
             }
         }
     }
-    (u, g, steps)
+    (u, g, steps, None)
 }
 
 /// Failed steps in a row after which a stuck pattern descent asks for a proof that it
@@ -1024,7 +1057,47 @@ pub fn ridge_descent(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2]
 /// Pattern descent, the contact equations and ridge descent in turn until none of them
 /// lowers G further. G never increases. Returns the end, G there and the pattern steps.
 pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64, usize) {
-    let (mut u, mut g, mut steps) = pattern_descent(ex, u0, h0, h_min, 50_000);
+    let (u, g, steps, _) = descend_or_solve(ex, u0, h0, h_min, None);
+    (u, g, steps)
+}
+
+/// [`descend`]; with `solve_crawl` (the grid spacing), a first pattern search that
+/// crawls ([`CRAWL`] steps below [`TRAVEL`] of its first step) hands over to the corner
+/// solve (`kink::solve`, first region [`KSTART`] of the first step), whose converged
+/// corner is the end (true). The crawl is a search zigzagging down a valley whose floor
+/// is a crease far narrower than its directions' spacing: on a finely faceted round part
+/// (a regular 100,000-gon's flat bottom) it took 8,000 steps of 1e-7 to 1e-9 of a
+/// spacing, where the solve follows the crease to its corner in one. A search that does
+/// not crawl goes as in `descend`, to the same bits; one whose solve does not converge
+/// goes on from the solve's lowest point with the step it had.
+fn descend_or_solve(
+    ex: &Exact,
+    u0: [f64; 2],
+    h0: f64,
+    h_min: f64,
+    solve_crawl: Option<f64>,
+) -> ([f64; 2], f64, usize, bool) {
+    let crawl = if solve_crawl.is_some() {
+        CRAWL
+    } else {
+        usize::MAX
+    };
+    let (mut u, mut g, mut steps, crawling) =
+        pattern_descent_or_crawl(ex, u0, h0, h_min, 50_000, crawl);
+    if let (Some(h), Some(spacing)) = (crawling, solve_crawl) {
+        match super::kink::solve(ex, u, g, KSTART * h0, spacing, h_min) {
+            Some(s) if s.converged => return (s.u, s.g, steps + 1, true),
+            Some(s) => {
+                u = s.u;
+                steps += 1;
+            }
+            None => {}
+        }
+        // From the solve's lowest point (G there is the search's first sample).
+        let (up, gp, n) = pattern_descent(ex, u, h, h_min, 50_000usize.saturating_sub(steps));
+        (u, g) = (up, gp);
+        steps += n;
+    }
     for _ in 0..8 {
         let before = g;
         if let Some(us) = solve_contacts(ex, u) {
@@ -1049,8 +1122,13 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
             break;
         }
     }
-    (u, g, steps)
+    (u, g, steps, false)
 }
+
+/// Steps below [`TRAVEL`] of its first step after which a pattern search crawls
+/// ([`descend_or_solve`]). The jagged parts' and the bundled parts' grid minima refine in
+/// at most some tens of steps in all.
+const CRAWL: usize = 64;
 
 /// The corner solve's first trust region is h0 / KDIV: a grid minimum lies within a
 /// spacing of its exact minimum, a wider region holds many more candidate edges on a
@@ -1088,21 +1166,25 @@ fn descend_quick(
     } else {
         (u0, ex.g(u0), 0, h0 / KDIV, h0)
     };
+    // Point fingers: a descent that crawls hands over to the solve again (discs have
+    // travelled first, above).
+    let crawl = (ex.crawl_solve && ex.gripper.finger_radius() == 0.0).then_some(spacing);
     match super::kink::solve(ex, u1, g1, delta, spacing, h_min) {
         Some(s) if s.converged => (s.u, s.g, n1 + 1, true),
         Some(s) => {
-            let (u, g, n) = descend(ex, s.u, delta, h_min);
-            (u, g, n1 + n + 1, false)
+            let (u, g, n, kinked) = descend_or_solve(ex, s.u, delta, h_min, crawl);
+            (u, g, n1 + n + 1, kinked)
         }
         None => {
-            let (u, g, n) = descend(ex, u1, h_back, h_min);
-            (u, g, n1 + n, false)
+            let (u, g, n, kinked) = descend_or_solve(ex, u1, h_back, h_min, crawl);
+            (u, g, n1 + n, kinked)
         }
     }
 }
 
 /// Where a disc's pattern search hands over to the corner solve: its step, as a share of
-/// the first step.
+/// the first step. Below it, a point finger's search that keeps moving crawls
+/// ([`CRAWL`]).
 const TRAVEL: f64 = 1e-4;
 /// The disc corner solve's first trust region, as a share of the first step.
 const KSTART: f64 = 1e-2;

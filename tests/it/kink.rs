@@ -226,3 +226,62 @@ fn disc_refinement_on_a_fine_round_part_is_quick() {
         assert!(10 * ca <= co, "{ca} calls against {co}");
     }
 }
+
+/// Squeezes with point fingers on a finely faceted round part (a regular 20,000-gon): the
+/// part comes to rest on a flat bottom whose floor, along theta, is a crease rippled by
+/// the facets, far narrower than the spacing of the pattern search's 16 directions, so
+/// the search zigzags down it in thousands of steps of 1e-7 to 1e-9 of a spacing. A
+/// search that crawls hands over to the corner solve, which follows the crease to the
+/// ripple's corner: each squeeze from the cage's far side ends at the minimum the crawl
+/// reaches (within 1e-6 rho, G within 1e-9 rho), a minimum by the dense rings, in a
+/// quarter of its calls of G or fewer (measured: 4.6 to 13 times fewer; what is left is
+/// the slide to the bottom). A squeeze that does not crawl (the first start) takes the
+/// same path to the same bits.
+#[test]
+fn point_refinement_on_a_fine_round_part_is_quick() {
+    let part = shapes::regular(20_000, 40.0);
+    let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
+    let opts = BottomOptions::default();
+    let calls = |ex: &bottom::Exact| {
+        let st = ex.stats();
+        st.in_window + st.memo_hits + st.by_tree
+    };
+    let starts = [
+        (-5.7, 1.08),
+        (-14.8, 2.548),
+        (14.0, -2.2),
+        (-14.8, 0.19),
+        (-12.0, 0.3),
+    ];
+    for (k, (x, theta)) in starts.into_iter().enumerate() {
+        let new = bottom::Exact::new(&part, &g);
+        let old = bottom::Exact::new(&part, &g).without_crawl_solve();
+        let u0 = new.from_pose(x, theta);
+        // Each thread's window statistics follow the evaluator it last served.
+        let a = bottom::refine(&new, u0, 0.11, &opts);
+        let ca = calls(&new);
+        let o = bottom::refine(&old, u0, 0.11, &opts);
+        let co = calls(&old);
+        eprintln!(
+            "from ({x}, {theta}): {ca} calls ({} steps), {co} ({} steps) crawling",
+            a.steps, o.steps
+        );
+        if k == 0 {
+            assert_eq!(
+                (a, ca),
+                (o, co),
+                "from ({x}, {theta}): no crawl, the same refinement"
+            );
+            continue;
+        }
+        assert!(a.converged && o.converged, "{a:?} {o:?}");
+        let d = (a.u[0] - o.u[0]).hypot(a.u[1] - o.u[1]);
+        assert!(
+            d <= 1e-6 * new.rho && (a.g - o.g).abs() <= 1e-9 * new.rho,
+            "from ({x}, {theta}): {a:?} against {o:?}"
+        );
+        let dip = ring_dip(&new, a.u, a.g, &WIDE);
+        assert!(dip >= -1e-10 * new.rho, "{:?}: {dip:e} lower nearby", a.u);
+        assert!(4 * ca <= co, "{ca} calls against {co}");
+    }
+}
