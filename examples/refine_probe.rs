@@ -1,6 +1,6 @@
 //! Refines a part's grid minima with and without the corner solve (`analysis::kink`), one
 //! thread, and compares them (a development aid): `cargo run --release --example
-//! refine_probe -- PART [STRIDE [NX NTHETA]]`, PART a bundled part or `regular-N` /
+//! refine_probe -- PART [STRIDE [NX NTHETA]]`, PART a bundled part, a part file or `regular-N` /
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper).
 use formcage::analysis::{basins, bottom, BottomOptions};
 use formcage::eval::Evaluator;

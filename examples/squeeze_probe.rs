@@ -1,6 +1,6 @@
 //! Squeezes a part from a few starts, one thread, and prints the time, the steps and the
 //! exact evaluator's window statistics (a development aid): `cargo run --release
-//! --example squeeze_probe -- PART [R [N]]`, PART a bundled part or `regular-N` /
+//! --example squeeze_probe -- PART [R [N]]`, PART a bundled part, a part file or `regular-N` /
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper), R the finger radius;
 //! `SQUEEZE_AT=x,theta` squeezes from that pose only.
 use formcage::analysis::{bottom, squeeze, BottomOptions};

@@ -1,5 +1,5 @@
 //! Splits the CPU evaluator's time into its two stages on one thread (a development aid):
-//! `cargo run --release --example timing -- PART [NX [NTHETA]]`, PART a bundled part or
+//! `cargo run --release --example timing -- PART [NX [NTHETA]]`, PART a bundled part, a part file or
 //! `regular-N` / `jagged-N` (model::shapes, radius 40, with convex39's gripper).
 use formcage::eval::{
     cpu,
