@@ -135,9 +135,10 @@ pub struct Exact<'a> {
     /// Whether a descent's last steps solve for the corner of G's pieces (`kink`; see
     /// [`without_kinks`](Self::without_kinks)).
     kinks: bool,
-    /// Whether a point-finger descent that crawls hands over to the corner solve
-    /// ([`descend_or_solve`]; see [`without_crawl_solve`](Self::without_crawl_solve)).
-    crawl_solve: bool,
+    /// Whether a point-finger descent after an unconverged corner solve slides and hands
+    /// a crawl over to the solve ([`descend_or_solve`]; see
+    /// [`without_travel`](Self::without_travel)).
+    travel: bool,
     /// The part's convex hull (counter-clockwise), built on first use: where a finger of
     /// each plate lies inside its extent, no nearby pose escapes ([`touches_escape`]).
     hull: std::sync::OnceLock<Vec<[f64; 2]>>,
@@ -158,7 +159,7 @@ impl<'a> Exact<'a> {
             windows: true,
             proofs: true,
             kinks: true,
-            crawl_solve: true,
+            travel: true,
             hull: std::sync::OnceLock::new(),
         }
     }
@@ -169,11 +170,12 @@ impl<'a> Exact<'a> {
         self.kinks = false;
         self
     }
-    /// The same evaluator, with a point-finger descent that crawls crawling on to its end
-    /// (no hand-over to the corner solve, [`descend_or_solve`]): the refinement as it was
-    /// before, which the tests compare the hand-over's ends with.
-    pub fn without_crawl_solve(mut self) -> Self {
-        self.crawl_solve = false;
+    /// The same evaluator, with a point-finger descent after an unconverged corner solve
+    /// as it was before [`descend_or_solve`]: its pattern search keeps to its first step
+    /// and crawls on to its end (no slide, no hand-over to the solve), which the tests
+    /// compare the travelling descent's ends with.
+    pub fn without_travel(mut self) -> Self {
+        self.travel = false;
         self
     }
     /// The same evaluator, with every descent and ring sampling all its points (no
@@ -846,20 +848,24 @@ pub fn pattern_descent(
     h_min: f64,
     max_steps: usize,
 ) -> ([f64; 2], f64, usize) {
-    let (u, g, steps, _) = pattern_descent_or_crawl(ex, u0, h0, h_min, max_steps, usize::MAX);
+    let (u, g, steps, _) = pattern_descent_or_crawl(ex, u0, h0, h_min, max_steps, None);
     (u, g, steps)
 }
 
-/// [`pattern_descent`], stopped early where it crawls: after `crawl` steps taken with a
-/// step below [`TRAVEL`] of the first, it returns with the step it had then (Some). Up to
-/// that point, the same path to the same bits as `pattern_descent`.
+/// [`pattern_descent`] for a descent that may slide far or crawl ([`descend_or_solve`]),
+/// with `Some(spacing)`: after [`SLIDE`] steps in a row at its longest step, that step
+/// doubles, up to `spacing` (a slide towards another basin or the escape goes at a grid
+/// spacing a step, as a refinement's first search does, not at the sixteenth of one the
+/// corner solve hands on); after [`CRAWL`] steps below [`CRAWL_STEP`] of its first step,
+/// it returns with the step it had then (Some). A search that neither slides nor crawls
+/// takes the same path to the same bits as `pattern_descent`.
 fn pattern_descent_or_crawl(
     ex: &Exact,
     u0: [f64; 2],
     h0: f64,
     h_min: f64,
     max_steps: usize,
-    crawl: usize,
+    travel: Option<f64>,
 ) -> ([f64; 2], f64, usize, Option<f64>) {
     const DIRS: usize = 16;
     const TRIES: usize = 4;
@@ -872,7 +878,10 @@ fn pattern_descent_or_crawl(
     // The radius up to which G >= g is proven about u (`floor`), once asked.
     let mut proven: Option<f64> = None;
     let mut stuck = 0usize;
+    // Steps below TRAVEL of the first; the longest step, and the steps in a row at it.
     let mut crawled = 0usize;
+    let mut cap = h0;
+    let mut run = 0usize;
     while h >= h_min && steps < max_steps {
         let mut moved = false;
         for _ in 0..TRIES {
@@ -903,14 +912,21 @@ fn pattern_descent_or_crawl(
             }
         }
         if moved {
-            if h < TRAVEL * h0 {
-                crawled += 1;
-                if crawled >= crawl {
-                    return (u, g, steps, Some(h));
+            if let Some(spacing) = travel {
+                if h < CRAWL_STEP * h0 {
+                    crawled += 1;
+                    if crawled >= CRAWL {
+                        return (u, g, steps, Some(h));
+                    }
+                }
+                run = if h == cap { run + 1 } else { 0 };
+                if run >= SLIDE && cap < spacing {
+                    cap = (2.0 * cap).min(spacing);
+                    run = 0;
                 }
             }
             // Grow back a little after a success, so long slides stay cheap.
-            h = (h * 1.5).min(h0);
+            h = (h * 1.5).min(cap);
             proven = None;
             stuck = 0;
         } else {
@@ -1061,15 +1077,17 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
     (u, g, steps)
 }
 
-/// [`descend`]; with `solve_crawl` (the grid spacing), a first pattern search that
-/// crawls ([`CRAWL`] steps below [`TRAVEL`] of its first step) hands over to the corner
-/// solve (`kink::solve`, first region [`KSTART`] of the first step), whose converged
-/// corner is the end (true). The crawl is a search zigzagging down a valley whose floor
-/// is a crease far narrower than its directions' spacing: on a finely faceted round part
-/// (a regular 100,000-gon's flat bottom) it took 8,000 steps of 1e-7 to 1e-9 of a
-/// spacing, where the solve follows the crease to its corner in one. A search that does
-/// not crawl goes as in `descend`, to the same bits; one whose solve does not converge
-/// goes on from the solve's lowest point with the step it had.
+/// [`descend`]; with `solve_crawl` (the grid spacing), the first pattern search slides
+/// and crawls ([`pattern_descent_or_crawl`]), and one that crawls ([`CRAWL`] steps below
+/// [`CRAWL_STEP`] of its first step) hands over to the corner solve (`kink::solve`, first
+/// region [`KSTART`] of the first step), whose converged corner is the end (true). The
+/// crawl is a search zigzagging down a valley whose floor is a crease far narrower than
+/// its directions' spacing: on a finely faceted round part (a regular 100,000-gon's flat
+/// bottom) it took 8,000 steps of 1e-7 to 1e-9 of a spacing, where the solve follows the
+/// crease to its corner in one; the slide there, from the far side of the cage, took
+/// 1,400 steps of a sixteenth of a spacing. A search that neither slides nor crawls goes
+/// as in `descend`, to the same bits; one whose solve does not converge goes on from the
+/// solve's lowest point with the step it had.
 fn descend_or_solve(
     ex: &Exact,
     u0: [f64; 2],
@@ -1077,13 +1095,8 @@ fn descend_or_solve(
     h_min: f64,
     solve_crawl: Option<f64>,
 ) -> ([f64; 2], f64, usize, bool) {
-    let crawl = if solve_crawl.is_some() {
-        CRAWL
-    } else {
-        usize::MAX
-    };
     let (mut u, mut g, mut steps, crawling) =
-        pattern_descent_or_crawl(ex, u0, h0, h_min, 50_000, crawl);
+        pattern_descent_or_crawl(ex, u0, h0, h_min, 50_000, solve_crawl);
     if let (Some(h), Some(spacing)) = (crawling, solve_crawl) {
         match super::kink::solve(ex, u, g, KSTART * h0, spacing, h_min) {
             Some(s) if s.converged => return (s.u, s.g, steps + 1, true),
@@ -1125,10 +1138,18 @@ fn descend_or_solve(
     (u, g, steps, false)
 }
 
-/// Steps below [`TRAVEL`] of its first step after which a pattern search crawls
+/// Steps below [`CRAWL_STEP`] of its first step after which a pattern search crawls
 /// ([`descend_or_solve`]). The jagged parts' and the bundled parts' grid minima refine in
 /// at most some tens of steps in all.
 const CRAWL: usize = 64;
+/// The step, as a share of the first, below which a pattern search that keeps moving
+/// crawls ([`CRAWL`]): on the regular 20,000-gon it zigzags down the crease at 1e-4 to
+/// 5e-4 of it, on the 100,000-gon at 1e-5 to 1e-7.
+const CRAWL_STEP: f64 = 1e-3;
+
+/// Steps in a row at its longest step after which a pattern search slides
+/// ([`pattern_descent_or_crawl`]): a sixteenth of a spacing each, a spacing in all.
+const SLIDE: usize = 16;
 
 /// The corner solve's first trust region is h0 / KDIV: a grid minimum lies within a
 /// spacing of its exact minimum, a wider region holds many more candidate edges on a
@@ -1166,9 +1187,9 @@ fn descend_quick(
     } else {
         (u0, ex.g(u0), 0, h0 / KDIV, h0)
     };
-    // Point fingers: a descent that crawls hands over to the solve again (discs have
-    // travelled first, above).
-    let crawl = (ex.crawl_solve && ex.gripper.finger_radius() == 0.0).then_some(spacing);
+    // Point fingers: the descent after an unconverged solve slides and hands a crawl over
+    // to the solve again (discs have travelled first, above).
+    let crawl = (ex.travel && ex.gripper.finger_radius() == 0.0).then_some(spacing);
     match super::kink::solve(ex, u1, g1, delta, spacing, h_min) {
         Some(s) if s.converged => (s.u, s.g, n1 + 1, true),
         Some(s) => {
@@ -1183,8 +1204,7 @@ fn descend_quick(
 }
 
 /// Where a disc's pattern search hands over to the corner solve: its step, as a share of
-/// the first step. Below it, a point finger's search that keeps moving crawls
-/// ([`CRAWL`]).
+/// the first step.
 const TRAVEL: f64 = 1e-4;
 /// The disc corner solve's first trust region, as a share of the first step.
 const KSTART: f64 = 1e-2;

@@ -230,16 +230,20 @@ fn disc_refinement_on_a_fine_round_part_is_quick() {
 /// Squeezes with point fingers on a finely faceted round part (a regular 20,000-gon): the
 /// part comes to rest on a flat bottom whose floor, along theta, is a crease rippled by
 /// the facets, far narrower than the spacing of the pattern search's 16 directions, so
-/// the search zigzags down it in thousands of steps of 1e-7 to 1e-9 of a spacing. A
-/// search that crawls hands over to the corner solve, which follows the crease to the
-/// ripple's corner: each squeeze from the cage's far side ends at the minimum the crawl
-/// reaches (within 1e-6 rho, G within 1e-9 rho), a minimum by the dense rings, in a
-/// quarter of its calls of G or fewer (measured: 4.6 to 13 times fewer; what is left is
-/// the slide to the bottom). A squeeze that does not crawl (the first start) takes the
-/// same path to the same bits.
+/// the search zigzags down it in thousands of steps of 1e-4 to 1e-9 of a spacing, after a
+/// slide from the cage's far side at a sixteenth of a spacing a step. The travelling
+/// descent slides at up to a spacing and hands the crawl over to the corner solve, which
+/// follows the crease to the ripple's corner: each squeeze ends at the level of the
+/// crawl's end (G within 1e-9 rho) on the same bottom (x within 1e-6 rho), at that
+/// minimum or at a copy of it a whole number of facets along, at most 64 (measured: 0 to
+/// 20; the report's squeezes count such copies as reaching the basin), a minimum by the
+/// dense rings, in a tenth of the calls of G or fewer (measured: 27 to 56 times fewer).
+/// A squeeze that neither slides nor crawls (the first start) takes the same path to the
+/// same bits.
 #[test]
 fn point_refinement_on_a_fine_round_part_is_quick() {
-    let part = shapes::regular(20_000, 40.0);
+    let n = 20_000;
+    let part = shapes::regular(n, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
     let calls = |ex: &bottom::Exact| {
@@ -255,33 +259,37 @@ fn point_refinement_on_a_fine_round_part_is_quick() {
     ];
     for (k, (x, theta)) in starts.into_iter().enumerate() {
         let new = bottom::Exact::new(&part, &g);
-        let old = bottom::Exact::new(&part, &g).without_crawl_solve();
+        let old = bottom::Exact::new(&part, &g).without_travel();
         let u0 = new.from_pose(x, theta);
         // Each thread's window statistics follow the evaluator it last served.
         let a = bottom::refine(&new, u0, 0.11, &opts);
         let ca = calls(&new);
         let o = bottom::refine(&old, u0, 0.11, &opts);
         let co = calls(&old);
+        let facets = (a.u[1] - o.u[1]) / (new.rho * std::f64::consts::TAU / n as f64);
         eprintln!(
-            "from ({x}, {theta}): {ca} calls ({} steps), {co} ({} steps) crawling",
+            "from ({x}, {theta}): {ca} calls ({} steps), {co} ({} steps) without travel; \
+             {facets:.3} facets apart",
             a.steps, o.steps
         );
         if k == 0 {
             assert_eq!(
                 (a, ca),
                 (o, co),
-                "from ({x}, {theta}): no crawl, the same refinement"
+                "from ({x}, {theta}): no slide, no crawl, the same refinement"
             );
             continue;
         }
         assert!(a.converged && o.converged, "{a:?} {o:?}");
-        let d = (a.u[0] - o.u[0]).hypot(a.u[1] - o.u[1]);
         assert!(
-            d <= 1e-6 * new.rho && (a.g - o.g).abs() <= 1e-9 * new.rho,
+            (a.g - o.g).abs() <= 1e-9 * new.rho
+                && (a.u[0] - o.u[0]).abs() <= 1e-6 * new.rho
+                && (facets - facets.round()).abs() <= 1e-3
+                && facets.abs() <= 64.0,
             "from ({x}, {theta}): {a:?} against {o:?}"
         );
         let dip = ring_dip(&new, a.u, a.g, &WIDE);
         assert!(dip >= -1e-10 * new.rho, "{:?}: {dip:e} lower nearby", a.u);
-        assert!(4 * ca <= co, "{ca} calls against {co}");
+        assert!(10 * ca <= co, "{ca} calls against {co}");
     }
 }
