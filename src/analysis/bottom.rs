@@ -878,7 +878,7 @@ fn pattern_descent_or_crawl(
     // The radius up to which G >= g is proven about u (`floor`), once asked.
     let mut proven: Option<f64> = None;
     let mut stuck = 0usize;
-    // Steps below TRAVEL of the first; the longest step, and the steps in a row at it.
+    // Steps below CRAWL_STEP of the first; the longest step, and the steps in a row at it.
     let mut crawled = 0usize;
     let mut cap = h0;
     let mut run = 0usize;

@@ -189,6 +189,25 @@ fn disc_corner_solve_ends_at_minima_and_apart_only_across_ridges() {
     assert!(n.unsettled * 100 <= n.total, "{n:?}");
 }
 
+/// Refines from u0 (a first step of 0.11, the round parts' squeezes') with each
+/// evaluator, and the calls of G each took.
+fn refine_both(
+    new: &bottom::Exact,
+    old: &bottom::Exact,
+    u0: [f64; 2],
+    opts: &BottomOptions,
+) -> ((bottom::Refined, usize), (bottom::Refined, usize)) {
+    let calls = |ex: &bottom::Exact| {
+        let st = ex.stats();
+        st.in_window + st.memo_hits + st.by_tree
+    };
+    // Each thread's window statistics follow the evaluator it last served.
+    let a = bottom::refine(new, u0, 0.11, opts);
+    let ca = calls(new);
+    let o = bottom::refine(old, u0, 0.11, opts);
+    ((a, ca), (o, calls(old)))
+}
+
 /// Squeezes with discs on a finely faceted round part (a regular 20,000-gon, discs of
 /// radius 1): G there has a crease in x (where each plate's two fingers touch alike) and
 /// ripples of 1e-7 along it, one per facet, so the pattern search alone crawls along the
@@ -201,19 +220,11 @@ fn disc_refinement_on_a_fine_round_part_is_quick() {
     let part = shapes::regular(20_000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
-    let calls = |ex: &bottom::Exact| {
-        let st = ex.stats();
-        st.in_window + st.memo_hits + st.by_tree
-    };
     for (x, theta) in [(-5.8, 1.08), (5.8, 1.79), (-14.88, 2.57), (9.1, -0.4)] {
         let new = bottom::Exact::new(&part, &g);
         let old = bottom::Exact::new(&part, &g).without_kinks();
         let u0 = new.from_pose(x, theta);
-        // Each thread's window statistics follow the evaluator it last served.
-        let a = bottom::refine(&new, u0, 0.11, &opts);
-        let ca = calls(&new);
-        let o = bottom::refine(&old, u0, 0.11, &opts);
-        let co = calls(&old);
+        let ((a, ca), (o, co)) = refine_both(&new, &old, u0, &opts);
         eprintln!("from ({x}, {theta}): {ca} calls, {co} without the corner solve");
         assert!(a.converged && o.converged, "{a:?} {o:?}");
         let d = (a.u[0] - o.u[0]).hypot(a.u[1] - o.u[1]);
@@ -246,10 +257,6 @@ fn point_refinement_on_a_fine_round_part_is_quick() {
     let part = shapes::regular(n, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
-    let calls = |ex: &bottom::Exact| {
-        let st = ex.stats();
-        st.in_window + st.memo_hits + st.by_tree
-    };
     let starts = [
         (-5.7, 1.08),
         (-14.8, 2.548),
@@ -261,11 +268,7 @@ fn point_refinement_on_a_fine_round_part_is_quick() {
         let new = bottom::Exact::new(&part, &g);
         let old = bottom::Exact::new(&part, &g).without_travel();
         let u0 = new.from_pose(x, theta);
-        // Each thread's window statistics follow the evaluator it last served.
-        let a = bottom::refine(&new, u0, 0.11, &opts);
-        let ca = calls(&new);
-        let o = bottom::refine(&old, u0, 0.11, &opts);
-        let co = calls(&old);
+        let ((a, ca), (o, co)) = refine_both(&new, &old, u0, &opts);
         let facets = (a.u[1] - o.u[1]) / (new.rho * std::f64::consts::TAU / n as f64);
         eprintln!(
             "from ({x}, {theta}): {ca} calls ({} steps), {co} ({} steps) without travel; \
