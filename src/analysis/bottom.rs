@@ -139,9 +139,10 @@ pub struct Exact<'a> {
     /// a crawl over to the solve ([`descend_or_solve`]; see
     /// [`without_travel`](Self::without_travel)).
     travel: bool,
-    /// The part's convex hull (counter-clockwise), built on first use: where a finger of
-    /// each plate lies inside its extent, no nearby pose escapes ([`touches_escape`]).
-    hull: std::sync::OnceLock<Vec<[f64; 2]>>,
+    /// The part's convex hull (counter-clockwise) and the largest |x| + |y| of its
+    /// vertices, built on first use: where a finger of each plate lies inside its extent,
+    /// no nearby pose escapes ([`touches_escape`]).
+    hull: std::sync::OnceLock<(Vec<[f64; 2]>, f64)>,
 }
 
 /// Hands out [`Exact::id`]s.
@@ -371,6 +372,13 @@ pub struct WindowStats {
     /// The work of every call (tree nodes tested and window candidates looked at
     /// included).
     pub cost: Cost,
+}
+
+impl WindowStats {
+    /// Calls of G answered, however: from the memo, a window or the tree.
+    pub fn calls(&self) -> usize {
+        self.memo_hits + self.in_window + self.by_tree
+    }
 }
 
 /// A box of poses |x - x0| <= wx, |theta - t0| <= wt (wx = rho wt), with each finger's
@@ -1077,7 +1085,7 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
     (u, g, steps)
 }
 
-/// [`descend`]; with `solve_crawl` (the grid spacing), the first pattern search slides
+/// [`descend`]; with `travel` (the grid spacing), the first pattern search slides
 /// and crawls ([`pattern_descent_or_crawl`]), and one that crawls ([`CRAWL`] steps below
 /// [`CRAWL_STEP`] of its first step) hands over to the corner solve (`kink::solve`, first
 /// region [`KSTART`] of the first step), whose converged corner is the end (true). The
@@ -1093,11 +1101,11 @@ fn descend_or_solve(
     u0: [f64; 2],
     h0: f64,
     h_min: f64,
-    solve_crawl: Option<f64>,
+    travel: Option<f64>,
 ) -> ([f64; 2], f64, usize, bool) {
     let (mut u, mut g, mut steps, crawling) =
-        pattern_descent_or_crawl(ex, u0, h0, h_min, 50_000, solve_crawl);
-    if let (Some(h), Some(spacing)) = (crawling, solve_crawl) {
+        pattern_descent_or_crawl(ex, u0, h0, h_min, 50_000, travel);
+    if let (Some(h), Some(spacing)) = (crawling, travel) {
         match super::kink::solve(ex, u, g, KSTART * h0, spacing, h_min) {
             Some(s) if s.converged => return (s.u, s.g, steps + 1, true),
             Some(s) => {
@@ -1189,15 +1197,15 @@ fn descend_quick(
     };
     // Point fingers: the descent after an unconverged solve slides and hands a crawl over
     // to the solve again (discs have travelled first, above).
-    let crawl = (ex.travel && ex.gripper.finger_radius() == 0.0).then_some(spacing);
+    let travel = (ex.travel && ex.gripper.finger_radius() == 0.0).then_some(spacing);
     match super::kink::solve(ex, u1, g1, delta, spacing, h_min) {
         Some(s) if s.converged => (s.u, s.g, n1 + 1, true),
         Some(s) => {
-            let (u, g, n, kinked) = descend_or_solve(ex, s.u, delta, h_min, crawl);
+            let (u, g, n, kinked) = descend_or_solve(ex, s.u, delta, h_min, travel);
             (u, g, n1 + n + 1, kinked)
         }
         None => {
-            let (u, g, n, kinked) = descend_or_solve(ex, u1, h_back, h_min, crawl);
+            let (u, g, n, kinked) = descend_or_solve(ex, u1, h_back, h_min, travel);
             (u, g, n1 + n, kinked)
         }
     }
@@ -1400,22 +1408,25 @@ fn escape_free(ex: &Exact, u: [f64; 2], r: f64) -> bool {
     if ex.gripper.stroke().max() < f64::INFINITY {
         return false;
     }
-    let hull = ex.hull.get_or_init(|| {
+    let (hull, big) = ex.hull.get_or_init(|| {
         let v = ex.part.vertices();
-        crate::model::part::hull_indices(v)
+        let hull: Vec<[f64; 2]> = crate::model::part::hull_indices(v)
             .into_iter()
             .map(|k| v[k])
-            .collect()
+            .collect();
+        let big = hull
+            .iter()
+            .fold(0.0f64, |m, p| m.max(p[0].abs() + p[1].abs()));
+        (hull, big)
     });
+    let big = *big;
     let theta = u[1] / ex.rho;
     let (s, c) = theta.sin_cos();
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    let mut big = 0.0f64;
     for p in hull {
         let x = c * p[0] - s * p[1];
         lo = lo.min(x);
         hi = hi.max(x);
-        big = big.max(p[0].abs() + p[1].abs());
     }
     let f = ex.gripper.fingers();
     let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));

@@ -88,9 +88,9 @@ fn closest_on_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
 }
 
 /// Whether segment (a, b) lies surely farther than `tol` from c (`tol` is r + the
-/// contact tolerance for a disc's centre): c is outside its bounding
-/// box grown by twice `tol` and the rounding of a point of it (the closest point and its
-/// distance, as [`closest_on_segment`] and [`dist`] compute them, are then beyond `tol`).
+/// contact tolerance for a disc's centre): c is outside its bounding box grown by twice
+/// `tol` and the rounding of a point of it (the closest point and its distance, as
+/// [`closest_on_segment`] and [`dist`] compute them, are then beyond `tol`).
 /// A pre-test that leaves every answer as the full computation gives it: a part of
 /// 100,000 edges has 100,000 distances per finger, almost all far.
 #[inline]

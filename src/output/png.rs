@@ -116,11 +116,11 @@ pub fn gray16_codes(row: &[f32], lo: f32, hi: f32, out: &mut [u16]) {
 /// [`gray16_codes`] of `row` in PNG's big-endian byte order (`out` twice as long).
 pub fn gray16_row_be(row: &[f32], lo: f32, hi: f32, out: &mut [u8]) {
     debug_assert_eq!(2 * row.len(), out.len());
-    let mut codes = [0u16; BLOCK];
+    let mut block = [0u16; BLOCK];
     for (vs, os) in row.chunks(BLOCK).zip(out.chunks_mut(2 * BLOCK)) {
-        let codes = &mut codes[..vs.len()];
-        gray16_codes(vs, lo, hi, codes);
-        for (o, c) in os.chunks_exact_mut(2).zip(codes.iter()) {
+        let block = &mut block[..vs.len()];
+        gray16_codes(vs, lo, hi, block);
+        for (o, c) in os.chunks_exact_mut(2).zip(block.iter()) {
             o.copy_from_slice(&c.to_be_bytes());
         }
     }
@@ -143,11 +143,11 @@ const COLOURS: [[u8; 4]; 257] = {
 /// NaN only where `v` is (an escape), so the NaN test of `colour_of` is the clamp's.
 pub fn colour_row(row: &[f32], lo: f32, span: f32, out: &mut [u8]) {
     debug_assert_eq!(4 * row.len(), out.len());
-    let mut codes = [0u16; BLOCK];
+    let mut block = [0u16; BLOCK];
     for (vs, os) in row.chunks(BLOCK).zip(out.chunks_mut(4 * BLOCK)) {
-        let codes = &mut codes[..vs.len()];
-        self::codes(vs, lo, span, 255.0, codes);
-        for (o, &c) in os.chunks_exact_mut(4).zip(codes.iter()) {
+        let block = &mut block[..vs.len()];
+        codes(vs, lo, span, 255.0, block);
+        for (o, &c) in os.chunks_exact_mut(4).zip(block.iter()) {
             o.copy_from_slice(&COLOURS[usize::from(c).min(256)]);
         }
     }

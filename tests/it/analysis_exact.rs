@@ -246,7 +246,7 @@ fn windowed_exact_equals_reference_bitwise_in_and_at_the_edges_of_windows() {
             }
         }
         let st = ex.stats();
-        let answered = st.in_window + st.memo_hits + st.by_tree;
+        let answered = st.calls();
         // `check` calls heights and g: two calls per point.
         assert_eq!(answered, 2 * calls, "{what}: {st:?}");
         assert!(
@@ -294,7 +294,7 @@ fn refinement_on_a_jagged_part_runs_on_windows() {
     let u0 = ex.from_pose(-15.05, -3.1);
     bottom::refine_counted(&ex, u0, 0.35, &BottomOptions::default());
     let st = ex.stats();
-    let calls = st.in_window + st.memo_hits + st.by_tree;
+    let calls = st.calls();
     assert!(calls > 1000, "{st:?}");
     assert!(
         st.in_window + st.memo_hits >= 9 * calls / 10,
@@ -403,7 +403,7 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
     let u0 = ex.from_pose(-14.88, 2.57);
     let (u, gu, steps, _) = bottom::refine_counted(&ex, u0, 0.06, &BottomOptions::default());
     let st = ex.stats();
-    let calls = st.in_window + st.memo_hits + st.by_tree;
+    let calls = st.calls();
     let per_call = st.cost.edges as f64 / calls as f64;
     assert!(calls > 1000, "{st:?}");
     assert!(per_call <= 20.0, "{per_call} capsules per call: {st:?}");

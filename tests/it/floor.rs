@@ -172,10 +172,7 @@ fn refinement_with_proofs_equals_refinement_without() {
     ];
     let g = point_gripper();
     let opts = BottomOptions::default();
-    let calls = |ex: &Exact| {
-        let s = ex.stats();
-        s.in_window + s.memo_hits + s.by_tree
-    };
+    let calls = |ex: &Exact| ex.stats().calls();
     for (part, what) in &cases {
         let with = Exact::new(part, &g);
         let without = Exact::new(part, &g).without_proofs();

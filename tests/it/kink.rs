@@ -197,10 +197,7 @@ fn refine_both(
     u0: [f64; 2],
     opts: &BottomOptions,
 ) -> ((bottom::Refined, usize), (bottom::Refined, usize)) {
-    let calls = |ex: &bottom::Exact| {
-        let st = ex.stats();
-        st.in_window + st.memo_hits + st.by_tree
-    };
+    let calls = |ex: &bottom::Exact| ex.stats().calls();
     // Each thread's window statistics follow the evaluator it last served.
     let a = bottom::refine(new, u0, 0.11, opts);
     let ca = calls(new);
