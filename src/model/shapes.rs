@@ -51,3 +51,70 @@ pub fn jagged(n: usize, radius: f64) -> Part {
     )
     .expect("a star polygon is simple")
 }
+
+/// The vertices of a star with `points` points (>= 3): tips on a circle of `radius`,
+/// notches on one of `inner * radius`, counter-clockwise, the first tip on the y axis (so
+/// at theta = 0 a tip stands on the vertical line through the origin).
+pub fn star_vertices(points: usize, radius: f64, inner: f64) -> Vec<[f64; 2]> {
+    (0..2 * points)
+        .map(|k| {
+            let a = std::f64::consts::FRAC_PI_2 + std::f64::consts::PI * k as f64 / points as f64;
+            let r = if k % 2 == 0 { radius } else { inner * radius };
+            [r * a.cos(), r * a.sin()]
+        })
+        .collect()
+}
+
+/// A star part ("star-P"): `points` >= 3 tips of `radius`, notches at 0.45 of it.
+pub fn star(points: usize, radius: f64) -> Part {
+    Part::from_vertices(
+        format!("star-{points}"),
+        "mm",
+        &star_vertices(points, radius, 0.45),
+        Origin::Centroid,
+    )
+    .expect("a star polygon is simple")
+}
+
+/// A notched arrow head pointing up, 40 mm long: a triangular head with two barbs that
+/// overhang the shaft, a V notch cut into the shaft's foot (listed counter-clockwise from
+/// the point). The barbs
+/// make overhangs a finger coming up from below cannot reach, the notch a V between two
+/// facets.
+pub fn notched_arrow() -> Part {
+    let v = [
+        [0.0, 40.0],
+        [-14.0, 18.0],
+        [-5.0, 21.0],
+        [-5.0, 0.0],
+        [0.0, 6.0],
+        [5.0, 0.0],
+        [5.0, 21.0],
+        [14.0, 18.0],
+    ];
+    Part::from_vertices("notched-arrow", "mm", &v, Origin::Centroid)
+        .expect("the arrow head is simple")
+}
+
+/// A comb: a 60 x 8 mm back with `teeth` teeth 2 mm wide and 14 mm long hanging from it,
+/// evenly spaced, counter-clockwise. Thin spikes for the pegs to slide between.
+pub fn comb(teeth: usize) -> Part {
+    let (width, back, tooth, len) = (60.0, 8.0, 2.0, 14.0);
+    let teeth = teeth.max(2);
+    let pitch = (width - tooth) / (teeth - 1) as f64;
+    // Along the bottom from left to right, each tooth down and up, then the back's top.
+    let mut v = Vec::with_capacity(4 * teeth + 2);
+    for k in 0..teeth {
+        let x0 = k as f64 * pitch;
+        v.push([x0, 0.0]);
+        v.push([x0, -len]);
+        v.push([x0 + tooth, -len]);
+        v.push([x0 + tooth, 0.0]);
+    }
+    // The first tooth's left side and the last's right side lie on the back's sides.
+    v[0] = [0.0, back];
+    v.pop();
+    v.push([width, back]);
+    Part::from_vertices(format!("comb-{teeth}"), "mm", &v, Origin::Centroid)
+        .expect("the comb is simple")
+}

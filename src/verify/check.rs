@@ -1,5 +1,9 @@
 //! The checker of `verify`: where a squeeze came to rest against where the report says it
-//! must, with a tolerance per bottom class, and verify.json's schema (version 1).
+//! must, with a tolerance per bottom class, and verify.json's schema (version 2).
+//!
+//! Every squeeze gets one status: `ok` (at rest where the report says), `miss` (anywhere
+//! else, escapes and step caps included) or `engine_fault` (the end state contradicts the
+//! geometry, [`end_state`](super::end_state): no verdict on the analysis, counted apart).
 //!
 //! | bottom | position | turn | plate distance |
 //! | --- | --- | --- | --- |
@@ -17,14 +21,25 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::engine::SqueezeEnd;
+use super::engine::{Ending, SqueezeEnd};
 use super::sample::StartKind;
 use crate::analysis::bottom::{Bottom, Exact};
 use crate::analysis::{BasinReport, Report};
 use crate::model::{Gripper, Part};
 
-/// verify.json's version.
-pub const SCHEMA_VERSION: u32 = 1;
+/// verify.json's version (2: `status`, `ended`, `shakes`, `penetration`, `plate_minus_g`
+/// per squeeze; `misses`, `engine_faults`, `endings` and the worst end-state residuals in
+/// the summary).
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// A squeeze's verdict.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    Ok,
+    Miss,
+    EngineFault,
+}
 
 /// The tolerances of one bottom class, as fractions of the part's diameter D and degrees.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,7 +99,15 @@ pub struct SqueezeRecord {
     /// nearest minimum of the same cage for a cage start.
     pub predicted: XThetaG,
     pub ok: bool,
+    pub status: Status,
+    /// How the squeeze ended.
+    pub ended: Ending,
+    pub shakes: usize,
     pub escaped: bool,
+    /// The largest penetration of a peg into the part at the end (part units).
+    pub penetration: f64,
+    /// The plate distance at rest less the exact G of the simulated geometry there.
+    pub plate_minus_g: f64,
     pub contacts: usize,
     pub steps: usize,
 }
@@ -93,7 +116,14 @@ pub struct SqueezeRecord {
 pub struct Summary {
     pub squeezes: usize,
     pub ok: usize,
+    pub misses: usize,
+    pub engine_faults: usize,
     pub escaped: usize,
+    /// Squeezes per ending (`rest`, `shaken`, `step_cap`, `escaped`, `engine_fault`).
+    pub endings: std::collections::BTreeMap<String, usize>,
+    /// The largest penetration and |plate distance - G| over every end (part units).
+    pub worst_penetration: f64,
+    pub worst_plate_minus_g: f64,
     /// Largest |dx| (part units), |dtheta| (degrees) and |dg| (part units) over the
     /// squeezes that did not escape (0 when every one escaped or there are none).
     pub worst_dx: f64,
@@ -223,7 +253,18 @@ pub fn judge(
         },
         predicted,
         ok,
+        status: if end.ending == Ending::EngineFault {
+            Status::EngineFault
+        } else if ok {
+            Status::Ok
+        } else {
+            Status::Miss
+        },
+        ended: end.ending,
+        shakes: end.shakes,
         escaped: end.escaped,
+        penetration: end.penetration,
+        plate_minus_g: end.plate_minus_g,
         contacts: end.contacts,
         steps: end.steps,
     }
@@ -231,12 +272,26 @@ pub fn judge(
 
 /// The summary of a list of squeezes.
 pub fn summarize(squeezes: &[SqueezeRecord]) -> Summary {
-    let held: Vec<&SqueezeRecord> = squeezes.iter().filter(|s| !s.escaped).collect();
+    let held: Vec<&SqueezeRecord> = squeezes
+        .iter()
+        .filter(|s| !s.escaped && s.status != Status::EngineFault)
+        .collect();
     let worst = |f: &dyn Fn(&SqueezeRecord) -> f64| held.iter().map(|s| f(s)).fold(0.0, f64::max);
+    let count = |st: Status| squeezes.iter().filter(|s| s.status == st).count();
+    let mut endings = std::collections::BTreeMap::new();
+    for s in squeezes {
+        *endings.entry(s.ended.name().to_string()).or_insert(0) += 1;
+    }
+    let worst_all = |f: &dyn Fn(&SqueezeRecord) -> f64| squeezes.iter().map(f).fold(0.0, f64::max);
     Summary {
         squeezes: squeezes.len(),
-        ok: squeezes.iter().filter(|s| s.ok).count(),
-        escaped: squeezes.len() - held.len(),
+        ok: count(Status::Ok),
+        misses: count(Status::Miss),
+        engine_faults: count(Status::EngineFault),
+        escaped: squeezes.iter().filter(|s| s.escaped).count(),
+        endings,
+        worst_penetration: worst_all(&|s| s.penetration),
+        worst_plate_minus_g: worst_all(&|s| s.plate_minus_g.abs()),
         worst_dx: worst(&|s| (s.end.x - s.predicted.x).abs()),
         worst_dtheta_deg: worst(&|s| dtheta(s.end.theta, s.predicted.theta).abs().to_degrees()),
         worst_dg: worst(&|s| (s.end.g - s.predicted.g).abs()),
@@ -269,8 +324,23 @@ impl VerifyReport {
         }
         let s = &self.summary;
         out.push_str(&format!(
-            "{} of {} squeezes ok, {} escaped; worst dx {:.3e}, dtheta {:.3e} deg, dg {:.3e}\n",
-            s.ok, s.squeezes, s.escaped, s.worst_dx, s.worst_dtheta_deg, s.worst_dg
+            "{} of {} squeezes ok, {} missed ({} escaped), {} engine fault(s); worst dx {:.3e}, \
+             dtheta {:.3e} deg, dg {:.3e}\n",
+            s.ok,
+            s.squeezes,
+            s.misses,
+            s.escaped,
+            s.engine_faults,
+            s.worst_dx,
+            s.worst_dtheta_deg,
+            s.worst_dg
+        ));
+        let endings: Vec<String> = s.endings.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        out.push_str(&format!(
+            "ended: {}; worst penetration {:.3e}, worst |plates - G| {:.3e}\n",
+            endings.join(", "),
+            s.worst_penetration,
+            s.worst_plate_minus_g
         ));
         out
     }

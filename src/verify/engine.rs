@@ -14,6 +14,7 @@
 use rapier2d_f64::parry::transformation::hertel_mehlhorn;
 use rapier2d_f64::prelude::*;
 
+use super::{end_state, rest_check};
 use crate::analysis::bottom::Exact;
 use crate::model::{Gripper, Part};
 
@@ -38,21 +39,38 @@ pub struct EngineOptions {
     /// `rest_steps` steps.
     pub rest_motion: f64,
     pub rest_steps: usize,
-    /// The squeeze is given up (not at rest) after this many steps.
+    /// The squeeze is given up (not at rest) after this many steps, shakes included.
     pub max_steps: usize,
+    /// A stop from which a descent on the exact G gets lower by more than this (in D) or
+    /// the persistence tolerance, whichever is larger, is no rest: the part is shaken
+    /// on. Below it the engine's own resolution (its contacts' softness, the tip balls)
+    /// does not tell a stop from the minimum.
+    pub rest_drop: f64,
+    /// The constant force on each plate, per unit of D (the part weighs 1).
+    pub push: f64,
+    /// Continuous collision detection on the part and the plates (off only to show what
+    /// the end-state check catches without it).
+    pub ccd: bool,
+    /// An end state with a peg deeper than this in the part, or the plates at rest
+    /// further than this from the exact G, is an engine fault.
+    pub fault_threshold: f64,
 }
 
 impl Default for EngineOptions {
     fn default() -> Self {
         EngineOptions {
             open_gap: 0.02,
-            point_radius: 1e-6,
+            point_radius: 1e-4,
             dt: 1.0 / 30.0,
             iterations: 16,
-            contact_hz: 60.0,
+            contact_hz: 120.0,
             rest_motion: 1e-7,
             rest_steps: 40,
             max_steps: 20_000,
+            fault_threshold: 1e-4,
+            ccd: true,
+            push: 2.5,
+            rest_drop: 2.5e-4,
         }
     }
 }
@@ -61,8 +79,6 @@ impl Default for EngineOptions {
 const PART_MASS: f64 = 1.0;
 /// "Much heavier than the part".
 const PLATE_MASS: f64 = 100.0;
-/// The constant force on each plate (per unit of D, so the motion scales with the part).
-const PUSH: f64 = 5.0;
 /// Damping rates (1/s): the part's strong damping keeps it quasi-static; the plates' makes
 /// them close at a steady speed instead of accelerating into the part.
 const PART_LIN_DAMPING: f64 = 20.0;
@@ -79,6 +95,39 @@ pub struct Frame {
     pub lower: f64,
 }
 
+/// How a squeeze ended (verify.json's `ended`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Ending {
+    /// The bodies stopped, and no pose reachable downhill on the exact G is lower by more
+    /// than the persistence tolerance.
+    Rest,
+    /// As `rest`, after one or more shakes: the engine had stopped on a slope, the part was
+    /// moved to the lowest pose a descent on the exact G reached from there, and squeezed
+    /// again.
+    Shaken,
+    /// The step budget ran out (or the shakes did) before a rest.
+    StepCap,
+    /// The part left the gripper.
+    Escaped,
+    /// The end state contradicts the geometry: a peg lies deeper than the fault threshold
+    /// in the part, or the plates at rest are not at the exact G of the simulated
+    /// geometry. Never a verdict on the analysis.
+    EngineFault,
+}
+
+impl Ending {
+    pub fn name(self) -> &'static str {
+        match self {
+            Ending::Rest => "rest",
+            Ending::Shaken => "shaken",
+            Ending::StepCap => "step_cap",
+            Ending::Escaped => "escaped",
+            Ending::EngineFault => "engine_fault",
+        }
+    }
+}
+
 /// The end of one squeeze.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SqueezeEnd {
@@ -86,13 +135,22 @@ pub struct SqueezeEnd {
     /// The part's height at rest (the model's y*).
     pub y: f64,
     pub theta: f64,
-    /// Plate distance at rest (between the two lines of tip centres).
+    /// Plate distance at rest (between the two lines of nominal tip points).
     pub g: f64,
     /// The part left the gripper: one plate holds nothing, or the plates passed each
     /// other.
     pub escaped: bool,
-    /// The squeeze came to rest within `max_steps`.
+    /// The squeeze came to rest (`rest` or `shaken`) within `max_steps`.
     pub at_rest: bool,
+    pub ending: Ending,
+    /// Times the part was moved off a slope and squeezed again.
+    pub shakes: usize,
+    /// The largest penetration of any peg into the part at the end (part units;
+    /// [`end_state`](super::end_state)).
+    pub penetration: f64,
+    /// The plate distance less the exact G of the simulated geometry at the end pose (part
+    /// units; 0 when the part escaped or G is infinite there).
+    pub plate_minus_g: f64,
     /// Contact points between the part and the pegs at rest.
     pub contacts: usize,
     pub steps: usize,
@@ -100,9 +158,18 @@ pub struct SqueezeEnd {
     pub frames: Vec<Frame>,
 }
 
+/// What one run of the engine loop saw, before the end state is checked.
+struct RawEnd {
+    escaped: bool,
+    at_rest: bool,
+    contacts: usize,
+    steps: usize,
+}
+
 /// Splits a counter-clockwise simple polygon into convex pieces (counter-clockwise): the
-/// polygon itself when it is convex, else an ear-clipping triangulation merged by
-/// Hertel-Mehlhorn.
+/// polygon itself when it is convex, else an earcut triangulation (O(n log n) on real
+/// outlines) merged by Hertel-Mehlhorn. Zero-area triangles (collinear runs) are left
+/// out: they cover nothing.
 pub fn convex_pieces(poly: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
     let n = poly.len();
     let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
@@ -111,7 +178,37 @@ pub fn convex_pieces(poly: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
     if (0..n).all(|i| cross(poly[i], poly[(i + 1) % n], poly[(i + 2) % n]) >= 0.0) {
         return vec![poly.to_vec()];
     }
-    let tris = ear_clip(poly);
+    let mut flat: Vec<u32> = Vec::with_capacity(3 * n);
+    earcut::Earcut::new().earcut(poly.iter().copied(), &[] as &[u32], &mut flat);
+    let orient = |a: usize, b: usize, c: usize| {
+        robust::orient2d(
+            robust::Coord {
+                x: poly[a][0],
+                y: poly[a][1],
+            },
+            robust::Coord {
+                x: poly[b][0],
+                y: poly[b][1],
+            },
+            robust::Coord {
+                x: poly[c][0],
+                y: poly[c][1],
+            },
+        )
+    };
+    let tris: Vec<[u32; 3]> = flat
+        .chunks_exact(3)
+        .filter_map(|t| {
+            let o = orient(t[0] as usize, t[1] as usize, t[2] as usize);
+            if o > 0.0 {
+                Some([t[0], t[1], t[2]])
+            } else if o < 0.0 {
+                Some([t[0], t[2], t[1]])
+            } else {
+                None
+            }
+        })
+        .collect();
     let pts: Vec<Vector> = poly.iter().map(|p| Vector::new(p[0], p[1])).collect();
     hertel_mehlhorn(&pts, &tris)
         .into_iter()
@@ -119,44 +216,29 @@ pub fn convex_pieces(poly: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
         .collect()
 }
 
-/// Ear clipping of a counter-clockwise simple polygon: O(n^3) at worst, fine for parts of
-/// a few hundred vertices. A vertex is an ear when it is convex and no other remaining
-/// vertex lies in (or on) its triangle.
-fn ear_clip(poly: &[[f64; 2]]) -> Vec<[u32; 3]> {
-    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
-        robust::orient2d(
-            robust::Coord { x: a[0], y: a[1] },
-            robust::Coord { x: b[0], y: b[1] },
-            robust::Coord { x: c[0], y: c[1] },
-        )
-    };
-    let mut idx: Vec<usize> = (0..poly.len()).collect();
-    let mut tris = Vec::with_capacity(poly.len().saturating_sub(2));
-    while idx.len() > 3 {
-        let m = idx.len();
-        let ear = (0..m).find(|&k| {
-            let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
-            if orient(poly[a], poly[b], poly[c]) <= 0.0 {
-                return false;
-            }
-            idx.iter().all(|&v| {
-                v == a
-                    || v == b
-                    || v == c
-                    || !(orient(poly[a], poly[b], poly[v]) >= 0.0
-                        && orient(poly[b], poly[c], poly[v]) >= 0.0
-                        && orient(poly[c], poly[a], poly[v]) >= 0.0)
+/// The part's collision shape, built once per verification and shared by every squeeze
+/// (the convex decomposition costs more than a squeeze on a part of a few thousand
+/// vertices).
+#[derive(Clone)]
+pub struct PartShape {
+    pieces: Vec<(Pose, SharedShape)>,
+}
+
+impl PartShape {
+    pub fn new(part: &Part) -> PartShape {
+        let pieces = convex_pieces(part.vertices())
+            .into_iter()
+            .filter_map(|p| {
+                let pts: Vec<Vector> = p.iter().map(|q| Vector::new(q[0], q[1])).collect();
+                SharedShape::convex_polyline(pts).map(|s| (Pose::IDENTITY, s))
             })
-        });
-        // A simple polygon always has an ear; rounding-level degeneracies (collinear
-        // runs) fall back to the first vertex, which only ever clips a zero-area sliver.
-        let k = ear.unwrap_or(0);
-        let (a, b, c) = (idx[(k + m - 1) % m], idx[k], idx[(k + 1) % m]);
-        tris.push([a as u32, b as u32, c as u32]);
-        idx.remove(k);
+            .collect();
+        PartShape { pieces }
     }
-    tris.push([idx[0] as u32, idx[1] as u32, idx[2] as u32]);
-    tris
+    /// Convex pieces in the compound.
+    pub fn pieces(&self) -> usize {
+        self.pieces.len()
+    }
 }
 
 /// The plate distance with the part placed at (x, y*, theta): G's prediction for the
@@ -192,6 +274,7 @@ impl World {
     /// `fixed`: the part cannot move (the static check).
     pub fn new(
         part: &Part,
+        shape: &PartShape,
         gripper: &Gripper,
         x: f64,
         theta: f64,
@@ -256,17 +339,10 @@ impl World {
         .linear_damping(PART_LIN_DAMPING)
         .angular_damping(PART_ANG_DAMPING)
         .can_sleep(false)
-        .ccd_enabled(true);
+        .ccd_enabled(opts.ccd);
         let part_h = world.bodies.insert(part_body);
-        let pieces: Vec<(Pose, SharedShape)> = convex_pieces(part.vertices())
-            .into_iter()
-            .filter_map(|p| {
-                let pts: Vec<Vector> = p.iter().map(|q| Vector::new(q[0], q[1])).collect();
-                SharedShape::convex_polyline(pts).map(|s| (Pose::IDENTITY, s))
-            })
-            .collect();
         let area: f64 = part.area();
-        let part_col = ColliderBuilder::compound(pieces)
+        let part_col = ColliderBuilder::compound(shape.pieces.clone())
             .density(PART_MASS / area)
             .friction(0.0)
             .friction_combine_rule(CoefficientCombineRule::Min)
@@ -293,7 +369,8 @@ impl World {
                 // body itself makes "only y" exact; the joint stays as the slide.
                 .enabled_translations(false, true)
                 .lock_rotations()
-                .can_sleep(false);
+                .can_sleep(false)
+                .ccd_enabled(opts.ccd);
             let h = world.bodies.insert(body);
             let groups = InteractionGroups::new(GROUP_PEGS, GROUP_PART, InteractionTestMode::And);
             let n_col = 4.0;
@@ -324,7 +401,7 @@ impl World {
                 .limits([-(open + 2.0 * d), 2.0 * d]);
             world.impulse_joints.insert(ground, h, joint, true);
             if let Some(b) = world.bodies.get_mut(h) {
-                b.add_force(Vector::new(0.0, -sign * PUSH * d), true);
+                b.add_force(Vector::new(0.0, -sign * opts.push * d), true);
             }
             h
         };
@@ -413,12 +490,11 @@ impl World {
         (up, lo)
     }
 
-    /// Closes the plates until everything is at rest, the part escapes, or `max_steps`.
-    /// Records a frame every `record` steps (0: none).
-    pub fn run(&mut self, record: usize) -> SqueezeEnd {
+    /// Closes the plates until everything is at rest, the part escapes, or `budget`
+    /// steps. Appends a frame every `record` steps (0: none) to `frames`.
+    fn run(&mut self, record: usize, budget: usize, frames: &mut Vec<Frame>) -> RawEnd {
         let d = self.diameter;
         let lim = self.opts.rest_motion * d;
-        let mut frames = Vec::new();
         let window = self.opts.rest_steps.max(1);
         let mut anchor = (self.part_pose(), self.plate_distance());
         let mut still = 0;
@@ -428,7 +504,7 @@ impl World {
         if record > 0 {
             frames.push(self.frame());
         }
-        while steps < self.opts.max_steps {
+        while steps < budget {
             self.world.step();
             steps += 1;
             if record > 0 && steps % record == 0 {
@@ -471,22 +547,204 @@ impl World {
         if at_rest && (up == 0 || lo == 0) {
             escaped = true;
         }
-        let [x, y, theta] = self.part_pose();
-        SqueezeEnd {
-            x,
-            y,
-            theta,
-            g: self.plate_distance(),
+        RawEnd {
             escaped,
             at_rest,
             contacts: up + lo,
             steps,
-            frames,
         }
+    }
+
+    /// The tip lines of the simulated geometry (the balls' centres) and their radius.
+    fn tip_lines(&self) -> (f64, f64) {
+        (self.plate_y(self.upper), self.plate_y(self.lower))
     }
 }
 
-/// Squeezes the part from (x, theta).
+/// The squeezes of one part in one gripper: the part's collision shape built once, and
+/// the geometry the engine simulates (point fingers as balls of `point_radius` D), whose
+/// exact G checks every end.
+pub struct Squeezer<'a> {
+    part: &'a Part,
+    gripper: &'a Gripper,
+    shape: PartShape,
+    /// The simulated gripper: the real one, or for point fingers discs of the tip balls'
+    /// radius.
+    simulated: Gripper,
+    /// The persistence tolerance (part units): how far G may rise on the way to a lower
+    /// pose ([`rest_check`]).
+    persistence: f64,
+    /// The larger of the persistence tolerance and `rest_drop` D: a stop from which a
+    /// lower pose than this below it is reachable is no rest.
+    drop: f64,
+    opts: EngineOptions,
+}
+
+/// The most shakes one squeeze gets before it is given up as `step_cap`.
+const MAX_SHAKES: usize = 4;
+
+impl<'a> Squeezer<'a> {
+    /// `persistence`: the report's persistence tolerance (part units).
+    pub fn new(
+        part: &'a Part,
+        gripper: &'a Gripper,
+        persistence: f64,
+        opts: &EngineOptions,
+    ) -> Squeezer<'a> {
+        let r = gripper.finger_radius();
+        let simulated = if r > 0.0 {
+            gripper.clone()
+        } else {
+            Gripper::new(
+                gripper.fingers(),
+                opts.point_radius * part.diameter(),
+                gripper.stroke(),
+            )
+            .unwrap_or_else(|_| gripper.clone())
+        };
+        Squeezer {
+            part,
+            gripper,
+            shape: PartShape::new(part),
+            simulated,
+            persistence,
+            drop: persistence.max(opts.rest_drop * part.diameter()),
+            opts: *opts,
+        }
+    }
+
+    /// Squeezes the part from (x, theta), recording a frame every `record` steps.
+    pub fn squeeze(&self, x: f64, theta: f64, record: usize) -> SqueezeEnd {
+        let d = self.part.diameter();
+        let ex = Exact::new(self.part, &self.simulated);
+        let fault = self.opts.fault_threshold * d;
+        let mut frames = Vec::new();
+        let (mut steps, mut shakes) = (0, 0);
+        let mut start = (x, theta);
+        loop {
+            let mut w = World::new(
+                self.part,
+                &self.shape,
+                self.gripper,
+                start.0,
+                start.1,
+                false,
+                &self.opts,
+            );
+            let raw = w.run(record, self.opts.max_steps - steps, &mut frames);
+            steps += raw.steps;
+            let pose = w.part_pose();
+            let (upper, lower) = w.tip_lines();
+            let radius = self.simulated.finger_radius();
+            let pegs = end_state::pegs(&self.simulated, radius, upper, lower, 2.0 * d);
+            let penetration = end_state::max_penetration(self.part.vertices(), pose, &pegs);
+            let held = raw.at_rest && !raw.escaped;
+            let u = ex.from_pose(pose[0], pose[2]);
+            let plate_minus_g = if held {
+                end_state::plates_against_g(&ex, u, upper - lower, fault)
+            } else {
+                0.0
+            };
+            // NaN: G is infinite all about the end pose while the plates hold the part.
+            let faulty = penetration > fault || !(plate_minus_g.abs() <= fault);
+            let mut ending = if faulty {
+                Ending::EngineFault
+            } else if raw.escaped {
+                Ending::Escaped
+            } else if !raw.at_rest {
+                Ending::StepCap
+            } else if shakes > 0 {
+                Ending::Shaken
+            } else {
+                Ending::Rest
+            };
+            if matches!(ending, Ending::Rest | Ending::Shaken) {
+                // The level the plates stand at, not G at the pose itself: at a cliff's
+                // edge (a vertex on a finger line) G there may be the cliff's top.
+                let g_here = upper - lower;
+                if let Some(down) =
+                    rest_check::lower_pose(&ex, u, g_here, self.persistence, self.drop)
+                {
+                    if shakes < MAX_SHAKES && steps < self.opts.max_steps {
+                        shakes += 1;
+                        start = ex.to_pose(down);
+                        continue;
+                    }
+                    ending = Ending::StepCap;
+                }
+            }
+            return SqueezeEnd {
+                x: pose[0],
+                y: pose[1],
+                theta: pose[2],
+                g: w.plate_distance(),
+                escaped: raw.escaped,
+                at_rest: matches!(ending, Ending::Rest | Ending::Shaken),
+                ending,
+                shakes,
+                penetration,
+                plate_minus_g,
+                contacts: raw.contacts,
+                steps,
+                frames,
+            };
+        }
+    }
+
+    /// The static check: the part held fixed at (x, theta), the plates closed on it.
+    /// Returns the end (its `g` is the plate distance at rest) and the plates' largest
+    /// drift off their line x = 0 (the prismatic joints' residual), in the part's units.
+    pub fn static_check(&self, x: f64, theta: f64) -> (SqueezeEnd, f64) {
+        let mut w = World::new(
+            self.part,
+            &self.shape,
+            self.gripper,
+            x,
+            theta,
+            true,
+            &self.opts,
+        );
+        let mut frames = Vec::new();
+        let raw = w.run(0, self.opts.max_steps, &mut frames);
+        let drift = w.plate_drift();
+        let pose = w.part_pose();
+        let ex = Exact::new(self.part, &self.simulated);
+        let (upper, lower) = w.tip_lines();
+        let d = self.part.diameter();
+        let pegs = end_state::pegs(
+            &self.simulated,
+            self.simulated.finger_radius(),
+            upper,
+            lower,
+            2.0 * d,
+        );
+        let u = ex.from_pose(pose[0], pose[2]);
+        let plate_minus_g = end_state::plates_against_g(&ex, u, upper - lower, 0.0);
+        let end = SqueezeEnd {
+            x: pose[0],
+            y: pose[1],
+            theta: pose[2],
+            g: w.plate_distance(),
+            escaped: raw.escaped,
+            at_rest: raw.at_rest,
+            ending: if raw.at_rest {
+                Ending::Rest
+            } else {
+                Ending::StepCap
+            },
+            shakes: 0,
+            penetration: end_state::max_penetration(self.part.vertices(), pose, &pegs),
+            plate_minus_g,
+            contacts: raw.contacts,
+            steps: raw.steps,
+            frames,
+        };
+        (end, drift)
+    }
+}
+
+/// Squeezes the part from (x, theta) (a [`Squeezer`] for one squeeze; the report's
+/// default persistence tolerance, 1e-4 D).
 pub fn squeeze(
     part: &Part,
     gripper: &Gripper,
@@ -495,12 +753,10 @@ pub fn squeeze(
     opts: &EngineOptions,
     record: usize,
 ) -> SqueezeEnd {
-    World::new(part, gripper, x, theta, false, opts).run(record)
+    Squeezer::new(part, gripper, 1e-4 * part.diameter(), opts).squeeze(x, theta, record)
 }
 
-/// The static check: the part held fixed at (x, theta), the plates closed on it. Returns
-/// the end (its `g` is the plate distance at rest) and the plates' largest drift off their
-/// line x = 0 (the prismatic joints' residual), in the part's units.
+/// [`Squeezer::static_check`] for one pose.
 pub fn static_check(
     part: &Part,
     gripper: &Gripper,
@@ -508,7 +764,5 @@ pub fn static_check(
     theta: f64,
     opts: &EngineOptions,
 ) -> (SqueezeEnd, f64) {
-    let mut w = World::new(part, gripper, x, theta, true, opts);
-    let end = w.run(0);
-    (end, w.plate_drift())
+    Squeezer::new(part, gripper, 1e-4 * part.diameter(), opts).static_check(x, theta)
 }

@@ -3,19 +3,25 @@
 //! report's predictions.
 //!
 //! - [`engine`]: the world (part, plates, pegs) and the squeeze loop;
+//! - [`end_state`]: the exact check of every end (penetration, plates against G), which
+//!   tells an engine fault from a verdict;
+//! - [`rest_check`]: when a stop is a rest (no descent on the exact G beyond the
+//!   persistence tolerance);
 //! - [`sample`]: the starts, deterministic for one seed;
 //! - [`check`]: the tolerances per bottom class, the verdicts and verify.json's schema;
 //! - [`pictures`]: verify.png and the animated squeezes.
 
 pub mod check;
+pub mod end_state;
 pub mod engine;
 pub mod pictures;
+pub mod rest_check;
 pub mod sample;
 
 use rayon::prelude::*;
 
 pub use check::{SqueezeRecord, Summary, VerifyReport};
-pub use engine::{EngineOptions, SqueezeEnd};
+pub use engine::{Ending, EngineOptions, SqueezeEnd, Squeezer};
 pub use sample::{Start, StartKind};
 
 use crate::analysis::Report;
@@ -76,10 +82,11 @@ pub fn verify(
     let t0 = std::time::Instant::now();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = starts.len();
+    let squeezer = Squeezer::new(part, gripper, report.persistence_tolerance, &opts.engine);
     let ends: Vec<SqueezeEnd> = starts
         .par_iter()
         .map(|s| {
-            let end = engine::squeeze(part, gripper, s.x, s.theta, &opts.engine, 0);
+            let end = squeezer.squeeze(s.x, s.theta, 0);
             tick(
                 done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                 total,
@@ -152,8 +159,7 @@ pub fn stage(
     files.push(set.stage(&name(names::VERIFY_PNG), |w| png::encode_png(&img, w))?);
     files.push(set.stage(&name(names::VERIFY_ANIMATION_PNG), |w| {
         pictures::squeeze_animation(
-            &report.part,
-            &report.gripper,
+            report,
             run,
             &opts.engine,
             ANIMATION_PANELS,

@@ -109,29 +109,29 @@ pub const FRAMES: usize = 40;
 /// Re-runs one squeeze per basin (the first start drawn for it, at most `panels` basins)
 /// recording its motion, and writes them side by side as an animated PNG to `w`.
 pub fn squeeze_animation(
-    part: &Part,
-    gripper: &Gripper,
+    report: &Report,
     run: &VerifyRun,
     opts: &EngineOptions,
     panels: usize,
     panel_px: u32,
     w: &mut dyn Write,
 ) -> std::io::Result<()> {
-    let mut chosen: Vec<(f64, f64)> = vec![];
+    let mut chosen: Vec<(f64, f64, usize)> = vec![];
     let mut seen = std::collections::HashSet::new();
-    for s in &run.starts {
+    for (s, e) in run.starts.iter().zip(&run.ends) {
         if chosen.len() < panels && seen.insert(s.basin) {
-            chosen.push((s.x, s.theta));
+            chosen.push((s.x, s.theta, e.steps));
         }
     }
-    // Each squeeze's motion resampled to FRAMES frames (the last held).
+    // Each squeeze's motion resampled to FRAMES frames (the last held): the steps of each
+    // are known from the run, so every squeeze runs once more, recorded.
+    let (part, gripper) = (&report.part, &report.gripper);
+    let squeezer = engine::Squeezer::new(part, gripper, report.persistence_tolerance, opts);
     let movies: Vec<Vec<Frame>> = chosen
         .iter()
-        .map(|&(x, theta)| {
-            let rough = engine::squeeze(part, gripper, x, theta, opts, 0).steps;
-            let every = (rough / FRAMES).max(1);
-            let end = engine::squeeze(part, gripper, x, theta, opts, every);
-            end.frames
+        .map(|&(x, theta, steps)| {
+            let every = (steps / FRAMES).max(1);
+            squeezer.squeeze(x, theta, every).frames
         })
         .collect();
     let n = movies.len().max(1) as u32;

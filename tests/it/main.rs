@@ -27,3 +27,4 @@ mod kink;
 mod numerics;
 mod outputs;
 mod verify;
+mod verify_concave;

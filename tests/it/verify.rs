@@ -43,8 +43,15 @@ fn static_plates_close_to_g_on_every_bundled_part() {
                 end.at_rest && !end.escaped,
                 "{name} at ({x}, {theta}): {end:?}"
             );
+            // Against the simulated geometry (point fingers as balls of 1e-4 D) within the
+            // engine-fault threshold, and against the point fingers' G within the
+            // checker's plate tolerance.
             assert!(
-                (end.g - g).abs() <= 1e-4 * d,
+                end.plate_minus_g.abs() <= 1e-4 * d && end.penetration <= 1e-4 * d,
+                "{name} at ({x}, {theta}): {end:?}"
+            );
+            assert!(
+                (end.g - g).abs() <= 1e-3 * d,
                 "{name} at ({x}, {theta}): plates at {} for G = {g} ({:.2e} D)",
                 end.g,
                 (end.g - g) / d
@@ -183,7 +190,7 @@ fn same_seed_same_verify_json() {
         let o = VerifyOptions { seed, ..opts };
         let (_, run, _) =
             formcage::pipeline::verify_report_job(&ev, &dir, &o, &|_, _| {}, &out).unwrap();
-        assert_eq!(run.report.schema_version, 1);
+        assert_eq!(run.report.schema_version, 2);
         files.push(read(&out));
     }
     assert_eq!(files[0], files[1]);
