@@ -11,6 +11,11 @@ use crate::error::{Error, Result};
 /// two million vertices of a part file.
 pub const MAX_TEXT_BYTES: u64 = 64 << 20;
 
+/// The largest report.json `verify --report` reads: 4 GiB, far beyond what `analyze`
+/// writes (cage outlines are stored once and simplified: a few MiB for 100 basins of a
+/// 10,000-vertex part), so that any report formcage wrote is read, given the memory.
+pub const MAX_REPORT_BYTES: u64 = 4 << 30;
+
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |error| Error::Io {
         path: path.to_path_buf(),

@@ -162,7 +162,7 @@ def test_analyze_equals_cli_report(tmp_path, name):
     assert list(report) == [
         "schema_version", "part", "gripper", "grid", "persistence_tolerance",
         "dropped_minima", "omitted_basins", "omitted", "screened", "border_escape",
-        "notes", "basins",
+        "notes", "basins", "cages",
     ]
     assert report == ref
     assert report == json.loads((tmp_path / "cli" / "report.json").read_text())
@@ -435,4 +435,4 @@ def test_readme_shard_example_covers_every_part_once(tmp_path):
         assert sorted(p.name for p in written[i]) == names[i::2]
     # Each report is the part's analysis.
     one = json.loads((tmp_path / "out" / "triangle.json").read_text())
-    assert one["part"]["name"] == "triangle" and one["schema_version"] == 1
+    assert one["part"]["name"] == "triangle" and one["schema_version"] == 2

@@ -74,7 +74,7 @@ fn cage_report(surface: &Surface, id: usize, cage: &GridCage) -> Cage {
             wraps: cage.j_start + cage.j_len > nt,
             full_turn: cage.j_len == nt,
         },
-        outline: basins::outline(surface, cage),
+        outline: basins::simplified(basins::outline(surface, cage), ax.dx(), ax.dtheta()),
     }
 }
 
@@ -611,8 +611,9 @@ pub fn analyze(
             "{unreached} squeeze(s) ended at no reported basin; each says why in its reason"
         ));
     }
+    let cages = super::schema::cage_outlines(&out);
     Ok(Report {
-        schema_version: 1,
+        schema_version: super::schema::SCHEMA_VERSION,
         part: part.clone(),
         gripper: gripper.clone(),
         grid: ax,
@@ -624,6 +625,7 @@ pub fn analyze(
         border_escape: border,
         notes,
         basins: out,
+        cages,
         verification: None,
     })
 }

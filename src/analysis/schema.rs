@@ -37,7 +37,11 @@ pub struct Cage {
     /// cells * dx * dtheta.
     pub area: f64,
     pub bbox: BBox,
-    /// Boundary polylines, (x, theta) points.
+    /// Boundary polylines, (x, theta) points, simplified to within half a grid cell
+    /// (`basins::simplified`). In memory on every basin; in report.json (version 2) once
+    /// per cage, in the report's `cages` (version 1 wrote it on every basin, and is read
+    /// either way: [`Report::restore_outlines`]).
+    #[serde(default, skip_serializing)]
     pub outline: Vec<Vec<[f64; 2]>>,
 }
 
@@ -123,10 +127,57 @@ pub struct Report {
     pub border_escape: bool,
     pub notes: Vec<String>,
     pub basins: Vec<BasinReport>,
+    /// Each cage's outline once (version 2), in the order of the cages' ids.
+    #[serde(default)]
+    pub cages: Vec<CageOutline>,
     /// The rigid-body check of these predictions (`analyze --verify N`, `verify`): its
     /// summary; verify.json beside the report has every squeeze. Absent when not run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verification: Option<crate::verify::Summary>,
+}
+
+/// report.json's version (2: cage outlines stored once per cage in `cages` and
+/// simplified to within half a grid cell, no longer on every basin).
+pub const SCHEMA_VERSION: u32 = 2;
+
+/// One cage's outline in report.json.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CageOutline {
+    pub id: usize,
+    pub outline: Vec<Vec<[f64; 2]>>,
+}
+
+/// The outline of every cage the basins name, once each, by id.
+pub fn cage_outlines(basins: &[BasinReport]) -> Vec<CageOutline> {
+    let mut by_id = std::collections::BTreeMap::new();
+    for b in basins {
+        by_id
+            .entry(b.cage.id)
+            .or_insert_with(|| b.cage.outline.clone());
+    }
+    by_id
+        .into_iter()
+        .map(|(id, outline)| CageOutline { id, outline })
+        .collect()
+}
+
+impl Report {
+    /// After reading report.json: every basin's `cage.outline` from the report's `cages`
+    /// (version 2), or the report's `cages` from the basins' outlines (version 1), so
+    /// that both versions read into the same report.
+    pub fn restore_outlines(&mut self) {
+        if self.cages.is_empty() {
+            self.cages = cage_outlines(&self.basins);
+            return;
+        }
+        let by_id: std::collections::HashMap<usize, &CageOutline> =
+            self.cages.iter().map(|c| (c.id, c)).collect();
+        for b in &mut self.basins {
+            if let Some(c) = by_id.get(&b.cage.id) {
+                b.cage.outline = c.outline.clone();
+            }
+        }
+    }
 }
 
 /// Why a grid minimum is not a basin of its own.

@@ -177,9 +177,25 @@ pub fn stage(
 /// Reads the report.json of an analysis folder.
 pub fn read_report(dir: &std::path::Path) -> crate::Result<Report> {
     let path = dir.join(crate::output::names::REPORT_JSON);
-    let text = crate::input::read_text(&path)?;
-    serde_json::from_str(&text).map_err(|e| crate::Error::Format {
+    // The parsed report takes a few times its text in memory.
+    let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+    let usable = crate::model::grid::available_memory() / 4 * 3;
+    if len.saturating_mul(4) > usable {
+        return Err(crate::Error::Format {
+            path,
+            message: format!(
+                "is {} MiB; reading it needs about {} MiB of memory, {} MiB are available",
+                len >> 20,
+                (len * 4) >> 20,
+                usable >> 20
+            ),
+        });
+    }
+    let bytes = crate::input::read_bytes(&path, crate::input::MAX_REPORT_BYTES)?;
+    let mut report: Report = serde_json::from_slice(&bytes).map_err(|e| crate::Error::Format {
         path,
         message: format!("not a formcage report: {e}"),
-    })
+    })?;
+    report.restore_outlines();
+    Ok(report)
 }

@@ -24,7 +24,7 @@ fn report_json_has_the_issue_fields_sorted_by_depth() {
     };
     let r = analyze(&s, &p, &g, &opts).unwrap();
     let j: serde_json::Value = serde_json::to_value(&r).unwrap();
-    assert_eq!(j["schema_version"], 1);
+    assert_eq!(j["schema_version"], 2);
     for k in REPORT_KEYS {
         assert!(!j[k].is_null(), "{k}");
     }
@@ -35,9 +35,16 @@ fn report_json_has_the_issue_fields_sorted_by_depth() {
             assert!(!b[k].is_null(), "{k}");
         }
         assert!(["v", "round", "flat"].contains(&b["bottom"].as_str().unwrap()));
-        assert!(b["cage"]["outline"]
+        // The outline is stored once per cage, in the report's `cages`, not on the basin.
+        assert!(b["cage"]["outline"].is_null());
+        let id = b["cage"]["id"].as_u64().unwrap();
+        let cage = j["cages"]
             .as_array()
-            .is_some_and(|o| !o.is_empty()));
+            .unwrap()
+            .iter()
+            .find(|c| c["id"].as_u64() == Some(id))
+            .expect("the basin's cage in cages");
+        assert!(cage["outline"].as_array().is_some_and(|o| !o.is_empty()));
         let st = &b["stepped"];
         let cap = b["capture_level"].as_f64().unwrap();
         let lvl = st["level"].as_f64().unwrap();
@@ -90,4 +97,27 @@ fn pictures_show_cages_minima_and_contacts() {
         img.save(format!("{dir}/cages.png")).unwrap();
         pose.save(format!("{dir}/pose.png")).unwrap();
     }
+}
+
+/// report.json stores each cage's outline once (version 2) and reads back into the same
+/// report; a version-1 report (the outline on every basin, no `cages`) reads into it too.
+#[test]
+fn cage_outlines_are_stored_once_and_both_versions_read_back() {
+    let (p, g, s) = setup();
+    let r = analyze(&s, &p, &g, &AnalyzeOptions::default()).unwrap();
+    let text = serde_json::to_string(&r).unwrap();
+    let mut back: formcage::analysis::Report = serde_json::from_str(&text).unwrap();
+    back.restore_outlines();
+    assert_eq!(back, r);
+    // Version 1: outlines on the basins, no cages.
+    let mut v1: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v1["schema_version"] = 1.into();
+    v1.as_object_mut().unwrap().remove("cages");
+    for (k, b) in v1["basins"].as_array_mut().unwrap().iter_mut().enumerate() {
+        b["cage"]["outline"] = serde_json::to_value(&r.basins[k].cage.outline).unwrap();
+    }
+    let mut old: formcage::analysis::Report = serde_json::from_value(v1).unwrap();
+    old.restore_outlines();
+    assert_eq!(old.basins, r.basins);
+    assert_eq!(old.cages, r.cages);
 }

@@ -328,7 +328,7 @@ fn analyze_writes_the_report_and_reuses_a_surface() {
     let on_disk: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
     assert_eq!(report, on_disk);
-    assert_eq!(report["schema_version"], 1);
+    assert_eq!(report["schema_version"], 2);
     assert!(report["persistence_tolerance"].as_f64().unwrap() > 0.0);
     let basins = report["basins"].as_array().unwrap();
     assert!(!basins.is_empty(), "the triangle has a basin");

@@ -31,7 +31,7 @@ mod sweep;
 
 pub use cages::{cages, funnel_levels, stepped_capture, GridCage};
 pub use oracle::sweep_by_cells;
-pub use outline::outline;
+pub use outline::{outline, simplified};
 pub use sweep::sweep;
 
 const ROOT: u32 = 0x8000_0000;

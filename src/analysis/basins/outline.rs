@@ -173,3 +173,133 @@ pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
     }
     lines
 }
+
+/// Simplifies each polyline of an outline to within half a grid cell (Douglas-Peucker,
+/// distances measured in cells: x / dx and theta / dtheta), keeping its end points. The
+/// marching-squares outline has a point on every grid edge it crosses; the simplified one
+/// stays within half a cell of it, the resolution the grid resolves the cage at, with a
+/// point only where the boundary turns (a staircase along a straight stretch of the
+/// boundary becomes one segment).
+pub fn simplified(lines: Vec<Vec<[f64; 2]>>, dx: f64, dtheta: f64) -> Vec<Vec<[f64; 2]>> {
+    let (sx, st) = (1.0 / dx, 1.0 / dtheta);
+    lines
+        .into_iter()
+        .map(|l| {
+            let cells: Vec<[f64; 2]> = l.iter().map(|p| [p[0] * sx, p[1] * st]).collect();
+            douglas_peucker(&cells, 0.5)
+                .into_iter()
+                .map(|k| l[k])
+                .collect()
+        })
+        .collect()
+}
+
+/// The indices Douglas-Peucker keeps of `p` within `tol` (iterative; the ends always). A
+/// closed polyline (first point equal to the last) is split at the point farthest from
+/// its start first, so that both halves have distinct ends.
+fn douglas_peucker(p: &[[f64; 2]], tol: f64) -> Vec<usize> {
+    let n = p.len();
+    if n <= 2 {
+        return (0..n).collect();
+    }
+    let dist2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+    let seg_dist = |q: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let l2 = dx * dx + dy * dy;
+        let t = if l2 > 0.0 {
+            (((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        dist2(q, [a[0] + t * dx, a[1] + t * dy]).sqrt()
+    };
+    let mut keep = vec![false; n];
+    keep[0] = true;
+    keep[n - 1] = true;
+    let mut stack = vec![(0, n - 1)];
+    if dist2(p[0], p[n - 1]) == 0.0 {
+        let far = (1..n - 1)
+            .max_by(|&a, &b| dist2(p[0], p[a]).total_cmp(&dist2(p[0], p[b])))
+            .unwrap_or(0);
+        keep[far] = true;
+        stack = vec![(0, far), (far, n - 1)];
+    }
+    while let Some((a, b)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        let (k, d) = (a + 1..b)
+            .map(|k| (k, seg_dist(p[k], p[a], p[b])))
+            .max_by(|x, y| x.1.total_cmp(&y.1))
+            .unwrap_or((a, 0.0));
+        if d > tol {
+            keep[k] = true;
+            stack.push((a, k));
+            stack.push((k, b));
+        }
+    }
+    (0..n).filter(|&k| keep[k]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_zig_zag_becomes_its_diagonal_within_half_a_cell() {
+        // A zig-zag along the diagonal, 0.3 cells either side of it, in cells of 0.1 x
+        // 0.01 (marching squares' points wander so about a straight boundary).
+        let l: Vec<[f64; 2]> = (0..40)
+            .map(|k| {
+                let off = if k % 2 == 0 { 0.3 } else { -0.3 };
+                [0.1 * (k as f64 + off), 0.01 * k as f64]
+            })
+            .collect();
+        let s = simplified(vec![l.clone()], 0.1, 0.01);
+        assert!(s[0].len() <= 4, "{:?}", s[0]);
+        assert_eq!((s[0][0], s[0][s[0].len() - 1]), (l[0], l[l.len() - 1]));
+        // Every point of the zig-zag within half a cell of the simplified line.
+        let cell = |p: [f64; 2]| [p[0] / 0.1, p[1] / 0.01];
+        for q in &l {
+            let d = s[0]
+                .windows(2)
+                .map(|w| {
+                    let (a, b, q) = (cell(w[0]), cell(w[1]), cell(*q));
+                    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                    let t = (((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / (dx * dx + dy * dy))
+                        .clamp(0.0, 1.0);
+                    (q[0] - a[0] - t * dx).hypot(q[1] - a[1] - t * dy)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(d <= 0.5 + 1e-9, "{q:?} is {d} cells off");
+        }
+        // A unit staircase is not straight to half a cell: its corners stay.
+        let stairs: Vec<[f64; 2]> = (0..8)
+            .flat_map(|k| {
+                [
+                    [0.1 * k as f64, 0.01 * k as f64],
+                    [0.1 * (k + 1) as f64, 0.01 * k as f64],
+                ]
+            })
+            .collect();
+        let kept = simplified(vec![stairs.clone()], 0.1, 0.01)[0].len();
+        assert!(kept > 2 && kept < stairs.len(), "{kept}");
+        // A square loop keeps its four corners.
+        let sq: Vec<[f64; 2]> = vec![
+            [0.0, 0.0],
+            [0.5, 0.0],
+            [1.0, 0.0],
+            [1.0, 0.1],
+            [1.0, 0.2],
+            [0.5, 0.2],
+            [0.0, 0.2],
+            [0.0, 0.1],
+            [0.0, 0.0],
+        ];
+        let s = simplified(vec![sq], 0.1, 0.01);
+        assert_eq!(
+            s[0],
+            vec![[0.0, 0.0], [1.0, 0.0], [1.0, 0.2], [0.0, 0.2], [0.0, 0.0]]
+        );
+    }
+}

@@ -46,13 +46,14 @@ pub fn formcage_bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_formcage"))
 }
 
-/// The top-level keys of report.json besides `schema_version` (which is 1).
-pub const REPORT_KEYS: [&str; 6] = [
+/// The top-level keys of report.json besides `schema_version` (which is 2).
+pub const REPORT_KEYS: [&str; 7] = [
     "part",
     "gripper",
     "grid",
     "persistence_tolerance",
     "basins",
+    "cages",
     "border_escape",
 ];
 
