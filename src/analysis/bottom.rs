@@ -139,6 +139,9 @@ pub struct Exact<'a> {
     /// a crawl over to the solve ([`descend_or_solve`]; see
     /// [`without_travel`](Self::without_travel)).
     travel: bool,
+    /// Whether a refinement that keeps snapping to a cliff's foot slides along the cliff
+    /// ([`SLIDE_SNAPS`]; see [`without_slides`](Self::without_slides)).
+    slides: bool,
     /// The part's convex hull (counter-clockwise) and the largest |x| + |y| of its
     /// vertices, built on first use: where a finger of each plate lies inside its extent,
     /// no nearby pose escapes ([`touches_escape`]).
@@ -161,6 +164,7 @@ impl<'a> Exact<'a> {
             proofs: true,
             kinks: true,
             travel: true,
+            slides: true,
             hull: std::sync::OnceLock::new(),
         }
     }
@@ -177,6 +181,13 @@ impl<'a> Exact<'a> {
     /// compare the travelling descent's ends with.
     pub fn without_travel(mut self) -> Self {
         self.travel = false;
+        self
+    }
+    /// The same evaluator, with a refinement that keeps snapping to a cliff's foot going
+    /// on round by round as it did before [`SLIDE_SNAPS`] (no slide along the cliff),
+    /// which the tests compare the slide's ends and costs with.
+    pub fn without_slides(mut self) -> Self {
+        self.slides = false;
         self
     }
     /// The same evaluator, with every descent and ring sampling all its points (no
@@ -1313,6 +1324,21 @@ pub fn along_vertex_lines(
     reach: f64,
     h0: f64,
 ) -> Option<([f64; 2], f64)> {
+    along_vertex_lines_within(ex, u, g, reach, h0, 1e3 * reach.max(h0), f64::INFINITY)
+}
+
+/// [`along_vertex_lines`], each search ending once it is more than `travel` (in rho theta)
+/// from u and taking steps of at most `max_step` (in rho theta; infinity: unbounded, as
+/// `along_vertex_lines`, whose searches stop 1e3 `reach.max(h0)` from u).
+fn along_vertex_lines_within(
+    ex: &Exact,
+    u: [f64; 2],
+    g: f64,
+    reach: f64,
+    h0: f64,
+    travel: f64,
+    max_step: f64,
+) -> Option<([f64; 2], f64)> {
     let (x, theta) = ex.to_pose(u);
     let verts = ex.part.vertices();
     let n = verts.len();
@@ -1342,6 +1368,7 @@ pub fn along_vertex_lines(
             };
             let (mut ub, mut gb) = at(theta);
             let mut step = (h0 / ex.rho).max(1e-9);
+            let step_cap = max_step / ex.rho;
             let t_min = 1e-13;
             let mut t = theta;
             let mut evals = 0;
@@ -1363,9 +1390,13 @@ pub fn along_vertex_lines(
                         break;
                     }
                 }
-                step = if moved { step * 2.0 } else { step * 0.5 };
+                step = if moved {
+                    (step * 2.0).min(step_cap)
+                } else {
+                    step * 0.5
+                };
                 // Stay near where the search started (this is a local refinement).
-                if (t - theta).abs() * ex.rho > 1e3 * reach.max(h0) {
+                if (t - theta).abs() * ex.rho > travel {
                     break;
                 }
             }
@@ -1581,6 +1612,8 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
     let mut anchor: Option<([f64; 2], f64)> = None;
     let mut converged = false;
     let mut sharp = false;
+    // Rounds in a row that ended in a snap to a cliff's foot ([`SLIDE_SNAPS`]).
+    let mut snapped = 0usize;
     for _round in 0..120 {
         let (uc, gc, n, kinked) = if ex.kinks {
             descend_quick(ex, u, h0, spacing, h_min)
@@ -1611,9 +1644,21 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
                 anchor = Some((p, gp));
                 steps += 1;
                 h0 = (1e-6 * ex.rho).max(h_min * 4.0);
+                snapped += 1;
+                if ex.slides && snapped >= SLIDE_SNAPS {
+                    if let Some((q, gq)) = slide_along_cliff(ex, u, g - settle, h0, spacing) {
+                        u = q;
+                        g = gq;
+                        anchor = None;
+                        steps += 1;
+                        h0 = (spacing * 0.25).max(h_min * 4.0);
+                        snapped = 0;
+                    }
+                }
                 continue;
             }
         }
+        snapped = 0;
         // Along a valley or a cliff foot where a vertex sits on a finger's line?
         let along = (!kinked)
             .then(|| along_vertex_lines(ex, u, g - settle, 1e-6 * ex.rho, h0))
@@ -1691,6 +1736,32 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
         converged,
         sharp: sharp && converged,
     }
+}
+
+/// Rounds in a row ending in a snap to a cliff's foot after which [`refine`] slides along
+/// the cliff ([`slide_along_cliff`]). Where G falls along the foot of a curved cliff (a
+/// vertex on a finger's line as the part turns), each round's descent gains a few
+/// hundredths of a spacing before the wall stops it (the corner solve's linear wall cuts
+/// the curve, its steps are refused past ~1e-3 mm; the pattern search's cone along the
+/// foot is too narrow for its 16 directions), and the refinement crawled down the foot:
+/// 1.4 million steps, 11 s, for one grid minimum of a random star-shaped 500-gon whose
+/// foot runs 2.6 spacings to its corner. The refinements of the bundled parts, the
+/// jagged and regular n-gons and the random polygons snap at most three rounds in a row.
+const SLIDE_SNAPS: usize = 4;
+
+/// Follows the cliff feet through u ([`along_vertex_lines`]: the curves where a vertex
+/// within 1e-6 rho of a finger's line stays on it) up to a grid spacing from u, in steps
+/// of at most a sixteenth of one (the pattern search's longest, so the test against
+/// crossing a wall, the midpoint not higher, looks as closely as a descent's does).
+/// Returns the lowest point if it is lower than `g`.
+fn slide_along_cliff(
+    ex: &Exact,
+    u: [f64; 2],
+    g: f64,
+    h0: f64,
+    spacing: f64,
+) -> Option<([f64; 2], f64)> {
+    along_vertex_lines_within(ex, u, g, 1e-6 * ex.rho, h0, spacing, spacing / 16.0)
 }
 
 /// Classifies the bottom at the refined minimum u; returns the class and the least

@@ -15,6 +15,7 @@ mod analysis_trust;
 mod batch;
 mod bench;
 mod cli;
+mod cliffs;
 mod design;
 mod envelope;
 mod eval_cpu;
