@@ -1745,8 +1745,8 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
 /// the curve, its steps are refused past ~1e-3 mm; the pattern search's cone along the
 /// foot is too narrow for its 16 directions), and the refinement crawled down the foot:
 /// 1.4 million steps, 11 s, for one grid minimum of a random star-shaped 500-gon whose
-/// foot runs 2.6 spacings to its corner. The refinements of the bundled parts, the
-/// jagged and regular n-gons and the random polygons snap at most three rounds in a row.
+/// foot runs 2.6 spacings to its corner. The bundled parts (point fingers and discs of
+/// 0.5 and 2) and a random 5,000-gon never snap this often: their reports are unchanged.
 const SLIDE_SNAPS: usize = 4;
 
 /// Follows the cliff feet through u ([`along_vertex_lines`]: the curves where a vertex
