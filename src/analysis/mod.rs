@@ -10,6 +10,7 @@ pub mod closure;
 pub mod edge_tree;
 pub mod floor;
 pub mod kink;
+pub mod no_basin;
 pub mod report;
 pub mod schema;
 pub mod screen;

@@ -611,6 +611,16 @@ pub fn analyze(
             "{unreached} squeeze(s) ended at no reported basin; each says why in its reason"
         ));
     }
+    if out.is_empty() {
+        let counts = super::no_basin::Counts {
+            grid_minima: sw.basins.len() + sw.dropped,
+            dropped_by_grid: sw.dropped,
+            shallow,
+            screened_out: screened.dropped,
+            persistence_tolerance: tol,
+        };
+        notes.push(super::no_basin::reason(surface, &counts));
+    }
     let cages = super::schema::cage_outlines(&out);
     Ok(Report {
         schema_version: super::schema::SCHEMA_VERSION,

@@ -185,18 +185,26 @@ pub fn max_penetration(vertices: &[[f64; 2]], pose: [f64; 3], pegs: &[Peg]) -> f
 }
 
 /// The plate distance `plates` against the exact G near the end pose `u` (in (x, rho
-/// theta)): 0 when some pose within `reach` of u (sampled: u itself and 16 directions at
-/// reach / 4, reach / 2 and reach) has G on either side of it, else the signed gap to the
-/// nearest sampled G (negative: the plates are closer than any of those poses allows). G
-/// jumps at a cliff (a vertex of the part crossing a finger line), where an end within
-/// the engine's resolution of the edge is no fault; an end beyond `reach` of any
-/// consistent pose is.
+/// theta)): 0 when some pose within `reach` of u (sampled: u itself and 32 directions at
+/// 1/8, 1/4, 1/2, 3/4 and all of reach) has G on either side of it, else the signed gap
+/// to the nearest sampled G (negative: the plates are closer than any of those poses
+/// allows). G jumps at a cliff (a vertex or an edge of the part crossing a finger line),
+/// where an end within the engine's resolution of the edge is no fault; an end beyond
+/// `reach` of any consistent pose is. The caller's reach is the fault threshold plus
+/// twice the end's penetration: a peg pressed into the side of the part by p is p from
+/// a pose where it only touches, and there G may be on the cliff's other side.
 pub fn plates_against_g(ex: &Exact, u: [f64; 2], plates: f64, reach: f64) -> f64 {
     let mut lo = ex.g(u);
     let mut hi = lo;
-    for k in 0..16 {
-        let a = std::f64::consts::TAU * k as f64 / 16.0;
-        for r in [0.25 * reach, 0.5 * reach, reach] {
+    for k in 0..32 {
+        let a = std::f64::consts::TAU * k as f64 / 32.0;
+        for r in [
+            0.125 * reach,
+            0.25 * reach,
+            0.5 * reach,
+            0.75 * reach,
+            reach,
+        ] {
             let g = ex.g([u[0] + r * a.cos(), u[1] + r * a.sin()]);
             if g.is_finite() {
                 lo = lo.min(g);

@@ -641,7 +641,7 @@ impl<'a> Squeezer<'a> {
             let held = raw.at_rest && !raw.escaped;
             let u = ex.from_pose(pose[0], pose[2]);
             let plate_minus_g = if held {
-                end_state::plates_against_g(&ex, u, upper - lower, fault)
+                end_state::plates_against_g(&ex, u, upper - lower, fault + 2.0 * penetration)
             } else {
                 0.0
             };

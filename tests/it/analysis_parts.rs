@@ -116,3 +116,32 @@ fn v_bottom_and_form_closure_agree_with_disc_fingers() {
     eprintln!("disc fingers: {four} four-contact basins ({v} v), {other} others");
     assert!(four >= 10 && v >= 3, "too few cases: {four} {v}");
 }
+
+/// A 290 x 72 bar between fingers at +-100 has no basin (it slides out along x at every
+/// angle), and the report says so in its notes instead of an empty list alone.
+#[test]
+fn no_basin_says_why() {
+    let part = formcage::Part::from_vertices(
+        "bar",
+        "mm",
+        &[[0.0, 0.0], [290.0, 0.0], [290.0, 72.0], [0.0, 72.0]],
+        formcage::Origin::Centroid,
+    )
+    .unwrap();
+    let gripper =
+        formcage::Gripper::new([-100.0, 100.0, -100.0, 100.0], 0.0, Default::default()).unwrap();
+    let (lo, hi) = formcage::pipeline::default_x_range(&part, &gripper);
+    let axes = formcage::GridAxes::new(lo, hi, 256, 360).unwrap();
+    let s = formcage::eval::cpu::evaluate(&part, &gripper, &axes);
+    let r = formcage::analysis::analyze(&s, &part, &gripper, &Default::default()).unwrap();
+    assert!(r.basins.is_empty(), "{} basins", r.basins.len());
+    let note = r
+        .notes
+        .iter()
+        .find(|n| n.starts_with("no basin"))
+        .expect("a note");
+    assert!(
+        note.contains("slides") || note.contains("pushes the part out"),
+        "{note}"
+    );
+}

@@ -16,6 +16,7 @@ mod batch;
 mod bench;
 mod cli;
 mod cliffs;
+mod corpus;
 mod design;
 mod envelope;
 mod eval_cpu;
