@@ -1,7 +1,7 @@
 //! Verifies a part file with engine settings from the environment and prints the summary
 //! (a development aid for tuning the engine): `cargo run --example verify_probe -- PART
 //! F1,F2,F3,F4 [STARTS]`, with VERIFY_PUSH, VERIFY_HZ, VERIFY_TIP (point radius in D),
-//! VERIFY_DT, VERIFY_ITER overriding `EngineOptions`.
+//! VERIFY_DT, VERIFY_ITER, VERIFY_REST (rest_motion) overriding `EngineOptions`.
 use formcage::analysis::{analyze, AnalyzeOptions};
 use formcage::eval::cpu;
 use formcage::verify::{self, EngineOptions, VerifyOptions};
@@ -27,6 +27,7 @@ fn main() {
     engine.point_radius = env("VERIFY_TIP").unwrap_or(engine.point_radius);
     engine.dt = env("VERIFY_DT").unwrap_or(engine.dt);
     engine.iterations = env("VERIFY_ITER").map_or(engine.iterations, |v| v as usize);
+    engine.rest_motion = env("VERIFY_REST").unwrap_or(engine.rest_motion);
     let opts = VerifyOptions {
         starts,
         basins: Some(12),

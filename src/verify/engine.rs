@@ -34,9 +34,11 @@ pub struct EngineOptions {
     pub contact_hz: f64,
     /// Solver iterations per step.
     pub iterations: usize,
-    /// The squeeze ends when the plates, the part and its turn (times the part's radius)
-    /// have all moved less than `rest_motion` D over each of two consecutive windows of
-    /// `rest_steps` steps.
+    /// The engine loop stops when the plates, the part and its turn (times the part's
+    /// radius) have all moved less than `rest_motion` D over each of two consecutive
+    /// windows of `rest_steps` steps; whether the stop is a rest is the rest check's call
+    /// (`rest_check`), so a part creeping along a flat bottom no longer runs to the step
+    /// cap.
     pub rest_motion: f64,
     pub rest_steps: usize,
     /// The squeeze is given up (not at rest) after this many steps, shakes included.
@@ -64,7 +66,7 @@ impl Default for EngineOptions {
             dt: 1.0 / 30.0,
             iterations: 16,
             contact_hz: 120.0,
-            rest_motion: 1e-7,
+            rest_motion: 1e-6,
             rest_steps: 40,
             max_steps: 20_000,
             fault_threshold: 1e-4,

@@ -69,13 +69,12 @@ fn the_corpus_holds_at_least_30_sourced_fixtures_that_all_exist() {
 /// them), each with the class of its disagreement. Every other part must verify clean;
 /// these may fail only in their class, and a listed part that verifies clean fails the
 /// test so that the list stays true.
-const OPEN: [(&str, Class); 10] = [
+const OPEN: [(&str, Class); 9] = [
     ("openscad_example008_E.dxf", Class::SteepWallFault),
     ("sil_horse_riding.json", Class::SteepWallFault),
     ("openbionics_phalanx.dxf", Class::SteepWallFault),
     ("sil_star7.json", Class::SteepWallFault),
     ("openbionics_toothed_tab.dxf", Class::Unsettled),
-    ("sil_puzzle_piece.json", Class::Unsettled),
     ("sil_goblet.json", Class::Unsettled),
     ("fontawesome_horse.svg", Class::RestElsewhere),
     ("sil_horse.json", Class::RestElsewhere),
