@@ -76,7 +76,8 @@ fn outward(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [dy / l, -dx / l]
 }
 
-fn closest_on_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+/// The point of segment (a, b) closest to p.
+pub(crate) fn closest_on_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l2 = dx * dx + dy * dy;
     let t = if l2 > 0.0 {

@@ -137,7 +137,7 @@ pub struct Report {
 }
 
 /// report.json's version (2: cage outlines stored once per cage in `cages` and
-/// simplified to within half a grid cell, no longer on every basin).
+/// simplified to within half a grid cell, instead of on every basin).
 pub const SCHEMA_VERSION: u32 = 2;
 
 /// One cage's outline in report.json.

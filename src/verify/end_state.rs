@@ -15,6 +15,7 @@
 //! it crosses into it (sd is 1-Lipschitz along the ray).
 
 use crate::analysis::bottom::Exact;
+use crate::analysis::closure::closest_on_segment;
 use crate::model::Gripper;
 
 /// A peg in the world frame: its tip centre, the direction of its shaft (+1: up, the
@@ -56,14 +57,8 @@ pub fn pegs(gripper: &Gripper, radius: f64, upper: f64, lower: f64, length: f64)
 }
 
 fn seg_point_dist(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
+    let q = closest_on_segment(p, a, b);
+    (p[0] - q[0]).hypot(p[1] - q[1])
 }
 
 /// Distance from p to the polygon's boundary.

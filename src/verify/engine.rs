@@ -37,8 +37,7 @@ pub struct EngineOptions {
     /// The engine loop stops when the plates, the part and its turn (times the part's
     /// radius) have all moved less than `rest_motion` D over each of two consecutive
     /// windows of `rest_steps` steps; whether the stop is a rest is the rest check's call
-    /// (`rest_check`), so a part creeping along a flat bottom no longer runs to the step
-    /// cap.
+    /// (`rest_check`), so this only has to tell that the bodies have all but stopped.
     pub rest_motion: f64,
     pub rest_steps: usize,
     /// The squeeze is given up (not at rest) after this many steps, shakes included.
@@ -325,9 +324,9 @@ impl World {
         // peg; each step's contacts are recomputed.
         ip.contact_recycling = false;
         // Stiffer contacts than the engine's 30 Hz: at rest each contact is a spring
-        // compressed by its share of the push, and at 30 Hz (with the push below) the
-        // part sank 2e-3 D into the pegs; at 60 Hz and a tenth of that push, below 1e-4 D.
-        // Stiffer still (300 Hz) no longer comes to rest at this step.
+        // compressed by its share of the push, so the pegs sink into the part by about
+        // push / frequency^2; the defaults keep that near 1e-5 D, a tenth of the tip
+        // balls' radius (BENCHMARKS.md has the settings tried).
         ip.contact_softness.natural_frequency = opts.contact_hz;
 
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());

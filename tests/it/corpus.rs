@@ -92,7 +92,10 @@ enum Class {
     /// shaken four times) or rested beside it.
     Unsettled,
     /// A funnel squeeze at rest, where the rest check finds no lower pose within reach,
-    /// far from the predicted minimum (not yet decided which is wrong).
+    /// far from the predicted minimum. On fontawesome_horse the rest pose lies beside a
+    /// cliff's foot, 0.003 above a local minimum of G narrower than the grid and cut off
+    /// from the predicted one by a ridge 0.43 mm high: the analysis missed that basin, so
+    /// its funnel level is too high (an analysis fault; the others look alike).
     RestElsewhere,
 }
 

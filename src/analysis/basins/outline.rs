@@ -204,14 +204,7 @@ fn douglas_peucker(p: &[[f64; 2]], tol: f64) -> Vec<usize> {
     }
     let dist2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
     let seg_dist = |q: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-        let l2 = dx * dx + dy * dy;
-        let t = if l2 > 0.0 {
-            (((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        dist2(q, [a[0] + t * dx, a[1] + t * dy]).sqrt()
+        dist2(q, crate::analysis::closure::closest_on_segment(q, a, b)).sqrt()
     };
     let mut keep = vec![false; n];
     keep[0] = true;
