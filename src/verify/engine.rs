@@ -497,7 +497,9 @@ impl World {
         let d = self.diameter;
         let lim = self.opts.rest_motion * d;
         let window = self.opts.rest_steps.max(1);
-        let mut anchor = (self.part_pose(), self.plate_distance());
+        // The state at each of the last LONG_WINDOWS window boundaries, oldest first.
+        let mut anchors =
+            std::collections::VecDeque::from([(self.part_pose(), self.plate_distance())]);
         let mut still = 0;
         let mut steps = 0;
         let mut escaped = false;
@@ -520,24 +522,34 @@ impl World {
             if steps % window != 0 {
                 continue;
             }
-            // At rest: over two whole windows in a row nothing moved more than the
-            // tolerance (a net displacement, so a contact's jitter of a few 1e-9 D per
-            // step, which never settles to exactly zero, does not keep a squeeze going).
+            // Stopped: over two whole windows in a row nothing moved more than the
+            // tolerance, or over the last LONG_WINDOWS windows together no more than
+            // LONG_WINDOWS times it (net displacements, so a contact's jitter, which never
+            // settles to exactly zero and at a many-contact V-bottom exceeds the tolerance
+            // in every window, does not keep a squeeze going; whether the stop is a rest is
+            // the rest check's call).
             let now = (self.part_pose(), d_now);
-            let moved = (now.0[0] - anchor.0[0])
-                .abs()
-                .max((now.0[1] - anchor.0[1]).abs())
-                .max((now.0[2] - anchor.0[2]).abs() * self.rho)
-                .max((now.1 - anchor.1).abs());
-            anchor = now;
-            if moved < lim {
-                still += 1;
-                if still >= 2 {
-                    at_rest = true;
-                    break;
-                }
+            let moved = |from: &([f64; 3], f64)| {
+                (now.0[0] - from.0[0])
+                    .abs()
+                    .max((now.0[1] - from.0[1]).abs())
+                    .max((now.0[2] - from.0[2]).abs() * self.rho)
+                    .max((now.1 - from.1).abs())
+            };
+            let last = anchors.back().map_or(f64::INFINITY, &moved);
+            let long = if anchors.len() > LONG_WINDOWS {
+                anchors.front().map_or(f64::INFINITY, &moved)
             } else {
-                still = 0;
+                f64::INFINITY
+            };
+            anchors.push_back(now);
+            if anchors.len() > LONG_WINDOWS + 1 {
+                anchors.pop_front();
+            }
+            still = if last < lim { still + 1 } else { 0 };
+            if still >= 2 || long < LONG_WINDOWS as f64 * lim {
+                at_rest = true;
+                break;
             }
         }
         if record > 0 && steps % record != 0 {
@@ -580,6 +592,10 @@ pub struct Squeezer<'a> {
     drop: f64,
     opts: EngineOptions,
 }
+
+/// Windows over which a net displacement below this many times the rest tolerance counts
+/// as stopped ([`World::run`]).
+const LONG_WINDOWS: usize = 10;
 
 /// The most shakes one squeeze gets before it is given up as `step_cap`.
 const MAX_SHAKES: usize = 4;
