@@ -1092,7 +1092,7 @@ pub fn ridge_descent(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2]
 /// Pattern descent, the contact equations and ridge descent in turn until none of them
 /// lowers G further. G never increases. Returns the end, G there and the pattern steps.
 pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64, usize) {
-    let (u, g, steps, _) = descend_or_solve(ex, u0, h0, h_min, None);
+    let (u, g, steps, ..) = descend_or_solve(ex, u0, h0, h_min, None, usize::MAX);
     (u, g, steps)
 }
 
@@ -1107,30 +1107,49 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
 /// 1,400 steps of a sixteenth of a spacing. A search that neither slides nor crawls goes
 /// as in `descend`, to the same bits; one whose solve does not converge goes on from the
 /// solve's lowest point with the step it had.
+///
+/// It returns once its pattern searches have taken `budget` steps (a descent that would
+/// take fewer goes to the same bits as with no budget; [`FOOT_CRAWL`]), and, where the
+/// refinement slides ([`Exact::without_slides`]), after a crawl the solve did not end
+/// beside the foot of a cliff that [`snap_to_cliffs`] would move to (the last true: the
+/// refinement slides along it at once). There the search crept on along the foot: on a
+/// scroll's spiral, 50,000 steps at 1e-8 of a spacing and then 21,000 more, 28 spacings
+/// in all, where the slide follows the foot in a few hundred calls of G.
 fn descend_or_solve(
     ex: &Exact,
     u0: [f64; 2],
     h0: f64,
     h_min: f64,
     travel: Option<f64>,
-) -> ([f64; 2], f64, usize, bool) {
+    budget: usize,
+) -> ([f64; 2], f64, usize, bool, bool) {
     let (mut u, mut g, mut steps, crawling) =
-        pattern_descent_or_crawl(ex, u0, h0, h_min, 50_000, travel);
+        pattern_descent_or_crawl(ex, u0, h0, h_min, budget.min(50_000), travel);
     if let (Some(h), Some(spacing)) = (crawling, travel) {
         match super::kink::solve(ex, u, g, KSTART * h0, spacing, h_min) {
-            Some(s) if s.converged => return (s.u, s.g, steps + 1, true),
+            Some(s) if s.converged => return (s.u, s.g, steps + 1, true, false),
             Some(s) => {
                 u = s.u;
                 steps += 1;
             }
             None => {}
         }
+        if ex.slides {
+            let gu = ex.g(u);
+            if snap_to_cliffs(ex, u, gu + 1e-10 * ex.rho, 1e-4 * ex.rho).is_some() {
+                return (u, gu, steps, false, true);
+            }
+        }
         // From the solve's lowest point (G there is the search's first sample).
-        let (up, gp, n) = pattern_descent(ex, u, h, h_min, 50_000usize.saturating_sub(steps));
+        let left = budget.min(50_000).saturating_sub(steps);
+        let (up, gp, n) = pattern_descent(ex, u, h, h_min, left);
         (u, g) = (up, gp);
         steps += n;
     }
     for _ in 0..8 {
+        if steps >= budget {
+            break;
+        }
         let before = g;
         if let Some(us) = solve_contacts(ex, u) {
             let gs = ex.g(us);
@@ -1144,7 +1163,8 @@ fn descend_or_solve(
             u = ur;
             g = gr;
         }
-        let (up, gp, n) = pattern_descent(ex, u, (h0 * 0.01).max(h_min * 4.0), h_min, 50_000);
+        let left = budget.saturating_sub(steps).min(50_000);
+        let (up, gp, n) = pattern_descent(ex, u, (h0 * 0.01).max(h_min * 4.0), h_min, left);
         steps += n;
         if gp < g {
             u = up;
@@ -1154,7 +1174,7 @@ fn descend_or_solve(
             break;
         }
     }
-    (u, g, steps, false)
+    (u, g, steps, false, false)
 }
 
 /// Steps below [`CRAWL_STEP`] of its first step after which a pattern search crawls
@@ -1190,13 +1210,17 @@ const KDIV: f64 = 16.0;
 /// along the crease is far narrower than its 16 directions' spacing) and crawled along it
 /// in thousands of steps, where the solve follows the crease to the ripple's corner in a
 /// few (`tests/it/kink.rs`).
+///
+/// `budget` caps the pattern steps after the solve, and the last true says the descent
+/// crawled to a cliff's foot ([`descend_or_solve`]).
 fn descend_quick(
     ex: &Exact,
     u0: [f64; 2],
     h0: f64,
     spacing: f64,
     h_min: f64,
-) -> ([f64; 2], f64, usize, bool) {
+    budget: usize,
+) -> ([f64; 2], f64, usize, bool, bool) {
     // Where the solve starts, after how many pattern steps, its first region, and the
     // pattern search's first step where it cannot be built.
     let (u1, g1, n1, delta, h_back) = if ex.gripper.finger_radius() > 0.0 {
@@ -1210,14 +1234,14 @@ fn descend_quick(
     // to the solve again (discs have travelled first, above).
     let travel = (ex.travel && ex.gripper.finger_radius() == 0.0).then_some(spacing);
     match super::kink::solve(ex, u1, g1, delta, spacing, h_min) {
-        Some(s) if s.converged => (s.u, s.g, n1 + 1, true),
+        Some(s) if s.converged => (s.u, s.g, n1 + 1, true, false),
         Some(s) => {
-            let (u, g, n, kinked) = descend_or_solve(ex, s.u, delta, h_min, travel);
-            (u, g, n1 + n + 1, kinked)
+            let (u, g, n, kinked, foot) = descend_or_solve(ex, s.u, delta, h_min, travel, budget);
+            (u, g, n1 + n + 1, kinked, foot)
         }
         None => {
-            let (u, g, n, kinked) = descend_or_solve(ex, u1, h_back, h_min, travel);
-            (u, g, n1 + n, kinked)
+            let (u, g, n, kinked, foot) = descend_or_solve(ex, u1, h_back, h_min, travel, budget);
+            (u, g, n1 + n, kinked, foot)
         }
     }
 }
@@ -1615,13 +1639,20 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
     // Rounds in a row that ended in a snap to a cliff's foot ([`SLIDE_SNAPS`]).
     let mut snapped = 0usize;
     for _round in 0..120 {
-        let (uc, gc, n, kinked) = if ex.kinks {
-            descend_quick(ex, u, h0, spacing, h_min)
+        // A round from a cliff's foot may creep along it ([`FOOT_CRAWL`]).
+        let budget = if ex.slides && snapped > 0 {
+            FOOT_CRAWL
+        } else {
+            usize::MAX
+        };
+        let (uc, gc, n, kinked, foot) = if ex.kinks {
+            descend_quick(ex, u, h0, spacing, h_min, budget)
         } else {
             let (a, b, c) = descend(ex, u, h0, h_min);
-            (a, b, c, false)
+            (a, b, c, false, false)
         };
         steps += n;
+        let crawled = foot || n >= budget;
         match anchor {
             Some((ua, ga)) if gc >= ga - settle => {
                 u = ua;
@@ -1645,8 +1676,9 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
                 steps += 1;
                 h0 = (1e-6 * ex.rho).max(h_min * 4.0);
                 snapped += 1;
-                if ex.slides && snapped >= SLIDE_SNAPS {
-                    if let Some((q, gq)) = slide_along_cliff(ex, u, g - settle, h0, spacing) {
+                if ex.slides && (snapped >= SLIDE_SNAPS || crawled) {
+                    if let Some((q, gq)) = slide_along_cliff(ex, u, g - settle, h0, spacing, settle)
+                    {
                         u = q;
                         g = gq;
                         anchor = None;
@@ -1749,10 +1781,23 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
 /// 0.5 and 2) and a random 5,000-gon never snap this often: their reports are unchanged.
 const SLIDE_SNAPS: usize = 4;
 
+/// Pattern steps after which the descent of a round that starts at a cliff's foot (a
+/// snap, [`snap_to_cliffs`]) stops, so that the refinement snaps back to the foot and
+/// slides along it at once ([`slide_along_cliff`]) rather than after [`SLIDE_SNAPS`]
+/// rounds. On a curved foot G falls along, the pattern search's cone along the foot is
+/// far narrower than its 16 directions' spacing and its steps stay near the first (which
+/// after a snap is 1e-6 rho, so [`CRAWL`] never fires): a round of a horse silhouette's
+/// grid minimum took 450,001 steps (50,000 a search, nine searches), 1.35 million in
+/// all; rounds of a 39-gon's took 600 each. A descent that takes fewer steps goes to the
+/// same bits as without the cap.
+const FOOT_CRAWL: usize = 256;
+
 /// Follows the cliff feet through u ([`along_vertex_lines`]: the curves where a vertex
 /// within 1e-6 rho of a finger's line stays on it) up to a grid spacing from u, in steps
 /// of at most a sixteenth of one (the pattern search's longest, so the test against
 /// crossing a wall, the midpoint not higher, looks as closely as a descent's does).
+/// Where a leg ends a spacing away (still falling at its reach), the next goes on from
+/// its end, lower than it by more than `settle`, up to [`SLIDE_LEGS`] legs.
 /// Returns the lowest point if it is lower than `g`.
 fn slide_along_cliff(
     ex: &Exact,
@@ -1760,9 +1805,31 @@ fn slide_along_cliff(
     g: f64,
     h0: f64,
     spacing: f64,
+    settle: f64,
 ) -> Option<([f64; 2], f64)> {
-    along_vertex_lines_within(ex, u, g, 1e-6 * ex.rho, h0, spacing, spacing / 16.0)
+    let leg = |from: [f64; 2], below: f64| {
+        along_vertex_lines_within(ex, from, below, 1e-6 * ex.rho, h0, spacing, spacing / 16.0)
+    };
+    let (mut from, mut best) = (u, leg(u, g)?);
+    for _ in 1..SLIDE_LEGS {
+        if (best.0[1] - from[1]).abs() <= spacing {
+            break;
+        }
+        from = best.0;
+        match leg(from, best.1 - settle) {
+            Some(b) => best = b,
+            None => break,
+        }
+    }
+    Some(best)
 }
+
+/// The most legs of a grid spacing a slide along a cliff's foot takes
+/// ([`slide_along_cliff`]). On a spiral's outline (a scroll of 1,210 vertices) G falls along
+/// feet some 30 spacings long, and a slide of one spacing a round (each round's descent
+/// creeping a few hundred steps along the foot before the next snap) took 120 rounds and
+/// 50,000 steps without reaching the foot's lowest point.
+const SLIDE_LEGS: usize = 64;
 
 /// Classifies the bottom at the refined minimum u; returns the class and the least
 /// directional slope measured.
