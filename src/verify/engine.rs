@@ -568,7 +568,7 @@ impl World {
         }
     }
 
-    /// The tip lines of the simulated geometry (the balls' centres) and their radius.
+    /// The heights of the two plates' lines of tip centres (the simulated balls' centres).
     fn tip_lines(&self) -> (f64, f64) {
         (self.plate_y(self.upper), self.plate_y(self.lower))
     }
