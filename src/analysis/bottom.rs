@@ -1775,10 +1775,9 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
 /// vertex on a finger's line as the part turns), each round's descent gains a few
 /// hundredths of a spacing before the wall stops it (the corner solve's linear wall cuts
 /// the curve, its steps are refused past ~1e-3 mm; the pattern search's cone along the
-/// foot is too narrow for its 16 directions), and the refinement crawled down the foot:
-/// 1.4 million steps, 11 s, for one grid minimum of a random star-shaped 500-gon whose
-/// foot runs 2.6 spacings to its corner. The bundled parts (point fingers and discs of
-/// 0.5 and 2) and a random 5,000-gon never snap this often: their reports are unchanged.
+/// foot is too narrow for its 16 directions), so rounds alone would crawl down the foot
+/// a few hundredths of a spacing at a time (BENCHMARKS.md has the measurements). A
+/// refinement that never snaps this often takes the same path as without the slide.
 const SLIDE_SNAPS: usize = 4;
 
 /// Pattern steps after which the descent of a round that starts at a cliff's foot (a
@@ -1786,10 +1785,9 @@ const SLIDE_SNAPS: usize = 4;
 /// slides along it at once ([`slide_along_cliff`]) rather than after [`SLIDE_SNAPS`]
 /// rounds. On a curved foot G falls along, the pattern search's cone along the foot is
 /// far narrower than its 16 directions' spacing and its steps stay near the first (which
-/// after a snap is 1e-6 rho, so [`CRAWL`] never fires): a round of a horse silhouette's
-/// grid minimum took 450,001 steps (50,000 a search, nine searches), 1.35 million in
-/// all; rounds of a 39-gon's took 600 each. A descent that takes fewer steps goes to the
-/// same bits as without the cap.
+/// after a snap is 1e-6 rho, so [`CRAWL`] never fires), so such a round would run its
+/// searches to their step caps (BENCHMARKS.md). A descent that takes fewer steps goes to
+/// the same bits as without the cap.
 const FOOT_CRAWL: usize = 256;
 
 /// Follows the cliff feet through u ([`along_vertex_lines`]: the curves where a vertex

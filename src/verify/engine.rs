@@ -652,9 +652,7 @@ impl<'a> Squeezer<'a> {
             steps += raw.steps;
             let pose = w.part_pose();
             let (upper, lower) = w.tip_lines();
-            let radius = self.simulated.finger_radius();
-            let pegs = end_state::pegs(&self.simulated, radius, upper, lower, 2.0 * d);
-            let penetration = end_state::max_penetration(self.part.vertices(), pose, &pegs);
+            let penetration = self.penetration(&w);
             let held = raw.at_rest && !raw.escaped;
             let u = ex.from_pose(pose[0], pose[2]);
             let plate_minus_g = if held {
@@ -708,6 +706,16 @@ impl<'a> Squeezer<'a> {
         }
     }
 
+    /// The deepest any peg of the simulated geometry lies in the part, where `w` left
+    /// them (shafts 2 D long: beyond anything the part reaches).
+    fn penetration(&self, w: &World) -> f64 {
+        let (upper, lower) = w.tip_lines();
+        let radius = self.simulated.finger_radius();
+        let d = self.part.diameter();
+        let pegs = end_state::pegs(&self.simulated, radius, upper, lower, 2.0 * d);
+        end_state::max_penetration(self.part.vertices(), w.part_pose(), &pegs)
+    }
+
     /// The static check: the part held fixed at (x, theta), the plates closed on it.
     /// Returns the end (its `g` is the plate distance at rest) and the plates' largest
     /// drift off their line x = 0 (the prismatic joints' residual), in the part's units.
@@ -727,14 +735,6 @@ impl<'a> Squeezer<'a> {
         let pose = w.part_pose();
         let ex = Exact::new(self.part, &self.simulated);
         let (upper, lower) = w.tip_lines();
-        let d = self.part.diameter();
-        let pegs = end_state::pegs(
-            &self.simulated,
-            self.simulated.finger_radius(),
-            upper,
-            lower,
-            2.0 * d,
-        );
         let u = ex.from_pose(pose[0], pose[2]);
         let plate_minus_g = end_state::plates_against_g(&ex, u, upper - lower, 0.0);
         let end = SqueezeEnd {
@@ -750,7 +750,7 @@ impl<'a> Squeezer<'a> {
                 Ending::StepCap
             },
             shakes: 0,
-            penetration: end_state::max_penetration(self.part.vertices(), pose, &pegs),
+            penetration: self.penetration(&w),
             plate_minus_g,
             contacts: raw.contacts,
             steps: raw.steps,
