@@ -18,6 +18,13 @@
 //! such as a regular polygon's one facet apart) lets it rest at any of them: the turn is
 //! not checked there, and the exact G at the rest pose must be the minimum's and the pose
 //! in the cage's box, as for a flat bottom.
+//!
+//! The level is matched when the plate distance at rest, or the exact G of the real
+//! gripper at the rest pose, is within the tolerance of the minimum's G. The two differ
+//! only where the engine's pegs (1e-4 D wide for point fingers) stand elsewhere than a
+//! point finger would at the same pose: on a vertex just past a finger line (a minimum at
+//! a cliff's foot), or higher in a notch that narrows to less than a peg's width. The
+//! plate distance itself is held to the simulated geometry by the end-state check.
 
 use serde::{Deserialize, Serialize};
 
@@ -167,7 +174,10 @@ pub fn matches(
     let copies = basin.squeeze.iter().any(|r| r.copy);
     let dx = (end.x - predicted.x).abs();
     let dt = dtheta(end.theta, predicted.theta).abs().to_degrees();
-    let dg = (end.g - predicted.g).abs();
+    let g_at_rest = ex.g(ex.from_pose(end.x, end.theta));
+    let dg = (end.g - predicted.g)
+        .abs()
+        .min((g_at_rest - predicted.g).abs());
     if !(dg <= tol.dg * diameter) {
         return false;
     }

@@ -180,30 +180,37 @@ pub fn max_penetration(vertices: &[[f64; 2]], pose: [f64; 3], pegs: &[Peg]) -> f
 }
 
 /// The plate distance `plates` against the exact G near the end pose `u` (in (x, rho
-/// theta)): 0 when some pose within `reach` of u (sampled: u itself and 32 directions at
-/// 1/8, 1/4, 1/2, 3/4 and all of reach) has G on either side of it, else the signed gap
-/// to the nearest sampled G (negative: the plates are closer than any of those poses
+/// theta)), over the evaluators `exacts` (one per peg radius the end may stand for): 0
+/// when some pose within `reach` of u (sampled: u itself and 32 directions at 1/8, 1/4,
+/// 1/2, 3/4 and all of reach) has G of one of them on either side of it, else the signed
+/// gap to the nearest sampled G (negative: the plates are closer than any of those poses
 /// allows). G jumps at a cliff (a vertex or an edge of the part crossing a finger line),
 /// where an end within the engine's resolution of the edge is no fault; an end beyond
 /// `reach` of any consistent pose is. The caller's reach is the fault threshold plus
 /// twice the end's penetration: a peg pressed into the side of the part by p is p from
 /// a pose where it only touches, and there G may be on the cliff's other side.
-pub fn plates_against_g(ex: &Exact, u: [f64; 2], plates: f64, reach: f64) -> f64 {
-    let mut lo = ex.g(u);
-    let mut hi = lo;
-    for k in 0..32 {
-        let a = std::f64::consts::TAU * k as f64 / 32.0;
-        for r in [
-            0.125 * reach,
-            0.25 * reach,
-            0.5 * reach,
-            0.75 * reach,
-            reach,
-        ] {
-            let g = ex.g([u[0] + r * a.cos(), u[1] + r * a.sin()]);
-            if g.is_finite() {
-                lo = lo.min(g);
-                hi = hi.max(g);
+pub fn plates_against_g(exacts: &[&Exact], u: [f64; 2], plates: f64, reach: f64) -> f64 {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    // `at_u`: G at the end pose itself counts even where it is infinite (the fingers
+    // miss there: the plates are below it); around it only finite levels count.
+    let mut take = |g: f64, at_u: bool| {
+        if g.is_finite() || (at_u && !g.is_nan()) {
+            lo = lo.min(g);
+            hi = hi.max(g);
+        }
+    };
+    for ex in exacts {
+        take(ex.g(u), true);
+        for k in 0..32 {
+            let a = std::f64::consts::TAU * k as f64 / 32.0;
+            for r in [
+                0.125 * reach,
+                0.25 * reach,
+                0.5 * reach,
+                0.75 * reach,
+                reach,
+            ] {
+                take(ex.g([u[0] + r * a.cos(), u[1] + r * a.sin()]), false);
             }
         }
     }
@@ -251,6 +258,52 @@ mod tests {
         // A lower plate's peg reaching up into the bottom by 0.25.
         let d = penetration(&SQUARE, &peg(1.0, 0.25, -1.0, 0.0));
         assert!((d - 0.25).abs() < 1e-8, "{d}");
+    }
+
+    /// A square with a slit from the top down to its middle, 0.9 r wide, under the upper
+    /// plate's only finger that meets the part.
+    fn slit_square(r: f64) -> crate::model::Part {
+        let h = 0.45 * r;
+        let v = [
+            [-5.0, -5.0],
+            [5.0, -5.0],
+            [5.0, 5.0],
+            [h, 5.0],
+            [h, 0.0],
+            [-h, 0.0],
+            [-h, 5.0],
+            [-5.0, 5.0],
+        ];
+        crate::model::Part::from_vertices("slit", "mm", &v, crate::model::Origin::Centroid).unwrap()
+    }
+
+    #[test]
+    fn a_peg_pressed_into_a_gap_narrower_than_it_stands_for_the_shrunk_peg() {
+        use crate::model::{Gripper, Stroke};
+        let r = 1e-3;
+        let part = slit_square(r);
+        let fingers = [0.0, 20.0, -3.0, 3.0];
+        let full = Gripper::new(fingers, r, Stroke::default()).unwrap();
+        // Pressed 0.6 r into both sides of the slit: a peg of 0.4 r fits.
+        let shrunk = Gripper::new(fingers, 0.4 * r, Stroke::default()).unwrap();
+        let (ex_full, ex_shrunk) = (Exact::new(&part, &full), Exact::new(&part, &shrunk));
+        let u = ex_full.from_pose(0.0, 0.0);
+        let (g_full, g_shrunk) = (ex_full.g(u), ex_shrunk.g(u));
+        // The full peg stands on the slit's edges, the shrunk one at its bottom (G is
+        // between the tip lines, the discs' radii included).
+        assert!(
+            (g_full - g_shrunk - 5.0).abs() < 2.0 * r,
+            "{g_full} {g_shrunk}"
+        );
+        let alone = plates_against_g(&[&ex_full], u, g_shrunk, 0.0);
+        assert_eq!(alone, g_shrunk - g_full);
+        assert_eq!(
+            plates_against_g(&[&ex_full, &ex_shrunk], u, g_shrunk, 0.0),
+            0.0
+        );
+        // Plates below both are still caught.
+        let below = plates_against_g(&[&ex_full, &ex_shrunk], u, g_shrunk - 0.01, 0.0);
+        assert!((below + 0.01).abs() < 1e-9, "{below}");
     }
 
     #[test]

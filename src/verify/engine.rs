@@ -608,17 +608,7 @@ impl<'a> Squeezer<'a> {
         persistence: f64,
         opts: &EngineOptions,
     ) -> Squeezer<'a> {
-        let r = gripper.finger_radius();
-        let simulated = if r > 0.0 {
-            gripper.clone()
-        } else {
-            Gripper::new(
-                gripper.fingers(),
-                opts.point_radius * part.diameter(),
-                gripper.stroke(),
-            )
-            .unwrap_or_else(|_| gripper.clone())
-        };
+        let simulated = simulated_gripper(part, gripper, opts);
         Squeezer {
             part,
             gripper,
@@ -656,7 +646,7 @@ impl<'a> Squeezer<'a> {
             let held = raw.at_rest && !raw.escaped;
             let u = ex.from_pose(pose[0], pose[2]);
             let plate_minus_g = if held {
-                end_state::plates_against_g(&ex, u, upper - lower, fault + 2.0 * penetration)
+                self.plates_against_g(&ex, u, upper - lower, penetration)
             } else {
                 0.0
             };
@@ -706,6 +696,31 @@ impl<'a> Squeezer<'a> {
         }
     }
 
+    /// The plates at rest against the exact G of the geometry the engine simulated
+    /// ([`end_state::plates_against_g`]). A soft contact at rest has its peg pressed
+    /// `penetration` into the part: what the engine realised is a peg between the
+    /// simulated radius r and r - penetration (which does not penetrate at all), and the
+    /// plates are checked against G of both. Their difference is what a steep wall or a
+    /// gap narrower than the peg makes of a penetration within the threshold: a peg
+    /// pressed 3e-5 D into a wall 6 degrees off the plates' motion stands 3e-4 D lower
+    /// than G of the full radius. `ex` is G of the simulated radius.
+    fn plates_against_g(&self, ex: &Exact, u: [f64; 2], plates: f64, penetration: f64) -> f64 {
+        let reach = self.opts.fault_threshold * self.part.diameter() + 2.0 * penetration;
+        let r = self.simulated.finger_radius();
+        let shrunk = Gripper::new(
+            self.simulated.fingers(),
+            (r - penetration).max(0.0),
+            self.simulated.stroke(),
+        );
+        match shrunk {
+            Ok(shrunk) if penetration > 0.0 => {
+                let inner = Exact::new(self.part, &shrunk);
+                end_state::plates_against_g(&[ex, &inner], u, plates, reach)
+            }
+            _ => end_state::plates_against_g(&[ex], u, plates, reach),
+        }
+    }
+
     /// The deepest any peg of the simulated geometry lies in the part, where `w` left
     /// them (shafts 2 D long: beyond anything the part reaches).
     fn penetration(&self, w: &World) -> f64 {
@@ -736,7 +751,7 @@ impl<'a> Squeezer<'a> {
         let ex = Exact::new(self.part, &self.simulated);
         let (upper, lower) = w.tip_lines();
         let u = ex.from_pose(pose[0], pose[2]);
-        let plate_minus_g = end_state::plates_against_g(&ex, u, upper - lower, 0.0);
+        let plate_minus_g = end_state::plates_against_g(&[&ex], u, upper - lower, 0.0);
         let end = SqueezeEnd {
             x: pose[0],
             y: pose[1],
@@ -758,6 +773,20 @@ impl<'a> Squeezer<'a> {
         };
         (end, drift)
     }
+}
+
+/// The gripper the engine simulates: the real one, or for point fingers discs of the tip
+/// balls' radius (`point_radius` D).
+pub fn simulated_gripper(part: &Part, gripper: &Gripper, opts: &EngineOptions) -> Gripper {
+    if gripper.finger_radius() > 0.0 {
+        return gripper.clone();
+    }
+    Gripper::new(
+        gripper.fingers(),
+        opts.point_radius * part.diameter(),
+        gripper.stroke(),
+    )
+    .unwrap_or_else(|_| gripper.clone())
 }
 
 /// Squeezes the part from (x, theta) (a [`Squeezer`] for one squeeze; the report's

@@ -69,11 +69,7 @@ fn the_corpus_holds_at_least_30_sourced_fixtures_that_all_exist() {
 /// them), each with the class of its disagreement. Every other part must verify clean;
 /// these may fail only in their class, and a listed part that verifies clean fails the
 /// test so that the list stays true.
-const OPEN: [(&str, Class); 9] = [
-    ("openscad_example008_E.dxf", Class::SteepWallFault),
-    ("sil_horse_riding.json", Class::SteepWallFault),
-    ("openbionics_phalanx.dxf", Class::SteepWallFault),
-    ("sil_star7.json", Class::SteepWallFault),
+const OPEN: [(&str, Class); 5] = [
     ("openbionics_toothed_tab.dxf", Class::Unsettled),
     ("sil_goblet.json", Class::Unsettled),
     ("fontawesome_horse.svg", Class::RestElsewhere),
@@ -84,10 +80,6 @@ const OPEN: [(&str, Class); 9] = [
 /// The classes of the open disagreements.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Class {
-    /// An engine fault at a V-bottom against a near-vertical edge: the peg's normal
-    /// penetration is 2-3e-5 D, but the plates stand 1.2-3e-4 D below G, the contact's
-    /// softness magnified by the wall's steepness.
-    SteepWallFault,
     /// The squeeze did not settle (`step_cap`: still creeping along a flat bottom, or
     /// shaken four times) or rested beside it.
     Unsettled,
@@ -102,7 +94,6 @@ enum Class {
 fn in_class(class: Class, q: &verify::SqueezeRecord) -> bool {
     use verify::check::Status;
     match class {
-        Class::SteepWallFault => q.status == Status::EngineFault,
         Class::Unsettled => q.status == Status::Miss,
         Class::RestElsewhere => q.status == Status::Miss && q.ended != verify::Ending::StepCap,
     }
