@@ -25,10 +25,24 @@
 //! point finger would at the same pose: on a vertex just past a finger line (a minimum at
 //! a cliff's foot), or higher in a notch that narrows to less than a peg's width. The
 //! plate distance itself is held to the simulated geometry by the end-state check.
+//!
+//! A rest at the minimum's level but outside the position or turn tolerance still
+//! matches when it is connected to the minimum through poses no higher than its own G
+//! plus the persistence tolerance ([`rest_check::connected`]): in a dip of the basin
+//! shallower than the tolerance, which the analysis merges into it, or on a floor so
+//! nearly level that the engine stops short.
+//!
+//! The level is matched when the plate distance at rest, or the exact G of the real
+//! gripper at the rest pose, is within the tolerance of the minimum's G. The two differ
+//! only where the engine's pegs (1e-4 D wide for point fingers) stand elsewhere than a
+//! point finger would at the same pose: on a vertex just past a finger line (a minimum at
+//! a cliff's foot), or higher in a notch that narrows to less than a peg's width. The
+//! plate distance itself is held to the simulated geometry by the end-state check.
 
 use serde::{Deserialize, Serialize};
 
 use super::engine::{Ending, SqueezeEnd};
+use super::rest_check;
 use super::sample::StartKind;
 use crate::analysis::bottom::{Bottom, Exact};
 use crate::analysis::{BasinReport, Report};
@@ -165,6 +179,7 @@ pub fn matches(
     end: &SqueezeEnd,
     predicted: &XThetaG,
     diameter: f64,
+    persistence: f64,
 ) -> bool {
     let tol = tolerance(basin.bottom);
     if end.escaped || !end.at_rest {
@@ -174,20 +189,25 @@ pub fn matches(
     let copies = basin.squeeze.iter().any(|r| r.copy);
     let dx = (end.x - predicted.x).abs();
     let dt = dtheta(end.theta, predicted.theta).abs().to_degrees();
-    let g_at_rest = ex.g(ex.from_pose(end.x, end.theta));
+    let u_rest = ex.from_pose(end.x, end.theta);
+    let g_at_rest = ex.g(u_rest);
     let dg = (end.g - predicted.g)
         .abs()
         .min((g_at_rest - predicted.g).abs());
     if !(dg <= tol.dg * diameter) {
         return false;
     }
-    if let Some(t) = tol.dx {
-        if !(dx <= t * diameter) {
-            return false;
-        }
-    }
-    if let Some(t) = tol.dtheta_deg.filter(|_| !copies) {
-        if !(dt <= t) {
+    let x_ok = tol.dx.is_none_or(|t| dx <= t * diameter);
+    let theta_ok = copies || tol.dtheta_deg.is_none_or(|t| dt <= t);
+    if !(x_ok && theta_ok) {
+        // A rest in a dip of this basin shallower than the persistence tolerance (which
+        // the analysis merges into it), or short of the minimum by less than the engine
+        // resolves, at the minimum's level: connected to the minimum through poses no
+        // higher than the rest's G plus the tolerance.
+        let ceiling = g_at_rest.max(end.g) + persistence;
+        let to = ex.from_pose(predicted.x, predicted.theta);
+        let near = tol.dx.unwrap_or(1e-3) * diameter;
+        if !rest_check::connected(ex, u_rest, to, ceiling, near) {
             return false;
         }
     }
@@ -232,7 +252,10 @@ pub fn judge(
     let (predicted, ok) = match kind {
         StartKind::Funnel => {
             let p = pose(own);
-            (p, matches(&ex, own, end, &p, d))
+            (
+                p,
+                matches(&ex, own, end, &p, d, report.persistence_tolerance),
+            )
         }
         StartKind::Cage => {
             // The minima of the cage, nearest to the rest pose first; ok when the part
@@ -245,7 +268,9 @@ pub fn judge(
             let dist =
                 |b: &BasinReport| (end.x - b.min.x).hypot(rho * dtheta(end.theta, b.min.theta));
             cands.sort_by(|a, b| dist(a).total_cmp(&dist(b)));
-            let hit = cands.iter().find(|b| matches(&ex, b, end, &pose(b), d));
+            let hit = cands
+                .iter()
+                .find(|b| matches(&ex, b, end, &pose(b), d, report.persistence_tolerance));
             match hit {
                 Some(b) => (pose(b), true),
                 None => (pose(cands.first().copied().unwrap_or(own)), false),

@@ -10,35 +10,88 @@
 //! higher than the stop's level plus the tolerance, lowest first, up to [`MAX_CALLS`]
 //! calls of G. It walks along flat valleys (where every finger touches a vertex, G does
 //! not change with x, and a frictionless engine has no force to move the part) as well
-//! as down slopes. Where it finds a point lower than the level less the drop threshold,
-//! a pattern search (16 directions, the step doubled after each success and halved after
-//! each failure) takes it on down to the lowest pose it reaches.
+//! as down slopes; where that lattice finds nothing, a ten times finer one follows
+//! valleys narrower than its spacing. Where it finds a point lower than the level less
+//! the drop threshold, a pattern search (16 directions, the step doubled after each
+//! success and halved after each failure) and then the analysis's descent (which follows
+//! V-shaped valleys) take it on down to the lowest pose they reach.
 
-use crate::analysis::bottom::Exact;
+use crate::analysis::bottom::{self, Exact};
 
-/// Calls of G one rest check may make (the lattice search and the descent each).
+/// Calls of G one rest check may make (each lattice search and the descent).
 pub const MAX_CALLS: usize = 4000;
+
+/// The lattices searched in turn, each while the one before found nothing: spacing (in
+/// rho) and calls of G. The fine one follows a valley narrower than the coarse one's
+/// spacing, whose lattice points off the valley's floor all lie above the ceiling (a
+/// spider's leg between two finger lines: 0.05 mm wide, G rising 5 mm across it).
+const LATTICES: [(f64, usize); 2] = [(1e-3, MAX_CALLS), (1e-4, 4 * MAX_CALLS)];
 
 const DIRECTIONS: usize = 16;
 
 /// The lowest pose (in u) reachable from `u`, where the plates stand at level `g`
 /// (module doc), when it is lower than `g - drop`; None when the stop is a rest. `rise`:
-/// how far G may rise on the way (the persistence tolerance).
+/// how far G may rise on the way (the persistence tolerance) above the stop's level.
+/// Where a descent ends in a dip, the search goes on from there under the same ceiling,
+/// up to [`ROUNDS`] times.
 pub fn lower_pose(ex: &Exact, u: [f64; 2], g: f64, rise: f64, drop: f64) -> Option<[f64; 2]> {
     if !g.is_finite() {
         return None;
     }
-    let found = lattice_search(ex, u, g + rise, g - drop)?;
-    let (best, g_best) = descend(ex, found, ex.g(found));
-    (g_best < g - drop).then_some(best)
+    let (mut cur, mut level) = (u, g);
+    let mut best = None;
+    for _ in 0..ROUNDS {
+        let target = level - drop;
+        let below = |_: [f64; 2], gp: f64| gp < target;
+        let Some(found) = LATTICES
+            .iter()
+            .find_map(|&(h, calls)| lattice_search(ex, cur, g + rise, h * ex.rho, calls, below))
+        else {
+            break;
+        };
+        // The pattern search strides down open slopes; the analysis's descent goes on
+        // along a V-shaped valley, where no pattern direction is lower.
+        let (p, _) = descend(ex, found, ex.g(found));
+        let (end, g_end, _) = bottom::descend(ex, p, 1e-3 * ex.rho, 1e-9 * ex.rho);
+        best = Some(end);
+        (cur, level) = (end, g_end);
+    }
+    best
 }
 
-/// Best-first search from u through lattice points with G <= `ceiling`, until one with G
-/// < `target` (returned) or [`MAX_CALLS`] calls.
-fn lattice_search(ex: &Exact, u: [f64; 2], ceiling: f64, target: f64) -> Option<[f64; 2]> {
+/// Rounds of search and descent one rest check makes ([`lower_pose`]).
+const ROUNDS: usize = 4;
+
+/// Whether the pose `to` is within `near` of a pose reachable from `from` without G
+/// exceeding `ceiling`: the two lie in one basin at that level. Reachable is the
+/// analysis's descent from `from` ([`bottom::descend`]: pattern steps, the contact
+/// equations and ridge descent; G only falls on it, and it follows a V-shaped valley
+/// narrower than the lattice), or a lattice point of the module doc's search, lowest
+/// first, through lattice points with G <= `ceiling` (it crosses a dip's rim).
+pub fn connected(ex: &Exact, from: [f64; 2], to: [f64; 2], ceiling: f64, near: f64) -> bool {
+    let close = |p: [f64; 2]| (p[0] - to[0]).hypot(p[1] - to[1]) <= near;
+    let h = 1e-3 * ex.rho;
+    if close(from) || close(bottom::descend(ex, from, h, 1e-9 * ex.rho).0) {
+        return true;
+    }
+    let reached = |p: [f64; 2], gp: f64| gp <= ceiling && close(p);
+    LATTICES
+        .iter()
+        .any(|&(h, calls)| lattice_search(ex, from, ceiling, h * ex.rho, calls, reached).is_some())
+}
+
+/// Best-first search from u through lattice points with G <= `ceiling`, lowest first,
+/// until one for which `found(point, G)` holds (returned) or [`MAX_CALLS`] calls.
+fn lattice_search(
+    ex: &Exact,
+    u: [f64; 2],
+    ceiling: f64,
+    h: f64,
+    max_calls: usize,
+    found: impl Fn([f64; 2], f64) -> bool,
+) -> Option<[f64; 2]> {
     use std::cmp::Reverse;
     use std::collections::{BinaryHeap, HashSet};
-    let h = 1e-3 * ex.rho;
     let at = |k: (i64, i64)| [u[0] + h * k.0 as f64, u[1] + h * k.1 as f64];
     // G's bits order like the values for G >= 0 (it always is), so the heap keys on them.
     let mut heap = BinaryHeap::new();
@@ -64,13 +117,13 @@ fn lattice_search(ex: &Exact, u: [f64; 2], ceiling: f64, target: f64) -> Option<
             let p = at(n);
             let gp = ex.g(p);
             calls += 1;
-            if gp < target {
+            if found(p, gp) {
                 return Some(p);
             }
             if gp <= ceiling {
                 heap.push(Reverse((gp.max(0.0).to_bits(), n)));
             }
-            if calls >= MAX_CALLS {
+            if calls >= max_calls {
                 return None;
             }
         }

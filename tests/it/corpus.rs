@@ -69,9 +69,7 @@ fn the_corpus_holds_at_least_30_sourced_fixtures_that_all_exist() {
 /// them), each with the class of its disagreement. Every other part must verify clean;
 /// these may fail only in their class, and a listed part that verifies clean fails the
 /// test so that the list stays true.
-const OPEN: [(&str, Class); 5] = [
-    ("openbionics_toothed_tab.dxf", Class::Unsettled),
-    ("sil_goblet.json", Class::Unsettled),
+const OPEN: [(&str, Class); 3] = [
     ("fontawesome_horse.svg", Class::RestElsewhere),
     ("sil_horse.json", Class::RestElsewhere),
     ("sil_gear_square.json", Class::RestElsewhere),
@@ -80,21 +78,16 @@ const OPEN: [(&str, Class); 5] = [
 /// The classes of the open disagreements.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Class {
-    /// The squeeze did not settle (`step_cap`: still creeping along a flat bottom, or
-    /// shaken four times) or rested beside it.
-    Unsettled,
-    /// A funnel squeeze at rest, where the rest check finds no lower pose within reach,
-    /// far from the predicted minimum. On fontawesome_horse the rest pose lies beside a
-    /// cliff's foot, 0.003 above a local minimum of G narrower than the grid and cut off
-    /// from the predicted one by a ridge 0.43 mm high: the analysis missed that basin, so
-    /// its funnel level is too high (an analysis fault; the others look alike).
+    /// A funnel squeeze at rest far from the predicted minimum, where the rest check
+    /// finds no lower pose within reach: on the coarse grid the analysis misses a basin
+    /// narrower than the grid, or merges it, so a funnel level is too high (an analysis
+    /// fault; on the default grid these parts verify clean).
     RestElsewhere,
 }
 
 fn in_class(class: Class, q: &verify::SqueezeRecord) -> bool {
     use verify::check::Status;
     match class {
-        Class::Unsettled => q.status == Status::Miss,
         Class::RestElsewhere => q.status == Status::Miss && q.ended != verify::Ending::StepCap,
     }
 }
