@@ -1,5 +1,5 @@
 //! Dev aid: how high G must rise from a pose before a lower one is reachable.
-//! `cargo run --example saddle_probe -- PART F1,F2,F3,F4 X,T`
+//! `cargo run --example saddle_probe -- PART F1,F2,F3,F4 X,T [FINGER_RADIUS]`
 use formcage::analysis::bottom::Exact;
 use formcage::verify::rest_check;
 use formcage::{Gripper, Origin, Part, Stroke};
@@ -7,9 +7,10 @@ use formcage::{Gripper, Origin, Part, Stroke};
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let part = Part::load(std::path::Path::new(&a[1]), Origin::Centroid).unwrap();
+    let radius: f64 = a.get(4).and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let g = Gripper::new(
         Gripper::parse_fingers(&a[2]).unwrap(),
-        0.0,
+        radius,
         Stroke::default(),
     )
     .unwrap();

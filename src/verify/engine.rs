@@ -15,7 +15,7 @@ use rapier2d_f64::parry::transformation::hertel_mehlhorn;
 use rapier2d_f64::prelude::*;
 
 use super::{end_state, rest_check};
-use crate::analysis::bottom::Exact;
+use crate::analysis::bottom::{self, Exact};
 use crate::model::{Gripper, Part};
 
 /// The engine as recorded in verify.json.
@@ -597,6 +597,10 @@ pub struct Squeezer<'a> {
 /// as stopped ([`World::run`]).
 const LONG_WINDOWS: usize = 10;
 
+/// The step budget is run in this many segments: a squeeze still creeping at the end of
+/// one is shaken down the exact G's descent (a shake like a rest check's).
+const SEGMENTS: usize = 4;
+
 /// The most shakes one squeeze gets before it is given up as `step_cap`.
 const MAX_SHAKES: usize = 4;
 
@@ -638,15 +642,26 @@ impl<'a> Squeezer<'a> {
                 false,
                 &self.opts,
             );
-            let raw = w.run(record, self.opts.max_steps - steps, &mut frames);
-            steps += raw.steps;
+            let (raw, creep) =
+                self.run_segments(&ex, &mut w, record, &mut steps, shakes, &mut frames);
+            if let Some(down) = creep {
+                shakes += 1;
+                start = ex.to_pose(down);
+                continue;
+            }
             let pose = w.part_pose();
             let (upper, lower) = w.tip_lines();
             let penetration = self.penetration(&w);
             let held = raw.at_rest && !raw.escaped;
             let u = ex.from_pose(pose[0], pose[2]);
+            // G of the pegs as the soft contacts left them (`plates_against_g`).
+            let shrunk = self.shrunk_gripper(penetration);
+            let inner = shrunk.as_ref().map(|g| Exact::new(self.part, g));
+            let effective = inner.as_ref().unwrap_or(&ex);
             let plate_minus_g = if held {
-                self.plates_against_g(&ex, u, upper - lower, penetration)
+                let reach = fault + 2.0 * penetration;
+                let exacts: Vec<&Exact> = std::iter::once(&ex).chain(inner.as_ref()).collect();
+                end_state::plates_against_g(&exacts, u, upper - lower, reach)
             } else {
                 0.0
             };
@@ -668,7 +683,7 @@ impl<'a> Squeezer<'a> {
                 // edge (a vertex on a finger line) G there may be the cliff's top.
                 let g_here = upper - lower;
                 if let Some(down) =
-                    rest_check::lower_pose(&ex, u, g_here, self.persistence, self.drop)
+                    rest_check::lower_pose(effective, u, g_here, self.persistence, self.drop)
                 {
                     if shakes < MAX_SHAKES && steps < self.opts.max_steps {
                         shakes += 1;
@@ -696,28 +711,60 @@ impl<'a> Squeezer<'a> {
         }
     }
 
-    /// The plates at rest against the exact G of the geometry the engine simulated
-    /// ([`end_state::plates_against_g`]). A soft contact at rest has its peg pressed
-    /// `penetration` into the part: what the engine realised is a peg between the
+    /// The simulated gripper with its pegs shrunk by `penetration`, the geometry the engine
+    /// realised at rest; None without penetration. A soft contact at rest has its peg
+    /// pressed `penetration` into the part: what the engine realised is a peg between the
     /// simulated radius r and r - penetration (which does not penetrate at all), and the
-    /// plates are checked against G of both. Their difference is what a steep wall or a
-    /// gap narrower than the peg makes of a penetration within the threshold: a peg
-    /// pressed 3e-5 D into a wall 6 degrees off the plates' motion stands 3e-4 D lower
-    /// than G of the full radius. `ex` is G of the simulated radius.
-    fn plates_against_g(&self, ex: &Exact, u: [f64; 2], plates: f64, penetration: f64) -> f64 {
-        let reach = self.opts.fault_threshold * self.part.diameter() + 2.0 * penetration;
+    /// plates are checked against G of both ([`end_state::plates_against_g`]). Their
+    /// difference is what a steep wall or a gap narrower than the peg makes of a
+    /// penetration within the threshold: a peg pressed 3e-5 D into a wall 6 degrees off
+    /// the plates' motion stands 3e-4 D lower than G of the full radius. The rest check
+    /// searches the shrunk geometry too: a peg pressed into a slot narrower than itself
+    /// (a spider's leg) is blocked there for the full radius, not for the engine.
+    fn shrunk_gripper(&self, penetration: f64) -> Option<Gripper> {
+        if !(penetration > 0.0) {
+            return None;
+        }
         let r = self.simulated.finger_radius();
-        let shrunk = Gripper::new(
+        Gripper::new(
             self.simulated.fingers(),
             (r - penetration).max(0.0),
             self.simulated.stroke(),
-        );
-        match shrunk {
-            Ok(shrunk) if penetration > 0.0 => {
-                let inner = Exact::new(self.part, &shrunk);
-                end_state::plates_against_g(&[ex, &inner], u, plates, reach)
+        )
+        .ok()
+    }
+
+    /// Runs `w` in segments of a [`SEGMENTS`]th of the step budget until it stops, the
+    /// part escapes or the budget is spent. A part still creeping after a segment (down a
+    /// floor sloping less than the engine's damping lets it cross in the budget) is
+    /// shaken: where the exact G's descent from its pose (G only falls on it) gets lower
+    /// by more than `rest_motion` D, that end is returned with the run so far, to be
+    /// squeezed again from; otherwise the same world runs on.
+    fn run_segments(
+        &self,
+        ex: &Exact,
+        w: &mut World,
+        record: usize,
+        steps: &mut usize,
+        shakes: usize,
+        frames: &mut Vec<Frame>,
+    ) -> (RawEnd, Option<[f64; 2]>) {
+        let max = self.opts.max_steps;
+        loop {
+            let budget = (max - *steps).min(max / SEGMENTS);
+            let raw = w.run(record, budget, frames);
+            *steps += raw.steps;
+            if raw.at_rest || raw.escaped || *steps >= max {
+                return (raw, None);
             }
-            _ => end_state::plates_against_g(&[ex], u, plates, reach),
+            if shakes < MAX_SHAKES {
+                let pose = w.part_pose();
+                let u = ex.from_pose(pose[0], pose[2]);
+                let (down, g_down, _) = bottom::descend(ex, u, 1e-3 * ex.rho, 1e-9 * ex.rho);
+                if g_down < ex.g(u) - self.opts.rest_motion * self.part.diameter() {
+                    return (raw, Some(down));
+                }
+            }
         }
     }
 
