@@ -23,7 +23,58 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     }
 }
 
-/// Reads at most `max` bytes of the regular file `path`; refuses anything else.
+/// A file as the inputs' memory knows it: device, inode, size and modification time in
+/// nanoseconds. The size and time keep a new file that reuses a deleted input's inode
+/// from passing for it.
+type FileId = (u64, u64, u64, i64);
+
+/// The files this process has read as inputs: outputs must not replace them
+/// ([`is_input`]).
+static READ: std::sync::Mutex<Vec<FileId>> = std::sync::Mutex::new(Vec::new());
+
+#[cfg(unix)]
+fn file_id(meta: &std::fs::Metadata) -> Option<FileId> {
+    use std::os::unix::fs::MetadataExt;
+    let mtime = meta.mtime().saturating_mul(1_000_000_000) + meta.mtime_nsec();
+    Some((meta.dev(), meta.ino(), meta.size(), mtime))
+}
+
+#[cfg(not(unix))]
+fn file_id(_meta: &std::fs::Metadata) -> Option<FileId> {
+    None
+}
+
+/// Whether inputs are remembered ([`track_inputs`]).
+static TRACKING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Turns the memory of inputs on (the default: a command is one run) or off (a
+/// long-lived process such as the Python module, where a file read once may be an output
+/// of a later call) and forgets what was read.
+pub fn track_inputs(on: bool) {
+    TRACKING.store(on, std::sync::atomic::Ordering::Relaxed);
+    READ.lock().unwrap_or_else(|e| e.into_inner()).clear();
+}
+
+fn remember_input(meta: &std::fs::Metadata) {
+    if !TRACKING.load(std::sync::atomic::Ordering::Relaxed) {
+        return;
+    }
+    if let Some(id) = file_id(meta) {
+        let mut read = READ.lock().unwrap_or_else(|e| e.into_inner());
+        if !read.contains(&id) {
+            read.push(id);
+        }
+    }
+}
+
+/// Whether the file with this metadata (its own, not a link's target) is one this
+/// process read as an input: the same file, under any name or hard link.
+pub fn is_input(meta: &std::fs::Metadata) -> bool {
+    file_id(meta).is_some_and(|id| READ.lock().unwrap_or_else(|e| e.into_inner()).contains(&id))
+}
+
+/// Reads at most `max` bytes of the regular file `path`; refuses anything else. The file
+/// is remembered as an input, which no output of the process may replace.
 pub fn read_bytes(path: &Path, max: u64) -> Result<Vec<u8>> {
     let meta = std::fs::metadata(path).map_err(io(path))?;
     let refuse = |message: String| Error::Format {
@@ -48,6 +99,7 @@ pub fn read_bytes(path: &Path, max: u64) -> Result<Vec<u8>> {
     if meta.len() > max {
         return Err(too_big(meta.len()));
     }
+    remember_input(&meta);
     let f = std::fs::File::open(path).map_err(io(path))?;
     let mut bytes = Vec::with_capacity(meta.len() as usize);
     f.take(max + 1).read_to_end(&mut bytes).map_err(io(path))?;

@@ -564,6 +564,9 @@ fn verify<'py>(
 
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // One interpreter makes many calls: a file one call read may be what a later call
+    // writes, so outputs are not checked against earlier inputs.
+    formcage::input::track_inputs(false);
     m.add_class::<Part>()?;
     m.add_function(wrap_pyfunction!(load_part, m)?)?;
     m.add_function(wrap_pyfunction!(surface, m)?)?;

@@ -72,11 +72,42 @@ fn is_temp_name(name: &str) -> bool {
         .is_some_and(|(base, pid)| !base.is_empty() && pid.parse::<u32>().is_ok())
 }
 
-/// Writes `path` atomically with the bytes `fill` produces.
+/// Refuses an output path whose rename would replace something other than a regular file
+/// (a device node, a FIFO, a socket, a folder) or a file this process read as an input
+/// (under any name or hard link: `import part.dxf --out part.dxf`). A symbolic link is
+/// replaced itself, not what it points to, and is allowed.
+pub fn check_destination(path: &Path) -> Result<()> {
+    let meta = match std::fs::symlink_metadata(path) {
+        Ok(meta) => meta,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io_err(path)(e)),
+    };
+    let kind = meta.file_type();
+    if kind.is_symlink() {
+        return Ok(());
+    }
+    if !kind.is_file() {
+        return Err(Error::Invalid(format!(
+            "{} exists and is not a regular file (a device, pipe, socket or folder); \
+             formcage replaces only regular files",
+            path.display()
+        )));
+    }
+    if crate::input::is_input(&meta) {
+        return Err(Error::Invalid(format!(
+            "{} is an input of this run; write the output elsewhere",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Writes `path` atomically with the bytes `fill` produces ([`check_destination`] first).
 pub fn write_atomic(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
+    check_destination(path)?;
     let tmp = temp_name(path);
     track(&tmp);
     let res = write_synced(&tmp, fill).and_then(|()| std::fs::rename(&tmp, path));
@@ -255,6 +286,7 @@ impl AtomicDir {
     /// The temporary and final path of `name`, its folder made and the temporary tracked.
     fn prepare(&mut self, name: &str) -> Result<(PathBuf, PathBuf)> {
         let path = self.dir.join(name);
+        check_destination(&path)?;
         // A name may have one folder ("before/report.json"): made here, inside the lock.
         if let Some(sub) = path.parent().filter(|p| *p != self.dir) {
             if !sub.is_dir() {
@@ -340,6 +372,10 @@ impl AtomicDir {
     /// Puts the staged files in place: the old index files go first, then the data files
     /// are renamed, then the index files. Returns the paths written, in staging order.
     pub fn commit(mut self) -> Result<Vec<PathBuf>> {
+        // Checked again (something may have appeared since staging), before anything moves.
+        for (_, path, _) in &self.staged {
+            check_destination(path)?;
+        }
         for (_, path, index) in &self.staged {
             if *index {
                 match std::fs::remove_file(path) {

@@ -640,3 +640,60 @@ fn the_bowl_is_drawn_when_the_deepest_cage_wraps_theta() {
     assert_eq!(report["basins"][0]["cage"]["bbox"]["wraps"], true);
     assert!(out.join("figure_bowl.png").exists(), "{:?}", tree(&out));
 }
+
+/// An output is renamed into place only over a regular file that is not an input of the
+/// run: a device node, a FIFO or a folder there, or the input itself under its own name or
+/// a hard link, is refused with one line and left as it was.
+#[test]
+fn outputs_never_replace_devices_fifos_folders_or_inputs() {
+    use std::os::unix::fs::FileTypeExt;
+    let d = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/cad/slot_lwpolyline.dxf");
+    let victim = d.path().join("victim.dxf");
+    std::fs::copy(&src, &victim).unwrap();
+    let before = std::fs::read(&victim).unwrap();
+    let v = victim.to_str().unwrap();
+    let import_to = |out: &Path| run(&["import", v, "--out", out.to_str().unwrap()]);
+    one_line_failure(&import_to(&victim), "is an input of this run");
+    let link = d.path().join("link.json");
+    std::fs::hard_link(&victim, &link).unwrap();
+    one_line_failure(&import_to(&link), "is an input of this run");
+    assert_eq!(std::fs::read(&victim).unwrap(), before);
+    let fifo = d.path().join("part.json");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    one_line_failure(&import_to(&fifo), "not a regular file");
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    let folder = d.path().join("folder.json");
+    std::fs::create_dir(&folder).unwrap();
+    one_line_failure(&import_to(&folder), "not a regular file");
+    // A file of a surface folder that is a folder itself.
+    let out = d.path().join("s");
+    std::fs::create_dir_all(out.join("surface.npy")).unwrap();
+    let o = run(&surface_args(out.to_str().unwrap(), &tri(), ("16", "8")));
+    one_line_failure(&o, "not a regular file");
+    assert!(out.join("surface.npy").is_dir());
+    assert!(!out.join("surface.json").exists());
+    let root = Command::new("id").arg("-u").output().unwrap().stdout == b"0\n";
+    if !root {
+        eprintln!("skipped the device node: mknod needs root");
+        return;
+    }
+    let node = d.path().join("null.json");
+    assert!(Command::new("mknod")
+        .args([node.to_str().unwrap(), "c", "1", "3"])
+        .status()
+        .unwrap()
+        .success());
+    one_line_failure(&import_to(&node), "not a regular file");
+    assert!(std::fs::symlink_metadata(&node)
+        .unwrap()
+        .file_type()
+        .is_char_device());
+}
