@@ -218,8 +218,16 @@ impl Manifest {
         for p in &self.file.parts {
             let pname = part_name(p);
             let ppath = base.join(&p.file);
-            let part_bytes = std::fs::read(&ppath).unwrap_or_default();
-            let part = Part::load(&ppath, Origin::Centroid);
+            // Read through the limited reader (a FIFO, a device or a huge file is refused
+            // before anything is read), for the hash and then the part.
+            let (part_bytes, part) =
+                match crate::input::read_bytes(&ppath, crate::input::MAX_TEXT_BYTES) {
+                    Ok(bytes) => {
+                        let part = Part::load(&ppath, Origin::Centroid).map_err(|e| e.to_string());
+                        (bytes, part)
+                    }
+                    Err(e) => (Vec::new(), Err(e.to_string())),
+                };
             for g in &self.file.grippers {
                 if p.grippers
                     .as_ref()
@@ -254,7 +262,7 @@ impl Manifest {
                             .axes(p, g)
                             .map(|a| (p.clone(), g.clone(), a))
                             .map_err(|e| e.to_string()),
-                        (Err(e), _) => Err(e.to_string()),
+                        (Err(e), _) => Err(e.clone()),
                         (_, Err(e)) => Err(e.clone()),
                     };
                     jobs.push(Job {
@@ -298,8 +306,10 @@ impl Manifest {
         match &g.file {
             Some(f) => {
                 let p = base.join(f);
-                let src = src + &std::fs::read_to_string(&p).unwrap_or_default();
-                (Gripper::load(&p).map_err(|e| e.to_string()), src)
+                match crate::input::read_text(&p) {
+                    Ok(text) => (Gripper::load(&p).map_err(|e| e.to_string()), src + &text),
+                    Err(e) => (Err(e.to_string()), src),
+                }
             }
             None => {
                 let Some(fingers) = g.fingers else {

@@ -296,18 +296,24 @@ pub fn run(
             continue;
         }
         tell(JobStatus::Started);
-        let _ = std::fs::remove_file(job.dir.join(FAILED));
-        remove_stale_temps(&job.dir);
         let t0 = Instant::now();
-        match std::fs::create_dir_all(&job.dir)
-            .map_err(|error| Error::Io {
-                path: job.dir.clone(),
-                error,
-            })
-            .and_then(|_| run_job(ev, job))
-        {
+        // Another run at this job now: its failure here, with no record written (the
+        // records are the other run's to write).
+        let _lock = match lock_job(&job.dir) {
+            Ok(lock) => lock,
+            Err(e) => {
+                let msg = e.to_string();
+                tell(JobStatus::Failed { error: &msg });
+                report.failed.push((key, msg));
+                continue;
+            }
+        };
+        // The job's own folder set removes the temporaries of killed runs (formcage's
+        // `.NAME.PID.tmp` names only) once it holds the folder's lock.
+        match run_job(ev, job) {
             Ok(rec) => {
                 write_record(&job.dir.join(DONE), &rec)?;
+                remove_if_there(&job.dir.join(FAILED))?;
                 tell(JobStatus::Done {
                     seconds: rec.seconds,
                 });
@@ -328,7 +334,10 @@ pub fn run(
                     error: Some(msg.clone()),
                 };
                 let _ = std::fs::create_dir_all(&job.dir);
-                let _ = write_record(&job.dir.join(FAILED), &rec);
+                // A done.json of other inputs must not stand beside the failure.
+                if write_record(&job.dir.join(FAILED), &rec).is_ok() {
+                    remove_if_there(&job.dir.join(DONE))?;
+                }
                 tell(JobStatus::Failed { error: &msg });
                 report.failed.push((key, msg));
             }
@@ -338,14 +347,44 @@ pub fn run(
     Ok(report)
 }
 
-/// Removes the temporary files a killed run left in a job folder (`.NAME.PID.tmp`).
-fn remove_stale_temps(dir: &Path) {
-    if let Ok(rd) = std::fs::read_dir(dir) {
-        for e in rd.flatten() {
-            let n = e.file_name().to_string_lossy().into_owned();
-            if n.starts_with('.') && n.ends_with(".tmp") {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
+/// The lock file batch holds in a job folder while it runs the job and writes its record.
+pub const JOB_LOCK: &str = ".formcage-batch.lock";
+
+/// Creates the job folder if needed and locks its [`JOB_LOCK`] (flock, released when the
+/// file is dropped or the process ends); an error saying it is in use where another run
+/// holds it. The file stays: removing it would let a third run lock a new file while a
+/// second still holds the old one.
+fn lock_job(dir: &Path) -> Result<std::fs::File> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |error| Error::Io { path, error }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let p = dir.join(JOB_LOCK);
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&p)
+        .map_err(io(&p))?;
+    match f.try_lock() {
+        Ok(()) => Ok(f),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Invalid(format!(
+            "{} is in use by another formcage run",
+            dir.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(io(&p)(e)),
+    }
+}
+
+/// Removes `path` if it exists.
+fn remove_if_there(path: &Path) -> Result<()> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(error) => Err(Error::Io {
+            path: path.to_path_buf(),
+            error,
+        }),
     }
 }

@@ -162,6 +162,35 @@ fn create_dirs(dir: &Path) -> std::io::Result<Option<PathBuf>> {
 /// What writes one file of [`AtomicDir::stage_parallel`] (on a thread of its own).
 pub type Fill<'a> = Box<dyn FnOnce(&mut dyn Write) -> std::io::Result<()> + Send + 'a>;
 
+/// Locks the existing folder `dir` against other formcage runs: flock on the folder's
+/// own handle (released when the process ends, however it ends), or where a folder cannot
+/// be opened as a file, on [`LOCK_FILE`] in it. Returns the locked file and whether it is
+/// the lock file (which the caller removes when done). A folder locked already is an
+/// error saying it is in use.
+pub fn lock_folder(dir: &Path) -> Result<(std::fs::File, bool)> {
+    let (lock, lock_path, lock_file) = match std::fs::File::open(dir) {
+        Ok(f) if cfg!(unix) => (f, dir.to_path_buf(), false),
+        _ => {
+            let p = dir.join(LOCK_FILE);
+            let f = std::fs::OpenOptions::new()
+                .create(true)
+                .truncate(false)
+                .write(true)
+                .open(&p)
+                .map_err(io_err(&p))?;
+            (f, p, true)
+        }
+    };
+    match lock.try_lock() {
+        Ok(()) => Ok((lock, lock_file)),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Invalid(format!(
+            "{} is in use by another formcage run (wait for it, or write elsewhere)",
+            dir.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(io_err(&lock_path)(e)),
+    }
+}
+
 /// A set of files that appear together or not at all, in one locked folder.
 pub struct AtomicDir {
     dir: PathBuf,
@@ -204,32 +233,8 @@ impl AtomicDir {
             lock: None,
             lock_file: false,
         };
-        // The folder itself is locked (flock on its handle, released when the process
-        // ends, however it ends); where a folder cannot be opened as a file, a lock file.
-        let (lock, lock_path, lock_file) = match std::fs::File::open(dir) {
-            Ok(f) if cfg!(unix) => (f, dir.to_path_buf(), false),
-            _ => {
-                let p = dir.join(LOCK_FILE);
-                let f = std::fs::OpenOptions::new()
-                    .create(true)
-                    .truncate(false)
-                    .write(true)
-                    .open(&p)
-                    .map_err(io_err(&p))?;
-                (f, p, true)
-            }
-        };
+        let (lock, lock_file) = lock_folder(dir)?;
         set.lock_file = lock_file;
-        match lock.try_lock() {
-            Ok(()) => {}
-            Err(std::fs::TryLockError::WouldBlock) => {
-                return Err(Error::Invalid(format!(
-                    "{} is in use by another formcage run (wait for it, or write elsewhere)",
-                    dir.display()
-                )))
-            }
-            Err(std::fs::TryLockError::Error(e)) => return Err(io_err(&lock_path)(e)),
-        }
         set.lock = Some(lock);
         // The lock is ours, so every temporary here (and in the folders up to two levels
         // down, where sets stage "before/..." and "chosen/NAME/..." files) is left over

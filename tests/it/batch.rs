@@ -235,3 +235,82 @@ fn ambiguous_manifests_are_refused() {
     let (_, g, _) = jobs[0].inputs.as_ref().unwrap();
     assert_eq!((g.stroke().min(), g.stroke().max()), (2.0, f64::INFINITY));
 }
+
+/// A job another batch run is at is left to it: this run fails it without touching its
+/// folder (no record, its staged files kept), runs the others, and a later run does it;
+/// files in a job folder that batch did not write stay.
+#[test]
+fn a_job_another_batch_runs_is_left_alone_and_foreign_files_stay() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = manifest(dir.path(), "locked", None);
+    let jobs = m.jobs().unwrap();
+    std::fs::create_dir_all(&jobs[0].dir).unwrap();
+    let notes = jobs[0].dir.join(".notes.tmp");
+    let staged = jobs[0].dir.join(".surface.npy.4242.tmp");
+    std::fs::write(&notes, b"mine").unwrap();
+    std::fs::write(&staged, b"another run's staged file").unwrap();
+    // Held as the other run holds it.
+    let held = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(jobs[0].dir.join(batch::JOB_LOCK))
+        .unwrap();
+    held.try_lock().unwrap();
+    let r = run(&m, Shard::ALL);
+    assert_eq!((r.done.len(), r.failed.len()), (5, 1));
+    assert!(
+        r.failed[0].1.contains("in use by another formcage run"),
+        "{r:?}"
+    );
+    assert!(staged.exists(), "the other run's staged file was removed");
+    assert!(!jobs[0].dir.join("failed.json").exists());
+    drop(held);
+    let r = run(&m, Shard::ALL);
+    assert_eq!((r.done.len(), r.skipped.len()), (1, 5));
+    assert!(notes.exists(), "a file batch did not write was removed");
+    assert!(!staged.exists(), "a killed run's temporary was left");
+}
+
+/// A job that fails leaves failed.json alone (the done.json of its earlier inputs goes),
+/// one that succeeds leaves done.json alone; a FIFO as a part is refused without reading.
+#[test]
+fn a_job_folder_holds_done_or_failed_and_fifo_parts_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let part = dir.path().join("extra.json");
+    std::fs::copy(assets().join("parts/triangle.json"), &part).unwrap();
+    let m = manifest(dir.path(), "records", Some(part.to_str().unwrap()));
+    assert_eq!(run(&m, Shard::ALL).done.len(), 8);
+    std::fs::write(&part, BOWTIE_JSON).unwrap();
+    let m = manifest(dir.path(), "records", Some(part.to_str().unwrap()));
+    let r = run(&m, Shard::ALL);
+    assert_eq!((r.failed.len(), r.skipped.len()), (2, 6));
+    for j in m.jobs().unwrap() {
+        let (done, failed) = (j.dir.join("done.json"), j.dir.join("failed.json"));
+        assert!(done.exists() != failed.exists(), "{}", j.dir.display());
+    }
+    std::fs::copy(assets().join("parts/triangle.json"), &part).unwrap();
+    let m = manifest(dir.path(), "records", Some(part.to_str().unwrap()));
+    assert_eq!(run(&m, Shard::ALL).done.len(), 2);
+    assert!(m
+        .jobs()
+        .unwrap()
+        .iter()
+        .all(|j| j.dir.join("done.json").exists() && !j.dir.join("failed.json").exists()));
+
+    let fifo = dir.path().join("part.fifo");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let m = manifest(dir.path(), "fifo", Some(fifo.to_str().unwrap()));
+    let r = run(&m, Shard::ALL);
+    assert_eq!(r.failed.len(), 2);
+    assert!(
+        r.failed
+            .iter()
+            .all(|(_, e)| e.contains("not a regular file")),
+        "{r:?}"
+    );
+}
