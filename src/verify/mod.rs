@@ -15,6 +15,7 @@ pub mod check;
 pub mod end_state;
 pub mod engine;
 pub mod pictures;
+pub mod report_check;
 pub mod rest_check;
 pub mod sample;
 
@@ -193,9 +194,10 @@ pub fn read_report(dir: &std::path::Path) -> crate::Result<Report> {
     }
     let bytes = crate::input::read_bytes(&path, crate::input::MAX_REPORT_BYTES)?;
     let mut report: Report = serde_json::from_slice(&bytes).map_err(|e| crate::Error::Format {
-        path,
+        path: path.clone(),
         message: format!("not a formcage report: {e}"),
     })?;
     report.restore_outlines();
+    report_check::check(&report).map_err(|message| crate::Error::Format { path, message })?;
     Ok(report)
 }

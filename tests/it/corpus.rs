@@ -116,6 +116,8 @@ fn every_corpus_part_imports_analyses_and_verifies() {
             );
             continue;
         }
+        // Every report analyze writes passes verify's consistency check.
+        verify::report_check::check(&report).unwrap_or_else(|e| panic!("{name}: {e}"));
         let run = verify::verify(&report, &surface, &opts, &|_, _| {});
         let d = part.diameter();
         let open = OPEN.iter().find(|o| o.0 == name).map(|o| o.1);

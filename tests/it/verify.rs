@@ -214,3 +214,49 @@ fn same_seed_same_verify_json() {
         assert!(q.get(key).is_some(), "a squeeze lacks {key}");
     }
 }
+
+/// `verify --report` refuses a report.json edited out of agreement with itself, naming the
+/// basin and the field; the report as analyze wrote it is read back unchanged.
+#[test]
+fn a_tampered_report_is_refused_naming_the_field() {
+    let (r, _) = analysed("concave");
+    let d = tempfile::tempdir().unwrap();
+    let write = |rep: &Report| {
+        let f = std::fs::File::create(d.path().join("report.json")).unwrap();
+        serde_json::to_writer(f, rep).unwrap();
+        verify::read_report(d.path())
+    };
+    assert_eq!(write(&r).unwrap().basins.len(), r.basins.len());
+    let refused = |edit: &dyn Fn(&mut Report), needle: &str| {
+        let mut t = r.clone();
+        edit(&mut t);
+        let e = write(&t).unwrap_err().to_string();
+        assert!(e.contains(needle), "{needle}: {e}");
+    };
+    refused(
+        &|t| t.basins[0].capture_level = -5.0,
+        "basin 0: funnel_level",
+    );
+    refused(
+        &|t| t.basins[0].funnel_level = t.basins[0].capture_level + 1.0,
+        "above capture_level",
+    );
+    refused(
+        &|t| t.basins[1].grid_min.i = 99_999,
+        "basin 1: grid_min (99999",
+    );
+    refused(&|t| t.schema_version = 7, "schema_version 7");
+    refused(
+        &|t| {
+            let b = &mut t.basins[0].cage.bbox;
+            std::mem::swap(&mut b.x_min, &mut b.x_max);
+        },
+        "inverted",
+    );
+    refused(&|t| t.basins[0].cage.id = 1_000, "names no stored outline");
+    let (other, _) = analysed("triangle");
+    refused(
+        &|t| t.part = other.part.clone(),
+        "the part, the gripper or the minimum",
+    );
+}
