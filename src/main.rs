@@ -32,6 +32,11 @@ macro_rules! outln {
 /// V-bottom in form closure, `design` without a placement (1 is an error, 0 success).
 const NOT_FOUND: u8 = 2;
 
+/// Exit status of a command line that does not parse (an unknown flag or command, a value
+/// that does not parse, no command): EX_USAGE of sysexits.h, apart from 1 (an error) and
+/// NOT_FOUND, so that a script can tell a mistyped call from "nothing found".
+const USAGE: u8 = 64;
+
 #[derive(Parser)]
 #[command(
     name = "formcage",
@@ -367,7 +372,10 @@ fn main() -> ExitCode {
     if std::env::var_os("NODEVICE_SELECT").is_none() {
         std::env::set_var("NODEVICE_SELECT", "1");
     }
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(&e),
+    };
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_env("FORMCAGE_LOG"))
         .with_writer(std::io::stderr)
@@ -391,6 +399,63 @@ fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
+}
+
+/// Ends a run whose command line did not parse: `--help` and `--version` print as clap
+/// prints them (status 0); anything else is one line on stderr and status USAGE.
+fn usage_error(e: &clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            // A closed stdout (`formcage --help | head -1`) is not an error either.
+            let _ = e.print();
+            ExitCode::SUCCESS
+        }
+        kind => {
+            let msg = if kind == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                // `formcage` alone: clap would print the whole help; name the commands.
+                let names: Vec<String> = <Cli as clap::CommandFactory>::command()
+                    .get_subcommands()
+                    .map(|c| c.get_name().to_string())
+                    .collect();
+                format!(
+                    "no command given; one of {} (formcage --help describes them)",
+                    names.join(", ")
+                )
+            } else {
+                usage_line(&e.render().to_string())
+            };
+            eprintln!("formcage: error: {msg}");
+            ExitCode::from(USAGE)
+        }
+    }
+}
+
+/// clap's message on one line: its reason and tips without the `error: ` prefix, the usage
+/// block and the "For more information" line, the remaining lines joined by spaces (tips
+/// in parentheses).
+fn usage_line(rendered: &str) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut in_usage = false;
+    for line in rendered.lines() {
+        let t = line.trim();
+        if t.is_empty() {
+            in_usage = false;
+            continue;
+        }
+        if t.starts_with("Usage:") {
+            in_usage = true;
+        }
+        if in_usage || t.starts_with("For more information") {
+            continue;
+        }
+        parts.push(match (t.strip_prefix("error:"), t.starts_with("tip:")) {
+            (Some(reason), _) => reason.trim_start().to_string(),
+            (None, true) => format!("({t})"),
+            (None, false) => t.to_string(),
+        });
+    }
+    parts.join(" ")
 }
 
 fn is_broken_pipe(e: &anyhow::Error) -> bool {

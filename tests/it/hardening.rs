@@ -1,7 +1,8 @@
 //! The faults a new user and a fault injector found, each provoked: memory and size limits,
 //! unusable destinations, two runs into one folder, interrupted runs and their temporaries,
 //! unsafe part names, closed and full stdout, late failures, exit statuses. Each ends in a
-//! one-line error (exit 1) or a documented outcome, with nothing half-written.
+//! one-line error (exit 1; 64 for a command line that does not parse) or a documented
+//! outcome, with nothing half-written.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -500,6 +501,59 @@ fn parse_and_os_errors_are_one_line() {
     ]);
     one_line_failure(&o, "No such file");
     assert_eq!(stderr(&o).matches("os error").count(), 1, "{}", stderr(&o));
+}
+
+/// A command line that does not parse: one line on stderr, nothing on stdout, and exit 64
+/// (EX_USAGE), apart from 1 (an error) and 2 (`adjust`/`design` found nothing), so that a
+/// script can tell the three apart. `--help` and `--version` still print and exit 0.
+#[test]
+fn usage_errors_are_one_line_with_their_own_status() {
+    for (args, needle) in [
+        (
+            &["adjust", "--max-steps", "x"][..],
+            "formcage: error: invalid value 'x' for '--max-steps <MAX_STEPS>': \
+             invalid digit found in string",
+        ),
+        (&["surface", "--foo"][..], "unexpected argument '--foo'"),
+        (
+            &["surface", "--objet", "a.json"][..],
+            "(tip: a similar argument exists: '--object')",
+        ),
+        (
+            &["surface", "--object"][..],
+            "a value is required for '--object",
+        ),
+        (
+            &["surface", "--backend", "fast"][..],
+            "unknown backend 'fast'",
+        ),
+        (&["bogus"][..], "unrecognized subcommand 'bogus'"),
+        (&[][..], "no command given; one of demo, surface,"),
+    ] {
+        let o = run(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(64), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: not one line: {err}");
+        assert!(err.starts_with("formcage: error: "), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: lacks '{needle}': {err}");
+        assert!(o.stdout.is_empty(), "{args:?}: wrote to stdout");
+    }
+    for args in [
+        &["--help"][..],
+        &["-h"][..],
+        &["surface", "--help"][..],
+        &["help", "adjust"][..],
+        &["--version"][..],
+    ] {
+        let o = run(args);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).is_empty(), "{args:?}: {}", stderr(&o));
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            text.contains("Usage: formcage") || text.starts_with("formcage "),
+            "{args:?}: {text}"
+        );
+    }
 }
 
 #[test]
