@@ -7,7 +7,7 @@ use formcage::eval::cpu;
 use formcage::eval::gpu::{self, GpuEvaluator, GpuOptions};
 use formcage::{GridAxes, Gripper, Origin, Part, Stroke};
 
-fn main() -> anyhow::Result<()> {
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     print!("{}", gpu::gpu_info_text());
     let args: Vec<usize> = std::env::args()
         .skip(1)

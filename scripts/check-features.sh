@@ -9,8 +9,11 @@ cd "$(dirname "$0")/.."
 tree() {
     cargo tree -q "$@" -f '{p}|{f}' --prefix none | sed 's/ (\*)$//' | sort -u -t'|' -k1,1
 }
-tests=$(tree --workspace -e normal,build,dev)
-ext=$(tree -p formcage-python -e normal,build)
+# formcage itself is left out: the test build has its default `cli` feature (the binary's
+# crates), the extension depends on it with `default-features = false`, so the library
+# compiles once more for the extension, by design; every crate below it must agree.
+tests=$(tree --workspace -e normal,build,dev | grep -v '^formcage v')
+ext=$(tree -p formcage-python -e normal,build | grep -v '^formcage v')
 diff=$(join -t'|' -j1 <(echo "$tests") <(echo "$ext") |
     awk -F'|' '$2 != $3 { printf "  %s\n    test build: %s\n    extension:  %s\n", $1, $2, $3 }')
 if [ -n "$diff" ]; then

@@ -175,7 +175,7 @@ impl Surface {
 }
 
 /// Which evaluator computes a surface (also the backends `formcage bench` times).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
     /// f64, every finger against every edge: slow, plainly right.
@@ -187,7 +187,7 @@ pub enum Backend {
 }
 
 /// Which backend the user asked for (`--backend auto|cpu|gpu|reference`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum BackendChoice {
     /// A hardware GPU when there is one, else the CPU path; GPU faults fall back to the
     /// CPU path with a warning.
@@ -201,26 +201,65 @@ pub enum BackendChoice {
     Reference,
 }
 
+/// The backend enums' names on the command line and in files, without clap (the library
+/// builds without the `cli` feature): every value in declaration order, and each one's name.
+trait Named: Copy + 'static {
+    const ALL: &'static [Self];
+    fn name(self) -> &'static str;
+}
+
+impl Named for Backend {
+    const ALL: &'static [Self] = &[Backend::Reference, Backend::Cpu, Backend::Gpu];
+    fn name(self) -> &'static str {
+        match self {
+            Backend::Reference => "reference",
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+        }
+    }
+}
+
+impl Named for BackendChoice {
+    const ALL: &'static [Self] = &[
+        BackendChoice::Auto,
+        BackendChoice::Cpu,
+        BackendChoice::Gpu,
+        BackendChoice::Reference,
+    ];
+    fn name(self) -> &'static str {
+        match self {
+            BackendChoice::Auto => "auto",
+            BackendChoice::Cpu => "cpu",
+            BackendChoice::Gpu => "gpu",
+            BackendChoice::Reference => "reference",
+        }
+    }
+}
+
 /// The name a value goes by on the command line and in files (`auto`, `cpu`...).
-fn value_name<T: clap::ValueEnum>(v: &T) -> String {
-    v.to_possible_value()
-        .map(|p| p.get_name().to_string())
-        .unwrap_or_default()
+fn value_name<T: Named>(v: &T) -> String {
+    v.name().to_string()
 }
 
 /// Every name of a value enum, "a, b or c".
-fn value_names<T: clap::ValueEnum>() -> String {
-    let names: Vec<String> = T::value_variants().iter().map(value_name).collect();
+fn value_names<T: Named>() -> String {
+    let names: Vec<&str> = T::ALL.iter().map(|v| v.name()).collect();
     match names.split_last() {
         Some((last, rest)) if !rest.is_empty() => format!("{} or {last}", rest.join(", ")),
         _ => names.join(""),
     }
 }
 
-fn parse_value<T: clap::ValueEnum>(s: &str) -> crate::Result<T> {
-    T::from_str(s.trim(), true).map_err(|_| {
-        crate::Error::Invalid(format!("unknown backend '{s}' ({})", value_names::<T>()))
-    })
+/// Case-insensitive, surrounding blanks ignored; the error lists the choices.
+fn parse_value<T: Named>(s: &str) -> crate::Result<T> {
+    let t = s.trim();
+    T::ALL
+        .iter()
+        .copied()
+        .find(|v| v.name().eq_ignore_ascii_case(t))
+        .ok_or_else(|| {
+            crate::Error::Invalid(format!("unknown backend '{s}' ({})", value_names::<T>()))
+        })
 }
 
 impl std::str::FromStr for BackendChoice {
@@ -316,6 +355,23 @@ mod tests {
         assert_eq!(s.range_and_escapes(), (s.finite_range(), s.escape_cells()));
         s.data.fill(f32::INFINITY);
         assert_eq!(s.range_and_escapes(), (None, s.data.len()));
+    }
+
+    #[test]
+    fn backend_choices_parse_by_name_in_any_case() {
+        assert_eq!(
+            value_names::<BackendChoice>(),
+            "auto, cpu, gpu or reference"
+        );
+        for &c in BackendChoice::ALL {
+            assert_eq!(c.to_string().parse::<BackendChoice>().unwrap(), c);
+            let upper = format!(" {} ", c.to_string().to_uppercase());
+            assert_eq!(upper.parse::<BackendChoice>().unwrap(), c);
+        }
+        assert_eq!(BackendChoice::default().to_string(), "auto");
+        assert_eq!(format!("{:>5}", BackendChoice::Cpu), "  cpu");
+        let e = "".parse::<BackendChoice>().unwrap_err().to_string();
+        assert!(e.contains("unknown backend ''"), "{e}");
     }
 
     #[test]
