@@ -27,7 +27,7 @@
 //! edges ([`Cost::fallbacks`] counts these).
 //!
 //! Costs: building is O(N log N) (each level computes its capsules from the vertices),
-//! once per [`Exact`](super::bottom::Exact); memory about 2N / LEAF nodes. A query is
+//! once per [`Exact`](super::exact::Exact); memory about 2N / LEAF nodes. A query is
 //! O(log N) node tests plus the leaves the line meets near the top; a jagged outline that
 //! a line meets k times costs at most O(k log N), and the height test prunes most of
 //! those (only crossings near the highest can hold the maximum).
@@ -57,7 +57,7 @@
 //! above the few ulps of error of any placement; the bounds need only be safe, not tight.
 //! A window with more than `cap` candidates for a finger is refused (the caller uses the
 //! tree). Which windows to build, and when, is the evaluator's business
-//! ([`Exact`](super::bottom::Exact)'s per-thread windows).
+//! ([`Exact`](super::exact::Exact)'s per-thread windows).
 //!
 //! **Disc fingers on fine outlines.** A disc of radius r resting on a finely tessellated
 //! outline has hundreds of edges within r of its contact whose capsule tops lie close

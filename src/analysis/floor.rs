@@ -41,8 +41,8 @@
 
 use std::cell::RefCell;
 
-use super::bottom::Exact;
 use super::edge_tree::{Candidates, Cost};
+use super::exact::Exact;
 
 const EPS: f64 = f64::EPSILON;
 /// The ratio of a shell's outer radius to its inner one.

@@ -41,8 +41,8 @@
 //! lowest point found. Whether the end is a minimum is decided by the caller's checks
 //! (its rings), as for any descent.
 
-use super::bottom::Exact;
 use super::edge_tree::{Candidates, Cost};
+use super::exact::Exact;
 use super::floor;
 
 /// One smooth piece of a plate's height near u: its value there and its gradient in

@@ -8,6 +8,7 @@ pub mod basins;
 pub mod bottom;
 pub mod closure;
 pub mod edge_tree;
+pub mod exact;
 pub mod floor;
 pub mod kink;
 pub mod no_basin;
