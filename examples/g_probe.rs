@@ -1,6 +1,6 @@
 //! Prints the exact G along the segment between two poses and on rings about the first (a
 //! development aid): `cargo run --example g_probe -- PART F1,F2,F3,F4 X0,T0 X1,T1 [R]`.
-use formcage::analysis::bottom::Exact;
+use formcage::analysis::exact::Exact;
 use formcage::{Gripper, Origin, Part, Stroke};
 
 fn pair(s: &str) -> (f64, f64) {

@@ -2,7 +2,8 @@
 //! thread, and compares them (a development aid): `cargo run --release --example
 //! refine_probe -- PART [STRIDE [NX NTHETA]]`, PART a bundled part, a part file or `regular-N` /
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper).
-use formcage::analysis::{basins, bottom, BottomOptions};
+use formcage::analysis::exact::Exact;
+use formcage::analysis::{basins, refine, BottomOptions};
 use formcage::eval::Evaluator;
 use formcage::{pipeline, GridAxes};
 use std::time::Instant;
@@ -21,8 +22,8 @@ fn main() {
     let (surface, _) = Evaluator::cpu().evaluate(&part, &gripper, &axes).unwrap();
     let sw = basins::sweep(&surface, 1e-4 * part.diameter() / 16.0);
     let opts = BottomOptions::default();
-    let new = bottom::Exact::new(&part, &gripper);
-    let old = bottom::Exact::new(&part, &gripper).without_kinks();
+    let new = Exact::new(&part, &gripper);
+    let old = Exact::new(&part, &gripper).without_kinks();
     let spacing = axes.dx().max(new.rho * axes.dtheta());
     let starts: Vec<[f64; 2]> = sw
         .basins
@@ -30,11 +31,11 @@ fn main() {
         .step_by(stride)
         .map(|b| new.from_pose(axes.x(b.i), axes.theta(b.j)))
         .collect();
-    let run = |ex: &bottom::Exact| {
+    let run = |ex: &Exact| {
         let t = Instant::now();
-        let r: Vec<bottom::Refined> = starts
+        let r: Vec<refine::Refined> = starts
             .iter()
-            .map(|&u0| bottom::refine(ex, u0, spacing, &opts))
+            .map(|&u0| refine::refine(ex, u0, spacing, &opts))
             .collect();
         (r, t.elapsed().as_secs_f64())
     };
@@ -48,8 +49,8 @@ fn main() {
             same += 1;
         }
         let (eo, ea) = (
-            bottom::touches_escape(&old, o.u),
-            bottom::touches_escape(&new, a.u),
+            refine::touches_escape(&old, o.u),
+            refine::touches_escape(&new, a.u),
         );
         if eo != ea {
             eprintln!(

@@ -1,6 +1,6 @@
 //! Dev aid: how high G must rise from a pose before a lower one is reachable.
 //! `cargo run --example saddle_probe -- PART F1,F2,F3,F4 X,T [FINGER_RADIUS]`
-use formcage::analysis::bottom::Exact;
+use formcage::analysis::exact::Exact;
 use formcage::verify::rest_check;
 use formcage::{Gripper, Origin, Part, Stroke};
 

@@ -3,7 +3,8 @@
 //! --example squeeze_probe -- PART [R [N]]`, PART a bundled part, a part file or `regular-N` /
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper), R the finger radius;
 //! `SQUEEZE_AT=x,theta` squeezes from that pose only.
-use formcage::analysis::{bottom, squeeze, BottomOptions};
+use formcage::analysis::exact::Exact;
+use formcage::analysis::{refine, squeeze, BottomOptions};
 use formcage::model::Gripper;
 use formcage::{pipeline, GridAxes};
 use std::time::Instant;
@@ -19,7 +20,7 @@ fn main() {
     let gripper = Gripper::new(gripper.fingers(), radius, gripper.stroke()).unwrap();
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
     let axes = GridAxes::new(lo, hi, 512, 720).unwrap();
-    let ex = bottom::Exact::new(&part, &gripper);
+    let ex = Exact::new(&part, &gripper);
     let spacing = axes.dx().max(ex.rho * axes.dtheta());
     let opts = BottomOptions::default();
     if let Ok(at) = std::env::var("RINGS_AT") {
@@ -49,8 +50,8 @@ fn main() {
         // REFINE_AT=i,j: refine from that grid cell and print each round (KDBG for more).
         let v: Vec<usize> = at.split(',').map(|t| t.parse().unwrap()).collect();
         let u0 = ex.from_pose(axes.x(v[0]), axes.theta(v[1]));
-        let r = bottom::refine(&ex, u0, spacing, &opts);
-        let (c, s) = bottom::classify(&ex, r.u, r.g, &opts);
+        let r = refine::refine(&ex, u0, spacing, &opts);
+        let (c, s) = refine::classify(&ex, r.u, r.g, &opts);
         println!(
             "refine from {u0:?} G {}: {r:?}; {c:?} slope {s:e}",
             ex.g(u0)

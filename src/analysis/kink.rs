@@ -31,7 +31,7 @@
 //! predicts has fallen to rounding. On a finely faceted round outline a disc rests within
 //! reach of hundreds of facets, so its regions stay small (their candidates are capped)
 //! and the solve travels slowly: the refinement lets the pattern search travel first
-//! (`bottom::descend_quick`). Where even the smallest region holds too many candidates,
+//! (`refine`'s `descend_quick`). Where even the smallest region holds too many candidates,
 //! the solve shrinks it a quarter at a time before giving up.
 //!
 //! The model only proposes; every accepted point is lower by the exact evaluator, so G

@@ -6,9 +6,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::basins::{self, GridCage};
-use super::bottom::{self, Bottom, BottomOptions, Exact};
 use super::closure;
 use super::edge_tree::Cost;
+use super::exact::Exact;
+use super::refine::{self, Bottom, BottomOptions};
 use super::screen;
 use super::squeeze::{self, PoseG, SqueezeRun};
 use crate::error::{Error, Result};
@@ -180,13 +181,13 @@ pub fn analyze(
             sw.basins
                 .par_iter()
                 .map(|b| {
-                    let bottom::Refined {
+                    let refine::Refined {
                         u,
                         g,
                         converged,
                         sharp,
                         ..
-                    } = bottom::refine(
+                    } = refine::refine(
                         &ex,
                         ex.from_pose(ax.x(b.i), ax.theta(b.j)),
                         spacing,
@@ -196,7 +197,7 @@ pub fn analyze(
                     // The descent may cross the periodic seam: report theta on the grid's
                     // own turn [theta_0, theta_0 + 2 pi).
                     let theta = wrap_theta(theta, ax.theta_0());
-                    let escapes = bottom::touches_escape(&ex, u);
+                    let escapes = refine::touches_escape(&ex, u);
                     (PoseG { x, theta, g }, converged && !escapes, escapes, sharp)
                 })
                 .collect::<Vec<_>>()
@@ -215,7 +216,7 @@ pub fn analyze(
         .collect();
     let refined: Vec<PoseG> = refined.into_iter().map(|(m, ..)| m).collect();
     let same_dist = 1e-6 * ex.rho;
-    // A sharp minimum (`bottom::Refined::sharp`) rises by 3 `BottomOptions::flat_tol` (by
+    // A sharp minimum (`refine::Refined::sharp`) rises by 3 `BottomOptions::flat_tol` (by
     // default 3 of this tolerance) all round it, so no segment from it stays within this
     // tolerance of its level: it is on no flat bottom.
     let flat_tol = 1e-9 * ex.rho;
@@ -393,7 +394,7 @@ pub fn analyze(
             let gr = &groups[g];
             let min = refined[gr.best];
             let u = ex.from_pose(min.x, min.theta);
-            let (class, slope) = bottom::classify(&ex, u, min.g, &opts.bottom);
+            let (class, slope) = refine::classify(&ex, u, min.g, &opts.bottom);
             // Resolved by the grid: nothing lower within two grid spacings. Lower by less
             // than the refinement's own settling tolerance (1e-10 rho) is not lower: on a
             // flat floor the points along it are the minimum's level give or take an ulp,

@@ -5,8 +5,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bottom::Bottom;
 use super::closure::FormClosure;
+use super::refine::Bottom;
 use super::squeeze::{PoseG, SqueezeRun};
 use crate::model::{GridAxes, Gripper, Part};
 

@@ -31,7 +31,7 @@ pub struct Candidate {
     pub in_cage: bool,
     /// Whether its refinement ended at a minimum (no ring around the end lower).
     pub converged: bool,
-    /// Whether that minimum is strict (`bottom::Refined::sharp`): no flat bottom runs
+    /// Whether that minimum is strict (`refine::Refined::sharp`): no flat bottom runs
     /// through it.
     pub sharp: bool,
 }

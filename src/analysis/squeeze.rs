@@ -4,7 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::bottom::{refine_counted, BottomOptions, Exact};
+use super::exact::Exact;
+use super::refine::{refine_counted, BottomOptions};
 use crate::model::{Gripper, Part};
 
 /// A pose with its G.

@@ -44,7 +44,8 @@ use serde::{Deserialize, Serialize};
 use super::engine::{Ending, SqueezeEnd};
 use super::rest_check;
 use super::sample::StartKind;
-use crate::analysis::bottom::{Bottom, Exact};
+use crate::analysis::exact::Exact;
+use crate::analysis::refine::Bottom;
 use crate::analysis::{BasinReport, Report};
 use crate::model::{Gripper, Part};
 

@@ -14,8 +14,8 @@
 //! the segment-to-polygon distance) and by a Lipschitz branch and bound to 1e-9 D where
 //! it crosses into it (sd is 1-Lipschitz along the ray).
 
-use crate::analysis::bottom::Exact;
 use crate::analysis::closure::closest_on_segment;
+use crate::analysis::exact::Exact;
 use crate::model::Gripper;
 
 /// A peg in the world frame: its tip centre, the direction of its shaft (+1: up, the

@@ -15,7 +15,8 @@ use rapier2d_f64::parry::transformation::hertel_mehlhorn;
 use rapier2d_f64::prelude::*;
 
 use super::{end_state, rest_check};
-use crate::analysis::bottom::{self, Exact};
+use crate::analysis::exact::Exact;
+use crate::analysis::refine;
 use crate::model::{Gripper, Part};
 
 /// The engine as recorded in verify.json.
@@ -760,7 +761,7 @@ impl<'a> Squeezer<'a> {
             if shakes < MAX_SHAKES {
                 let pose = w.part_pose();
                 let u = ex.from_pose(pose[0], pose[2]);
-                let (down, g_down, _) = bottom::descend(ex, u, 1e-3 * ex.rho, 1e-9 * ex.rho);
+                let (down, g_down, _) = refine::descend(ex, u, 1e-3 * ex.rho, 1e-9 * ex.rho);
                 if g_down < ex.g(u) - self.opts.rest_motion * self.part.diameter() {
                     return (raw, Some(down));
                 }

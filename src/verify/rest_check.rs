@@ -16,7 +16,8 @@
 //! success and halved after each failure) and then the analysis's descent (which follows
 //! V-shaped valleys) take it on down to the lowest pose they reach.
 
-use crate::analysis::bottom::{self, Exact};
+use crate::analysis::exact::Exact;
+use crate::analysis::refine;
 
 /// Calls of G one rest check may make (each lattice search and the descent).
 pub const MAX_CALLS: usize = 4000;
@@ -52,7 +53,7 @@ pub fn lower_pose(ex: &Exact, u: [f64; 2], g: f64, rise: f64, drop: f64) -> Opti
         // The pattern search strides down open slopes; the analysis's descent goes on
         // along a V-shaped valley, where no pattern direction is lower.
         let (p, _) = descend(ex, found, ex.g(found));
-        let (end, g_end, _) = bottom::descend(ex, p, 1e-3 * ex.rho, 1e-9 * ex.rho);
+        let (end, g_end, _) = refine::descend(ex, p, 1e-3 * ex.rho, 1e-9 * ex.rho);
         best = Some(end);
         (cur, level) = (end, g_end);
     }
@@ -64,14 +65,14 @@ const ROUNDS: usize = 4;
 
 /// Whether the pose `to` is within `near` of a pose reachable from `from` without G
 /// exceeding `ceiling`: the two lie in one basin at that level. Reachable is the
-/// analysis's descent from `from` ([`bottom::descend`]: pattern steps, the contact
+/// analysis's descent from `from` ([`refine::descend`]: pattern steps, the contact
 /// equations and ridge descent; G only falls on it, and it follows a V-shaped valley
 /// narrower than the lattice), or a lattice point of the module doc's search, lowest
 /// first, through lattice points with G <= `ceiling` (it crosses a dip's rim).
 pub fn connected(ex: &Exact, from: [f64; 2], to: [f64; 2], ceiling: f64, near: f64) -> bool {
     let close = |p: [f64; 2]| (p[0] - to[0]).hypot(p[1] - to[1]) <= near;
     let h = 1e-3 * ex.rho;
-    if close(from) || close(bottom::descend(ex, from, h, 1e-9 * ex.rho).0) {
+    if close(from) || close(refine::descend(ex, from, h, 1e-9 * ex.rho).0) {
         return true;
     }
     let reached = |p: [f64; 2], gp: f64| gp <= ceiling && close(p);

@@ -9,7 +9,7 @@ use std::collections::{HashSet, VecDeque};
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::bottom::Exact;
+use crate::analysis::exact::Exact;
 use crate::analysis::Report;
 use crate::eval::Surface;
 use crate::model::{Gripper, Part};

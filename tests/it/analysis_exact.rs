@@ -1,4 +1,4 @@
-//! The analysis's exact evaluator (`bottom::Exact`, on the edge index of
+//! The analysis's exact evaluator (`exact::Exact`, on the edge index of
 //! `analysis::edge_tree`) against the reference, bit for bit, on random and jagged parts
 //! with many edges, at poses far apart (far outside the part, across theta's wrap, many
 //! turns away); and its cost per call on 10,000-gons, which the plain loop over every
@@ -7,8 +7,9 @@
 //! of and beyond a window, on random, jagged, regular and comb-like parts; a refinement
 //! through them ends where one by the tree alone ends; and they do answer its calls.
 
-use formcage::analysis::bottom::{self, BottomOptions, Exact};
 use formcage::analysis::edge_tree::Cost;
+use formcage::analysis::exact::Exact;
+use formcage::analysis::refine::{self, BottomOptions};
 use formcage::eval::reference;
 use formcage::model::shapes;
 use formcage::{Gripper, Part, Stroke};
@@ -268,8 +269,8 @@ fn refinement_through_windows_equals_refinement_by_the_tree() {
     let mut rng = Rng(0x7e1e);
     for _ in 0..4 {
         let u0 = ex.from_pose(rng.range(-20.0, 20.0), rng.range(-3.0, 3.0));
-        let a = bottom::refine_counted(&ex, u0, 0.3, &opts);
-        let b = bottom::refine_counted(&tree, u0, 0.3, &opts);
+        let a = refine::refine_counted(&ex, u0, 0.3, &opts);
+        let b = refine::refine_counted(&tree, u0, 0.3, &opts);
         assert_eq!(
             (a.0[0].to_bits(), a.0[1].to_bits(), a.1.to_bits(), a.2, a.3),
             (b.0[0].to_bits(), b.0[1].to_bits(), b.1.to_bits(), b.2, b.3),
@@ -292,7 +293,7 @@ fn refinement_on_a_jagged_part_runs_on_windows() {
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
     let ex = Exact::new(&part, &g);
     let u0 = ex.from_pose(-15.05, -3.1);
-    bottom::refine_counted(&ex, u0, 0.35, &BottomOptions::default());
+    refine::refine_counted(&ex, u0, 0.35, &BottomOptions::default());
     let st = ex.stats();
     let calls = st.calls();
     assert!(calls > 1000, "{st:?}");
@@ -401,7 +402,7 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
     // whose few calls are another mix: `kink::disc_refinement_on_a_fine_round_part_is_quick`).
     let ex = Exact::new(&part, &g).without_kinks();
     let u0 = ex.from_pose(-14.88, 2.57);
-    let (u, gu, steps, _) = bottom::refine_counted(&ex, u0, 0.06, &BottomOptions::default());
+    let (u, gu, steps, _) = refine::refine_counted(&ex, u0, 0.06, &BottomOptions::default());
     let st = ex.stats();
     let calls = st.calls();
     let per_call = st.cost.edges as f64 / calls as f64;
@@ -412,7 +413,7 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
         "few calls bounded: {st:?}"
     );
     let t = Exact::new(&part, &g).without_windows().without_kinks();
-    let (ut, gt, steps_t, _) = bottom::refine_counted(&t, u0, 0.06, &BottomOptions::default());
+    let (ut, gt, steps_t, _) = refine::refine_counted(&t, u0, 0.06, &BottomOptions::default());
     assert_eq!(
         (u[0].to_bits(), u[1].to_bits(), gu.to_bits()),
         (ut[0].to_bits(), ut[1].to_bits(), gt.to_bits())
@@ -461,7 +462,7 @@ fn disc_descents_on_a_very_fine_part_run_on_windows() {
     // The pattern search throughout, as above.
     let ex = Exact::new(&part, &g).without_kinks();
     let u0 = ex.from_pose(-14.88, 2.57);
-    let (u, gu, steps, _) = bottom::refine_counted(&ex, u0, 0.06, &opts);
+    let (u, gu, steps, _) = refine::refine_counted(&ex, u0, 0.06, &opts);
     let st = ex.stats();
     assert!(st.in_window > 100_000, "{st:?}");
     assert!(
@@ -469,7 +470,7 @@ fn disc_descents_on_a_very_fine_part_run_on_windows() {
         "the windows were refused: {st:?}"
     );
     let t = Exact::new(&part, &g).without_windows().without_kinks();
-    let (ut, gt, steps_t, _) = bottom::refine_counted(&t, u0, 0.06, &opts);
+    let (ut, gt, steps_t, _) = refine::refine_counted(&t, u0, 0.06, &opts);
     let bits = |u: [f64; 2], g: f64| (u[0].to_bits(), u[1].to_bits(), g.to_bits());
     assert_eq!(bits(u, gu), bits(ut, gt));
     assert_eq!(steps, steps_t);

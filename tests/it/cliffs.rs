@@ -1,10 +1,11 @@
 //! Refinements that followed the foot of a curved cliff round by round
-//! (`bottom::SLIDE_SNAPS`): on random star-shaped 500-gons with spikes (radii 10 to 100
+//! (`refine::SLIDE_SNAPS`): on random star-shaped 500-gons with spikes (radii 10 to 100
 //! mm) one grid minimum of a few thousand crawled down a cliff's foot in a million steps,
 //! which had made their analysis take minutes. Counted, not timed.
 
 use crate::common::{star, Rng};
-use formcage::analysis::{basins, bottom, BottomOptions};
+use formcage::analysis::exact::Exact;
+use formcage::analysis::{basins, refine, BottomOptions};
 use formcage::eval::Evaluator;
 use formcage::{pipeline, GridAxes, Gripper, Stroke};
 
@@ -12,7 +13,7 @@ use formcage::{pipeline, GridAxes, Gripper, Stroke};
 /// and the corner the crawl went to is still reached. Without the slide (seed 6, 512 x 720,
 /// fingers at -30, 30 on both plates) the worst took 1,040,332 steps (9.5 s) and all 7,686
 /// some 1.06 million; with it the worst took 3,268 and all of them 19,900; with the
-/// foot-crawl cap and the slide's legs (`bottom::FOOT_CRAWL`, `SLIDE_LEGS`) the worst takes
+/// foot-crawl cap and the slide's legs (`refine::FOOT_CRAWL`, `SLIDE_LEGS`) the worst takes
 /// 594 (a grid minimum beside the corner, ending at a lower minimum that grid minima sit
 /// at) and all 14,666.
 #[test]
@@ -24,7 +25,7 @@ fn spiky_star_refinements_do_not_crawl_along_cliffs() {
     let (surface, _) = Evaluator::cpu().evaluate(&part, &gripper, &axes).unwrap();
     let sw = basins::sweep(&surface, 1e-4 * part.diameter() / 16.0);
     let opts = BottomOptions::default();
-    let ex = bottom::Exact::new(&part, &gripper);
+    let ex = Exact::new(&part, &gripper);
     let spacing = axes.dx().max(ex.rho * axes.dtheta());
     let mut total = 0;
     // Ends of refinements of at most one step (grid minima at their exact minimum), and
@@ -33,7 +34,7 @@ fn spiky_star_refinements_do_not_crawl_along_cliffs() {
     let mut corner = 0;
     let mut worst = (
         0,
-        bottom::Refined {
+        refine::Refined {
             u: [0.0; 2],
             g: 0.0,
             steps: 0,
@@ -42,7 +43,7 @@ fn spiky_star_refinements_do_not_crawl_along_cliffs() {
         },
     );
     for b in &sw.basins {
-        let r = bottom::refine(
+        let r = refine::refine(
             &ex,
             ex.from_pose(axes.x(b.i), axes.theta(b.j)),
             spacing,
@@ -112,9 +113,9 @@ fn corpus_refinements_do_not_creep_along_cliff_feet() {
         let gripper = crate::corpus::corpus_gripper(&part);
         let (lo, hi) = pipeline::default_x_range(&part, &gripper);
         let axes = GridAxes::new(lo, hi, 512, 720).unwrap();
-        let ex = bottom::Exact::new(&part, &gripper);
+        let ex = Exact::new(&part, &gripper);
         let spacing = axes.dx().max(ex.rho * axes.dtheta());
-        let r = bottom::refine(&ex, ex.from_pose(axes.x(i), axes.theta(j)), spacing, &opts);
+        let r = refine::refine(&ex, ex.from_pose(axes.x(i), axes.theta(j)), spacing, &opts);
         assert!(
             r.steps <= 2_000,
             "{name} ({i}, {j}): {} steps (before the fix {before})",

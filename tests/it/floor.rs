@@ -5,7 +5,8 @@
 //! jagged part); and a refinement that skips the samples they answer ends bit for bit
 //! where one that takes them all ends, with fewer calls.
 
-use formcage::analysis::bottom::{self, BottomOptions, Exact};
+use formcage::analysis::exact::Exact;
+use formcage::analysis::refine::{self, BottomOptions};
 use formcage::analysis::{basins, floor};
 use formcage::eval::cpu;
 use formcage::model::shapes;
@@ -38,7 +39,7 @@ fn refined_ends_on(
         .take(count)
         .map(|b| {
             let u0 = ex.from_pose(ax.x(b.i), ax.theta(b.j));
-            let (u, gu, _, _) = bottom::refine_counted(ex, u0, spacing, &BottomOptions::default());
+            let (u, gu, _, _) = refine::refine_counted(ex, u0, spacing, &BottomOptions::default());
             (u, gu)
         })
         .collect()
@@ -183,8 +184,8 @@ fn refinement_with_proofs_equals_refinement_without() {
         let stride = (sw.basins.len() / 10).max(1);
         for b in sw.basins.iter().step_by(stride).take(10) {
             let u0 = with.from_pose(ax.x(b.i), ax.theta(b.j));
-            let a = bottom::refine_counted(&with, u0, spacing, &opts);
-            let b = bottom::refine_counted(&without, u0, spacing, &opts);
+            let a = refine::refine_counted(&with, u0, spacing, &opts);
+            let b = refine::refine_counted(&without, u0, spacing, &opts);
             assert_eq!(
                 (a.0[0].to_bits(), a.0[1].to_bits(), a.1.to_bits(), a.2, a.3),
                 (b.0[0].to_bits(), b.0[1].to_bits(), b.1.to_bits(), b.2, b.3),

@@ -3,7 +3,8 @@
 //! minimum, and that it is what the refinement uses.
 
 use crate::common::{axes_for, random_case, Rng};
-use formcage::analysis::{basins, bottom, kink, BottomOptions};
+use formcage::analysis::exact::Exact;
+use formcage::analysis::{basins, kink, refine, BottomOptions};
 use formcage::eval::cpu;
 use formcage::model::shapes;
 use formcage::{Gripper, Stroke};
@@ -13,7 +14,7 @@ const WIDE: [f64; 4] = [1e-7, 1e-5, 1e-4, 1e-3];
 
 /// The least of G - g over dense rings about u (720 directions at each radius, in units
 /// of rho): an independent check that nothing nearby is lower.
-fn ring_dip(ex: &bottom::Exact, u: [f64; 2], g: f64, radii: &[f64]) -> f64 {
+fn ring_dip(ex: &Exact, u: [f64; 2], g: f64, radii: &[f64]) -> f64 {
     let mut least = f64::INFINITY;
     for &r in radii {
         let rr = r * ex.rho;
@@ -60,14 +61,14 @@ fn compare_refinements(seed: u64, radius: f64) -> Tally {
         let axes = axes_for(&p, &g, 96, 144);
         let s = cpu::evaluate(&p, &g, &axes);
         let sw = basins::sweep(&s, 1e-6 * p.diameter());
-        let new = bottom::Exact::new(&p, &g);
-        let old = bottom::Exact::new(&p, &g).without_kinks();
+        let new = Exact::new(&p, &g);
+        let old = Exact::new(&p, &g).without_kinks();
         let spacing = axes.dx().max(new.rho * axes.dtheta());
         let tol = 1e-9 * new.rho;
         for b in &sw.basins {
             let u0 = new.from_pose(axes.x(b.i), axes.theta(b.j));
-            let a = bottom::refine(&new, u0, spacing, &opts);
-            let o = bottom::refine(&old, u0, spacing, &opts);
+            let a = refine::refine(&new, u0, spacing, &opts);
+            let o = refine::refine(&old, u0, spacing, &opts);
             n.total += 1;
             if a.converged && a.g.is_finite() {
                 let dip = ring_dip(&new, a.u, a.g, &WIDE);
@@ -138,7 +139,7 @@ fn corner_solve_converges_on_the_jagged_part() {
     let axes = axes_for(&part, &g, 256, 360);
     let s = cpu::evaluate(&part, &g, &axes);
     let sw = basins::sweep(&s, 1e-6 * part.diameter());
-    let ex = bottom::Exact::new(&part, &g);
+    let ex = Exact::new(&part, &g);
     let spacing = axes.dx().max(ex.rho * axes.dtheta());
     let h_min = 1e-12 * ex.rho;
     let (mut tried, mut converged, mut calls) = (0, 0, 0);
@@ -157,7 +158,7 @@ fn corner_solve_converges_on_the_jagged_part() {
             // refinement's rings look farther).
             let dip = ring_dip(&ex, sol.u, sol.g, &[1e-9, 1e-7]);
             assert!(dip >= -1e-10 * ex.rho, "{:?}: {dip:e} lower nearby", sol.u);
-            let r = bottom::refine(&ex, u0, spacing, &BottomOptions::default());
+            let r = refine::refine(&ex, u0, spacing, &BottomOptions::default());
             if r.converged {
                 let dip = ring_dip(&ex, r.u, r.g, &WIDE);
                 assert!(dip >= -1e-10 * ex.rho, "{:?}: {dip:e} lower nearby", r.u);
@@ -192,16 +193,16 @@ fn disc_corner_solve_ends_at_minima_and_apart_only_across_ridges() {
 /// Refines from u0 (a first step of 0.11, the round parts' squeezes') with each
 /// evaluator, and the calls of G each took.
 fn refine_both(
-    new: &bottom::Exact,
-    old: &bottom::Exact,
+    new: &Exact,
+    old: &Exact,
     u0: [f64; 2],
     opts: &BottomOptions,
-) -> ((bottom::Refined, usize), (bottom::Refined, usize)) {
-    let calls = |ex: &bottom::Exact| ex.stats().calls();
+) -> ((refine::Refined, usize), (refine::Refined, usize)) {
+    let calls = |ex: &Exact| ex.stats().calls();
     // Each thread's window statistics follow the evaluator it last served.
-    let a = bottom::refine(new, u0, 0.11, opts);
+    let a = refine::refine(new, u0, 0.11, opts);
     let ca = calls(new);
-    let o = bottom::refine(old, u0, 0.11, opts);
+    let o = refine::refine(old, u0, 0.11, opts);
     ((a, ca), (o, calls(old)))
 }
 
@@ -218,8 +219,8 @@ fn disc_refinement_on_a_fine_round_part_is_quick() {
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
     for (x, theta) in [(-5.8, 1.08), (5.8, 1.79), (-14.88, 2.57), (9.1, -0.4)] {
-        let new = bottom::Exact::new(&part, &g);
-        let old = bottom::Exact::new(&part, &g).without_kinks();
+        let new = Exact::new(&part, &g);
+        let old = Exact::new(&part, &g).without_kinks();
         let u0 = new.from_pose(x, theta);
         let ((a, ca), (o, co)) = refine_both(&new, &old, u0, &opts);
         eprintln!("from ({x}, {theta}): {ca} calls, {co} without the corner solve");
@@ -262,8 +263,8 @@ fn point_refinement_on_a_fine_round_part_is_quick() {
         (-12.0, 0.3),
     ];
     for (k, (x, theta)) in starts.into_iter().enumerate() {
-        let new = bottom::Exact::new(&part, &g);
-        let old = bottom::Exact::new(&part, &g).without_travel();
+        let new = Exact::new(&part, &g);
+        let old = Exact::new(&part, &g).without_travel();
         let u0 = new.from_pose(x, theta);
         let ((a, ca), (o, co)) = refine_both(&new, &old, u0, &opts);
         let facets = (a.u[1] - o.u[1]) / (new.rho * std::f64::consts::TAU / n as f64);

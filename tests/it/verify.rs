@@ -3,7 +3,7 @@
 //! Few starts per basin on the coarse grid keep this cheap on CI's two cores.
 
 use crate::common::bundled_surface;
-use formcage::analysis::bottom::Exact;
+use formcage::analysis::exact::Exact;
 use formcage::analysis::{analyze, AnalyzeOptions, Report};
 use formcage::eval::Surface;
 use formcage::verify::{self, engine, StartKind, VerifyOptions};
