@@ -9,7 +9,7 @@
 //! one of the stored outlines' (version 2); and the exact G of the report's part and gripper at the
 //! minimum is the minimum's G, which a swapped part, gripper or minimum breaks.
 
-use crate::analysis::bottom::Exact;
+use crate::analysis::exact::Exact;
 use crate::analysis::{BasinReport, Report};
 
 /// The oldest report.json version `verify` reads.
