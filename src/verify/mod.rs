@@ -18,12 +18,14 @@ pub mod pictures;
 pub mod report_check;
 pub mod rest_check;
 pub mod sample;
+pub mod squeezer;
 
 use rayon::prelude::*;
 
 pub use check::{SqueezeRecord, Summary, VerifyReport};
-pub use engine::{Ending, EngineOptions, SqueezeEnd, Squeezer};
+pub use engine::{Ending, EngineOptions, SqueezeEnd};
 pub use sample::{Start, StartKind};
+pub use squeezer::Squeezer;
 
 use crate::analysis::Report;
 use crate::eval::Surface;

@@ -8,7 +8,7 @@ use std::io::Write;
 use image::{Rgba, RgbaImage};
 
 use super::check::dtheta;
-use super::engine::{self, EngineOptions, Frame};
+use super::engine::{EngineOptions, Frame};
 use super::VerifyRun;
 use crate::analysis::Report;
 use crate::eval::{reference, Surface};
@@ -126,7 +126,7 @@ pub fn squeeze_animation(
     // Each squeeze's motion resampled to FRAMES frames (the last held): the steps of each
     // are known from the run, so every squeeze runs once more, recorded.
     let (part, gripper) = (&report.part, &report.gripper);
-    let squeezer = engine::Squeezer::new(part, gripper, report.persistence_tolerance, opts);
+    let squeezer = super::Squeezer::new(part, gripper, report.persistence_tolerance, opts);
     let movies: Vec<Vec<Frame>> = chosen
         .iter()
         .map(|&(x, theta, steps)| {

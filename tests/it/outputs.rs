@@ -337,7 +337,16 @@ fn a_manifest_without_pngs_writes_none_and_reruns_when_the_list_changes() {
     let r = formcage::batch::run(&ev, &m, formcage::batch::Shard::ALL, &mut |_| {}).unwrap();
     assert_eq!(r.done.len(), 1, "{r:?}");
     let job = d.path().join("run/triangle/g/surface");
-    assert_eq!(names_in(&job), ["done.json", "surface.json", "surface.npy"]);
+    // The job's lock file stays (batch's lock_job says why).
+    assert_eq!(
+        names_in(&job),
+        [
+            formcage::batch::JOB_LOCK,
+            "done.json",
+            "surface.json",
+            "surface.npy"
+        ]
+    );
     let done: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(job.join("done.json")).unwrap()).unwrap();
     assert!(done["pictures"].as_array().unwrap().is_empty(), "{done}");

@@ -38,7 +38,7 @@ fn static_plates_close_to_g_on_every_bundled_part() {
             if !g.is_finite() {
                 continue;
             }
-            let (end, drift) = engine::static_check(&part, &gripper, x, theta, &opts);
+            let (end, drift) = verify::squeezer::static_check(&part, &gripper, x, theta, &opts);
             assert!(
                 end.at_rest && !end.escaped,
                 "{name} at ({x}, {theta}): {end:?}"

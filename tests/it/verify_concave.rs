@@ -7,7 +7,7 @@
 use formcage::analysis::{analyze, AnalyzeOptions};
 use formcage::eval::cpu;
 use formcage::model::shapes;
-use formcage::verify::{self, engine, Ending, EngineOptions, StartKind, VerifyOptions};
+use formcage::verify::{self, Ending, EngineOptions, StartKind, VerifyOptions};
 use formcage::{pipeline, GridAxes, Gripper, Origin, Part, Stroke};
 
 const GRID: (usize, usize) = pipeline::COARSE_GRID;
@@ -108,7 +108,7 @@ fn a_shallow_v_is_squeezed_to_its_minimum() {
     let g = gripper(20.0);
     let d = part.diameter();
     let x0 = 0.2 * d;
-    let end = engine::squeeze(&part, &g, x0, 0.0, &EngineOptions::default(), 0);
+    let end = verify::squeezer::squeeze(&part, &g, x0, 0.0, &EngineOptions::default(), 0);
     assert!(end.at_rest, "{end:?}");
     // The minimum: x = 0 less the centroid's offset (the notch is symmetric: 0), theta 0.
     assert!(end.x.abs() <= 1e-3 * d, "{end:?}");
