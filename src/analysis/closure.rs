@@ -135,7 +135,7 @@ const DISC_TIE: f64 = 1e-2;
 /// sides) or by edges that do not touch act together where they are as near as the
 /// nearest place of all (to [`DISC_TIE`]; the others are near misses, as inside a
 /// concave fillet wider than the disc): one `disc` contact with a point each where no
-/// stretch is in doubt, as before, else one contact per stretch.
+/// stretch is in doubt, else one contact per stretch.
 ///
 /// (Counting every edge within the tolerance as a contact gave a 100,000-gon of radius
 /// 40 between four discs of r = 1 a fan of three normals per finger, a spanning margin of

@@ -397,7 +397,7 @@ impl<'a> EdgeTree<'a> {
     /// returns false to stop the walk, and then so does this. With `disc` (r > 0) a
     /// node's bound is also its capsule's own top (`round_capsule_bound`); point fingers
     /// keep the box bound alone (their capsules are thin, the box is nearly as tight, and
-    /// the square roots had cost the zig-zag 10,000-gon's `analyze` 20-35 % more CPU).
+    /// the capsule's square roots cost more than they prune: BENCHMARKS.md).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn walk(
@@ -754,7 +754,7 @@ impl<'a> EdgeTree<'a> {
         // scan of a disc on a finely tessellated outline went through dozens of edges, each
         // higher than the one before: the bounds, over the whole window, rank them nearly
         // backwards at most poses.) The maximum is the same in any order; a +0/-0 tie is
-        // caught as before, at whichever of the two comes second.
+        // caught at whichever of the two comes second.
         let lead = cands.lead_for(r);
         let mut won = lead;
         if let Some(cd) = cands.list.get(lead) {

@@ -392,7 +392,7 @@ fn trim(p: &mut Vec<Lin>, delta: f64) {
 /// the refinement gives a grid spacing, so that a slide's steps stay within one, as a
 /// pattern search's do) and ending below `h_min` (lengths). None where the model cannot
 /// be built at u0 (G at the stroke's least value, a plate with no piece, a finger with
-/// too many candidates): the caller's descent goes on as before. Where that happens after
+/// too many candidates): the caller's descent goes on without it. Where that happens after
 /// a step, the lowest point reached is returned, not converged.
 pub fn solve(
     ex: &Exact,

@@ -3,7 +3,7 @@
 //! each plate's fingers along the plate towards each other until they touch the part again,
 //! and re-evaluate; repeat until a V-bottom in form closure appears or no placement is left
 //! (the fingers would meet, leave their range or come closer than the minimum spacing, the
-//! part no longer reaches the plate, or the stroke is exceeded).
+//! part does not reach the plate, or the stroke is exceeded).
 
 use serde::Serialize;
 

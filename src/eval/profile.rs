@@ -42,8 +42,8 @@
 //! lie near each other), each merge a linear walk over both lists of breakpoints. For point
 //! fingers a level's merges write by index into room made once (`LineWriter`), and two
 //! single-edge envelopes, most of a zig-zag outline's first level, take a walk of their own
-//! with fewer branches: on a jagged 10,000-gon a row's thousands of tiny merges had cost
-//! far more per merge (setup, pushes, branches) than per interval merged.
+//! with fewer branches: on a jagged outline a row's thousands of tiny merges cost far
+//! more per merge (setup, pushes, branches) than per interval merged.
 //!
 //! - *Point fingers* (r = 0): the pieces are the edges, and a leaf is a maximal x-monotone
 //!   chain of them (its envelope is the chain itself). Edges of a simple polygon do not
@@ -62,8 +62,8 @@
 //! it, in closed form) and drops those overtaken wherever they had been the top: O(S) for
 //! S stretches. Every slab holds one member, an arc or an offset line. On a zig-zag
 //! outline the disc's tip arcs overlap dozens of teeth; enveloping every edge's offset
-//! and every vertex's arc by divide and conquer, as before, had cost its rows 5 to 6 times
-//! a regular outline's, and a jagged 100,000-gon 20 times a regular one (BENCHMARKS.md).
+//! and every vertex's arc by divide and conquer would cost its rows several times a
+//! regular outline's (BENCHMARKS.md has the figures).
 //!
 //! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
 //! chains: one or two for a convex part, which costs O(N) and no sorting; about N for a
@@ -1138,8 +1138,8 @@ impl UProfile {
     /// on a suffix of its span, or nowhere. One pass with a stack keeps the envelope
     /// ([`overtake`] finds where the next capsule begins; capsules it beats from where they
     /// begin are dropped), so a row costs O(S) for the point top's S stretches. A zig-zag
-    /// outline's flanks and tips overlap dozens of others within r, and their pairwise
-    /// merges had cost it 5 to 6 times a regular one's disc rows (BENCHMARKS.md).
+    /// outline's flanks and tips overlap dozens of others within r, where pairwise merges
+    /// would cost several times a regular outline's disc rows (BENCHMARKS.md).
     ///
     /// The ends of each stretch are the vertices' own coordinates where the stretch starts
     /// at its edge's left vertex or the next one starts at its right one (so two

@@ -312,7 +312,7 @@ mod tests {
 
     #[test]
     fn a_spacing_that_underflows_is_refused() {
-        // Distinct ends whose difference over the samples is no longer a number.
+        // Distinct ends whose difference over the samples is not a number.
         assert!(GridAxes::new(-f64::MAX, f64::MAX, 3, 4).is_err());
         assert!(GridAxes::new(1.0, 1.0 + f64::EPSILON, 1 << 20, 4).is_err());
     }

@@ -4,7 +4,7 @@
 use super::add;
 use crate::analysis::exact::Exact;
 
-/// Whether the escape set (G = +inf: a plate no longer touches the part) lies within 1e-4
+/// Whether the escape set (G = +inf: no finger of a plate touches the part) lies within 1e-4
 /// rho of u. A refinement that ends there found no minimum: G falls all the way to the
 /// place where the part slips out between the fingers, so the grid minimum it started
 /// from holds nothing.

@@ -17,7 +17,7 @@
 //! descend by the pattern search down to 1e-4 of its first step (it travels well, and a
 //! disc's solve travels slowly on a finely faceted round outline) and then by the corner
 //! solve. Where it does not converge (a round bottom, a stroke's clamp), the pattern
-//! search, the contact equations, the valley floors and the cliffs' feet go on as before
+//! search, the contact equations, the valley floors and the cliffs' feet take over
 //! ([`Exact::without_kinks`] refines that way throughout, the baseline of the tests).
 
 use serde::{Deserialize, Serialize};
