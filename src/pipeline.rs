@@ -207,6 +207,9 @@ pub fn analyze_verify_job(
     let t0 = Instant::now();
     let mut report = crate::analysis::analyze(&surface, part, gripper, opts)?;
     let analyze_s = t0.elapsed().as_secs_f64();
+    if let Some(v) = verify {
+        v.check_memory(&report)?;
+    }
     let checked = verify.map(|v| {
         let run = crate::verify::verify(&report, &surface, v, tick);
         report.verification = Some(run.report.summary.clone());
@@ -265,6 +268,7 @@ pub fn verify_report_job(
             dir.display()
         )));
     }
+    verify.check_memory(&report)?;
     let mut set = output::AtomicDir::new(out)?;
     let run = crate::verify::verify(&report, &surface, verify, tick);
     crate::verify::stage(&mut set, "", &surface, &report, &run, verify)?;

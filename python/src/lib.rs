@@ -557,6 +557,7 @@ fn verify<'py>(
     let (surface, mut report) = evaluate_and_analyze(py, &job, &opts)?;
     // As pipeline::analyze_verify_job: the report as analysed is checked, then carries
     // the summary.
+    vopts.check_memory(&report).map_err(lib_err)?;
     let run = py.detach(|| formcage::verify::verify(&report, &surface, &vopts, &|_, _| {}));
     report.verification = Some(run.report.summary.clone());
     Ok((json_to_py(py, &report)?, json_to_py(py, &run.report)?))

@@ -436,3 +436,11 @@ def test_readme_shard_example_covers_every_part_once(tmp_path):
     # Each report is the part's analysis.
     one = json.loads((tmp_path / "out" / "triangle.json").read_text())
     assert one["part"]["name"] == "triangle" and one["schema_version"] == 2
+
+
+@pytest.mark.parametrize("starts", [10**12, 2**63 - 1])
+def test_verify_starts_beyond_memory_raise_formcage_error(starts):
+    # A triangle in a V-bottom between fingers at -0.3, 0.3: there is a basin to verify.
+    with pytest.raises(formcage.Error, match="MiB are available"):
+        formcage.verify([[-1, -0.6], [1, -0.6], [0.1, 1]], [-0.3, 0.3, -0.3, 0.3],
+                        nx=64, ntheta=72, starts=starts)

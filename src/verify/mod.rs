@@ -42,6 +42,36 @@ pub struct VerifyOptions {
     pub engine: EngineOptions,
 }
 
+/// Memory one squeeze takes while a run holds every start, end and record (and its share
+/// of verify.json), rounded up.
+pub const BYTES_PER_SQUEEZE: u64 = 2048;
+
+impl VerifyOptions {
+    /// Refuses a run whose starts (`starts` for each of the report's basins verified) do
+    /// not fit in the memory available now, before anything is drawn: a count from the
+    /// user is bounded by memory, not by an allocation that fails.
+    pub fn check_memory(&self, report: &Report) -> crate::Result<()> {
+        let basins = self
+            .basins
+            .unwrap_or(report.basins.len())
+            .min(report.basins.len()) as u64;
+        let needed = (self.starts as u64)
+            .checked_mul(basins)
+            .and_then(|n| n.checked_mul(BYTES_PER_SQUEEZE))
+            .unwrap_or(u64::MAX);
+        let usable = crate::model::grid::available_memory() / 4 * 3;
+        if needed > usable {
+            return Err(crate::Error::Invalid(format!(
+                "{} starts for each of {basins} basins need {} MiB, {} MiB are available",
+                self.starts,
+                needed.div_ceil(1 << 20),
+                usable >> 20
+            )));
+        }
+        Ok(())
+    }
+}
+
 impl Default for VerifyOptions {
     fn default() -> Self {
         VerifyOptions {

@@ -147,7 +147,8 @@ fn draw(
     kind: StartKind,
 ) -> Vec<Start> {
     let ax = &surface.axes;
-    let mut out = Vec::with_capacity(n);
+    // Bounded: `n` is the user's count (checked against memory by the callers).
+    let mut out = Vec::with_capacity(n.min(1 << 12));
     if cells.is_empty() {
         return out;
     }
@@ -155,7 +156,7 @@ fn draw(
     let nt = ax.ntheta();
     // A region whose every cell sits at its rim in exact terms gives nothing: bounded.
     let mut tries = 0;
-    while out.len() < n && tries < 50 * n {
+    while out.len() < n && tries < n.saturating_mul(50) {
         tries += 1;
         let (i, j) = cells[rng.below(cells.len())];
         let x = ax.x(i) + (rng.unit() - 0.5) * ax.dx();

@@ -751,3 +751,39 @@ fn outputs_never_replace_devices_fifos_folders_or_inputs() {
         .file_type()
         .is_char_device());
 }
+
+/// A count of starts beyond memory is refused before anything is drawn, with one line:
+/// `verify --report`, `verify` and `analyze --verify` alike (it had panicked with a
+/// capacity overflow).
+#[test]
+fn a_count_of_starts_beyond_memory_is_one_line() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("a");
+    let o = out.to_str().unwrap();
+    let t = tri();
+    let analyze = [
+        "analyze",
+        "--object",
+        &t,
+        "--fingers",
+        FINGERS,
+        "--nx",
+        "64",
+        "--ntheta",
+        "72",
+        "--backend",
+        "cpu",
+        "--out",
+        o,
+    ];
+    assert!(run(&analyze).status.success());
+    let huge = u64::MAX.to_string();
+    let o2 = d.path().join("v");
+    let v = o2.to_str().unwrap();
+    let r = run(&["verify", "--report", o, "--starts", &huge, "--out", v]);
+    one_line_failure(&r, "MiB are available");
+    assert!(!o2.exists());
+    let mut with_verify = analyze.to_vec();
+    with_verify.extend(["--verify", "1000000000000"]);
+    one_line_failure(&run(&with_verify), "MiB are available");
+}
