@@ -351,30 +351,14 @@ pub fn run(
 pub const JOB_LOCK: &str = ".formcage-batch.lock";
 
 /// Creates the job folder if needed and locks its [`JOB_LOCK`] (flock, released when the
-/// file is dropped or the process ends); an error saying it is in use where another run
-/// holds it. The file stays: removing it would let a third run lock a new file while a
-/// second still holds the old one.
+/// file is dropped or the process ends; the file stays, [`crate::output::atomic::lock_in`]
+/// says why); an error saying it is in use where another run holds it.
 fn lock_job(dir: &Path) -> Result<std::fs::File> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |error| Error::Io { path, error }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let p = dir.join(JOB_LOCK);
-    let f = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&p)
-        .map_err(io(&p))?;
-    match f.try_lock() {
-        Ok(()) => Ok(f),
-        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Invalid(format!(
-            "{} is in use by another formcage run",
-            dir.display()
-        ))),
-        Err(std::fs::TryLockError::Error(e)) => Err(io(&p)(e)),
-    }
+    std::fs::create_dir_all(dir).map_err(|error| Error::Io {
+        path: dir.to_path_buf(),
+        error,
+    })?;
+    crate::output::atomic::lock_in(dir, JOB_LOCK)
 }
 
 /// Removes `path` if it exists.

@@ -168,26 +168,35 @@ pub type Fill<'a> = Box<dyn FnOnce(&mut dyn Write) -> std::io::Result<()> + Send
 /// the lock file (which the caller removes when done). A folder locked already is an
 /// error saying it is in use.
 pub fn lock_folder(dir: &Path) -> Result<(std::fs::File, bool)> {
-    let (lock, lock_path, lock_file) = match std::fs::File::open(dir) {
-        Ok(f) if cfg!(unix) => (f, dir.to_path_buf(), false),
-        _ => {
-            let p = dir.join(LOCK_FILE);
-            let f = std::fs::OpenOptions::new()
-                .create(true)
-                .truncate(false)
-                .write(true)
-                .open(&p)
-                .map_err(io_err(&p))?;
-            (f, p, true)
-        }
-    };
-    match lock.try_lock() {
-        Ok(()) => Ok((lock, lock_file)),
+    match std::fs::File::open(dir) {
+        Ok(f) if cfg!(unix) => take_lock(f, dir, dir).map(|f| (f, false)),
+        _ => lock_in(dir, LOCK_FILE).map(|f| (f, true)),
+    }
+}
+
+/// Locks the file `name` in the folder `dir` (created if missing, and left there: removing
+/// it would let a third run lock a new file while a second still holds the old one), with
+/// the error of [`lock_folder`] where another run holds it.
+pub fn lock_in(dir: &Path, name: &str) -> Result<std::fs::File> {
+    let p = dir.join(name);
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&p)
+        .map_err(io_err(&p))?;
+    take_lock(f, &p, dir)
+}
+
+/// flock on `file` (at `path`), or the error that `dir` is in use.
+fn take_lock(file: std::fs::File, path: &Path, dir: &Path) -> Result<std::fs::File> {
+    match file.try_lock() {
+        Ok(()) => Ok(file),
         Err(std::fs::TryLockError::WouldBlock) => Err(Error::Invalid(format!(
             "{} is in use by another formcage run (wait for it, or write elsewhere)",
             dir.display()
         ))),
-        Err(std::fs::TryLockError::Error(e)) => Err(io_err(&lock_path)(e)),
+        Err(std::fs::TryLockError::Error(e)) => Err(io_err(path)(e)),
     }
 }
 
