@@ -901,6 +901,10 @@ fn cmd_verify(a: VerifyArgs) -> Result<()> {
     if a.starts == 0 {
         bail!("--starts must be at least 1");
     }
+    // As --starts: zero basins would be a run that checks nothing and says ok.
+    if a.basins == Some(0) {
+        bail!("--basins must be at least 1");
+    }
     let plan = VerifyPlan {
         starts: Some(a.starts),
         seed: a.seed,

@@ -538,6 +538,9 @@ fn verify<'py>(
         return Err(invalid(format!("starts = {starts} must be at least 1")));
     }
     let basins = basins.map(|k| count(k, "basins")).transpose()?;
+    if basins == Some(0) {
+        return Err(invalid("basins = 0 must be at least 1".to_string()));
+    }
     let vopts = VerifyOptions {
         starts: starts as usize,
         seed,

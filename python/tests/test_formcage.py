@@ -309,6 +309,7 @@ def test_analyze_errors(kw, message):
     [
         (dict(starts=0), "starts = 0 must be at least 1"),
         (dict(basins=-1), "basins = -1 must be a non-negative integer"),
+        (dict(basins=0), "basins = 0 must be at least 1"),
         (dict(max_basins=0), "max_basins = 0 must be at least 1"),
         (dict(backend="bogus"), "unknown backend 'bogus' (auto, cpu, gpu or reference)"),
     ],

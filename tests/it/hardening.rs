@@ -783,6 +783,9 @@ fn a_count_of_starts_beyond_memory_is_one_line() {
     let r = run(&["verify", "--report", o, "--starts", &huge, "--out", v]);
     one_line_failure(&r, "MiB are available");
     assert!(!o2.exists());
+    // Zero basins would check nothing, as zero starts would.
+    let r = run(&["verify", "--report", o, "--basins", "0", "--out", v]);
+    one_line_failure(&r, "--basins must be at least 1");
     let mut with_verify = analyze.to_vec();
     with_verify.extend(["--verify", "1000000000000"]);
     one_line_failure(&run(&with_verify), "MiB are available");
