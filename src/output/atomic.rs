@@ -167,7 +167,7 @@ pub type Fill<'a> = Box<dyn FnOnce(&mut dyn Write) -> std::io::Result<()> + Send
 /// be opened as a file, on [`LOCK_FILE`] in it. Returns the locked file and whether it is
 /// the lock file (which the caller removes when done). A folder locked already is an
 /// error saying it is in use.
-pub fn lock_folder(dir: &Path) -> Result<(std::fs::File, bool)> {
+fn lock_folder(dir: &Path) -> Result<(std::fs::File, bool)> {
     match std::fs::File::open(dir) {
         Ok(f) if cfg!(unix) => take_lock(f, dir, dir).map(|f| (f, false)),
         _ => lock_in(dir, LOCK_FILE).map(|f| (f, true)),

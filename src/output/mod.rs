@@ -14,7 +14,7 @@ pub mod png;
 pub mod surface_json;
 
 pub use analysis_dir::stage_analysis;
-pub use atomic::{lock_folder, write_atomic, AtomicDir};
+pub use atomic::{write_atomic, AtomicDir};
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
