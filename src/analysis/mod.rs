@@ -9,6 +9,7 @@ pub mod closure;
 pub mod edge_tree;
 pub mod exact;
 pub mod floor;
+pub mod funnel_check;
 pub mod kink;
 pub mod no_basin;
 pub mod refine;

@@ -9,6 +9,7 @@ use super::basins::{self, GridCage};
 use super::closure;
 use super::edge_tree::Cost;
 use super::exact::Exact;
+use super::funnel_check::wrap_theta;
 use super::refine::{self, Bottom, BottomOptions};
 use super::screen;
 use super::squeeze::{self, PoseG, SqueezeRun};
@@ -18,7 +19,9 @@ use crate::model::{Gripper, Part};
 
 // The report.json types are described in `schema`; re-exported here, where they have
 // always been reachable (`analysis::report::Report`, ...).
+pub use super::refine::{marginal, MARGINAL_BAND};
 pub use super::schema::{BBox, BasinReport, Cage, GridCell, OmittedBasin, Report, Stepped};
+pub use super::screen::within;
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -503,13 +506,7 @@ pub fn analyze(
                 squeeze::squeeze_with(&ex, ax.x(i), ax.theta(j), 0.5 * spacing, &opts.bottom);
             let mut end = end;
             end.theta = wrap_theta(end.theta, ax.theta_0());
-            let (reached, copy) = match reached_basin(&ex, &out, &which, ci, &end) {
-                Some(q) => (Some(q), false),
-                None => match copy_of(&ex, &out, &which, ci, &end) {
-                    Some(q) => (Some(q), true),
-                    None => (None, false),
-                },
-            };
+            let (reached, copy) = super::funnel_check::reached(&ex, &out, ci, &end);
             let reason = match reached {
                 Some(_) => None,
                 None => Some(unreached_reason(&ex, &end, &omitted_minima, tol)),
@@ -531,6 +528,19 @@ pub fn analyze(
     for k in 0..out.len() {
         out[k].squeeze = per_cage[which[k]].clone();
     }
+    let funnel_cx = super::funnel_check::Context {
+        surface,
+        part,
+        gripper,
+        ex: &ex,
+        bottom: &opts.bottom,
+        contact_tol: opts.contact_tol,
+        min_margin: opts.min_margin,
+        dv: opts.dv,
+        tol,
+    };
+    let funnel_notes =
+        super::funnel_check::check(&funnel_cx, &mut out, &omitted_minima, opts.max_basins);
     // Deepest first; `reached` names report indices, so re-point it after the sort.
     let mut perm: Vec<usize> = (0..out.len()).collect();
     perm.sort_by(|&a, &b| out[b].depth.total_cmp(&out[a].depth).then(a.cmp(&b)));
@@ -622,6 +632,7 @@ pub fn analyze(
         };
         notes.push(super::no_basin::reason(surface, &counts));
     }
+    notes.extend(funnel_notes);
     let cages = super::schema::cage_outlines(&out);
     Ok(Report {
         schema_version: super::schema::SCHEMA_VERSION,
@@ -641,56 +652,6 @@ pub fn analyze(
     })
 }
 
-/// How far inside its threshold a test that disagrees with the other may lie and still
-/// count as at the edge of both ([`marginal`]).
-pub const MARGINAL_BAND: f64 = 4.0;
-
-/// Whether a bottom class and a closure margin that disagree (a `v` that does not close,
-/// or a closed grasp whose bottom is no `v`) are both at the edge of their tests rather
-/// than in conflict. Both say one thing, a first-order V, once their thresholds are set
-/// aside (G's least slope at the minimum is one to a few times the margin), and the
-/// thresholds cannot match for every geometry: a disc on a finely faceted round part sits
-/// in a V one facet wide, its least slope 2.6e-5 and its margin 3.4e-5 (both within a
-/// factor 4 of theirs, 1e-4 and 2.5e-5). Such a basin is `marginal`: a grasp too shallow
-/// to call secure, not a bug. Outside the band (a margin of 1.7e-3 on a bottom with a
-/// least slope of 7.7e-6, or a flat bottom that closes) they conflict: `disagreement`.
-pub fn marginal(
-    class: Bottom,
-    slope: f64,
-    margin: f64,
-    opts: &BottomOptions,
-    min_margin: f64,
-) -> bool {
-    match class {
-        // Shallower than a V, and closed only just.
-        Bottom::Round => slope > 0.0 && margin >= min_margin && margin < MARGINAL_BAND * min_margin,
-        // A V only just, and short of closing only just.
-        Bottom::V => {
-            slope < MARGINAL_BAND * opts.v_slope
-                && margin < min_margin
-                && margin > min_margin / MARGINAL_BAND
-        }
-        // G constant along a direction: no closure, however small its margin.
-        Bottom::Flat => false,
-    }
-}
-
-/// theta moved onto [theta_0, theta_0 + 2 pi).
-fn wrap_theta(theta: f64, theta_0: f64) -> f64 {
-    let t = theta_0 + (theta - theta_0).rem_euclid(std::f64::consts::TAU);
-    // rem_euclid may round up to exactly 2 pi.
-    if t >= theta_0 + std::f64::consts::TAU {
-        theta_0
-    } else {
-        t
-    }
-}
-
-/// Whether two poses are within 1e-4 rho in (x, rho theta), theta taken modulo 2 pi.
-pub fn within(ex: &Exact, m: &PoseG, e: &PoseG) -> bool {
-    screen::pose_dist(m, e, ex.rho) <= 1e-4 * ex.rho
-}
-
 /// Why a squeeze that reached no reported basin ended where it did.
 fn unreached_reason(ex: &Exact, end: &PoseG, omitted: &[OmittedBasin], tol: f64) -> String {
     if !end.g.is_finite() {
@@ -706,45 +667,6 @@ fn unreached_reason(ex: &Exact, end: &PoseG, omitted: &[OmittedBasin], tol: f64)
         "ended at a local minimum of G that holds no basin: shallower than the persistence \
          tolerance ({tol:.3e}) or narrower than a grid cell"
     )
-}
-
-fn reached_basin(
-    ex: &Exact,
-    out: &[BasinReport],
-    which: &[usize],
-    cage: usize,
-    end: &PoseG,
-) -> Option<usize> {
-    (0..out.len())
-        .find(|&q| {
-            which[q] == cage
-                && (within(ex, &out[q].min, end)
-                    || (out[q].bottom == Bottom::Flat
-                        && (out[q].min.g - end.g).abs() <= 1e-8 * ex.rho))
-        })
-        .or_else(|| (0..out.len()).find(|&q| within(ex, &out[q].min, end)))
-}
-
-/// The basin of cage `cage` whose minimum the squeeze's end is a copy of: a minimum
-/// (the squeeze ends where the refinement does, where no ring around it is lower) in the
-/// same cage at the same level to within 1e-8 rho. Its pose differs: on a regular
-/// 10,000-gon the basin's minima lie one facet apart all along the crease of G, their G
-/// equal to the last bits, and a squeeze settles in the one nearest its start (the
-/// barrier between two of them is far below the persistence tolerance, which is why the
-/// grid's basins merged them).
-fn copy_of(
-    ex: &Exact,
-    out: &[BasinReport],
-    which: &[usize],
-    cage: usize,
-    end: &PoseG,
-) -> Option<usize> {
-    (0..out.len())
-        .filter(|&q| which[q] == cage && (out[q].min.g - end.g).abs() <= 1e-8 * ex.rho)
-        .min_by(|&a, &b| {
-            let d = |q: usize| (out[q].min.g - end.g).abs();
-            d(a).total_cmp(&d(b)).then(a.cmp(&b))
-        })
 }
 
 impl Report {

@@ -13,6 +13,7 @@
 //! so nothing disappears silently. A merged basin takes the capture level and cage of the
 //! member that escapes lowest (report.rs: each member's capture bounds the minimum's).
 
+use super::exact::Exact;
 use super::schema::BBox;
 use super::squeeze::PoseG;
 use crate::model::GridAxes;
@@ -143,4 +144,9 @@ pub fn group<K: std::hash::Hash + Eq>(
         }
     }
     (of, reps.len())
+}
+
+/// Whether two poses are within 1e-4 rho in (x, rho theta), theta taken modulo 2 pi.
+pub fn within(ex: &Exact, m: &PoseG, e: &PoseG) -> bool {
+    pose_dist(m, e, ex.rho) <= 1e-4 * ex.rho
 }

@@ -31,13 +31,6 @@
 //! plus the persistence tolerance ([`rest_check::connected`]): in a dip of the basin
 //! shallower than the tolerance, which the analysis merges into it, or on a floor so
 //! nearly level that the engine stops short.
-//!
-//! The level is matched when the plate distance at rest, or the exact G of the real
-//! gripper at the rest pose, is within the tolerance of the minimum's G. The two differ
-//! only where the engine's pegs (1e-4 D wide for point fingers) stand elsewhere than a
-//! point finger would at the same pose: on a vertex just past a finger line (a minimum at
-//! a cliff's foot), or higher in a notch that narrows to less than a peg's width. The
-//! plate distance itself is held to the simulated geometry by the end-state check.
 
 use serde::{Deserialize, Serialize};
 

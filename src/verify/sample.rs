@@ -5,10 +5,11 @@
 //! cell of the region jittered within the cell, kept only where the exact G is below the
 //! region's level, so no start lies on a rim the grid blurs. Deterministic for one seed.
 
-use std::collections::{HashSet, VecDeque};
+use std::collections::HashSet;
 
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::basins::component;
 use crate::analysis::exact::Exact;
 use crate::analysis::Report;
 use crate::eval::Surface;
@@ -57,39 +58,6 @@ impl Rng {
     pub fn below(&mut self, n: usize) -> usize {
         (self.unit() * n as f64) as usize % n.max(1)
     }
-}
-
-/// The cells (i, j) of the 8-connected component of {G < level} that holds `seed`
-/// (theta wraps, x does not). Empty when the seed cell itself is not below the level.
-pub fn component(surface: &Surface, seed: (usize, usize), level: f64) -> Vec<(usize, usize)> {
-    let ax = &surface.axes;
-    let (nx, nt) = (ax.nx(), ax.ntheta());
-    let below = |i: usize, j: usize| (surface.get(i, j) as f64) < level;
-    if seed.0 >= nx || seed.1 >= nt || !below(seed.0, seed.1) {
-        return vec![];
-    }
-    let mut seen = vec![false; nx * nt];
-    let mut out = vec![];
-    let mut queue = VecDeque::from([seed]);
-    seen[seed.1 * nx + seed.0] = true;
-    while let Some((i, j)) = queue.pop_front() {
-        out.push((i, j));
-        for dj in [nt - 1, 0, 1] {
-            for di in [-1i64, 0, 1] {
-                let ii = i as i64 + di;
-                if ii < 0 || ii >= nx as i64 || (di == 0 && dj == 0) {
-                    continue;
-                }
-                let (ii, jj) = (ii as usize, (j + dj) % nt);
-                if !seen[jj * nx + ii] && below(ii, jj) {
-                    seen[jj * nx + ii] = true;
-                    queue.push_back((ii, jj));
-                }
-            }
-        }
-    }
-    out.sort_unstable_by_key(|&(i, j)| (j, i));
-    out
 }
 
 /// The cells of `cells` whose 8 neighbours all belong to it as well: a start jittered

@@ -63,6 +63,8 @@ impl<'a> Squeezer<'a> {
         let mut frames = Vec::new();
         let (mut steps, mut shakes) = (0, 0);
         let mut start = (x, theta);
+        // The plates' level at the last shake on the real gripper's G.
+        let mut real_shaken: Option<f64> = None;
         loop {
             let mut w = World::new(
                 self.part,
@@ -115,6 +117,14 @@ impl<'a> Squeezer<'a> {
                 let g_here = upper - lower;
                 if let Some(down) =
                     rest_check::lower_pose(effective, u, g_here, self.persistence, self.drop)
+                        .or_else(|| {
+                            // Only while it gets the pegs lower (the method's doc).
+                            if real_shaken.is_some_and(|l| g_here >= l - self.drop) {
+                                return None;
+                            }
+                            real_shaken = Some(g_here);
+                            self.lower_pose_of_real_gripper(u)
+                        })
                 {
                     if shakes < MAX_SHAKES && steps < self.opts.max_steps {
                         shakes += 1;
@@ -163,6 +173,24 @@ impl<'a> Squeezer<'a> {
             self.simulated.stroke(),
         )
         .ok()
+    }
+
+    /// The rest check on the analysed gripper's own G, where the engine simulates point
+    /// fingers as pegs: a dip that point fingers leave with a rise within the persistence
+    /// tolerance, and so the analysis merges into its basin, can be deeper for the pegs
+    /// (a slot narrower than a peg: a spider's leg, 4e-5 D for points, 1-3e-4 D for
+    /// pegs 1e-4 D wide). The part is shaken out of it as out of any such dip; the level
+    /// is the point fingers' G at the pose, not the plates' (pegs stand higher in a notch
+    /// narrower than they are, and that is no lower pose). The bottom of a notch narrower
+    /// than a peg is lower only for points, and a shake there puts the pegs back where
+    /// they stood: the caller shakes the part so only while each rest is lower than the
+    /// one before by more than the drop threshold.
+    fn lower_pose_of_real_gripper(&self, u: [f64; 2]) -> Option<[f64; 2]> {
+        if self.simulated == *self.gripper {
+            return None;
+        }
+        let real = Exact::new(self.part, self.gripper);
+        rest_check::lower_pose(&real, u, real.g(u), self.persistence, self.drop)
     }
 
     /// Runs `w` in segments of a [`SEGMENTS`]th of the step budget until it stops, the

@@ -69,11 +69,7 @@ fn the_corpus_holds_at_least_30_sourced_fixtures_that_all_exist() {
 /// them), each with the class of its disagreement. Every other part must verify clean;
 /// these may fail only in their class, and a listed part that verifies clean fails the
 /// test so that the list stays true.
-const OPEN: [(&str, Class); 3] = [
-    ("fontawesome_horse.svg", Class::RestElsewhere),
-    ("sil_horse.json", Class::RestElsewhere),
-    ("sil_gear_square.json", Class::RestElsewhere),
-];
+const OPEN: [(&str, Class); 1] = [("sil_gear_square.json", Class::RestElsewhere)];
 
 /// The classes of the open disagreements.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -27,11 +27,13 @@ use std::collections::HashMap;
 mod cages;
 mod oracle;
 mod outline;
+mod region;
 mod sweep;
 
 pub use cages::{cages, funnel_levels, stepped_capture, GridCage};
 pub use oracle::sweep_by_cells;
 pub use outline::{outline, simplified};
+pub use region::component;
 pub use sweep::sweep;
 
 const ROOT: u32 = 0x8000_0000;

@@ -81,3 +81,37 @@ pub fn classify(ex: &Exact, u: [f64; 2], g0: f64, opts: &BottomOptions) -> (Bott
     }
     (Bottom::Round, min_slope)
 }
+
+/// How far inside its threshold a test that disagrees with the other may lie and still
+/// count as at the edge of both ([`marginal`]).
+pub const MARGINAL_BAND: f64 = 4.0;
+
+/// Whether a bottom class and a closure margin that disagree (a `v` that does not close,
+/// or a closed grasp whose bottom is no `v`) are both at the edge of their tests rather
+/// than in conflict. Both say one thing, a first-order V, once their thresholds are set
+/// aside (G's least slope at the minimum is one to a few times the margin), and the
+/// thresholds cannot match for every geometry: a disc on a finely faceted round part sits
+/// in a V one facet wide, its least slope 2.6e-5 and its margin 3.4e-5 (both within a
+/// factor 4 of theirs, 1e-4 and 2.5e-5). Such a basin is `marginal`: a grasp too shallow
+/// to call secure, not a bug. Outside the band (a margin of 1.7e-3 on a bottom with a
+/// least slope of 7.7e-6, or a flat bottom that closes) they conflict: `disagreement`.
+pub fn marginal(
+    class: Bottom,
+    slope: f64,
+    margin: f64,
+    opts: &BottomOptions,
+    min_margin: f64,
+) -> bool {
+    match class {
+        // Shallower than a V, and closed only just.
+        Bottom::Round => slope > 0.0 && margin >= min_margin && margin < MARGINAL_BAND * min_margin,
+        // A V only just, and short of closing only just.
+        Bottom::V => {
+            slope < MARGINAL_BAND * opts.v_slope
+                && margin < min_margin
+                && margin > min_margin / MARGINAL_BAND
+        }
+        // G constant along a direction: no closure, however small its margin.
+        Bottom::Flat => false,
+    }
+}

@@ -29,8 +29,9 @@ mod classify;
 mod cliffs;
 mod descent;
 mod escape;
+pub mod reach;
 
-pub use classify::{classify, Bottom};
+pub use classify::{classify, marginal, Bottom, MARGINAL_BAND};
 pub use cliffs::{along_vertex_lines, snap_to_cliffs};
 pub use descent::{descend, pattern_descent, ridge_descent, solve_contacts};
 pub use escape::touches_escape;
