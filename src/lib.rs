@@ -3,7 +3,8 @@
 //! Data flows one way: [`input`] (files read with limits) -> [`model`] (part, gripper,
 //! grid, valid by construction) -> [`eval`] (the attractive function
 //! G(x, theta) over a grid, on the CPU or the GPU) -> [`analysis`] (basins, bottoms, form
-//! closure, cages) -> [`output`] -> [`pipeline`] -> [`design`] -> [`batch`]. The model and
+//! closure, cages) -> [`output`] -> [`pipeline`] -> [`jobs`] (a request resolved into a
+//! checked job) -> [`design`] -> [`batch`]. The model and
 //! the conventions are in `docs/model.md`, the layout of the code in
 //! `docs/architecture.md`.
 //!
@@ -11,7 +12,7 @@
 //! through it. The library prints nothing: warnings come back in results
 //! ([`Evaluator::warnings`], [`Part::warnings`](model::Part::warnings)) for the binary to print.
 
-// Only the binary (src/main.rs) writes to stdout and stderr.
+// Only the binary (src/bin/formcage/) writes to stdout and stderr.
 #![warn(clippy::print_stderr, clippy::print_stdout)]
 
 pub mod analysis;
@@ -21,6 +22,7 @@ pub mod design;
 pub mod error;
 pub mod eval;
 pub mod input;
+pub mod jobs;
 pub(crate) mod memory;
 pub mod model;
 pub mod output;

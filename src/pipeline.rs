@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use crate::error::{Error, Result};
 use crate::eval::{BackendInfo, Evaluator, Surface};
-use crate::model::{GridAxes, Gripper, Part};
+use crate::model::{grid, GridAxes, Gripper, Part};
 use crate::output;
 
 /// The margin of every default x range beyond the part's reach.
@@ -18,6 +18,10 @@ pub const DEFAULT_GRID: (usize, usize) = (512, 720);
 /// The coarser grid of the jobs that evaluate many surfaces (each step of `adjust`, each
 /// batch job unless the manifest says otherwise).
 pub const COARSE_GRID: (usize, usize) = (256, 360);
+
+/// The grid of each placement a `design` search evaluates (coarser still: a search
+/// evaluates many; the chosen placement is analysed on [`DEFAULT_GRID`]).
+pub const DESIGN_GRID: (usize, usize) = (160, 240);
 
 /// The x range over which fingers at `fingers` miss a part of reach `reach` (its radius
 /// plus the finger radius) at every angle, widened by [`X_MARGIN`]: the one rule for the
@@ -36,6 +40,34 @@ pub fn x_range_for(fingers: impl IntoIterator<Item = f64>, reach: f64) -> (f64, 
 /// finger line misses the part at any angle), with the 5 % margin.
 pub fn default_x_range(part: &Part, gripper: &Gripper) -> (f64, f64) {
     x_range_for(gripper.fingers(), part.radius() + gripper.finger_radius())
+}
+
+/// What a job holds per grid cell, for the memory check before it starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Need {
+    /// A surface evaluated (and written).
+    Surface,
+    /// A surface evaluated and analysed.
+    Analysis,
+    /// The analysis of a surface held already (read back, evaluated before).
+    AnalysisOfHeldSurface,
+}
+
+impl Need {
+    pub fn bytes_per_cell(self) -> u64 {
+        match self {
+            Need::Surface => grid::SURFACE_BYTES_PER_CELL,
+            Need::Analysis => grid::ANALYZE_BYTES_PER_CELL,
+            Need::AnalysisOfHeldSurface => {
+                grid::ANALYZE_BYTES_PER_CELL - grid::SURFACE_BYTES_PER_CELL + 4
+            }
+        }
+    }
+
+    /// Whether the machine holds what this need asks of `axes`.
+    pub fn check(self, axes: &GridAxes) -> Result<()> {
+        axes.check_memory(self.bytes_per_cell())
+    }
 }
 
 /// Evaluates a surface with the run's evaluator; returns it, what computed it, and the
@@ -72,7 +104,7 @@ pub fn surface_job(
     out: &Path,
     outputs: output::Outputs,
 ) -> Result<SurfaceRun> {
-    axes.check_memory(crate::model::grid::SURFACE_BYTES_PER_CELL)?;
+    Need::Surface.check(axes)?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = evaluate_timed(ev, part, gripper, axes)?;
     output::stage_surface(
@@ -181,12 +213,12 @@ pub fn analyze_verify_job(
     out: &Path,
 ) -> Result<(AnalyzeRun, Option<crate::verify::VerifyRun>)> {
     output::figures::check_grid(axes.nx(), axes.ntheta())?;
-    use crate::model::grid::{ANALYZE_BYTES_PER_CELL, SURFACE_BYTES_PER_CELL};
-    axes.check_memory(match source {
-        SurfaceSource::Evaluate(_) => ANALYZE_BYTES_PER_CELL,
+    match source {
+        SurfaceSource::Evaluate(_) => Need::Analysis,
         // The surface is held already (and its files are not written again).
-        SurfaceSource::Reuse(..) => ANALYZE_BYTES_PER_CELL - SURFACE_BYTES_PER_CELL + 4,
-    })?;
+        SurfaceSource::Reuse(..) => Need::AnalysisOfHeldSurface,
+    }
+    .check(axes)?;
     let mut set = output::AtomicDir::new(out)?;
     let (surface, backend, evaluate_s) = match source {
         SurfaceSource::Reuse(s, from) => {
