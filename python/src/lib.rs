@@ -2,8 +2,9 @@
 //! `formcage/__init__.py`): the library's part, gripper, evaluators and analysis behind
 //! five Python calls, `Part`, `load_part`, `surface`, `analyze` and `verify`.
 //!
-//! Each call builds its inputs exactly as the CLI does (same constructors, same default x
-//! range, same checks and messages), so its results equal the CLI's files bit for bit on
+//! Each call resolves its inputs through the library's job layer (`formcage::jobs`), as the
+//! CLI does (same constructors, default x range, checks), with messages that name the
+//! arguments as Python spells them, so its results equal the CLI's files bit for bit on
 //! the deterministic backends. Every error the library reports raises `formcage.Error`, a
 //! `ValueError` whose message is the CLI's one line; the GIL is released while a surface,
 //! an analysis or a verification is computed (and while a part file is read).
@@ -18,9 +19,9 @@ use pyo3::exceptions::{PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 
 use formcage::analysis::AnalyzeOptions;
-use formcage::model::grid::{ANALYZE_BYTES_PER_CELL, SURFACE_BYTES_PER_CELL};
+use formcage::jobs::{self, Need, Style};
 use formcage::verify::VerifyOptions;
-use formcage::{pipeline, BackendChoice, Evaluator, GpuOptions, GridAxes, Gripper, Origin, Stroke};
+use formcage::{pipeline, BackendChoice, Evaluator, GpuOptions, Origin, Stroke};
 
 pyo3::create_exception!(
     formcage,
@@ -45,13 +46,7 @@ fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
 }
 
 fn parse_origin(origin: &str) -> PyResult<Origin> {
-    match origin {
-        "centroid" => Ok(Origin::Centroid),
-        "file" => Ok(Origin::File),
-        _ => Err(invalid(format!(
-            "origin '{origin}' must be 'centroid' or 'file'"
-        ))),
-    }
+    jobs::parse_origin(origin).map_err(lib_err)
 }
 
 /// A shape as Python prints it: `(3,)`, `(4, 3)`.
@@ -136,12 +131,9 @@ struct Part {
 }
 
 impl Part {
-    fn build(py: Python<'_>, inner: formcage::Part, context: Option<&str>) -> PyResult<Part> {
+    fn build(py: Python<'_>, inner: formcage::Part) -> PyResult<Part> {
         for w in inner.warnings() {
-            match context {
-                Some(c) => warn(py, &format!("{c}: {w}"))?,
-                None => warn(py, w)?,
-            }
+            warn(py, w)?;
         }
         Ok(Part { inner })
     }
@@ -162,7 +154,7 @@ impl Part {
         let raw = read_vertices(vertices)?;
         let inner = formcage::Part::from_vertices(name, units, &raw, origin)
             .map_err(|fault| lib_err(formcage::Error::InvalidPart { path: None, fault }))?;
-        Part::build(py, inner, None)
+        Part::build(py, inner)
     }
 
     /// The part's name (a file's stem when the file gives none).
@@ -242,17 +234,18 @@ fn json_to_py<'py, T: serde::Serialize + ?Sized>(
 #[pyo3(signature = (path, origin = "centroid"))]
 fn load_part(py: Python<'_>, path: PathBuf, origin: &str) -> PyResult<Part> {
     let origin = parse_origin(origin)?;
-    let inner = py
-        .detach(|| formcage::Part::load(&path, origin))
+    let (inner, warnings) = py
+        .detach(|| jobs::load_part(&path, origin))
         .map_err(lib_err)?;
-    Part::build(py, inner, Some(&path.display().to_string()))
+    for w in &warnings {
+        warn(py, w)?;
+    }
+    Ok(Part { inner })
 }
 
-/// The inputs of one evaluation, built and checked as the CLI builds them.
+/// The inputs of one evaluation, built and checked by the job layer as the CLI's.
 struct Job {
-    part: formcage::Part,
-    gripper: Gripper,
-    axes: GridAxes,
+    job: jobs::Job,
     choice: BackendChoice,
 }
 
@@ -290,26 +283,26 @@ fn job(
             }
         }
     };
-    let gripper = Gripper::new(fingers, finger_radius, stroke).map_err(lib_err)?;
-    // Within the range f32 and f64 hold before a grid is built from them (fingers at 1e308
-    // would overflow the default x range), as the CLI checks.
-    formcage::eval::check_representable(&part, &gripper, None).map_err(lib_err)?;
-    let (lo, hi) = match x_range {
-        None => pipeline::default_x_range(&part, &gripper),
+    let spec = jobs::GripperSpec {
+        file: None,
+        fingers: Some(fingers),
+        finger_radius: Some(finger_radius),
+        stroke: Some(stroke),
+    };
+    let gripper = spec.resolve("give the fingers").map_err(lib_err)?;
+    let inputs = jobs::Inputs::new(part, gripper).map_err(lib_err)?;
+    let x_range = match x_range {
+        None => None,
         Some(r) => {
             let [lo, hi] = read_numbers::<2>(r, "x_range", "(MIN, MAX)")?;
-            (lo, hi)
+            Some((lo, hi))
         }
     };
-    let axes =
-        GridAxes::new(lo, hi, count(nx, "nx")?, count(ntheta, "ntheta")?).map_err(lib_err)?;
+    let job = inputs
+        .on_grid(x_range, count(nx, "nx")?, count(ntheta, "ntheta")?)
+        .map_err(lib_err)?;
     let choice: BackendChoice = backend.parse().map_err(lib_err)?;
-    Ok(Job {
-        part,
-        gripper,
-        axes,
-        choice,
-    })
+    Ok(Job { job, choice })
 }
 
 /// One evaluator per backend choice for the life of the process: opening one finds and
@@ -331,16 +324,13 @@ fn evaluator(choice: BackendChoice) -> formcage::Result<Arc<Evaluator>> {
 
 /// Evaluates the job's surface with the GIL released; returns it and the evaluator's
 /// warnings (fallbacks) for the caller to issue.
-fn evaluate(
-    py: Python<'_>,
-    job: &Job,
-    bytes_per_cell: u64,
-) -> PyResult<(formcage::Surface, Vec<String>)> {
+fn evaluate(py: Python<'_>, job: &Job, need: Need) -> PyResult<(formcage::Surface, Vec<String>)> {
     let (surface, warnings) = py
         .detach(|| -> formcage::Result<_> {
-            job.axes.check_memory(bytes_per_cell)?;
+            job.job.check_memory(need)?;
             let ev = evaluator(job.choice)?;
-            let result = ev.evaluate(&job.part, &job.gripper, &job.axes);
+            let j = &job.job;
+            let result = ev.evaluate(&j.part, &j.gripper, &j.axes);
             let warnings = ev.take_warnings();
             Ok((result, warnings))
         })
@@ -397,7 +387,7 @@ fn surface<'py>(
         ntheta,
         backend,
     )?;
-    let (surface, _) = evaluate(py, &job, SURFACE_BYTES_PER_CELL)?;
+    let (surface, _) = evaluate(py, &job, Need::Surface)?;
     let ax = surface.axes;
     let mut axes = serde_json::to_value(ax).map_err(|e| invalid(format!("serialising: {e}")))?;
     axes["dx"] = ax.dx().into();
@@ -453,35 +443,13 @@ fn analyze<'py>(
     json_to_py(py, &report)
 }
 
-/// The CLI's checks of --dv, --persistence and --max-basins, named as arguments here.
+/// The job layer's checks of --dv, --persistence and --max-basins, named as arguments here.
 fn analyze_options(
     dv: Option<f64>,
     persistence: Option<f64>,
     max_basins: i64,
 ) -> PyResult<AnalyzeOptions> {
-    if max_basins < 1 {
-        return Err(invalid(format!(
-            "max_basins = {max_basins} must be at least 1"
-        )));
-    }
-    if let Some(v) = dv {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(invalid(format!("dv = {v} must be a positive number")));
-        }
-    }
-    if let Some(p) = persistence {
-        if !(p.is_finite() && p >= 0.0) {
-            return Err(invalid(format!(
-                "persistence = {p} must be a non-negative number"
-            )));
-        }
-    }
-    Ok(AnalyzeOptions {
-        dv,
-        persistence_tolerance: persistence,
-        max_basins: max_basins as usize,
-        ..Default::default()
-    })
+    jobs::analyze_options(dv, persistence, max_basins, Style::Keywords).map_err(lib_err)
 }
 
 /// The job's surface and its analysis, both computed with the GIL released.
@@ -490,9 +458,9 @@ fn evaluate_and_analyze(
     job: &Job,
     opts: &AnalyzeOptions,
 ) -> PyResult<(formcage::Surface, formcage::analysis::Report)> {
-    let (surface, _) = evaluate(py, job, ANALYZE_BYTES_PER_CELL)?;
+    let (surface, _) = evaluate(py, job, Need::Analysis)?;
     let report = py
-        .detach(|| formcage::analysis::analyze(&surface, &job.part, &job.gripper, opts))
+        .detach(|| formcage::analysis::analyze(&surface, &job.job.part, &job.job.gripper, opts))
         .map_err(lib_err)?;
     Ok((surface, report))
 }
@@ -533,20 +501,8 @@ fn verify<'py>(
     basins: Option<i64>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let opts = analyze_options(dv, persistence, max_basins)?;
-    // The CLI's check of --starts, named as an argument here.
-    if starts < 1 {
-        return Err(invalid(format!("starts = {starts} must be at least 1")));
-    }
-    let basins = basins.map(|k| count(k, "basins")).transpose()?;
-    if basins == Some(0) {
-        return Err(invalid("basins = 0 must be at least 1".to_string()));
-    }
-    let vopts = VerifyOptions {
-        starts: starts as usize,
-        seed,
-        basins,
-        ..Default::default()
-    };
+    // The job layer's checks of --starts and --basins, named as arguments here.
+    let vopts = jobs::verify_options(starts, seed, basins, Style::Keywords).map_err(lib_err)?;
     let job = job(
         vertices,
         fingers,

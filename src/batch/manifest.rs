@@ -223,7 +223,9 @@ impl Manifest {
             let (part_bytes, part) =
                 match crate::input::read_bytes(&ppath, crate::input::MAX_TEXT_BYTES) {
                     Ok(bytes) => {
-                        let part = Part::load(&ppath, Origin::Centroid).map_err(|e| e.to_string());
+                        let part = crate::jobs::load_part(&ppath, Origin::Centroid)
+                            .map(|(part, _)| part)
+                            .map_err(|e| e.to_string());
                         (bytes, part)
                     }
                     Err(e) => (Vec::new(), Err(e.to_string())),
@@ -281,18 +283,19 @@ impl Manifest {
     }
 
     fn axes(&self, part: &Part, gripper: &Gripper) -> Result<GridAxes> {
-        crate::eval::check_representable(part, gripper, None)?;
+        let inputs = crate::jobs::Inputs::new(part.clone(), gripper.clone())?;
         let spec = self.file.grid.clone().unwrap_or(GridSpec {
             nx: None,
             ntheta: None,
             x_range: None,
         });
-        let (lo, hi) = match spec.x_range {
-            Some([a, b]) => (a, b),
-            None => pipeline::default_x_range(part, gripper),
-        };
         let (nx, nt) = pipeline::COARSE_GRID;
-        GridAxes::new(lo, hi, spec.nx.unwrap_or(nx), spec.ntheta.unwrap_or(nt))
+        let job = inputs.on_grid(
+            spec.x_range.map(|[a, b]| (a, b)),
+            spec.nx.unwrap_or(nx),
+            spec.ntheta.unwrap_or(nt),
+        )?;
+        Ok(job.axes)
     }
 
     /// The gripper of an entry, and the text its result depends on (for the hash).
@@ -307,32 +310,44 @@ impl Manifest {
             Some(f) => {
                 let p = base.join(f);
                 match crate::input::read_text(&p) {
-                    Ok(text) => (Gripper::load(&p).map_err(|e| e.to_string()), src + &text),
+                    Ok(text) => {
+                        let spec = crate::jobs::GripperSpec {
+                            file: Some(p),
+                            ..Default::default()
+                        };
+                        let made = spec.resolve(MISSING_GRIPPER).map_err(|e| e.to_string());
+                        (made, src + &text)
+                    }
                     Err(e) => (Err(e.to_string()), src),
                 }
             }
             None => {
-                let Some(fingers) = g.fingers else {
-                    return (
-                        Err(format!(
-                            "gripper '{}': give file = \"GRIPPER.toml\" or fingers = [F1, F2, F3, F4]",
-                            g.name
-                        )),
-                        src,
-                    );
-                };
+                if g.fingers.is_none() {
+                    return (Err(format!("gripper '{}': {MISSING_GRIPPER}", g.name)), src);
+                }
                 let made = g
                     .stroke
                     .as_deref()
                     .map(Stroke::from_list)
-                    .unwrap_or(Ok(Stroke::default()))
-                    .and_then(|st| Gripper::new(fingers, g.finger_radius.unwrap_or(0.0), st))
+                    .transpose()
+                    .and_then(|stroke| {
+                        crate::jobs::GripperSpec {
+                            file: None,
+                            fingers: g.fingers,
+                            finger_radius: g.finger_radius,
+                            stroke,
+                        }
+                        .resolve(MISSING_GRIPPER)
+                    })
                     .map_err(|e| format!("gripper '{}': {e}", g.name));
                 (made, src)
             }
         }
     }
 }
+
+/// How a manifest gives a gripper.
+const MISSING_GRIPPER: &str = "give file = \"GRIPPER.toml\" or fingers = [F1, F2, F3, F4]";
 
 fn part_name(p: &PartEntry) -> String {
     p.name.clone().unwrap_or_else(|| {
