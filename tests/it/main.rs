@@ -28,5 +28,6 @@ mod import;
 mod kink;
 mod numerics;
 mod outputs;
+mod scaling;
 mod verify;
 mod verify_concave;

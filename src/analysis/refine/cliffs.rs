@@ -34,6 +34,28 @@ fn part_side(a: f64, b: f64) -> f64 {
     }
 }
 
+/// The most a vertex's edges may turn, as the sine of the angle between them, for the
+/// vertex to count as straight through: its edges' lines coincide to within the rounding
+/// of the vertices, so G has no kink or cliff of its own along the curve where it lies on
+/// a finger's line (the contact stays on one line across it), and the searches below
+/// skip it. A side drawn as thousands of collinear points has as many such vertices, each
+/// of which lies on a finger's line wherever the side does: searched one by one, each
+/// search evaluating G where the line runs along the side (every edge of it near the line),
+/// they made the refinement quadratic in the number of points.
+const STRAIGHT: f64 = 1e-10;
+
+/// Whether vertex v of the closed polygon `verts` is straight through ([`STRAIGHT`]): its
+/// edges go on in the same direction and turn by less than that.
+fn straight_through(verts: &[[f64; 2]], v: usize) -> bool {
+    let n = verts.len();
+    let (p, q, w) = (verts[(v + n - 1) % n], verts[v], verts[(v + 1) % n]);
+    let d1 = [q[0] - p[0], q[1] - p[1]];
+    let d2 = [w[0] - q[0], w[1] - q[1]];
+    let cross = d1[0] * d2[1] - d1[1] * d2[0];
+    let dot = d1[0] * d2[0] + d1[1] * d2[1];
+    dot > 0.0 && cross.abs() <= STRAIGHT * d1[0].hypot(d1[1]) * d2[0].hypot(d2[1])
+}
+
 /// Minima on cliffs. Where a finger's line (a disc's strip edge) passes exactly through a
 /// vertex of the part whose edges stay on one side, or along an edge, G jumps: the part
 /// would cut the finger's shaft. A minimum often sits at the foot of such a cliff, and in
@@ -41,7 +63,9 @@ fn part_side(a: f64, b: f64) -> f64 {
 /// valley so narrow and flat that no descent resolves it. This proposes the poses exactly
 /// at the foot of every cliff within `reach` of u (the vertex or the edge put on the line,
 /// offset by about 1e-13 rho to the side where the finger misses) and returns the lowest if it
-/// is lower than `g`.
+/// is lower than `g`. Straight-through vertices ([`straight_through`]) are skipped, and of
+/// a run of collinear edges within `reach` only the first is stood upright (the others
+/// give the same pose, to within rounding).
 pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f64; 2], f64)> {
     let (x, theta) = ex.to_pose(u);
     let verts = ex.part.vertices();
@@ -63,10 +87,16 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
             if (p[0] - s).abs() > reach {
                 continue;
             }
+            let straight = straight_through(verts, v);
+            let prev = poly[(v + n - 1) % n];
+            if straight && (prev[0] - s).abs() <= reach {
+                // The edge into v, collinear with the one out of it, was tried already.
+                continue;
+            }
             let (a, b) = (poly[(v + n - 1) % n][0] - p[0], poly[(v + 1) % n][0] - p[0]);
             // The part's side of the vertex (both neighbours there).
             let dir = part_side(a, b);
-            if dir != 0.0 {
+            if dir != 0.0 && !straight {
                 consider([x + (s + dir * eta - p[0]), u[1]]);
             }
             // An edge from v nearly along the line: stand it upright on the line.
@@ -94,7 +124,8 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
 /// where the finger misses). Minima often lie on these curves, at the end of a valley far
 /// too narrow for a pattern search, so G is minimised along each curve within `reach` of
 /// u by a one-dimensional search in theta. Returns the lowest point found if it is lower
-/// than `g`.
+/// than `g`. Straight-through vertices ([`straight_through`]) have no such kink or cliff
+/// and are skipped.
 pub fn along_vertex_lines(
     ex: &Exact,
     u: [f64; 2],
@@ -129,7 +160,7 @@ fn along_vertex_lines_within(
         for v in 0..n {
             let pv = verts[v];
             let xv = x + placed_x(pv, s0, c0);
-            if (xv - line).abs() > reach {
+            if (xv - line).abs() > reach || straight_through(verts, v) {
                 continue;
             }
             let a = placed_x(verts[(v + n - 1) % n], s0, c0) - placed_x(pv, s0, c0);
