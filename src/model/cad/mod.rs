@@ -17,9 +17,11 @@ use crate::error::{Error, Result};
 
 mod dxf;
 pub mod flatten;
+mod nesting;
 mod svg;
 
 pub use flatten::{Piece, Seg};
+pub use nesting::comparisons;
 
 /// The default chord tolerance, as a fraction of the outer loop's diameter.
 pub const DEFAULT_CHORD_TOL: f64 = 1e-4;
@@ -203,6 +205,18 @@ impl Loop {
 
     /// The loop as a closed polygon (no repeated closing vertex) within `tol`.
     fn flatten(&self, pieces: &[Piece], tol: f64) -> std::result::Result<Vec<[f64; 2]>, String> {
+        // Each segment ends at a vertex whatever the tolerance: too many of them is no
+        // matter of the tolerance (the message had asked for a larger one on a drawing
+        // of straight lines).
+        let segments: usize = self.parts.iter().map(|&(i, _)| pieces[i].segs.len()).sum();
+        if segments > MAX_VERTICES {
+            return Err(format!(
+                "{} has {} segments, more than the {} vertices an outline may have whatever the chord tolerance",
+                self.name(pieces),
+                nesting::thousands(segments),
+                nesting::thousands(MAX_VERTICES)
+            ));
+        }
         let mut out: Vec<[f64; 2]> = Vec::new();
         for &(i, rev) in &self.parts {
             let mut pts = pieces[i].flatten(tol, MAX_VERTICES.saturating_sub(out.len()))?;
@@ -269,6 +283,19 @@ fn assemble(
             "no outline in the drawing (no line, arc, circle, polyline, spline or path)".into(),
         );
     }
+    // A reader hands over finite points (each names its own fault); a curve computed
+    // from finite numbers that is not (an overflowing radius) is named here rather than
+    // failing to join its neighbours.
+    if let Some(p) = pieces.iter().find(|p| {
+        let mut ok = true;
+        p.for_each_control_point(|q| ok &= q[0].is_finite() && q[1].is_finite());
+        !ok
+    }) {
+        return Err(format!(
+            "{} has a non-finite point (a coordinate, angle or radius out of range)",
+            p.entity
+        ));
+    }
     let size = extent(&pieces);
     if !(size.is_finite() && size > 0.0) {
         return Err(format!(
@@ -297,44 +324,58 @@ fn assemble(
     }
     let n = loops.len();
     let boxes: Vec<_> = polys.iter().map(|p| bbox(p)).collect();
+    let pairs = nesting::meeting_pairs(&boxes).map_err(|big| {
+        format!(
+            "{} loops of {} have bounding boxes across much of the drawing: more than a drawing of one part holds (one outer loop, its holes inside it)",
+            nesting::thousands(big),
+            nesting::thousands(n)
+        )
+    })?;
     // inside[a] = the loops that contain loop a.
     let mut inside: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for a in 0..n {
-        for b in 0..n {
-            if a == b || !boxes_meet(&boxes[a], &boxes[b]) {
-                continue;
+    let mut slabs: Vec<Option<Slabs>> = (0..n).map(|_| None).collect();
+    for (a, b) in pairs {
+        let sb = slabs[b].get_or_insert_with(|| Slabs::new(&polys[b]));
+        match relation(&polys[a], &polys[b], sb) {
+            Relation::Inside if box_within(&boxes[a], &boxes[b]) => inside[a].push(b),
+            Relation::Inside | Relation::Crossing => {
+                let (a, b) = (a.min(b), a.max(b));
+                return Err(format!(
+                    "{} and {} cross or overlap: the loops of a drawing must be disjoint or nested",
+                    loops[a].name(&pieces),
+                    loops[b].name(&pieces)
+                ));
             }
-            match relation(&polys[a], &polys[b]) {
-                Relation::Inside if box_within(&boxes[a], &boxes[b]) => inside[a].push(b),
-                Relation::Inside | Relation::Crossing => {
-                    let (a, b) = (a.min(b), a.max(b));
-                    return Err(format!(
-                        "{} and {} cross or overlap: the loops of a drawing must be disjoint or nested",
-                        loops[a].name(&pieces),
-                        loops[b].name(&pieces)
-                    ));
-                }
-                Relation::Outside => {}
-            }
+            Relation::Outside => {}
         }
     }
+    let named = |ks: &[usize]| -> String {
+        let items: Vec<(String, f64)> = ks
+            .iter()
+            .map(|&k| (loops[k].name(&pieces), signed_area(&polys[k]).abs()))
+            .collect();
+        nesting::summary(&items)
+    };
     let outer: Vec<usize> = (0..n).filter(|&a| inside[a].is_empty()).collect();
     if outer.len() > 1 {
-        let names: Vec<String> = outer.iter().map(|&a| loops[a].name(&pieces)).collect();
         return Err(format!(
             "{} disjoint outer loops ({}); a part is one outline: draw one part per file or pick one with --layer",
-            outer.len(),
-            names.join(", ")
+            nesting::thousands(outer.len()),
+            named(&outer)
         ));
     }
     let Some(&o) = outer.first() else {
         return Err("no outer loop (every loop lies inside another)".into());
     };
     let mut ignored = Vec::new();
+    let mut holes = Vec::new();
     for a in 0..n {
         match inside[a].len() {
             0 => {}
-            1 => ignored.push(loops[a].name(&pieces)),
+            1 => {
+                ignored.push(loops[a].name(&pieces));
+                holes.push(a);
+            }
             _ => {
                 let hole = inside[a]
                     .iter()
@@ -366,9 +407,9 @@ fn assemble(
     if !ignored.is_empty() {
         warnings.push(format!(
             "{} inner loop{} ignored (holes; the fingers touch only the outside): {}",
-            ignored.len(),
+            nesting::thousands(ignored.len()),
             if ignored.len() == 1 { "" } else { "s" },
-            ignored.join(", ")
+            named(&holes)
         ));
     }
     Ok(Outline {
@@ -399,31 +440,43 @@ fn join_loops(pieces: &[Piece], tol: f64) -> std::result::Result<Vec<Loop>, Stri
             ends.push((b, i, true));
         }
     }
-    // For each end the other ends within tol (a sweep over x keeps this near n log n).
+    // For each end the other ends within tol, in the order of a sweep over x (which
+    // decides which three entities a message about a branch names), found in a hash of
+    // cells of side tol: the ends in the 3 x 3 cells about an end (a sweep alone met every
+    // end of a column of vertical lines, which made joining them quadratic).
     let mut order: Vec<usize> = (0..ends.len()).collect();
     order.sort_by(|&a, &b| ends[a].0[0].total_cmp(&ends[b].0[0]));
-    let mut mate: Vec<Option<usize>> = vec![None; ends.len()];
+    let mut rank = vec![0; ends.len()];
     for (k, &a) in order.iter().enumerate() {
-        for &b in &order[k + 1..] {
-            if ends[b].0[0] - ends[a].0[0] > tol {
-                break;
+        rank[a] = k;
+    }
+    let cells = EndCells::new(&ends, tol);
+    let mut mate: Vec<Option<usize>> = vec![None; ends.len()];
+    let mut near = Vec::new();
+    for &a in &order {
+        near.clear();
+        cells.near(ends[a].0, |b| {
+            nesting::count(1);
+            if rank[b] > rank[a] && dist(ends[a].0, ends[b].0) <= tol {
+                near.push(b);
             }
-            if dist(ends[a].0, ends[b].0) <= tol {
-                for (x, y) in [(a, b), (b, a)] {
-                    if let Some(other) = mate[x] {
-                        if other != y {
-                            let e = |i: usize| pieces[ends[i].1].entity.as_str();
-                            return Err(format!(
-                                "three or more entities meet at {}: {}, {} and {}; an outline is one closed chain",
-                                fmt_pt(ends[x].0),
-                                e(x),
-                                e(other),
-                                e(y)
-                            ));
-                        }
+        });
+        near.sort_unstable_by_key(|&b| rank[b]);
+        for &b in &near {
+            for (x, y) in [(a, b), (b, a)] {
+                if let Some(other) = mate[x] {
+                    if other != y {
+                        let e = |i: usize| pieces[ends[i].1].entity.as_str();
+                        return Err(format!(
+                            "three or more entities meet at {}: {}, {} and {}; an outline is one closed chain",
+                            fmt_pt(ends[x].0),
+                            e(x),
+                            e(other),
+                            e(y)
+                        ));
                     }
-                    mate[x] = Some(y);
                 }
+                mate[x] = Some(y);
             }
         }
     }
@@ -476,65 +529,61 @@ fn join_loops(pieces: &[Piece], tol: f64) -> std::result::Result<Vec<Loop>, Stri
     Ok(loops)
 }
 
+/// The open pieces' ends in cells of side `tol` (from the ends' lower-left corner, so the
+/// cell indices stay below 2^21 for a `tol` of 1e-6 of the drawing's extent): every end
+/// within `tol` of a point lies in the 3 x 3 cells about the point's cell. Ends more than
+/// `tol` apart share a cell at most 4 at a time unless three or more meet at one point
+/// (refused at the third), so each lookup is a few comparisons.
+struct EndCells {
+    lo: [f64; 2],
+    tol: f64,
+    cells: std::collections::HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl EndCells {
+    fn new(ends: &[([f64; 2], usize, bool)], tol: f64) -> EndCells {
+        let mut lo = [f64::INFINITY; 2];
+        for e in ends {
+            lo = [lo[0].min(e.0[0]), lo[1].min(e.0[1])];
+        }
+        let mut c = EndCells {
+            lo,
+            tol,
+            cells: std::collections::HashMap::with_capacity(ends.len()),
+        };
+        for (i, e) in ends.iter().enumerate() {
+            let k = c.cell(e.0);
+            c.cells.entry(k).or_default().push(i);
+        }
+        c
+    }
+
+    fn cell(&self, p: [f64; 2]) -> (i64, i64) {
+        // `as` saturates: a far point only shares an edge cell, never wraps round.
+        let k = |d: usize| ((p[d] - self.lo[d]) / self.tol).floor() as i64;
+        (k(0), k(1))
+    }
+
+    /// Calls `f` with every end in the 3 x 3 cells about p's cell.
+    fn near(&self, p: [f64; 2], mut f: impl FnMut(usize)) {
+        let (i, j) = self.cell(p);
+        for di in -1..=1 {
+            for dj in -1..=1 {
+                let key = (i.saturating_add(di), j.saturating_add(dj));
+                if let Some(v) = self.cells.get(&key) {
+                    v.iter().copied().for_each(&mut f);
+                }
+            }
+        }
+    }
+}
+
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
-type BBox = ([f64; 2], [f64; 2]);
-
 use super::part::bbox;
-
-fn box_within(a: &BBox, b: &BBox) -> bool {
-    (0..2).all(|k| a.0[k] >= b.0[k] && a.1[k] <= b.1[k])
-}
-
-fn boxes_meet(a: &BBox, b: &BBox) -> bool {
-    (0..2).all(|k| a.0[k] <= b.1[k] && b.0[k] <= a.1[k])
-}
-
-enum Relation {
-    Inside,
-    Outside,
-    Crossing,
-}
-
-/// Where polygon `a` lies with respect to polygon `b`, by the even-odd test of its
-/// vertices: all inside, all outside, or some of each (the loops cross).
-fn relation(a: &[[f64; 2]], b: &[[f64; 2]]) -> Relation {
-    // A few dozen vertices spread along `a` show a crossing of any size the drawing
-    // would be drawn with; all of them make it certain for loops of a few hundred.
-    let step = (a.len() / 64).max(1);
-    let (mut ins, mut outs) = (0usize, 0usize);
-    for q in a.iter().step_by(step) {
-        if point_in(*q, b) {
-            ins += 1;
-        } else {
-            outs += 1;
-        }
-    }
-    match (ins, outs) {
-        (_, 0) => Relation::Inside,
-        (0, _) => Relation::Outside,
-        _ => Relation::Crossing,
-    }
-}
-
-fn point_in(p: [f64; 2], poly: &[[f64; 2]]) -> bool {
-    let mut inside = false;
-    let n = poly.len();
-    let mut j = n - 1;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[j]);
-        if (a[1] > p[1]) != (b[1] > p[1]) {
-            let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
-            if p[0] < x {
-                inside = !inside;
-            }
-        }
-        j = i;
-    }
-    inside
-}
+use nesting::{box_within, relation, Relation, Slabs};
 
 fn signed_area(p: &[[f64; 2]]) -> f64 {
     let o = p[0];
