@@ -25,6 +25,7 @@ mod floor;
 mod hardening;
 mod identities;
 mod import;
+mod import_limits;
 mod kink;
 mod numerics;
 mod outputs;

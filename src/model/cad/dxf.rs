@@ -112,7 +112,7 @@ fn arc(c: [f64; 2], r: f64, a0: f64, sweep: f64, s: f64) -> Seg {
 /// 4), theta the included angle (positive: counter-clockwise).
 fn bulge_seg(p: [f64; 2], q: [f64; 2], b: f64, s: f64) -> Seg {
     let m = |v: [f64; 2]| [s * v[0], v[1]];
-    if b == 0.0 || !b.is_finite() {
+    if b == 0.0 {
         return Seg::Line(m(p), m(q));
     }
     let d = [q[0] - p[0], q[1] - p[1]];
@@ -133,16 +133,42 @@ fn bulge_seg(p: [f64; 2], q: [f64; 2], b: f64, s: f64) -> Seg {
     seg
 }
 
-fn vertices_to_segs(v: &[([f64; 2], f64)], closed: bool, s: f64) -> Vec<Seg> {
+/// The segments of a polyline's vertices (location, bulge); a non-finite bulge (which had
+/// been read as a straight edge) is refused, naming the entity and the vertex.
+fn vertices_to_segs(
+    v: &[([f64; 2], f64)],
+    closed: bool,
+    s: f64,
+    entity: &str,
+) -> Result<Vec<Seg>, String> {
     let n = v.len();
     let count = if closed { n } else { n.saturating_sub(1) };
-    (0..count)
+    if let Some(i) = (0..count).find(|&i| !v[i].1.is_finite()) {
+        return Err(format!(
+            "{entity} has a non-finite bulge {} at vertex {i}; a bulge is tan(angle / 4), a finite number",
+            v[i].1
+        ));
+    }
+    Ok((0..count)
         .filter_map(|i| {
             let (p, b) = v[i];
             let (q, _) = v[(i + 1) % n];
             (p != q).then(|| bulge_seg(p, q, b, s))
         })
-        .collect()
+        .collect())
+}
+
+/// Refuses a non-finite angle (or ellipse parameter) of `entity`, naming it: a NaN
+/// angle had made the arc's ends NaN, and the message blamed the entity it failed to
+/// meet.
+fn finite_angles(entity: &str, what: &str, a: f64, b: f64) -> Result<(), String> {
+    if a.is_finite() && b.is_finite() {
+        Ok(())
+    } else {
+        Err(format!(
+            "{entity} has {what} ({a}, {b}) that are not finite numbers"
+        ))
+    }
 }
 
 fn xy(p: &Point) -> [f64; 2] {
@@ -169,14 +195,22 @@ fn polyline(p: &Polyline, entity: &str) -> Result<Option<Vec<Seg>>, String> {
         let bulge = if three_d { 0.0 } else { vx.bulge };
         v.push((finite(xy(&vx.location), entity)?, bulge));
     }
-    Ok(Some(vertices_to_segs(&v, p.is_closed(), s)))
+    Ok(Some(vertices_to_segs(&v, p.is_closed(), s, entity)?))
 }
 
 pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String> {
+    check_memory(bytes, crate::model::grid::available_memory() / 4 * 3)?;
     let d = ::dxf::Drawing::load(&mut &bytes[..]).map_err(|e| format!("not a DXF drawing: {e}"))?;
     let mut warnings = Vec::new();
     let units = match unit_name(d.header.default_drawing_units) {
         Some(u) => u.to_string(),
+        None if raw_insunits(bytes).is_some_and(|c| c != 0) => {
+            let code = raw_insunits(bytes).unwrap_or(0);
+            warnings.push(format!(
+                "the drawing's $INSUNITS {code} is not a DXF unit code (0 to 24): the coordinates are used as drawn, unitless"
+            ));
+            "unitless".to_string()
+        }
         None => {
             warnings.push(
                 "the drawing has no units ($INSUNITS is 0, unitless): the coordinates are used as drawn"
@@ -211,6 +245,7 @@ pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String>
                 let s = facing(&a.normal, &entity)?;
                 let c = finite(xy(&a.center), &entity)?;
                 radius(a.radius, &entity)?;
+                finite_angles(&entity, "start and end angles", a.start_angle, a.end_angle)?;
                 let mut sweep = (a.end_angle - a.start_angle).rem_euclid(360.0);
                 if sweep == 0.0 {
                     sweep = 360.0;
@@ -244,6 +279,12 @@ pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String>
                 }
                 // minor = ratio (normal x major).
                 let minor = [-nz * ratio * major[1], nz * ratio * major[0]];
+                finite_angles(
+                    &entity,
+                    "start and end parameters",
+                    el.start_parameter,
+                    el.end_parameter,
+                )?;
                 let mut sweep = (el.end_parameter - el.start_parameter).rem_euclid(2.0 * PI);
                 if sweep == 0.0 {
                     sweep = 2.0 * PI;
@@ -263,7 +304,7 @@ pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String>
                     .iter()
                     .map(|v| Ok((finite([v.x, v.y], &entity)?, v.bulge)))
                     .collect::<Result<Vec<_>, String>>()?;
-                Some(vertices_to_segs(&v, p.is_closed(), s))
+                Some(vertices_to_segs(&v, p.is_closed(), s, &entity)?)
             }
             EntityType::Polyline(p) => polyline(p, &entity)?,
             EntityType::Spline(sp) => {
@@ -322,6 +363,67 @@ pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String>
         units,
         warnings,
     })
+}
+
+/// The value of `$INSUNITS` as written in a text DXF's header (the `dxf` crate reads a
+/// code it does not know as 0, unitless); None when the header has none or the file is
+/// binary.
+fn raw_insunits(bytes: &[u8]) -> Option<i64> {
+    let text = std::str::from_utf8(bytes.get(..bytes.len().min(1 << 20))?).ok()?;
+    let mut lines = text.lines().map(str::trim);
+    while let Some(l) = lines.next() {
+        if l == "$INSUNITS" {
+            // Group code 70, then the value.
+            let (code, value) = (lines.next()?, lines.next()?);
+            return (code == "70").then(|| value.parse().ok()).flatten();
+        }
+        if l == "ENTITIES" {
+            return None;
+        }
+    }
+    None
+}
+
+/// Bytes the `dxf` crate and the pieces take per entity read: the crate's entity (408
+/// bytes), its vector's growth (up to twice that while it doubles), its strings and the
+/// piece made of it, rounded up from the peak resident memory of 9.6 M bare LINEs.
+const BYTES_PER_ENTITY: u64 = 1_200;
+
+/// The fewest bytes one entity takes in a binary DXF (a group code and a value).
+const MIN_BINARY_ENTITY_BYTES: u64 = 16;
+
+/// Refuses a drawing whose entities would not fit in `usable` bytes, before it is
+/// parsed: a 64 MiB file of 9.6 M bare LINEs aborted the process on an allocation of 6.8
+/// GB. The entities are counted as the text's group-code-0 records (a linear scan), or
+/// bounded by the size of a binary file.
+fn check_memory(bytes: &[u8], usable: u64) -> Result<(), String> {
+    let count = if bytes.starts_with(b"AutoCAD Binary DXF") {
+        bytes.len() as u64 / MIN_BINARY_ENTITY_BYTES
+    } else {
+        count_records(bytes)
+    };
+    let needed = count.saturating_mul(BYTES_PER_ENTITY);
+    if needed > usable {
+        return Err(format!(
+            "the drawing's {} entities need about {} MiB to read, {} MiB available (three quarters of the free memory, within the process's limits)",
+            super::nesting::thousands(count as usize),
+            needed.div_ceil(1 << 20),
+            usable >> 20
+        ));
+    }
+    Ok(())
+}
+
+/// The group-code-0 records of a text DXF (entities, and the few section and table
+/// markers): the code lines, every other line, that read 0.
+fn count_records(bytes: &[u8]) -> u64 {
+    let mut count = 0;
+    for (k, line) in bytes.split(|&b| b == b'\n').enumerate() {
+        if k.is_multiple_of(2) && line.trim_ascii() == b"0" {
+            count += 1;
+        }
+    }
+    count
 }
 
 fn radius(r: f64, entity: &str) -> Result<(), String> {

@@ -192,9 +192,33 @@ impl Seg {
                 f(*a);
                 f(*b);
             }
-            Seg::Arc { c, r, from, to, .. } => {
+            Seg::Arc {
+                c,
+                r,
+                sweep,
+                from,
+                to,
+                ..
+            } => {
                 f(*from);
                 f(*to);
+                if sweep.abs() <= std::f64::consts::PI {
+                    // At most a half turn: the arc lies in the rectangle over its chord
+                    // as deep as its sagitta r (1 - cos(sweep / 2)) = 2 r sin^2(sweep / 4)
+                    // (on the right of the chord for a counter-clockwise arc). The whole
+                    // circle's box made a nearly straight arc (a bulge of 1e-16: a radius
+                    // 1e16 times its chord) as large as its circle.
+                    let d = [to[0] - from[0], to[1] - from[1]];
+                    let len = d[0].hypot(d[1]);
+                    if len > 0.0 {
+                        let sag = 2.0 * r * (sweep / 4.0).sin().powi(2);
+                        let k = sweep.signum() * sag / len;
+                        let off = [k * d[1], -k * d[0]];
+                        f([from[0] + off[0], from[1] + off[1]]);
+                        f([to[0] + off[0], to[1] + off[1]]);
+                        return;
+                    }
+                }
                 // The whole circle's box: enough for an extent.
                 f([c[0] - r, c[1] - r]);
                 f([c[0] + r, c[1] + r]);

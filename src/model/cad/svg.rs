@@ -29,6 +29,8 @@ fn units(text: &str) -> Result<(String, f64, Option<String>), String> {
             root.tag_name().name()
         ));
     }
+    check_view_box(root.attribute("viewBox"))?;
+    check_finite(&doc)?;
     let width = root.attribute("width").unwrap_or("").trim();
     let unit: String = width
         .trim_start_matches(|c: char| c.is_ascii_digit() || "+-.eE".contains(c))
@@ -48,6 +50,64 @@ fn units(text: &str) -> Result<(String, f64, Option<String>), String> {
             )),
         ),
     })
+}
+
+/// Refuses a viewBox that is not four finite numbers with a positive width and height
+/// (SVG disables the rendering of an element whose viewBox has a zero size; usvg drew the
+/// drawing without it).
+fn check_view_box(v: Option<&str>) -> Result<(), String> {
+    let Some(v) = v else {
+        return Ok(());
+    };
+    let nums: Vec<Option<f64>> = v
+        .split(|c: char| c.is_whitespace() || c == ',')
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse::<f64>().ok().filter(|x| x.is_finite()))
+        .collect();
+    match nums[..] {
+        [Some(_), Some(_), Some(w), Some(h)] if w > 0.0 && h > 0.0 => Ok(()),
+        _ => Err(format!(
+            "the viewBox \"{v}\" is not four finite numbers with a positive width and height"
+        )),
+    }
+}
+
+/// The attributes that hold an element's geometry.
+const GEOMETRY: [&str; 13] = [
+    "d", "points", "x", "y", "x1", "y1", "x2", "y2", "cx", "cy", "r", "rx", "ry",
+];
+
+/// Refuses an element whose geometry holds a number that is not finite in usvg's f32
+/// (NaN, inf, or beyond 3.4e38): usvg drops such a path silently, and the drawing then
+/// had "no outline" or an open one. Path data has no command letter that spells "nan" or
+/// "inf", so those are found as text; numbers with an exponent are parsed.
+fn check_finite(doc: &usvg::roxmltree::Document) -> Result<(), String> {
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        for attr in GEOMETRY {
+            let Some(v) = node.attribute(attr) else {
+                continue;
+            };
+            let lower = v.to_ascii_lowercase();
+            let bad = lower.contains("nan")
+                || lower.contains("inf")
+                || lower
+                    .split(|c: char| !(c.is_ascii_digit() || ".eE+-".contains(c)))
+                    .filter(|t| t.contains(['e', 'E']))
+                    .filter_map(|t| t.parse::<f64>().ok())
+                    .any(|x| !(x.abs() <= f32::MAX as f64));
+            if bad {
+                let id = node
+                    .attribute("id")
+                    .map_or_else(String::new, |i| format!(" id=\"{i}\""));
+                let shown: String = v.chars().take(60).collect();
+                return Err(format!(
+                    "<{}{id}> has a non-finite coordinate in {attr}=\"{shown}\"",
+                    node.tag_name().name()
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A point of the path in the page's frame: from its lower-left corner, y up, in the
