@@ -7,6 +7,8 @@ use std::path::PathBuf;
 /// counted from 0).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PartFault {
+    #[error("{count} vertices, more than the {limit} a part may have")]
+    TooManyVertices { count: usize, limit: usize },
     #[error("vertex {index} has a non-finite coordinate ({x}, {y})")]
     NonFinite { index: usize, x: f64, y: f64 },
     #[error("only {count} distinct vertices; a polygon needs at least 3")]

@@ -7,7 +7,7 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// The largest text input (a part, a gripper, a manifest, surface.json): 64 MiB, about
+/// The largest text input people write (a part, a gripper, a manifest): 64 MiB, about
 /// two million vertices of a part file.
 pub const MAX_TEXT_BYTES: u64 = 64 << 20;
 
@@ -15,6 +15,18 @@ pub const MAX_TEXT_BYTES: u64 = 64 << 20;
 /// writes (cage outlines are stored once and simplified: a few MiB for 100 basins of a
 /// 10,000-vertex part), so that any report formcage wrote is read, given the memory.
 pub const MAX_REPORT_BYTES: u64 = 4 << 30;
+
+/// The most bytes surface.json takes per vertex of its part: written pretty, a vertex is
+/// two numbers of at most 24 characters on lines of their own, indented, in brackets on
+/// lines of their own: about 90 bytes.
+pub const SURFACE_JSON_BYTES_PER_VERTEX: u64 = 96;
+
+/// The largest surface.json read back: the rest of it (well within [`MAX_TEXT_BYTES`])
+/// and the largest part it can hold ([`crate::model::part::MAX_PART_VERTICES`]). A
+/// 10^6-vertex part's surface.json (69 MiB) had been refused by the 64 MiB limit of the
+/// inputs people write.
+pub const MAX_SURFACE_JSON_BYTES: u64 =
+    MAX_TEXT_BYTES + crate::model::part::MAX_PART_VERTICES as u64 * SURFACE_JSON_BYTES_PER_VERTEX;
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |error| Error::Io {
@@ -111,7 +123,12 @@ pub fn read_bytes(path: &Path, max: u64) -> Result<Vec<u8>> {
 
 /// Reads a UTF-8 text input of at most [`MAX_TEXT_BYTES`].
 pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = read_bytes(path, MAX_TEXT_BYTES)?;
+    read_text_within(path, MAX_TEXT_BYTES)
+}
+
+/// Reads a UTF-8 text input of at most `max` bytes.
+pub fn read_text_within(path: &Path, max: u64) -> Result<String> {
+    let bytes = read_bytes(path, max)?;
     String::from_utf8(bytes).map_err(|e| Error::Format {
         path: path.to_path_buf(),
         message: format!("is not UTF-8 text (byte {})", e.utf8_error().valid_up_to()),

@@ -85,6 +85,12 @@ impl TryFrom<PartRecord> for Part {
 /// overflow.
 pub const MAX_COORDINATE: f64 = 1e30;
 
+/// The most vertices a part may have: twice the most a drawing is flattened into
+/// (`cad::MAX_VERTICES`), about what a part file of `input::MAX_TEXT_BYTES` holds. The
+/// files formcage writes that hold the part (surface.json, report.json) are read back
+/// with limits that follow from it ([`crate::input::MAX_SURFACE_JSON_BYTES`]).
+pub const MAX_PART_VERTICES: usize = 2_000_000;
+
 /// The smallest part size (the larger side of the bounding box, within sqrt 2 of the
 /// diameter): 1e-5 of it, the accuracy the evaluators promise, is still a normal f32
 /// (1e-35 > 1.2e-38), and its squares (area, orientation) are normal f64.
@@ -115,6 +121,12 @@ impl Part {
         raw: &[[f64; 2]],
         origin: Origin,
     ) -> std::result::Result<Part, PartFault> {
+        if raw.len() > MAX_PART_VERTICES {
+            return Err(PartFault::TooManyVertices {
+                count: raw.len(),
+                limit: MAX_PART_VERTICES,
+            });
+        }
         for (index, p) in raw.iter().enumerate() {
             if !p[0].is_finite() || !p[1].is_finite() {
                 return Err(PartFault::NonFinite {

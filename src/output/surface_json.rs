@@ -92,7 +92,7 @@ impl SurfaceMeta {
     }
 
     pub fn load(path: &Path) -> Result<SurfaceMeta> {
-        let text = crate::input::read_text(path)?;
+        let text = crate::input::read_text_within(path, crate::input::MAX_SURFACE_JSON_BYTES)?;
         serde_json::from_str(&text).map_err(|e| Error::Format {
             path: path.to_path_buf(),
             message: format!("not a surface.json: {e}"),

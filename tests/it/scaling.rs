@@ -51,3 +51,59 @@ fn collinear_points_on_a_side_keep_the_cliff_searches_linear() {
         "doubling the points took {a} -> {b} node tests (quadratic: 4x)"
     );
 }
+
+/// A 10^6-vertex part gave a 69 MiB surface.json that `analyze --surface` refused (the
+/// 64 MiB limit of the files people write): surface.json is read back within a limit
+/// that follows the largest part it can hold, and a file beyond that is still refused.
+#[test]
+fn a_million_vertex_surface_json_is_read_back() {
+    let d = tempfile::tempdir().unwrap();
+    let n = 1_000_000;
+    let mut s = String::from(r#"{"name": "big", "units": "mm", "vertices": ["#);
+    for k in 0..n {
+        let t = std::f64::consts::TAU * k as f64 / n as f64;
+        let sep = if k + 1 < n { "," } else { "" };
+        s += &format!("[{},{}]{sep}", 50.0 * t.cos(), 50.0 * t.sin());
+    }
+    s += "]}";
+    let part = d.path().join("big.json");
+    std::fs::write(&part, s).unwrap();
+    let (surf, ana) = (d.path().join("s"), d.path().join("a"));
+    let run = |args: &[&str]| {
+        let o = crate::common::formcage_bin().args(args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[
+        "surface",
+        "--object",
+        part.to_str().unwrap(),
+        "--fingers=-10,10,-10,10",
+        "--nx",
+        "4",
+        "--ntheta",
+        "4",
+        "--backend",
+        "cpu",
+        "--outputs",
+        "npy,json",
+        "--out",
+        surf.to_str().unwrap(),
+    ]);
+    let json = surf.join("surface.json");
+    assert!(std::fs::metadata(&json).unwrap().len() > formcage::input::MAX_TEXT_BYTES);
+    run(&[
+        "analyze",
+        "--surface",
+        surf.to_str().unwrap(),
+        "--out",
+        ana.to_str().unwrap(),
+    ]);
+    // Beyond the limit (a sparse file): refused before it is read.
+    let f = std::fs::File::create(&json).unwrap();
+    f.set_len(formcage::input::MAX_SURFACE_JSON_BYTES + 1)
+        .unwrap();
+    let e = formcage::output::surface_json::SurfaceMeta::load(&json)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("limited to"), "{e}");
+}
