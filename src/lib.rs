@@ -25,6 +25,7 @@ pub(crate) mod memory;
 pub mod model;
 pub mod output;
 pub mod pipeline;
+pub mod plan;
 pub mod verify;
 
 pub use error::{Error, PartFault, Result};

@@ -28,5 +28,6 @@ mod import;
 mod kink;
 mod numerics;
 mod outputs;
+mod plan;
 mod verify;
 mod verify_concave;
