@@ -16,6 +16,7 @@ pub mod picture;
 pub mod raster;
 pub mod register;
 pub mod segment;
+pub mod synth;
 mod types;
 
 use std::path::{Path, PathBuf};

@@ -60,20 +60,23 @@ pub struct Segmented {
 pub fn otsu(img: &Luma) -> f64 {
     const BINS: usize = 1024;
     let scale = BINS as f64 / 256.0;
-    let mut hist = [0u64; BINS];
+    // Counts and value sums per bin: the class means below are exact for a threshold at
+    // a bin edge (8-bit values fall one to a bin).
+    let mut hist = vec![0u64; BINS];
+    let mut sums = vec![0.0f64; BINS];
     for &v in &img.data {
-        hist[((v as f64 * scale) as usize).min(BINS - 1)] += 1;
+        let k = ((v as f64 * scale) as usize).min(BINS - 1);
+        hist[k] += 1;
+        sums[k] += v as f64;
     }
     let total: u64 = hist.iter().sum();
-    let sum_all: f64 = hist
-        .iter()
-        .enumerate()
-        .map(|(k, &c)| (k as f64 + 0.5) * c as f64)
-        .sum();
+    let sum_all: f64 = sums.iter().sum();
+    // Class sizes and sums of the bins below edge k.
+    let below = |k: usize| -> (u64, f64) { (hist[..k].iter().sum(), sums[..k].iter().sum()) };
     let (mut w0, mut s0, mut best, mut best_k) = (0u64, 0.0f64, -1.0f64, 0usize);
-    for (k, &c) in hist.iter().enumerate().take(BINS - 1) {
-        w0 += c;
-        s0 += (k as f64 + 0.5) * c as f64;
+    for k in 0..BINS - 1 {
+        w0 += hist[k];
+        s0 += sums[k];
         let w1 = total - w0;
         if w0 == 0 || w1 == 0 {
             continue;
@@ -82,30 +85,23 @@ pub fn otsu(img: &Luma) -> f64 {
         let var = w0 as f64 * w1 as f64 * d * d;
         if var > best {
             best = var;
-            best_k = k;
+            best_k = k + 1;
         }
     }
-    let mut t = (best_k + 1) as f64 / scale;
-    for _ in 0..32 {
-        let (mut n0, mut m0, mut n1, mut m1) = (0u64, 0.0f64, 0u64, 0.0f64);
-        for &v in &img.data {
-            if (v as f64) < t {
-                n0 += 1;
-                m0 += v as f64;
-            } else {
-                n1 += 1;
-                m1 += v as f64;
-            }
-        }
+    let mut t = best_k as f64 / scale;
+    for _ in 0..64 {
+        let edge = ((t * scale).ceil() as usize).min(BINS);
+        let (n0, m0) = below(edge);
+        let (n1, m1) = (total - n0, sum_all - m0);
         if n0 == 0 || n1 == 0 {
             break;
         }
         let next = 0.5 * (m0 / n0 as f64 + m1 / n1 as f64);
-        if (next - t).abs() < 1e-3 {
-            t = next;
+        let done = (next - t).abs() < 1e-6;
+        t = next;
+        if done {
             break;
         }
-        t = next;
     }
     t
 }

@@ -13,9 +13,7 @@ use formcage::{pipeline, Evaluator, Origin, Part};
 
 use crate::common::Rng;
 
-/// Renders the polygon `poly` (pixel coordinates) into a `w` x `h` image: exact coverage
-/// along u, 16 sub-rows per pixel along v; part `fg`, background `bg`, plus uniform noise
-/// of +-`noise`.
+/// Renders `poly` (pixels) with uniform noise of +-`noise` from the test's generator.
 pub fn render(
     poly: &[[f64; 2]],
     w: usize,
@@ -25,39 +23,11 @@ pub fn render(
     noise: f32,
     rng: &mut Rng,
 ) -> Luma {
-    const SUB: usize = 16;
-    let mut cover = vec![0.0f64; w * h];
-    let n = poly.len();
-    let mut xs = Vec::new();
-    for v in 0..h {
-        for s in 0..SUB {
-            let y = v as f64 + (s as f64 + 0.5) / SUB as f64;
-            xs.clear();
-            for k in 0..n {
-                let (a, b) = (poly[k], poly[(k + 1) % n]);
-                if (a[1] <= y) != (b[1] <= y) {
-                    xs.push(a[0] + (y - a[1]) / (b[1] - a[1]) * (b[0] - a[0]));
-                }
-            }
-            xs.sort_by(|a, b| a.total_cmp(b));
-            for span in xs.chunks_exact(2) {
-                let (x0, x1) = (span[0].max(0.0), span[1].min(w as f64));
-                let mut u = x0.floor() as usize;
-                while (u as f64) < x1 && u < w {
-                    let lo = x0.max(u as f64);
-                    let hi = x1.min(u as f64 + 1.0);
-                    cover[v * w + u] += (hi - lo).max(0.0) / SUB as f64;
-                    u += 1;
-                }
-            }
-        }
+    let mut img = plan::synth::render(poly, w, h, fg, bg);
+    for v in &mut img.data {
+        *v = (*v + noise * (2.0 * rng.f64() as f32 - 1.0)).clamp(0.0, 255.0);
     }
-    let data = cover
-        .iter()
-        .map(|&c| bg + (fg - bg) * c as f32 + noise * (2.0 * rng.f64() as f32 - 1.0))
-        .map(|v| v.clamp(0.0, 255.0))
-        .collect();
-    Luma::new(w, h, data).unwrap()
+    img
 }
 
 /// The symmetric Hausdorff distance between two rings, vertex to ring both ways.
@@ -452,4 +422,51 @@ fn every_error_is_one_line_and_writes_nothing() {
         assert!(written.is_empty(), "{want}: {e}: wrote {written:?}");
         eprintln!("{want}: {e}");
     }
+}
+
+/// The committed silhouette images (tests/fixtures/images/manifest.tsv): each run ends
+/// with a plan or with no V-bottom, never an error, and the contour lies within a pixel
+/// of the silhouette (away from its sharp corners, as above).
+#[test]
+fn silhouette_images_plan_or_report_no_v_bottom() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures");
+    let manifest = std::fs::read_to_string(dir.join("images/manifest.tsv")).unwrap();
+    let ev = Evaluator::cpu();
+    let mut planned_count = 0;
+    for line in manifest.lines().skip(1) {
+        let f: Vec<&str> = line.split('\t').collect();
+        let part = Part::load(&dir.join("corpus").join(f[1]), Origin::Centroid).unwrap();
+        let ppm: f64 = f[2].parse().unwrap();
+        let angle = f[3].parse::<f64>().unwrap().to_radians();
+        let (w, h): (f64, f64) = (f[4].parse().unwrap(), f[5].parse().unwrap());
+        let scale = Scale::px_mm(1.0 / ppm).unwrap();
+        let o = scale.to_world([w / 2.0, h / 2.0]);
+        let truth = plan::synth::part_in_image(&part, [o[0], o[1], angle], &scale);
+        let img = plan::raster::load(&dir.join("images").join(f[0])).unwrap();
+        let t = plan::trace(&img, &scale, &opts()).unwrap();
+        assert_eq!(
+            format!("{:?}", t.seg.part_is).to_lowercase(),
+            f[6],
+            "{}",
+            f[0]
+        );
+        let d = contour_error(&t.vertices_px, &truth);
+        assert!(d < 1.0, "{}: contour error {d:.3} px", f[0]);
+        // Fingers at -/+ a quarter of the contour's x extent about its centroid.
+        let xs = t.vertices_mm.iter().map(|p| p[0]);
+        let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+        let q = (hi - lo) / 4.0;
+        let gripper = formcage::Gripper::new([-q, q, -q, q], 0.0, Default::default()).unwrap();
+        let p = plan::plan(&img, f[0], &scale, &gripper, None, &opts(), &ev)
+            .unwrap_or_else(|e| panic!("{}: {e}", f[0]));
+        planned_count += usize::from(p.plan.grasp.is_some());
+        eprintln!(
+            "{}: contour error {d:.3} px, grasp {:?}",
+            f[0],
+            p.plan.grasp.map(|g| (g.basin, g.bottom))
+        );
+    }
+    assert!(planned_count > 0, "no silhouette planned");
 }
