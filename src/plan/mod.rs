@@ -190,10 +190,7 @@ pub fn trace(img: &Luma, scale: &Scale, opts: &PlanOptions) -> Result<Traced> {
                     simplify_px: eps,
                 })
             }
-            Err(fault) if eps > 1e-3 => {
-                let _ = fault;
-                eps /= 4.0;
-            }
+            Err(_) if eps > 1e-3 => eps /= 4.0,
             Err(fault) => {
                 return Err(Error::Invalid(format!(
                     "the traced contour is not a simple polygon: {fault}"
@@ -353,8 +350,7 @@ pub fn run(req: &PlanRequest, ev: &Evaluator, out: &Path) -> Result<PlanOutcome>
         planned.warnings.extend(c.warnings().iter().cloned());
     }
     let t1 = Instant::now();
-    let files = stage(&mut set, &img, &scale, &req.gripper, &req.image, &planned)?;
-    let _ = files;
+    stage(&mut set, &img, &scale, &req.gripper, &req.image, &planned)?;
     let files = set.commit()?;
     planned.timing.write_s = t1.elapsed().as_secs_f64();
     Ok(PlanOutcome {
