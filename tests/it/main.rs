@@ -29,6 +29,7 @@ mod import_limits;
 mod kink;
 mod numerics;
 mod outputs;
+mod plan;
 mod scaling;
 mod verify;
 mod verify_concave;
