@@ -5,9 +5,9 @@
 //! cell farthest, in (x, rho theta), from every cell outside the funnel (an exact
 //! Euclidean distance transform over the grid, theta wrapping, x beyond the grid outside).
 
+use crate::analysis::basins::component;
 use crate::analysis::{BasinReport, Bottom, Report};
 use crate::eval::Surface;
-use crate::analysis::basins::component;
 
 /// A start chosen in one basin's funnel.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -53,6 +53,9 @@ pub enum Cmd {
     Batch(BatchArgs),
     /// Read the outline of a DXF or SVG drawing and write it as a part file.
     Import(ImportArgs),
+    /// From a top-down image of the part to where the gripper goes: its centre, angle and
+    /// opening for a form-closure grasp; write plan.json, plan.png and the analysis.
+    Plan(PlanArgs),
 }
 
 #[derive(Args)]
@@ -520,4 +523,46 @@ fn parse_pair(s: &str, what: &str) -> Result<(f64, f64)> {
         bail!("{what} '{s}' must be two finite numbers MIN:MAX");
     }
     Ok((a, b))
+}
+
+#[derive(Args)]
+pub struct PlanArgs {
+    /// Top-down image of the part (PNG, JPEG, GIF, BMP, TIFF).
+    #[arg(long, value_name = "IMAGE")]
+    pub image: PathBuf,
+    /// Millimetres per pixel: the world is X = u S, Y = -v S (y up).
+    #[arg(long, value_name = "S", required_unless_present = "homography")]
+    pub px_mm: Option<f64>,
+    /// A JSON file with the 3 x 3 row-major matrix mapping (u, v, 1) to table mm.
+    #[arg(long, value_name = "H.json", conflicts_with = "px_mm")]
+    pub homography: Option<PathBuf>,
+    #[command(flatten)]
+    pub gripper: GripperArgs,
+    /// The part's CAD outline, registered to the contour: the part analysed is this
+    /// outline, and only its pose comes from the image.
+    #[arg(long, value_name = "PART.json|dxf|svg")]
+    pub part: Option<PathBuf>,
+    /// The grey threshold on the 0-255 scale (auto: Otsu's).
+    #[arg(long, value_name = "auto|0-255", default_value = "auto")]
+    pub threshold: String,
+    /// Which side of the threshold the part is (auto: the class that covers less of the
+    /// image's border).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "dark", "light"])]
+    pub polarity: String,
+    /// Largest distance between the traced contour and its polygon, in pixels.
+    #[arg(long, value_name = "E", default_value_t = formcage::plan::DEFAULT_SIMPLIFY_PX)]
+    pub simplify_px: f64,
+    /// Largest registration distance with --part, in pixels.
+    #[arg(long, value_name = "PX", default_value_t = formcage::plan::DEFAULT_FIT_PX)]
+    pub fit_px: f64,
+    #[command(flatten)]
+    pub size: GridSize<{ pipeline::DEFAULT_GRID.0 }, { pipeline::DEFAULT_GRID.1 }>,
+    #[command(flatten)]
+    pub backend: BackendArgs,
+    /// Output folder (default: out/<image name>_plan).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print plan.json on stdout.
+    #[arg(long)]
+    pub json: bool,
 }

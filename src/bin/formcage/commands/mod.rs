@@ -2,6 +2,7 @@
 //! library's jobs; what they print is in `print`.
 
 mod analyze;
+mod plan;
 mod search;
 mod tools;
 
@@ -29,6 +30,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Cmd::Batch(a) => ok(tools::batch(a)),
         Cmd::Import(a) => ok(tools::import(a)),
         Cmd::Parts => ok(tools::parts()),
+        Cmd::Plan(a) => plan::plan(a),
     }
 }
 
