@@ -226,8 +226,13 @@ fn extra_squeezes(cx: &Context, out: &mut [BasinReport], cages: &[usize], round:
     }
 }
 
-/// theta moved onto [theta_0, theta_0 + 2 pi).
+/// theta moved onto [theta_0, theta_0 + 2 pi); a theta already there keeps its bits (a
+/// minimum on a crease of G narrower than an ulp of theta, as a vertex exactly on a
+/// finger's line makes, is G's value there only at those bits).
 pub fn wrap_theta(theta: f64, theta_0: f64) -> f64 {
+    if theta >= theta_0 && theta < theta_0 + std::f64::consts::TAU {
+        return theta;
+    }
     let t = theta_0 + (theta - theta_0).rem_euclid(std::f64::consts::TAU);
     // rem_euclid may round up to exactly 2 pi.
     if t >= theta_0 + std::f64::consts::TAU {

@@ -22,6 +22,39 @@ pub fn pattern_descent(
     (u, g, steps)
 }
 
+/// Directions per try of the pattern search, and tries per step before the step halves.
+const DIRS: usize = 16;
+const TRIES: usize = 4;
+
+/// Tries whose directions [`pattern_directions`] holds.
+const TABLED_TRIES: usize = 1024;
+
+/// Direction `k` of the try whose phase is `phase`: the search's directions are these
+/// bits, tabled or not.
+fn direction(phase: f64, k: usize) -> [f64; 2] {
+    let a = phase + k as f64 * std::f64::consts::TAU / DIRS as f64;
+    [a.cos(), a.sin()]
+}
+
+/// The directions of the first [`TABLED_TRIES`] tries of a search, each try's phase the
+/// golden angle past the one before, summed as the search sums it: the same bits as
+/// [`direction`] computes, without two calls of libm per sample (a fifth of a long
+/// refinement's time).
+fn pattern_directions() -> &'static [[[f64; 2]; DIRS]] {
+    static TABLE: std::sync::OnceLock<Vec<[[f64; 2]; DIRS]>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+        let mut phase = 0.0f64;
+        (0..TABLED_TRIES)
+            .map(|_| {
+                let row = std::array::from_fn(|k| direction(phase, k));
+                phase += golden;
+                row
+            })
+            .collect()
+    })
+}
+
 /// [`pattern_descent`] for a descent that may slide far or crawl ([`descend_or_solve`]),
 /// with `Some(spacing)`: after [`SLIDE`] steps in a row at its longest step, that step
 /// doubles, up to `spacing` (a slide towards another basin or the escape goes at a grid
@@ -37,9 +70,9 @@ fn pattern_descent_or_crawl(
     max_steps: usize,
     travel: Option<f64>,
 ) -> ([f64; 2], f64, usize, Option<f64>) {
-    const DIRS: usize = 16;
-    const TRIES: usize = 4;
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let table = pattern_directions();
+    let mut tries = 0usize;
     let mut u = u0;
     let mut g = ex.g(u);
     let mut h = h0;
@@ -58,13 +91,17 @@ fn pattern_descent_or_crawl(
             ex.focus(u, h);
             let mut lower: [(f64, [f64; 2]); DIRS] = [(f64::INFINITY, u); DIRS];
             for (k, slot) in lower.iter_mut().enumerate() {
-                let a = phase + k as f64 * std::f64::consts::TAU / DIRS as f64;
-                let p = add(u, [a.cos(), a.sin()], h);
+                let d = match table.get(tries) {
+                    Some(row) => row[k],
+                    None => direction(phase, k),
+                };
+                let p = add(u, d, h);
                 if let Some(gp) = ex.g_below(p, g) {
                     *slot = (gp, p);
                 }
             }
             phase += golden;
+            tries += 1;
             // The lowest sample that is not behind a wall: a step whose midpoint is higher
             // than its start crosses a ridge or a cliff of G (into another basin, or
             // through a finger's shaft), which the squeezed part cannot do.
