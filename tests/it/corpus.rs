@@ -142,3 +142,52 @@ fn every_corpus_part_imports_analyses_and_verifies() {
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// maki_bar's dip between two rows of the default grid (1-3e-4 D deep at theta 117 deg,
+/// inside the funnel of a flat basin at 90 deg): the analysis's squeezes find it, the
+/// funnel is lowered below it and the dip is a narrow basin of its own, so verify's
+/// funnel and cage starts all end where the report says.
+#[test]
+fn a_dip_between_grid_rows_lowers_the_funnel_and_becomes_a_basin() {
+    let part = Part::load(&corpus().join("maki_bar.svg"), Origin::Centroid).unwrap();
+    let gripper = corpus_gripper(&part);
+    let (lo, hi) = pipeline::default_x_range(&part, &gripper);
+    let (nx, nt) = pipeline::DEFAULT_GRID;
+    let axes = GridAxes::new(lo, hi, nx, nt).unwrap();
+    let surface = cpu::evaluate(&part, &gripper, &axes);
+    let report = analyze(&surface, &part, &gripper, &AnalyzeOptions::default()).unwrap();
+    let dip = |b: &&formcage::analysis::BasinReport| {
+        b.narrow && (b.min.theta.to_degrees().abs() - 117.1586).abs() < 1e-3
+    };
+    let dips: Vec<_> = report.basins.iter().filter(dip).collect();
+    assert!(
+        dips.len() >= 2,
+        "the dip and its mirror image: {}",
+        dips.len()
+    );
+    for d in &dips {
+        assert_eq!(d.funnel_level, d.min.g);
+        // The flat basin whose funnel held it now stops below it.
+        let host = report
+            .basins
+            .iter()
+            .find(|b| b.cage.id == d.cage.id && b.bottom == formcage::analysis::Bottom::Flat)
+            .expect("the flat basin of the dip's cage");
+        assert!(
+            host.funnel_level <= d.min.g,
+            "{} > {}",
+            host.funnel_level,
+            d.min.g
+        );
+    }
+    assert!(report.notes.iter().any(|n| n.contains("lowered from")));
+    verify::report_check::check(&report).unwrap();
+    let opts = VerifyOptions {
+        starts: 4,
+        basins: Some(12),
+        ..Default::default()
+    };
+    let run = verify::verify(&report, &surface, &opts, &|_, _| {});
+    let missed: Vec<_> = run.report.squeezes.iter().filter(|q| !q.ok).collect();
+    assert!(missed.is_empty(), "{missed:?}");
+}
