@@ -16,18 +16,6 @@ pub const MAX_TEXT_BYTES: u64 = 64 << 20;
 /// 10,000-vertex part), so that any report formcage wrote is read, given the memory.
 pub const MAX_REPORT_BYTES: u64 = 4 << 30;
 
-/// The most bytes surface.json takes per vertex of its part: written pretty, a vertex is
-/// two numbers of at most 24 characters on lines of their own, indented, in brackets on
-/// lines of their own: about 90 bytes.
-pub const SURFACE_JSON_BYTES_PER_VERTEX: u64 = 96;
-
-/// The largest surface.json read back: the rest of it (well within [`MAX_TEXT_BYTES`])
-/// and the largest part it can hold ([`crate::model::part::MAX_PART_VERTICES`]). A
-/// 10^6-vertex part's surface.json (69 MiB) had been refused by the 64 MiB limit of the
-/// inputs people write.
-pub const MAX_SURFACE_JSON_BYTES: u64 =
-    MAX_TEXT_BYTES + crate::model::part::MAX_PART_VERTICES as u64 * SURFACE_JSON_BYTES_PER_VERTEX;
-
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |error| Error::Io {
         path: path.to_path_buf(),

@@ -28,6 +28,7 @@ pub mod model;
 pub mod output;
 pub mod pipeline;
 pub mod plan;
+pub mod rng;
 pub mod verify;
 
 pub use error::{Error, PartFault, Result};

@@ -724,7 +724,7 @@ mod tests {
     /// points well away (it is not vacuous).
     #[test]
     fn far_only_where_the_distance_is_beyond_the_tolerance() {
-        let mut rng = crate::verify::sample::Rng::new(0x5eed_f00d);
+        let mut rng = crate::rng::Rng::new(0x5eed_f00d);
         let mut rnd = || rng.unit();
         let (mut skipped, mut away) = (0, 0);
         for k in 0..20_000 {

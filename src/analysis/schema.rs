@@ -133,7 +133,7 @@ pub struct Report {
     /// The rigid-body check of these predictions (`analyze --verify N`, `verify`): its
     /// summary; verify.json beside the report has every squeeze. Absent when not run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub verification: Option<crate::verify::Summary>,
+    pub verification: Option<Summary>,
 }
 
 /// report.json's version (2: cage outlines stored once per cage in `cages` and
@@ -222,4 +222,25 @@ pub struct Screened {
     /// Each of them, with where it was and why.
     #[serde(default)]
     pub minima: Vec<ScreenedMinimum>,
+}
+
+/// The summary of a `verify` run: verify.json's `summary`, and report.json's
+/// `verification` when `analyze --verify` ran it (statuses as `verify::check` gives them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub squeezes: usize,
+    pub ok: usize,
+    pub misses: usize,
+    pub engine_faults: usize,
+    pub escaped: usize,
+    /// Squeezes per ending (`rest`, `shaken`, `step_cap`, `escaped`, `engine_fault`).
+    pub endings: std::collections::BTreeMap<String, usize>,
+    /// The largest penetration and |plate distance - G| over every end (part units).
+    pub worst_penetration: f64,
+    pub worst_plate_minus_g: f64,
+    /// Largest |dx| (part units), |dtheta| (degrees) and |dg| (part units) over the
+    /// squeezes that did not escape (0 when every one escaped or there are none).
+    pub worst_dx: f64,
+    pub worst_dtheta_deg: f64,
+    pub worst_dg: f64,
 }

@@ -88,7 +88,7 @@ pub const MAX_COORDINATE: f64 = 1e30;
 /// The most vertices a part may have: twice the most a drawing is flattened into
 /// (`cad::MAX_VERTICES`), about what a part file of `input::MAX_TEXT_BYTES` holds. The
 /// files formcage writes that hold the part (surface.json, report.json) are read back
-/// with limits that follow from it ([`crate::input::MAX_SURFACE_JSON_BYTES`]).
+/// with limits that follow from it (`output::surface_json::MAX_SURFACE_JSON_BYTES`).
 pub const MAX_PART_VERTICES: usize = 2_000_000;
 
 /// The smallest part size (the larger side of the bounding box, within sqrt 2 of the

@@ -13,6 +13,18 @@ use crate::model::{GridAxes, Gripper, Part};
 
 use super::names;
 
+/// The most bytes surface.json takes per vertex of its part: written pretty, a vertex is
+/// two numbers of at most 24 characters on lines of their own, indented, in brackets on
+/// lines of their own: about 90 bytes.
+pub const SURFACE_JSON_BYTES_PER_VERTEX: u64 = 96;
+
+/// The largest surface.json read back: the rest of it (well within [`MAX_TEXT_BYTES`])
+/// and the largest part it can hold ([`crate::model::part::MAX_PART_VERTICES`]): every
+/// surface.json formcage writes is read back (a 10^6-vertex part's takes 69 MiB, beyond
+/// the 64 MiB limit of the inputs people write).
+pub const MAX_SURFACE_JSON_BYTES: u64 = crate::input::MAX_TEXT_BYTES
+    + crate::model::part::MAX_PART_VERTICES as u64 * SURFACE_JSON_BYTES_PER_VERTEX;
+
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Timing {
     pub evaluate_s: f64,
@@ -92,7 +104,7 @@ impl SurfaceMeta {
     }
 
     pub fn load(path: &Path) -> Result<SurfaceMeta> {
-        let text = crate::input::read_text_within(path, crate::input::MAX_SURFACE_JSON_BYTES)?;
+        let text = crate::input::read_text_within(path, MAX_SURFACE_JSON_BYTES)?;
         serde_json::from_str(&text).map_err(|e| Error::Format {
             path: path.to_path_buf(),
             message: format!("not a surface.json: {e}"),

@@ -127,24 +127,8 @@ pub struct SqueezeRecord {
     pub steps: usize,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Summary {
-    pub squeezes: usize,
-    pub ok: usize,
-    pub misses: usize,
-    pub engine_faults: usize,
-    pub escaped: usize,
-    /// Squeezes per ending (`rest`, `shaken`, `step_cap`, `escaped`, `engine_fault`).
-    pub endings: std::collections::BTreeMap<String, usize>,
-    /// The largest penetration and |plate distance - G| over every end (part units).
-    pub worst_penetration: f64,
-    pub worst_plate_minus_g: f64,
-    /// Largest |dx| (part units), |dtheta| (degrees) and |dg| (part units) over the
-    /// squeezes that did not escape (0 when every one escaped or there are none).
-    pub worst_dx: f64,
-    pub worst_dtheta_deg: f64,
-    pub worst_dg: f64,
-}
+/// The summary of the squeezes (the report schema owns it: report.json stores it too).
+pub use crate::analysis::schema::Summary;
 
 /// verify.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -27,6 +27,7 @@ mod identities;
 mod import;
 mod import_limits;
 mod kink;
+mod modules;
 mod numerics;
 mod outputs;
 mod plan;

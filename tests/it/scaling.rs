@@ -100,7 +100,7 @@ fn a_million_vertex_surface_json_is_read_back() {
     ]);
     // Beyond the limit (a sparse file): refused before it is read.
     let f = std::fs::File::create(&json).unwrap();
-    f.set_len(formcage::input::MAX_SURFACE_JSON_BYTES + 1)
+    f.set_len(formcage::output::surface_json::MAX_SURFACE_JSON_BYTES + 1)
         .unwrap();
     let e = formcage::output::surface_json::SurfaceMeta::load(&json)
         .unwrap_err()

@@ -84,7 +84,7 @@ mod tests {
     /// turn's reach (|p| r / rho) is dropped from the bound.
     #[test]
     fn escape_free_holds_where_it_says() {
-        let mut rng = crate::verify::sample::Rng::new(0x0bad_cafe_f00d_1234);
+        let mut rng = crate::rng::Rng::new(0x0bad_cafe_f00d_1234);
         let mut rnd = || rng.unit();
         let (mut free, mut refused, mut escaping, mut deep, mut deep_free) = (0, 0, 0, 0, 0);
         for case in 0..30 {
