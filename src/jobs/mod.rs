@@ -17,7 +17,7 @@ pub mod options;
 
 pub use crate::pipeline::Need;
 pub use inputs::{load_part, parse_origin, GripperSpec, Inputs, Job};
-pub use options::{analyze_options, at_least_one, gpu_options, verify_options};
+pub use options::{analyze_options, at_least_one, gpu_options, plan_options, verify_options};
 
 /// How a front end names its options in messages.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

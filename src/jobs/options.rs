@@ -1,9 +1,11 @@
-//! The options of a job beyond its inputs, checked: analysis, verification, GPU.
+//! The options of a job beyond its inputs, checked: analysis, verification, plan, GPU.
 
 use super::Style;
 use crate::analysis::AnalyzeOptions;
 use crate::error::{Error, Result};
 use crate::eval::GpuOptions;
+use crate::plan::verify::PlanVerifyOptions;
+use crate::plan::{PlanOptions, Polarity};
 use crate::verify::VerifyOptions;
 
 /// A count that must be at least 1 (any integer type: Python passes signed ones).
@@ -98,5 +100,60 @@ pub fn gpu_options(adapter: Option<String>, max_tile_cells: Option<usize>) -> Re
         adapter,
         allow_software: false,
         max_tile_cells,
+    })
+}
+
+/// The plan options: `threshold` (None: Otsu's) in 0..255, `polarity` auto, dark or light
+/// (None: auto), `simplify_px` non-negative, `fit_px` positive, and `verify` (None: no
+/// squeezes) the poses around the start with their `seed`.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_options(
+    threshold: Option<f64>,
+    polarity: Option<&str>,
+    simplify_px: f64,
+    fit_px: f64,
+    nx: usize,
+    ntheta: usize,
+    verify: Option<usize>,
+    seed: u64,
+    style: Style,
+) -> Result<PlanOptions> {
+    if let Some(t) = threshold {
+        if !(0.0..=255.0).contains(&t) {
+            return Err(Error::Invalid(format!(
+                "{} must be auto or a number in 0-255",
+                style.name("threshold", &t, false)
+            )));
+        }
+    }
+    let polarity = match polarity.unwrap_or("auto") {
+        "auto" => None,
+        p => Some(p.parse::<Polarity>()?),
+    };
+    if !(simplify_px.is_finite() && simplify_px >= 0.0) {
+        return Err(Error::Invalid(format!(
+            "{} must be a non-negative number",
+            style.name("simplify_px", &simplify_px, false)
+        )));
+    }
+    if !(fit_px.is_finite() && fit_px > 0.0) {
+        return Err(Error::Invalid(format!(
+            "{} must be a positive number",
+            style.name("fit_px", &fit_px, false)
+        )));
+    }
+    Ok(PlanOptions {
+        threshold,
+        polarity,
+        simplify_px,
+        fit_px,
+        nx,
+        ntheta,
+        verify: verify.map(|around| PlanVerifyOptions {
+            around,
+            seed,
+            ..Default::default()
+        }),
+        ..Default::default()
     })
 }

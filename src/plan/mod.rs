@@ -18,6 +18,7 @@ pub mod register;
 pub mod segment;
 pub mod synth;
 mod types;
+pub mod verify;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -72,6 +73,9 @@ pub struct PlanOptions {
     pub nx: usize,
     pub ntheta: usize,
     pub analyze: AnalyzeOptions,
+    /// Squeeze the part in the rigid-body engine from the planned start and poses around
+    /// it ([`verify`]); None: no squeeze.
+    pub verify: Option<verify::PlanVerifyOptions>,
 }
 
 impl Default for PlanOptions {
@@ -84,6 +88,7 @@ impl Default for PlanOptions {
             nx: crate::pipeline::DEFAULT_GRID.0,
             ntheta: crate::pipeline::DEFAULT_GRID.1,
             analyze: AnalyzeOptions::default(),
+            verify: None,
         }
     }
 }
@@ -124,6 +129,8 @@ pub struct Planned {
     pub contour_mm: Vec<[f64; 2]>,
     pub surface: Surface,
     pub report: Report,
+    /// verify.json of `plan --verify` (None without it, or without a grasp).
+    pub verification: Option<crate::verify::VerifyReport>,
     pub warnings: Vec<String>,
     pub timing: Timing,
 }
@@ -136,6 +143,8 @@ pub struct Timing {
     pub register_s: f64,
     pub evaluate_s: f64,
     pub analyze_s: f64,
+    /// The squeezes of `plan --verify`.
+    pub verify_s: f64,
     pub write_s: f64,
 }
 
@@ -265,7 +274,7 @@ pub fn plan(
     let report = crate::analysis::analyze(&surface, &analysed, gripper, &opts.analyze)?;
     let choice = grasp::choose(&surface, &report);
     timing.analyze_s = t2.elapsed().as_secs_f64();
-    let plan = types::assemble(&types::Parts {
+    let mut plan = types::assemble(&types::Parts {
         image_name,
         img,
         scale,
@@ -278,12 +287,34 @@ pub fn plan(
         report: &report,
         choice: choice.as_ref(),
     });
+    let t3 = Instant::now();
+    // From the start and margin as plan.json holds them, so that `verify --plan` on the
+    // folder squeezes from the very same poses.
+    let verification =
+        opts.verify
+            .as_ref()
+            .zip(plan.start)
+            .zip(plan.margin)
+            .map(|((vo, st), m)| {
+                let basin = plan.grasp.map_or(0, |g| g.basin);
+                let v = verify::squeeze(
+                    &report,
+                    basin,
+                    [st.x, st.theta],
+                    [m.x_mm, m.theta_deg.to_radians()],
+                    vo,
+                );
+                plan.verify = Some(verify::summarize(&v, vo));
+                v
+            });
+    timing.verify_s = t3.elapsed().as_secs_f64();
     Ok(Planned {
         plan,
         part: analysed,
         contour_mm: traced.vertices_mm,
         surface,
         report,
+        verification,
         warnings,
         timing,
     })
@@ -391,6 +422,13 @@ pub fn stage(
     };
     let text = crate::model::cad::part_json(&outline, image_path);
     files.push(set.stage(PART_JSON, |w| w.write_all(text.as_bytes()))?);
+    if let Some(v) = &planned.verification {
+        let text = serde_json::to_string_pretty(v).map_err(|e| Error::Invalid(e.to_string()))?;
+        files.push(set.stage(output::names::VERIFY_JSON, |w| {
+            w.write_all(text.as_bytes())?;
+            w.write_all(b"\n")
+        })?);
+    }
     let pic = picture::plan_png(img, scale, &planned.part, gripper, &planned.plan);
     files.push(set.stage(PLAN_PNG, |w| output::png::encode_png(&pic, w))?);
     let json =

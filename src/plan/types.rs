@@ -109,6 +109,9 @@ pub struct Plan {
     pub start: Option<StartPose>,
     pub margin: Option<Margin>,
     pub gripper: Option<Placement>,
+    /// The squeezes of `plan --verify N` (absent without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify: Option<super::verify::PlanCheck>,
 }
 
 /// An angle in degrees in (-180, 180].
@@ -209,5 +212,6 @@ pub(super) fn assemble(p: &Parts) -> Plan {
         start,
         margin,
         gripper,
+        verify: None,
     }
 }

@@ -235,6 +235,12 @@ pub struct VerifyArgs {
     /// holds one); verify.json and the pictures go to --out (default: DIR).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface"])]
     pub report: Option<PathBuf>,
+    /// Check the plan folder DIR (`formcage plan`'s plan.json, report.json, part.json):
+    /// squeeze the part from the planned start (and from the poses around it that
+    /// `plan --verify` drew) and report whether it ends at the planned grasp; verify.json
+    /// goes to --out (default: DIR).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface", "report", "basins"])]
+    pub plan: Option<PathBuf>,
     /// Starts per basin: half in its funnel, half in its cage outside the funnel.
     #[arg(long, value_name = "N", default_value_t = formcage::verify::VerifyOptions::default().starts)]
     pub starts: usize,
@@ -565,4 +571,12 @@ pub struct PlanArgs {
     /// Print plan.json on stdout.
     #[arg(long)]
     pub json: bool,
+    /// Squeeze the part in the rigid-body engine from the planned start and from N poses
+    /// around it within the margin; the summary goes into plan.json's `verify`, every
+    /// squeeze into verify.json.
+    #[arg(long, value_name = "N")]
+    pub verify: Option<usize>,
+    /// Seed of the poses around the start (the same seed gives the same verify.json).
+    #[arg(long, value_name = "S", default_value_t = 1, requires = "verify")]
+    pub seed: u64,
 }

@@ -104,6 +104,9 @@ pub fn verify(a: VerifyArgs) -> Result<()> {
     if a.analyze.verify.is_some() {
         bail!("--verify belongs to analyze; verify takes --starts N");
     }
+    if let Some(dir) = &a.plan {
+        return super::plan::verify_plan(dir, a.analyze.out.as_deref(), a.analyze.json);
+    }
     let opts = jobs::verify_options(a.starts, a.seed, a.basins, Style::Flags)?;
     let plan = VerifyPlan {
         opts,

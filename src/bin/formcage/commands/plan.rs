@@ -9,7 +9,8 @@ use super::{default_out, open_evaluator};
 use crate::args::PlanArgs;
 use crate::print::print_warnings;
 use crate::NOT_FOUND;
-use formcage::plan::{self, PlanOptions, PlanRequest, Polarity};
+use formcage::jobs::{self, Style};
+use formcage::plan::{self, PlanRequest};
 use formcage::GpuOptions;
 
 pub fn plan(a: PlanArgs) -> Result<ExitCode> {
@@ -21,24 +22,20 @@ pub fn plan(a: PlanArgs) -> Result<ExitCode> {
         "auto" => None,
         t => Some(
             t.parse::<f64>()
-                .ok()
-                .filter(|v| (0.0..=255.0).contains(v))
-                .ok_or_else(|| anyhow!("--threshold {t}: expected auto or a number in 0-255"))?,
+                .map_err(|_| anyhow!("--threshold {t}: expected auto or a number in 0-255"))?,
         ),
     };
-    let polarity = match a.polarity.as_str() {
-        "auto" => None,
-        p => Some(p.parse::<Polarity>()?),
-    };
-    let options = PlanOptions {
+    let options = jobs::plan_options(
         threshold,
-        polarity,
-        simplify_px: a.simplify_px,
-        fit_px: a.fit_px,
-        nx: a.size.nx,
-        ntheta: a.size.ntheta,
-        ..Default::default()
-    };
+        Some(a.polarity.as_str()),
+        a.simplify_px,
+        a.fit_px,
+        a.size.nx,
+        a.size.ntheta,
+        a.verify,
+        a.seed,
+        Style::Flags,
+    )?;
     let req = PlanRequest {
         image: a.image.clone(),
         px_mm: a.px_mm,
@@ -61,6 +58,9 @@ pub fn plan(a: PlanArgs) -> Result<ExitCode> {
     }
     if a.json {
         outln!("{}", serde_json::to_string_pretty(&o.plan)?)?;
+    }
+    if let Some(v) = &o.plan.verify {
+        eprintln!("{}", v.text());
     }
     match &o.plan.gripper {
         Some(g) => {
@@ -87,4 +87,31 @@ pub fn plan(a: PlanArgs) -> Result<ExitCode> {
             Ok(ExitCode::from(NOT_FOUND))
         }
     }
+}
+
+/// `verify --plan DIR`: the plan folder's squeezes, verify.json into `out` (default DIR).
+/// Exits 0 when the squeezes ran, as `verify` does; misses are reported, not failed.
+pub fn verify_plan(dir: &std::path::Path, out: Option<&std::path::Path>, json: bool) -> Result<()> {
+    let out = out.unwrap_or(dir);
+    let mut set = formcage::output::AtomicDir::new(out)?;
+    let t0 = std::time::Instant::now();
+    let (_, report, check) =
+        plan::verify::verify_dir(dir, None, &formcage::verify::EngineOptions::default())?;
+    let text = serde_json::to_string_pretty(&report)?;
+    set.stage(formcage::output::names::VERIFY_JSON, |w| {
+        w.write_all(text.as_bytes())?;
+        w.write_all(b"\n")
+    })?;
+    set.commit()?;
+    if json {
+        outln!("{text}")?;
+    }
+    eprintln!("{}", check.text());
+    eprintln!(
+        "{} squeeze(s) in {:.2} s; wrote {}/verify.json",
+        check.squeezes,
+        t0.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
 }
