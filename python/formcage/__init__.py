@@ -2,8 +2,9 @@
 
 The attractive function G(x, theta) of a part squeezed by the gripper, computed by the
 formcage library (the same code as the ``formcage`` command line), as numpy arrays, and
-its analysis (basins, bottoms, form closure, cages) as report.json's dict, and its
-rigid-body verification (``verify``) as verify.json's.
+its analysis (basins, bottoms, form closure, cages) as report.json's dict, its
+rigid-body verification (``verify``) as verify.json's, and the gripper placement planned
+from a camera image held in a numpy array (``plan``) as plan.json's.
 
     >>> import formcage
     >>> part = formcage.load_part("assets/parts/triangle.json")   # doctest: +SKIP
@@ -19,6 +20,6 @@ import os as _os
 # listed on a headless machine (backend "auto"); it adds nothing here (the CLI sets the same).
 _os.environ.setdefault("NODEVICE_SELECT", "1")
 
-from ._native import Error, Part, __version__, analyze, load_part, surface, verify
+from ._native import Error, Part, __version__, analyze, load_part, plan, surface, verify
 
-__all__ = ["Error", "Part", "__version__", "analyze", "load_part", "surface", "verify"]
+__all__ = ["Error", "Part", "__version__", "analyze", "load_part", "plan", "surface", "verify"]

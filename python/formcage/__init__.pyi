@@ -105,3 +105,32 @@ def verify(
     deepest basins (None: all). Returns (report, verification): report.json's content
     with the summary under "verification", and verify.json's (schema_version, engine,
     squeezes, summary). The same seed gives the same result."""
+
+def plan(
+    image: npt.NDArray[Any],
+    px_mm: Optional[float] = None,
+    homography: Optional[npt.ArrayLike] = None,
+    fingers: Optional[npt.ArrayLike] = None,
+    finger_radius: Optional[float] = None,
+    stroke: Stroke = None,
+    gripper: Union[None, str, "os.PathLike[str]"] = None,
+    part: Union[None, Part, str, "os.PathLike[str]"] = None,
+    threshold: Optional[float] = None,
+    polarity: Optional[Literal["auto", "dark", "light"]] = None,
+    simplify_px: float = 0.25,
+    fit_px: float = 2.0,
+    nx: int = 512,
+    ntheta: int = 720,
+    backend: Backend = "auto",
+    verify: Optional[int] = None,
+    seed: int = 1,
+    channels: Literal["rgb", "bgr"] = "rgb",
+    name: str = "image",
+) -> dict[str, Any]:
+    """`formcage plan` on an image in memory: plan.json's content (no files written).
+    `image`: (H, W), (H, W, 3) or (H, W, 4), uint8, uint16, or float32/float64 on 0..1
+    (floats outside 0..1 are refused), read in place; colour in `channels` order (OpenCV:
+    "bgr"). Exactly one of `px_mm` and `homography` (3 x 3, (u, v, 1) to table mm); the
+    gripper from `fingers` (+ `finger_radius`, default 0, `stroke`) and/or a `gripper`
+    file; `part`: a CAD outline to register. `verify=N`: squeeze from the start and N poses
+    around it (the "verify" field)."""

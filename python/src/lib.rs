@@ -1,6 +1,7 @@
 //! The native half of the `formcage` Python package (`formcage._native`, re-exported by
 //! `formcage/__init__.py`): the library's part, gripper, evaluators and analysis behind
-//! five Python calls, `Part`, `load_part`, `surface`, `analyze` and `verify`.
+//! six Python calls, `Part`, `load_part`, `surface`, `analyze`, `verify` and `plan`
+//! (from a camera image to a gripper placement: [`plan`]).
 //!
 //! Each call resolves its inputs through the library's job layer (`formcage::jobs`), as the
 //! CLI does (same constructors, default x range, checks), with messages that name the
@@ -23,6 +24,8 @@ use formcage::jobs::{self, Need, Style};
 use formcage::verify::VerifyOptions;
 use formcage::{pipeline, BackendChoice, Evaluator, GpuOptions, Origin, Stroke};
 
+mod plan;
+
 pyo3::create_exception!(
     formcage,
     Error,
@@ -31,16 +34,16 @@ pyo3::create_exception!(
      message is the command line's one-line error."
 );
 
-fn lib_err(e: formcage::Error) -> PyErr {
+pub(crate) fn lib_err(e: formcage::Error) -> PyErr {
     Error::new_err(e.to_string())
 }
 
-fn invalid(msg: impl Into<String>) -> PyErr {
+pub(crate) fn invalid(msg: impl Into<String>) -> PyErr {
     Error::new_err(msg.into())
 }
 
 /// A Python `warnings.warn(message, UserWarning)`: where the CLI prints `warning: ...`.
-fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
+pub(crate) fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
     let c = CString::new(message.replace('\0', " ")).expect("NULs were replaced");
     PyErr::warn(py, py.get_type::<PyUserWarning>().as_any(), &c, 1)
 }
@@ -50,7 +53,7 @@ fn parse_origin(origin: &str) -> PyResult<Origin> {
 }
 
 /// A shape as Python prints it: `(3,)`, `(4, 3)`.
-fn shape_text(shape: &[usize]) -> String {
+pub(crate) fn shape_text(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         _ => format!(
@@ -64,12 +67,21 @@ fn shape_text(shape: &[usize]) -> String {
     }
 }
 
-/// Any array-like (list, tuple, numpy array of any numeric dtype) as a float64 array, via
-/// `numpy.asarray`; `what` names the argument in errors.
-fn float_array<'py>(obj: &Bound<'py, PyAny>, what: &str) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+/// Any array-like (list, tuple, numpy array of any real numeric dtype) as a float64
+/// array, via `numpy.asarray`; `what` names the argument in errors. Complex values
+/// (`numpy.iscomplexobj`) are refused rather than cut to their real parts.
+pub(crate) fn float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    what: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let py = obj.py();
-    let arr = py
-        .import("numpy")?
+    let np = py.import("numpy")?;
+    if np.call_method1("iscomplexobj", (obj,))?.is_truthy()? {
+        return Err(invalid(format!(
+            "{what}: complex numbers are not coordinates"
+        )));
+    }
+    let arr = np
         .call_method1("asarray", (obj, "float64"))
         .map_err(|e| invalid(format!("{what}: not an array of numbers: {}", e.value(py))))?;
     Ok(arr.cast_into::<PyArrayDyn<f64>>()?)
@@ -96,7 +108,7 @@ fn read_vertices(obj: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 2]>> {
 }
 
 /// Exactly `N` numbers (shape (N,)).
-fn read_numbers<const N: usize>(
+pub(crate) fn read_numbers<const N: usize>(
     obj: &Bound<'_, PyAny>,
     what: &str,
     form: &str,
@@ -114,7 +126,7 @@ fn read_numbers<const N: usize>(
     Ok(std::array::from_fn(|i| a[i]))
 }
 
-fn count(n: i64, what: &str) -> PyResult<usize> {
+pub(crate) fn count(n: i64, what: &str) -> PyResult<usize> {
     usize::try_from(n).map_err(|_| invalid(format!("{what} = {n} must be a non-negative integer")))
 }
 
@@ -126,8 +138,8 @@ fn count(n: i64, what: &str) -> PyResult<usize> {
 /// (an (N, 2) array-like of x, y in either orientation); faults raise `formcage.Error`
 /// naming the vertex or edges. `load_part` reads one from a file.
 #[pyclass(frozen, name = "Part", module = "formcage")]
-struct Part {
-    inner: formcage::Part,
+pub(crate) struct Part {
+    pub(crate) inner: formcage::Part,
 }
 
 impl Part {
@@ -216,7 +228,7 @@ impl Part {
 }
 
 /// A serde record as Python objects, through JSON (so a dict equals the CLI's file).
-fn json_to_py<'py, T: serde::Serialize + ?Sized>(
+pub(crate) fn json_to_py<'py, T: serde::Serialize + ?Sized>(
     py: Python<'py>,
     v: &T,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -241,6 +253,17 @@ fn load_part(py: Python<'_>, path: PathBuf, origin: &str) -> PyResult<Part> {
         warn(py, w)?;
     }
     Ok(Part { inner })
+}
+
+/// A stroke as Python gives it: (MIN, MAX), (MIN,) or "MIN:MAX"; MAX None is unbounded.
+pub(crate) fn read_stroke(s: &Bound<'_, PyAny>) -> PyResult<Stroke> {
+    if let Ok(text) = s.extract::<String>() {
+        return Stroke::parse(&text).map_err(lib_err);
+    }
+    let list: Vec<Option<f64>> = s.extract().map_err(|_| {
+        invalid("stroke must be (MIN, MAX), (MIN,) or 'MIN:MAX'; MAX None is unbounded")
+    })?;
+    Stroke::from_list(&list).map_err(lib_err)
 }
 
 /// The inputs of one evaluation, built and checked by the job layer as the CLI's.
@@ -272,16 +295,7 @@ fn job(
     )?;
     let stroke = match stroke {
         None => Stroke::default(),
-        Some(s) => {
-            if let Ok(text) = s.extract::<String>() {
-                Stroke::parse(&text).map_err(lib_err)?
-            } else {
-                let list: Vec<Option<f64>> = s.extract().map_err(|_| {
-                    invalid("stroke must be (MIN, MAX), (MIN,) or 'MIN:MAX'; MAX None is unbounded")
-                })?;
-                Stroke::from_list(&list).map_err(lib_err)?
-            }
-        }
+        Some(s) => read_stroke(s)?,
     };
     let spec = jobs::GripperSpec {
         file: None,
@@ -310,7 +324,7 @@ fn job(
 /// does). A choice that fails to open is not kept, so it is tried again next time.
 static EVALUATORS: Mutex<Vec<(BackendChoice, Arc<Evaluator>)>> = Mutex::new(Vec::new());
 
-fn evaluator(choice: BackendChoice) -> formcage::Result<Arc<Evaluator>> {
+pub(crate) fn evaluator(choice: BackendChoice) -> formcage::Result<Arc<Evaluator>> {
     // A panic elsewhere cannot leave the list half-changed (push is the only write).
     let mut cache = EVALUATORS.lock().unwrap_or_else(|p| p.into_inner());
     if let Some((_, ev)) = cache.iter().find(|(c, _)| *c == choice) {
@@ -532,6 +546,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(surface, m)?)?;
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(verify, m)?)?;
+    m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add("Error", m.py().get_type::<Error>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

@@ -445,3 +445,133 @@ def test_verify_starts_beyond_memory_raise_formcage_error(starts):
     with pytest.raises(formcage.Error, match="MiB are available"):
         formcage.verify([[-1, -0.6], [1, -0.6], [0.1, 1]], [-0.3, 0.3, -0.3, 0.3],
                         nx=64, ntheta=72, starts=starts)
+
+
+# --- plan: from an image in memory ------------------------------------------------------
+
+PLAN_PX_MM = 0.25
+
+
+def render_polygon(poly, w, h, fg=40.0, bg=210.0, sub=8):
+    """`poly` (pixel u, v) filled even-odd, anti-aliased over sub x sub samples a pixel,
+    as a (h, w) uint8 image."""
+    us = (np.arange(w * sub) + 0.5) / sub
+    vs = (np.arange(h * sub) + 0.5) / sub
+    u, v = np.meshgrid(us, vs)
+    inside = np.zeros(u.shape, bool)
+    for k in range(len(poly)):
+        (x0, y0), (x1, y1) = poly[k], poly[(k + 1) % len(poly)]
+        if y0 == y1:
+            continue
+        cross = (y0 <= v) != (y1 <= v)
+        xi = x0 + (v - y0) / (y1 - y0) * (x1 - x0)
+        inside ^= cross & (u < xi)
+    cover = inside.reshape(h, sub, w, sub).mean(axis=(1, 3))
+    return np.round(bg + (fg - bg) * cover).astype(np.uint8)
+
+
+def write_png(path: Path, img: np.ndarray) -> None:
+    """A grey 8-bit PNG, without an imaging library."""
+    import struct
+    import zlib
+
+    h, w = img.shape
+    raw = b"".join(b"\x00" + img[r].tobytes() for r in range(h))
+
+    def chunk(tag: bytes, data: bytes) -> bytes:
+        crc = zlib.crc32(tag + data) & 0xFFFFFFFF
+        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", crc)
+
+    ihdr = struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0)
+    path.write_bytes(
+        b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(raw))
+        + chunk(b"IEND", b"")
+    )
+
+
+def triangle_image() -> np.ndarray:
+    """The bundled triangle at 25 degrees, 4 px per mm, dark on light."""
+    part = formcage.load_part(REPO / "assets" / "parts" / "triangle.json")
+    verts = part.vertices
+    diameter = max(np.hypot(*(a - b)) for a in verts for b in verts)
+    side = int(np.ceil(diameter / PLAN_PX_MM * 1.4)) + 20
+    a = np.radians(25.0)
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    world = verts @ rot.T + [side / 2 * PLAN_PX_MM, -side / 2 * PLAN_PX_MM]
+    px = np.column_stack([world[:, 0] / PLAN_PX_MM, -world[:, 1] / PLAN_PX_MM])
+    return render_polygon(px.tolist(), side, side)
+
+
+PLAN_KW = {"fingers": [-10, 10, -10, 10], "nx": 128, "ntheta": 180, "backend": "cpu"}
+
+
+def test_plan_equals_cli_plan_json(tmp_path):
+    img = triangle_image()
+    write_png(tmp_path / "tri.png", img)
+    r = cli("plan", "--image", str(tmp_path / "tri.png"), "--px-mm", str(PLAN_PX_MM),
+            "--fingers", "-10,10,-10,10", "--nx", "128", "--ntheta", "180",
+            "--backend", "cpu", "--out", str(tmp_path / "out"))
+    assert r.returncode == 0, r.stderr
+    want = json.loads((tmp_path / "out" / "plan.json").read_text())
+    got = formcage.plan(img, px_mm=PLAN_PX_MM, name=str(tmp_path / "tri.png"), **PLAN_KW)
+    assert got["grasp"] is not None
+    assert got == want
+
+
+def test_plan_reads_every_layout_alike():
+    img = triangle_image()
+    base = formcage.plan(img, px_mm=PLAN_PX_MM, **PLAN_KW)
+    rgb = np.stack([img] * 3, axis=-1)
+    rgba = np.concatenate([rgb, np.full(img.shape + (1,), 255, np.uint8)], axis=-1)
+    for layout in [
+        np.asfortranarray(img),
+        img.astype(np.uint16) * 257,
+        img.astype(np.float32) / 255,
+        img.astype(np.float64) / 255,
+        rgb,
+        rgb[:, :, ::-1],
+        rgba,
+        np.pad(img, 1)[1:-1, 1:-1],
+    ]:
+        p = formcage.plan(layout, px_mm=PLAN_PX_MM, **PLAN_KW)
+        assert p["grasp"]["basin"] == base["grasp"]["basin"]
+        for k in ("x", "theta", "g"):
+            assert p["grasp"][k] == pytest.approx(base["grasp"][k], abs=1e-3), layout.dtype
+        assert p["gripper"]["x_mm"] == pytest.approx(base["gripper"]["x_mm"], abs=1e-2)
+
+
+def test_plan_verify_squeezes_into_the_grasp():
+    p = formcage.plan(triangle_image(), px_mm=PLAN_PX_MM, verify=4, **PLAN_KW)
+    assert p["verify"]["squeezes"] == 5
+    assert p["verify"]["ok"] == 5, p["verify"]
+    assert p["verify"]["start_ok"]
+
+
+@pytest.mark.parametrize(
+    "image, kw, message",
+    [
+        (np.zeros((64, 64), np.complex64), {}, "complex numbers are not pixels"),
+        (np.full((64, 64), 200.0), {}, "float images are read on 0..1"),
+        (np.zeros((64, 64, 2), np.uint8), {}, "shape"),
+        (np.zeros((64, 64), np.int64), {}, "dtype"),
+        ([[0, 1], [1, 0]], {}, "numpy array"),
+        (np.full((64, 64), 200, np.uint8), {"homography": np.eye(3)}, "exactly one"),
+        (np.full((64, 64), 200, np.uint8), {"threshold": 300}, "threshold = 300"),
+        (np.full((64, 64), 200, np.uint8), {"channels": "hsv"}, "channels"),
+        (np.full((64, 64), 200, np.uint8), {}, "part"),
+    ],
+)
+def test_plan_errors_raise_formcage_error(image, kw, message):
+    args = {"px_mm": PLAN_PX_MM, **PLAN_KW, **kw}
+    with pytest.raises(formcage.Error, match=re.escape(message)):
+        formcage.plan(image, **args)
+
+
+def test_plan_without_fingers_raises_formcage_error():
+    with pytest.raises(formcage.Error, match="give the fingers"):
+        formcage.plan(triangle_image(), px_mm=PLAN_PX_MM)
+
+
+def test_complex_vertices_raise_formcage_error():
+    with pytest.raises(formcage.Error, match="complex numbers are not coordinates"):
+        formcage.Part(np.array([[0, 0], [1, 0], [0, 1j]]))
