@@ -31,6 +31,7 @@ mod modules;
 mod numerics;
 mod outputs;
 mod plan;
+mod plan_verify;
 mod scaling;
 mod verify;
 mod verify_concave;
