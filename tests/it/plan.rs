@@ -470,3 +470,213 @@ fn silhouette_images_plan_or_report_no_v_bottom() {
     }
     assert!(planned_count > 0, "no silhouette planned");
 }
+
+/// The largest 8-connected component of the pixels on the part's side of `threshold`,
+/// its holes (4-connected, not reaching the border) filled: the silhouette as its own
+/// pixels say, computed here apart from `plan::segment`.
+fn silhouette_mask(img: &Luma, threshold: f64, part_is: Polarity) -> Vec<bool> {
+    let (w, h) = (img.width, img.height);
+    let on: Vec<bool> = img
+        .data
+        .iter()
+        .map(|&v| match part_is {
+            Polarity::Dark => (v as f64) < threshold,
+            Polarity::Light => (v as f64) > threshold,
+        })
+        .collect();
+    // Flood fill from `seed` over `ok` with 8 (diag) or 4 neighbours; returns the region.
+    let flood = |seed: usize, ok: &dyn Fn(usize) -> bool, diag: bool, seen: &mut [bool]| {
+        let mut region = vec![seed];
+        seen[seed] = true;
+        let mut k = 0;
+        while k < region.len() {
+            let (u, v) = ((region[k] % w) as i64, (region[k] / w) as i64);
+            k += 1;
+            for (du, dv) in [
+                (-1, -1),
+                (0, -1),
+                (1, -1),
+                (-1, 0),
+                (1, 0),
+                (-1, 1),
+                (0, 1),
+                (1, 1),
+            ] {
+                if !diag && du != 0 && dv != 0 {
+                    continue;
+                }
+                let (uu, vv) = (u + du, v + dv);
+                if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
+                    continue;
+                }
+                let n = vv as usize * w + uu as usize;
+                if !seen[n] && ok(n) {
+                    seen[n] = true;
+                    region.push(n);
+                }
+            }
+        }
+        region
+    };
+    let mut seen = vec![false; w * h];
+    let mut best: Vec<usize> = Vec::new();
+    for s in 0..w * h {
+        if on[s] && !seen[s] {
+            let r = flood(s, &|n| on[n], true, &mut seen);
+            if r.len() > best.len() {
+                best = r;
+            }
+        }
+    }
+    let mut mask = vec![false; w * h];
+    for &k in &best {
+        mask[k] = true;
+    }
+    // Outside: the rest reached from the border; everything else is the part.
+    let mut outside = vec![false; w * h];
+    for s in 0..w * h {
+        let (u, v) = (s % w, s / w);
+        let border = u == 0 || v == 0 || u + 1 == w || v + 1 == h;
+        if border && !mask[s] && !outside[s] {
+            flood(s, &|n| !mask[n], false, &mut outside);
+        }
+    }
+    outside.iter().map(|&o| !o).collect()
+}
+
+/// The unit pixel edges between `mask` and the rest (pixel (u, v) spans [u, u+1] x [v, v+1]).
+fn mask_boundary(mask: &[bool], w: usize, h: usize) -> Vec<([f64; 2], [f64; 2])> {
+    let at = |u: i64, v: i64| {
+        u >= 0
+            && v >= 0
+            && (u as usize) < w
+            && (v as usize) < h
+            && mask[v as usize * w + u as usize]
+    };
+    let mut edges = Vec::new();
+    for v in 0..h as i64 {
+        for u in 0..w as i64 {
+            if !at(u, v) {
+                continue;
+            }
+            let (x, y) = (u as f64, v as f64);
+            if !at(u - 1, v) {
+                edges.push(([x, y], [x, y + 1.0]));
+            }
+            if !at(u + 1, v) {
+                edges.push(([x + 1.0, y], [x + 1.0, y + 1.0]));
+            }
+            if !at(u, v - 1) {
+                edges.push(([x, y], [x + 1.0, y]));
+            }
+            if !at(u, v + 1) {
+                edges.push(([x, y + 1.0], [x + 1.0, y + 1.0]));
+            }
+        }
+    }
+    edges
+}
+
+/// How far the contour strays from the silhouette's pixel boundary (px): the larger of
+/// the farthest contour vertex from the boundary's edges and the farthest boundary edge
+/// midpoint from the contour.
+pub fn pixel_boundary_error(contour: &[[f64; 2]], mask: &[bool], w: usize, h: usize) -> f64 {
+    let edges = mask_boundary(mask, w, h);
+    let n = contour.len();
+    let to_contour = |p: [f64; 2]| {
+        (0..n)
+            .map(|k| seg_dist(p, contour[k], contour[(k + 1) % n]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let to_edges = |p: [f64; 2]| {
+        edges
+            .iter()
+            .map(|&(a, b)| seg_dist(p, a, b))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let a = contour.iter().map(|&p| to_edges(p)).fold(0.0, f64::max);
+    let b = edges
+        .iter()
+        .map(|&(p, q)| to_contour([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0]))
+        .fold(0.0, f64::max);
+    a.max(b)
+}
+
+/// One row of tests/fixtures/images/real.tsv: an image nobody on the project drew.
+pub struct RealImage {
+    pub file: String,
+    pub mm_per_px: f64,
+    pub fingers: [f64; 4],
+    pub polarity: String,
+}
+
+pub fn real_images() -> Vec<RealImage> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/images");
+    let text = std::fs::read_to_string(dir.join("real.tsv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|line| {
+            let f: Vec<&str> = line.split('\t').collect();
+            let fingers: Vec<f64> = f[2].split(',').map(|x| x.parse().unwrap()).collect();
+            RealImage {
+                file: f[0].to_string(),
+                mm_per_px: f[1].parse().unwrap(),
+                fingers: [fingers[0], fingers[1], fingers[2], fingers[3]],
+                polarity: f[3].to_string(),
+            }
+        })
+        .collect()
+}
+
+/// The real images (tests/fixtures/images/real.tsv: scikit-image's CC0 horse silhouette
+/// and crops of its photograph of Greek coins): `plan::run` on the file ends with a plan
+/// or with no V-bottom (exit 2), plan.json written either way, and the contour lies within
+/// a pixel of the silhouette's own pixel boundary, both ways.
+#[test]
+fn real_images_plan_and_match_their_pixels() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/images");
+    let tmp = tempfile::tempdir().unwrap();
+    let ev = Evaluator::cpu();
+    let rows = real_images();
+    assert!(rows.len() >= 3);
+    for r in &rows {
+        let path = dir.join(&r.file);
+        let req = plan::PlanRequest {
+            image: path.clone(),
+            px_mm: Some(r.mm_per_px),
+            homography: None,
+            gripper: formcage::Gripper::new(r.fingers, 0.0, Default::default()).unwrap(),
+            part: None,
+            options: opts(),
+        };
+        let out = tmp.path().join(&r.file);
+        let o = plan::run(&req, &ev, &out).unwrap_or_else(|e| panic!("{}: {e}", r.file));
+        assert!(out.join(plan::PLAN_JSON).is_file(), "{}", r.file);
+        let info = &o.plan.image;
+        assert_eq!(format!("{:?}", info.part_is).to_lowercase(), r.polarity);
+        let img = plan::raster::load(&path).unwrap();
+        let mask = silhouette_mask(&img, info.threshold, info.part_is);
+        assert_eq!(
+            mask.iter().filter(|&&m| m).count(),
+            info.part_pixels,
+            "{}: part pixels",
+            r.file
+        );
+        let d = pixel_boundary_error(&o.plan.contour.vertices_px, &mask, img.width, img.height);
+        eprintln!(
+            "{}: {} x {}, threshold {:.1}, {} px, contour within {d:.3} px of the pixel \
+             boundary, grasp {:?}",
+            r.file,
+            img.width,
+            img.height,
+            info.threshold,
+            info.part_pixels,
+            o.plan.grasp.map(|g| (g.basin, g.bottom))
+        );
+        assert!(
+            d <= 1.0,
+            "{}: contour {d:.3} px from the silhouette",
+            r.file
+        );
+    }
+}
