@@ -28,6 +28,13 @@ pub fn trace(seg: &Segmented, width: usize) -> Result<Vec<[f64; 2]>> {
         for a in 0..bw - 1 {
             let s = [val(a, b), val(a + 1, b), val(a + 1, b + 1), val(a, b + 1)];
             let inside = s.map(|x| x > 0.0);
+            let case = inside
+                .iter()
+                .enumerate()
+                .fold(0u8, |m, (k, &i)| m | (u8::from(i) << k));
+            if case == 0 || case == 15 {
+                continue;
+            }
             // Cell edge k joins corner k to corner k + 1 (cyclically).
             let edges = [
                 h_edge(a, b),
@@ -35,21 +42,17 @@ pub fn trace(seg: &Segmented, width: usize) -> Result<Vec<[f64; 2]>> {
                 h_edge(a, b + 1),
                 v_edge(a, b),
             ];
-            let entry: Vec<usize> = (0..4)
-                .filter(|&k| !inside[k] && inside[(k + 1) % 4])
-                .collect();
-            let exit: Vec<usize> = (0..4)
-                .filter(|&k| inside[k] && !inside[(k + 1) % 4])
-                .collect();
-            match entry.len() {
-                0 => {}
-                1 => next[edges[entry[0]]] = edges[exit[0]] as u32,
-                _ => {
-                    // A saddle: each outside corner is cut off alone.
-                    for &e in &entry {
-                        next[edges[e]] = edges[(e + 3) % 4] as u32;
-                    }
+            let is_entry = |k: usize| !inside[k] && inside[(k + 1) % 4];
+            let is_exit = |k: usize| inside[k] && !inside[(k + 1) % 4];
+            if case == 0b0101 || case == 0b1010 {
+                // A saddle: each outside corner is cut off alone.
+                for e in (0..4).filter(|&k| is_entry(k)) {
+                    next[edges[e]] = edges[(e + 3) % 4] as u32;
                 }
+            } else {
+                let entry = (0..4).find(|&k| is_entry(k)).unwrap_or(0);
+                let exit = (0..4).find(|&k| is_exit(k)).unwrap_or(0);
+                next[edges[entry]] = edges[exit] as u32;
             }
         }
     }
@@ -99,7 +102,7 @@ pub fn trace(seg: &Segmented, width: usize) -> Result<Vec<[f64; 2]>> {
     Ok(best)
 }
 
-/// Twice... no: the signed area of a ring by the shoelace formula (positive when
+/// The signed area of a ring by the shoelace formula (positive when
 /// counter-clockwise in a y-up frame).
 pub fn signed_area(p: &[[f64; 2]]) -> f64 {
     let n = p.len();

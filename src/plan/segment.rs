@@ -40,9 +40,10 @@ impl std::str::FromStr for Polarity {
 pub struct Segmented {
     pub threshold: f64,
     pub part_is: Polarity,
-    /// The part's signed field: > 0 inside (luma minus threshold, sign by polarity) on
-    /// the part and its neighbours, forced positive in filled holes and negative on other
-    /// components, so that its zero set is the part's outer outline alone.
+    /// The part's signed field (luma minus threshold, sign by polarity): within the part's
+    /// box grown by one pixel, > 0 exactly on the part (forced positive in its filled
+    /// holes) and <= 0 elsewhere (forced negative on other components), so that its zero
+    /// set there is the part's outer outline alone; outside that box, the raw value.
     pub field: Vec<f32>,
     /// The part's pixels (holes filled), row-major.
     pub mask: Vec<bool>,
@@ -133,89 +134,114 @@ pub fn auto_polarity(img: &Luma, threshold: f64) -> Polarity {
     }
 }
 
-/// Labels the 8-connected components of `on`; returns the labels (0: off, 1..) and the
-/// size of each label (index 0 unused).
-fn label8(on: &[bool], w: usize, h: usize) -> (Vec<u32>, Vec<usize>) {
-    let mut labels = vec![0u32; on.len()];
-    let mut sizes = vec![0usize];
-    let mut stack = Vec::new();
-    for start in 0..on.len() {
-        if !on[start] || labels[start] != 0 {
-            continue;
-        }
-        let id = sizes.len() as u32;
-        let mut size = 0;
-        labels[start] = id;
-        stack.push(start);
-        while let Some(k) = stack.pop() {
-            size += 1;
-            let (u, v) = ((k % w) as i64, (k / w) as i64);
-            for dv in -1..=1i64 {
-                for du in -1..=1i64 {
-                    let (uu, vv) = (u + du, v + dv);
-                    if uu < 0 || vv < 0 || uu >= w as i64 || vv >= h as i64 {
-                        continue;
-                    }
-                    let n = vv as usize * w + uu as usize;
-                    if on[n] && labels[n] == 0 {
-                        labels[n] = id;
-                        stack.push(n);
-                    }
-                }
-            }
-        }
-        sizes.push(size);
-    }
-    (labels, sizes)
+/// A run of pixels in one row: columns `s..e` of row `v`.
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    v: usize,
+    s: usize,
+    e: usize,
 }
 
-/// Fills the holes of `mask` (4-connected regions of the rest that do not reach the
-/// border); returns how many there were.
-fn fill_holes(mask: &mut [bool], w: usize, h: usize) -> usize {
-    // 0: unvisited, 1: outside (reached from the border), 2: a hole.
-    let mut state = vec![0u8; mask.len()];
-    let mut stack = Vec::new();
-    let flood = |seed: usize, mark: u8, state: &mut Vec<u8>, stack: &mut Vec<usize>| {
-        state[seed] = mark;
-        stack.push(seed);
-        while let Some(k) = stack.pop() {
-            let (u, v) = (k % w, k / w);
-            let mut visit = |n: usize| {
-                if !mask[n] && state[n] == 0 {
-                    state[n] = mark;
-                    stack.push(n);
-                }
-            };
-            if u > 0 {
-                visit(k - 1);
+/// Union-find over run indices, with path halving.
+struct Forest(Vec<u32>);
+
+impl Forest {
+    fn find(&mut self, mut a: u32) -> u32 {
+        while self.0[a as usize] != a {
+            let up = self.0[self.0[a as usize] as usize];
+            self.0[a as usize] = up;
+            a = up;
+        }
+        a
+    }
+    fn union(&mut self, a: u32, b: u32) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            // The smaller index is the root: a component's root is its first run.
+            let (lo, hi) = (ra.min(rb), ra.max(rb));
+            self.0[hi as usize] = lo;
+        }
+    }
+}
+
+/// Joins the runs of each row to those of the row above that touch them: with `diag`,
+/// 8-connected (columns overlapping or meeting at a corner), else 4-connected (sharing a
+/// column). `rows[v]` is the index range of row v's runs, sorted by column.
+fn join_runs(runs: &[Run], rows: &[(usize, usize)], diag: bool) -> Forest {
+    let mut f = Forest((0..runs.len() as u32).collect());
+    let reach = usize::from(diag);
+    for v in 1..rows.len() {
+        let (above, here) = (rows[v - 1], rows[v]);
+        let mut j = above.0;
+        for i in here.0..here.1 {
+            let r = runs[i];
+            // Skip runs above that end before this one can touch them.
+            while j < above.1 && runs[j].e + reach <= r.s {
+                j += 1;
             }
-            if u + 1 < w {
-                visit(k + 1);
-            }
-            if v > 0 {
-                visit(k - w);
-            }
-            if v + 1 < h {
-                visit(k + w);
+            let mut k = j;
+            while k < above.1 && runs[k].s < r.e + reach {
+                f.union(i as u32, k as u32);
+                k += 1;
             }
         }
-    };
-    for k in 0..mask.len() {
-        let (u, v) = (k % w, k / w);
-        let border = u == 0 || v == 0 || u + 1 == w || v + 1 == h;
-        if border && !mask[k] && state[k] == 0 {
-            flood(k, 1, &mut state, &mut stack);
+    }
+    f
+}
+
+/// The runs of pixels with `inside(value)` in rows `v0..v1`, columns `u0..u1`, and each
+/// row's range of run indices (relative to v0).
+fn runs_of(
+    width: usize,
+    (u0, v0, u1, v1): (usize, usize, usize, usize),
+    inside: impl Fn(usize) -> bool,
+) -> (Vec<Run>, Vec<(usize, usize)>) {
+    let mut runs = Vec::new();
+    let mut rows = Vec::with_capacity(v1 - v0);
+    for v in v0..v1 {
+        let first = runs.len();
+        let mut u = u0;
+        while u < u1 {
+            if !inside(v * width + u) {
+                u += 1;
+                continue;
+            }
+            let s = u;
+            while u < u1 && inside(v * width + u) {
+                u += 1;
+            }
+            runs.push(Run { v, s, e: u });
+        }
+        rows.push((first, runs.len()));
+    }
+    (runs, rows)
+}
+
+/// Fills the holes of the part (4-connected regions of the other pixels inside its box
+/// `bbox`, inclusive, that do not reach the box's edge) into `mask`; returns how many.
+fn fill_holes(
+    mask: &mut [bool],
+    width: usize,
+    (u0, v0, u1, v1): (usize, usize, usize, usize),
+) -> usize {
+    let (runs, rows) = runs_of(width, (u0, v0, u1 + 1, v1 + 1), |k| !mask[k]);
+    let mut f = join_runs(&runs, &rows, false);
+    // Roots of the regions that reach the box's edge (and so the rest of the image).
+    let mut open = vec![false; runs.len()];
+    for (i, r) in runs.iter().enumerate() {
+        if r.v == v0 || r.v == v1 || r.s == u0 || r.e == u1 + 1 {
+            let root = f.find(i as u32) as usize;
+            open[root] = true;
         }
     }
     let mut holes = 0;
-    for k in 0..mask.len() {
-        if !mask[k] && state[k] == 0 {
-            holes += 1;
-            flood(k, 2, &mut state, &mut stack);
+    for (i, &r) in runs.iter().enumerate() {
+        let root = f.find(i as u32) as usize;
+        if open[root] {
+            continue;
         }
-    }
-    for (m, s) in mask.iter_mut().zip(&state) {
-        *m |= *s == 2;
+        holes += usize::from(root == i);
+        mask[r.v * width + r.s..r.v * width + r.e].fill(true);
     }
     holes
 }
@@ -233,9 +259,21 @@ pub fn segment(
     let sign = if part_is == Polarity::Dark { -1.0 } else { 1.0 };
     let tf = t as f32;
     let mut field: Vec<f32> = img.data.iter().map(|&v| sign * (v - tf)).collect();
-    let on: Vec<bool> = field.iter().map(|&s| s > 0.0).collect();
-    let (labels, sizes) = label8(&on, w, h);
-    let Some((best, &part_pixels)) = sizes.iter().enumerate().skip(1).max_by_key(|p| *p.1) else {
+    let (runs, rows) = runs_of(w, (0, 0, w, h), |k| field[k] > 0.0);
+    let mut forest = join_runs(&runs, &rows, true);
+    // Pixels per component, at its root run (the root is a component's first run).
+    let mut sizes = vec![0usize; runs.len()];
+    let mut components = 0;
+    for (i, r) in runs.iter().enumerate() {
+        let root = forest.find(i as u32) as usize;
+        components += usize::from(root == i);
+        sizes[root] += r.e - r.s;
+    }
+    // Ties go to the last component in raster order.
+    let best = (0..runs.len())
+        .filter(|&i| sizes[i] > 0)
+        .max_by_key(|&i| sizes[i]);
+    let Some(best) = best else {
         return Err(Error::Invalid(format!(
             "no part in the image: no pixel is {} than the threshold {t:.1}",
             if part_is == Polarity::Dark {
@@ -245,6 +283,7 @@ pub fn segment(
             }
         )));
     };
+    let part_pixels = sizes[best];
     if part_pixels < MIN_PART_PIXELS {
         return Err(Error::Invalid(format!(
             "the part is {part_pixels} pixels, below {MIN_PART_PIXELS}: too small to plan from \
@@ -256,12 +295,13 @@ pub fn segment(
             }
         )));
     }
-    let best = best as u32;
-    let mut mask: Vec<bool> = labels.iter().map(|&l| l == best).collect();
+    let mut mask = vec![false; w * h];
     let (mut u0, mut v0, mut u1, mut v1) = (usize::MAX, usize::MAX, 0, 0);
-    for (k, _) in mask.iter().enumerate().filter(|p| *p.1) {
-        let (u, v) = (k % w, k / w);
-        (u0, v0, u1, v1) = (u0.min(u), v0.min(v), u1.max(u), v1.max(v));
+    for (i, r) in runs.iter().enumerate() {
+        if forest.find(i as u32) as usize == best {
+            mask[r.v * w + r.s..r.v * w + r.e].fill(true);
+            (u0, v0, u1, v1) = (u0.min(r.s), v0.min(r.v), u1.max(r.e - 1), v1.max(r.v));
+        }
     }
     if u0 == 0 || v0 == 0 || u1 + 1 == w || v1 + 1 == h {
         return Err(Error::Invalid(format!(
@@ -269,22 +309,59 @@ pub fn segment(
              it may be cut off; frame it whole"
         )));
     }
-    let holes_ignored = fill_holes(&mut mask, w, h);
-    for (k, s) in field.iter_mut().enumerate() {
-        if mask[k] {
-            *s = s.abs().max(f32::MIN_POSITIVE);
-        } else if labels[k] != 0 {
-            *s = -s.abs();
+    let holes_ignored = fill_holes(&mut mask, w, (u0, v0, u1, v1));
+    // Positive on the part (holes filled), negative on every other pixel of its box grown
+    // by one (the nodes the contour reads; the box's rim is not the part's).
+    for v in v0 - 1..=v1 + 1 {
+        let row = v * w;
+        for k in row + u0 - 1..=row + u1 + 1 {
+            let s = &mut field[k];
+            *s = if mask[k] {
+                s.abs().max(f32::MIN_POSITIVE)
+            } else {
+                -s.abs()
+            };
         }
     }
+    let part_pixels = mask[v0 * w..(v1 + 1) * w].iter().filter(|&&m| m).count();
     Ok(Segmented {
         threshold: t,
         part_is,
         field,
-        part_pixels: mask.iter().filter(|&&m| m).count(),
+        part_pixels,
         mask,
-        ignored_components: sizes.len() - 2,
+        ignored_components: components - 1,
         holes_ignored,
         bbox: (u0, v0, u1, v1),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A dark ring (one hole) with a diagonal spur, and a separate dark speck.
+    #[test]
+    fn components_holes_and_diagonals() {
+        let (w, h) = (24, 20);
+        let mut data = vec![200.0f32; w * h];
+        let mut dark = |u: usize, v: usize| data[v * w + u] = 20.0;
+        for v in 3..15 {
+            for u in 3..15 {
+                if !(5..10).contains(&u) || !(5..10).contains(&v) {
+                    dark(u, v);
+                }
+            }
+        }
+        dark(15, 15); // touches the ring at a corner only: 8-connected to it
+        dark(20, 3); // a component of its own
+        let img = Luma::new(w, h, data).unwrap();
+        let s = segment(&img, Some(100.0), None).unwrap();
+        assert_eq!(s.part_is, Polarity::Dark);
+        assert_eq!(s.bbox, (3, 3, 15, 15));
+        assert_eq!((s.ignored_components, s.holes_ignored), (1, 1));
+        assert_eq!(s.part_pixels, 144 + 1);
+        assert!(s.mask[7 * w + 7] && !s.mask[3 * w + 20]);
+        assert!(s.field[7 * w + 7] > 0.0 && s.field[15 * w + 14] <= 0.0);
+    }
 }
