@@ -30,6 +30,7 @@ mod kink;
 mod numerics;
 mod outputs;
 mod plan;
+mod plan_cli;
 mod scaling;
 mod verify;
 mod verify_concave;
