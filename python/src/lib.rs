@@ -76,7 +76,12 @@ pub(crate) fn float_array<'py>(
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let py = obj.py();
     let np = py.import("numpy")?;
-    if np.call_method1("iscomplexobj", (obj,))?.is_truthy()? {
+    // A ragged list makes iscomplexobj raise: asarray below names that fault.
+    let complex = np
+        .call_method1("iscomplexobj", (obj,))
+        .and_then(|r| r.is_truthy())
+        .unwrap_or(false);
+    if complex {
         return Err(invalid(format!(
             "{what}: complex numbers are not coordinates"
         )));
