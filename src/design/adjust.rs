@@ -50,6 +50,8 @@ pub struct BasinBrief {
     pub form_closure: bool,
     pub contacts: usize,
     pub cage_area: f64,
+    /// The basin's certified finger tolerance (a V-bottom in form closure), else null.
+    pub finger_tolerance: Option<analysis::tolerance::FingerTolerance>,
 }
 
 impl BasinBrief {
@@ -63,6 +65,7 @@ impl BasinBrief {
             form_closure: b.form_closure.closed,
             contacts: b.form_closure.contacts.len(),
             cage_area: b.cage.area,
+            finger_tolerance: b.finger_tolerance.clone(),
         }
     }
 
@@ -176,6 +179,43 @@ fn slide(height: &dyn Fn(f64) -> f64, from: f64, to: f64, h: f64, step: f64) -> 
     None
 }
 
+/// The pose Algorithm 1 holds the part at: the basin's minimum, or for a flat bottom the
+/// middle of the longest level segment of G through it (in (x, rho theta)). At an end of
+/// a flat segment a free finger is about to touch, and sliding the free fingers there puts
+/// both of a plate's fingers on either side of one corner, so that they meet after an
+/// opening or two (a 2.5 x 1 rectangle between fingers at -0.5, 0.5, -0.5, 0.5); from the
+/// middle they close on the part symmetrically, as in the paper's Figs. 7 and 13.
+fn hold_pose(part: &Part, gripper: &Gripper, b: &BasinReport) -> (f64, f64) {
+    let (x0, th0, g0) = (b.min.x, b.min.theta, b.min.g);
+    if b.bottom != Bottom::Flat {
+        return (x0, th0);
+    }
+    let rho = part.radius();
+    let level = g0 + 1e-9 * rho;
+    let flat = |x: f64| reference::g(part, gripper, x, th0) <= level;
+    // How far G stays at the minimum's level along x (a polygon's flat bottom is a
+    // translation along parallel contacts, so it runs along x at the minimum's theta):
+    // steps of 1e-3 rho, then bisection of the last.
+    let reach = |dir: f64| {
+        let h = 1e-3 * rho;
+        let mut t = 0.0;
+        while t < 4.0 * rho && flat(x0 + dir * (t + h)) {
+            t += h;
+        }
+        let (mut lo, mut hi) = (t, t + h);
+        for _ in 0..50 {
+            let m = 0.5 * (lo + hi);
+            if flat(x0 + dir * m) {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        lo
+    };
+    (x0 + 0.5 * (reach(1.0) - reach(-1.0)), th0)
+}
+
 /// Runs Algorithm 1 from `gripper`, every step evaluated with `ev` (opened once for the
 /// whole adjustment). `initial` may carry an evaluation already made.
 pub fn adjust(
@@ -210,7 +250,7 @@ pub fn adjust(
         rep.result = Some(gripper.clone());
         return Ok((rep, first, None));
     }
-    let (x0, th0) = (b0.min.x, b0.min.theta);
+    let (x0, th0) = hold_pose(part, gripper, b0);
     rep.x0 = Some((x0, th0));
     let poly = reference::place(part, x0, th0);
     let r = gripper.finger_radius();

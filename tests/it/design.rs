@@ -197,3 +197,35 @@ fn adjust_respects_each_plates_slide() {
     assert!(l.check(&[-0.5, 0.5, -5.0, 5.0]).is_ok());
     assert!(l.check(&[-1.5, 0.5, 0.0, 0.0]).unwrap_err().contains("F1"));
 }
+
+/// The regression of issue 32: a 2.5 x 1 rectangle between fingers at -0.5, 0.5, -0.5, 0.5
+/// (its deepest basins flat). Held at an end of its flat segment (where the refined
+/// minimum of a flat bottom lies), the free fingers slid onto either side of one corner and
+/// met after one opening; held at the segment's middle, two steps give a V-bottom in form
+/// closure, and adjust reports its finger tolerance.
+#[test]
+fn adjust_holds_a_flat_bottom_at_its_middle() {
+    let part = formcage::Part::from_vertices(
+        "rect25",
+        "mm",
+        &[[-1.25, -0.5], [1.25, -0.5], [1.25, 0.5], [-1.25, 0.5]],
+        Origin::Centroid,
+    )
+    .unwrap();
+    let g = formcage::Gripper::new([-0.5, 0.5, -0.5, 0.5], 0.0, Default::default()).unwrap();
+    let (rep, _, after) = adjust(
+        &Evaluator::cpu(),
+        &part,
+        &g,
+        &AdjustOptions::default(),
+        None,
+    )
+    .unwrap();
+    let init = rep.initial.as_ref().unwrap();
+    assert_eq!(init.bottom, formcage::analysis::Bottom::Flat);
+    assert!(rep.outcome.starts_with("V-bottom"), "{}", rep.outcome);
+    assert!(after.is_some());
+    let last = rep.steps.last().unwrap().deepest.as_ref().unwrap();
+    let t = last.finger_tolerance.as_ref().expect("a tolerance");
+    assert!(t.mm.is_some_and(|mm| mm > 0.0), "{t:?}");
+}

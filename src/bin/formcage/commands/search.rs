@@ -59,6 +59,13 @@ pub fn adjust(a: AdjustArgs) -> Result<ExitCode> {
         );
     }
     msg += &format!("outcome: {}\n", rep.outcome);
+    let last = rep.steps.last().and_then(|s| s.deepest.as_ref());
+    if let Some(t) = last
+        .or(rep.initial.as_ref())
+        .and_then(|b| b.finger_tolerance.as_ref())
+    {
+        msg += &format!("the grasp it ends with: {}\n", t.summary());
+    }
     if a.json {
         eprint!("{msg}");
     } else {
