@@ -282,6 +282,7 @@ fn found_basin(cx: &Context, from: &BasinReport, m: PoseG) -> BasinReport {
         cage: from.cage.clone(),
         squeeze: from.squeeze.clone(),
         stepped,
+        finger_tolerance: None,
     }
 }
 

@@ -477,6 +477,7 @@ pub fn analyze(
                     cage: cage_reports[ci].clone(),
                     squeeze: Vec::new(),
                     stepped,
+                    finger_tolerance: None,
                 }
             },
         )
@@ -555,6 +556,7 @@ pub fn analyze(
             r.reached = r.reached.map(|q| new_pos[q]);
         }
     }
+    add_tolerances(&mut out, part, gripper, opts, ex.rho);
     let border = out.iter().any(|b| b.border_escape);
     let mut notes = Vec::new();
     if border {
@@ -652,6 +654,39 @@ pub fn analyze(
     })
 }
 
+/// The finger tolerance of every `v` basin in form closure (not marginal), in parallel,
+/// after the funnel levels are final.
+fn add_tolerances(
+    out: &mut [BasinReport],
+    part: &Part,
+    gripper: &Gripper,
+    opts: &AnalyzeOptions,
+    rho: f64,
+) {
+    let tols: Vec<_> = out
+        .par_iter()
+        .map(|b| {
+            (b.bottom == Bottom::V && b.form_closure.closed && !b.marginal).then(|| {
+                let at = super::tolerance::Basin {
+                    x: b.min.x,
+                    theta: b.min.theta,
+                    funnel_level: b.funnel_level,
+                };
+                super::tolerance::finger_tolerance(
+                    part,
+                    gripper,
+                    at,
+                    opts.contact_tol * rho,
+                    opts.min_margin,
+                )
+            })
+        })
+        .collect();
+    for (b, t) in out.iter_mut().zip(tols) {
+        b.finger_tolerance = t;
+    }
+}
+
 /// Why a squeeze that reached no reported basin ended where it did.
 fn unreached_reason(ex: &Exact, end: &PoseG, omitted: &[OmittedBasin], tol: f64) -> String {
     if !end.g.is_finite() {
@@ -740,6 +775,9 @@ impl Report {
                     "      stepped Algorithm 2 (dv = {}): level {:.6} after {} steps",
                     st.dv, st.level, st.steps
                 );
+            }
+            if let Some(t) = &b.finger_tolerance {
+                let _ = writeln!(s, "      {}", t.summary());
             }
         }
         for n in &self.notes {

@@ -93,6 +93,10 @@ pub struct BasinReport {
     pub squeeze: Vec<SqueezeRun>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stepped: Option<Stepped>,
+    /// The certified finger tolerance (docs/model.md section 4) of a `v` bottom in form
+    /// closure (not marginal); null for every other basin.
+    #[serde(default)]
+    pub finger_tolerance: Option<super::tolerance::FingerTolerance>,
 }
 
 fn one() -> usize {

@@ -31,5 +31,6 @@ mod numerics;
 mod outputs;
 mod plan;
 mod scaling;
+mod tolerance;
 mod verify;
 mod verify_concave;

@@ -1,0 +1,291 @@
+//! The certified finger tolerance of a V-bottom in form closure (docs/model.md section 4,
+//! "Finger tolerance"): the largest delta found such that for every displacement of the
+//! four fingers with each |df_i| <= delta the contact equations of the minimum have a
+//! continuation with the same contact features, in form closure, below the funnel level.
+
+mod equations;
+
+use serde::{Deserialize, Serialize};
+
+use crate::eval::reference;
+use crate::model::{Gripper, Part};
+use equations::{keys_of, Key, Slack, System};
+
+/// What breaks first when the tolerance grows, and along which corner of the box.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ToleranceLimit {
+    /// The finger (1..=4) whose displacement moves the limiting gap most.
+    pub finger: usize,
+    /// The sign of that finger's displacement that breaks the grasp.
+    pub sign: i32,
+    /// The full breaking displacement's signs, one per finger (the box's corner).
+    pub direction: [i32; 4],
+    pub reason: String,
+}
+
+/// A basin's finger tolerance: `mm` null (with `reason`) where it cannot be certified.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FingerTolerance {
+    pub mm: Option<f64>,
+    pub limit: Option<ToleranceLimit>,
+    pub method: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+}
+
+const METHOD: &str = "continuation of the contact equations: rates by finite differences of \
+the solution, each gap's root along its worst corner of the box, all 16 corners verified";
+
+impl FingerTolerance {
+    /// One line: the tolerance and what limits it, or why there is none.
+    pub fn summary(&self) -> String {
+        match (self.mm, &self.limit) {
+            (Some(mm), Some(l)) => format!(
+                "finger tolerance +-{mm:.6}: limited by {} (F{} {}, corner {:?})",
+                l.reason,
+                l.finger,
+                if l.sign > 0 { "+" } else { "-" },
+                l.direction
+            ),
+            _ => format!(
+                "finger tolerance not certified: {}",
+                self.reason.as_deref().unwrap_or("unknown")
+            ),
+        }
+    }
+
+    fn none(reason: impl Into<String>) -> Self {
+        FingerTolerance {
+            mm: None,
+            limit: None,
+            method: METHOD.into(),
+            reason: Some(reason.into()),
+        }
+    }
+}
+
+/// What the certificate needs of a basin.
+#[derive(Debug, Clone, Copy)]
+pub struct Basin {
+    pub x: f64,
+    pub theta: f64,
+    pub funnel_level: f64,
+}
+
+/// The corner of the box with signs `s` scaled by `t`.
+fn corner(s: [i32; 4], t: f64) -> [f64; 4] {
+    s.map(|v| v as f64 * t)
+}
+
+struct Certifier<'a> {
+    sys: System<'a>,
+    z0: [f64; 4],
+    keys: Vec<Key>,
+}
+
+impl Certifier<'_> {
+    /// The slacks at displacement df, or None where the continuation is gone or its
+    /// contacts are not the minimum's.
+    fn at(&self, df: [f64; 4]) -> Option<Vec<Slack>> {
+        self.explain(df).ok()
+    }
+
+    /// The slacks at df, or why there is no continuation with the minimum's contacts.
+    fn explain(&self, df: [f64; 4]) -> Result<Vec<Slack>, String> {
+        let (g, z) = self
+            .sys
+            .solve(self.z0, df)
+            .ok_or("the contact equations have no solution nearby")?;
+        let (s, same) = self.sys.slacks(&g, z, &self.keys);
+        same.map(|_| s)
+    }
+
+    /// Whether the grasp holds at df: a continuation with every slack positive.
+    fn holds(&self, df: [f64; 4]) -> bool {
+        self.at(df).is_some_and(|s| s.iter().all(|x| x.value > 0.0))
+    }
+
+    /// The largest t in [0, hi] (to 1e-9 relative) with the grasp holding at t s, given
+    /// that it holds at 0 and not at hi.
+    fn root(&self, s: [i32; 4], mut lo: f64, mut hi: f64) -> f64 {
+        while hi - lo > 1e-9 * hi.max(1e-300) {
+            let m = 0.5 * (lo + hi);
+            if self.holds(corner(s, m)) {
+                lo = m;
+            } else {
+                hi = m;
+            }
+        }
+        lo
+    }
+
+    /// The name of what fails first just beyond t along s.
+    fn broken_by(&self, s: [i32; 4], t: f64) -> String {
+        let df = corner(s, t * (1.0 + 1e-6));
+        match self.explain(df) {
+            // A contact reaching an end of its edge changes kind within the contact
+            // tolerance of it: name the gap that closed.
+            Err(why) => match self.sys.solve(self.z0, df) {
+                Some((g, z)) => {
+                    let (sl, _) = self.sys.slacks(&g, z, &self.keys);
+                    let near = 10.0 * self.sys.tol;
+                    sl.into_iter()
+                        .filter(|x| x.value <= near && !x.what.contains("margin"))
+                        .min_by(|a, b| a.value.total_cmp(&b.value))
+                        .map(|x| x.what)
+                        .unwrap_or(why)
+                }
+                None => why,
+            },
+            Ok(sl) => sl
+                .into_iter()
+                .min_by(|a, b| a.value.total_cmp(&b.value))
+                .map(|x| x.what)
+                .unwrap_or_default(),
+        }
+    }
+}
+
+/// The certified finger tolerance of the basin at `b` (a V-bottom in form closure). `tol`
+/// is the contact tolerance (absolute), `min_margin` the closure threshold.
+pub fn finger_tolerance(
+    part: &Part,
+    gripper: &Gripper,
+    b: Basin,
+    tol: f64,
+    min_margin: f64,
+) -> FingerTolerance {
+    let poly = reference::place(part, b.x, b.theta);
+    let cs = crate::analysis::closure::contacts(part, gripper, b.x, b.theta, tol);
+    let eqs = match equations::equations(&poly, gripper, &cs, tol) {
+        Ok(e) => e,
+        Err(why) => return FingerTolerance::none(why),
+    };
+    let touching: Vec<usize> = eqs.iter().map(|e| e.finger()).collect();
+    let free = (0..4).filter(|k| !touching.contains(k)).collect();
+    let h = reference::finger_heights(part, gripper, b.x, b.theta);
+    let z0 = [b.x, b.theta, h[0].max(h[1]), h[2].min(h[3])];
+    let sys = System {
+        part,
+        base: gripper,
+        eqs,
+        free,
+        min_margin,
+        tol,
+        funnel_level: b.funnel_level,
+    };
+    if sys.rows() < 4 {
+        return FingerTolerance::none(format!(
+            "{} contact equations for the 4 unknowns of the pose and plates",
+            sys.rows()
+        ));
+    }
+    let cert = Certifier {
+        sys,
+        z0,
+        keys: keys_of(&cs),
+    };
+    let s0 = match cert.explain([0.0; 4]) {
+        Ok(s) => s,
+        Err(why) => return FingerTolerance::none(format!("at the minimum: {why}")),
+    };
+    if let Some(bad) = s0.iter().find(|s| s.value <= 0.0) {
+        return FingerTolerance::none(format!("already at a limit: {}", bad.what));
+    }
+    // Each slack's rate per finger, by central differences of the continued solution.
+    let h = 1e-6 * part.radius();
+    let mut rates = vec![[0.0f64; 4]; s0.len()];
+    for k in 0..4 {
+        let mut e = [0.0; 4];
+        e[k] = h;
+        let (p, m) = match (cert.explain(e), cert.explain(e.map(|v| -v))) {
+            (Ok(p), Ok(m)) => (p, m),
+            (Err(why), _) | (_, Err(why)) => {
+                let more = if cert.sys.rows() > 4 {
+                    format!(
+                        " ({} contact equations for 4 unknowns: a degenerate contact set, such \
+                         as one edge along two fingers' lines, that a displacement breaks at once)",
+                        cert.sys.rows()
+                    )
+                } else {
+                    String::new()
+                };
+                return FingerTolerance::none(format!("F{} moved by {h:.1e}: {why}{more}", k + 1));
+            }
+        };
+        for (i, r) in rates.iter_mut().enumerate() {
+            r[k] = (p[i].value - m[i].value) / (2.0 * h);
+        }
+    }
+    // The linear estimate: slack s with rates a breaks first at the corner -sign(a), at
+    // t = s / sum |a_i|.
+    let cap = 0.5 * part.diameter();
+    let mut cand: Vec<(f64, [i32; 4])> = Vec::new();
+    for (s, a) in s0.iter().zip(&rates) {
+        let sum: f64 = a.iter().map(|v| v.abs()).sum();
+        if s.value.is_finite() && sum > 1e-12 {
+            let dir = a.map(|v| if v > 0.0 { -1 } else { 1 });
+            cand.push(((s.value / sum).min(cap), dir));
+        }
+    }
+    cand.sort_by(|a, b| a.0.total_cmp(&b.0));
+    cand.dedup_by(|a, b| a.1 == b.1);
+    if cand.is_empty() {
+        return FingerTolerance::none("no gap changes with the fingers");
+    }
+    // Along each candidate corner, the true root (bracketed by doubling from the linear
+    // estimate); the least wins.
+    let mut best: Option<(f64, [i32; 4])> = None;
+    for &(t_lin, dir) in cand.iter().take(6) {
+        let mut hi = t_lin * 1.05;
+        while cert.holds(corner(dir, hi)) && hi < cap {
+            hi *= 2.0;
+        }
+        let lo = if cert.holds(corner(dir, 0.5 * t_lin)) {
+            0.5 * t_lin
+        } else {
+            0.0
+        };
+        let t = cert.root(dir, lo, hi.min(cap));
+        if best.is_none_or(|(bt, _)| t < bt) {
+            best = Some((t, dir));
+        }
+    }
+    let (mut delta, mut dir) = best.expect("a candidate");
+    // Every corner of the box must hold; a corner that does not lowers delta to its root.
+    for _ in 0..4 {
+        let failing = corners().find(|&s| !cert.holds(corner(s, delta)));
+        let Some(s) = failing else { break };
+        delta = cert.root(s, 0.0, delta);
+        dir = s;
+    }
+    if corners().any(|s| !cert.holds(corner(s, delta))) || delta <= 0.0 {
+        return FingerTolerance::none("no box of displacements is verified at its corners");
+    }
+    let reason = cert.broken_by(dir, delta);
+    // The finger that moves the limiting gap most.
+    let which = s0.iter().position(|x| x.what == reason);
+    let weight = |k: usize| match which {
+        Some(i) => rates[i][k].abs(),
+        None => rates.iter().map(|r| r[k].abs()).fold(0.0, f64::max),
+    };
+    let lead = (0..4)
+        .max_by(|&i, &j| weight(i).total_cmp(&weight(j)))
+        .unwrap_or(0);
+    FingerTolerance {
+        mm: Some(delta),
+        limit: Some(ToleranceLimit {
+            finger: lead + 1,
+            sign: dir[lead],
+            direction: dir,
+            reason,
+        }),
+        method: METHOD.into(),
+        reason: None,
+    }
+}
+
+/// The 16 corners of the box, as signs.
+fn corners() -> impl Iterator<Item = [i32; 4]> {
+    (0..16).map(|c| [0, 1, 2, 3].map(|k| if c >> k & 1 == 1 { 1 } else { -1 }))
+}
