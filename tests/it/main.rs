@@ -34,5 +34,6 @@ mod plan;
 mod plan_cli;
 mod plan_verify;
 mod scaling;
+mod tolerance;
 mod verify;
 mod verify_concave;
