@@ -105,10 +105,11 @@ impl Certifier<'_> {
         self.at(df).is_some_and(|s| s.iter().all(|x| x.value > 0.0))
     }
 
-    /// The largest t in [0, hi] (to 1e-9 relative) with the grasp holding at t s, given
+    /// The largest t in [0, hi] (to 1e-6 relative: a micrometre in a millimetre; each halving
+    /// is a solve of the contact equations) with the grasp holding at t s, given
     /// that it holds at 0 and not at hi.
     fn root(&self, s: [i32; 4], mut lo: f64, mut hi: f64) -> f64 {
-        while hi - lo > 1e-9 * hi.max(1e-300) {
+        while hi - lo > 1e-6 * hi.max(1e-300) {
             let m = 0.5 * (lo + hi);
             if self.holds(corner(s, m)) {
                 lo = m;
