@@ -155,7 +155,7 @@ fn bundled_tolerances_hold_inside_and_break_outside() {
 /// continuation is not a minimum there or the re-refinement leaves for another bottom is
 /// not settled, so this test does not run by default (`cargo test -- --ignored`).
 #[test]
-#[ignore = "issue 32: the certificate fails on some random parts (flat or round at 0.95 delta)"]
+#[ignore = "reason: issue 32, the certificate fails on some random parts (see the doc above)"]
 fn random_part_tolerances_hold_inside_and_break_outside() {
     let mut rng = Rng(0x5eed_7011);
     let mut bad = Vec::new();
