@@ -201,28 +201,54 @@ fn extra_squeezes(cx: &Context, out: &mut [BasinReport], cages: &[usize], round:
             .into_par_iter()
             .map(|s| {
                 let (i, j) = cells[(s * n + n / 2) / m];
-                let (start, mut end, steps) =
-                    squeeze_with(cx.ex, ax.x(i), ax.theta(j), 0.5 * spacing, cx.bottom);
-                end.theta = wrap_theta(end.theta, ax.theta_0());
-                let (reached, copy) = reached(cx.ex, out, cage, &end);
-                let reason = reached.is_none().then(|| {
-                    "ended at a local minimum of G that holds no basin (an extra squeeze of a \
+                let (x, theta) = (ax.x(i), ax.theta(j));
+                squeeze_run(
+                    cx.ex,
+                    out,
+                    cage,
+                    (x, theta),
+                    ax.theta_0(),
+                    0.5 * spacing,
+                    cx.bottom,
+                    |_| {
+                        "ended at a local minimum of G that holds no basin (an extra squeeze of a \
                      cage whose grid missed a minimum)"
-                        .to_string()
-                });
-                SqueezeRun {
-                    start,
-                    end,
-                    steps,
-                    reached,
-                    copy,
-                    reason,
-                }
+                            .to_string()
+                    },
+                )
             })
             .collect();
         for basin in out.iter_mut().filter(|o| o.cage.id == cage) {
             basin.squeeze.extend(runs.iter().cloned());
         }
+    }
+}
+
+/// One squeeze in cage `cage` from the grid node `from` = (x, theta), first step `h0`: its
+/// end's theta put on the grid's turn (from `theta_0`) and judged against `out`
+/// ([`reached`]); `reason` says where it ended when that is no basin.
+#[allow(clippy::too_many_arguments)]
+pub fn squeeze_run(
+    ex: &Exact,
+    out: &[BasinReport],
+    cage: usize,
+    from: (f64, f64),
+    theta_0: f64,
+    h0: f64,
+    bottom: &BottomOptions,
+    reason: impl FnOnce(&PoseG) -> String,
+) -> SqueezeRun {
+    let (start, mut end, steps) = squeeze_with(ex, from.0, from.1, h0, bottom);
+    end.theta = wrap_theta(end.theta, theta_0);
+    let (reached, copy) = reached(ex, out, cage, &end);
+    let reason = reached.is_none().then(|| reason(&end));
+    SqueezeRun {
+        start,
+        end,
+        steps,
+        reached,
+        copy,
+        reason,
     }
 }
 

@@ -17,6 +17,7 @@ pub mod report;
 pub mod schema;
 pub mod screen;
 pub mod squeeze;
+mod summary;
 pub mod tolerance;
 
 pub use closure::{Contact, ContactKind, FormClosure};
