@@ -167,6 +167,15 @@ def test_analyze_equals_cli_report(tmp_path, name):
     assert report == ref
     assert report == json.loads((tmp_path / "cli" / "report.json").read_text())
     assert report["basins"], "the bundled part has at least one basin"
+    # The certified finger tolerance: on every V-bottom in form closure, null elsewhere.
+    for b in report["basins"]:
+        secure = b["bottom"] == "v" and b["form_closure"]["closed"] and not b.get("marginal")
+        assert (b["finger_tolerance"] is not None) == secure, b["min"]
+    certified = [b["finger_tolerance"] for b in report["basins"]
+                 if b["finger_tolerance"] and b["finger_tolerance"]["mm"] is not None]
+    assert certified, "a bundled part has a certified grasp"
+    for t in certified:
+        assert t["mm"] > 0 and t["limit"]["reason"] and len(t["limit"]["direction"]) == 4
 
 
 def test_analyze_options_reach_the_analysis():

@@ -36,6 +36,8 @@ pub struct DesignRequest {
     pub limits: FingerLimits,
     pub nx: usize,
     pub ntheta: usize,
+    /// The finger tolerance (mm) every part's grasp must certify, if any.
+    pub finger_tolerance: Option<f64>,
 }
 
 /// The chosen placement's analysis of one part.
@@ -44,6 +46,9 @@ pub struct ChosenPart {
     pub part: String,
     pub dir: PathBuf,
     pub deepest: Option<BasinBrief>,
+    /// The grasp at the chosen placement on the finer grid, as the search picks it
+    /// ([`search::grasp_of`]).
+    pub grasp: Option<BasinBrief>,
 }
 
 /// A search run and written.
@@ -80,6 +85,13 @@ pub fn options(parts: &[Part], req: &DesignRequest) -> Result<DesignOptions> {
     if !(step.is_finite() && step > 0.0) {
         return Err(bad(format!("the step {step} must be a positive number")));
     }
+    if let Some(t) = req.finger_tolerance {
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(bad(format!(
+                "the finger tolerance {t} must be a number >= 0 (mm)"
+            )));
+        }
+    }
     let n = (((s1 - s0) / step).floor() + 1.0) * (((o1 - o0) / step).floor() + 1.0);
     let n = if req.independent_plates { n * n } else { n };
     if n > MAX_PLACEMENTS {
@@ -108,6 +120,7 @@ pub fn options(parts: &[Part], req: &DesignRequest) -> Result<DesignOptions> {
         nx: req.nx,
         ntheta: req.ntheta,
         batch: 64,
+        finger_tolerance: req.finger_tolerance,
     })
 }
 
@@ -140,6 +153,7 @@ pub fn run(ev: &Evaluator, parts: &[Part], req: &DesignRequest, out: &Path) -> R
                 part: p.name().to_string(),
                 dir: out.join("chosen").join(&d),
                 deepest: rep.basins.first().map(BasinBrief::of),
+                grasp: search::grasp_of(&rep.basins, req.finger_tolerance).map(BasinBrief::of),
             });
         }
     }

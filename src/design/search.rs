@@ -2,13 +2,16 @@
 //! and offset, within limits and a step) is evaluated for every part in GPU batches (the
 //! CPU where there is no GPU), each surface is analysed, and the placements for which every
 //! part has a V-bottom basin in form closure are ranked by the worst part's capture depth,
-//! then by the worst part's cage area.
+//! then by the worst part's cage area. With a required finger tolerance T, a part's grasp
+//! is the V-bottom in form closure with the largest certified tolerance, it counts only
+//! when that tolerance is at least T, and placements rank by the worst part's tolerance
+//! first, then depth and area.
 
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::FingerLimits;
-use crate::analysis::{self, AnalyzeOptions};
+use crate::analysis::{self, AnalyzeOptions, BasinReport};
 use crate::error::{Error, Result};
 use crate::eval::{BackendInfo, Evaluator};
 use crate::model::{GridAxes, Gripper, Part, Stroke};
@@ -47,16 +50,21 @@ pub struct DesignOptions {
     pub ntheta: usize,
     /// Candidates per evaluation batch (one GPU submission batch on the GPU).
     pub batch: usize,
+    /// The finger tolerance (mm) every part's grasp must certify; None: any grasp counts.
+    pub finger_tolerance: Option<f64>,
 }
 
 /// A part's result under one placement.
 #[derive(Debug, Clone, Serialize)]
 pub struct PartResult {
     pub part: String,
-    /// The deepest V-bottom basin in form closure, if any.
+    /// The part's grasp, if any: the deepest V-bottom basin in form closure (with a
+    /// required finger tolerance, the one with the largest tolerance that meets it).
     pub v_depth: Option<f64>,
     pub v_cage_area: Option<f64>,
     pub v_min: Option<(f64, f64)>,
+    /// That grasp's certified finger tolerance (mm; null where it is not certified).
+    pub finger_tolerance: Option<f64>,
     pub basins: usize,
 }
 
@@ -73,6 +81,8 @@ pub struct Candidate {
     /// The worst part's capture depth and cage area (None unless feasible).
     pub worst_depth: Option<f64>,
     pub worst_area: Option<f64>,
+    /// The worst part's finger tolerance (None unless feasible and every grasp certified).
+    pub worst_tolerance: Option<f64>,
     /// Why the placement was not evaluated (outside the limits).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub skipped: Option<String>,
@@ -85,6 +95,8 @@ pub struct DesignReport {
     pub spacing: Sweep,
     pub offset: Sweep,
     pub independent_plates: bool,
+    /// The finger tolerance required of every part's grasp (mm), if any.
+    pub finger_tolerance: Option<f64>,
     pub grid: GridAxes,
     pub backend: BackendInfo,
     pub evaluated: usize,
@@ -104,13 +116,20 @@ impl DesignReport {
     /// The top `n` as a text table.
     pub fn table(&self, n: usize) -> String {
         let mut s = format!(
-            "{:>4} {:>10} {:>10} {:>10} {:>10}  {:>12} {:>12}  fingers\n",
-            "rank", "up space", "up offset", "lo space", "lo offset", "worst depth", "worst area"
+            "{:>4} {:>10} {:>10} {:>10} {:>10}  {:>12} {:>12} {:>10}  fingers\n",
+            "rank",
+            "up space",
+            "up offset",
+            "lo space",
+            "lo offset",
+            "worst depth",
+            "worst area",
+            "worst tol"
         );
         for (r, &k) in self.ranking.iter().take(n).enumerate() {
             let c = &self.candidates[k];
             s += &format!(
-                "{:>4} {:>10.4} {:>10.4} {:>10.4} {:>10.4}  {:>12.5} {:>12.5}  [{:.3}, {:.3}, {:.3}, {:.3}]\n",
+                "{:>4} {:>10.4} {:>10.4} {:>10.4} {:>10.4}  {:>12.5} {:>12.5} {:>10.5}  [{:.3}, {:.3}, {:.3}, {:.3}]\n",
                 r + 1,
                 c.upper.0,
                 c.upper.1,
@@ -118,6 +137,7 @@ impl DesignReport {
                 c.lower.1,
                 c.worst_depth.unwrap_or(f64::NAN),
                 c.worst_area.unwrap_or(f64::NAN),
+                c.worst_tolerance.unwrap_or(f64::NAN),
                 c.fingers[0],
                 c.fingers[1],
                 c.fingers[2],
@@ -167,6 +187,7 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
                 feasible: false,
                 worst_depth: None,
                 worst_area: None,
+                worst_tolerance: None,
                 skipped,
             });
         }
@@ -214,20 +235,13 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             .zip(surfaces.par_iter())
             .map(|(&(p, g), s)| {
                 let rep = analysis::analyze(s, p, g, &aopts)?;
-                let best = rep
-                    .basins
-                    .iter()
-                    .filter(|b| {
-                        b.bottom == crate::analysis::Bottom::V
-                            && b.form_closure.closed
-                            && !b.disagreement
-                    })
-                    .max_by(|a, b| a.depth.total_cmp(&b.depth));
+                let best = grasp_of(&rep.basins, opts.finger_tolerance);
                 Ok(PartResult {
                     part: p.name().to_string(),
                     v_depth: best.map(|b| b.depth),
                     v_cage_area: best.map(|b| b.cage.area),
                     v_min: best.map(|b| (b.min.x, b.min.theta)),
+                    finger_tolerance: best.and_then(tolerance_mm),
                     basins: rep.basins.len(),
                 })
             })
@@ -242,29 +256,45 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             if c.feasible {
                 c.worst_depth = prs.iter().filter_map(|r| r.v_depth).reduce(f64::min);
                 c.worst_area = prs.iter().filter_map(|r| r.v_cage_area).reduce(f64::min);
+                c.worst_tolerance = prs
+                    .iter()
+                    .map(|r| r.finger_tolerance)
+                    .collect::<Option<Vec<f64>>>()
+                    .and_then(|t| t.into_iter().reduce(f64::min));
             }
             c.parts = prs;
         }
     }
     let mut ranking: Vec<usize> = (0..cands.len()).filter(|&k| cands[k].feasible).collect();
+    let by = |a: Option<f64>, b: Option<f64>| {
+        b.unwrap_or(f64::NEG_INFINITY)
+            .total_cmp(&a.unwrap_or(f64::NEG_INFINITY))
+    };
     ranking.sort_by(|&a, &b| {
         let (ca, cb) = (&cands[a], &cands[b]);
-        cb.worst_depth
-            .partial_cmp(&ca.worst_depth)
-            .unwrap_or(std::cmp::Ordering::Equal)
-            .then(
-                cb.worst_area
-                    .partial_cmp(&ca.worst_area)
-                    .unwrap_or(std::cmp::Ordering::Equal),
-            )
+        let tolerance = match opts.finger_tolerance {
+            Some(_) => by(ca.worst_tolerance, cb.worst_tolerance),
+            None => std::cmp::Ordering::Equal,
+        };
+        tolerance
+            .then(by(ca.worst_depth, cb.worst_depth))
+            .then(by(ca.worst_area, cb.worst_area))
     });
     let evaluated = todo.len();
     let feasible = ranking.len();
     let names: Vec<String> = parts.iter().map(|p| p.name().to_string()).collect();
+    let wanted = match opts.finger_tolerance {
+        Some(t) => format!(" with finger tolerance >= {t}"),
+        None => String::new(),
+    };
     let message = if feasible > 0 {
         let b = &cands[ranking[0]];
+        let tol = match b.worst_tolerance {
+            Some(t) => format!(", worst finger tolerance {t:.5}"),
+            None => String::new(),
+        };
         format!(
-            "{feasible} of {evaluated} placements give every part a V-bottom in form closure; the best, fingers {:?}, has worst capture depth {:.5}",
+            "{feasible} of {evaluated} placements give every part a V-bottom in form closure{wanted}; the best, fingers {:?}, has worst capture depth {:.5}{tol}",
             b.fingers,
             b.worst_depth.unwrap_or(f64::NAN)
         )
@@ -275,7 +305,7 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             .max()
             .unwrap_or(0);
         format!(
-            "no placement in the search space gives every part a V-bottom in form closure (the best placements serve {most} of {} parts); widen the spacing or offset range, or refine the step",
+            "no placement in the search space gives every part a V-bottom in form closure{wanted} (the best placements serve {most} of {} parts); widen the spacing or offset range, or refine the step",
             parts.len()
         )
     };
@@ -284,6 +314,7 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
         spacing: opts.spacing,
         offset: opts.offset,
         independent_plates: opts.independent_plates,
+        finger_tolerance: opts.finger_tolerance,
         grid: axes,
         backend,
         evaluated,
@@ -293,6 +324,30 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
         found: feasible > 0,
         message,
     })
+}
+
+/// A part's grasp among its basins: the deepest V-bottom in form closure the analysis
+/// trusts; with a required tolerance `t`, the one with the largest certified tolerance
+/// among those whose tolerance is at least `t` (ties: the deeper).
+pub fn grasp_of(basins: &[BasinReport], t: Option<f64>) -> Option<&BasinReport> {
+    let held = basins
+        .iter()
+        .filter(|b| b.bottom == crate::analysis::Bottom::V && b.form_closure.closed)
+        .filter(|b| !b.disagreement);
+    match t {
+        None => held.max_by(|a, b| a.depth.total_cmp(&b.depth)),
+        Some(t) => held
+            .filter(|b| tolerance_mm(b).is_some_and(|mm| mm >= t))
+            .max_by(|a, b| {
+                let (ta, tb) = (tolerance_mm(a).unwrap(), tolerance_mm(b).unwrap());
+                ta.total_cmp(&tb).then(a.depth.total_cmp(&b.depth))
+            }),
+    }
+}
+
+/// A basin's certified finger tolerance in mm, if it has one.
+fn tolerance_mm(b: &BasinReport) -> Option<f64> {
+    b.finger_tolerance.as_ref().and_then(|t| t.mm)
 }
 
 /// Plots the objective over the placement space: the worst part's capture depth at each

@@ -148,6 +148,7 @@ pub fn stage_analysis(
             gripper,
             (b.min.x, b.min.theta),
             boundary_pose(b, rho),
+            b.finger_tolerance.as_ref().and_then(|t| t.mm),
             360,
         );
         files.push(set.stage(&name(&names::pose_png(k + 1)), |w| png::encode_png(&img, w))?);

@@ -18,6 +18,8 @@ const GREY: Rgba<u8> = Rgba([120, 120, 120, 255]);
 const SHAFT: Rgba<u8> = Rgba([90, 90, 90, 255]);
 /// Where the part leans on a shaft from the side.
 const ORANGE: Rgba<u8> = Rgba([245, 140, 0, 255]);
+/// The finger tolerance intervals.
+const GREEN: Rgba<u8> = Rgba([20, 150, 60, 255]);
 
 fn put(img: &mut RgbaImage, x: i64, y: i64, c: Rgba<u8>) {
     if x >= 0 && y >= 0 && (x as u32) < img.width() && (y as u32) < img.height() {
@@ -133,15 +135,32 @@ pub fn surface_with_cages(base: &RgbaImage, surface: &Surface, report: &Report) 
     img
 }
 
+/// A finger's tolerance interval: a bar of half-width `half_px` centred on the finger's
+/// tip `c`, three pixels thick, just outside the plate (`side` -1 above, +1 below, the
+/// plate's far side from the part) with end ticks reaching across the plate line.
+fn tolerance_interval(img: &mut RgbaImage, c: (f64, f64), half_px: f64, side: f64) {
+    let (x0, x1) = (c.0 - half_px, c.0 + half_px);
+    for t in 0..3 {
+        let y = c.1 + side * (8.0 + t as f64);
+        line(img, (x0, y), (x1, y), GREEN);
+    }
+    for x in [x0, x1] {
+        line(img, (x, c.1 + side * 4.0), (x, c.1 + side * 14.0), GREEN);
+    }
+}
+
 /// The part and the four fingers at pose `pose_min` and, when given, at `pose_boundary`
 /// (side by side): the plates as horizontal lines at their finger-centre heights, the
 /// fingers as discs (red where they touch), the part's outline in blue and its origin.
-/// Each panel is `size` x `size` pixels.
+/// With `finger_tolerance` (mm, the basin's certified delta), the first panel marks each
+/// finger's tolerance interval `[f - delta, f + delta]` on its plate in green, with end
+/// ticks. Each panel is `size` x `size` pixels.
 pub fn pose_picture(
     part: &Part,
     gripper: &Gripper,
     pose_min: (f64, f64),
     pose_boundary: Option<(f64, f64)>,
+    finger_tolerance: Option<f64>,
     size: u32,
 ) -> RgbaImage {
     let size = size.max(32);
@@ -185,6 +204,9 @@ pub fn pose_picture(
                     line(&mut img, (sx, c.1), (sx, end), SHAFT);
                 }
                 circle(&mut img, c, r, if touch { RED } else { BLACK }, touch);
+                if let Some(d) = finger_tolerance.filter(|d| k == 0 && *d > 0.0) {
+                    tolerance_interval(&mut img, c, d * scale, if f < 2 { -1.0 } else { 1.0 });
+                }
             }
         }
         // Shaft contacts: an orange dot where the part leans on a shaft, with a tick in

@@ -87,6 +87,7 @@ fn pictures_show_cages_minima_and_contacts() {
         &g,
         (b.min.x, b.min.theta),
         Some((edge[0], edge[1])),
+        None,
         300,
     );
     assert_eq!((pose.width(), pose.height()), (600, 300));
@@ -120,4 +121,46 @@ fn cage_outlines_are_stored_once_and_both_versions_read_back() {
     old.restore_outlines();
     assert_eq!(old.basins, r.basins);
     assert_eq!(old.cages, r.cages);
+}
+
+/// A pose picture with a finger tolerance draws each finger's interval [f - d, f + d] in
+/// green at the picture's scale, and nothing green without one.
+#[test]
+fn pose_pictures_draw_the_finger_tolerance_intervals() {
+    let (p, g, s) = setup();
+    let r = analyze(&s, &p, &g, &AnalyzeOptions::default()).unwrap();
+    let b = &r.basins[0];
+    let green = |img: &RgbaImage| -> Vec<(u32, u32)> {
+        img.enumerate_pixels()
+            .filter(|(_, _, px)| px.0 == [20, 150, 60, 255])
+            .map(|(x, y, _)| (x, y))
+            .collect()
+    };
+    let plain = pose_picture(&p, &g, (b.min.x, b.min.theta), None, None, 300);
+    assert!(green(&plain).is_empty());
+    // The picture's scale, as pose_picture sets it.
+    let fx = g.fingers().iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    let half = 1.25 * (p.radius() + g.finger_radius() + fx.max(b.min.x.abs()));
+    let scale = 300.0 / (2.0 * half);
+    let d = 0.05 * fx;
+    let img = pose_picture(&p, &g, (b.min.x, b.min.theta), None, Some(d), 300);
+    let marks = green(&img);
+    assert!(!marks.is_empty());
+    // Each plate's two intervals: their columns span 2 d (in pixels) each, give or take
+    // a pixel at either end.
+    for plate in [0..150u32, 150..300] {
+        let mut cols: Vec<u32> = marks
+            .iter()
+            .filter(|(_, y)| plate.contains(y))
+            .map(|&(x, _)| x)
+            .collect();
+        cols.sort_unstable();
+        cols.dedup();
+        let want = 2.0 * (2.0 * d * scale + 1.0);
+        assert!(
+            (cols.len() as f64 - want).abs() <= 4.0,
+            "{} columns, want {want}",
+            cols.len()
+        );
+    }
 }

@@ -719,7 +719,14 @@ fn pose_pictures_mark_shaft_contacts() {
         .iter()
         .find(|b| on_shaft(b))
         .expect("a basin on a shaft");
-    let img = pose_picture(&tri.part, &tri.gripper, (b.min.x, b.min.theta), None, 300);
+    let img = pose_picture(
+        &tri.part,
+        &tri.gripper,
+        (b.min.x, b.min.theta),
+        None,
+        None,
+        300,
+    );
     let orange = img.pixels().filter(|p| p.0 == [245, 140, 0, 255]).count();
     let shaft = img.pixels().filter(|p| p.0 == [90, 90, 90, 255]).count();
     assert!(orange > 20, "orange {orange}");
@@ -727,7 +734,14 @@ fn pose_pictures_mark_shaft_contacts() {
     // The deepest basin (four tips) has no shaft contact: no orange.
     let d = &tri.basins[0];
     if !on_shaft(d) {
-        let img = pose_picture(&tri.part, &tri.gripper, (d.min.x, d.min.theta), None, 300);
+        let img = pose_picture(
+            &tri.part,
+            &tri.gripper,
+            (d.min.x, d.min.theta),
+            None,
+            None,
+            300,
+        );
         assert_eq!(
             img.pixels().filter(|p| p.0 == [245, 140, 0, 255]).count(),
             0

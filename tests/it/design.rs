@@ -99,6 +99,7 @@ mod search {
             nx: 128,
             ntheta: 180,
             batch: 16,
+            finger_tolerance: None,
         }
     }
 

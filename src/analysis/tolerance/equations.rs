@@ -6,6 +6,7 @@
 //! grasp is.
 
 use crate::analysis::closure::{self, Contact, ContactKind};
+use crate::analysis::refine::MARGINAL_BAND;
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
 
@@ -347,8 +348,8 @@ impl System<'_> {
         }
         let fc = closure::form_closure(self.part, g, z[0], z[1], self.tol, self.min_margin);
         out.push(Slack {
-            what: "the form-closure margin reaches its threshold".into(),
-            value: fc.margin - self.min_margin,
+            what: "the form-closure margin falls into the marginal band".into(),
+            value: fc.margin - MARGINAL_BAND * self.min_margin,
         });
         out.push(Slack {
             what: "the bottom rises to the funnel level".into(),

@@ -93,11 +93,34 @@ impl Certifier<'_> {
     /// The slacks at df, or why there is no continuation with the minimum's contacts.
     fn explain(&self, df: [f64; 4]) -> Result<Vec<Slack>, String> {
         let (g, z) = self
-            .sys
-            .solve(self.z0, df)
+            .solve_along(df)
             .ok_or("the contact equations have no solution nearby")?;
         let (s, same) = self.sys.slacks(&g, z, &self.keys);
         same.map(|_| s)
+    }
+
+    /// The continuation at df: Gauss-Newton from the minimum's solution, and where that
+    /// does not converge (a displacement large against the part's curvature of the
+    /// solution), along the ray to df in 4 then 16 equal steps, each started from the
+    /// last: the same branch, followed instead of jumped to.
+    fn solve_along(&self, df: [f64; 4]) -> Option<(Gripper, [f64; 4])> {
+        if let Some(r) = self.sys.solve(self.z0, df) {
+            return Some(r);
+        }
+        'steps: for n in [4u32, 16] {
+            let mut at = None;
+            let mut z = self.z0;
+            for i in 1..=n {
+                let t = f64::from(i) / f64::from(n);
+                let Some((g, zi)) = self.sys.solve(z, df.map(|v| v * t)) else {
+                    continue 'steps;
+                };
+                z = zi;
+                at = Some((g, zi));
+            }
+            return at;
+        }
+        None
     }
 
     /// Whether the grasp holds at df: a continuation with every slack positive.
@@ -126,7 +149,7 @@ impl Certifier<'_> {
         match self.explain(df) {
             // A contact reaching an end of its edge changes kind within the contact
             // tolerance of it: name the gap that closed.
-            Err(why) => match self.sys.solve(self.z0, df) {
+            Err(why) => match self.solve_along(df) {
                 Some((g, z)) => {
                     let (sl, _) = self.sys.slacks(&g, z, &self.keys);
                     let near = 10.0 * self.sys.tol;
@@ -156,35 +179,9 @@ pub fn finger_tolerance(
     tol: f64,
     min_margin: f64,
 ) -> FingerTolerance {
-    let poly = reference::place(part, b.x, b.theta);
-    let cs = crate::analysis::closure::contacts(part, gripper, b.x, b.theta, tol);
-    let eqs = match equations::equations(&poly, gripper, &cs, tol) {
-        Ok(e) => e,
+    let cert = match certifier(part, gripper, b, tol, min_margin) {
+        Ok(c) => c,
         Err(why) => return FingerTolerance::none(why),
-    };
-    let touching: Vec<usize> = eqs.iter().map(|e| e.finger()).collect();
-    let free = (0..4).filter(|k| !touching.contains(k)).collect();
-    let h = reference::finger_heights(part, gripper, b.x, b.theta);
-    let z0 = [b.x, b.theta, h[0].max(h[1]), h[2].min(h[3])];
-    let sys = System {
-        part,
-        base: gripper,
-        eqs,
-        free,
-        min_margin,
-        tol,
-        funnel_level: b.funnel_level,
-    };
-    if sys.rows() < 4 {
-        return FingerTolerance::none(format!(
-            "{} contact equations for the 4 unknowns of the pose and plates",
-            sys.rows()
-        ));
-    }
-    let cert = Certifier {
-        sys,
-        z0,
-        keys: keys_of(&cs),
     };
     let s0 = match cert.explain([0.0; 4]) {
         Ok(s) => s,
@@ -284,6 +281,60 @@ pub fn finger_tolerance(
         method: METHOD.into(),
         reason: None,
     }
+}
+
+/// The pose (x, theta) of the continuation of the basin's contact equations with the
+/// fingers displaced by `df`, where the contact equations have a solution with the
+/// minimum's contact features (for checks of a tolerance from outside: the descent
+/// from this pose must end at it).
+pub fn continued_pose(
+    part: &Part,
+    gripper: &Gripper,
+    b: Basin,
+    tol: f64,
+    min_margin: f64,
+    df: [f64; 4],
+) -> Option<(f64, f64)> {
+    let cert = certifier(part, gripper, b, tol, min_margin).ok()?;
+    let (_, z) = cert.solve_along(df)?;
+    cert.explain(df).ok().map(|_| (z[0], z[1]))
+}
+
+/// The contact equations of the minimum at `b`, or why there are none to continue.
+fn certifier<'a>(
+    part: &'a Part,
+    gripper: &'a Gripper,
+    b: Basin,
+    tol: f64,
+    min_margin: f64,
+) -> Result<Certifier<'a>, String> {
+    let poly = reference::place(part, b.x, b.theta);
+    let cs = crate::analysis::closure::contacts(part, gripper, b.x, b.theta, tol);
+    let eqs = equations::equations(&poly, gripper, &cs, tol)?;
+    let touching: Vec<usize> = eqs.iter().map(|e| e.finger()).collect();
+    let free = (0..4).filter(|k| !touching.contains(k)).collect();
+    let h = reference::finger_heights(part, gripper, b.x, b.theta);
+    let z0 = [b.x, b.theta, h[0].max(h[1]), h[2].min(h[3])];
+    let sys = System {
+        part,
+        base: gripper,
+        eqs,
+        free,
+        min_margin,
+        tol,
+        funnel_level: b.funnel_level,
+    };
+    if sys.rows() < 4 {
+        return Err(format!(
+            "{} contact equations for the 4 unknowns of the pose and plates",
+            sys.rows()
+        ));
+    }
+    Ok(Certifier {
+        sys,
+        z0,
+        keys: keys_of(&cs),
+    })
 }
 
 /// The 16 corners of the box, as signs.

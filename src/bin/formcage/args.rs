@@ -340,6 +340,11 @@ pub struct DesignArgs {
     /// Finger disc radius.
     #[arg(long, default_value_t = 0.0)]
     pub finger_radius: f64,
+    /// Count only placements where every part has a V-bottom in form closure whose certified
+    /// finger tolerance is at least T (mm: each finger may be off by up to T), and rank
+    /// them by the worst part's tolerance first.
+    #[arg(long, value_name = "T")]
+    pub finger_tolerance: Option<f64>,
     /// The plates' stroke MIN:MAX.
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     pub stroke: Option<String>,

@@ -109,6 +109,7 @@ pub fn design(a: DesignArgs) -> Result<ExitCode> {
         limits: a.limits.limits()?,
         nx: a.grid.nx,
         ntheta: a.grid.ntheta,
+        finger_tolerance: a.finger_tolerance,
     };
     // Refuse a bad request before opening a device.
     run::options(&parts, &req)?;
@@ -128,16 +129,7 @@ pub fn design(a: DesignArgs) -> Result<ExitCode> {
     if rep.best().is_some() {
         msg += &rep.table(10);
         for c in &done.chosen {
-            let b = c.deepest.as_ref();
-            msg += &format!(
-                "  {}: deepest basin {} (form closure {}), depth {:.5}; pictures in {}/\n",
-                c.part,
-                b.map(|b| b.bottom.name()).unwrap_or("none"),
-                b.map(|b| if b.form_closure { "yes" } else { "no" })
-                    .unwrap_or("-"),
-                b.map(|b| b.depth).unwrap_or(0.0),
-                c.dir.display()
-            );
+            msg += &chosen_line(c);
         }
     }
     if a.json {
@@ -152,4 +144,26 @@ pub fn design(a: DesignArgs) -> Result<ExitCode> {
     } else {
         ExitCode::from(NOT_FOUND)
     })
+}
+
+/// One line per part of the chosen placement: its grasp on the finer grid (or the
+/// deepest basin where it has none) and the grasp's finger tolerance.
+fn chosen_line(c: &formcage::design::run::ChosenPart) -> String {
+    let (what, b) = match (&c.grasp, &c.deepest) {
+        (Some(g), _) => ("grasp", Some(g)),
+        (None, d) => ("deepest basin", d.as_ref()),
+    };
+    let tolerance = b
+        .and_then(|b| b.finger_tolerance.as_ref())
+        .map(|t| format!("; {}", t.summary()))
+        .unwrap_or_default();
+    format!(
+        "  {}: {what} {} (form closure {}), depth {:.5}{tolerance}; pictures in {}/\n",
+        c.part,
+        b.map(|b| b.bottom.name()).unwrap_or("none"),
+        b.map(|b| if b.form_closure { "yes" } else { "no" })
+            .unwrap_or("-"),
+        b.map(|b| b.depth).unwrap_or(0.0),
+        c.dir.display()
+    )
 }
