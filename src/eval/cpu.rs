@@ -10,7 +10,7 @@ use crate::model::{GridAxes, Gripper, Part};
 use super::params::{
     EvalParams, Prim, Slab, FLAG_HAS_D_MAX, PRIM_ARC_DOWN, PRIM_ARC_UP, PRIM_LINE,
 };
-use super::profile::{RowProfiles, RowScratch, RowSetup};
+use super::profile::{FingerLine, RowProfiles, RowScratch, RowSetup, UProfile};
 use super::Surface;
 
 /// The parameters of a dispatch over rows [row0, row0 + rows) of `axes`, in the part's own
@@ -496,6 +496,156 @@ fn eval_row_with(
     }
 }
 
+/// Finger k's height at each cell of a row (`out`, nx cells) seen on `line` through
+/// `profile` (built in `line`'s frame, with `dx` in its unit: `EvalParams::dx`): at each
+/// cell what [`finger_height`] gives in the slab [`UProfile::emit`] puts the cell in, bit
+/// for bit, without the slabs. Point fingers take [`UProfile::line_heights`], one pass over
+/// the cells; disc fingers the runs of [`UProfile::runs`], the walk `emit` makes its slabs
+/// from, a run with one line filled by its anchored formula a + b s, eight cells a step, s
+/// an exact integer as `(i - start) as f32` is.
+pub fn finger_heights(
+    profile: &UProfile,
+    axes: &GridAxes,
+    line: FingerLine,
+    k: usize,
+    dx: f32,
+    out: &mut [f32],
+) {
+    let upper = k < 2;
+    let sign = if upper { 1.0 } else { -1.0 };
+    if profile.line_heights(axes, line, sign, out) {
+        return;
+    }
+    profile.runs(axes, line, sign, |start, end, ps| {
+        let seg = &mut out[start..end];
+        match ps {
+            [] => seg.fill(if upper {
+                f32::NEG_INFINITY
+            } else {
+                f32::INFINITY
+            }),
+            [p] if p.kind == PRIM_LINE => fill_line(p.a, p.b, seg),
+            _ => {
+                let slab = Slab {
+                    start: start as u32,
+                    end: end as u32,
+                    prim_start: 0,
+                    prim_count: ps.len() as u32,
+                };
+                for (i, o) in (start..end).zip(seg) {
+                    *o = finger_height(k, &slab, ps, i as u32, dx);
+                }
+            }
+        }
+    });
+}
+
+/// `seg[n] = a + b n` in f32, as [`prim_value`] computes a line at cell n of its slab.
+#[inline(always)]
+fn fill_line(a: f32, b: f32, seg: &mut [f32]) {
+    if let [o] = seg {
+        // The common run of a many-vertex part: one cell.
+        *o = a + b * 0.0;
+        return;
+    }
+    let lane: [f32; 8] = std::array::from_fn(|l| l as f32);
+    let mut base = 0f32;
+    let mut chunks = seg.chunks_exact_mut(8);
+    for c in &mut chunks {
+        for l in 0..8 {
+            c[l] = a + b * (base + lane[l]);
+        }
+        base += 8.0;
+    }
+    for (o, l) in chunks.into_remainder().iter_mut().zip(lane) {
+        *o = a + b * (base + l);
+    }
+}
+
+/// G at each cell of a row from its four fingers' heights ([`finger_heights`]): what
+/// [`combine`] gives, cell by cell and bit for bit (the escape test with the stroke's flag
+/// folded in, as the sweeps write it).
+pub fn combine_heights(h: &[Vec<f32>; 4], params: &EvalParams, out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { combine_heights_avx2(h, params, out) };
+            return;
+        }
+    }
+    combine_heights_lanes(h, params, out);
+}
+
+/// [`combine_heights_lanes`] compiled for AVX2 (eight cells a register).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn combine_heights_avx2(h: &[Vec<f32>; 4], params: &EvalParams, out: &mut [f32]) {
+    combine_heights_lanes(h, params, out);
+}
+
+#[inline(always)]
+fn combine_heights_lanes(h: &[Vec<f32>; 4], params: &EvalParams, out: &mut [f32]) {
+    let (d_min, d_max) = (params.d_min, escape_above(params));
+    let n = out.len();
+    let (h0, h1, h2, h3) = (&h[0][..n], &h[1][..n], &h[2][..n], &h[3][..n]);
+    for i in 0..n {
+        let upper = fmax(h0[i], h1[i]);
+        let lower = fmin(h2[i], h3[i]);
+        let g = upper - lower;
+        let escape = (upper == f32::NEG_INFINITY) | (lower == f32::INFINITY) | (g > d_max);
+        out[i] = if escape {
+            f32::INFINITY
+        } else {
+            fmax(g, d_min)
+        };
+    }
+}
+
+/// Whether a row is cheaper through [`finger_heights`] than through slabs: when its
+/// profiles have so many breaks that a finger's runs are a few cells long, a slab (and a
+/// sweep's set-up) per run costs more than writing each finger's heights and combining
+/// them in one more pass. Both give the same bits.
+pub fn prefers_heights(scratch: &RowScratch, nx: usize) -> bool {
+    let slabs = scratch.profile(0).slab_count() + scratch.profile(2).slab_count();
+    16 * slabs >= nx
+}
+
+/// Per-thread scratch of [`fill`]: the row's profiles, its slabs, its fingers' heights.
+#[derive(Default)]
+struct RowWork {
+    scratch: RowScratch,
+    slabs: RowProfiles,
+    heights: [Vec<f32>; 4],
+}
+
+impl RowWork {
+    /// G on grid row j of `axes` into `row`, in the frame's unit.
+    fn row(
+        &mut self,
+        (part, setup, gripper): (&Part, &RowSetup, &Gripper),
+        axes: &GridAxes,
+        j: usize,
+        params: &EvalParams,
+        row: &mut [f32],
+    ) {
+        let lines = self.scratch.build_row(part, setup, gripper, axes, j);
+        let nx = axes.nx();
+        if prefers_heights(&self.scratch, nx) {
+            for (k, h) in self.heights.iter_mut().enumerate() {
+                h.resize(nx, 0.0);
+                finger_heights(self.scratch.profile(k), axes, lines[k], k, params.dx, h);
+            }
+            combine_heights(&self.heights, params, row);
+        } else {
+            self.slabs.clear();
+            self.slabs
+                .push_built(axes, setup.frame.unit, &lines, &self.scratch);
+            eval_row(&self.slabs, 0, params, row);
+        }
+    }
+}
+
 /// The whole grid, rows in parallel; memory beyond the output is one row's profiles per
 /// thread.
 pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
@@ -522,15 +672,10 @@ fn fill(part: &Part, gripper: &Gripper, out: &mut Surface) {
     out.data
         .par_chunks_mut(axes.nx())
         .enumerate()
-        .for_each_init(
-            || (RowScratch::default(), RowProfiles::default()),
-            |(scratch, rp), (j, row)| {
-                rp.clear();
-                rp.push_row_in(part, &setup, gripper, axes, j, scratch);
-                eval_row(rp, 0, &params, row);
-                to_part_units(row, unit);
-            },
-        );
+        .for_each_init(RowWork::default, |work, (j, row)| {
+            work.row((part, &setup, gripper), axes, j, &params, row);
+            to_part_units(row, unit);
+        });
 }
 
 #[cfg(test)]

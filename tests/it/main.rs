@@ -20,6 +20,7 @@ mod corpus;
 mod design;
 mod envelope;
 mod eval_cpu;
+mod eval_heights;
 mod figures;
 mod floor;
 mod hardening;
