@@ -605,10 +605,12 @@ fn combine_heights_lanes(h: &[Vec<f32>; 4], params: &EvalParams, out: &mut [f32]
 /// Whether a row is cheaper through [`finger_heights`] than through slabs: when its
 /// profiles have so many breaks that a finger's runs are a few cells long, a slab (and a
 /// sweep's set-up) per run costs more than writing each finger's heights and combining
-/// them in one more pass. Both give the same bits.
+/// them in one more pass. Both give the same bits. The threshold (a profile break per 8
+/// cells) is where the two cost about the same on the 2-core VM of BENCHMARKS.md (regular
+/// 60- to 1,000-gons at 512 and 4096 columns).
 pub fn prefers_heights(scratch: &RowScratch, nx: usize) -> bool {
     let slabs = scratch.profile(0).slab_count() + scratch.profile(2).slab_count();
-    16 * slabs >= nx
+    8 * slabs >= nx
 }
 
 /// Per-thread scratch of [`fill`]: the row's profiles, its slabs, its fingers' heights.

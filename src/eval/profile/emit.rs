@@ -276,18 +276,24 @@ impl UProfile {
                 // Past the profile's left end.
                 break;
             }
-            if slab != t - 1 {
-                slab = t - 1;
-                start = i;
-                let (m0, m1) = (self.starts[slab] as usize, self.starts[slab + 1] as usize);
-                if m1 > m0 {
-                    let [u0, y0, slope] = self.lines[self.members[m0] as usize];
-                    pa = (sign * (y0 + (u - u0) * slope)) as f32;
-                    pb = (-sign * slope * cells.dx * cells.inv_unit) as f32;
-                } else {
-                    (pa, pb) = (miss, 0.0);
-                }
-            }
+            // The slab's primitive anchored at this cell, made at every cell and kept where
+            // a run starts (a branch on that mispredicts at every other cell of a
+            // many-vertex part). A gap reads the last line, at minus infinity, as `higher`
+            // does: it gives the miss heights, as emit's empty slab does.
+            let (m0, m1) = (self.starts[t - 1] as usize, self.starts[t] as usize);
+            let li = if m1 > m0 {
+                self.members[m0] as usize
+            } else {
+                self.lines.len() - 1
+            };
+            let [u0, y0, slope] = self.lines[li];
+            let na = (sign * (y0 + (u - u0) * slope)) as f32;
+            let nb = (-sign * slope * cells.dx * cells.inv_unit) as f32;
+            let fresh = slab != t - 1;
+            slab = t - 1;
+            start = if fresh { i } else { start };
+            pa = if fresh { na } else { pa };
+            pb = if fresh { nb } else { pb };
             out[i] = pa + pb * ((i - start) as f32);
             i += 1;
         }

@@ -148,6 +148,19 @@ impl UProfile {
         if hull.len() < 3 {
             return self.build_top_turning(poly, 0.0, Some(turning));
         }
+        self.build_top_hull_from(poly, hull, turning, hull_extremes(poly, hull));
+    }
+
+    /// [`build_top_hull`](Self::build_top_hull) given `hull_extremes(poly, hull)` (a
+    /// hull of 3 or more vertices): a row's part and its mirror image share them, as
+    /// mirroring in y keeps every x.
+    pub(super) fn build_top_hull_from(
+        &mut self,
+        poly: &[[f64; 2]],
+        hull: &[u32],
+        turning: Turning,
+        (il, ir): (usize, usize),
+    ) {
         self.pieces.clear();
         self.lines.clear();
         self.breaks.clear();
@@ -159,17 +172,6 @@ impl UProfile {
         let (n, m) = (poly.len(), hull.len());
         let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
         let hu = |p: usize| poly[hull[p] as usize][0];
-        // The hull's leftmost and rightmost vertices (the first of equals).
-        let (mut il, mut ir) = (0, 0);
-        for p in 1..m {
-            let u = hu(p);
-            if u < hu(il) {
-                il = p;
-            }
-            if u > hu(ir) {
-                ir = p;
-            }
-        }
         // Only edges with the part below them (see build_top_turning) can be the top.
         let want = turning.kept_dx();
         // The envelope, left to right: breaks, and each interval's member (NONE: a gap,
@@ -337,4 +339,22 @@ impl UProfile {
         self.levels = lv;
         (self.breaks, self.members, self.starts) = (breaks, members, starts);
     }
+}
+
+/// The positions in `hull` (indices into `poly`) of its leftmost and rightmost vertices,
+/// the first of equals.
+pub(super) fn hull_extremes(poly: &[[f64; 2]], hull: &[u32]) -> (usize, usize) {
+    let (mut il, mut ir) = (0, 0);
+    let first = poly[hull[0] as usize][0];
+    let (mut lo, mut hi) = (first, first);
+    for (p, &k) in hull.iter().enumerate().skip(1) {
+        let u = poly[k as usize][0];
+        if u < lo {
+            (il, lo) = (p, u);
+        }
+        if u > hi {
+            (ir, hi) = (p, u);
+        }
+    }
+    (il, ir)
 }

@@ -3,6 +3,7 @@
 use crate::model::{GridAxes, Gripper, Part};
 
 use super::super::params::{Prim, Slab};
+use super::envelope::hull_extremes;
 use super::{FingerLine, RowSetup, Turning, UProfile};
 
 /// The four fingers' slab lists for a band of rows, flattened for upload: row r of the
@@ -70,11 +71,12 @@ impl RowScratch {
             .extend(self.rotated.iter().map(|q| [q[0], -q[1]]));
         let r = gripper.finger_radius() * inv_unit;
         // A part is stored counter-clockwise; turning keeps that, and mirroring reverses it.
-        if !setup.hull.is_empty() {
+        if setup.hull.len() >= 3 {
+            let ends = hull_extremes(&self.rotated, &setup.hull);
             self.top
-                .build_top_hull(&self.rotated, &setup.hull, Turning::Ccw);
+                .build_top_hull_from(&self.rotated, &setup.hull, Turning::Ccw, ends);
             self.bot
-                .build_top_hull(&self.mirrored, &setup.hull, Turning::Cw);
+                .build_top_hull_from(&self.mirrored, &setup.hull, Turning::Cw, ends);
             if r > 0.0 {
                 self.top.dilate(r);
                 self.bot.dilate(r);
