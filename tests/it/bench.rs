@@ -1,7 +1,9 @@
-//! The benchmark library: JSON field names, the table, the plot (written atomically).
+//! The benchmark library: JSON field names, the table, the plot (written atomically); the
+//! vertex axis and its edge-scatter peer against the reference.
 
 use crate::common::*;
 use formcage::bench::{self, BenchOptions};
+use formcage::model::shapes;
 use formcage::{Backend, GpuOptions};
 
 #[test]
@@ -138,4 +140,61 @@ fn a_backend_listed_twice_runs_once() {
     let r = bench::run(&opts).unwrap();
     assert_eq!(r.results.len(), 1);
     assert_eq!(r.results[0].backend, Backend::Cpu);
+}
+
+/// The edge-scatter peer of the vertex axis computes G: against the f64 reference on
+/// random convex and concave parts and on regular and jagged 1,000-gons (point fingers),
+/// with the tolerance of the evaluators' comparisons.
+#[test]
+fn edge_scatter_matches_the_reference() {
+    let g39 = formcage::pipeline::bundled_part("convex39", formcage::Origin::Centroid)
+        .unwrap()
+        .1;
+    let mut cases = Vec::new();
+    let mut rng = Rng(17);
+    for k in 0..6 {
+        cases.push(random_case(
+            &mut rng,
+            5 + 7 * k,
+            0.2 + 0.15 * k as f64,
+            10.0,
+            0.0,
+        ));
+    }
+    for part in [shapes::regular(1000, 40.0), shapes::jagged(1000, 40.0)] {
+        cases.push((part, g39.clone()));
+    }
+    for (part, g) in &cases {
+        let (lo, hi) = formcage::pipeline::default_x_range(part, g);
+        let axes = formcage::GridAxes::new(lo, hi, 64, 24).unwrap();
+        let s = formcage::Surface {
+            axes,
+            data: bench::edge_scatter(part, g, &axes),
+        };
+        let bad = compare(part, g, &s);
+        assert!(bad.is_empty(), "{}: {}", part.name(), bad.join("\n"));
+        assert!(s.escape_cells() > 0 && s.escape_cells() < s.data.len());
+    }
+}
+
+/// The vertex axis: one result per (part, grid), convex39 first, the table naming each.
+#[test]
+fn vertex_axis_reports_every_part() {
+    let opts = bench::VertexOptions {
+        counts: vec![100],
+        grids: vec![(48, 16)],
+        reps: 1,
+        peer_budget_s: 10.0,
+    };
+    let r = bench::run_vertices(&opts).unwrap();
+    let vertices: Vec<usize> = r.iter().map(|x| x.vertices).collect();
+    assert_eq!(vertices, [39, 100, 100]);
+    for x in &r {
+        assert!(x.eval_s > 0.0 && x.floor_s > 0.0, "{x:?}");
+        assert!(x.scatter_s.is_some() && x.escape_mismatches == 0, "{x:?}");
+        assert!(x.max_diff < 1e-5, "{x:?}");
+    }
+    let table = bench::vertex_table(&r);
+    assert_eq!(table.lines().count(), 2 + r.len(), "{table}");
+    assert!(table.contains("48x16"), "{table}");
 }

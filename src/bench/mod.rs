@@ -20,6 +20,10 @@
 //! yardstick the CPU path is judged by, since absolute speeds differ by machine (the page
 //! faults of a fresh 64 MiB array cost more on some VMs than the writing).
 
+mod vertices;
+
+pub use vertices::{edge_scatter, run_vertices, vertex_table, VertexOptions, VertexResult};
+
 use std::path::Path;
 use std::time::Instant;
 
@@ -120,7 +124,12 @@ pub struct StoreFloor {
 
 /// Measures the [`StoreFloor`] of n x n.
 pub fn store_floor(n: usize, reps: usize) -> StoreFloor {
-    let cells = n * n;
+    store_floor_of(n, n, reps)
+}
+
+/// Measures the [`StoreFloor`] of nx x ntheta.
+pub fn store_floor_of(nx: usize, ntheta: usize, reps: usize) -> StoreFloor {
+    let cells = nx * ntheta;
     let secs = best_of(reps, || {
         // numpy's `np.full`: a new array, advised for huge pages as numpy advises its large
         // arrays (and as a surface is allocated), then filled.
@@ -137,8 +146,8 @@ pub fn store_floor(n: usize, reps: usize) -> StoreFloor {
         x += 1.0;
     });
     StoreFloor {
-        nx: n,
-        ntheta: n,
+        nx,
+        ntheta,
         values_per_s: cells as f64 / secs,
         secs,
         reused_values_per_s: cells as f64 / reused_secs,
