@@ -98,6 +98,14 @@ pub struct BenchArgs {
     /// Use the GPU adapter whose name contains this text.
     #[arg(long, value_name = "NAME")]
     pub adapter: Option<String>,
+    /// Run the vertex-count axis instead: the CPU evaluator on convex39 and on regular and
+    /// jagged n-gons of these vertex counts, beside the store floor and an edge-scatter
+    /// peer (--backend, --sizes, --part and --plot do not apply).
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',')]
+    pub vertices: Option<Vec<usize>>,
+    /// The vertex axis's grids, NXxNTHETA comma-separated.
+    #[arg(long, value_name = "NXxNT,...", default_value = "512x720,2048x2048")]
+    pub grids: String,
 }
 
 #[derive(Args)]

@@ -21,6 +21,9 @@ pub fn parts() -> Result<()> {
 }
 
 pub fn bench(a: BenchArgs) -> Result<()> {
+    if let Some(counts) = &a.vertices {
+        return bench_vertices(counts, &a);
+    }
     let (part, gripper) = pipeline::bundled_part(&a.part, Origin::Centroid)?;
     let sizes = match &a.sizes {
         Some(s) => s
@@ -60,6 +63,36 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         out!("{}", report.table())?;
     }
     eprintln!("plot: {}", a.plot.display());
+    Ok(())
+}
+
+/// The vertex-count axis: the table, or its results as JSON with `--json`.
+fn bench_vertices(counts: &[usize], a: &BenchArgs) -> Result<()> {
+    let grids = a
+        .grids
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .split_once('x')
+                .and_then(|(x, y)| Some((x.parse::<usize>().ok()?, y.parse::<usize>().ok()?)))
+                .filter(|&(x, y)| x >= 2 && y >= 1)
+                .with_context(|| format!("--grids: '{t}' is not NXxNTHETA"))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let opts = formcage::bench::VertexOptions {
+        counts: counts.to_vec(),
+        grids,
+        reps: if a.quick { 1 } else { 3 },
+        peer_budget_s: if a.quick { 2.0 } else { 20.0 },
+    };
+    let results = formcage::bench::run_vertices(&opts)?;
+    let table = formcage::bench::vertex_table(&results);
+    if a.json {
+        outln!("{}", serde_json::to_string_pretty(&results)?)?;
+        eprint!("{table}");
+    } else {
+        out!("{table}")?;
+    }
     Ok(())
 }
 
