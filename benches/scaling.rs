@@ -4,6 +4,11 @@
 //! cell sweep does not), so each bench times `RowProfiles::build` of those rows plus their
 //! evaluation; criterion's throughput is rows per second. Point fingers (the gripper's own)
 //! and disc fingers of r = 1 mm (the `-disc` kinds: the point top swept by the disc).
+//!
+//! `surfaces_vs_vertices`: whole surfaces (`cpu::evaluate`, both threads, a new surface
+//! each time) of convex39 and of the regular and jagged n-gons at 512 x 720 and 2048^2;
+//! throughput in cells. `FORMCAGE_BENCH_GRIDS=4096` adds 4096^2. The table beside the store
+//! floor and the edge-scatter peer is `formcage bench --vertices` (BENCHMARKS.md).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use formcage::eval::{cpu, profile::RowProfiles};
@@ -56,5 +61,38 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+fn surfaces(c: &mut Criterion) {
+    let (c39, gripper) = pipeline::bundled_part("convex39", Origin::Centroid).unwrap();
+    let counts: Vec<usize> = match std::env::var("FORMCAGE_BENCH_VERTICES") {
+        Ok(s) => s.split(',').map(|t| t.parse().unwrap()).collect(),
+        Err(_) => vec![1000, 10_000],
+    };
+    let mut grids = vec![(512, 720), (2048, 2048)];
+    if std::env::var("FORMCAGE_BENCH_GRIDS").is_ok_and(|s| s.contains("4096")) {
+        grids.push((4096, 4096));
+    }
+    let mut parts = vec![c39];
+    for &n in &counts {
+        parts.push(shapes::regular(n, 40.0));
+        parts.push(shapes::jagged(n.max(4) & !1, 40.0));
+    }
+    let mut g = c.benchmark_group("surfaces_vs_vertices");
+    g.sample_size(10);
+    g.warm_up_time(Duration::from_millis(300));
+    g.measurement_time(Duration::from_secs(3));
+    for &(nx, nt) in &grids {
+        g.throughput(Throughput::Elements((nx * nt) as u64));
+        for part in &parts {
+            let (lo, hi) = pipeline::default_x_range(part, &gripper);
+            let axes = GridAxes::new(lo, hi, nx, nt).unwrap();
+            let id = BenchmarkId::new(part.name(), format!("{nx}x{nt}"));
+            g.bench_with_input(id, &axes, |b, a| {
+                b.iter(|| cpu::evaluate(part, &gripper, a))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, surfaces);
 criterion_main!(benches);
