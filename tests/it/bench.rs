@@ -198,3 +198,39 @@ fn vertex_axis_reports_every_part() {
     assert_eq!(table.lines().count(), 2 + r.len(), "{table}");
     assert!(table.contains("48x16"), "{table}");
 }
+
+/// `formcage bench --vertices`: the results as JSON on stdout, the table on stderr; a
+/// malformed `--grids` is one line naming it.
+#[test]
+fn bench_vertices_through_the_binary() {
+    let o = formcage_bin()
+        .args([
+            "bench",
+            "--vertices",
+            "60",
+            "--grids",
+            "40x8",
+            "--quick",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let parts: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["part"].as_str().unwrap())
+        .collect();
+    assert_eq!(parts.len(), 3, "{parts:?}");
+    assert!(err.contains("| 40x8 |"), "{err}");
+    let o = formcage_bin()
+        .args(["bench", "--vertices", "60", "--grids", "40"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.lines().count() == 1, "{err}");
+    assert!(err.contains("--grids: '40'"), "{err}");
+}
