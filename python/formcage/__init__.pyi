@@ -53,9 +53,15 @@ Backend = Literal["auto", "cpu", "gpu", "reference"]
 Stroke = Union[None, str, Tuple[float], Tuple[float, Optional[float]], Sequence[Optional[float]]]
 
 def load_part(
-    path: Union[str, "os.PathLike[str]"], origin: Literal["centroid", "file"] = "centroid"
+    path: Union[str, "os.PathLike[str]"],
+    origin: Literal["centroid", "file"] = "centroid",
+    layer: Optional[str] = None,
+    loop: Union[None, int, str] = None,
+    chord_tol: Optional[float] = None,
+    units: Optional[str] = None,
 ) -> Part:
-    """Reads and validates a part file (as --object does)."""
+    """Reads and validates a part file or a DXF or SVG drawing (as --object does, with
+    --layer, --loop, --chord-tol and --units)."""
 
 def surface(
     vertices: Union[Part, npt.ArrayLike],

@@ -241,18 +241,43 @@ pub(crate) fn json_to_py<'py, T: serde::Serialize + ?Sized>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
-/// Reads a part file (as `--object` does) and validates it.
+/// Reads a part file, or a DXF or SVG drawing of its outline (as `--object` does), and
+/// validates it.
 ///
 /// `origin`: "centroid" (the default, as the CLI) puts the area centroid at the origin,
-/// "file" keeps the file's own origin. Returns a `Part`; its warnings (dropped repeated
-/// vertices) are issued as UserWarnings prefixed with the path. A missing or unreadable
+/// "file" keeps the file's own origin. A drawing is read with `layer` (a DXF layer, an SVG
+/// group or element id), `loop` (on a drawing of several outer loops: "largest", a number
+/// from 1, or a DXF handle or SVG id), `chord_tol` (in the drawing's units) and `units`
+/// (of a drawing that has none), as the CLI's --layer, --loop, --chord-tol, --units; a part
+/// file ignores them. Returns a `Part`; its warnings (dropped repeated vertices, ignored
+/// entities) are issued as UserWarnings prefixed with the path. A missing or unreadable
 /// file, a file that is not a part, or an invalid polygon raises `formcage.Error`.
 #[pyfunction]
-#[pyo3(signature = (path, origin = "centroid"))]
-fn load_part(py: Python<'_>, path: PathBuf, origin: &str) -> PyResult<Part> {
+#[pyo3(signature = (path, origin = "centroid", layer = None, r#loop = None, chord_tol = None, units = None))]
+fn load_part(
+    py: Python<'_>,
+    path: PathBuf,
+    origin: &str,
+    layer: Option<String>,
+    r#loop: Option<Bound<'_, PyAny>>,
+    chord_tol: Option<f64>,
+    units: Option<String>,
+) -> PyResult<Part> {
     let origin = parse_origin(origin)?;
+    // loop=3 or loop="3" pick the third loop; loop="2F" the loop of handle 2F.
+    let choice: Option<String> = match r#loop {
+        None => None,
+        Some(v) => Some(match v.extract::<usize>() {
+            Ok(n) => n.to_string(),
+            Err(_) => v.extract::<String>().map_err(|_| {
+                invalid("loop must be 'largest', a number from 1, or a handle or id (a str)")
+            })?,
+        }),
+    };
+    let drawing = jobs::drawing_options(layer, choice.as_deref(), chord_tol, units)
+        .map_err(|e| invalid(format!("loop: {e}")))?;
     let (inner, warnings) = py
-        .detach(|| jobs::load_part(&path, origin))
+        .detach(|| jobs::load_part(&path, origin, &drawing))
         .map_err(lib_err)?;
     for w in &warnings {
         warn(py, w)?;

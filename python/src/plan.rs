@@ -267,7 +267,7 @@ pub fn plan<'py>(
                     invalid("part must be a formcage.Part or a path to a part file, DXF or SVG")
                 })?;
                 let (inner, warnings) = py
-                    .detach(|| jobs::load_part(&path, Origin::Centroid))
+                    .detach(|| jobs::load_part(&path, Origin::Centroid, &Default::default()))
                     .map_err(lib_err)?;
                 for w in &warnings {
                     warn(py, w)?;

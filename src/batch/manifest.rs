@@ -62,6 +62,30 @@ struct PartEntry {
     name: Option<String>,
     /// Restrict this part to these grippers (default: all).
     grippers: Option<Vec<String>>,
+    /// How a drawing is read (as the CLI's --layer, --loop, --chord-tol, --units).
+    layer: Option<String>,
+    #[serde(rename = "loop")]
+    loop_choice: Option<String>,
+    chord_tol: Option<f64>,
+    units: Option<String>,
+    /// "all": every outer loop of the drawing is a part of its own, named
+    /// `NAME-LABEL` (LABEL: the loop's layer, handle or number).
+    loops: Option<String>,
+}
+
+impl PartEntry {
+    fn drawing(&self) -> Result<crate::model::cad::ImportOptions> {
+        crate::jobs::drawing_options(
+            self.layer.clone(),
+            self.loop_choice.as_deref(),
+            self.chord_tol,
+            self.units.clone(),
+        )
+    }
+
+    fn all_loops(&self) -> bool {
+        self.loops.as_deref() == Some("all")
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -189,6 +213,18 @@ impl Manifest {
                     return Err(bad(format!("part '{name}' names unknown gripper '{g}'")));
                 }
             }
+            if let Some(l) = p.loops.as_deref().filter(|&l| l != "all") {
+                return Err(bad(format!(
+                    "part '{name}': loops = \"{l}\"; the one value is \"all\" (one loop: loop = \"largest\", a number or a handle)"
+                )));
+            }
+            if p.all_loops() && p.loop_choice.is_some() {
+                return Err(bad(format!(
+                    "part '{name}' gives both loops = \"all\" and loop; give one"
+                )));
+            }
+            p.drawing()
+                .map_err(|e| bad(format!("part '{name}': loop: {e}")))?;
         }
         Ok(Manifest {
             path: path.to_path_buf(),
@@ -215,21 +251,63 @@ impl Manifest {
     pub fn jobs(&self) -> Result<Vec<Job>> {
         let base = self.base();
         let mut jobs = Vec::new();
+        // (entry, name, bytes, part, how it was read: empty for the default)
+        type Entry<'m> = (
+            &'m PartEntry,
+            String,
+            Vec<u8>,
+            std::result::Result<Part, String>,
+            String,
+        );
+        let mut entries: Vec<Entry> = Vec::new();
         for p in &self.file.parts {
-            let pname = part_name(p);
             let ppath = base.join(&p.file);
+            let drawing = p.drawing()?;
             // Read through the limited reader (a FIFO, a device or a huge file is refused
             // before anything is read), for the hash and then the part.
-            let (part_bytes, part) =
-                match crate::input::read_bytes(&ppath, crate::input::MAX_TEXT_BYTES) {
-                    Ok(bytes) => {
-                        let part = crate::jobs::load_part(&ppath, Origin::Centroid)
-                            .map(|(part, _)| part)
-                            .map_err(|e| e.to_string());
-                        (bytes, part)
+            let bytes = match crate::input::read_bytes(&ppath, crate::input::MAX_TEXT_BYTES) {
+                Ok(b) => b,
+                Err(e) => {
+                    entries.push((
+                        p,
+                        part_name(p),
+                        Vec::new(),
+                        Err(e.to_string()),
+                        String::new(),
+                    ));
+                    continue;
+                }
+            };
+            // Only options that are given enter the hash, so that the jobs of entries
+            // without them keep their hashes.
+            let how = if drawing == Default::default() && p.loops.is_none() {
+                String::new()
+            } else {
+                format!("{:?}{:?}", drawing, p.loops)
+            };
+            if !p.all_loops() {
+                let part = crate::jobs::load_part(&ppath, Origin::Centroid, &drawing)
+                    .map(|(part, _)| part)
+                    .map_err(|e| e.to_string());
+                entries.push((p, part_name(p), bytes, part, how));
+                continue;
+            }
+            match crate::jobs::load_parts_all(&ppath, Origin::Centroid, &drawing) {
+                Ok(parts) => {
+                    let stem = stem_of(&p.file);
+                    for (part, _) in parts {
+                        // The loop's label after the file's stem, under the entry's name.
+                        let suffix = part.name().strip_prefix(stem.as_str()).unwrap_or("");
+                        let name = format!("{}{suffix}", part_name(p));
+                        let how = format!("{how}{name}");
+                        entries.push((p, name, bytes.clone(), Ok(part), how));
                     }
-                    Err(e) => (Vec::new(), Err(e.to_string())),
-                };
+                }
+                Err(e) => entries.push((p, part_name(p), bytes, Err(e.to_string()), how)),
+            }
+        }
+        let names = crate::output::names::unique_components(entries.iter().map(|e| e.1.as_str()));
+        for ((p, _, part_bytes, part, how), pname) in entries.iter().zip(names) {
             for g in &self.file.grippers {
                 if p.grippers
                     .as_ref()
@@ -244,7 +322,10 @@ impl Manifest {
                     // A new version may compute other results from the same inputs: an
                     // upgrade re-runs every job.
                     h.write(env!("CARGO_PKG_VERSION").as_bytes());
-                    h.write(&part_bytes);
+                    h.write(part_bytes);
+                    if !how.is_empty() {
+                        h.write(how.as_bytes());
+                    }
                     h.write(gripper_src.as_bytes());
                     h.write(
                         format!(
@@ -350,12 +431,14 @@ impl Manifest {
 const MISSING_GRIPPER: &str = "give file = \"GRIPPER.toml\" or fingers = [F1, F2, F3, F4]";
 
 fn part_name(p: &PartEntry) -> String {
-    p.name.clone().unwrap_or_else(|| {
-        Path::new(&p.file)
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "part".into())
-    })
+    p.name.clone().unwrap_or_else(|| stem_of(&p.file))
+}
+
+fn stem_of(file: &str) -> String {
+    Path::new(file)
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "part".into())
 }
 
 /// FNV-1a, 64 bit: a stable hash of a job's inputs (std's hasher is not stable across

@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::model::cad::{self, ImportOptions};
 use crate::model::{GridAxes, Gripper, Origin, Part, Stroke};
 use crate::pipeline;
 
@@ -17,16 +18,63 @@ pub fn parse_origin(origin: &str) -> Result<Origin> {
     }
 }
 
-/// Reads and validates a part file or a DXF or SVG drawing of its outline; returns the
+/// Reads and validates a part file or a DXF or SVG drawing of its outline (read with
+/// `drawing`: layer, loop, chord tolerance, units; a part file ignores them); returns the
 /// part and its warnings, each prefixed with the path, for the front end to issue.
-pub fn load_part(path: &Path, origin: Origin) -> Result<(Part, Vec<String>)> {
-    let part = Part::load(path, origin)?;
-    let warnings = part
-        .warnings()
+pub fn load_part(
+    path: &Path,
+    origin: Origin,
+    drawing: &ImportOptions,
+) -> Result<(Part, Vec<String>)> {
+    let part = Part::load_with(path, origin, drawing)?;
+    let warnings = prefixed(path, part.warnings());
+    Ok((part, warnings))
+}
+
+/// How a request reads a drawing: the options of every front end (flags, manifest keys,
+/// Python keywords) as one [`ImportOptions`], the loop choice parsed
+/// ([`cad::LoopChoice::parse`]).
+pub fn drawing_options(
+    layer: Option<String>,
+    loop_choice: Option<&str>,
+    chord_tol: Option<f64>,
+    units: Option<String>,
+) -> Result<ImportOptions> {
+    Ok(ImportOptions {
+        chord_tol,
+        layer,
+        loop_choice: loop_choice.map(cad::LoopChoice::parse).transpose()?,
+        units,
+    })
+}
+
+fn prefixed(path: &Path, warnings: &[String]) -> Vec<String> {
+    warnings
         .iter()
         .map(|w| format!("{}: {w}", path.display()))
-        .collect();
-    Ok((part, warnings))
+        .collect()
+}
+
+/// Every outer loop of a drawing as its own part (a sheet of parts: [`cad::read_outlines`],
+/// named `STEM-LABEL`), each with its warnings; a part file is its one part.
+pub fn load_parts_all(
+    path: &Path,
+    origin: Origin,
+    drawing: &ImportOptions,
+) -> Result<Vec<(Part, Vec<String>)>> {
+    let bytes = crate::input::read_bytes(path, crate::input::MAX_TEXT_BYTES)?;
+    if cad::Format::detect(path, &bytes) == cad::Format::Json {
+        return load_part(path, origin, drawing).map(|p| vec![p]);
+    }
+    let format = cad::Format::detect(path, &bytes);
+    cad::read_outlines(path, &bytes, format, drawing)?
+        .iter()
+        .map(|o| {
+            let part = Part::from_outline(o, path, origin)?;
+            let warnings = prefixed(path, part.warnings());
+            Ok((part, warnings))
+        })
+        .collect()
 }
 
 /// A gripper as a request gives it: a file, inline values, or a file whose values the

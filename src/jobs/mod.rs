@@ -16,7 +16,9 @@ pub mod inputs;
 pub mod options;
 
 pub use crate::pipeline::Need;
-pub use inputs::{load_part, parse_origin, GripperSpec, Inputs, Job};
+pub use inputs::{
+    drawing_options, load_part, load_parts_all, parse_origin, GripperSpec, Inputs, Job,
+};
 pub use options::{analyze_options, at_least_one, gpu_options, plan_options, verify_options};
 
 /// How a front end names its options in messages.

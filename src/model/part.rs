@@ -273,10 +273,7 @@ impl Part {
         )
         .map_err(|fault| Error::Format {
             path: path.to_path_buf(),
-            message: format!(
-                "the outer loop {} (flattened within {:e}) is not a valid polygon: {fault}",
-                outline.entity, outline.chord_tol
-            ),
+            message: cad::describe_fault(outline, &fault),
         })?;
         part.warnings.splice(0..0, outline.warnings.iter().cloned());
         Ok(part)

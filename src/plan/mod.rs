@@ -419,6 +419,8 @@ pub fn stage(
         chord_tol: planned.plan.contour.simplify_px * scale.mm_per_px([0.0, 0.0]),
         ignored: vec![],
         warnings: vec![],
+        sources: vec!["the image's contour".into()],
+        edge_source: vec![0; planned.contour_mm.len()],
     };
     let text = crate::model::cad::part_json(&outline, image_path);
     files.push(set.stage(PART_JSON, |w| w.write_all(text.as_bytes()))?);

@@ -62,6 +62,22 @@ pub enum Cmd {
 pub struct ImportArgs {
     /// The drawing: PART.dxf or PART.svg.
     pub drawing: PathBuf,
+    #[command(flatten)]
+    pub read: DrawingArgs,
+    /// Every outer loop as its own part file, written together into the folder --out
+    /// (default: the drawing's name), named by layer, handle or number.
+    #[arg(long, conflicts_with = "loop")]
+    pub all: bool,
+    /// The part file to write (default: the drawing's name with .json); with --all, the
+    /// folder.
+    #[arg(long, value_name = "PART.json")]
+    pub out: Option<PathBuf>,
+}
+
+/// How a drawing (DXF, SVG) is read: every command that takes a part takes these; a part
+/// file ignores them.
+#[derive(Args, Clone, Default)]
+pub struct DrawingArgs {
     /// Largest distance between a curve and its polygon, in the drawing's units
     /// (default: 1e-4 of the outline's diameter).
     #[arg(long, value_name = "T")]
@@ -69,9 +85,28 @@ pub struct ImportArgs {
     /// Only the entities on this DXF layer (SVG: inside the group or path with this id).
     #[arg(long, value_name = "NAME")]
     pub layer: Option<String>,
-    /// The part file to write (default: the drawing's name with .json).
-    #[arg(long, value_name = "PART.json")]
-    pub out: Option<PathBuf>,
+    /// The outer loop that is the part, on a drawing of several: largest, its number N
+    /// (from 1, in drawing order), or a DXF handle or SVG id of one of its entities
+    /// (id:TEXT for one made of digits).
+    #[arg(long = "loop", value_name = "largest|N|HANDLE")]
+    pub loop_choice: Option<String>,
+    /// The units of a drawing that has none (DXF $INSUNITS 0; SVG width without a unit:
+    /// one user unit is one of these).
+    #[arg(long, value_name = "mm|in|...")]
+    pub units: Option<String>,
+}
+
+impl DrawingArgs {
+    /// The flags as the job layer's drawing options.
+    pub fn options(&self) -> Result<formcage::model::cad::ImportOptions> {
+        jobs::drawing_options(
+            self.layer.clone(),
+            self.loop_choice.as_deref(),
+            self.chord_tol,
+            self.units.clone(),
+        )
+        .context("--loop")
+    }
 }
 
 #[derive(Args)]
@@ -119,6 +154,8 @@ pub struct PartArgs {
     /// drawing of its outline (see `formcage import`).
     #[arg(long, value_name = "PART.json|dxf|svg")]
     pub object: Option<PathBuf>,
+    #[command(flatten)]
+    pub read: DrawingArgs,
     #[command(flatten)]
     pub gripper: GripperArgs,
     /// Object frame origin: the area centroid, or the file's own origin.
@@ -322,9 +359,12 @@ pub struct AdjustArgs {
 
 #[derive(Args)]
 pub struct DesignArgs {
-    /// The parts (JSON files).
-    #[arg(long, num_args = 1.., required = true, value_name = "PART.json")]
+    /// The parts (part files, or DXF or SVG drawings).
+    #[arg(long, num_args = 1.., required = true, value_name = "PART.json|dxf|svg")]
     pub objects: Vec<PathBuf>,
+    /// How the drawings among them are read (the same for each).
+    #[command(flatten)]
+    pub read: DrawingArgs,
     /// Finger spacing range on a plate, MIN:MAX (default: 0.1 to 1.6 of the largest part radius).
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     pub spacing: Option<String>,
@@ -378,7 +418,7 @@ impl PartArgs {
             .object
             .as_ref()
             .context("give the part with --object PART.json")?;
-        let (part, warnings) = jobs::load_part(object, origin)?;
+        let (part, warnings) = jobs::load_part(object, origin, &self.read.options()?)?;
         for w in warnings {
             eprintln!("warning: {w}");
         }

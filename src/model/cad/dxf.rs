@@ -3,14 +3,13 @@
 //! the header's `$INSUNITS`. Entities are seen from +Z: those whose extrusion direction is
 //! -Z (mirrored object coordinates) are mirrored back, any other tilt is refused.
 
-use std::collections::BTreeMap;
 use std::f64::consts::PI;
 
 use ::dxf::entities::{EntityType, Polyline};
 use ::dxf::enums::Units;
 use ::dxf::{Point, Vector};
 
-use super::flatten::{BSpline, Piece, Seg};
+use super::flatten::{BSpline, Seg};
 use super::Drawing;
 
 /// The unit label of `$INSUNITS`, `None` when the drawing is unitless.
@@ -44,7 +43,7 @@ fn unit_name(u: Units) -> Option<&'static str> {
     })
 }
 
-fn kind(e: &EntityType) -> String {
+pub(crate) fn kind(e: &EntityType) -> String {
     match e {
         EntityType::Arc(_) => "ARC".into(),
         EntityType::Circle(_) => "CIRCLE".into(),
@@ -54,20 +53,28 @@ fn kind(e: &EntityType) -> String {
         EntityType::LwPolyline(_) => "LWPOLYLINE".into(),
         EntityType::Polyline(_) => "POLYLINE".into(),
         EntityType::Spline(_) => "SPLINE".into(),
-        // The crate's variant name: "Text(...)" -> "TEXT".
+        // The crate's variant name: "Text(...)" -> "TEXT", but for those whose DXF name
+        // is another word.
         other => {
             let d = format!("{other:?}");
-            d.split(['(', ' ', '{'])
-                .next()
-                .unwrap_or("entity")
-                .to_ascii_uppercase()
+            let v = d.split(['(', ' ', '{']).next().unwrap_or("entity");
+            match v {
+                "Face3D" => "3DFACE".into(),
+                "Solid3D" => "3DSOLID".into(),
+                "ProxyEntity" => "ACAD_PROXY_ENTITY".into(),
+                "AttributeDefinition" => "ATTDEF".into(),
+                "Attribute" => "ATTRIB".into(),
+                "ModelPoint" => "POINT".into(),
+                _ if v.ends_with("Dimension") => "DIMENSION".into(),
+                _ => v.to_ascii_uppercase(),
+            }
         }
     }
 }
 
 /// +1 for entities seen from +Z, -1 for those drawn with extrusion -Z (their object
 /// coordinates are mirrored in x).
-fn facing(n: &Vector, entity: &str) -> Result<f64, String> {
+pub(crate) fn facing(n: &Vector, entity: &str) -> Result<f64, String> {
     let len = (n.x * n.x + n.y * n.y + n.z * n.z).sqrt();
     if len > 0.0 && n.x.abs() <= 1e-9 * len && n.y.abs() <= 1e-9 * len {
         return Ok(n.z.signum());
@@ -78,7 +85,7 @@ fn facing(n: &Vector, entity: &str) -> Result<f64, String> {
     ))
 }
 
-fn finite(p: [f64; 2], entity: &str) -> Result<[f64; 2], String> {
+pub(crate) fn finite(p: [f64; 2], entity: &str) -> Result<[f64; 2], String> {
     if p[0].is_finite() && p[1].is_finite() {
         Ok(p)
     } else {
@@ -91,7 +98,7 @@ fn finite(p: [f64; 2], entity: &str) -> Result<[f64; 2], String> {
 
 /// An arc given in object coordinates (counter-clockwise about the extrusion), in world
 /// coordinates seen from +Z (`s` = -1 mirrors x and so the sense).
-fn arc(c: [f64; 2], r: f64, a0: f64, sweep: f64, s: f64) -> Seg {
+pub(crate) fn arc(c: [f64; 2], r: f64, a0: f64, sweep: f64, s: f64) -> Seg {
     let (c, a0, sweep) = if s < 0.0 {
         ([-c[0], c[1]], PI - a0, -sweep)
     } else {
@@ -135,7 +142,7 @@ fn bulge_seg(p: [f64; 2], q: [f64; 2], b: f64, s: f64) -> Seg {
 
 /// The segments of a polyline's vertices (location, bulge); a non-finite bulge (which had
 /// been read as a straight edge) is refused, naming the entity and the vertex.
-fn vertices_to_segs(
+pub(crate) fn vertices_to_segs(
     v: &[([f64; 2], f64)],
     closed: bool,
     s: f64,
@@ -161,7 +168,7 @@ fn vertices_to_segs(
 /// Refuses a non-finite angle (or ellipse parameter) of `entity`, naming it: a NaN
 /// angle had made the arc's ends NaN, and the message blamed the entity it failed to
 /// meet.
-fn finite_angles(entity: &str, what: &str, a: f64, b: f64) -> Result<(), String> {
+pub(crate) fn finite_angles(entity: &str, what: &str, a: f64, b: f64) -> Result<(), String> {
     if a.is_finite() && b.is_finite() {
         Ok(())
     } else {
@@ -198,171 +205,150 @@ fn polyline(p: &Polyline, entity: &str) -> Result<Option<Vec<Seg>>, String> {
     Ok(Some(vertices_to_segs(&v, p.is_closed(), s, entity)?))
 }
 
-pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String> {
+/// The curves of one entity in its own (object or block) coordinates seen from +Z, `None`
+/// for an entity that is not an outline (INSERTs are expanded by the caller).
+pub(crate) fn entity_segs(e: &EntityType, entity: &str) -> Result<Option<Vec<Seg>>, String> {
+    Ok(match e {
+        EntityType::Line(l) => {
+            let (a, b) = (finite(xy(&l.p1), entity)?, finite(xy(&l.p2), entity)?);
+            (a != b).then(|| vec![Seg::Line(a, b)])
+        }
+        EntityType::Arc(a) => {
+            let s = facing(&a.normal, entity)?;
+            let c = finite(xy(&a.center), entity)?;
+            radius(a.radius, entity)?;
+            finite_angles(entity, "start and end angles", a.start_angle, a.end_angle)?;
+            let mut sweep = (a.end_angle - a.start_angle).rem_euclid(360.0);
+            if sweep == 0.0 {
+                sweep = 360.0;
+            }
+            Some(vec![arc(
+                c,
+                a.radius,
+                a.start_angle.to_radians(),
+                sweep.to_radians(),
+                s,
+            )])
+        }
+        EntityType::Circle(ci) => {
+            let s = facing(&ci.normal, entity)?;
+            let c = finite(xy(&ci.center), entity)?;
+            radius(ci.radius, entity)?;
+            let mut seg = arc(c, ci.radius, 0.0, 2.0 * PI, s);
+            // Exactly closed.
+            if let Seg::Arc { from, to, .. } = &mut seg {
+                *to = *from;
+            }
+            Some(vec![seg])
+        }
+        EntityType::Ellipse(el) => {
+            let nz = facing(&el.normal, entity)?;
+            let c = finite(xy(&el.center), entity)?;
+            let major = finite([el.major_axis.x, el.major_axis.y], entity)?;
+            let ratio = el.minor_axis_ratio;
+            if !(ratio.is_finite() && ratio > 0.0 && major[0].hypot(major[1]) > 0.0) {
+                return Err(format!("{entity} has a degenerate axis"));
+            }
+            // minor = ratio (normal x major).
+            let minor = [-nz * ratio * major[1], nz * ratio * major[0]];
+            finite_angles(
+                entity,
+                "start and end parameters",
+                el.start_parameter,
+                el.end_parameter,
+            )?;
+            let mut sweep = (el.end_parameter - el.start_parameter).rem_euclid(2.0 * PI);
+            if sweep == 0.0 {
+                sweep = 2.0 * PI;
+            }
+            Some(vec![Seg::Ellipse {
+                c,
+                major,
+                minor,
+                t0: el.start_parameter,
+                sweep,
+            }])
+        }
+        EntityType::LwPolyline(p) => {
+            let s = facing(&p.extrusion_direction, entity)?;
+            let v = p
+                .vertices
+                .iter()
+                .map(|v| Ok((finite([v.x, v.y], entity)?, v.bulge)))
+                .collect::<Result<Vec<_>, String>>()?;
+            Some(vertices_to_segs(&v, p.is_closed(), s, entity)?)
+        }
+        EntityType::Polyline(p) => polyline(p, entity)?,
+        EntityType::Spline(sp) => {
+            if sp.control_points.is_empty() {
+                return Err(format!(
+                    "{entity} has {} fit points and no control points; formcage reads splines by their control points (save the drawing with them)",
+                    sp.fit_points.len()
+                ));
+            }
+            let ctrl = sp
+                .control_points
+                .iter()
+                .map(|p| finite(xy(p), entity))
+                .collect::<Result<Vec<_>, String>>()?;
+            let degree = usize::try_from(sp.degree_of_curve).unwrap_or(0);
+            let b = BSpline::new(
+                degree,
+                sp.knot_values.clone(),
+                ctrl,
+                sp.weight_values.clone(),
+            )
+            .map_err(|m| format!("{entity} {m}"))?;
+            Some(vec![Seg::Spline(b)])
+        }
+        _ => None,
+    })
+}
+
+/// Reads a DXF drawing's model space: its entities, the blocks its INSERTs reference
+/// (expanded: [`super::dxf_walk`]), HATCH boundaries (used when nothing else is drawn) and
+/// the units (`units`: the override of a unitless drawing).
+pub(crate) fn read(
+    bytes: &[u8],
+    layer: Option<&str>,
+    units_override: Option<&str>,
+) -> Result<Drawing, String> {
     check_memory(bytes, crate::model::grid::available_memory() / 4 * 3)?;
     let d = ::dxf::Drawing::load(&mut &bytes[..]).map_err(|e| format!("not a DXF drawing: {e}"))?;
     let mut warnings = Vec::new();
-    let units = match unit_name(d.header.default_drawing_units) {
-        Some(u) => u.to_string(),
-        None if raw_insunits(bytes).is_some_and(|c| c != 0) => {
+    let units = match (unit_name(d.header.default_drawing_units), units_override) {
+        (Some(u), None) => u.to_string(),
+        (Some(u), Some(o)) if o == u => u.to_string(),
+        (Some(u), Some(o)) => {
+            return Err(format!(
+                "the drawing's units are {u} ($INSUNITS); the units override ({o}) applies only to unitless drawings"
+            ))
+        }
+        (None, Some(o)) => o.to_string(),
+        (None, None) if raw_insunits(bytes).is_some_and(|c| c != 0) => {
             let code = raw_insunits(bytes).unwrap_or(0);
             warnings.push(format!(
-                "the drawing's $INSUNITS {code} is not a DXF unit code (0 to 24): the coordinates are used as drawn, unitless"
+                "the drawing's $INSUNITS {code} is not a DXF unit code (0 to 24): the coordinates are used as drawn, unitless (give the units with --units)"
             ));
             "unitless".to_string()
         }
-        None => {
+        (None, None) => {
             warnings.push(
-                "the drawing has no units ($INSUNITS is 0, unitless): the coordinates are used as drawn"
+                "the drawing has no units ($INSUNITS is 0, unitless): the coordinates are used as drawn (give the units with --units)"
                     .to_string(),
             );
             "unitless".to_string()
         }
     };
-    let mut pieces = Vec::new();
-    let mut ignored: BTreeMap<String, usize> = BTreeMap::new();
-    let mut layers: BTreeMap<String, usize> = BTreeMap::new();
-    for (index, e) in d.entities().enumerate() {
-        if e.common.is_in_paper_space {
-            continue;
-        }
-        *layers.entry(e.common.layer.clone()).or_default() += 1;
-        if layer.is_some_and(|l| l != e.common.layer) {
-            continue;
-        }
-        let k = kind(&e.specific);
-        let entity = if e.common.handle.is_empty() {
-            format!("{k} (entity {index}, no handle)")
-        } else {
-            format!("{k} (handle {})", e.common.handle.as_string())
-        };
-        let segs: Option<Vec<Seg>> = match &e.specific {
-            EntityType::Line(l) => {
-                let (a, b) = (finite(xy(&l.p1), &entity)?, finite(xy(&l.p2), &entity)?);
-                (a != b).then(|| vec![Seg::Line(a, b)])
-            }
-            EntityType::Arc(a) => {
-                let s = facing(&a.normal, &entity)?;
-                let c = finite(xy(&a.center), &entity)?;
-                radius(a.radius, &entity)?;
-                finite_angles(&entity, "start and end angles", a.start_angle, a.end_angle)?;
-                let mut sweep = (a.end_angle - a.start_angle).rem_euclid(360.0);
-                if sweep == 0.0 {
-                    sweep = 360.0;
-                }
-                Some(vec![arc(
-                    c,
-                    a.radius,
-                    a.start_angle.to_radians(),
-                    sweep.to_radians(),
-                    s,
-                )])
-            }
-            EntityType::Circle(ci) => {
-                let s = facing(&ci.normal, &entity)?;
-                let c = finite(xy(&ci.center), &entity)?;
-                radius(ci.radius, &entity)?;
-                let mut seg = arc(c, ci.radius, 0.0, 2.0 * PI, s);
-                // Exactly closed.
-                if let Seg::Arc { from, to, .. } = &mut seg {
-                    *to = *from;
-                }
-                Some(vec![seg])
-            }
-            EntityType::Ellipse(el) => {
-                let nz = facing(&el.normal, &entity)?;
-                let c = finite(xy(&el.center), &entity)?;
-                let major = finite([el.major_axis.x, el.major_axis.y], &entity)?;
-                let ratio = el.minor_axis_ratio;
-                if !(ratio.is_finite() && ratio > 0.0 && major[0].hypot(major[1]) > 0.0) {
-                    return Err(format!("{entity} has a degenerate axis"));
-                }
-                // minor = ratio (normal x major).
-                let minor = [-nz * ratio * major[1], nz * ratio * major[0]];
-                finite_angles(
-                    &entity,
-                    "start and end parameters",
-                    el.start_parameter,
-                    el.end_parameter,
-                )?;
-                let mut sweep = (el.end_parameter - el.start_parameter).rem_euclid(2.0 * PI);
-                if sweep == 0.0 {
-                    sweep = 2.0 * PI;
-                }
-                Some(vec![Seg::Ellipse {
-                    c,
-                    major,
-                    minor,
-                    t0: el.start_parameter,
-                    sweep,
-                }])
-            }
-            EntityType::LwPolyline(p) => {
-                let s = facing(&p.extrusion_direction, &entity)?;
-                let v = p
-                    .vertices
-                    .iter()
-                    .map(|v| Ok((finite([v.x, v.y], &entity)?, v.bulge)))
-                    .collect::<Result<Vec<_>, String>>()?;
-                Some(vertices_to_segs(&v, p.is_closed(), s, &entity)?)
-            }
-            EntityType::Polyline(p) => polyline(p, &entity)?,
-            EntityType::Spline(sp) => {
-                if sp.control_points.is_empty() {
-                    return Err(format!(
-                        "{entity} has {} fit points and no control points; formcage reads splines by their control points (save the drawing with them)",
-                        sp.fit_points.len()
-                    ));
-                }
-                let ctrl = sp
-                    .control_points
-                    .iter()
-                    .map(|p| finite(xy(p), &entity))
-                    .collect::<Result<Vec<_>, String>>()?;
-                let degree = usize::try_from(sp.degree_of_curve).unwrap_or(0);
-                let b = BSpline::new(
-                    degree,
-                    sp.knot_values.clone(),
-                    ctrl,
-                    sp.weight_values.clone(),
-                )
-                .map_err(|m| format!("{entity} {m}"))?;
-                Some(vec![Seg::Spline(b)])
-            }
-            _ => None,
-        };
-        match segs {
-            Some(segs) if !segs.is_empty() => pieces.push(Piece { entity, segs }),
-            Some(_) => {}
-            None => *ignored.entry(k).or_default() += 1,
-        }
-    }
-    if let Some(l) = layer {
-        if !layers.contains_key(l) {
-            let names: Vec<&str> = layers.keys().map(String::as_str).collect();
-            return Err(format!(
-                "no entity on layer '{l}' (the layers with entities: {})",
-                names.join(", ")
-            ));
-        }
-    }
-    if !ignored.is_empty() {
-        let list: Vec<String> = ignored.iter().map(|(k, n)| format!("{n} {k}")).collect();
-        let inserts = if ignored.contains_key("INSERT") {
-            " (block references are not expanded: explode them in the CAD program)"
-        } else {
-            ""
-        };
-        warnings.push(format!(
-            "entities that are not outlines were ignored: {}{inserts}",
-            list.join(", ")
-        ));
-    }
-    Ok(Drawing {
-        pieces,
-        units,
-        warnings,
-    })
+    let raw = super::dxf_raw::scan(bytes);
+    let mut walk = super::dxf_walk::Walk::new(&d, &raw, layer);
+    walk.model_space(&d)?;
+    walk.finish(layer, warnings)
+        .map(|(pieces, warnings)| Drawing {
+            pieces,
+            units,
+            warnings,
+        })
 }
 
 /// The value of `$INSUNITS` as written in a text DXF's header (the `dxf` crate reads a
@@ -426,7 +412,7 @@ fn count_records(bytes: &[u8]) -> u64 {
     count
 }
 
-fn radius(r: f64, entity: &str) -> Result<(), String> {
+pub(crate) fn radius(r: f64, entity: &str) -> Result<(), String> {
     if r.is_finite() && r > 0.0 {
         Ok(())
     } else {

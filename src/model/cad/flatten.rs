@@ -143,11 +143,141 @@ impl BSpline {
 }
 
 /// A curve made of segments end to end, named after the entity it came from.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Piece {
     /// "LWPOLYLINE (handle 2F)", "element id=\"slot\""...
     pub entity: String,
     pub segs: Vec<Seg>,
+    /// What `--loop` may name it by: the entity's DXF handle or SVG id, then the
+    /// handles of the INSERTs it was expanded from, innermost first (empty: no name).
+    pub ids: Vec<String>,
+    /// The DXF layer it lies on (after a block's layer-0 entities inherit their INSERT's
+    /// layer); empty for SVG.
+    pub layer: String,
+}
+
+/// An affine map of the plane, `p -> m p + t` (`m` row-major).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Affine {
+    pub m: [[f64; 2]; 2],
+    pub t: [f64; 2],
+}
+
+impl Affine {
+    pub const IDENTITY: Affine = Affine {
+        m: [[1.0, 0.0], [0.0, 1.0]],
+        t: [0.0, 0.0],
+    };
+
+    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+        [
+            self.m[0][0] * p[0] + self.m[0][1] * p[1] + self.t[0],
+            self.m[1][0] * p[0] + self.m[1][1] * p[1] + self.t[1],
+        ]
+    }
+
+    fn linear(&self, v: [f64; 2]) -> [f64; 2] {
+        [
+            self.m[0][0] * v[0] + self.m[0][1] * v[1],
+            self.m[1][0] * v[0] + self.m[1][1] * v[1],
+        ]
+    }
+
+    /// `self` after `inner`: p -> self(inner(p)).
+    pub fn then_inner(&self, inner: &Affine) -> Affine {
+        let a = &self.m;
+        let b = &inner.m;
+        Affine {
+            m: [
+                [
+                    a[0][0] * b[0][0] + a[0][1] * b[1][0],
+                    a[0][0] * b[0][1] + a[0][1] * b[1][1],
+                ],
+                [
+                    a[1][0] * b[0][0] + a[1][1] * b[1][0],
+                    a[1][0] * b[0][1] + a[1][1] * b[1][1],
+                ],
+            ],
+            t: self.apply(inner.t),
+        }
+    }
+
+    pub fn det(&self) -> f64 {
+        self.m[0][0] * self.m[1][1] - self.m[0][1] * self.m[1][0]
+    }
+
+    /// Whether the map is a rotation, reflection or uniform scale (circles stay circles),
+    /// to 1e-12 relative.
+    fn is_similarity(&self) -> bool {
+        let c0 = [self.m[0][0], self.m[1][0]];
+        let c1 = [self.m[0][1], self.m[1][1]];
+        let (n0, n1) = (c0[0].hypot(c0[1]), c1[0].hypot(c1[1]));
+        let dot = c0[0] * c1[0] + c0[1] * c1[1];
+        (n0 - n1).abs() <= 1e-12 * n0.max(n1) && dot.abs() <= 1e-12 * n0 * n1
+    }
+}
+
+impl Seg {
+    /// The curve under `a` (an arc stays an arc under a similarity, and becomes an
+    /// ellipse arc under any other map; B-splines and Beziers map by their control
+    /// points, which is exact for affine maps).
+    pub fn mapped(&self, a: &Affine) -> Seg {
+        match self {
+            Seg::Line(p, q) => Seg::Line(a.apply(*p), a.apply(*q)),
+            Seg::Arc {
+                c,
+                r,
+                a0,
+                sweep,
+                from,
+                to,
+            } => {
+                if a.is_similarity() {
+                    let s = a.det().signum();
+                    let d = a.linear([a0.cos(), a0.sin()]);
+                    let r2 = r * a.linear([1.0, 0.0])[0].hypot(a.linear([1.0, 0.0])[1]);
+                    Seg::Arc {
+                        c: a.apply(*c),
+                        r: r2,
+                        a0: d[1].atan2(d[0]),
+                        sweep: s * sweep,
+                        from: a.apply(*from),
+                        to: a.apply(*to),
+                    }
+                } else {
+                    Seg::Ellipse {
+                        c: a.apply(*c),
+                        major: a.linear([*r, 0.0]),
+                        minor: a.linear([0.0, *r]),
+                        t0: *a0,
+                        sweep: *sweep,
+                    }
+                }
+            }
+            Seg::Quad(p) => Seg::Quad(p.map(|q| a.apply(q))),
+            Seg::Cubic(p) => Seg::Cubic(p.map(|q| a.apply(q))),
+            Seg::Ellipse {
+                c,
+                major,
+                minor,
+                t0,
+                sweep,
+            } => Seg::Ellipse {
+                c: a.apply(*c),
+                major: a.linear(*major),
+                minor: a.linear(*minor),
+                t0: *t0,
+                sweep: *sweep,
+            },
+            Seg::Spline(s) => {
+                let mut s = s.clone();
+                for q in &mut s.ctrl {
+                    *q = a.apply(*q);
+                }
+                Seg::Spline(s)
+            }
+        }
+    }
 }
 
 impl Seg {
@@ -315,19 +445,30 @@ impl Seg {
             }
             Seg::Spline(s) => {
                 let (a, b) = s.domain();
-                let mut ts: Vec<f64> = s.knots[s.degree..=s.ctrl.len()].to_vec();
-                ts.dedup();
-                debug_assert!(ts[0] == a && ts[ts.len() - 1] == b);
-                // Each knot span split in four before measuring: a span of a cubic can
-                // curve back within itself.
-                let mut fine = Vec::with_capacity(4 * ts.len());
-                for w in ts.windows(2) {
-                    for k in 0..4 {
-                        fine.push(w[0] + (w[1] - w[0]) * k as f64 / 4.0);
+                let mut knots: Vec<f64> = s.knots[s.degree..=s.ctrl.len()].to_vec();
+                knots.dedup();
+                debug_assert!(knots[0] == a && knots[knots.len() - 1] == b);
+                // Intervals may span many knot spans, so the vertex count follows the
+                // tolerance rather than the knot count (a fitted spline of 200 spans had
+                // 800 vertices at any tolerance); each interval's error is measured at the
+                // quarter points of every span it covers, where a span of a cubic can curve
+                // back within itself.
+                let ts: Vec<f64> = (0..=4).map(|k| a + (b - a) * k as f64 / 4.0).collect();
+                let probe = |t0: f64, t1: f64, ps: &mut Vec<f64>| {
+                    let i = knots.partition_point(|&k| k <= t0).saturating_sub(1);
+                    for w in knots[i..].windows(2) {
+                        if w[0] >= t1 {
+                            break;
+                        }
+                        for q in 0..4 {
+                            let t = w[0] + (w[1] - w[0]) * q as f64 / 4.0;
+                            if t > t0 && t < t1 {
+                                ps.push(t);
+                            }
+                        }
                     }
-                }
-                fine.push(b);
-                adaptive(&|t| s.point(t), &fine, tol, out, budget)?;
+                };
+                adaptive_probed(&|t| s.point(t), &ts, tol, out, budget, &probe)?;
             }
         }
         Ok(())
@@ -421,14 +562,31 @@ fn adaptive(
     out: &mut Vec<[f64; 2]>,
     budget: usize,
 ) -> Result<(), String> {
+    adaptive_probed(f, ts, tol, out, budget, &|_, _, _| {})
+}
+
+/// [`adaptive`] measuring each interval's error also at the parameters `probe` adds
+/// (those strictly inside the interval).
+fn adaptive_probed(
+    f: &dyn Fn(f64) -> [f64; 2],
+    ts: &[f64],
+    tol: f64,
+    out: &mut Vec<[f64; 2]>,
+    budget: usize,
+    probe: &dyn Fn(f64, f64, &mut Vec<f64>),
+) -> Result<(), String> {
     let start = out.len();
+    let mut ps = Vec::new();
     // (t0, t1, depth), processed in order.
     let mut stack: Vec<(f64, f64, u32)> = ts.windows(2).rev().map(|w| (w[0], w[1], 0)).collect();
     while let Some((t0, t1, depth)) = stack.pop() {
         let (p0, p1) = (f(t0), f(t1));
-        let e = [0.25, 0.5, 0.75]
+        ps.clear();
+        ps.extend([0.25, 0.5, 0.75].iter().map(|&s| t0 + (t1 - t0) * s));
+        probe(t0.min(t1), t0.max(t1), &mut ps);
+        let e = ps
             .iter()
-            .map(|&s| seg_dist(f(t0 + (t1 - t0) * s), p0, p1))
+            .map(|&t| seg_dist(f(t), p0, p1))
             .fold(0.0, f64::max);
         if e <= tol || depth >= 40 {
             out.push(p1);
@@ -543,6 +701,44 @@ mod tests {
             worst = worst.max(d);
         }
         assert!(worst <= tol && worst > 0.3 * tol, "{worst}");
+    }
+
+    #[test]
+    fn many_span_splines_follow_the_tolerance_and_stay_within_it() {
+        // A clamped cubic through 200 control points on a gentle wave: its 197 knot
+        // spans had given at least 4 vertices each, whatever the tolerance.
+        let n = 200;
+        let ctrl: Vec<[f64; 2]> = (0..n)
+            .map(|i| {
+                let x = i as f64 / (n - 1) as f64 * 100.0;
+                [x, 5.0 * (x / 30.0).sin()]
+            })
+            .collect();
+        let mut knots = vec![0.0; 4];
+        knots.extend((1..n - 3).map(|k| k as f64));
+        knots.extend([(n - 3) as f64; 4]);
+        let s = BSpline::new(3, knots, ctrl, vec![]).unwrap();
+        let (a, b) = s.domain();
+        let mut counts = Vec::new();
+        for tol in [1e-1, 1e-2, 1e-3] {
+            let seg = Seg::Spline(s.clone());
+            let mut out = vec![seg.start()];
+            seg.flatten(tol, &mut out, usize::MAX).unwrap();
+            let worst = (0..=20_000)
+                .map(|i| {
+                    let q = s.point(a + (b - a) * i as f64 / 20_000.0);
+                    out.windows(2)
+                        .map(|w| seg_dist(q, w[0], w[1]))
+                        .fold(f64::INFINITY, f64::min)
+                })
+                .fold(0.0, f64::max);
+            assert!(worst <= tol, "{tol}: {worst}");
+            counts.push(out.len());
+        }
+        assert!(
+            counts[0] < 100 && counts[0] < counts[1] && counts[1] < counts[2],
+            "{counts:?}"
+        );
     }
 
     #[test]

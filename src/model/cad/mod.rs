@@ -15,12 +15,20 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
+mod cleanup;
 mod dxf;
+mod dxf_raw;
+mod dxf_walk;
+mod faults;
 pub mod flatten;
+mod join;
 mod nesting;
+mod outer;
 mod svg;
 
-pub use flatten::{Piece, Seg};
+pub use dxf_walk::MAX_EXPANDED;
+pub use faults::describe as describe_fault;
+pub use flatten::{Affine, Piece, Seg};
 pub use nesting::comparisons;
 
 /// The default chord tolerance, as a fraction of the outer loop's diameter.
@@ -45,6 +53,63 @@ pub struct ImportOptions {
     /// Only entities on this DXF layer (for SVG: inside the group, or the element, with
     /// this id, as an Inkscape layer's id).
     pub layer: Option<String>,
+    /// Which outer loop is the part when the drawing has several (a sheet of parts);
+    /// `None`: the drawing must have one.
+    pub loop_choice: Option<LoopChoice>,
+    /// The unit of a drawing that has none (a DXF with `$INSUNITS` 0, an SVG whose width
+    /// has no length unit: one user unit is one of these); a drawing with units of its
+    /// own must agree.
+    pub units: Option<String>,
+}
+
+/// `--loop`: an outer loop of a sheet of parts.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum LoopChoice {
+    /// The one of the largest area.
+    Largest,
+    /// The N-th (from 1) in the order of the drawing's entities.
+    Index(usize),
+    /// The one with an entity of this DXF handle (or INSERT handle) or SVG id.
+    Named(String),
+}
+
+impl LoopChoice {
+    /// `largest`, a number N >= 1, `id:TEXT` (a handle or id, even one made of digits),
+    /// or any other text as a handle or id.
+    pub fn parse(s: &str) -> Result<LoopChoice> {
+        let s = s.trim();
+        if s.is_empty() {
+            return Err(Error::Invalid(
+                "the loop choice is empty: give largest, a number from 1, or a DXF handle or SVG id".into(),
+            ));
+        }
+        if s.eq_ignore_ascii_case("largest") {
+            return Ok(LoopChoice::Largest);
+        }
+        if let Some(id) = s.strip_prefix("id:") {
+            return Ok(LoopChoice::Named(id.to_string()));
+        }
+        if s.bytes().all(|b| b.is_ascii_digit()) {
+            return match s.parse::<usize>() {
+                Ok(n) if n >= 1 => Ok(LoopChoice::Index(n)),
+                _ => Err(Error::Invalid(format!(
+                    "loop {s}: loops are numbered from 1 (write id:{s} for the handle {s})"
+                ))),
+            };
+        }
+        Ok(LoopChoice::Named(s.to_string()))
+    }
+}
+
+/// Checks a units label given for a unitless drawing.
+fn check_units(u: &str) -> std::result::Result<(), String> {
+    if !u.is_empty() && u.len() <= 16 && u.chars().all(|c| c.is_ascii_alphanumeric()) {
+        Ok(())
+    } else {
+        Err(format!(
+            "the units '{u}' must be a short name of letters and digits (mm, in, cm, m, ...)"
+        ))
+    }
 }
 
 /// A file's format, from its extension or, failing that, its first bytes.
@@ -109,6 +174,18 @@ pub struct Outline {
     pub ignored: Vec<String>,
     /// Notes about the drawing (ignored loops and entities, missing units).
     pub warnings: Vec<String>,
+    /// The entities of the outer loop, in its order.
+    pub sources: Vec<String>,
+    /// For each edge (vertex k to k + 1) of `vertices`, its entity in `sources`.
+    pub edge_source: Vec<u32>,
+}
+
+impl Outline {
+    /// The entity edge `k` of the polygon was flattened from.
+    pub fn edge_entity(&self, k: usize) -> Option<&str> {
+        let i = *self.edge_source.get(k)? as usize;
+        self.sources.get(i).map(String::as_str)
+    }
 }
 
 /// What a reader hands over: the pieces, the units, notes.
@@ -116,6 +193,57 @@ pub(crate) struct Drawing {
     pub pieces: Vec<Piece>,
     pub units: String,
     pub warnings: Vec<String>,
+}
+
+/// The drawing's loops, classified (the part of reading shared by one outline and all).
+fn read_sheet(
+    path: &Path,
+    bytes: &[u8],
+    format: Format,
+    opts: &ImportOptions,
+) -> Result<outer::Sheet> {
+    let fail = |message: String| Error::Format {
+        path: path.to_path_buf(),
+        message,
+    };
+    if let Some(t) = opts.chord_tol {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(fail(format!(
+                "the chord tolerance {t} must be finite and > 0"
+            )));
+        }
+    }
+    if let Some(u) = &opts.units {
+        check_units(u).map_err(fail)?;
+    }
+    let (layer, units) = (opts.layer.as_deref(), opts.units.as_deref());
+    let drawing = match format {
+        Format::Dxf => dxf::read(bytes, layer, units).map_err(fail)?,
+        Format::Svg => svg::read(bytes, layer, units).map_err(fail)?,
+        Format::Json => {
+            return Err(fail("is a part file, not a drawing".into()));
+        }
+    };
+    // The note on ignored entities stays with a failure: it may say why.
+    let ignored: Vec<String> = drawing
+        .warnings
+        .iter()
+        .filter(|w| w.contains("that are not outlines were ignored"))
+        .cloned()
+        .collect();
+    outer::Sheet::new(drawing, opts.chord_tol).map_err(|m| {
+        if ignored.is_empty() {
+            fail(m)
+        } else {
+            fail(format!("{m} ({})", ignored.join("; ")))
+        }
+    })
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "part".into())
 }
 
 /// Reads the outline of the DXF or SVG drawing `path` (from its `bytes`).
@@ -129,25 +257,45 @@ pub fn read_outline(
         path: path.to_path_buf(),
         message,
     };
-    if let Some(t) = opts.chord_tol {
-        if !(t.is_finite() && t > 0.0) {
-            return Err(fail(format!(
-                "the chord tolerance {t} must be finite and > 0"
-            )));
-        }
-    }
-    let drawing = match format {
-        Format::Dxf => dxf::read(bytes, opts.layer.as_deref()).map_err(fail)?,
-        Format::Svg => svg::read(bytes, opts.layer.as_deref()).map_err(fail)?,
-        Format::Json => {
-            return Err(fail("is a part file, not a drawing".into()));
-        }
+    let sheet = read_sheet(path, bytes, format, opts)?;
+    let o = sheet.choose(opts.loop_choice.as_ref()).map_err(fail)?;
+    sheet.outline(o, stem(path), opts.chord_tol).map_err(fail)
+}
+
+/// Every outer loop of the drawing as its own outline (a sheet of parts), in drawing
+/// order, named `STEM-LABEL` (LABEL: the loop's layer, its entity's handle or id, or its
+/// number: [`outer::Sheet::labels`]); `opts.loop_choice` is not used.
+pub fn read_outlines(
+    path: &Path,
+    bytes: &[u8],
+    format: Format,
+    opts: &ImportOptions,
+) -> Result<Vec<Outline>> {
+    let fail = |message: String| Error::Format {
+        path: path.to_path_buf(),
+        message,
     };
-    let name = path
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "part".into());
-    assemble(drawing, name, opts.chord_tol).map_err(fail)
+    let sheet = read_sheet(path, bytes, format, opts)?;
+    let labels = sheet.labels();
+    let base = stem(path);
+    sheet
+        .outer
+        .iter()
+        .zip(&labels)
+        .map(|(&o, label)| {
+            let name = if sheet.outer.len() == 1 {
+                base.clone()
+            } else {
+                format!("{base}-{label}")
+            };
+            let mut outline = sheet.outline(o, name, opts.chord_tol).map_err(fail)?;
+            // One part of many: the others are not "unused".
+            outline
+                .warnings
+                .retain(|w| !w.ends_with("of the drawing not used"));
+            Ok(outline)
+        })
+        .collect()
 }
 
 /// Reads the file and its outline: the entry for `formcage import`.
@@ -155,6 +303,38 @@ pub fn load_outline(path: &Path, opts: &ImportOptions) -> Result<Outline> {
     let bytes = crate::input::read_bytes(path, crate::input::MAX_TEXT_BYTES)?;
     let format = Format::detect(path, &bytes);
     read_outline(path, &bytes, format, opts)
+}
+
+/// Reads the file and every outer loop of it: `formcage import --all`.
+pub fn load_outlines(path: &Path, opts: &ImportOptions) -> Result<Vec<Outline>> {
+    let bytes = crate::input::read_bytes(path, crate::input::MAX_TEXT_BYTES)?;
+    let format = Format::detect(path, &bytes);
+    read_outlines(path, &bytes, format, opts)
+}
+
+/// A length for messages: 6 significant digits, no trailing zeros, no exponent between
+/// 1e-4 and 1e6.
+pub fn short(x: f64) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let a = x.abs();
+    if (1e-4..1e6).contains(&a) {
+        let digits = (5 - a.log10().floor() as i32).max(0) as usize;
+        let s = format!("{x:.digits$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        };
+        if s == "-0" {
+            "0".into()
+        } else {
+            s
+        }
+    } else {
+        format!("{x:.5e}")
+    }
 }
 
 /// The outline as a part file: name, units, a description naming the drawing, the entity
@@ -189,58 +369,6 @@ pub fn part_json(outline: &Outline, source: &Path) -> String {
     s
 }
 
-/// A loop: pieces in order, each possibly reversed.
-struct Loop {
-    parts: Vec<(usize, bool)>,
-}
-
-impl Loop {
-    fn name(&self, pieces: &[Piece]) -> String {
-        let first = &pieces[self.parts[0].0].entity;
-        match self.parts.len() {
-            1 => first.clone(),
-            n => format!("the chain of {n} entities from {first}"),
-        }
-    }
-
-    /// The loop as a closed polygon (no repeated closing vertex) within `tol`.
-    fn flatten(&self, pieces: &[Piece], tol: f64) -> std::result::Result<Vec<[f64; 2]>, String> {
-        // Each segment ends at a vertex whatever the tolerance: too many of them is no
-        // matter of the tolerance (the message had asked for a larger one on a drawing
-        // of straight lines).
-        let segments: usize = self.parts.iter().map(|&(i, _)| pieces[i].segs.len()).sum();
-        if segments > MAX_VERTICES {
-            return Err(format!(
-                "{} has {} segments, more than the {} vertices an outline may have whatever the chord tolerance",
-                self.name(pieces),
-                nesting::thousands(segments),
-                nesting::thousands(MAX_VERTICES)
-            ));
-        }
-        let mut out: Vec<[f64; 2]> = Vec::new();
-        for &(i, rev) in &self.parts {
-            let mut pts = pieces[i].flatten(tol, MAX_VERTICES.saturating_sub(out.len()))?;
-            if rev {
-                pts.reverse();
-            }
-            // The piece's first point is the previous piece's last (within the join
-            // tolerance): keep one.
-            let skip = usize::from(!out.is_empty());
-            out.extend_from_slice(&pts[skip..]);
-            if out.len() > MAX_VERTICES {
-                return Err(too_many(tol));
-            }
-        }
-        // The last point closes onto the first.
-        out.pop();
-        out.dedup();
-        while out.len() > 1 && out[0] == out[out.len() - 1] {
-            out.pop();
-        }
-        Ok(out)
-    }
-}
-
 pub(crate) fn too_many(tol: f64) -> String {
     format!(
         "the chord tolerance {tol:e} makes more than {MAX_VERTICES} vertices; give a larger --chord-tol"
@@ -264,326 +392,12 @@ fn extent(pieces: &[Piece]) -> f64 {
 }
 
 fn fmt_pt(p: [f64; 2]) -> String {
-    format!("({:.6}, {:.6})", p[0], p[1])
-}
-
-/// Joins the pieces into loops, picks the outer one and flattens it.
-fn assemble(
-    drawing: Drawing,
-    name: String,
-    chord_tol: Option<f64>,
-) -> std::result::Result<Outline, String> {
-    let Drawing {
-        pieces,
-        units,
-        mut warnings,
-    } = drawing;
-    if pieces.is_empty() {
-        return Err(
-            "no outline in the drawing (no line, arc, circle, polyline, spline or path)".into(),
-        );
-    }
-    // A reader hands over finite points (each names its own fault); a curve computed
-    // from finite numbers that is not (an overflowing radius) is named here rather than
-    // failing to join its neighbours.
-    if let Some(p) = pieces.iter().find(|p| {
-        let mut ok = true;
-        p.for_each_control_point(|q| ok &= q[0].is_finite() && q[1].is_finite());
-        !ok
-    }) {
-        return Err(format!(
-            "{} has a non-finite point (a coordinate, angle or radius out of range)",
-            p.entity
-        ));
-    }
-    let size = extent(&pieces);
-    if !(size.is_finite() && size > 0.0) {
-        return Err(format!(
-            "the drawing's extent {size:e} is not a positive finite length"
-        ));
-    }
-    let join = JOIN_TOL * size;
-    let loops = join_loops(&pieces, join)?;
-
-    // Classify on polygons flattened at the default tolerance of the whole drawing: fine
-    // enough that loops a tolerance apart are told apart.
-    let coarse_tol = chord_tol
-        .unwrap_or(DEFAULT_CHORD_TOL * size)
-        .max(1e-6 * size);
-    let polys = loops
-        .iter()
-        .map(|l| l.flatten(&pieces, coarse_tol))
-        .collect::<std::result::Result<Vec<_>, _>>()?;
-    for (l, p) in loops.iter().zip(&polys) {
-        if p.len() < 3 {
-            return Err(format!(
-                "{} closes on itself with zero area",
-                l.name(&pieces)
-            ));
-        }
-    }
-    let n = loops.len();
-    let boxes: Vec<_> = polys.iter().map(|p| bbox(p)).collect();
-    let pairs = nesting::meeting_pairs(&boxes).map_err(|big| {
-        format!(
-            "{} loops of {} have bounding boxes across much of the drawing: more than a drawing of one part holds (one outer loop, its holes inside it)",
-            nesting::thousands(big),
-            nesting::thousands(n)
-        )
-    })?;
-    // inside[a] = the loops that contain loop a.
-    let mut inside: Vec<Vec<usize>> = vec![Vec::new(); n];
-    let mut slabs: Vec<Option<Slabs>> = (0..n).map(|_| None).collect();
-    for (a, b) in pairs {
-        let sb = slabs[b].get_or_insert_with(|| Slabs::new(&polys[b]));
-        match relation(&polys[a], &polys[b], sb) {
-            Relation::Inside if box_within(&boxes[a], &boxes[b]) => inside[a].push(b),
-            Relation::Inside | Relation::Crossing => {
-                let (a, b) = (a.min(b), a.max(b));
-                return Err(format!(
-                    "{} and {} cross or overlap: the loops of a drawing must be disjoint or nested",
-                    loops[a].name(&pieces),
-                    loops[b].name(&pieces)
-                ));
-            }
-            Relation::Outside => {}
-        }
-    }
-    let named = |ks: &[usize]| -> String {
-        let items: Vec<(String, f64)> = ks
-            .iter()
-            .map(|&k| (loops[k].name(&pieces), signed_area(&polys[k]).abs()))
-            .collect();
-        nesting::summary(&items)
-    };
-    let outer: Vec<usize> = (0..n).filter(|&a| inside[a].is_empty()).collect();
-    if outer.len() > 1 {
-        return Err(format!(
-            "{} disjoint outer loops ({}); a part is one outline: draw one part per file or pick one with --layer",
-            nesting::thousands(outer.len()),
-            named(&outer)
-        ));
-    }
-    let Some(&o) = outer.first() else {
-        return Err("no outer loop (every loop lies inside another)".into());
-    };
-    let mut ignored = Vec::new();
-    let mut holes = Vec::new();
-    for a in 0..n {
-        match inside[a].len() {
-            0 => {}
-            1 => {
-                ignored.push(loops[a].name(&pieces));
-                holes.push(a);
-            }
-            _ => {
-                let hole = inside[a]
-                    .iter()
-                    .copied()
-                    .find(|&b| b != o)
-                    .unwrap_or(inside[a][0]);
-                return Err(format!(
-                    "{} lies inside the hole {} of the outer loop {}: an island in a hole is not part of one outline",
-                    loops[a].name(&pieces),
-                    loops[hole].name(&pieces),
-                    loops[o].name(&pieces)
-                ));
-            }
-        }
-    }
-    let tol = match chord_tol {
-        Some(t) => t,
-        None => DEFAULT_CHORD_TOL * crate::model::part::diameter(&polys[o]),
-    };
-    let mut vertices = loops[o].flatten(&pieces, tol)?;
-    if vertices.len() < 3 {
-        return Err(format!("{} has zero area", loops[o].name(&pieces)));
-    }
-    if signed_area(&vertices) < 0.0 {
-        vertices.reverse();
-        // Keep the loop's first point first.
-        vertices.rotate_right(1);
-    }
-    if !ignored.is_empty() {
-        warnings.push(format!(
-            "{} inner loop{} ignored (holes; the fingers touch only the outside): {}",
-            nesting::thousands(ignored.len()),
-            if ignored.len() == 1 { "" } else { "s" },
-            named(&holes)
-        ));
-    }
-    Ok(Outline {
-        name,
-        units,
-        vertices,
-        entity: loops[o].name(&pieces),
-        chord_tol: tol,
-        ignored,
-        warnings,
-    })
-}
-
-/// Joins open pieces end to end; closed pieces are loops by themselves. Each end point
-/// must meet exactly one other.
-fn join_loops(pieces: &[Piece], tol: f64) -> std::result::Result<Vec<Loop>, String> {
-    let mut loops = Vec::new();
-    // Ends of open pieces: (point, piece, is_end).
-    let mut ends: Vec<([f64; 2], usize, bool)> = Vec::new();
-    for (i, p) in pieces.iter().enumerate() {
-        let (a, b) = (p.start(), p.end());
-        if dist(a, b) <= tol {
-            loops.push(Loop {
-                parts: vec![(i, false)],
-            });
-        } else {
-            ends.push((a, i, false));
-            ends.push((b, i, true));
-        }
-    }
-    // For each end the other ends within tol, in the order of a sweep over x (which
-    // decides which three entities a message about a branch names), found in a hash of
-    // cells of side tol: the ends in the 3 x 3 cells about an end (a sweep alone met every
-    // end of a column of vertical lines, which made joining them quadratic).
-    let mut order: Vec<usize> = (0..ends.len()).collect();
-    order.sort_by(|&a, &b| ends[a].0[0].total_cmp(&ends[b].0[0]));
-    let mut rank = vec![0; ends.len()];
-    for (k, &a) in order.iter().enumerate() {
-        rank[a] = k;
-    }
-    let cells = EndCells::new(&ends, tol);
-    let mut mate: Vec<Option<usize>> = vec![None; ends.len()];
-    let mut near = Vec::new();
-    for &a in &order {
-        near.clear();
-        cells.near(ends[a].0, |b| {
-            nesting::count(1);
-            if rank[b] > rank[a] && dist(ends[a].0, ends[b].0) <= tol {
-                near.push(b);
-            }
-        });
-        near.sort_unstable_by_key(|&b| rank[b]);
-        for &b in &near {
-            for (x, y) in [(a, b), (b, a)] {
-                if let Some(other) = mate[x] {
-                    if other != y {
-                        let e = |i: usize| pieces[ends[i].1].entity.as_str();
-                        return Err(format!(
-                            "three or more entities meet at {}: {}, {} and {}; an outline is one closed chain",
-                            fmt_pt(ends[x].0),
-                            e(x),
-                            e(other),
-                            e(y)
-                        ));
-                    }
-                }
-                mate[x] = Some(y);
-            }
-        }
-    }
-    if let Some(x) = (0..ends.len()).find(|&x| mate[x].is_none()) {
-        return Err(format!(
-            "{} {} at {}, where no other entity meets it: the outline is open",
-            pieces[ends[x].1].entity,
-            if ends[x].2 { "ends" } else { "starts" },
-            fmt_pt(ends[x].0)
-        ));
-    }
-    // End index of piece i: 2k is its start, 2k + 1 its end, in `ends` order.
-    let mut slot = vec![usize::MAX; pieces.len()];
-    for (k, e) in ends.iter().enumerate() {
-        if !e.2 {
-            slot[e.1] = k;
-        }
-    }
-    let mut used = vec![false; pieces.len()];
-    for k in (0..ends.len()).step_by(2) {
-        let first = ends[k].1;
-        if used[first] {
-            continue;
-        }
-        let mut parts = vec![(first, false)];
-        used[first] = true;
-        // Walk from the first piece's end.
-        let mut at = k + 1;
-        loop {
-            let m = mate[at].expect("every end has a mate");
-            let (piece, is_end) = (ends[m].1, ends[m].2);
-            if piece == first {
-                break;
-            }
-            if used[piece] {
-                // A piece whose both ends meet pieces of this chain elsewhere: only a
-                // branch can do that, and branches were refused above.
-                return Err(format!(
-                    "{} is joined twice into one chain",
-                    pieces[piece].entity
-                ));
-            }
-            used[piece] = true;
-            // Entered at its end: walk it backwards and leave from its start.
-            parts.push((piece, is_end));
-            at = if is_end { slot[piece] } else { slot[piece] + 1 };
-        }
-        loops.push(Loop { parts });
-    }
-    Ok(loops)
-}
-
-/// The open pieces' ends in cells of side `tol` (from the ends' lower-left corner, so the
-/// cell indices stay below 2^21 for a `tol` of 1e-6 of the drawing's extent): every end
-/// within `tol` of a point lies in the 3 x 3 cells about the point's cell. Ends more than
-/// `tol` apart share a cell at most 4 at a time unless three or more meet at one point
-/// (refused at the third), so each lookup is a few comparisons.
-struct EndCells {
-    lo: [f64; 2],
-    tol: f64,
-    cells: std::collections::HashMap<(i64, i64), Vec<usize>>,
-}
-
-impl EndCells {
-    fn new(ends: &[([f64; 2], usize, bool)], tol: f64) -> EndCells {
-        let mut lo = [f64::INFINITY; 2];
-        for e in ends {
-            lo = [lo[0].min(e.0[0]), lo[1].min(e.0[1])];
-        }
-        let mut c = EndCells {
-            lo,
-            tol,
-            cells: std::collections::HashMap::with_capacity(ends.len()),
-        };
-        for (i, e) in ends.iter().enumerate() {
-            let k = c.cell(e.0);
-            c.cells.entry(k).or_default().push(i);
-        }
-        c
-    }
-
-    fn cell(&self, p: [f64; 2]) -> (i64, i64) {
-        // `as` saturates: a far point only shares an edge cell, never wraps round.
-        let k = |d: usize| ((p[d] - self.lo[d]) / self.tol).floor() as i64;
-        (k(0), k(1))
-    }
-
-    /// Calls `f` with every end in the 3 x 3 cells about p's cell.
-    fn near(&self, p: [f64; 2], mut f: impl FnMut(usize)) {
-        let (i, j) = self.cell(p);
-        for di in -1..=1 {
-            for dj in -1..=1 {
-                let key = (i.saturating_add(di), j.saturating_add(dj));
-                if let Some(v) = self.cells.get(&key) {
-                    v.iter().copied().for_each(&mut f);
-                }
-            }
-        }
-    }
+    format!("({}, {})", short(p[0]), short(p[1]))
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
-
-use super::part::bbox;
-use nesting::{box_within, relation, Relation, Slabs};
 
 fn signed_area(p: &[[f64; 2]]) -> f64 {
     let o = p[0];

@@ -4,6 +4,8 @@
 //! elliptical arc into cubics within 0.1 user unit or 2.7e-4 of its radius (four per turn
 //! at least), and keeps coordinates in f32 (~6e-8 of their magnitude).
 
+use std::collections::BTreeMap;
+
 use usvg::tiny_skia_path::PathSegment;
 use usvg::{Node, Transform};
 
@@ -15,13 +17,10 @@ const PX_PER_IN: f64 = 96.0;
 
 /// The output unit and its size in CSS px, from the root's `width` (its unit: mm, cm or
 /// Q read as mm; in, pt or pc as inches; px or none as mm at 96 px per inch).
-fn units(text: &str) -> Result<(String, f64, Option<String>), String> {
-    let opt = usvg::roxmltree::ParsingOptions {
-        allow_dtd: true,
-        ..Default::default()
-    };
-    let doc = usvg::roxmltree::Document::parse_with_options(text, opt)
-        .map_err(|e| format!("not an SVG drawing: {e}"))?;
+fn units(
+    doc: &usvg::roxmltree::Document,
+    units_override: Option<&str>,
+) -> Result<(String, f64, Option<String>), String> {
     let root = doc.root_element();
     if root.tag_name().name() != "svg" {
         return Err(format!(
@@ -30,7 +29,7 @@ fn units(text: &str) -> Result<(String, f64, Option<String>), String> {
         ));
     }
     check_view_box(root.attribute("viewBox"))?;
-    check_finite(&doc)?;
+    check_finite(doc)?;
     let width = root.attribute("width").unwrap_or("").trim();
     let unit: String = width
         .trim_start_matches(|c: char| c.is_ascii_digit() || "+-.eE".contains(c))
@@ -41,11 +40,13 @@ fn units(text: &str) -> Result<(String, f64, Option<String>), String> {
         "mm" | "cm" | "q" => mm,
         "in" | "pt" | "pc" => ("in".to_string(), PX_PER_IN, None),
         "px" => mm,
+        // No length unit: one user unit is one of the override's units.
+        _ if units_override.is_some() => (units_override.unwrap_or("mm").to_string(), 1.0, None),
         _ => (
             mm.0,
             mm.1,
             Some(format!(
-                "the SVG's width {:?} has no length unit: its user units are read as px (96 per inch) and given in mm; write width and height in mm or in to have the drawing's own units",
+                "the SVG's width {:?} has no length unit: its user units are read as px (96 per inch) and given in mm; write width and height in mm or in to have the drawing's own units, or give the unit of one user unit with --units",
                 width
             )),
         ),
@@ -133,6 +134,8 @@ struct Walk<'a> {
     found_layer: bool,
     pieces: Vec<Piece>,
     invalid: Option<String>,
+    /// The names of the shapes that had no id, by the index in their given id.
+    anonymous: Vec<String>,
 }
 
 impl Walk<'_> {
@@ -159,10 +162,15 @@ impl Walk<'_> {
 
     fn path(&mut self, p: &usvg::Path) {
         // usvg has made every shape a path; the id is the element's own.
-        let name = if p.id().is_empty() {
-            format!("shape {} (no id)", self.count)
-        } else {
-            format!("element id=\"{}\"", p.id())
+        let anon = p
+            .id()
+            .strip_prefix(ANON)
+            .and_then(|k| k.parse::<usize>().ok())
+            .and_then(|k| self.anonymous.get(k));
+        let (name, id) = match anon {
+            Some(a) => (a.clone(), String::new()),
+            None if p.id().is_empty() => (format!("shape {} (no id)", self.count), String::new()),
+            None => (format!("element id=\"{}\"", p.id()), p.id().to_string()),
         };
         let t = p.abs_transform();
         let s = &self.page;
@@ -220,7 +228,16 @@ impl Walk<'_> {
             } else {
                 name.clone()
             };
-            self.pieces.push(Piece { entity, segs });
+            self.pieces.push(Piece {
+                entity,
+                segs,
+                ids: if id.is_empty() {
+                    Vec::new()
+                } else {
+                    vec![id.clone()]
+                },
+                layer: String::new(),
+            });
         }
     }
 }
@@ -235,11 +252,95 @@ fn finite(s: &Seg) -> bool {
     }
 }
 
-pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String> {
+/// The prefix of the ids given to shapes that have none, so that usvg's paths can be
+/// traced back to their element.
+const ANON: &str = "formcage-shape-";
+
+/// What the document holds besides what usvg hands over: the shape elements without an
+/// id (named by their element and place), and the text and image elements (ignored).
+struct Annotated {
+    text: String,
+    anonymous: Vec<String>,
+    ignored: Vec<(String, usize)>,
+}
+
+const SHAPES: [&str; 7] = [
+    "path", "rect", "circle", "ellipse", "line", "polyline", "polygon",
+];
+
+/// Gives every shape element without an id the id `ANON` + k (k its index in
+/// `anonymous`, which names it as `<rect> at line 12, column 5`), and counts the
+/// `<text>` and `<image>` elements outside `<defs>` (within the `layer` group or element,
+/// when one is given).
+fn annotate(text: &str, doc: &usvg::roxmltree::Document, layer: Option<&str>) -> Annotated {
+    let mut inserts: Vec<usize> = Vec::new();
+    let mut anonymous = Vec::new();
+    let mut ignored: BTreeMap<&str, usize> = BTreeMap::new();
+    for node in doc.descendants().filter(|n| n.is_element()) {
+        let tag = node.tag_name().name();
+        let in_defs = node
+            .ancestors()
+            .any(|a| a.is_element() && a.tag_name().name() == "defs");
+        let in_layer = layer.is_none_or(|l| {
+            node.ancestors()
+                .any(|a| a.is_element() && a.attribute("id") == Some(l))
+        });
+        if matches!(tag, "text" | "image") && !in_defs && in_layer {
+            *ignored.entry(tag).or_default() += 1;
+        }
+        if !SHAPES.contains(&tag) || node.attribute("id").is_some() {
+            continue;
+        }
+        let start = node.range().start;
+        // After "<" and the (possibly prefixed) name.
+        let name_len = text[start + 1..]
+            .find(|c: char| c.is_whitespace() || c == '/' || c == '>')
+            .unwrap_or(0);
+        let pos = doc.text_pos_at(start);
+        anonymous.push(format!(
+            "<{tag}> at line {}, column {} (no id)",
+            pos.row, pos.col
+        ));
+        inserts.push(start + 1 + name_len);
+    }
+    let mut out = text.to_string();
+    for (k, &at) in inserts.iter().enumerate().rev() {
+        out.insert_str(at, &format!(" id=\"{ANON}{k}\""));
+    }
+    Annotated {
+        text: out,
+        anonymous,
+        ignored: ignored
+            .into_iter()
+            .map(|(k, n)| (format!("<{k}>"), n))
+            .collect(),
+    }
+}
+
+pub(crate) fn read(
+    bytes: &[u8],
+    layer: Option<&str>,
+    units_override: Option<&str>,
+) -> Result<Drawing, String> {
     let text = std::str::from_utf8(bytes)
         .map_err(|e| format!("is not UTF-8 text (byte {})", e.valid_up_to()))?;
-    let (unit, px_per_unit, note) = units(text)?;
-    let tree = usvg::Tree::from_str(text, &usvg::Options::default())
+    let opt = usvg::roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..Default::default()
+    };
+    let doc = usvg::roxmltree::Document::parse_with_options(text, opt)
+        .map_err(|e| format!("not an SVG drawing: {e}"))?;
+    let (unit, px_per_unit, note) = units(&doc, units_override)?;
+    if let Some(o) = units_override {
+        if note.is_none() && o != unit {
+            return Err(format!(
+                "the drawing's units are {unit} (its width); the units override ({o}) applies only to drawings without a length unit"
+            ));
+        }
+    }
+    let annotated = annotate(text, &doc, layer);
+    drop(doc);
+    let tree = usvg::Tree::from_str(&annotated.text, &usvg::Options::default())
         .map_err(|e| format!("not an SVG drawing: {e}"))?;
     let mut walk = Walk {
         layer,
@@ -251,10 +352,24 @@ pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String>
         found_layer: false,
         pieces: Vec::new(),
         invalid: None,
+        anonymous: Vec::new(),
     };
+    walk.anonymous = annotated.anonymous;
     walk.group(tree.root(), false);
     if let Some(m) = walk.invalid {
         return Err(m);
+    }
+    let mut warnings: Vec<String> = note.into_iter().collect();
+    if !annotated.ignored.is_empty() {
+        let list: Vec<String> = annotated
+            .ignored
+            .iter()
+            .map(|(k, n)| format!("{n} {k}"))
+            .collect();
+        warnings.push(format!(
+            "elements that are not outlines were ignored: {} (convert text to paths to use it)",
+            list.join(", ")
+        ));
     }
     if let Some(l) = layer {
         if !walk.found_layer {
@@ -264,6 +379,6 @@ pub(crate) fn read(bytes: &[u8], layer: Option<&str>) -> Result<Drawing, String>
     Ok(Drawing {
         pieces: walk.pieces,
         units: unit,
-        warnings: note.into_iter().collect(),
+        warnings,
     })
 }

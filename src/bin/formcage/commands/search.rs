@@ -81,11 +81,15 @@ pub fn adjust(a: AdjustArgs) -> Result<ExitCode> {
 
 pub fn design(a: DesignArgs) -> Result<ExitCode> {
     use formcage::design::run::{self, DesignRequest};
-    let parts = a
-        .objects
-        .iter()
-        .map(|p| jobs::load_part(p, Origin::Centroid).map(|(part, _)| part))
-        .collect::<std::result::Result<Vec<_>, _>>()?;
+    let read = a.read.options()?;
+    let mut parts = Vec::with_capacity(a.objects.len());
+    for p in &a.objects {
+        let (part, warnings) = jobs::load_part(p, Origin::Centroid, &read)?;
+        for w in warnings {
+            eprintln!("warning: {w}");
+        }
+        parts.push(part);
+    }
     let req = DesignRequest {
         spacing: a
             .spacing

@@ -97,11 +97,11 @@ pub fn batch(a: BatchArgs) -> Result<()> {
 }
 
 pub fn import(a: ImportArgs) -> Result<()> {
-    use formcage::model::cad::{self, ImportOptions};
-    let opts = ImportOptions {
-        chord_tol: a.chord_tol,
-        layer: a.layer.clone(),
-    };
+    use formcage::model::cad;
+    let opts = a.read.options()?;
+    if a.all {
+        return import_all(&a, &opts);
+    }
     let out = match a.out {
         Some(o) => o,
         None => {
@@ -133,5 +133,58 @@ pub fn import(a: ImportArgs) -> Result<()> {
         outline.ignored.len(),
         if outline.ignored.len() == 1 { "" } else { "s" },
         out.display()
+    )
+}
+
+/// `import --all`: one part file per outer loop, all checked first and then written
+/// together into one folder (all or none of them appear).
+fn import_all(a: &ImportArgs, opts: &formcage::model::cad::ImportOptions) -> Result<()> {
+    use formcage::model::cad;
+    use formcage::output::names::unique_components;
+    let dir = match &a.out {
+        Some(o) => o.clone(),
+        None => {
+            let o = a.drawing.with_extension("");
+            if o == a.drawing {
+                bail!(
+                    "{} has no extension to drop for the folder; give --out DIR",
+                    a.drawing.display()
+                );
+            }
+            o
+        }
+    };
+    let outlines = cad::load_outlines(&a.drawing, opts)?;
+    let mut parts = Vec::with_capacity(outlines.len());
+    for o in &outlines {
+        let part = Part::from_outline(o, &a.drawing, Origin::File)?;
+        for w in part.warnings() {
+            eprintln!("warning: {}: {}: {w}", a.drawing.display(), o.name);
+        }
+        parts.push(part);
+    }
+    let names = unique_components(outlines.iter().map(|o| o.name.as_str()));
+    let mut set = formcage::output::AtomicDir::new(&dir)?;
+    for (o, name) in outlines.iter().zip(&names) {
+        let text = cad::part_json(o, &a.drawing);
+        set.stage(&format!("{name}.json"), |w| w.write_all(text.as_bytes()))?;
+    }
+    set.commit()?;
+    for ((o, name), part) in outlines.iter().zip(&names).zip(&parts) {
+        outln!(
+            "{}: {}, {} vertices, units {} -> {}",
+            a.drawing.display(),
+            o.entity,
+            part.vertices().len(),
+            o.units,
+            dir.join(format!("{name}.json")).display()
+        )?;
+    }
+    outln!(
+        "{}: {} part{} -> {}/",
+        a.drawing.display(),
+        outlines.len(),
+        if outlines.len() == 1 { "" } else { "s" },
+        dir.display()
     )
 }
