@@ -223,6 +223,26 @@ def test_bad_polygon_file_raises_the_cli_message(tmp_path):
     assert isinstance(e.value, ValueError)
 
 
+def test_load_part_takes_the_drawing_options_of_the_cli(tmp_path):
+    sheet = REPO / "tests/fixtures/cad/public/ezdxf_forms.dxf"
+    # A sheet of 23 parts: refused without a choice, with the CLI's message.
+    expected = cli_error("surface", "--object", str(sheet), "--fingers=-1,1,-1,1")
+    with pytest.raises(formcage.Error) as e:
+        formcage.load_part(sheet)
+    assert str(e.value) == expected and "--loop" in expected
+    out = tmp_path / "largest.json"
+    subprocess.run([formcage_bin(), "import", str(sheet), "--loop", "largest",
+                    "--chord-tol", "0.05", "--out", str(out)], check=True, capture_output=True)
+    cli = formcage.load_part(out, origin="file")
+    for loop in ("largest", 7, "7", "id:55"):
+        part = formcage.load_part(sheet, origin="file", loop=loop, chord_tol=0.05)
+        assert np.array_equal(np.asarray(part.vertices), np.asarray(cli.vertices)), loop
+    unitless = REPO / "tests/fixtures/cad/public/ezdxf_cc_dxflib.dxf"
+    assert formcage.load_part(unitless, units="in").units == "in"
+    with pytest.raises(formcage.Error):
+        formcage.load_part(sheet, loop=0)
+
+
 def test_missing_file_raises_the_cli_message(tmp_path):
     path = tmp_path / "missing.json"
     expected = cli_error("surface", "--object", str(path), "--fingers=-1,1,-1,1")

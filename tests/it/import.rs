@@ -25,6 +25,7 @@ fn load_with(name: &str, chord_tol: Option<f64>, layer: Option<&str>) -> formcag
     let opts = ImportOptions {
         chord_tol,
         layer: layer.map(String::from),
+        ..Default::default()
     };
     Part::load_with(&fixture(name), Origin::Centroid, &opts)
 }
@@ -462,7 +463,7 @@ fn what_is_not_one_outline_is_refused_naming_the_entity() {
         ("err_empty.dxf", vec!["no outline in the drawing"]),
         ("err_empty.svg", vec!["no outline in the drawing"]),
         ("err_crossing.dxf", vec!["LWPOLYLINE (handle", "CIRCLE (handle", "cross or overlap"]),
-        ("err_branch.dxf", vec!["three or more entities meet at (10.000000, 0.000000)", "LINE (handle"]),
+        ("err_branch.dxf", vec!["three or more entities meet at (10, 0)", "LINE (handle"]),
         ("err_fit_spline.dxf", vec!["SPLINE (handle", "no control points"]),
     ] {
         let e = load_err(name);

@@ -14,6 +14,7 @@ mod analysis_sweep_fast;
 mod analysis_trust;
 mod batch;
 mod bench;
+mod cad_public;
 mod cli;
 mod cliffs;
 mod corpus;
