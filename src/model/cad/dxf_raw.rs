@@ -1,8 +1,10 @@
-//! What the `dxf` crate does not read, from a text DXF's group codes: the entity types it
-//! skips without a trace (HATCH, MPOLYGON, MULTILEADER, TABLE, ...), counted so that the
-//! ignored-entity warning names them, and the boundary paths of HATCH entities, which are
-//! outlines when a drawing holds nothing else (a filled region exported without its
-//! lines). A binary DXF gives nothing here: the crate's own entities are all it holds.
+//! What the `dxf` crate does not read, from a text DXF's group codes: every entity of
+//! model space and of each block counted by type, so that the entities the crate skips
+//! without a trace (HATCH, MPOLYGON, MULTILEADER, TABLE, ..., or any it fails to read)
+//! are named in the ignored-entity warning, and the boundary paths of HATCH entities,
+//! which are outlines when a drawing holds nothing else (a filled region exported
+//! without its lines). A binary DXF gives nothing here: the crate's own entities are all
+//! it holds.
 
 use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::PI;
@@ -10,54 +12,9 @@ use std::f64::consts::PI;
 use super::dxf::{arc, facing, vertices_to_segs};
 use super::flatten::{BSpline, Seg};
 
-/// The entity types the `dxf` crate reads (its entity spec's type strings): the others
-/// never reach its entity list.
-const READ_BY_CRATE: [&str; 44] = [
-    "3DFACE",
-    "3DSOLID",
-    "ACAD_PROXY_ENTITY",
-    "ARC",
-    "ARCALIGNEDTEXT",
-    "ATTDEF",
-    "ATTRIB",
-    "BODY",
-    "CIRCLE",
-    "DIMENSION",
-    "ELLIPSE",
-    "HELIX",
-    "IMAGE",
-    "INSERT",
-    "LEADER",
-    "LIGHT",
-    "LINE",
-    "3DLINE",
-    "LWPOLYLINE",
-    "MLINE",
-    "MTEXT",
-    "OLEFRAME",
-    "OLE2FRAME",
-    "POINT",
-    "POLYLINE",
-    "RAY",
-    "REGION",
-    "RTEXT",
-    "SECTION",
-    "SEQEND",
-    "SHAPE",
-    "SOLID",
-    "SPLINE",
-    "TEXT",
-    "TOLERANCE",
-    "TRACE",
-    "DGNUNDERLAY",
-    "DWFUNDERLAY",
-    "PDFUNDERLAY",
-    "VERTEX",
-    "WIPEOUT",
-    "XLINE",
-    "BLOCK",
-    "ENDBLK",
-];
+/// Records that belong to the entity before them (a POLYLINE's vertices, an INSERT's
+/// attributes) or mark a block: not entities of their own.
+const SUB_RECORDS: [&str; 5] = ["VERTEX", "SEQEND", "ATTRIB", "BLOCK", "ENDBLK"];
 
 /// One HATCH: its name for messages, layer, and boundary paths (each a list of edges in
 /// the hatch's object coordinates, seen from +Z).
@@ -73,74 +30,100 @@ pub(crate) struct Hatch {
 /// The findings of the scan, by container: `None` is model space, `Some(name)` a block.
 #[derive(Debug, Default)]
 pub(crate) struct Raw {
-    /// Unread entity types and their counts.
-    pub unread: HashMap<Option<String>, BTreeMap<String, usize>>,
+    /// The entities by type and their counts (paper space left out).
+    pub counts: HashMap<Option<String>, BTreeMap<String, usize>>,
     pub hatches: HashMap<Option<String>, Vec<Hatch>>,
 }
 
 /// One entity's group codes: (code, value) in file order, from its type record on.
 type Record<'a> = Vec<(i32, &'a str)>;
 
-/// Scans the ENTITIES and BLOCKS sections of a text DXF.
+/// Scans the ENTITIES and BLOCKS sections of a text DXF, one record at a time (only a
+/// HATCH's group codes are kept, until it is read).
 pub(crate) fn scan(bytes: &[u8]) -> Raw {
     let mut raw = Raw::default();
-    let Ok(text) = std::str::from_utf8(bytes) else {
-        return raw;
-    };
+    // A DXF in a legacy code page is not UTF-8; its group codes and numbers are ASCII.
+    let text = String::from_utf8_lossy(bytes);
     let mut lines = text.lines();
-    let mut pairs: Vec<(i32, &str)> = Vec::new();
-    while let (Some(c), Some(v)) = (lines.next(), lines.next()) {
-        match c.trim().parse::<i32>() {
-            Ok(code) => pairs.push((code, v.trim())),
-            // Not a DXF the crate read either; nothing to add.
-            Err(_) => return Raw::default(),
-        }
-    }
-    let mut section: Option<&str> = None;
+    let mut section: Option<String> = None;
     let mut block: Option<String> = None;
-    let mut i = 0;
-    while i < pairs.len() {
-        let (code, value) = pairs[i];
-        if code != 0 {
-            i += 1;
+    // The record being read: its type and, for some, its pairs.
+    let mut kind = String::new();
+    let mut rec: Record = Vec::new();
+    let mut awaiting_name = false;
+    loop {
+        let pair = match (lines.next(), lines.next()) {
+            (Some(c), Some(v)) => match c.trim().parse::<i32>() {
+                Ok(code) => Some((code, v.trim())),
+                // Not a text DXF the crate read either: nothing to add.
+                Err(_) => return Raw::default(),
+            },
+            _ => None,
+        };
+        let at_end = pair.is_none_or(|(c, _)| c == 0);
+        if at_end && !kind.is_empty() {
+            finish(&mut raw, &kind, &rec, section.as_deref(), &block);
+            kind.clear();
+            rec.clear();
+        }
+        let Some((code, value)) = pair else {
+            return raw;
+        };
+        if code == 0 {
+            awaiting_name = false;
+            match value {
+                "SECTION" => {
+                    section = None;
+                    awaiting_name = true;
+                }
+                "ENDSEC" => section = None,
+                "BLOCK" if section.as_deref() == Some("BLOCKS") => {
+                    block = None;
+                    awaiting_name = true;
+                }
+                "ENDBLK" => block = None,
+                v if matches!(section.as_deref(), Some("ENTITIES") | Some("BLOCKS")) => {
+                    kind = v.to_string();
+                    rec.push((0, ""));
+                }
+                _ => {}
+            }
             continue;
         }
-        // One record: this type pair up to the next code 0.
-        let mut j = i + 1;
-        while j < pairs.len() && pairs[j].0 != 0 {
-            j += 1;
-        }
-        let rec: Record = pairs[i..j].to_vec();
-        match value {
-            "SECTION" => section = rec.iter().find(|p| p.0 == 2).map(|p| p.1),
-            "ENDSEC" => section = None,
-            "BLOCK" if section == Some("BLOCKS") => {
-                block = rec.iter().find(|p| p.0 == 2).map(|p| p.1.to_string());
+        if awaiting_name && code == 2 {
+            if section.is_none() {
+                section = Some(value.to_string());
+            } else {
+                block = Some(value.to_string());
             }
-            "ENDBLK" => block = None,
-            kind if matches!(section, Some("ENTITIES") | Some("BLOCKS")) => {
-                let container = if section == Some("ENTITIES") {
-                    None
-                } else {
-                    block.clone()
-                };
-                let paper = rec.iter().any(|p| p.0 == 67 && p.1 == "1");
-                if !paper && !READ_BY_CRATE.contains(&kind) {
-                    *raw.unread
-                        .entry(container.clone())
-                        .or_default()
-                        .entry(kind.to_string())
-                        .or_default() += 1;
-                    if kind == "HATCH" {
-                        raw.hatches.entry(container).or_default().push(hatch(&rec));
-                    }
-                }
-            }
-            _ => {}
+            awaiting_name = false;
+        } else if !kind.is_empty() && (kind == "HATCH" || code == 67) {
+            rec.push((code, value));
         }
-        i = j;
     }
-    raw
+}
+
+/// Records one entity of the scan (paper-space ones are not in the drawing's outline).
+fn finish(raw: &mut Raw, kind: &str, rec: &Record, section: Option<&str>, block: &Option<String>) {
+    let container = if section == Some("ENTITIES") {
+        None
+    } else {
+        block.clone()
+    };
+    let paper = rec.iter().any(|p| p.0 == 67 && p.1 == "1");
+    if paper || SUB_RECORDS.contains(&kind) {
+        return;
+    }
+    // The crate reads both spellings of a line as LINE, the name the walk counts it by.
+    let kind = if kind == "3DLINE" { "LINE" } else { kind };
+    *raw.counts
+        .entry(container.clone())
+        .or_default()
+        .entry(kind.to_string())
+        .or_default() += 1;
+    if kind == "HATCH" {
+        raw.hatches.entry(container).or_default().push(hatch(rec));
+    }
 }
 
 fn hatch(rec: &Record) -> Hatch {
@@ -192,7 +175,7 @@ impl Cursor<'_, '_> {
 
     fn count(&mut self, code: i32) -> Result<usize, String> {
         let n = self.next(code)?;
-        if n >= 0.0 && n <= 1e7 && n.fract() == 0.0 {
+        if (0.0..=1e7).contains(&n) && n.fract() == 0.0 {
             Ok(n as usize)
         } else {
             Err(format!("{} has a count {n} (group code {code})", self.name))

@@ -133,6 +133,12 @@ impl<'a> Walk<'a> {
         place: &Place,
         block: Option<&str>,
     ) -> Result<(), String> {
+        // What the crate read here, by type: the scan's counts beyond these are entities
+        // it skipped.
+        let mut read: BTreeMap<String, usize> = BTreeMap::new();
+        for e in entities {
+            *read.entry(kind(&e.specific)).or_default() += 1;
+        }
         for (index, e) in entities.iter().enumerate() {
             let own = &e.common.layer;
             // Layer 0 inside a block takes the INSERT's layer.
@@ -177,17 +183,20 @@ impl<'a> Walk<'a> {
                 None => *self.ignored.entry(k).or_default() += 1,
             }
         }
-        self.raw_items(block, place);
+        self.raw_items(block, place, &read);
         Ok(())
     }
 
-    /// The entities of `block` (None: model space) that the `dxf` crate does not read:
-    /// counted, and HATCH boundaries kept aside.
-    fn raw_items(&mut self, block: Option<&str>, place: &Place) {
+    /// The entities of `block` (None: model space) that the `dxf` crate did not read
+    /// (the scan's count beyond `read`): counted, and HATCH boundaries kept aside.
+    fn raw_items(&mut self, block: Option<&str>, place: &Place, read: &BTreeMap<String, usize>) {
         let key = block.map(str::to_string);
-        if let Some(unread) = self.raw.unread.get(&key) {
-            for (k, n) in unread {
-                *self.ignored.entry(k.clone()).or_default() += n;
+        if let Some(counts) = self.raw.counts.get(&key) {
+            for (k, &n) in counts {
+                let skipped = n.saturating_sub(read.get(k).copied().unwrap_or(0));
+                if skipped > 0 {
+                    *self.ignored.entry(k.clone()).or_default() += skipped;
+                }
             }
         }
         for h in self.raw.hatches.get(&key).into_iter().flatten() {
@@ -199,7 +208,11 @@ impl<'a> Walk<'a> {
             if self.layer.is_some_and(|l| l != layer) {
                 continue;
             }
-            let name = format!("HATCH (handle {})", h.handle);
+            let name = if h.handle.is_empty() {
+                "HATCH (no handle)".to_string()
+            } else {
+                format!("HATCH (handle {})", h.handle)
+            };
             if let Some(f) = &h.fault {
                 self.hatch_faults.push(format!("{f}{}", place.suffix));
                 continue;
