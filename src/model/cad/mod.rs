@@ -195,13 +195,15 @@ pub(crate) struct Drawing {
     pub warnings: Vec<String>,
 }
 
-/// The drawing's loops, classified (the part of reading shared by one outline and all).
+/// The drawing's loops, classified (the part of reading shared by one outline and all),
+/// and the note on the entities that are not outlines: a failure after this carries it
+/// too, since it may say why (an outline drawn as text, a region left as a HATCH).
 fn read_sheet(
     path: &Path,
     bytes: &[u8],
     format: Format,
     opts: &ImportOptions,
-) -> Result<outer::Sheet> {
+) -> Result<(outer::Sheet, Option<String>)> {
     let fail = |message: String| Error::Format {
         path: path.to_path_buf(),
         message,
@@ -224,20 +226,29 @@ fn read_sheet(
             return Err(fail("is a part file, not a drawing".into()));
         }
     };
-    // The note on ignored entities stays with a failure: it may say why.
-    let ignored: Vec<String> = drawing
+    let ignored: Vec<&str> = drawing
         .warnings
         .iter()
         .filter(|w| w.contains("that are not outlines were ignored"))
-        .cloned()
+        .map(String::as_str)
         .collect();
-    outer::Sheet::new(drawing, opts.chord_tol).map_err(|m| {
-        if ignored.is_empty() {
-            fail(m)
-        } else {
-            fail(format!("{m} ({})", ignored.join("; ")))
-        }
-    })
+    let note = (!ignored.is_empty()).then(|| ignored.join("; "));
+    match outer::Sheet::new(drawing, opts.chord_tol) {
+        Ok(sheet) => Ok((sheet, note)),
+        Err(m) => Err(with_note(path, m, &note)),
+    }
+}
+
+/// A failure of reading `path`, with the note on ignored entities after it.
+fn with_note(path: &Path, message: String, note: &Option<String>) -> Error {
+    let message = match note {
+        Some(n) => format!("{message} ({n})"),
+        None => message,
+    };
+    Error::Format {
+        path: path.to_path_buf(),
+        message,
+    }
 }
 
 fn stem(path: &Path) -> String {
@@ -253,11 +264,8 @@ pub fn read_outline(
     format: Format,
     opts: &ImportOptions,
 ) -> Result<Outline> {
-    let fail = |message: String| Error::Format {
-        path: path.to_path_buf(),
-        message,
-    };
-    let sheet = read_sheet(path, bytes, format, opts)?;
+    let (sheet, note) = read_sheet(path, bytes, format, opts)?;
+    let fail = |m: String| with_note(path, m, &note);
     let o = sheet.choose(opts.loop_choice.as_ref()).map_err(fail)?;
     sheet.outline(o, stem(path), opts.chord_tol).map_err(fail)
 }
@@ -271,11 +279,8 @@ pub fn read_outlines(
     format: Format,
     opts: &ImportOptions,
 ) -> Result<Vec<Outline>> {
-    let fail = |message: String| Error::Format {
-        path: path.to_path_buf(),
-        message,
-    };
-    let sheet = read_sheet(path, bytes, format, opts)?;
+    let (sheet, note) = read_sheet(path, bytes, format, opts)?;
+    let fail = |m: String| with_note(path, m, &note);
     let labels = sheet.labels();
     let base = stem(path);
     sheet
