@@ -197,35 +197,7 @@ impl Manifest {
                 _ => {}
             }
         }
-        let mut seen_parts = std::collections::HashSet::new();
-        for p in &file.parts {
-            let name = part_name(p);
-            if !safe_name(&name) {
-                return Err(bad(format!(
-                    "part name '{name}' must be letters, digits, '_', '-', '.'"
-                )));
-            }
-            if !seen_parts.insert(name.clone()) {
-                return Err(bad(format!("part name '{name}' appears twice")));
-            }
-            for g in p.grippers.iter().flatten() {
-                if !seen.contains(g) {
-                    return Err(bad(format!("part '{name}' names unknown gripper '{g}'")));
-                }
-            }
-            if let Some(l) = p.loops.as_deref().filter(|&l| l != "all") {
-                return Err(bad(format!(
-                    "part '{name}': loops = \"{l}\"; the one value is \"all\" (one loop: loop = \"largest\", a number or a handle)"
-                )));
-            }
-            if p.all_loops() && p.loop_choice.is_some() {
-                return Err(bad(format!(
-                    "part '{name}' gives both loops = \"all\" and loop; give one"
-                )));
-            }
-            p.drawing()
-                .map_err(|e| bad(format!("part '{name}': loop: {e}")))?;
-        }
+        check_parts(&file.parts, &seen).map_err(bad)?;
         Ok(Manifest {
             path: path.to_path_buf(),
             out,
@@ -251,61 +223,7 @@ impl Manifest {
     pub fn jobs(&self) -> Result<Vec<Job>> {
         let base = self.base();
         let mut jobs = Vec::new();
-        // (entry, name, bytes, part, how it was read: empty for the default)
-        type Entry<'m> = (
-            &'m PartEntry,
-            String,
-            Vec<u8>,
-            std::result::Result<Part, String>,
-            String,
-        );
-        let mut entries: Vec<Entry> = Vec::new();
-        for p in &self.file.parts {
-            let ppath = base.join(&p.file);
-            let drawing = p.drawing()?;
-            // Read through the limited reader (a FIFO, a device or a huge file is refused
-            // before anything is read), for the hash and then the part.
-            let bytes = match crate::input::read_bytes(&ppath, crate::input::MAX_TEXT_BYTES) {
-                Ok(b) => b,
-                Err(e) => {
-                    entries.push((
-                        p,
-                        part_name(p),
-                        Vec::new(),
-                        Err(e.to_string()),
-                        String::new(),
-                    ));
-                    continue;
-                }
-            };
-            // Only options that are given enter the hash, so that the jobs of entries
-            // without them keep their hashes.
-            let how = if drawing == Default::default() && p.loops.is_none() {
-                String::new()
-            } else {
-                format!("{:?}{:?}", drawing, p.loops)
-            };
-            if !p.all_loops() {
-                let part = crate::jobs::load_part(&ppath, Origin::Centroid, &drawing)
-                    .map(|(part, _)| part)
-                    .map_err(|e| e.to_string());
-                entries.push((p, part_name(p), bytes, part, how));
-                continue;
-            }
-            match crate::jobs::load_parts_all(&ppath, Origin::Centroid, &drawing) {
-                Ok(parts) => {
-                    let stem = stem_of(&p.file);
-                    for (part, _) in parts {
-                        // The loop's label after the file's stem, under the entry's name.
-                        let suffix = part.name().strip_prefix(stem.as_str()).unwrap_or("");
-                        let name = format!("{}{suffix}", part_name(p));
-                        let how = format!("{how}{name}");
-                        entries.push((p, name, bytes.clone(), Ok(part), how));
-                    }
-                }
-                Err(e) => entries.push((p, part_name(p), bytes, Err(e.to_string()), how)),
-            }
-        }
+        let entries = self.parts(&base)?;
         let names = crate::output::names::unique_components(entries.iter().map(|e| e.1.as_str()));
         for ((p, _, part_bytes, part, how), pname) in entries.iter().zip(names) {
             for g in &self.file.grippers {
@@ -361,6 +279,59 @@ impl Manifest {
             }
         }
         Ok(jobs)
+    }
+
+    /// The parts of the manifest, each entry read once: a drawing with `loops = "all"`
+    /// gives one part per outer loop.
+    fn parts(&self, base: &Path) -> Result<Vec<Entry<'_>>> {
+        let mut entries: Vec<Entry> = Vec::new();
+        for p in &self.file.parts {
+            let ppath = base.join(&p.file);
+            let drawing = p.drawing()?;
+            // Read through the limited reader (a FIFO, a device or a huge file is refused
+            // before anything is read), for the hash and then the part.
+            let bytes = match crate::input::read_bytes(&ppath, crate::input::MAX_TEXT_BYTES) {
+                Ok(b) => b,
+                Err(e) => {
+                    entries.push((
+                        p,
+                        part_name(p),
+                        Vec::new(),
+                        Err(e.to_string()),
+                        String::new(),
+                    ));
+                    continue;
+                }
+            };
+            // Only options that are given enter the hash, so that the jobs of entries
+            // without them keep their hashes.
+            let how = if drawing == Default::default() && p.loops.is_none() {
+                String::new()
+            } else {
+                format!("{:?}{:?}", drawing, p.loops)
+            };
+            if !p.all_loops() {
+                let part = crate::jobs::load_part(&ppath, Origin::Centroid, &drawing)
+                    .map(|(part, _)| part)
+                    .map_err(|e| e.to_string());
+                entries.push((p, part_name(p), bytes, part, how));
+                continue;
+            }
+            match crate::jobs::load_parts_all(&ppath, Origin::Centroid, &drawing) {
+                Ok(parts) => {
+                    let stem = stem_of(&p.file);
+                    for (part, _) in parts {
+                        // The loop's label after the file's stem, under the entry's name.
+                        let suffix = part.name().strip_prefix(stem.as_str()).unwrap_or("");
+                        let name = format!("{}{suffix}", part_name(p));
+                        let how = format!("{how}{name}");
+                        entries.push((p, name, bytes.clone(), Ok(part), how));
+                    }
+                }
+                Err(e) => entries.push((p, part_name(p), bytes, Err(e.to_string()), how)),
+            }
+        }
+        Ok(entries)
     }
 
     fn axes(&self, part: &Part, gripper: &Gripper) -> Result<GridAxes> {
@@ -426,6 +397,54 @@ impl Manifest {
         }
     }
 }
+
+/// The parts' names (safe, distinct), their grippers (among `grippers`) and how their
+/// drawings are read.
+fn check_parts(
+    parts: &[PartEntry],
+    grippers: &std::collections::HashSet<String>,
+) -> std::result::Result<(), String> {
+    let mut seen = std::collections::HashSet::new();
+    for p in parts {
+        let name = part_name(p);
+        if !safe_name(&name) {
+            return Err(format!(
+                "part name '{name}' must be letters, digits, '_', '-', '.'"
+            ));
+        }
+        if !seen.insert(name.clone()) {
+            return Err(format!("part name '{name}' appears twice"));
+        }
+        for g in p.grippers.iter().flatten() {
+            if !grippers.contains(g) {
+                return Err(format!("part '{name}' names unknown gripper '{g}'"));
+            }
+        }
+        if let Some(l) = p.loops.as_deref().filter(|&l| l != "all") {
+            return Err(format!(
+                "part '{name}': loops = \"{l}\"; the one value is \"all\" (one loop: loop = \"largest\", a number or a handle)"
+            ));
+        }
+        if p.all_loops() && p.loop_choice.is_some() {
+            return Err(format!(
+                "part '{name}' gives both loops = \"all\" and loop; give one"
+            ));
+        }
+        p.drawing()
+            .map_err(|e| format!("part '{name}': loop: {e}"))?;
+    }
+    Ok(())
+}
+
+/// A part of the run: its entry, name, file bytes, the part (or why not), and how it
+/// was read (empty for the defaults, so that such jobs keep their hashes).
+type Entry<'m> = (
+    &'m PartEntry,
+    String,
+    Vec<u8>,
+    std::result::Result<Part, String>,
+    String,
+);
 
 /// How a manifest gives a gripper.
 const MISSING_GRIPPER: &str = "give file = \"GRIPPER.toml\" or fingers = [F1, F2, F3, F4]";

@@ -307,29 +307,8 @@ impl<'a> Walk<'a> {
         self.stack.push(key);
         for r in 0..rows {
             for col in 0..cols {
-                // Array offsets are along the rotated axes, not scaled.
                 let off = [col as f64 * cs, r as f64 * rs];
-                let t = [
-                    loc[0] + c * off[0] - sn * off[1],
-                    loc[1] + sn * off[0] + c * off[1],
-                ];
-                // OCS: p -> R S (p - base) + t; world: x mirrored for extrusion -Z.
-                let rs_m = [[c * sx, -sn * sy], [sn * sx, c * sy]];
-                let local = Affine {
-                    m: rs_m,
-                    t: [
-                        t[0] - (rs_m[0][0] * base[0] + rs_m[0][1] * base[1]),
-                        t[1] - (rs_m[1][0] * base[0] + rs_m[1][1] * base[1]),
-                    ],
-                };
-                let local = if s < 0.0 {
-                    Affine {
-                        m: [[-local.m[0][0], -local.m[0][1]], local.m[1]],
-                        t: [-local.t[0], local.t[1]],
-                    }
-                } else {
-                    local
-                };
+                let local = copy_map((c, sn), (sx, sy), base, loc, off, s);
                 let at = if copies > 1 {
                     format!(", row {} column {}", r + 1, col + 1)
                 } else {
@@ -350,6 +329,39 @@ impl<'a> Walk<'a> {
         }
         self.stack.pop();
         Ok(())
+    }
+}
+
+/// The map of one copy of an INSERT's array from its block to the INSERT's container:
+/// in object coordinates p -> R S (p - base) + loc + R off (the array offset `off` is
+/// along the rotated axes, not scaled), then x mirrored when the INSERT faces -Z (`s`).
+fn copy_map(
+    (c, sn): (f64, f64),
+    (sx, sy): (f64, f64),
+    base: [f64; 2],
+    loc: [f64; 2],
+    off: [f64; 2],
+    s: f64,
+) -> Affine {
+    let t = [
+        loc[0] + c * off[0] - sn * off[1],
+        loc[1] + sn * off[0] + c * off[1],
+    ];
+    let m = [[c * sx, -sn * sy], [sn * sx, c * sy]];
+    let local = Affine {
+        m,
+        t: [
+            t[0] - (m[0][0] * base[0] + m[0][1] * base[1]),
+            t[1] - (m[1][0] * base[0] + m[1][1] * base[1]),
+        ],
+    };
+    if s < 0.0 {
+        Affine {
+            m: [[-local.m[0][0], -local.m[0][1]], local.m[1]],
+            t: [-local.t[0], local.t[1]],
+        }
+    } else {
+        local
     }
 }
 

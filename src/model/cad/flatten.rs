@@ -443,36 +443,43 @@ impl Seg {
                 let ts: Vec<f64> = (0..=m).map(|k| t0 + sweep * k as f64 / m as f64).collect();
                 adaptive(&f, &ts, tol, out, budget)?;
             }
-            Seg::Spline(s) => {
-                let (a, b) = s.domain();
-                let mut knots: Vec<f64> = s.knots[s.degree..=s.ctrl.len()].to_vec();
-                knots.dedup();
-                debug_assert!(knots[0] == a && knots[knots.len() - 1] == b);
-                // Intervals may span many knot spans, so the vertex count follows the
-                // tolerance rather than the knot count (a fitted spline of 200 spans had
-                // 800 vertices at any tolerance); each interval's error is measured at the
-                // quarter points of every span it covers, where a span of a cubic can curve
-                // back within itself.
-                let ts: Vec<f64> = (0..=4).map(|k| a + (b - a) * k as f64 / 4.0).collect();
-                let probe = |t0: f64, t1: f64, ps: &mut Vec<f64>| {
-                    let i = knots.partition_point(|&k| k <= t0).saturating_sub(1);
-                    for w in knots[i..].windows(2) {
-                        if w[0] >= t1 {
-                            break;
-                        }
-                        for q in 0..4 {
-                            let t = w[0] + (w[1] - w[0]) * q as f64 / 4.0;
-                            if t > t0 && t < t1 {
-                                ps.push(t);
-                            }
-                        }
-                    }
-                };
-                adaptive_probed(&|t| s.point(t), &ts, tol, out, budget, &probe)?;
-            }
+            Seg::Spline(s) => flatten_spline(s, tol, out, budget)?,
         }
         Ok(())
     }
+}
+
+/// Appends the polygon of a B-spline after its start point. Intervals may span many
+/// knot spans, so the vertex count follows the tolerance rather than the knot count (a
+/// fitted spline has hundreds of spans); each interval's error is measured at the
+/// quarter points of every span it covers, where a span of a cubic can curve back within
+/// itself.
+fn flatten_spline(
+    s: &BSpline,
+    tol: f64,
+    out: &mut Vec<[f64; 2]>,
+    budget: usize,
+) -> Result<(), String> {
+    let (a, b) = s.domain();
+    let mut knots: Vec<f64> = s.knots[s.degree..=s.ctrl.len()].to_vec();
+    knots.dedup();
+    debug_assert!(knots[0] == a && knots[knots.len() - 1] == b);
+    let ts: Vec<f64> = (0..=4).map(|k| a + (b - a) * k as f64 / 4.0).collect();
+    let probe = |t0: f64, t1: f64, ps: &mut Vec<f64>| {
+        let i = knots.partition_point(|&k| k <= t0).saturating_sub(1);
+        for w in knots[i..].windows(2) {
+            if w[0] >= t1 {
+                break;
+            }
+            for q in 0..4 {
+                let t = w[0] + (w[1] - w[0]) * q as f64 / 4.0;
+                if t > t0 && t < t1 {
+                    ps.push(t);
+                }
+            }
+        }
+    };
+    adaptive_probed(&|t| s.point(t), &ts, tol, out, budget, &probe)
 }
 
 impl Piece {

@@ -73,6 +73,7 @@ impl Loop {
         Ok((out.into_iter().map(|(p, _)| p).collect(), edges))
     }
 }
+
 /// Joins open pieces end to end; closed pieces are loops by themselves. Each end point
 /// must meet exactly one other.
 pub(crate) fn join_loops(
@@ -82,7 +83,7 @@ pub(crate) fn join_loops(
 ) -> std::result::Result<(Vec<Loop>, Gaps), String> {
     let mut loops = Vec::new();
     // Ends of open pieces: (point, piece, is_end).
-    let mut ends: Vec<([f64; 2], usize, bool)> = Vec::new();
+    let mut ends: Vec<End> = Vec::new();
     for (i, p) in pieces.iter().enumerate() {
         let (a, b) = (p.start(), p.end());
         if dist(a, b) <= tol {
@@ -94,6 +95,25 @@ pub(crate) fn join_loops(
             ends.push((b, i, true));
         }
     }
+    let mut mate = mate_ends(pieces, &ends, tol)?;
+    let gaps = close_gaps(&ends, &mut mate, gap_tol);
+    if let Some(x) = (0..ends.len()).find(|&x| mate[x].is_none()) {
+        return Err(lone_end(pieces, ends[x], tol));
+    }
+    loops.extend(chains(pieces, &ends, &mate)?);
+    Ok((loops, gaps))
+}
+
+/// An end of an open piece: (point, piece, is_end).
+type End = ([f64; 2], usize, bool);
+
+/// Each end's mate: the other end within `tol` of it (None: none); a third end there is
+/// a branch, refused naming the three entities.
+fn mate_ends(
+    pieces: &[Piece],
+    ends: &[End],
+    tol: f64,
+) -> std::result::Result<Vec<Option<usize>>, String> {
     // For each end the other ends within tol, in the order of a sweep over x (which
     // decides which three entities a message about a branch names), found in a hash of
     // cells of side tol: the ends in the 3 x 3 cells about an end (a sweep alone met every
@@ -104,7 +124,7 @@ pub(crate) fn join_loops(
     for (k, &a) in order.iter().enumerate() {
         rank[a] = k;
     }
-    let cells = EndCells::new(&ends, tol);
+    let cells = EndCells::new(ends, tol);
     let mut mate: Vec<Option<usize>> = vec![None; ends.len()];
     let mut near = Vec::new();
     for &a in &order {
@@ -134,24 +154,36 @@ pub(crate) fn join_loops(
             }
         }
     }
-    let gaps = close_gaps(&ends, &mut mate, gap_tol);
-    if let Some(x) = (0..ends.len()).find(|&x| mate[x].is_none()) {
-        let (p, i) = (ends[x].0, ends[x].1);
-        let verb = if ends[x].2 { "ends" } else { "starts" };
-        if let Some(j) = (0..pieces.len()).find(|&j| j != i && lies_on(&pieces[j], p, tol)) {
-            return Err(format!(
-                "{} {verb} at {} on {}, not at one of its ends (a T-junction): an outline is one closed chain",
-                pieces[i].entity,
-                fmt_pt(p),
-                pieces[j].entity
-            ));
-        }
-        return Err(format!(
-            "{} {verb} at {}, where no other entity meets it: the outline is open",
+    Ok(mate)
+}
+
+/// The message for an end that meets no other: on another piece's middle (a
+/// T-junction), or alone (an open outline).
+fn lone_end(pieces: &[Piece], end: End, tol: f64) -> String {
+    let (p, i) = (end.0, end.1);
+    let verb = if end.2 { "ends" } else { "starts" };
+    if let Some(j) = (0..pieces.len()).find(|&j| j != i && lies_on(&pieces[j], p, tol)) {
+        return format!(
+            "{} {verb} at {} on {}, not at one of its ends (a T-junction): an outline is one closed chain",
             pieces[i].entity,
-            fmt_pt(p)
-        ));
+            fmt_pt(p),
+            pieces[j].entity
+        );
     }
+    format!(
+        "{} {verb} at {}, where no other entity meets it: the outline is open",
+        pieces[i].entity,
+        fmt_pt(p)
+    )
+}
+
+/// The closed chains of open pieces, every end having its mate.
+fn chains(
+    pieces: &[Piece],
+    ends: &[End],
+    mate: &[Option<usize>],
+) -> std::result::Result<Vec<Loop>, String> {
+    let mut loops = Vec::new();
     // End index of piece i: 2k is its start, 2k + 1 its end, in `ends` order.
     let mut slot = vec![usize::MAX; pieces.len()];
     for (k, e) in ends.iter().enumerate() {
@@ -190,7 +222,7 @@ pub(crate) fn join_loops(
         }
         loops.push(Loop { parts });
     }
-    Ok((loops, gaps))
+    Ok(loops)
 }
 
 /// The gaps closed: how many, and the widest.
@@ -203,7 +235,7 @@ pub(crate) struct Gaps {
 /// Pairs the ends left without a mate that are each other's nearest lone end within
 /// `gap_tol` (an end with two lone ends equally near stays alone: which one it meets
 /// would be a guess).
-fn close_gaps(ends: &[([f64; 2], usize, bool)], mate: &mut [Option<usize>], gap_tol: f64) -> Gaps {
+fn close_gaps(ends: &[End], mate: &mut [Option<usize>], gap_tol: f64) -> Gaps {
     let lone: Vec<usize> = (0..ends.len()).filter(|&x| mate[x].is_none()).collect();
     let mut gaps = Gaps::default();
     if lone.len() < 2 || !(gap_tol > 0.0) {
@@ -282,7 +314,7 @@ struct EndCells {
 }
 
 impl EndCells {
-    fn new(ends: &[([f64; 2], usize, bool)], tol: f64) -> EndCells {
+    fn new(ends: &[End], tol: f64) -> EndCells {
         let mut lo = [f64::INFINITY; 2];
         for e in ends {
             lo = [lo[0].min(e.0[0]), lo[1].min(e.0[1])];
