@@ -66,7 +66,7 @@ pub struct ImportArgs {
     pub read: DrawingArgs,
     /// Every outer loop as its own part file, written together into the folder --out
     /// (default: the drawing's name), named by layer, handle or number.
-    #[arg(long, conflicts_with = "loop")]
+    #[arg(long, conflicts_with = "loop_choice")]
     pub all: bool,
     /// The part file to write (default: the drawing's name with .json); with --all, the
     /// folder.
