@@ -51,6 +51,7 @@ fn bench(c: &mut Criterion) {
         homography: None,
         gripper: gripper.clone(),
         part: None,
+        drawing: Default::default(),
         options: opts.clone(),
     };
     g.bench_function("run", |b| {

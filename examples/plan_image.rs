@@ -21,6 +21,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 homography: None,
                 gripper: Gripper::load(a[3].as_ref())?,
                 part: a.get(5).map(PathBuf::from),
+                drawing: Default::default(),
                 options: PlanOptions::default(),
             };
             let ev = Evaluator::cpu();

@@ -224,6 +224,7 @@ fn main() {
             homography: None,
             gripper: gripper.clone(),
             part: None,
+            drawing: Default::default(),
             options: PlanOptions::default(),
         };
         let out = tmp.join(format!("{k}"));

@@ -31,6 +31,7 @@ pub use types::*;
 use crate::analysis::{AnalyzeOptions, Report};
 use crate::error::{Error, Result};
 use crate::eval::{reference, Evaluator, Surface};
+use crate::model::cad::ImportOptions;
 use crate::model::{GridAxes, Gripper, Origin, Part};
 use crate::output::{self, AtomicDir};
 
@@ -57,6 +58,8 @@ pub struct PlanRequest {
     pub gripper: Gripper,
     /// The CAD outline to register to the contour (part file, DXF or SVG).
     pub part: Option<PathBuf>,
+    /// How `part`, when a drawing, is read (layer, loop, chord tolerance, units).
+    pub drawing: ImportOptions,
     pub options: PlanOptions,
 }
 
@@ -356,7 +359,7 @@ pub fn run(req: &PlanRequest, ev: &Evaluator, out: &Path) -> Result<PlanOutcome>
     let cad = req
         .part
         .as_ref()
-        .map(|p| Part::load(p, Origin::Centroid))
+        .map(|p| Part::load_with(p, Origin::Centroid, &req.drawing))
         .transpose()?;
     let t0 = Instant::now();
     let bytes = crate::input::read_bytes(&req.image, raster::MAX_IMAGE_BYTES)?;

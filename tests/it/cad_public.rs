@@ -284,7 +284,7 @@ fn every_command_that_takes_a_part_reads_the_drawing_options() {
         .output()
         .unwrap();
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    for cmd in ["analyze", "verify", "adjust", "design"] {
+    for cmd in ["analyze", "verify", "adjust", "design", "plan"] {
         let r = formcage_bin().args([cmd, "--help"]).output().unwrap();
         let help = String::from_utf8_lossy(&r.stdout);
         for flag in ["--layer", "--loop", "--chord-tol", "--units"] {
@@ -302,4 +302,42 @@ fn every_command_that_takes_a_part_reads_the_drawing_options() {
         !r.status.success() && e.contains("--loop") && e.contains("import --all"),
         "{e}"
     );
+}
+
+#[test]
+fn plan_reads_its_part_drawing_with_the_drawing_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let sheet = public().join("ezdxf_custom_blocks.dxf");
+    let out = dir.path().join("p");
+    let run = |extra: &[&str]| {
+        let r = formcage_bin()
+            .args([
+                "plan",
+                "--px-mm",
+                "0.25",
+                "--fingers",
+                "-1,1,-1,1",
+                "--image",
+            ])
+            .arg(dir.path().join("none.png"))
+            .arg("--part")
+            .arg(&sheet)
+            .args(extra)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(!r.status.success());
+        String::from_utf8_lossy(&r.stderr).into_owned()
+    };
+    // The drawing is read before the image: without a choice the sheet is refused, with
+    // one the missing image is what stops the plan.
+    let e = run(&[]);
+    assert!(
+        e.contains("ezdxf_custom_blocks.dxf") && e.contains("--loop"),
+        "{e}"
+    );
+    let e = run(&["--loop", "largest"]);
+    assert!(e.contains("none.png") && !e.contains("--loop"), "{e}");
+    assert!(!out.exists());
 }

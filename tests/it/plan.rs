@@ -407,6 +407,7 @@ fn every_error_is_one_line_and_writes_nothing() {
             homography: None,
             gripper: gripper.clone(),
             part: None,
+            drawing: Default::default(),
             options: opts(),
         };
         let e = plan::run(&req, &ev, &out).unwrap_err().to_string();
@@ -647,6 +648,7 @@ fn real_images_plan_and_match_their_pixels() {
             homography: None,
             gripper: formcage::Gripper::new(r.fingers, 0.0, Default::default()).unwrap(),
             part: None,
+            drawing: Default::default(),
             options: opts(),
         };
         let out = tmp.path().join(&r.file);

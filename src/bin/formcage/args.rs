@@ -588,6 +588,9 @@ pub struct PlanArgs {
     /// outline, and only its pose comes from the image.
     #[arg(long, value_name = "PART.json|dxf|svg")]
     pub part: Option<PathBuf>,
+    // How --part, when a drawing, is read.
+    #[command(flatten)]
+    pub read: DrawingArgs,
     /// The grey threshold on the 0-255 scale (auto: Otsu's).
     #[arg(long, value_name = "auto|0-255", default_value = "auto")]
     pub threshold: String,

@@ -42,6 +42,7 @@ pub fn plan(a: PlanArgs) -> Result<ExitCode> {
         homography: a.homography.clone(),
         gripper,
         part: a.part.clone(),
+        drawing: a.read.options()?,
         options,
     };
     let stem = a
