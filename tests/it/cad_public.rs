@@ -341,3 +341,21 @@ fn plan_reads_its_part_drawing_with_the_drawing_options() {
     assert!(e.contains("none.png") && !e.contains("--loop"), "{e}");
     assert!(!out.exists());
 }
+
+#[test]
+fn drawing_options_where_no_drawing_is_read_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    // verify --report and --plan read a folder, not a drawing: the options are a usage
+    // error (exit 64), before the folder is looked at.
+    for (flag, opt) in [("--report", "--loop"), ("--plan", "--chord-tol")] {
+        let r = formcage_bin()
+            .args(["verify", flag])
+            .arg(dir.path())
+            .args([opt, "2"])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(64), "{flag} {opt}: {e}");
+        assert!(e.contains(opt), "{e}");
+    }
+}

@@ -97,6 +97,14 @@ pub struct DrawingArgs {
 }
 
 impl DrawingArgs {
+    /// Whether any of the four is given (a run that reads no drawing says it ignores them).
+    pub fn given(&self) -> bool {
+        self.layer.is_some()
+            || self.loop_choice.is_some()
+            || self.chord_tol.is_some()
+            || self.units.is_some()
+    }
+
     /// The flags as the job layer's drawing options.
     pub fn options(&self) -> Result<formcage::model::cad::ImportOptions> {
         jobs::drawing_options(
@@ -270,13 +278,13 @@ pub struct VerifyArgs {
     pub analyze: AnalyzeArgs,
     /// Check the analysis folder DIR instead (its report.json, and its surface when it
     /// holds one); verify.json and the pictures go to --out (default: DIR).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface", "layer", "loop_choice", "chord_tol", "units"])]
     pub report: Option<PathBuf>,
     /// Check the plan folder DIR (`formcage plan`'s plan.json, report.json, part.json):
     /// squeeze the part from the planned start (and from the poses around it that
     /// `plan --verify` drew) and report whether it ends at the planned grasp; verify.json
     /// goes to --out (default: DIR).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface", "report", "basins"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface", "report", "basins", "layer", "loop_choice", "chord_tol", "units"])]
     pub plan: Option<PathBuf>,
     /// Starts per basin: half in its funnel, half in its cage outside the funnel.
     #[arg(long, value_name = "N", default_value_t = formcage::verify::VerifyOptions::default().starts)]

@@ -54,7 +54,11 @@ fn analyze_and_verify(a: AnalyzeArgs, verify: Option<VerifyPlan>) -> Result<()> 
         Some(dir) => {
             let (s, meta) = formcage::output::read_surface_dir(dir)?;
             let g = &a.part.gripper;
-            if a.part.object.is_some() || g.fingers.is_some() || g.gripper.is_some() {
+            if a.part.object.is_some()
+                || a.part.read.given()
+                || g.fingers.is_some()
+                || g.gripper.is_some()
+            {
                 eprintln!("warning: --surface given: the part, gripper and grid come from {}/surface.json", dir.display());
             }
             let job = jobs::Job {
