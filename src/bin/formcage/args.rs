@@ -62,6 +62,22 @@ pub enum Cmd {
 pub struct ImportArgs {
     /// The drawing: PART.dxf or PART.svg.
     pub drawing: PathBuf,
+    #[command(flatten)]
+    pub read: DrawingArgs,
+    /// Every outer loop as its own part file, written together into the folder --out
+    /// (default: the drawing's name), named by layer, handle or number.
+    #[arg(long, conflicts_with = "loop_choice")]
+    pub all: bool,
+    /// The part file to write (default: the drawing's name with .json); with --all, the
+    /// folder.
+    #[arg(long, value_name = "PART.json")]
+    pub out: Option<PathBuf>,
+}
+
+/// How a drawing (DXF, SVG) is read: every command that takes a part takes these; a part
+/// file ignores them.
+#[derive(Args, Clone, Default)]
+pub struct DrawingArgs {
     /// Largest distance between a curve and its polygon, in the drawing's units
     /// (default: 1e-4 of the outline's diameter).
     #[arg(long, value_name = "T")]
@@ -69,9 +85,36 @@ pub struct ImportArgs {
     /// Only the entities on this DXF layer (SVG: inside the group or path with this id).
     #[arg(long, value_name = "NAME")]
     pub layer: Option<String>,
-    /// The part file to write (default: the drawing's name with .json).
-    #[arg(long, value_name = "PART.json")]
-    pub out: Option<PathBuf>,
+    /// The outer loop that is the part, on a drawing of several: largest, its number N
+    /// (from 1, in drawing order), or a DXF handle or SVG id of one of its entities
+    /// (id:TEXT for one made of digits).
+    #[arg(long = "loop", value_name = "largest|N|HANDLE")]
+    pub loop_choice: Option<String>,
+    /// The units of a drawing that has none (DXF $INSUNITS 0; SVG width without a unit:
+    /// one user unit is one of these).
+    #[arg(long, value_name = "mm|in|...")]
+    pub units: Option<String>,
+}
+
+impl DrawingArgs {
+    /// Whether any of the four is given (a run that reads no drawing says it ignores them).
+    pub fn given(&self) -> bool {
+        self.layer.is_some()
+            || self.loop_choice.is_some()
+            || self.chord_tol.is_some()
+            || self.units.is_some()
+    }
+
+    /// The flags as the job layer's drawing options.
+    pub fn options(&self) -> Result<formcage::model::cad::ImportOptions> {
+        jobs::drawing_options(
+            self.layer.clone(),
+            self.loop_choice.as_deref(),
+            self.chord_tol,
+            self.units.clone(),
+        )
+        .context("--loop")
+    }
 }
 
 #[derive(Args)]
@@ -127,6 +170,8 @@ pub struct PartArgs {
     /// drawing of its outline (see `formcage import`).
     #[arg(long, value_name = "PART.json|dxf|svg")]
     pub object: Option<PathBuf>,
+    #[command(flatten)]
+    pub read: DrawingArgs,
     #[command(flatten)]
     pub gripper: GripperArgs,
     /// Object frame origin: the area centroid, or the file's own origin.
@@ -241,13 +286,13 @@ pub struct VerifyArgs {
     pub analyze: AnalyzeArgs,
     /// Check the analysis folder DIR instead (its report.json, and its surface when it
     /// holds one); verify.json and the pictures go to --out (default: DIR).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface", "layer", "loop_choice", "chord_tol", "units"])]
     pub report: Option<PathBuf>,
     /// Check the plan folder DIR (`formcage plan`'s plan.json, report.json, part.json):
     /// squeeze the part from the planned start (and from the poses around it that
     /// `plan --verify` drew) and report whether it ends at the planned grasp; verify.json
     /// goes to --out (default: DIR).
-    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface", "report", "basins"])]
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["object", "gripper", "fingers", "surface", "report", "basins", "layer", "loop_choice", "chord_tol", "units"])]
     pub plan: Option<PathBuf>,
     /// Starts per basin: half in its funnel, half in its cage outside the funnel.
     #[arg(long, value_name = "N", default_value_t = formcage::verify::VerifyOptions::default().starts)]
@@ -330,9 +375,12 @@ pub struct AdjustArgs {
 
 #[derive(Args)]
 pub struct DesignArgs {
-    /// The parts (JSON files).
-    #[arg(long, num_args = 1.., required = true, value_name = "PART.json")]
+    /// The parts (part files, or DXF or SVG drawings).
+    #[arg(long, num_args = 1.., required = true, value_name = "PART.json|dxf|svg")]
     pub objects: Vec<PathBuf>,
+    /// How the drawings among them are read (the same for each).
+    #[command(flatten)]
+    pub read: DrawingArgs,
     /// Finger spacing range on a plate, MIN:MAX (default: 0.1 to 1.6 of the largest part radius).
     #[arg(long, value_name = "MIN:MAX", allow_hyphen_values = true)]
     pub spacing: Option<String>,
@@ -391,7 +439,7 @@ impl PartArgs {
             .object
             .as_ref()
             .context("give the part with --object PART.json")?;
-        let (part, warnings) = jobs::load_part(object, origin)?;
+        let (part, warnings) = jobs::load_part(object, origin, &self.read.options()?)?;
         for w in warnings {
             eprintln!("warning: {w}");
         }
@@ -561,6 +609,9 @@ pub struct PlanArgs {
     /// outline, and only its pose comes from the image.
     #[arg(long, value_name = "PART.json|dxf|svg")]
     pub part: Option<PathBuf>,
+    // How --part, when a drawing, is read.
+    #[command(flatten)]
+    pub read: DrawingArgs,
     /// The grey threshold on the 0-255 scale (auto: Otsu's).
     #[arg(long, value_name = "auto|0-255", default_value = "auto")]
     pub threshold: String,
