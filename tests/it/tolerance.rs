@@ -193,7 +193,10 @@ fn check_basin(
             )),
         }
     }
-    let beyond = lim.direction.map(|s| 1.25 * d * s as f64);
+    let beyond = match lim.along {
+        Some(u) => u.map(|v| 1.25 * d * v),
+        None => lim.direction.map(|s| 1.25 * d * s as f64),
+    };
     out.broken_outside = holds(part, g, b, beyond).is_err();
     if !out.broken_outside {
         out.bad.push(format!(
@@ -258,10 +261,8 @@ fn bundled_tolerances_hold_inside_and_break_outside() {
 /// F3's shaft): at 0.9 delta the claimed continuation is closed with the minimum's contacts
 /// but the exact descent from it slides 0.8 away, so one of the two is wrong at a shaft
 /// contact; seed 35 (discs, F1 on a vertex): the continuation ends at "F1 disc leaves
-/// vertex 3" while the descent still finds the same contacts at 1.25 delta (not tight);
-/// seed 39 (discs, F1 free): corners hold but inside the box F1 touches the part, its gap
-/// not monotone in the displacement (the assumption of the certificate fails).
-const OPEN_SEEDS: [u64; 3] = [14, 35, 39];
+/// vertex 3" while the descent still finds the same contacts at 1.25 delta (not tight).
+const OPEN_SEEDS: [u64; 2] = [14, 35];
 
 /// The perturbation test on the random parts of `seeds` (even seeds point fingers, odd
 /// seeds discs), every basin with a certified tolerance: (certified, failures).
@@ -293,7 +294,7 @@ fn random_part_tolerances_hold_inside_and_break_outside() {
 
 /// The open random parts ([`OPEN_SEEDS`]): fails until the certificate handles them.
 #[test]
-#[ignore = "reason: issue 32's open classes (shaft contact, disc leaving a vertex, a free finger's gap inside the box); see OPEN_SEEDS"]
+#[ignore = "reason: issue 32's open classes (a shaft contact, a disc leaving a vertex); see OPEN_SEEDS"]
 fn random_part_tolerances_of_the_open_seeds() {
     let (_, bad) = random_parts(OPEN_SEEDS.into_iter());
     assert!(bad.is_empty(), "{}", bad.join("\n"));

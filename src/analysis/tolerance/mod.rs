@@ -21,6 +21,11 @@ pub struct ToleranceLimit {
     /// The full breaking displacement's signs, one per finger (the box's corner).
     pub direction: [i32; 4],
     pub reason: String,
+    /// Where the limit is not a corner but a point inside the box (a free finger's gap
+    /// smallest there): that displacement per unit of delta; the grasp breaks just
+    /// beyond delta times it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub along: Option<[f64; 4]>,
 }
 
 /// A basin's finger tolerance: `mm` null (with `reason`) where it cannot be certified.
@@ -34,7 +39,8 @@ pub struct FingerTolerance {
 }
 
 const METHOD: &str = "continuation of the contact equations: rates by finite differences of \
-the solution, each gap's root along its worst corner of the box, all 16 corners verified";
+the solution, each gap's root along its worst corner of the box, all 16 corners verified \
+(and, for a finger without contact, its own displacement sampled inside the box)";
 
 impl FingerTolerance {
     /// One line: the tolerance and what limits it, or why there is none.
@@ -75,6 +81,32 @@ pub struct Basin {
 /// The corner of the box with signs `s` scaled by `t`.
 fn corner(s: [i32; 4], t: f64) -> [f64; 4] {
     s.map(|v| v as f64 * t)
+}
+
+/// The displacement `u` (per unit of delta) scaled by `t`.
+fn scaled(u: [f64; 4], t: f64) -> [f64; 4] {
+    u.map(|v| v * t)
+}
+
+/// Points of the unit box, beyond its corners, where a finger without contact at the
+/// minimum is checked: its gap to the part follows the part's outline under it, which
+/// need not be monotone in its own displacement, so that displacement is sampled at
+/// 7 inner values (steps of 1/4) with the other three fingers at each of their 8 corners.
+fn free_finger_samples(free: &[usize]) -> Vec<[f64; 4]> {
+    let mut out = Vec::new();
+    for &k in free {
+        for c in 0..8 {
+            for step in -3..=3 {
+                let mut u = [0.0; 4];
+                for (bit, i) in (0..4).filter(|&i| i != k).enumerate() {
+                    u[i] = if c >> bit & 1 == 1 { 1.0 } else { -1.0 };
+                }
+                u[k] = f64::from(step) / 4.0;
+                out.push(u);
+            }
+        }
+    }
+    out
 }
 
 struct Certifier<'a> {
@@ -131,10 +163,15 @@ impl Certifier<'_> {
     /// The largest t in [0, hi] (to 1e-6 relative: a micrometre in a millimetre; each halving
     /// is a solve of the contact equations) with the grasp holding at t s, given
     /// that it holds at 0 and not at hi.
-    fn root(&self, s: [i32; 4], mut lo: f64, mut hi: f64) -> f64 {
+    fn root(&self, s: [i32; 4], lo: f64, hi: f64) -> f64 {
+        self.root_along(s.map(f64::from), lo, hi)
+    }
+
+    /// [`Self::root`] along any displacement `u` per unit of delta.
+    fn root_along(&self, u: [f64; 4], mut lo: f64, mut hi: f64) -> f64 {
         while hi - lo > 1e-6 * hi.max(1e-300) {
             let m = 0.5 * (lo + hi);
-            if self.holds(corner(s, m)) {
+            if self.holds(scaled(u, m)) {
                 lo = m;
             } else {
                 hi = m;
@@ -144,8 +181,8 @@ impl Certifier<'_> {
     }
 
     /// The name of what fails first just beyond t along s.
-    fn broken_by(&self, s: [i32; 4], t: f64) -> String {
-        let df = corner(s, t * (1.0 + 1e-6));
+    fn broken_by(&self, u: [f64; 4], t: f64) -> String {
+        let df = scaled(u, t * (1.0 + 1e-6));
         match self.explain(df) {
             // A contact reaching an end of its edge changes kind within the contact
             // tolerance of it: name the gap that closed.
@@ -257,10 +294,22 @@ pub fn finger_tolerance(
         delta = cert.root(s, 0.0, delta);
         dir = s;
     }
-    if corners().any(|s| !cert.holds(corner(s, delta))) || delta <= 0.0 {
+    // A free finger's own displacement inside the box, likewise.
+    let samples = free_finger_samples(&cert.sys.free);
+    let mut along = None;
+    for _ in 0..4 {
+        let failing = samples.iter().find(|&&u| !cert.holds(scaled(u, delta)));
+        let Some(&u) = failing else { break };
+        delta = cert.root_along(u, 0.0, delta);
+        dir = u.map(|v| if v < 0.0 { -1 } else { 1 });
+        along = Some(u);
+    }
+    let verified = corners().all(|s| cert.holds(corner(s, delta)))
+        && samples.iter().all(|&u| cert.holds(scaled(u, delta)));
+    if !verified || delta <= 0.0 {
         return FingerTolerance::none("no box of displacements is verified at its corners");
     }
-    let reason = cert.broken_by(dir, delta);
+    let reason = cert.broken_by(along.unwrap_or(dir.map(f64::from)), delta);
     // The finger that moves the limiting gap most.
     let which = s0.iter().position(|x| x.what == reason);
     let weight = |k: usize| match which {
@@ -277,6 +326,7 @@ pub fn finger_tolerance(
             sign: dir[lead],
             direction: dir,
             reason,
+            along,
         }),
         method: METHOD.into(),
         reason: None,
