@@ -11,7 +11,7 @@ use super::frames::Scale;
 use super::types::Fit;
 use super::Traced;
 use crate::error::{Error, Result};
-use crate::model::part::area_centroid;
+use crate::model::polygon::area_centroid;
 use crate::model::Part;
 
 /// The registered pose and its residuals.

@@ -311,7 +311,7 @@ fn hull_indices_are_the_hull_in_boundary_order() {
         robust::orient2d(p(a), p(b), p(c))
     };
     for (name, v) in pocket_parts() {
-        let h = formcage::model::part::hull_indices(&v);
+        let h = formcage::model::polygon::hull_indices(&v);
         assert!(h.len() >= 3, "{name}");
         assert!(h.windows(2).all(|w| w[0] < w[1]), "{name}: {h:?}");
         for k in 0..h.len() {
@@ -331,7 +331,7 @@ fn hull_indices_are_the_hull_in_boundary_order() {
     }
     // The square's hull is its four corners, not the vertices on its edges.
     let square = &pocket_parts()[7].1;
-    let h = formcage::model::part::hull_indices(square);
+    let h = formcage::model::polygon::hull_indices(square);
     assert_eq!(h.len(), 4, "{h:?}");
 }
 
@@ -345,7 +345,7 @@ fn hull_pockets_give_the_whole_boundary_envelope() {
     use formcage::eval::profile::Turning;
     let mut rng = Rng(77);
     for (name, v) in pocket_parts() {
-        let hull: Vec<u32> = formcage::model::part::hull_indices(&v)
+        let hull: Vec<u32> = formcage::model::polygon::hull_indices(&v)
             .into_iter()
             .map(|k| k as u32)
             .collect();
@@ -409,7 +409,7 @@ fn diameter_is_the_farthest_pair_bit_for_bit() {
         parts.push((format!("star-{n}-{rmin}"), v));
     }
     for (name, v) in parts {
-        let (want, got) = (brute(&v), formcage::model::part::diameter(&v));
+        let (want, got) = (brute(&v), formcage::model::polygon::diameter(&v));
         assert_eq!(
             want.to_bits(),
             got.to_bits(),

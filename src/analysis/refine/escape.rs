@@ -37,7 +37,7 @@ fn escape_free(ex: &Exact, u: [f64; 2], r: f64) -> bool {
     }
     let (hull, big) = ex.hull.get_or_init(|| {
         let v = ex.part.vertices();
-        let hull: Vec<[f64; 2]> = crate::model::part::hull_indices(v)
+        let hull: Vec<[f64; 2]> = crate::model::polygon::hull_indices(v)
             .into_iter()
             .map(|k| v[k])
             .collect();

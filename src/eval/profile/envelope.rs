@@ -128,7 +128,7 @@ impl UProfile {
 
     /// Point fingers (r = 0): [`build_top_turning`](Self::build_top_turning) for an outline
     /// whose convex hull is known (`hull`: the hull's vertices as indices into `poly`,
-    /// increasing, as [`hull_indices`](crate::model::part::hull_indices) gives them for a
+    /// increasing, as [`hull_indices`](crate::model::polygon::hull_indices) gives them for a
     /// counter-clockwise part; turning and mirroring the part keeps them). The same
     /// envelope, built pocket by pocket:
     ///

@@ -160,7 +160,7 @@ pub struct RowSetup {
 impl RowSetup {
     /// The setup for `part`: O(N log N), once per grid (or tile).
     pub fn of(part: &Part) -> RowSetup {
-        let mut hull: Vec<u32> = crate::model::part::hull_indices(part.vertices())
+        let mut hull: Vec<u32> = crate::model::polygon::hull_indices(part.vertices())
             .into_iter()
             .map(|k| k as u32)
             .collect();

@@ -8,7 +8,7 @@ use super::nesting::{self, box_within, relation, Relation, Slabs};
 use super::{
     cleanup, extent, signed_area, Drawing, LoopChoice, Outline, DEFAULT_CHORD_TOL, JOIN_TOL,
 };
-use crate::model::part::bbox;
+use crate::model::polygon::bbox;
 
 type Res<T> = std::result::Result<T, String>;
 
@@ -258,7 +258,7 @@ impl Sheet {
             .collect();
         let tol = match chord_tol {
             Some(t) => t,
-            None => DEFAULT_CHORD_TOL * crate::model::part::diameter(&self.polys[o]),
+            None => DEFAULT_CHORD_TOL * crate::model::polygon::diameter(&self.polys[o]),
         };
         let (mut vertices, mut edges) = self.loops[o].flatten(&self.pieces, tol)?;
         if vertices.len() < 3 {
