@@ -268,6 +268,42 @@ const SHAPES: [&str; 7] = [
     "path", "rect", "circle", "ellipse", "line", "polyline", "polygon",
 ];
 
+/// Line and column (1-based, columns in characters, as roxmltree counts them) of byte
+/// offsets asked in increasing order, in one pass over the text: `text_pos_at` scans
+/// from the start of the document at every call.
+struct TextCursor<'a> {
+    text: &'a str,
+    pos: usize,
+    row: u32,
+    col: u32,
+}
+
+impl<'a> TextCursor<'a> {
+    fn new(text: &'a str) -> Self {
+        TextCursor {
+            text,
+            pos: 0,
+            row: 1,
+            col: 1,
+        }
+    }
+
+    /// The position of byte offset `at`, not before the last one asked.
+    fn at(&mut self, at: usize) -> (u32, u32) {
+        debug_assert!(at >= self.pos, "offsets must increase");
+        for c in self.text[self.pos..at].chars() {
+            if c == '\n' {
+                self.row += 1;
+                self.col = 1;
+            } else {
+                self.col += 1;
+            }
+        }
+        self.pos = at;
+        (self.row, self.col)
+    }
+}
+
 /// Gives every shape element without an id the id `ANON` + k (k its index in
 /// `anonymous`, which names it as `<rect> at line 12, column 5`), and counts the
 /// `<text>` and `<image>` elements outside `<defs>` (within the `layer` group or element,
@@ -276,6 +312,7 @@ fn annotate(text: &str, doc: &usvg::roxmltree::Document, layer: Option<&str>) ->
     let mut inserts: Vec<usize> = Vec::new();
     let mut anonymous = Vec::new();
     let mut ignored: BTreeMap<&str, usize> = BTreeMap::new();
+    let mut cursor = TextCursor::new(text);
     for node in doc.descendants().filter(|n| n.is_element()) {
         let tag = node.tag_name().name();
         let in_defs = node
@@ -296,17 +333,20 @@ fn annotate(text: &str, doc: &usvg::roxmltree::Document, layer: Option<&str>) ->
         let name_len = text[start + 1..]
             .find(|c: char| c.is_whitespace() || c == '/' || c == '>')
             .unwrap_or(0);
-        let pos = doc.text_pos_at(start);
-        anonymous.push(format!(
-            "<{tag}> at line {}, column {} (no id)",
-            pos.row, pos.col
-        ));
+        let (row, col) = cursor.at(start);
+        anonymous.push(format!("<{tag}> at line {row}, column {col} (no id)"));
         inserts.push(start + 1 + name_len);
     }
-    let mut out = text.to_string();
-    for (k, &at) in inserts.iter().enumerate().rev() {
-        out.insert_str(at, &format!(" id=\"{ANON}{k}\""));
+    // One pass over the text: inserting in place would move the rest of the text once
+    // per anonymous shape.
+    let mut out = String::with_capacity(text.len() + 16 * inserts.len());
+    let mut from = 0;
+    for (k, &at) in inserts.iter().enumerate() {
+        out.push_str(&text[from..at]);
+        out.push_str(&format!(" id=\"{ANON}{k}\""));
+        from = at;
     }
+    out.push_str(&text[from..]);
     Annotated {
         text: out,
         anonymous,
@@ -381,4 +421,31 @@ pub(crate) fn read(
         units: unit,
         warnings,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The one-pass cursor gives roxmltree's own positions, multi-byte characters and
+    /// several lines included.
+    #[test]
+    fn text_cursor_agrees_with_roxmltree() {
+        let text = "<svg xmlns=\"http://www.w3.org/2000/svg\">\n  <rect/><!-- é ü -->  <circle r=\"1\"/>\n\n\t<path d=\"M0 0\"/><g><line/></g>\n</svg>";
+        let doc = usvg::roxmltree::Document::parse(text).unwrap();
+        let mut cursor = TextCursor::new(text);
+        let mut seen = 0;
+        for node in doc.descendants().filter(|n| n.is_element()) {
+            let start = node.range().start;
+            let want = doc.text_pos_at(start);
+            assert_eq!(
+                cursor.at(start),
+                (want.row, want.col),
+                "{:?}",
+                node.tag_name()
+            );
+            seen += 1;
+        }
+        assert_eq!(seen, 6);
+    }
 }
