@@ -78,9 +78,12 @@ pub struct Basin {
     pub funnel_level: f64,
 }
 
+/// Why a continuation is missing.
+const NO_SOLUTION: &str = "the contact equations have no solution nearby";
+
 /// The corner of the box with signs `s` scaled by `t`.
 fn corner(s: [i32; 4], t: f64) -> [f64; 4] {
-    s.map(|v| v as f64 * t)
+    scaled(s.map(f64::from), t)
 }
 
 /// The displacement `u` (per unit of delta) scaled by `t`.
@@ -124,9 +127,7 @@ impl Certifier<'_> {
 
     /// The slacks at df, or why there is no continuation with the minimum's contacts.
     fn explain(&self, df: [f64; 4]) -> Result<Vec<Slack>, String> {
-        let (g, z) = self
-            .solve_along(df)
-            .ok_or("the contact equations have no solution nearby")?;
+        let (g, z) = self.solve_along(df).ok_or(NO_SOLUTION)?;
         let (s, same) = self.sys.slacks(&g, z, &self.keys);
         same.map(|_| s)
     }
@@ -139,20 +140,16 @@ impl Certifier<'_> {
         if let Some(r) = self.sys.solve(self.z0, df) {
             return Some(r);
         }
-        'steps: for n in [4u32, 16] {
-            let mut at = None;
+        [4u32, 16].into_iter().find_map(|n| {
             let mut z = self.z0;
+            let mut last = None;
             for i in 1..=n {
-                let t = f64::from(i) / f64::from(n);
-                let Some((g, zi)) = self.sys.solve(z, df.map(|v| v * t)) else {
-                    continue 'steps;
-                };
+                let (g, zi) = self.sys.solve(z, scaled(df, f64::from(i) / f64::from(n)))?;
                 z = zi;
-                at = Some((g, zi));
+                last = Some(g);
             }
-            return at;
-        }
-        None
+            last.map(|g| (g, z))
+        })
     }
 
     /// Whether the grasp holds at df: a continuation with every slack positive.
@@ -183,22 +180,22 @@ impl Certifier<'_> {
     /// The name of what fails first just beyond t along s.
     fn broken_by(&self, u: [f64; 4], t: f64) -> String {
         let df = scaled(u, t * (1.0 + 1e-6));
-        match self.explain(df) {
+        let Some((g, z)) = self.solve_along(df) else {
+            return NO_SOLUTION.into();
+        };
+        let (sl, same) = self.sys.slacks(&g, z, &self.keys);
+        match same {
             // A contact reaching an end of its edge changes kind within the contact
             // tolerance of it: name the gap that closed.
-            Err(why) => match self.solve_along(df) {
-                Some((g, z)) => {
-                    let (sl, _) = self.sys.slacks(&g, z, &self.keys);
-                    let near = 10.0 * self.sys.tol;
-                    sl.into_iter()
-                        .filter(|x| x.value <= near && !x.what.contains("margin"))
-                        .min_by(|a, b| a.value.total_cmp(&b.value))
-                        .map(|x| x.what)
-                        .unwrap_or(why)
-                }
-                None => why,
-            },
-            Ok(sl) => sl
+            Err(why) => {
+                let near = 10.0 * self.sys.tol;
+                sl.into_iter()
+                    .filter(|x| x.value <= near && !x.what.contains("margin"))
+                    .min_by(|a, b| a.value.total_cmp(&b.value))
+                    .map(|x| x.what)
+                    .unwrap_or(why)
+            }
+            Ok(_) => sl
                 .into_iter()
                 .min_by(|a, b| a.value.total_cmp(&b.value))
                 .map(|x| x.what)
@@ -346,8 +343,9 @@ pub fn continued_pose(
     df: [f64; 4],
 ) -> Option<(f64, f64)> {
     let cert = certifier(part, gripper, b, tol, min_margin).ok()?;
-    let (_, z) = cert.solve_along(df)?;
-    cert.explain(df).ok().map(|_| (z[0], z[1]))
+    let (g, z) = cert.solve_along(df)?;
+    let (_, same) = cert.sys.slacks(&g, z, &cert.keys);
+    same.ok().map(|_| (z[0], z[1]))
 }
 
 /// The contact equations of the minimum at `b`, or why there are none to continue.
