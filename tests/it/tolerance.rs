@@ -101,7 +101,7 @@ fn holds(part: &Part, g0: &Gripper, b: &BasinReport, df: [f64; 4]) -> Result<(),
         let moved = (x - b.min.x).hypot((th - b.min.theta) * part.radius());
         let why = if class != Bottom::V || !closed {
             format!("{class:?}, closed {closed}")
-        } else if k != k0 {
+        } else if !same_contacts(&k, &k0) {
             format!("contacts {k:?} instead of {k0:?}")
         } else if r.g >= b.funnel_level {
             format!("G {} at the minimum reaches the funnel level", r.g)
@@ -117,6 +117,31 @@ fn holds(part: &Part, g0: &Gripper, b: &BasinReport, df: [f64; 4]) -> Result<(),
         "{} at {df:?}; last: {last:?}; claimed {claimed:?}",
         first.unwrap()
     ))
+}
+
+/// Whether the displaced grasp's contacts `k` continue the minimum's `k0`: the same, or
+/// where the minimum's contact set is degenerate (more equations than the 4 unknowns of
+/// pose and plates: a tip on a vertex counts 2, every other touched place 1), places
+/// among the minimum's, whatever their kind (docs/model.md section 4).
+fn same_contacts(k: &[Key], k0: &[Key]) -> bool {
+    use closure::ContactKind::{ConvexVertex, ReflexVertex};
+    let rows: usize = k0
+        .iter()
+        .map(|(_, kind, places)| match kind {
+            ConvexVertex | ReflexVertex => 2,
+            _ => places.len(),
+        })
+        .sum();
+    if rows <= 4 {
+        return k == k0;
+    }
+    let places = |k: &[Key]| -> Vec<(usize, Place)> {
+        k.iter()
+            .flat_map(|(f, _, ps)| ps.iter().map(move |&p| (*f, p)))
+            .collect()
+    };
+    let allowed = places(k0);
+    places(k).iter().all(|p| allowed.contains(p))
 }
 
 /// Starts of the descents in [`holds`], in units of the reach: the minimum, then a ring.
@@ -233,6 +258,11 @@ fn bundled_tolerances_hold_inside_and_break_outside() {
         for (k, b) in rep.basins.iter().enumerate() {
             let vc = b.bottom == Bottom::V && b.form_closure.closed && !b.marginal;
             assert_eq!(b.finger_tolerance.is_some(), vc, "{name} {:?}", b.min);
+            // Every form-closure grasp of a bundled part is certified, the degenerate
+            // ones (an edge along two fingers' lines: the triangle's) included.
+            if let Some(t) = &b.finger_tolerance {
+                assert!(t.mm.is_some(), "{name} {:?}: {:?}", b.min, t.reason);
+            }
             let Some(o) = check_basin(&part, &g, b, &mut rng, 32) else {
                 continue;
             };
@@ -257,10 +287,14 @@ fn bundled_tolerances_hold_inside_and_break_outside() {
 }
 
 /// Random parts whose certificate the perturbation test still contradicts (issue 32's
-/// open classes), each with what the test sees: seed 14 (point fingers, a vertex against
-/// F3's shaft): at 0.9 delta the claimed continuation is closed with the minimum's contacts
-/// but the exact descent from it slides 0.8 away, so one of the two is wrong at a shaft
-/// contact; seed 35 (discs, F1 on a vertex): the continuation ends at "F1 disc leaves
+/// open classes), each with what the test sees: seed 14 (point fingers, a spike's vertex
+/// against F3's shaft): at 0.95 delta the claimed continuation is closed with the
+/// minimum's contacts and a local minimum of the exact G (every pose within 1e-4 rho is
+/// higher, by 2.6e-5 rho at 1e-5 rho), at the foot of a cliff 0.76 high; 1e-3 rho away,
+/// beyond that wall, G is 2e-3 lower, and the refinement's descent from the claimed pose
+/// (with first steps of 1e-3 or of 1e-6 rho alike) crosses the wall and ends elsewhere:
+/// the certificate and the refinement disagree on whether a shaft's wall that thin holds;
+/// seed 35 (discs, F1 on a vertex): the continuation ends at "F1 disc leaves
 /// vertex 3" while the descent still finds the same contacts at 1.25 delta (not tight).
 const OPEN_SEEDS: [u64; 2] = [14, 35];
 

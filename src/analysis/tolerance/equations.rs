@@ -5,6 +5,7 @@
 //! fingers by Gauss-Newton; [`System::slacks`] measures how far each way of breaking the
 //! grasp is.
 
+use super::degenerate::{features_of, Feature};
 use crate::analysis::closure::{self, Contact, ContactKind};
 use crate::analysis::refine::MARGINAL_BAND;
 use crate::eval::reference;
@@ -16,6 +17,10 @@ pub(super) enum Eq {
     /// A point tip (or the tip's point on an edge along the finger's line) on edge `e`'s
     /// line: the signed distance of the tip from the line is 0.
     TipEdge { finger: usize, edge: usize },
+    /// A point finger's line along edge `e`, its tip inside the edge (a shaft contact at
+    /// the tip): the tip is [`FOOT`] outside the edge's line, as a shaft vertex is kept
+    /// off the line, so that the edge lies along the shaft and not under the tip.
+    TipAlongEdge { finger: usize, edge: usize },
     /// A point tip on vertex `v`: the vertex is the tip (two equations).
     TipVertex { finger: usize, vertex: usize },
     /// A disc on edge `e`: the centre's distance from the edge's line is r.
@@ -35,7 +40,7 @@ pub(super) enum Eq {
 }
 
 impl Eq {
-    fn rows(&self) -> usize {
+    pub(super) fn rows(&self) -> usize {
         match self {
             Eq::TipVertex { .. } => 2,
             _ => 1,
@@ -45,6 +50,7 @@ impl Eq {
     pub(super) fn finger(&self) -> usize {
         match *self {
             Eq::TipEdge { finger, .. }
+            | Eq::TipAlongEdge { finger, .. }
             | Eq::TipVertex { finger, .. }
             | Eq::DiscEdge { finger, .. }
             | Eq::DiscVertex { finger, .. }
@@ -64,7 +70,16 @@ pub(super) struct Slack {
     pub value: f64,
 }
 
+/// What the contacts found at a continued pose must be: the minimum's, contact for
+/// contact, or (a degenerate minimum, continued by a choice of its equations) places
+/// among the minimum's.
+pub(super) enum Expect {
+    Same(Vec<Key>),
+    Among(Vec<Feature>),
+}
+
 /// The contact equations of one minimum.
+#[derive(Clone)]
 pub(super) struct System<'a> {
     pub part: &'a Part,
     pub base: &'a Gripper,
@@ -141,7 +156,7 @@ pub(super) fn equations(
                     && (c.points[0][0] - f).abs() <= tol;
                 if is_tip {
                     // The tip's point inside an edge along the line.
-                    eqs.push(Eq::TipEdge {
+                    eqs.push(Eq::TipAlongEdge {
                         finger,
                         edge: c.feature,
                     });
@@ -193,6 +208,9 @@ impl System<'_> {
         for eq in &self.eqs {
             match *eq {
                 Eq::TipEdge { finger, edge } => out.push(line_dist(edge, self.tip(g, z, finger))),
+                Eq::TipAlongEdge { finger, edge } => {
+                    out.push(line_dist(edge, self.tip(g, z, finger)) - FOOT * rho)
+                }
                 Eq::TipVertex { finger, vertex } => {
                     let d = sub(poly[vertex], self.tip(g, z, finger));
                     out.extend([d[0], d[1]]);
@@ -265,12 +283,12 @@ impl System<'_> {
     /// from the ends of the vertex's normal cone, along the disc), each shaft vertex's
     /// height beyond the tip, each free finger's gap, the spanning margin's excess over
     /// the threshold, and the funnel level's excess over G. Ok also says whether the
-    /// contacts found geometrically at z are the same features as `keys`.
+    /// contacts found geometrically at z are those `expect`ed.
     pub(super) fn slacks(
         &self,
         g: &Gripper,
         z: [f64; 4],
-        keys: &[Key],
+        expect: &Expect,
     ) -> (Vec<Slack>, Result<(), String>) {
         let poly = reference::place(self.part, z[0], z[1]);
         let n = poly.len();
@@ -288,7 +306,9 @@ impl System<'_> {
         };
         for eq in &self.eqs {
             match *eq {
-                Eq::TipEdge { finger, edge } | Eq::DiscEdge { finger, edge } => {
+                Eq::TipEdge { finger, edge }
+                | Eq::TipAlongEdge { finger, edge }
+                | Eq::DiscEdge { finger, edge } => {
                     let c = self.tip(g, z, finger);
                     edge_ends(
                         format!("F{} contact reaches an end of edge {edge}", finger + 1),
@@ -360,16 +380,34 @@ impl System<'_> {
         let rho = self.part.radius();
         let rests = (h[0].max(h[1]) - z[2]).abs() <= 1e-9 * rho
             && (h[2].min(h[3]) - z[3]).abs() <= 1e-9 * rho;
-        let found = keys_of(&fc.contacts);
         let same = if !rests {
             Err(
                 "a plate rests on another place of the part (the continuation passes through it)"
                     .into(),
             )
-        } else if found != keys {
-            Err(describe(keys, &found))
         } else {
-            Ok(())
+            match expect {
+                Expect::Same(keys) => {
+                    let found = keys_of(&fc.contacts);
+                    if found != *keys {
+                        Err(describe(keys, &found))
+                    } else {
+                        Ok(())
+                    }
+                }
+                Expect::Among(places) => {
+                    let found = features_of(&poly, &fc.contacts, self.tol);
+                    match found.iter().find(|f| !places.contains(f)) {
+                        Some(f) => Err(format!(
+                            "a contact appears (f{} at {} {})",
+                            f.0,
+                            if f.1 { "vertex" } else { "edge" },
+                            f.2
+                        )),
+                        None => Ok(()),
+                    }
+                }
+            }
         };
         (out, same)
     }

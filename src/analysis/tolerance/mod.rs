@@ -3,13 +3,16 @@
 //! four fingers with each |df_i| <= delta the contact equations of the minimum have a
 //! continuation with the same contact features, in form closure, below the funnel level.
 
+mod degenerate;
 mod equations;
+
+use std::cell::Cell;
 
 use serde::{Deserialize, Serialize};
 
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
-use equations::{keys_of, Key, Slack, System};
+use equations::{keys_of, Expect, Slack, System};
 
 /// What breaks first when the tolerance grows, and along which corner of the box.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -39,8 +42,9 @@ pub struct FingerTolerance {
 }
 
 const METHOD: &str = "continuation of the contact equations: rates by finite differences of \
-the solution, each gap's root along its worst corner of the box, all 16 corners verified \
-(and, for a finger without contact, its own displacement sampled inside the box)";
+the solution, each gap's root along its worst corner of the box, all 16 corners verified, \
+and 128 quasi-random points inside the box (and, for a finger without contact, its own \
+displacement sampled with the others at the corners)";
 
 impl FingerTolerance {
     /// One line: the tolerance and what limits it, or why there is none.
@@ -112,23 +116,82 @@ fn free_finger_samples(free: &[usize]) -> Vec<[f64; 4]> {
     out
 }
 
+/// How many points inside the box, beyond its corners and the free-finger samples, every
+/// delta is verified at: a quasi-random (Halton) set, which no region of the box larger
+/// than about 1/INNER_POINTS of it escapes.
+const INNER_POINTS: usize = 128;
+
+/// The first `n` points of the Halton sequence in bases 2, 3, 5, 7, mapped to the box
+/// [-1, 1]^4 (per unit of delta): the same points for every basin.
+fn inner_points(n: usize) -> Vec<[f64; 4]> {
+    let radical = |mut i: usize, b: usize| {
+        let (mut f, mut r) = (1.0, 0.0);
+        while i > 0 {
+            f /= b as f64;
+            r += f * (i % b) as f64;
+            i /= b;
+        }
+        r
+    };
+    (1..=n)
+        .map(|i| [2, 3, 5, 7].map(|b| 2.0 * radical(i, b) - 1.0))
+        .collect()
+}
+
 struct Certifier<'a> {
-    sys: System<'a>,
+    /// Every equation of the minimum.
+    full: System<'a>,
+    /// The systems that continue it: `full` alone, or for a degenerate minimum each
+    /// choice of 4 of its rows ([`degenerate::subsystems`]).
+    systems: Vec<System<'a>>,
     z0: [f64; 4],
-    keys: Vec<Key>,
+    expect: Expect,
+    /// The system that held last (tried first at the next displacement).
+    last: Cell<usize>,
 }
 
 impl Certifier<'_> {
+    fn degenerate(&self) -> bool {
+        matches!(self.expect, Expect::Among(_))
+    }
+
     /// The slacks at displacement df, or None where the continuation is gone or its
     /// contacts are not the minimum's.
     fn at(&self, df: [f64; 4]) -> Option<Vec<Slack>> {
         self.explain(df).ok()
     }
 
-    /// The slacks at df, or why there is no continuation with the minimum's contacts.
+    /// The slacks at df, or why there is no continuation with the minimum's contacts: of
+    /// a system whose continuation holds (every slack positive) where one does, else of
+    /// the one nearest to holding (its least slack largest).
     fn explain(&self, df: [f64; 4]) -> Result<Vec<Slack>, String> {
-        let (g, z) = self.solve_along(df).ok_or(NO_SOLUTION)?;
-        let (s, same) = self.sys.slacks(&g, z, &self.keys);
+        let n = self.systems.len();
+        let start = self.last.get();
+        let mut best: Option<Vec<Slack>> = None;
+        let mut first_err = None;
+        for i in 0..n {
+            let k = (start + i) % n;
+            match self.explain_in(&self.systems[k], df) {
+                Ok(s) if s.iter().all(|x| x.value > 0.0) => {
+                    self.last.set(k);
+                    return Ok(s);
+                }
+                Ok(s) => {
+                    if best.as_ref().is_none_or(|b| least(&s) > least(b)) {
+                        best = Some(s);
+                    }
+                }
+                Err(e) => {
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        best.ok_or_else(|| first_err.unwrap_or_else(|| NO_SOLUTION.into()))
+    }
+
+    fn explain_in(&self, sys: &System, df: [f64; 4]) -> Result<Vec<Slack>, String> {
+        let (g, z) = self.solve_along(sys, df).ok_or(NO_SOLUTION)?;
+        let (s, same) = sys.slacks(&g, z, &self.expect);
         same.map(|_| s)
     }
 
@@ -136,15 +199,15 @@ impl Certifier<'_> {
     /// does not converge (a displacement large against the part's curvature of the
     /// solution), along the ray to df in 4 then 16 equal steps, each started from the
     /// last: the same branch, followed instead of jumped to.
-    fn solve_along(&self, df: [f64; 4]) -> Option<(Gripper, [f64; 4])> {
-        if let Some(r) = self.sys.solve(self.z0, df) {
+    fn solve_along(&self, sys: &System, df: [f64; 4]) -> Option<(Gripper, [f64; 4])> {
+        if let Some(r) = sys.solve(self.z0, df) {
             return Some(r);
         }
         [4u32, 16].into_iter().find_map(|n| {
             let mut z = self.z0;
             let mut last = None;
             for i in 1..=n {
-                let (g, zi) = self.sys.solve(z, scaled(df, f64::from(i) / f64::from(n)))?;
+                let (g, zi) = sys.solve(z, scaled(df, f64::from(i) / f64::from(n)))?;
                 z = zi;
                 last = Some(g);
             }
@@ -177,31 +240,62 @@ impl Certifier<'_> {
         lo
     }
 
-    /// The name of what fails first just beyond t along s.
+    /// Where the grasp first breaks along `u` before `hi` (where it does not hold): the
+    /// ray is scanned in 8 steps, then the first failing step bisected ([`Self::root_along`]),
+    /// so that a break inside the ray is found even where the grasp holds again beyond it.
+    fn first_break(&self, u: [f64; 4], hi: f64) -> f64 {
+        let mut lo = 0.0;
+        for k in 1..=8 {
+            let t = hi * f64::from(k) / 8.0;
+            if !self.holds(scaled(u, t)) {
+                return self.root_along(u, lo, t);
+            }
+            lo = t;
+        }
+        self.root_along(u, lo, hi)
+    }
+
+    /// The name of what fails first just beyond t along s: of the system nearest to
+    /// holding there.
     fn broken_by(&self, u: [f64; 4], t: f64) -> String {
         let df = scaled(u, t * (1.0 + 1e-6));
-        let Some((g, z)) = self.solve_along(df) else {
-            return NO_SOLUTION.into();
-        };
-        let (sl, same) = self.sys.slacks(&g, z, &self.keys);
-        match same {
-            // A contact reaching an end of its edge changes kind within the contact
-            // tolerance of it: name the gap that closed.
-            Err(why) => {
-                let near = 10.0 * self.sys.tol;
-                sl.into_iter()
-                    .filter(|x| x.value <= near && !x.what.contains("margin"))
-                    .min_by(|a, b| a.value.total_cmp(&b.value))
-                    .map(|x| x.what)
-                    .unwrap_or(why)
+        let mut best: Option<(f64, String)> = None;
+        for sys in &self.systems {
+            let Some((g, z)) = self.solve_along(sys, df) else {
+                continue;
+            };
+            let (sl, same) = sys.slacks(&g, z, &self.expect);
+            let named = match same {
+                // A contact reaching an end of its edge changes kind within the contact
+                // tolerance of it: name the gap that closed.
+                Err(why) => {
+                    let near = 10.0 * sys.tol;
+                    let closed = sl
+                        .into_iter()
+                        .filter(|x| x.value <= near && !x.what.contains("margin"))
+                        .min_by(|a, b| a.value.total_cmp(&b.value))
+                        .map(|x| x.what)
+                        .unwrap_or(why);
+                    (f64::NEG_INFINITY, closed)
+                }
+                Ok(_) => {
+                    let worst = sl.into_iter().min_by(|a, b| a.value.total_cmp(&b.value));
+                    worst
+                        .map(|x| (x.value, x.what))
+                        .unwrap_or((f64::INFINITY, String::new()))
+                }
+            };
+            if best.as_ref().is_none_or(|b| named.0 > b.0) {
+                best = Some(named);
             }
-            Ok(_) => sl
-                .into_iter()
-                .min_by(|a, b| a.value.total_cmp(&b.value))
-                .map(|x| x.what)
-                .unwrap_or_default(),
         }
+        best.map(|b| b.1).unwrap_or_else(|| NO_SOLUTION.into())
     }
+}
+
+/// The least of the slacks.
+fn least(s: &[Slack]) -> f64 {
+    s.iter().map(|x| x.value).fold(f64::INFINITY, f64::min)
 }
 
 /// The certified finger tolerance of the basin at `b` (a V-bottom in form closure). `tol`
@@ -224,51 +318,26 @@ pub fn finger_tolerance(
     if let Some(bad) = s0.iter().find(|s| s.value <= 0.0) {
         return FingerTolerance::none(format!("already at a limit: {}", bad.what));
     }
-    // Each slack's rate per finger, by central differences of the continued solution.
-    let h = 1e-6 * part.radius();
-    let mut rates = vec![[0.0f64; 4]; s0.len()];
-    for k in 0..4 {
-        let mut e = [0.0; 4];
-        e[k] = h;
-        let (p, m) = match (cert.explain(e), cert.explain(e.map(|v| -v))) {
-            (Ok(p), Ok(m)) => (p, m),
-            (Err(why), _) | (_, Err(why)) => {
-                let more = if cert.sys.rows() > 4 {
-                    format!(
-                        " ({} contact equations for 4 unknowns: a degenerate contact set, such \
-                         as one edge along two fingers' lines, that a displacement breaks at once)",
-                        cert.sys.rows()
-                    )
-                } else {
-                    String::new()
-                };
-                return FingerTolerance::none(format!("F{} moved by {h:.1e}: {why}{more}", k + 1));
-            }
-        };
-        for (i, r) in rates.iter_mut().enumerate() {
-            r[k] = (p[i].value - m[i].value) / (2.0 * h);
-        }
-    }
-    // The linear estimate: slack s with rates a breaks first at the corner -sign(a), at
-    // t = s / sum |a_i|.
     let cap = 0.5 * part.diameter();
-    let mut cand: Vec<(f64, [i32; 4])> = Vec::new();
-    for (s, a) in s0.iter().zip(&rates) {
-        let sum: f64 = a.iter().map(|v| v.abs()).sum();
-        if s.value.is_finite() && sum > 1e-12 {
-            let dir = a.map(|v| if v > 0.0 { -1 } else { 1 });
-            cand.push(((s.value / sum).min(cap), dir));
+    // Corners to follow, each with a first guess of its root.
+    let (cand, rates) = if cert.degenerate() {
+        // The slacks belong to whichever system holds, so they have no rates: every
+        // corner is followed from a guess of 1e-3 of the diameter.
+        let guess = 1e-3 * part.diameter();
+        (corners().map(|s| (guess, s)).collect(), None)
+    } else {
+        match linear_candidates(&cert, &s0, part.radius(), cap) {
+            Ok((c, r)) => (c, Some(r)),
+            Err(why) => return FingerTolerance::none(why),
         }
-    }
-    cand.sort_by(|a, b| a.0.total_cmp(&b.0));
-    cand.dedup_by(|a, b| a.1 == b.1);
+    };
     if cand.is_empty() {
         return FingerTolerance::none("no gap changes with the fingers");
     }
-    // Along each candidate corner, the true root (bracketed by doubling from the linear
-    // estimate); the least wins.
+    // Along each candidate corner, the true root (bracketed by doubling from the guess);
+    // the least wins.
     let mut best: Option<(f64, [i32; 4])> = None;
-    for &(t_lin, dir) in cand.iter().take(6) {
+    for &(t_lin, dir) in cand.iter().take(if cert.degenerate() { 16 } else { 6 }) {
         let mut hi = t_lin * 1.05;
         while cert.holds(corner(dir, hi)) && hi < cap {
             hi *= 2.0;
@@ -283,39 +352,15 @@ pub fn finger_tolerance(
             best = Some((t, dir));
         }
     }
-    let (mut delta, mut dir) = best.expect("a candidate");
-    // Every corner of the box must hold; a corner that does not lowers delta to its root.
-    for _ in 0..4 {
-        let failing = corners().find(|&s| !cert.holds(corner(s, delta)));
-        let Some(s) = failing else { break };
-        delta = cert.root(s, 0.0, delta);
-        dir = s;
-    }
-    // A free finger's own displacement inside the box, likewise.
-    let samples = free_finger_samples(&cert.sys.free);
-    let mut along = None;
-    for _ in 0..4 {
-        let failing = samples.iter().find(|&&u| !cert.holds(scaled(u, delta)));
-        let Some(&u) = failing else { break };
-        delta = cert.root_along(u, 0.0, delta);
-        dir = u.map(|v| if v < 0.0 { -1 } else { 1 });
-        along = Some(u);
-    }
-    let verified = corners().all(|s| cert.holds(corner(s, delta)))
-        && samples.iter().all(|&u| cert.holds(scaled(u, delta)));
-    if !verified || delta <= 0.0 {
+    let (delta, dir) = best.expect("a candidate");
+    let Some((delta, dir, along)) = verified_box(&cert, delta, dir) else {
         return FingerTolerance::none("no box of displacements is verified at its corners");
-    }
-    let reason = cert.broken_by(along.unwrap_or(dir.map(f64::from)), delta);
-    // The finger that moves the limiting gap most.
-    let which = s0.iter().position(|x| x.what == reason);
-    let weight = |k: usize| match which {
-        Some(i) => rates[i][k].abs(),
-        None => rates.iter().map(|r| r[k].abs()).fold(0.0, f64::max),
     };
-    let lead = (0..4)
-        .max_by(|&i, &j| weight(i).total_cmp(&weight(j)))
-        .unwrap_or(0);
+    let reason = cert.broken_by(along.unwrap_or(dir.map(f64::from)), delta);
+    let lead = match &rates {
+        Some(r) => leading_finger(&s0, r, &reason),
+        None => leading_finger_at(&cert, dir, along, delta, &reason),
+    };
     FingerTolerance {
         mm: Some(delta),
         limit: Some(ToleranceLimit {
@@ -328,6 +373,121 @@ pub fn finger_tolerance(
         method: METHOD.into(),
         reason: None,
     }
+}
+
+/// Corners of the box from the linear estimate, with each slack's rates per finger (by
+/// central differences of the continued solution): slack s with rates a breaks first at
+/// the corner -sign(a), at t = s / sum |a_i|. Sorted by that t, one per corner.
+#[allow(clippy::type_complexity)]
+fn linear_candidates(
+    cert: &Certifier,
+    s0: &[Slack],
+    rho: f64,
+    cap: f64,
+) -> Result<(Vec<(f64, [i32; 4])>, Vec<[f64; 4]>), String> {
+    let h = 1e-6 * rho;
+    let mut rates = vec![[0.0f64; 4]; s0.len()];
+    for k in 0..4 {
+        let mut e = [0.0; 4];
+        e[k] = h;
+        let (p, m) = match (cert.explain(e), cert.explain(e.map(|v| -v))) {
+            (Ok(p), Ok(m)) => (p, m),
+            (Err(why), _) | (_, Err(why)) => {
+                return Err(format!("F{} moved by {h:.1e}: {why}", k + 1));
+            }
+        };
+        for (i, r) in rates.iter_mut().enumerate() {
+            r[k] = (p[i].value - m[i].value) / (2.0 * h);
+        }
+    }
+    let mut cand: Vec<(f64, [i32; 4])> = Vec::new();
+    for (s, a) in s0.iter().zip(&rates) {
+        let sum: f64 = a.iter().map(|v| v.abs()).sum();
+        if s.value.is_finite() && sum > 1e-12 {
+            let dir = a.map(|v| if v > 0.0 { -1 } else { 1 });
+            cand.push(((s.value / sum).min(cap), dir));
+        }
+    }
+    cand.sort_by(|a, b| a.0.total_cmp(&b.0));
+    cand.dedup_by(|a, b| a.1 == b.1);
+    Ok((cand, rates))
+}
+
+/// `delta` lowered until every corner of the box holds, and every point inside it that is
+/// tested: for a finger without contact at the minimum its own displacement sampled with
+/// the others at the corners, and [`INNER_POINTS`] quasi-random points: the verified delta,
+/// the corner that limits it, and the inner point where that is one; None where no box
+/// is verified.
+#[allow(clippy::type_complexity)]
+fn verified_box(
+    cert: &Certifier,
+    mut delta: f64,
+    mut dir: [i32; 4],
+) -> Option<(f64, [i32; 4], Option<[f64; 4]>)> {
+    let mut samples = free_finger_samples(&cert.full.free);
+    samples.extend(inner_points(INNER_POINTS));
+    let mut along = None;
+    for _ in 0..32 {
+        if delta <= 0.0 {
+            return None;
+        }
+        if let Some(s) = corners().find(|&s| !cert.holds(corner(s, delta))) {
+            delta = cert.first_break(s.map(f64::from), delta);
+            dir = s;
+            along = None;
+        } else if let Some(&u) = samples.iter().find(|&&u| !cert.holds(scaled(u, delta))) {
+            delta = cert.first_break(u, delta);
+            dir = u.map(|v| if v < 0.0 { -1 } else { 1 });
+            along = Some(u);
+        } else {
+            return Some((delta, dir, along));
+        }
+    }
+    None
+}
+
+/// The finger (0-based) whose displacement moves the limiting slack `reason` most, by
+/// its rates at the minimum (every slack's largest where none is named so).
+fn leading_finger(s0: &[Slack], rates: &[[f64; 4]], reason: &str) -> usize {
+    let which = s0.iter().position(|x| x.what == reason);
+    let weight = |k: usize| match which {
+        Some(i) => rates[i][k].abs(),
+        None => rates.iter().map(|r| r[k].abs()).fold(0.0, f64::max),
+    };
+    (0..4)
+        .max_by(|&i, &j| weight(i).total_cmp(&weight(j)))
+        .unwrap_or(0)
+}
+
+/// [`leading_finger`] for a degenerate minimum: the slack's rates by central differences
+/// just inside the limit, in the system that holds there.
+fn leading_finger_at(
+    cert: &Certifier,
+    dir: [i32; 4],
+    along: Option<[f64; 4]>,
+    delta: f64,
+    reason: &str,
+) -> usize {
+    let at = scaled(along.unwrap_or(dir.map(f64::from)), 0.99 * delta);
+    let slack = |df: [f64; 4]| {
+        cert.at(df)
+            .and_then(|s| s.into_iter().find(|x| x.what == reason))
+            .map(|x| x.value)
+    };
+    let h = 1e-3 * delta;
+    let rate = |k: usize| {
+        let mut p = at;
+        let mut m = at;
+        p[k] += h;
+        m[k] -= h;
+        match (slack(p), slack(m)) {
+            (Some(a), Some(b)) => ((a - b) / (2.0 * h)).abs(),
+            _ => 0.0,
+        }
+    };
+    (0..4)
+        .max_by(|&i, &j| rate(i).total_cmp(&rate(j)))
+        .unwrap_or(0)
 }
 
 /// The pose (x, theta) of the continuation of the basin's contact equations with the
@@ -343,9 +503,15 @@ pub fn continued_pose(
     df: [f64; 4],
 ) -> Option<(f64, f64)> {
     let cert = certifier(part, gripper, b, tol, min_margin).ok()?;
-    let (g, z) = cert.solve_along(df)?;
-    let (_, same) = cert.sys.slacks(&g, z, &cert.keys);
-    same.ok().map(|_| (z[0], z[1]))
+    // A system whose continuation holds, else the first with the minimum's contacts.
+    let ok = |sys: &&System| cert.explain_in(sys, df).ok();
+    let sys = cert
+        .systems
+        .iter()
+        .find(|sys| ok(sys).is_some_and(|s| s.iter().all(|x| x.value > 0.0)))
+        .or_else(|| cert.systems.iter().find(|sys| ok(sys).is_some()))?;
+    let (_, z) = cert.solve_along(sys, df)?;
+    Some((z[0], z[1]))
 }
 
 /// The contact equations of the minimum at `b`, or why there are none to continue.
@@ -363,7 +529,7 @@ fn certifier<'a>(
     let free = (0..4).filter(|k| !touching.contains(k)).collect();
     let h = reference::finger_heights(part, gripper, b.x, b.theta);
     let z0 = [b.x, b.theta, h[0].max(h[1]), h[2].min(h[3])];
-    let sys = System {
+    let full = System {
         part,
         base: gripper,
         eqs,
@@ -372,16 +538,24 @@ fn certifier<'a>(
         tol,
         funnel_level: b.funnel_level,
     };
-    if sys.rows() < 4 {
+    let rows = full.rows();
+    if rows < 4 {
         return Err(format!(
-            "{} contact equations for the 4 unknowns of the pose and plates",
-            sys.rows()
+            "{rows} contact equations for the 4 unknowns of the pose and plates"
         ));
     }
+    let (systems, expect) = if rows == 4 {
+        (vec![full.clone()], Expect::Same(keys_of(&cs)))
+    } else {
+        let places = degenerate::features_of(&poly, &cs, tol);
+        (degenerate::subsystems(&full)?, Expect::Among(places))
+    };
     Ok(Certifier {
-        sys,
+        full,
+        systems,
         z0,
-        keys: keys_of(&cs),
+        expect,
+        last: Cell::new(0),
     })
 }
 
