@@ -15,7 +15,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use formcage::plan::{self, contour::seg_dist, PlanOptions, PlanRequest, Scale};
+use formcage::geometry::seg_dist;
+use formcage::plan::{self, PlanOptions, PlanRequest, Scale};
 use formcage::verify::{check::dtheta, squeezer, EngineOptions};
 use formcage::{Evaluator, Gripper, Origin, Part};
 

@@ -21,6 +21,7 @@ pub mod bench;
 pub mod design;
 pub mod error;
 pub mod eval;
+pub mod geometry;
 pub mod input;
 pub mod jobs;
 pub(crate) mod memory;

@@ -6,6 +6,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::eval::reference;
+use crate::geometry::{cross, dist};
+// Re-exported for `tolerance`, which names it `closure::closest_on_segment`.
+pub(crate) use crate::geometry::closest_on_segment;
 use crate::model::{Gripper, Part};
 
 /// How a finger touches the part.
@@ -64,28 +67,11 @@ pub struct FormClosure {
     pub grazing: Vec<usize>,
 }
 
-#[inline]
-fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-
 fn outward(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     // The polygon is counter-clockwise: the outward normal of edge a -> b is (dy, -dx).
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let l = dx.hypot(dy);
     [dy / l, -dx / l]
-}
-
-/// The point of segment (a, b) closest to p.
-pub(crate) fn closest_on_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    [a[0] + t * dx, a[1] + t * dy]
 }
 
 /// Whether segment (a, b) lies surely farther than `tol` from c (`tol` is r + the
@@ -102,10 +88,6 @@ fn far(a: [f64; 2], b: [f64; 2], c: [f64; 2], tol: f64) -> bool {
         || c[0] > a[0].max(b[0]) + m
         || c[1] < a[1].min(b[1]) - m
         || c[1] > a[1].max(b[1]) + m
-}
-
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
 /// The edges into and out of vertex v (as vectors): their cross product is positive at a

@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::cad::{self, Format, ImportOptions, Outline};
-use super::polygon::{area_centroid, bbox, check_simple, diameter, dist2, orient};
+use super::polygon::{area_centroid, check_simple, diameter};
 use crate::error::{Error, PartFault, Result};
+use crate::geometry::{bbox, dist2, orient};
 
 /// Where the object frame's origin sits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

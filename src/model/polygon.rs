@@ -1,17 +1,17 @@
 //! Polygon algorithms on plain vertex lists, apart from [`super::Part`]: the diameter
-//! (rotating calipers past 1024 hull vertices), the convex hull, area and centroid, the
-//! bounding box, orientation predicates, and the simplicity check with its sweep-line
-//! certificate and the faults it locates on the input's vertex and edge indices.
+//! (rotating calipers past 1024 hull vertices), the convex hull, area and centroid, and
+//! the simplicity check with its sweep-line certificate and the faults it locates on the
+//! input's vertex and edge indices (on `geometry`'s orientation predicates).
 
 use crate::error::PartFault;
+use crate::geometry::{in_segment_box, orient_exact};
 
 /// The largest distance between two of the points `p`. Up to 64 points, every pair; else
 /// the pairs of the convex hull's vertices (the farthest pair is one), and past 1024 of
 /// those the antipodal pairs by rotating calipers, each with its neighbours on either side
 /// (a regular 100,000-gon's pairs differ by far more than rounding except across the
 /// hull, where the calipers stand). The distances are computed as between every pair, so
-/// the value is the same: over every pair, `analyze` of a regular 100,000-gon took 6.0 s,
-/// now 0.87 s.
+/// the value is the one over every pair (timings in BENCHMARKS.md).
 pub fn diameter(p: &[[f64; 2]]) -> f64 {
     let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
     let all_pairs = |q: &[[f64; 2]]| {
@@ -117,52 +117,14 @@ pub fn area_centroid(p: &[[f64; 2]]) -> (f64, [f64; 2]) {
     (a2 / 2.0, [o[0] + cx / (3.0 * a2), o[1] + cy / (3.0 * a2)])
 }
 
-/// The bounding box (lower-left, upper-right corners) of points `p`.
-pub(crate) fn bbox(p: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
-    let mut lo = [f64::INFINITY; 2];
-    let mut hi = [f64::NEG_INFINITY; 2];
-    for q in p {
-        for k in 0..2 {
-            lo[k] = lo[k].min(q[k]);
-            hi[k] = hi[k].max(q[k]);
-        }
-    }
-    (lo, hi)
-}
-
-pub(crate) fn dist2(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)
-}
-
-/// (b - a) x (c - a) in plain f64: a magnitude for the collinearity tolerance, never a
-/// sign a decision rests on.
-pub(crate) fn orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-}
-
-/// The same determinant with its sign exact (Shewchuk's adaptive predicate): positive when
-/// a, b, c turn counter-clockwise, zero only when they are exactly collinear. Plain f64
-/// rounds a vertex 1e-17 off an edge onto it, or onto the wrong side.
-fn orient_exact(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
-    let p = |q: [f64; 2]| robust::Coord { x: q[0], y: q[1] };
-    robust::orient2d(p(a), p(b), p(c))
-}
-
-fn on_segment(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> bool {
-    p[0] >= a[0].min(b[0])
-        && p[0] <= a[0].max(b[0])
-        && p[1] >= a[1].min(b[1])
-        && p[1] <= a[1].max(b[1])
-}
-
 /// Checks that no two edges meet except neighbours at their shared vertex. Edge k runs
 /// from vertex k to vertex k+1; `idx` maps kept vertices back to the file's indices.
 ///
 /// A simple polygon is certified by a Shamos-Hoey sweep (`certify_simple`, O(n log n)
-/// exact orientation tests plus Vec shifts; the bounding-box sweep alone was O(n k), k
-/// the edges a vertical line meets: minutes for a jagged 100,000-gon). Only when that
-/// finds a fault or any doubt does the exhaustive sweep run, so the fault reported is
-/// the same as ever: the lowest-numbered faulty pair, found by the exact predicates.
+/// exact orientation tests plus Vec shifts, whatever the number of edges a vertical line
+/// meets). Only when that finds a fault or any doubt does the exhaustive sweep run, so
+/// the fault reported is always the exhaustive sweep's: the lowest-numbered faulty pair,
+/// found by the exact predicates.
 pub(crate) fn check_simple(p: &[[f64; 2]], idx: &[usize]) -> std::result::Result<(), PartFault> {
     check_simple_with(p, idx, true)
 }
@@ -360,16 +322,16 @@ fn segment_fault(
         x: p[0],
         y: p[1],
     };
-    if o1 == 0.0 && on_segment(a, b, c) {
+    if o1 == 0.0 && in_segment_box(a, b, c) {
         return Some(touch(c));
     }
-    if o2 == 0.0 && on_segment(a, b, d) {
+    if o2 == 0.0 && in_segment_box(a, b, d) {
         return Some(touch(d));
     }
-    if o3 == 0.0 && on_segment(c, d, a) {
+    if o3 == 0.0 && in_segment_box(c, d, a) {
         return Some(touch(a));
     }
-    if o4 == 0.0 && on_segment(c, d, b) {
+    if o4 == 0.0 && in_segment_box(c, d, b) {
         return Some(touch(b));
     }
     if (o1 > 0.0) != (o2 > 0.0) && (o3 > 0.0) != (o4 > 0.0) {

@@ -8,6 +8,7 @@
 
 use super::segment::Segmented;
 use crate::error::{Error, Result};
+use crate::geometry::seg_dist;
 
 /// The contour of the segmented part, in pixel coordinates (u right, v down), not
 /// simplified, no vertex repeated.
@@ -113,18 +114,6 @@ pub fn signed_area(p: &[[f64; 2]]) -> f64 {
         })
         .sum::<f64>()
         / 2.0
-}
-
-/// Distance from `p` to the segment `a`-`b`.
-pub fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-    let len2 = dx * dx + dy * dy;
-    let t = if len2 > 0.0 {
-        (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * dx).hypot(p[1] - a[1] - t * dy)
 }
 
 /// Douglas-Peucker simplification of a closed ring: every dropped point lies within

@@ -6,11 +6,11 @@
 //! outlines (contour vertices to the outline and outline vertices to the contour). A worst
 //! distance over `fit_px` is refused.
 
-use super::contour::seg_dist;
 use super::frames::Scale;
 use super::types::Fit;
 use super::Traced;
 use crate::error::{Error, Result};
+use crate::geometry::seg_dist;
 use crate::model::polygon::area_centroid;
 use crate::model::Part;
 

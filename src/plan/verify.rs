@@ -310,7 +310,7 @@ fn check_contour(
     let mut allowed = 1e-6 * part.diameter();
     for &q in contour.vertices() {
         let d = (0..n)
-            .map(|k| super::contour::seg_dist(q, placed[k], placed[(k + 1) % n]))
+            .map(|k| crate::geometry::seg_dist(q, placed[k], placed[(k + 1) % n]))
             .fold(f64::INFINITY, f64::min);
         worst = worst.max(d);
         if let Some(fit) = plan.part.fit {

@@ -14,8 +14,8 @@
 //! the segment-to-polygon distance) and by a Lipschitz branch and bound to 1e-9 D where
 //! it crosses into it (sd is 1-Lipschitz along the ray).
 
-use crate::analysis::closure::closest_on_segment;
 use crate::analysis::exact::Exact;
+use crate::geometry::{closest_on_segment, dist, in_segment_box, orient_exact};
 use crate::model::Gripper;
 
 /// A peg in the world frame: its tip centre, the direction of its shaft (+1: up, the
@@ -57,8 +57,7 @@ pub fn pegs(gripper: &Gripper, radius: f64, upper: f64, lower: f64, length: f64)
 }
 
 fn seg_point_dist(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
-    let q = closest_on_segment(p, a, b);
-    (p[0] - q[0]).hypot(p[1] - q[1])
+    dist(p, closest_on_segment(p, a, b))
 }
 
 /// Distance from p to the polygon's boundary.
@@ -71,20 +70,9 @@ fn boundary_dist(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
 
 /// Whether two closed segments intersect (exact orientation signs).
 fn segments_meet(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
-    let o = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
-        robust::orient2d(
-            robust::Coord { x: p[0], y: p[1] },
-            robust::Coord { x: q[0], y: q[1] },
-            robust::Coord { x: r[0], y: r[1] },
-        )
-    };
+    let o = orient_exact;
     let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
-    let on = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
-        r[0] >= p[0].min(q[0])
-            && r[0] <= p[0].max(q[0])
-            && r[1] >= p[1].min(q[1])
-            && r[1] <= p[1].max(q[1])
-    };
+    let on = in_segment_box;
     let straddles = |p: f64, q: f64| (p > 0.0 && q < 0.0) || (p < 0.0 && q > 0.0);
     (straddles(d1, d2) && straddles(d3, d4))
         || (d1 == 0.0 && on(c, d, a))

@@ -15,6 +15,7 @@ use rapier2d_f64::parry::transformation::hertel_mehlhorn;
 use rapier2d_f64::prelude::*;
 
 use crate::analysis::exact::Exact;
+use crate::geometry::{self, orient_exact};
 use crate::model::{Gripper, Part};
 
 /// The engine as recorded in verify.json.
@@ -172,30 +173,12 @@ pub(super) struct RawEnd {
 /// out: they cover nothing.
 pub fn convex_pieces(poly: &[[f64; 2]]) -> Vec<Vec<[f64; 2]>> {
     let n = poly.len();
-    let cross = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
-        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-    };
-    if (0..n).all(|i| cross(poly[i], poly[(i + 1) % n], poly[(i + 2) % n]) >= 0.0) {
+    if (0..n).all(|i| geometry::orient(poly[i], poly[(i + 1) % n], poly[(i + 2) % n]) >= 0.0) {
         return vec![poly.to_vec()];
     }
     let mut flat: Vec<u32> = Vec::with_capacity(3 * n);
     earcut::Earcut::new().earcut(poly.iter().copied(), &[] as &[u32], &mut flat);
-    let orient = |a: usize, b: usize, c: usize| {
-        robust::orient2d(
-            robust::Coord {
-                x: poly[a][0],
-                y: poly[a][1],
-            },
-            robust::Coord {
-                x: poly[b][0],
-                y: poly[b][1],
-            },
-            robust::Coord {
-                x: poly[c][0],
-                y: poly[c][1],
-            },
-        )
-    };
+    let orient = |a: usize, b: usize, c: usize| orient_exact(poly[a], poly[b], poly[c]);
     let tris: Vec<[u32; 3]> = flat
         .chunks_exact(3)
         .filter_map(|t| {

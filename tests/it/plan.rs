@@ -7,7 +7,8 @@
 
 use std::path::Path;
 
-use formcage::plan::{self, contour::seg_dist, Luma, PlanOptions, Polarity, Scale};
+use formcage::geometry::seg_dist;
+use formcage::plan::{self, Luma, PlanOptions, Polarity, Scale};
 use formcage::verify::{squeezer, EngineOptions};
 use formcage::{pipeline, Evaluator, Origin, Part};
 

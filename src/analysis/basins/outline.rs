@@ -5,6 +5,7 @@ use std::collections::HashMap;
 
 use super::GridCage;
 use crate::eval::Surface;
+use crate::geometry::{closest_on_segment, dist2};
 
 /// The cage outline: marching squares on the cage mask at `level` (corners inside the
 /// cage count as inside; 8-connected insides stay connected at saddles), as (x, theta)
@@ -202,10 +203,10 @@ fn douglas_peucker(p: &[[f64; 2]], tol: f64) -> Vec<usize> {
     if n <= 2 {
         return (0..n).collect();
     }
-    let dist2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
-    let seg_dist = |q: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        dist2(q, crate::analysis::closure::closest_on_segment(q, a, b)).sqrt()
-    };
+    // The distance to a segment as the square root of dist2 (not `geometry::seg_dist`'s
+    // hypot): the outlines' bits follow this rounding.
+    let seg_dist =
+        |q: [f64; 2], a: [f64; 2], b: [f64; 2]| dist2(q, closest_on_segment(q, a, b)).sqrt();
     let mut keep = vec![false; n];
     keep[0] = true;
     keep[n - 1] = true;

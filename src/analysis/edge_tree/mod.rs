@@ -89,6 +89,7 @@
 //! checks against `reference::top`.
 
 use crate::eval::reference;
+use crate::geometry::seg_dist;
 
 #[cfg(test)]
 mod tests;
@@ -654,16 +655,4 @@ fn build(verts: &[[f64; 2]], lo: usize, hi: usize, nodes: &mut Vec<Node>) -> usi
         nodes[at].right = right;
     }
     at
-}
-
-/// Distance from v to the segment (p, q).
-fn seg_dist(v: [f64; 2], p: [f64; 2], q: [f64; 2]) -> f64 {
-    let (dx, dy) = (q[0] - p[0], q[1] - p[1]);
-    let l2 = dx * dx + dy * dy;
-    let t = if l2 > 0.0 {
-        (((v[0] - p[0]) * dx + (v[1] - p[1]) * dy) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (v[0] - p[0] - t * dx).hypot(v[1] - p[1] - t * dy)
 }

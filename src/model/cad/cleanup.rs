@@ -8,7 +8,8 @@
 use std::collections::HashMap;
 
 use super::flatten::{Piece, Seg};
-use super::{dist, nesting};
+use super::nesting;
+use crate::geometry::dist;
 
 /// Drops duplicates and merges collinear overlaps in place; returns the warning, if any.
 pub(crate) fn clean(pieces: &mut Vec<Piece>, tol: f64) -> Option<String> {

@@ -5,6 +5,8 @@
 //! adaptive split whose pieces are sized from the measured error (chord error grows as the
 //! square of the parameter step).
 
+use crate::geometry::{norm, seg_dist};
+
 /// One curve, in the drawing's units, y up.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Seg {
@@ -525,10 +527,6 @@ fn second_diff(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> [f64; 2] {
     [a[0] - 2.0 * b[0] + c[0], a[1] - 2.0 * b[1] + c[1]]
 }
 
-fn norm(v: [f64; 2]) -> f64 {
-    v[0].hypot(v[1])
-}
-
 fn lin3(w: [f64; 3], p: [[f64; 2]; 3]) -> [f64; 2] {
     [
         w[0] * p[0][0] + w[1] * p[1][0] + w[2] * p[2][0],
@@ -544,18 +542,6 @@ fn steps(max_second: f64, tol: f64) -> usize {
     } else {
         1
     }
-}
-
-/// Distance from `p` to the segment a-b.
-fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * d[0]).hypot(p[1] - a[1] - t * d[1])
 }
 
 /// Flattens the parametric curve `f` through the parameters `ts` (increasing or
@@ -713,7 +699,7 @@ mod tests {
     #[test]
     fn many_span_splines_follow_the_tolerance_and_stay_within_it() {
         // A clamped cubic through 200 control points on a gentle wave: its 197 knot
-        // spans had given at least 4 vertices each, whatever the tolerance.
+        // spans must not get 4 vertices each whatever the tolerance.
         let n = 200;
         let ctrl: Vec<[f64; 2]> = (0..n)
             .map(|i| {

@@ -6,7 +6,8 @@
 //! entities.
 
 use super::flatten::Piece;
-use super::{dist, fmt_pt, nesting, too_many, MAX_VERTICES};
+use super::{fmt_pt, nesting, too_many, MAX_VERTICES};
+use crate::geometry::{dist, seg_dist};
 
 /// A loop: pieces in order, each possibly reversed.
 pub(crate) struct Loop {
@@ -30,8 +31,7 @@ impl Loop {
         tol: f64,
     ) -> std::result::Result<(Vec<[f64; 2]>, Vec<u32>), String> {
         // Each segment ends at a vertex whatever the tolerance: too many of them is no
-        // matter of the tolerance (the message had asked for a larger one on a drawing
-        // of straight lines).
+        // matter of the tolerance, so the message does not ask for a larger one.
         let segments: usize = self.parts.iter().map(|&(i, _)| pieces[i].segs.len()).sum();
         if segments > MAX_VERTICES {
             return Err(format!(
@@ -289,17 +289,6 @@ fn lies_on(piece: &Piece, p: [f64; 2], tol: f64) -> bool {
         return false;
     };
     pts.windows(2).any(|w| seg_dist(p, w[0], w[1]) <= 2.0 * tol)
-}
-
-fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * d[0]).hypot(p[1] - a[1] - t * d[1])
 }
 
 /// The open pieces' ends in cells of side `tol` (from the ends' lower-left corner, so the

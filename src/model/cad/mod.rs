@@ -400,10 +400,6 @@ fn fmt_pt(p: [f64; 2]) -> String {
     format!("({}, {})", short(p[0]), short(p[1]))
 }
 
-fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
-}
-
 fn signed_area(p: &[[f64; 2]]) -> f64 {
     let o = p[0];
     let mut a2 = 0.0;

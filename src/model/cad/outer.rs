@@ -8,7 +8,7 @@ use super::nesting::{self, box_within, relation, Relation, Slabs};
 use super::{
     cleanup, extent, signed_area, Drawing, LoopChoice, Outline, DEFAULT_CHORD_TOL, JOIN_TOL,
 };
-use crate::model::polygon::bbox;
+use crate::geometry::bbox;
 
 type Res<T> = std::result::Result<T, String>;
 
