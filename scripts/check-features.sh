@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Checks that the Python extension's build resolves every shared dependency with the same
-# features as the test build (`cargo test --workspace`). Where one differs, cargo compiles
-# it and everything above it again for `pip install ./python` (wgpu, rapier: six minutes
-# of CI on 2 cores). The fix is a feature pin in python/Cargo.toml (or, for a feature only
-# the extension's tree enables, nothing: `--workspace` unifies it into the test build).
+# features as the test build (`cargo test --workspace --features formcage/baselines`, as
+# scripts/test.sh runs it). Where one differs, cargo compiles it and everything above it
+# again for `pip install ./python` (wgpu, rapier: six minutes of CI on 2 cores). The fix
+# is a feature pin in python/Cargo.toml (or, for a feature only the extension's tree
+# enables, nothing: `--workspace` unifies it into the test build).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tree() {
@@ -12,7 +13,7 @@ tree() {
 # formcage itself is left out: the test build has its default `cli` feature (the binary's
 # crates), the extension depends on it with `default-features = false`, so the library
 # compiles once more for the extension, by design; every crate below it must agree.
-tests=$(tree --workspace -e normal,build,dev | grep -v '^formcage v')
+tests=$(tree --workspace --features formcage/baselines -e normal,build,dev | grep -v '^formcage v')
 ext=$(tree -p formcage-python -e normal,build | grep -v '^formcage v')
 diff=$(join -t'|' -j1 <(echo "$tests") <(echo "$ext") |
     awk -F'|' '$2 != $3 { printf "  %s\n    test build: %s\n    extension:  %s\n", $1, $2, $3 }')

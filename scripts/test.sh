@@ -9,5 +9,7 @@ export NODEVICE_SELECT="${NODEVICE_SELECT:-1}"
 # --workspace: the Python extension's dependencies take part in the feature resolution, so
 # that its build (scripts/test-python.sh) reuses this build's compiled crates (see the
 # feature pins in python/Cargo.toml). The extension itself has no Rust tests.
-cargo test --workspace --all-targets "$@"
+# `baselines`: the superseded algorithms some tests compare with (Cargo.toml); it adds no
+# dependency, so the extension's build still reuses this one's crates.
+cargo test --workspace --all-targets --features formcage/baselines "$@"
 cargo test --workspace --doc

@@ -9,6 +9,7 @@
 
 use formcage::analysis::edge_tree::Cost;
 use formcage::analysis::exact::Exact;
+#[cfg(feature = "baselines")]
 use formcage::analysis::refine::{self, BottomOptions};
 use formcage::eval::reference;
 use formcage::model::shapes;
@@ -259,6 +260,7 @@ fn windowed_exact_equals_reference_bitwise_in_and_at_the_edges_of_windows() {
 
 /// The whole refinement through the windows ends where the refinement by the tree alone
 /// ends, bit for bit (the same G at every call, so the same path), on a jagged part.
+#[cfg(feature = "baselines")]
 #[test]
 fn refinement_through_windows_equals_refinement_by_the_tree() {
     let part = shapes::jagged(4000, 40.0);
@@ -287,6 +289,7 @@ fn refinement_through_windows_equals_refinement_by_the_tree() {
 /// A refinement on the jagged 10,000-gon is answered from windows and the memo, not the
 /// tree: few tree calls, and a few candidates looked at per call where the tree tests
 /// about a hundred nodes. Fails if the window path is not taken.
+#[cfg(feature = "baselines")]
 #[test]
 fn refinement_on_a_jagged_part_runs_on_windows() {
     let part = shapes::jagged(10_000, 40.0);
@@ -394,6 +397,7 @@ fn bounded_calls_and_windows_from_windows_equal_the_reference() {
 /// the samples that are not lower. The squeeze (a descent sliding some 15 mm, thousands of
 /// calls) ends where the tree alone ends it, bit for bit. Fails without the lead (149
 /// capsules a call, and not one sample decided by a bound; with it 12, and 94 % bounded).
+#[cfg(feature = "baselines")]
 #[test]
 fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
     let part = shapes::regular(10_000, 40.0);
@@ -426,6 +430,7 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
 /// radius plus the radius, a box that rises r tan(slope) too high over every node within r
 /// of the contact), so a call computes a few dozen capsules (25 here) where the box bound
 /// had it compute hundreds (297); the heights are the plain loop's, bit for bit.
+#[cfg(feature = "baselines")]
 #[test]
 fn tree_walks_for_discs_on_a_fine_convex_part_compute_few_capsules() {
     let part = shapes::regular(20_000, 40.0);
@@ -454,6 +459,7 @@ fn tree_walks_for_discs_on_a_fine_convex_part_compute_few_capsules() {
 /// bound, every window was refused and all 541,000 calls went to the tree: measured), and
 /// the refinement ends where the tree alone (no windows, no leads, no bounds) ends it,
 /// bit for bit.
+#[cfg(feature = "baselines")]
 #[test]
 fn disc_descents_on_a_very_fine_part_run_on_windows() {
     let part = shapes::regular(100_000, 40.0);

@@ -163,6 +163,7 @@ fn disc_fingers_get_no_proofs() {
 
 /// With the proofs a refinement ends bit for bit where it ends without them (the same G,
 /// the same steps), and makes fewer calls of G.
+#[cfg(feature = "baselines")]
 #[test]
 fn refinement_with_proofs_equals_refinement_without() {
     let mut rng = Rng(0x9e0f);

@@ -2,7 +2,9 @@
 //! are minima (checked independently, on dense rings), how often they are the same
 //! minimum, and that it is what the refinement uses.
 
-use crate::common::{axes_for, random_case, Rng};
+use crate::common::axes_for;
+#[cfg(feature = "baselines")]
+use crate::common::{random_case, Rng};
 use formcage::analysis::exact::Exact;
 use formcage::analysis::{basins, kink, refine, BottomOptions};
 use formcage::eval::cpu;
@@ -27,6 +29,7 @@ fn ring_dip(ex: &Exact, u: [f64; 2], g: f64, radii: &[f64]) -> f64 {
 }
 
 /// How the refinements with and without the corner solve compared over random parts.
+#[cfg(feature = "baselines")]
 #[derive(Debug, Default)]
 struct Tally {
     total: usize,
@@ -50,6 +53,7 @@ struct Tally {
 /// sixteenth of a spacing, stays with the nearer one), apart otherwise, and the new
 /// unsettled where the old settled (grid minima where the old refinement ran out of rounds
 /// are not compared).
+#[cfg(feature = "baselines")]
 fn compare_refinements(seed: u64, radius: f64) -> Tally {
     let mut rng = Rng(seed);
     let opts = BottomOptions::default();
@@ -121,6 +125,7 @@ fn compare_refinements(seed: u64, radius: f64) -> Tally {
 /// Point fingers: the allowance, stated: at least 85 % of the grid minima end where they
 /// did, at most 1 % apart otherwise than across a ridge or along a flat bottom, and at
 /// most 1 % unsettled where the old refinement settled.
+#[cfg(feature = "baselines")]
 #[test]
 fn corner_solve_ends_at_minima_and_apart_only_across_ridges() {
     let n = compare_refinements(0x6b1e, 0.0);
@@ -182,6 +187,7 @@ fn corner_solve_converges_on_the_jagged_part() {
 /// elsewhere on the same flat bottom (measured: 230 and 26 of 273), at most 1 % apart
 /// otherwise than across a ridge or along a flat bottom (2) and at most 1 % unsettled
 /// where the old settled (0).
+#[cfg(feature = "baselines")]
 #[test]
 fn disc_corner_solve_ends_at_minima_and_apart_only_across_ridges() {
     let n = compare_refinements(0xd15c, 0.4);
@@ -192,6 +198,7 @@ fn disc_corner_solve_ends_at_minima_and_apart_only_across_ridges() {
 
 /// Refines from u0 (a first step of 0.11, the round parts' squeezes') with each
 /// evaluator, and the calls of G each took.
+#[cfg(feature = "baselines")]
 fn refine_both(
     new: &Exact,
     old: &Exact,
@@ -213,6 +220,7 @@ fn refine_both(
 /// pattern search's travel, each squeeze ends at the same minimum (within 1e-6 rho, G
 /// within 1e-9 rho), a minimum by the dense rings, in at most a tenth of the calls of G
 /// (measured: 4,300 to 5,500 calls against 131,000 to 170,000).
+#[cfg(feature = "baselines")]
 #[test]
 fn disc_refinement_on_a_fine_round_part_is_quick() {
     let part = shapes::regular(20_000, 40.0);
@@ -249,6 +257,7 @@ fn disc_refinement_on_a_fine_round_part_is_quick() {
 /// dense rings, in a tenth of the calls of G or fewer (measured: 27 to 56 times fewer).
 /// A squeeze that neither slides nor crawls (the first start) takes the same path to the
 /// same bits.
+#[cfg(feature = "baselines")]
 #[test]
 fn point_refinement_on_a_fine_round_part_is_quick() {
     let n = 20_000;

@@ -47,8 +47,10 @@ use super::edge_tree::{Cost, EdgeTree};
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
 
+mod baselines;
 mod windows;
 
+pub(crate) use baselines::Switches;
 use windows::LOCAL;
 
 /// G at a point u = (x, rho theta), bit for bit the reference evaluator, in O(log N) per
@@ -62,21 +64,9 @@ pub struct Exact<'a> {
     pub(crate) tree: EdgeTree<'a>,
     /// Names this evaluator's windows in each thread's [`Local`](windows::Local) (never reused).
     id: u64,
-    /// Whether calls go through the windows and the memo (else straight to the tree).
-    windows: bool,
-    /// Whether the descents skip samples a proof of `floor` answers (see
-    /// [`without_proofs`](Self::without_proofs)).
-    pub(crate) proofs: bool,
-    /// Whether a descent's last steps solve for the corner of G's pieces (`kink`; see
-    /// [`without_kinks`](Self::without_kinks)).
-    pub(crate) kinks: bool,
-    /// Whether a point-finger descent after an unconverged corner solve slides and hands
-    /// a crawl over to the solve (`refine`'s `descend_or_solve`; see
-    /// [`without_travel`](Self::without_travel)).
-    pub(crate) travel: bool,
-    /// Whether a refinement that keeps snapping to a cliff's foot slides along the cliff
-    /// (`refine`'s `SLIDE_SNAPS`; see [`without_slides`](Self::without_slides)).
-    pub(crate) slides: bool,
+    /// Which of its algorithms this evaluator runs (all of them, but in the baselines the
+    /// tests compare with: [`baselines`]).
+    pub(crate) switches: Switches,
     /// The part's convex hull (counter-clockwise) and the largest |x| + |y| of its
     /// vertices, built on first use: where a finger of each plate lies inside its extent,
     /// no nearby pose escapes ([`touches_escape`](crate::analysis::refine::touches_escape)).
@@ -95,48 +85,9 @@ impl<'a> Exact<'a> {
             rho,
             tree: EdgeTree::new(part.vertices()),
             id: NEXT_ID.fetch_add(1, AtomicOrdering::Relaxed),
-            windows: true,
-            proofs: true,
-            kinks: true,
-            travel: true,
-            slides: true,
+            switches: Switches::all(),
             hull: std::sync::OnceLock::new(),
         }
-    }
-    /// The same evaluator, with every descent halving its pattern's step down to the
-    /// least step (no corner solve, `kink`): the refinement as it was before, which the
-    /// tests compare the corner solve's minima with.
-    pub fn without_kinks(mut self) -> Self {
-        self.kinks = false;
-        self
-    }
-    /// The same evaluator, with a point-finger descent after an unconverged corner solve
-    /// as it was before `refine`'s `descend_or_solve`: its pattern search keeps to its
-    /// first step and crawls on to its end (no slide, no hand-over to the solve), which the
-    /// tests compare the travelling descent's ends with.
-    pub fn without_travel(mut self) -> Self {
-        self.travel = false;
-        self
-    }
-    /// The same evaluator, with a refinement that keeps snapping to a cliff's foot going
-    /// on round by round as it did before `refine`'s `SLIDE_SNAPS` (no slide along the
-    /// cliff), which the tests compare the slide's ends and costs with.
-    pub fn without_slides(mut self) -> Self {
-        self.slides = false;
-        self
-    }
-    /// The same evaluator, with every descent and ring sampling all its points (no
-    /// `floor` proofs): the baseline the proofs are tested against, which must give the
-    /// same refinement bit for bit.
-    pub fn without_proofs(mut self) -> Self {
-        self.proofs = false;
-        self
-    }
-    /// The same evaluator answering every call from the tree (no windows, no memo): the
-    /// baseline the windows are measured and tested against.
-    pub fn without_windows(mut self) -> Self {
-        self.windows = false;
-        self
     }
     /// Names this evaluator in per-thread state (never reused).
     pub(crate) fn id(&self) -> u64 {
@@ -156,7 +107,7 @@ impl<'a> Exact<'a> {
     /// below it and nothing else is evaluated. The descents ask this of most of their
     /// samples, and most are higher.
     pub fn g_below(&self, u: [f64; 2], level: f64) -> Option<f64> {
-        if !self.windows || self.part.vertices().len() <= SMALL {
+        if !self.switches.windows() || self.part.vertices().len() <= SMALL {
             let g = self.g(u);
             return (g < level).then_some(g);
         }
@@ -199,7 +150,7 @@ impl<'a> Exact<'a> {
                 -small_top(poly, f[3], r, true),
             ];
         }
-        if !self.windows {
+        if !self.switches.windows() {
             return self.heights_tree(u, cost);
         }
         LOCAL.with(|l| {
@@ -218,7 +169,7 @@ impl<'a> Exact<'a> {
     /// and rho theta) of u: a window about u, built on the first of them, serves them
     /// all. Speed only: G is the same wherever the calls are.
     pub fn focus(&self, u: [f64; 2], r: f64) {
-        if !self.windows || self.part.vertices().len() <= SMALL {
+        if !self.switches.windows() || self.part.vertices().len() <= SMALL {
             return;
         }
         LOCAL.with(|l| {

@@ -144,7 +144,7 @@ fn pattern_descent_or_crawl(
             // failed steps: a descent crawling along a narrow valley is stuck for one to
             // three halvings at a time, where no proof can hold.
             stuck += 1;
-            if ex.proofs && h >= h_min && stuck >= PROVE_AFTER {
+            if ex.switches.proofs() && h >= h_min && stuck >= PROVE_AFTER {
                 let r = *proven.get_or_insert_with(|| floor::proven_radius(ex, u, g, h_min, h));
                 if h <= r {
                     break;
@@ -289,20 +289,17 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
 /// [`CRAWL_STEP`] of its first step) hands over to the corner solve (`kink::solve`, first
 /// region [`KSTART`] of the first step), whose converged corner is the end (true). The
 /// crawl is a search zigzagging down a valley whose floor is a crease far narrower than
-/// its directions' spacing: on a finely faceted round part (a regular 100,000-gon's flat
-/// bottom) it took 8,000 steps of 1e-7 to 1e-9 of a spacing, where the solve follows the
-/// crease to its corner in one; the slide there, from the far side of the cage, took
-/// 1,400 steps of a sixteenth of a spacing. A search that neither slides nor crawls goes
+/// its directions' spacing (a finely faceted round part's flat bottom), which the solve
+/// follows to its corner in one step (figures: BENCHMARKS.md). A search that neither slides nor crawls goes
 /// as in `descend`, to the same bits; one whose solve does not converge goes on from the
 /// solve's lowest point with the step it had.
 ///
 /// It returns once its pattern searches have taken `budget` steps (a descent that would
 /// take fewer goes to the same bits as with no budget; [`FOOT_CRAWL`](super::FOOT_CRAWL)),
-/// and, where the refinement slides ([`Exact::without_slides`]), after a crawl the solve did not end
-/// beside the foot of a cliff that [`snap_to_cliffs`] would move to (the last true: the
-/// refinement slides along it at once). There the search crept on along the foot: on a
-/// scroll's spiral, 50,000 steps at 1e-8 of a spacing and then 21,000 more, 28 spacings
-/// in all, where the slide follows the foot in a few hundred calls of G.
+/// and after a crawl the solve did not end beside the foot of a cliff that
+/// [`snap_to_cliffs`] would move to (the last true: the refinement slides along the foot at
+/// once, in a few hundred calls of G, where a search creeping along it takes tens of
+/// thousands of steps; BENCHMARKS.md).
 fn descend_or_solve(
     ex: &Exact,
     u0: [f64; 2],
@@ -322,11 +319,9 @@ fn descend_or_solve(
             }
             None => {}
         }
-        if ex.slides {
-            let gu = ex.g(u);
-            if snap_to_cliffs(ex, u, gu + 1e-10 * ex.rho, 1e-4 * ex.rho).is_some() {
-                return (u, gu, steps, false, true);
-            }
+        let gu = ex.g(u);
+        if snap_to_cliffs(ex, u, gu + 1e-10 * ex.rho, 1e-4 * ex.rho).is_some() {
+            return (u, gu, steps, false, true);
         }
         // From the solve's lowest point (G there is the search's first sample).
         let left = budget.min(50_000).saturating_sub(steps);
@@ -420,7 +415,7 @@ pub(super) fn descend_quick(
     };
     // Point fingers: the descent after an unconverged solve slides and hands a crawl over
     // to the solve again (discs have travelled first, above).
-    let travel = (ex.travel && ex.gripper.finger_radius() == 0.0).then_some(spacing);
+    let travel = (ex.switches.travel() && ex.gripper.finger_radius() == 0.0).then_some(spacing);
     match kink::solve(ex, u1, g1, delta, spacing, h_min) {
         Some(s) if s.converged => (s.u, s.g, n1 + 1, true, false),
         Some(s) => {

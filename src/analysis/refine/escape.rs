@@ -9,7 +9,7 @@ use crate::analysis::exact::Exact;
 /// place where the part slips out between the fingers, so the grid minimum it started
 /// from holds nothing.
 pub fn touches_escape(ex: &Exact, u: [f64; 2]) -> bool {
-    if ex.proofs && escape_free(ex, u, 1e-4 * ex.rho) {
+    if ex.switches.proofs() && escape_free(ex, u, 1e-4 * ex.rho) {
         return false;
     }
     [1e-9, 1e-6, 1e-4].iter().any(|&r| {

@@ -74,8 +74,7 @@ fn add(u: [f64; 2], d: [f64; 2], h: f64) -> [f64; 2] {
 /// Samples of a ring that one window serves: a window about an arc of 20 samples (of the
 /// refinement's 360 directions) holds far fewer candidates than one about the whole
 /// circle, whose scans grow with the teeth it spans (a ring of 1e-3 rho on the jagged
-/// 100,000-gon spans some 8 teeth: its analysis took 2.3 s with one window, 1.4 s so;
-/// arcs of 10 and 40 samples 1.47 and 1.43 s).
+/// 100,000-gon spans some 8 teeth; the arc lengths compared: BENCHMARKS.md).
 const RING_ARC: usize = 20;
 
 /// Samples G on a circle of radius r around u: the least slope (G(u + r d) - G(u)) / r
@@ -216,12 +215,8 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
     let mut snapped = 0usize;
     for _round in 0..120 {
         // A round from a cliff's foot may creep along it ([`FOOT_CRAWL`]).
-        let budget = if ex.slides && snapped > 0 {
-            FOOT_CRAWL
-        } else {
-            usize::MAX
-        };
-        let (uc, gc, n, kinked, foot) = if ex.kinks {
+        let budget = if snapped > 0 { FOOT_CRAWL } else { usize::MAX };
+        let (uc, gc, n, kinked, foot) = if ex.switches.kinks() {
             descend_quick(ex, u, h0, spacing, h_min, budget)
         } else {
             let (a, b, c) = descend(ex, u, h0, h_min);
@@ -252,7 +247,7 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
                 steps += 1;
                 h0 = (1e-6 * ex.rho).max(h_min * 4.0);
                 snapped += 1;
-                if ex.slides && (snapped >= SLIDE_SNAPS || crawled) {
+                if snapped >= SLIDE_SNAPS || crawled {
                     if let Some((q, gq)) = slide_along_cliff(ex, u, g - settle, h0, spacing, settle)
                     {
                         u = q;
@@ -283,7 +278,7 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
         // round from 1e-8 rho out to the first radius: that answers the two inner rings
         // (G is above g - settle there), and says the end is a strict minimum.
         let mut lower = None;
-        sharp = ex.proofs
+        sharp = ex.switches.proofs()
             && floor::proven_between(
                 ex,
                 u,
@@ -298,7 +293,7 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
             // A ring finds something lower only at a point below g - settle: where G is
             // proven at least that all round, the ring would come back empty.
             let rr = r * ex.rho;
-            if ex.proofs && floor::proven_between(ex, u, g - settle, rr, rr) {
+            if ex.switches.proofs() && floor::proven_between(ex, u, g - settle, rr, rr) {
                 continue;
             }
             let (s, p) = ring(ex, u, g, rr, opts.directions);
