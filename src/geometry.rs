@@ -76,8 +76,8 @@ pub fn seg_dist(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 /// The point a + t (b - a) of segment a-b closest to `p`, t from [`segment_param`]. (Its
-/// [`dist`] to `p` rounds differently from [`seg_dist`]; each caller keeps the one it
-/// was measured with.)
+/// [`dist`] to `p` rounds differently from [`seg_dist`]; each caller keeps the one its
+/// results follow.)
 #[inline]
 pub fn closest_on_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     let t = segment_param(p, a, b);

@@ -31,8 +31,7 @@
 //! radius r1. A cell wholly inside that disc or wholly beyond the circle of radius r2 holds
 //! no pose of the annulus and is dropped as soon as a cut makes it: for a ring (r1 close to
 //! r2, the refinement's "anything lower at this radius?") only the cells along the circle
-//! are kept and clipped, where the whole square's arrangement often had more cells than a
-//! shell takes. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`], each with
+//! are kept and clipped, fewer than the whole square's arrangement holds. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`], each with
 //! the remainder and candidates for its own size.
 //!
 //! Point fingers only (a disc finger's arcs are not bounded here: no proof, every sample
@@ -473,7 +472,7 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
     // its cuts are among them (a test of bits, not of every vertex against every piece).
     // A cell wholly inside the inner disc or wholly beyond the outer circle holds no pose
     // to prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
-    // cells along the circle are kept, a few where the square's arrangement had many.
+    // cells along the circle are kept, a few of the square's arrangement's many.
     let inner = r1 * (1.0 - 1e-9);
     let outer = r2 * (1.0 + 1e-9);
     let mut cells = vec![(sq, 0u32)];

@@ -19,7 +19,7 @@ use super::squeeze::PoseG;
 use crate::model::GridAxes;
 
 // What the screening records is part of report.json, so its types live in `schema`;
-// re-exported here under their old paths (`analysis::screen::Screened`, ...).
+// re-exported here too (`analysis::screen::Screened`, ...).
 pub use super::schema::{ScreenReason, Screened, ScreenedMinimum};
 
 /// One grid minimum, refined, as the grouping sees it.
@@ -71,9 +71,9 @@ pub fn pose_dist(a: &PoseG, b: &PoseG, rho: f64) -> f64 {
 /// A candidate joins the first group (by number) whose founder is `same` as it. Only the
 /// founders filed under one of the keys `keys(c, true, ..)` probes are asked, each group
 /// being filed under its founder's `keys(founder, false, ..)`: the caller's keys must be
-/// such that `same(r, c)` implies a shared key (buckets of poses, the cage). With 4,760
-/// grid minima and some 3,000 groups (the jagged 10,000-gon) asking every founder took
-/// millions of calls.
+/// such that `same(r, c)` implies a shared key (buckets of poses, the cage), so a
+/// candidate asks a few founders, not all (the jagged 10,000-gon has 4,760 grid minima in
+/// some 3,000 groups).
 pub fn group<K: std::hash::Hash + Eq>(
     cands: &[Candidate],
     keys: impl Fn(&Candidate, bool, &mut Vec<K>),

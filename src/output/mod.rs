@@ -127,7 +127,7 @@ pub fn stage_surface(
     let (range, escape_cells) = surface.range_and_escapes();
     // Each file is built, encoded, written and synced on a thread of its own: at 4096^2
     // the gray16 encoding alone takes longer than the .npy's write, and serially the
-    // three files took several times the evaluation (BENCHMARKS.md). Each image is built
+    // three files would take several times the evaluation (BENCHMARKS.md). Each image is built
     // inside its thread, so it is freed as soon as its file is written.
     let mut files: Vec<(String, atomic::Fill<'_>)> = vec![(
         name(names::SURFACE_NPY),

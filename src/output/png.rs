@@ -21,8 +21,8 @@ use super::colormap::VIRIDIS;
 use crate::eval::Surface;
 
 /// `x.round()` (half away from zero) for 0 <= x < 2^24, without the libm call that
-/// `f32::round` is on baseline x86-64 (no SSE4.1 rounding instruction): one call per
-/// pixel was most of the time of building a heightmap. `x - trunc(x)` is exact, so the
+/// `f32::round` is on baseline x86-64 (no SSE4.1 rounding instruction), which per pixel
+/// would dominate building a heightmap. `x - trunc(x)` is exact, so the
 /// comparison with 0.5 decides as `round` does (`(x + 0.5) as u32` would not: it rounds
 /// 0.5 - 2^-25 up).
 #[inline]

@@ -1,88 +1,27 @@
 //! The index that makes the analysis's exact evaluator cheap for parts with many edges: a
-//! tree of bounding capsules over the part's edges, queried for the highest capsule top
-//! on a finger's line in O(log N) node tests for a convex part (instead of every edge).
+//! tree of bounding capsules over runs of [`LEAF`] consecutive edges, in the part's own
+//! frame, queried for the highest capsule top on a finger's line. A rotation moves a
+//! capsule and keeps its shape, so one tree serves every pose (nothing to rebuild, nothing
+//! shared between threads). A query descends from the root, skipping nodes whose capsule
+//! (grown by the disc radius and a rounding margin) misses the line or whose highest
+//! possible top is below the best found so far, more promising child first: O(log N) node
+//! tests for a convex part, at most O(k log N) for an outline a line meets k times. Built
+//! once per [`Exact`](super::exact::Exact) in O(N log N), about 2N / LEAF nodes.
 //!
-//! `reference::top` is the maximum of `reference::capsule_top` over every edge of the
-//! placed polygon: O(N) per finger per call. The refinement of minima calls G hundreds of
-//! thousands of times, so on a 10,000-gon that was nearly all of `analyze`'s time. Here
-//! the edges, in boundary order, are cut into runs of [`LEAF`] edges; each run, and each
-//! node above (the union of two consecutive runs), keeps a capsule (a segment along its
-//! vertices' principal axis and a radius) holding all its vertices, in the part's own
-//! frame. A rotation moves a capsule and keeps its shape, so one tree serves every pose
-//! (no window to leave or rebuild, nothing shared between threads): at pose (x, theta) a
-//! node's vertices lie within `rad` of its segment placed at that pose, which bounds both
-//! where its edges can meet a vertical line and how high any capsule top of theirs can be
-//! there. A query descends from the root, skipping nodes whose capsule (grown by the disc
-//! radius and a rounding margin) misses the line or whose highest possible top is below
-//! the best value found so far, and visiting the more promising child first.
+//! **Invariant: bit for bit the reference.** The surviving edges are evaluated with
+//! `reference::place`'s formula and `reference::capsule_top`, f64 `max` is exact, and a
+//! skipped edge is strictly below a value already found, so the maximum is the
+//! reference's; a +0/-0 tie between two edges (the one case where the order of `max`
+//! shows) makes the query recompute the top in the reference's order over every edge
+//! ([`Cost::fallbacks`]). Every bound carries a rounding margin of 1e-9 of the
+//! coordinates' scale: bounds need only be safe, not tight.
 //!
-//! **Bit for bit the reference.** The surviving edges are evaluated with the very same
-//! arithmetic (`reference::place`'s formula for each vertex, then
-//! `reference::capsule_top`), and f64 `max` is exact, so the maximum over a subset of
-//! edges that contains every edge attaining it is the reference's value. A skipped edge
-//! is strictly below a value already found, so it cannot attain the maximum. The one way
-//! evaluation order could show is a tie of +0 and -0 from two edges (equal values,
-//! different bits, where `max` returns whichever the reference's index order gives);
-//! when a query meets such a tie it recomputes the top in the reference's order over all
-//! edges ([`Cost::fallbacks`] counts these).
-//!
-//! Costs: building is O(N log N) (each level computes its capsules from the vertices),
-//! once per [`Exact`](super::exact::Exact); memory about 2N / LEAF nodes. A query is
-//! O(log N) node tests plus the leaves the line meets near the top; a jagged outline that
-//! a line meets k times costs at most O(k log N), and the height test prunes most of
-//! those (only crossings near the highest can hold the maximum).
-//!
-//! **Windows.** Even so, a query is a hundred-odd node tests on a jagged 10,000-gon
-//! (about 3 us for four fingers), and a refinement makes some 12,000 of them, nearly all
-//! within a small box of poses (a pattern's circle of samples, a ring). For such a box W
-//! of half-widths (wx, wt) about a centre pose, every point p of the part is within
-//! m = wx + |p|max wt of where it is at the centre, at every pose of W (a rotation by
-//! dtheta moves p by at most |p| |dtheta|). [`EdgeTree::window`] descends the tree once
-//! at the centre with every capsule grown by m and collects one finger's candidates:
-//! - the least top over W, `lb`: an edge whose ends lie beyond the line by more than m on
-//!   either side crosses it at every pose of W, no lower than its lowest point within m
-//!   of the line at the centre, less m;
-//! - every edge whose grown capsule can reach `lb` (an upper bound `ub` over W). Any other
-//!   edge is strictly below `lb` at every pose of W, so strictly below the edge that gave
-//!   it (itself a candidate): it cannot attain the maximum.
-//!
-//! [`EdgeTree::top_among`] answers a query inside W from the candidates alone, highest
-//! `ub` first (stopping at the first below what is found), with the leaves' very
-//! arithmetic (`place`'s formula, `reference::capsule_top`, the same reach test, the same
-//! +0/-0 tie detection and fallback), so its bits are the tree's. Before placing a
-//! candidate it rejects it by two bounds from its placement at the centre and the query's
-//! own distance mq from the centre: its x range grown by mq misses the line, or its
-//! highest end (or its line's height at the centre, by its slope) plus mq is below what
-//! is found. Every bound carries a rounding margin of 1e-9 of the coordinates' scale, far
-//! above the few ulps of error of any placement; the bounds need only be safe, not tight.
-//! A window with more than `cap` candidates for a finger is refused (the caller uses the
-//! tree). Which windows to build, and when, is the evaluator's business
-//! ([`Exact`](super::exact::Exact)'s per-thread windows).
-//!
-//! **Disc fingers on fine outlines.** A disc of radius r resting on a finely tessellated
-//! outline has hundreds of edges within r of its contact whose capsule tops lie close
-//! below the top. These keep a call to a few of them, and none changes a bit:
-//! - a node's (and a window candidate's) bound on a disc's line is its capsule's own top
-//!   (`round_capsule_bound`: the box bound, the axis's highest point within the radius
-//!   plus the radius, rises r tan(slope) too high over every node within r of a sloped
-//!   contact), with a margin for the square roots' rounding;
-//! - each finger's query first tries the edge that held its top at the last query
-//!   ([`Candidates`]' lead in a window, a per-thread lead for the tree: `top_led`): the
-//!   window's bounds, over the whole window, ranked the candidates nearly backwards at
-//!   most poses, so the scan had found them one higher than the other; from the lead's
-//!   height the rest fall under the bounds. The maximum is the same in any order, and a
-//!   +0/-0 tie is caught at whichever of the two comes second;
-//! - the bound of `top_among_first` (is G surely at least a level?) starts from the lead,
-//!   the best lower bound there is; on a regular 10,000-gon with r = 1 it decides 94 % of
-//!   a squeeze's samples, where it had decided none;
-//! - an edge that crosses the line at every pose of a window raises its least top by r
-//!   (a disc about its crossing point reaches r higher), less the same margin;
-//! - where no window holds a call (on a 100,000-gon no edge crosses a finger's line at
-//!   every pose of a window, and thousands stay candidates), the evaluator bounds G from
-//!   the tops of the tree's leads alone ([`EdgeTree::edge_top`]) before walking the tree.
-//!
-//! Point fingers keep the plain order (their windows' first candidate is mostly the top
-//! already; the lead measured a few per cent slower on the zig-zag 10,000-gon).
+//! **Windows** ([`EdgeTree::window`]): for a box of poses, each finger's candidate edges
+//! (every edge that can reach the least top guaranteed over the box), from which
+//! [`EdgeTree::top_among`] answers a query inside the box with the leaves' very arithmetic,
+//! so with the tree's bits; a window of more than `cap` candidates is refused. Disc
+//! fingers bound nodes by their capsules' own tops and try first the edge that held the
+//! top last (the lead). The reasoning and the figures: docs/architecture.md section 4.
 //!
 //! Layout: this file holds the tree, its build and the queries at one pose; `windows.rs`
 //! the window of poses and the queries answered from its candidates; `tests.rs` the

@@ -231,7 +231,7 @@ impl EdgeTree<'_> {
         // The edge that held the top at the last query first. A descent's queries lie near
         // each other, so it mostly holds it again, and the scan below, in the order of the
         // window's bounds, then ends at the first bound under it. (In that order alone the
-        // scan of a disc on a finely tessellated outline went through dozens of edges, each
+        // scan of a disc on a finely tessellated outline goes through dozens of edges, each
         // higher than the one before: the bounds, over the whole window, rank them nearly
         // backwards at most poses.) The maximum is the same in any order; a +0/-0 tie is
         // caught at whichever of the two comes second.

@@ -5,40 +5,12 @@
 //! ([`refine`](super::refine)), the floor proofs ([`floor`](super::floor)) and the corner
 //! solve ([`kink`](super::kink)) evaluate G through it; it imports none of them.
 //!
-//! **The exact evaluator's windows.** [`Exact`] answers a part of more than 64 edges from
-//! its [`EdgeTree`], and, because a refinement's calls cluster, mostly from windows of
-//! candidate edges (`edge_tree`'s docs: a box of poses, each finger's few edges that can
-//! hold its top there, the same bits as the tree). `Exact` is shared by the rayon threads
-//! that refine the minima, so each thread keeps its own state, in a thread-local named by
-//! the evaluator's id (never reused: a state met with another id starts over):
-//! - a memo of 1024 slots keyed by the bits of u: the refinement evaluates the same point
-//!   again (the current point at each round's start, the contact equations' Newton
-//!   steps), and a memo by bits is exact by construction;
-//! - the 3 windows used last. The pattern search and the rings say where their next calls
-//!   lie ([`Exact::focus`]: a circle of radius h about u), so the first of those calls
-//!   builds one window about u that holds them all (up to 256 candidates a finger; a
-//!   window held that is more than 8 times wider than the focus is replaced, as it holds
-//!   more candidates than needed). Where that window is refused (too many candidates: a
-//!   wide circle on a jagged part), the calls go to the tree. A call outside any focus gets
-//!   a window about itself, at most 4 times its distance from the last window's centre,
-//!   its width adapted (grown after each build, cut after each refusal) so that it holds
-//!   at most 8 candidates a finger. A window whose box lies inside a held window's box
-//!   is built from that window's candidates (`EdgeTree::window_from`) rather than by the
-//!   tree's walk: every other edge is below the top all over the larger box (two builds
-//!   in five on the jagged 10,000-gon).
-//!
-//! Most samples of a descent only need to be known not to be lower than where it stands
-//! ([`Exact::g_below`]): there each finger's first candidate that meets its line bounds
-//! its height (it is one of the terms the reference's maximum runs over), and G from
-//! those four bounds is already at least the level for most of them (72 % of a jagged
-//! 10,000-gon's window calls), without the rest of the candidates.
-//!
-//! None of this changes a value: a window answers only the poses inside it, with the
-//! tree's bits, and a bound answers only "not below", when that is certain; so G, every
-//! refinement path and report.json are those of the tree alone (`Exact::without_windows`,
-//! which the tests compare with). On the jagged 10,000-gon `analyze` runs about 6 times
-//! faster on windows than on the tree alone, and the bounds and the windows built from
-//! windows take a fifth off that (BENCHMARKS.md).
+//! **Invariant.** Nothing here changes a value: a window answers only the poses inside it,
+//! with the tree's bits, a memo answers by the exact bits of the pose, and a bound
+//! ([`Exact::g_below`]) answers only "not below", when that is certain; so G, every
+//! refinement path and report.json are those of the tree alone (`Exact::without_windows`
+//! with the `baselines` feature, which the tests compare with). Which windows are built
+//! and when: [`windows`]; why it pays: docs/architecture.md section 4, BENCHMARKS.md.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};

@@ -1,6 +1,30 @@
-//! [`Exact`]'s per-thread state (the module docs of [`exact`](super)): the memo of
-//! repeated points, the windows of candidate edges, and the bounds that answer "not below"
-//! without the rest of the candidates.
+//! [`Exact`]'s per-thread state: the memo of repeated points, the windows of candidate
+//! edges, and the bounds that answer "not below" without the rest of the candidates.
+//!
+//! [`Exact`] answers a part of more than 64 edges from its `EdgeTree`, and, because a
+//! refinement's calls cluster, mostly from windows of candidate edges (`edge_tree`'s docs:
+//! a box of poses, each finger's few edges that can hold its top there, the same bits as
+//! the tree). `Exact` is shared by the rayon threads that refine the minima, so each
+//! thread keeps its own state, in a thread-local named by the evaluator's id (never
+//! reused: a state met with another id starts over):
+//! - a memo of 1024 slots keyed by the bits of u: the refinement evaluates the same point
+//!   again (the current point at each round's start, the contact equations' Newton
+//!   steps), and a memo by bits is exact by construction;
+//! - the 3 windows used last. The pattern search and the rings say where their next calls
+//!   lie ([`Exact::focus`]: a circle of radius h about u), so the first of those calls
+//!   builds one window about u that holds them all (up to 256 candidates a finger; a
+//!   window held that is more than 8 times wider than the focus is replaced, as it holds
+//!   more candidates than needed). Where that window is refused (too many candidates: a
+//!   wide circle on a jagged part), the calls go to the tree. A call outside any focus gets
+//!   a window about itself, at most 4 times its distance from the last window's centre,
+//!   its width adapted (grown after each build, cut after each refusal) so that it holds
+//!   at most 8 candidates a finger. A window whose box lies inside a held window's box
+//!   is built from that window's candidates (`EdgeTree::window_from`) rather than by the
+//!   tree's walk: every other edge is below the top all over the larger box.
+//! - the bounds ([`Exact::g_below`]): where a window answers u, each finger's first
+//!   candidate that meets its line bounds its height (it is one of the terms the
+//!   reference's maximum runs over), and G from those four bounds is often already at
+//!   least the level, without the rest of the candidates.
 
 use std::cell::{Cell, RefCell};
 
@@ -375,8 +399,9 @@ fn window_not_below(
 /// of each finger's lead, the edge that held its top at the tree's last call here (one of
 /// the terms the reference's maximum runs over, so no higher than an upper finger's height
 /// and no lower than a lower finger's). Where a disc rests on a finely tessellated outline
-/// the windows are refused (thousands of edges near the contact stay candidates), and a
-/// squeeze's samples, most of them higher, had each cost four walks of the tree. Point
+/// the windows are refused (thousands of edges near the contact stay candidates), and
+/// without these bounds each of a squeeze's samples, most of them higher, costs four walks
+/// of the tree. Point
 /// fingers: false (their tree calls are cheap, and the leads are for discs).
 fn lead_not_below(
     ex: &Exact,

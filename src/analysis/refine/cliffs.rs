@@ -250,8 +250,7 @@ pub(super) fn slide_along_cliff(
 }
 
 /// The most legs of a grid spacing a slide along a cliff's foot takes
-/// ([`slide_along_cliff`]). On a spiral's outline (a scroll of 1,210 vertices) G falls along
-/// feet some 30 spacings long, and a slide of one spacing a round (each round's descent
-/// creeping a few hundred steps along the foot before the next snap) took 120 rounds and
-/// 50,000 steps without reaching the foot's lowest point.
+/// ([`slide_along_cliff`]): enough for feet some 30 spacings long (a spiral's outline, a
+/// scroll of 1,210 vertices), along which a slide of one spacing a round would not reach
+/// the foot's lowest point within the refinement's rounds.
 const SLIDE_LEGS: usize = 64;

@@ -8,17 +8,15 @@
 //!
 //! **The descent.** With point fingers a refinement descends by the corner solve of
 //! [`kink`](super::kink): G near a pose is a sum of two maxima of the edges' smooth
-//! heights, so its V-shaped minima are solved for directly (a handful of calls of G) rather
-//! than closed in on by a pattern search halving its step some thirty times (some 12,800
-//! calls per minimum on a zig-zag 10,000-gon). Its first trust region is a sixteenth of a
-//! grid spacing, and it keeps to the basin it starts in, where the pattern search (steps
-//! up to a spacing long, along the lowest of 16 directions) took some grid minima of
-//! convex39's round basins at 256 x 360 to a V-bottom 16 spacings away. Disc fingers
+//! heights, so its V-shaped minima are solved for directly (a handful of calls of G). Its
+//! first trust region is a sixteenth of a grid spacing, so it keeps to the basin it
+//! starts in (a pattern search's steps of up to a spacing can leave it). Disc fingers
 //! descend by the pattern search down to 1e-4 of its first step (it travels well, and a
 //! disc's solve travels slowly on a finely faceted round outline) and then by the corner
 //! solve. Where it does not converge (a round bottom, a stroke's clamp), the pattern
-//! search, the contact equations, the valley floors and the cliffs' feet take over
-//! ([`Exact::without_kinks`] refines that way throughout, the baseline of the tests).
+//! search, the contact equations, the valley floors and the cliffs' feet take over; with
+//! the `baselines` feature, `Exact::without_kinks` refines that way throughout (the
+//! tests' baseline). Figures: BENCHMARKS.md.
 
 use serde::{Deserialize, Serialize};
 

@@ -141,9 +141,9 @@ impl UProfile {
     /// of one or two edges (a convex part, a zig-zag outline's teeth) is written out
     /// directly; a longer one is enveloped by divide and conquer on its own. Cost per row:
     /// O(h + sum of c log c) over the chains c of the upper hull's pockets, O(N) for a
-    /// jagged outline whose teeth each fill a pocket, where the divide and conquer over the
-    /// whole boundary was O(N log N) (its upper levels merged envelopes that lie side by
-    /// side, copying them whole).
+    /// jagged outline whose teeth each fill a pocket (the divide and conquer over the whole
+    /// boundary is O(N log N): its upper levels merge envelopes that lie side by side,
+    /// copying them whole).
     pub fn build_top_hull(&mut self, poly: &[[f64; 2]], hull: &[u32], turning: Turning) {
         if hull.len() < 3 {
             return self.build_top_turning(poly, 0.0, Some(turning));

@@ -54,10 +54,8 @@ pub(super) struct Level {
 }
 
 /// Point fingers: writes one level's envelopes into its `xs` and `ms` by index, into room
-/// made before the level. With a `Vec::push` per interval (its length and capacity kept
-/// up each time), a zig-zag 10,000-gon's profile, a leaf per edge and thousands of tiny
-/// merges, took 707 us against 543 us with this writer and `higher`'s lines
-/// (BENCHMARKS.md, "Row profiles of many-vertex parts").
+/// made once for the level (no `Vec::push` per interval: a zig-zag outline's thousands of
+/// tiny merges; BENCHMARKS.md, "Row profiles of many-vertex parts").
 pub(super) struct LineWriter<'a> {
     xs: &'a mut [f64],
     ms: &'a mut [u32],

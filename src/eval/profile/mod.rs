@@ -24,56 +24,19 @@
 //!   the part's size (exact in binary floating point), so the f32 squares of the disc
 //!   primitives neither overflow nor underflow; the evaluators multiply G back.
 //!
-//! *Point fingers, pocket by pocket.* Nothing of the part lies above its convex hull, so
-//! between two vertices that follow each other along the upper hull a vertical line meets
-//! the part first on the boundary between them (the pocket's chain under that hull edge,
-//! its lid); the lids cover the part's width. A row's point-finger envelope is therefore
-//! the concatenation of its pockets' envelopes, each cut to its lid's span, and the
-//! boundary along the lower hull takes no part ([`UProfile::build_top_hull`]; the hull is
-//! found once per part, [`RowSetup`], as turning and mirroring keep its vertices). Runs of
-//! one-edge pockets (a convex stretch) and two-edge pockets (a zig-zag outline's teeth) are
-//! written out directly, longer chains (a spiral's turns, a comb's caves) enveloped on their
-//! own as below. A zig-zag 10,000-gon's row thus costs about what a regular one's does,
-//! where the envelope of the whole boundary cost 4 times as much: O(N log N), its upper
-//! levels merging envelopes that lie side by side, copied whole.
-//!
-//! The envelope is built by divide and conquer: the pieces are cut into leaves, leaves are
-//! merged pairwise, level by level, in the order of the boundary (so that merged envelopes
-//! lie near each other), each merge a linear walk over both lists of breakpoints. For point
-//! fingers a level's merges write by index into room made once (`LineWriter`), and two
-//! single-edge envelopes, most of a zig-zag outline's first level, take a walk of their own
-//! with fewer branches: on a jagged outline a row's thousands of tiny merges cost far
-//! more per merge (setup, pushes, branches) than per interval merged.
-//!
-//! - *Point fingers* (r = 0): the pieces are the edges, and a leaf is a maximal x-monotone
-//!   chain of them (its envelope is the chain itself). Edges of a simple polygon do not
-//!   cross, so where two envelopes overlap the piece higher at the middle of a sub-interval
-//!   is higher across it: every slab holds one member.
-//!
-//! *Disc fingers* (r > 0) start from the point-finger top. A disc coming down on x = u
-//! first touches the part at the highest p.y + sqrt(r^2 - (p.x - u)^2) over the boundary's
-//! points p within r of the line, and for each p.x the highest such point lies on the point
-//! top: the disc's top is the point top swept by the disc ([`UProfile::dilate`]). Each
-//! stretch of the point top (a part of one edge between two breaks) sweeps a capsule: the
-//! arc about its left end, its segment offset by r, the arc about its right end. Two discs
-//! of one radius (their upper halves) cross at most once, the one centred further left
-//! higher before, so along u the capsules take their turns in the order of their
-//! stretches, and one pass with a stack finds where each begins (where the next overtakes
-//! it, in closed form) and drops those overtaken wherever they had been the top: O(S) for
-//! S stretches. Every slab holds one member, an arc or an offset line. On a zig-zag
-//! outline the disc's tip arcs overlap dozens of teeth; enveloping every edge's offset
-//! and every vertex's arc by divide and conquer would cost its rows several times a
-//! regular outline's (BENCHMARKS.md has the figures).
-//!
-//! Cost per row, N vertices: O(N log L) for the envelope, L the number of leaves (x-monotone
-//! chains: one or two for a convex part, which costs O(N) and no sorting; about N for a
-//! jagged one), whatever the number k of pieces a vertical line meets; on the hull,
-//! O(h + sum of c log c) over the upper hull's h pockets of c edges each; for discs, O(S)
-//! more for the point top's S stretches. The result has O(N) slabs. Emitting a finger's slabs walks the
-//! cells, finding each run's breakpoint by a galloping search: O(min(slabs, n_x log
-//! slabs)) per finger. The cells are then swept through the slabs in O(n_x) by the
-//! evaluators. (Before the envelope the sweep kept every piece spanning each slab: O(N k)
-//! per row, 40x slower on a jagged 10,000-gon than on a regular one.)
+//! *The envelope.* A row's point-finger top is the concatenation of its pockets' envelopes
+//! on the upper convex hull, each cut to its lid's span ([`UProfile::build_top_hull`]; the
+//! hull is found once per part, [`RowSetup`]); one- and two-edge pockets are written
+//! directly, longer chains enveloped by divide and conquer over x-monotone chains (a
+//! level's merges write by index into room made once, `LineWriter`). Where two envelopes
+//! overlap, the piece higher at the middle of a sub-interval is higher across it: every
+//! slab holds one member. Disc fingers sweep that point top by the disc
+//! ([`UProfile::dilate`]): each stretch becomes a capsule, and since two discs of one
+//! radius cross at most once, one pass with a stack keeps their envelope. Cost per row, N
+//! vertices: O(h + sum of c log c) over the upper hull's h pockets of c edges (O(N) for a
+//! convex or zig-zag outline), O(S) more for a disc's S stretches; O(N) slabs; emitting a
+//! finger's slabs O(min(slabs, n_x log slabs)). The reasoning: docs/architecture.md
+//! section 4 (`eval/cpu.rs`); the figures: BENCHMARKS.md.
 
 mod dilate;
 mod emit;

@@ -140,8 +140,8 @@ fn bulge_seg(p: [f64; 2], q: [f64; 2], b: f64, s: f64) -> Seg {
     seg
 }
 
-/// The segments of a polyline's vertices (location, bulge); a non-finite bulge (which had
-/// been read as a straight edge) is refused, naming the entity and the vertex.
+/// The segments of a polyline's vertices (location, bulge); a non-finite bulge is refused
+/// (not read as a straight edge), naming the entity and the vertex.
 pub(crate) fn vertices_to_segs(
     v: &[([f64; 2], f64)],
     closed: bool,
@@ -165,9 +165,9 @@ pub(crate) fn vertices_to_segs(
         .collect())
 }
 
-/// Refuses a non-finite angle (or ellipse parameter) of `entity`, naming it: a NaN
-/// angle had made the arc's ends NaN, and the message blamed the entity it failed to
-/// meet.
+/// Refuses a non-finite angle (or ellipse parameter) of `entity`, naming it (a NaN angle
+/// would make the arc's ends NaN, and a later message blame the entity they fail to
+/// meet).
 pub(crate) fn finite_angles(entity: &str, what: &str, a: f64, b: f64) -> Result<(), String> {
     if a.is_finite() && b.is_finite() {
         Ok(())

@@ -1,6 +1,6 @@
 //! Which loops of a drawing lie inside which: the pairs of loops whose bounding boxes
 //! meet, found through a grid of cells rather than by testing every pair (256,000 circles
-//! were 6.5e10 pairs), then the even-odd test of each such pair; and the lists of loops
+//! make 6.5e10 pairs), then the even-odd test of each such pair; and the lists of loops
 //! that messages name, summarised when long.
 
 thread_local! {
@@ -152,7 +152,7 @@ pub(super) enum Relation {
 
 /// Where polygon `a` lies with respect to polygon `b` (`slabs` built over `b`), by the
 /// even-odd test of every vertex of `a`: all inside, all outside, or some of each (the
-/// loops cross). A sample of 64 vertices had let a hole's spike across the outer loop
+/// loops cross). Every vertex, not a sample: a hole's spike across the outer loop must not
 /// pass as a hole.
 pub(super) fn relation(a: &[[f64; 2]], b: &[[f64; 2]], slabs: &Slabs) -> Relation {
     let (mut ins, mut outs) = (0usize, 0usize);

@@ -79,8 +79,8 @@ const GEOMETRY: [&str; 13] = [
 ];
 
 /// Refuses an element whose geometry holds a number that is not finite in usvg's f32
-/// (NaN, inf, or beyond 3.4e38): usvg drops such a path silently, and the drawing then
-/// had "no outline" or an open one. Path data has no command letter that spells "nan" or
+/// (NaN, inf, or beyond 3.4e38): usvg drops such a path silently, which would leave the
+/// drawing with "no outline" or an open one. Path data has no command letter that spells "nan" or
 /// "inf", so those are found as text; numbers with an exponent are parsed.
 fn check_finite(doc: &usvg::roxmltree::Document) -> Result<(), String> {
     for node in doc.descendants().filter(|n| n.is_element()) {

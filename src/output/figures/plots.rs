@@ -2,8 +2,8 @@
 //! (the objective over the placement grid). Like the overlay of the surface figures, their
 //! inputs are plain data ([`Series`], [`ObjectiveMap`]) that `bench` and `design` build
 //! from their reports, so `output` imports nothing above it (docs/architecture.md
-//! section 2). Both are PNG whatever the extension (as they always were), drawn in memory
-//! and written atomically.
+//! section 2). Both are PNG whatever the extension, drawn in memory and written
+//! atomically.
 
 use std::collections::HashMap;
 use std::path::Path;
