@@ -29,7 +29,7 @@ mod identities;
 mod import;
 mod import_limits;
 mod kink;
-mod modules;
+mod module_graph;
 mod numerics;
 mod outputs;
 mod plan;
