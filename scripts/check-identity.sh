@@ -43,7 +43,9 @@ else
     target=${IDENTITY_TARGET_DIR:-$work/ref-target}
     echo "check-identity: building the reference binary of ${ref:0:12} (target $target)"
     (cd "$worktree" && CARGO_TARGET_DIR="$target" cargo build --quiet --workspace --bin formcage)
-    ref_bin="$target/debug/formcage"
+    # A copy: a shared IDENTITY_TARGET_DIR gets the new binary at the same path below.
+    cp "$target/debug/formcage" "$work/formcage-ref"
+    ref_bin="$work/formcage-ref"
     if [ $# -eq 2 ]; then
         new_bin=$(realpath "$2")
     else
