@@ -5,40 +5,12 @@
 //! ([`refine`](super::refine)), the floor proofs ([`floor`](super::floor)) and the corner
 //! solve ([`kink`](super::kink)) evaluate G through it; it imports none of them.
 //!
-//! **The exact evaluator's windows.** [`Exact`] answers a part of more than 64 edges from
-//! its [`EdgeTree`], and, because a refinement's calls cluster, mostly from windows of
-//! candidate edges (`edge_tree`'s docs: a box of poses, each finger's few edges that can
-//! hold its top there, the same bits as the tree). `Exact` is shared by the rayon threads
-//! that refine the minima, so each thread keeps its own state, in a thread-local named by
-//! the evaluator's id (never reused: a state met with another id starts over):
-//! - a memo of 1024 slots keyed by the bits of u: the refinement evaluates the same point
-//!   again (the current point at each round's start, the contact equations' Newton
-//!   steps), and a memo by bits is exact by construction;
-//! - the 3 windows used last. The pattern search and the rings say where their next calls
-//!   lie ([`Exact::focus`]: a circle of radius h about u), so the first of those calls
-//!   builds one window about u that holds them all (up to 256 candidates a finger; a
-//!   window held that is more than 8 times wider than the focus is replaced, as it holds
-//!   more candidates than needed). Where that window is refused (too many candidates: a
-//!   wide circle on a jagged part), the calls go to the tree. A call outside any focus gets
-//!   a window about itself, at most 4 times its distance from the last window's centre,
-//!   its width adapted (grown after each build, cut after each refusal) so that it holds
-//!   at most 8 candidates a finger. A window whose box lies inside a held window's box
-//!   is built from that window's candidates (`EdgeTree::window_from`) rather than by the
-//!   tree's walk: every other edge is below the top all over the larger box (two builds
-//!   in five on the jagged 10,000-gon).
-//!
-//! Most samples of a descent only need to be known not to be lower than where it stands
-//! ([`Exact::g_below`]): there each finger's first candidate that meets its line bounds
-//! its height (it is one of the terms the reference's maximum runs over), and G from
-//! those four bounds is already at least the level for most of them (72 % of a jagged
-//! 10,000-gon's window calls), without the rest of the candidates.
-//!
-//! None of this changes a value: a window answers only the poses inside it, with the
-//! tree's bits, and a bound answers only "not below", when that is certain; so G, every
-//! refinement path and report.json are those of the tree alone (`Exact::without_windows`,
-//! which the tests compare with). On the jagged 10,000-gon `analyze` runs about 6 times
-//! faster on windows than on the tree alone, and the bounds and the windows built from
-//! windows take a fifth off that (BENCHMARKS.md).
+//! **Invariant.** Nothing here changes a value: a window answers only the poses inside it,
+//! with the tree's bits, a memo answers by the exact bits of the pose, and a bound
+//! ([`Exact::g_below`]) answers only "not below", when that is certain; so G, every
+//! refinement path and report.json are those of the tree alone (`Exact::without_windows`
+//! with the `baselines` feature, which the tests compare with). Which windows are built
+//! and when: [`windows`]; why it pays: docs/architecture.md section 4, BENCHMARKS.md.
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicU64, Ordering as AtomicOrdering};
@@ -47,8 +19,10 @@ use super::edge_tree::{Cost, EdgeTree};
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
 
+mod baselines;
 mod windows;
 
+pub(crate) use baselines::Switches;
 use windows::LOCAL;
 
 /// G at a point u = (x, rho theta), bit for bit the reference evaluator, in O(log N) per
@@ -62,21 +36,9 @@ pub struct Exact<'a> {
     pub(crate) tree: EdgeTree<'a>,
     /// Names this evaluator's windows in each thread's [`Local`](windows::Local) (never reused).
     id: u64,
-    /// Whether calls go through the windows and the memo (else straight to the tree).
-    windows: bool,
-    /// Whether the descents skip samples a proof of `floor` answers (see
-    /// [`without_proofs`](Self::without_proofs)).
-    pub(crate) proofs: bool,
-    /// Whether a descent's last steps solve for the corner of G's pieces (`kink`; see
-    /// [`without_kinks`](Self::without_kinks)).
-    pub(crate) kinks: bool,
-    /// Whether a point-finger descent after an unconverged corner solve slides and hands
-    /// a crawl over to the solve (`refine`'s `descend_or_solve`; see
-    /// [`without_travel`](Self::without_travel)).
-    pub(crate) travel: bool,
-    /// Whether a refinement that keeps snapping to a cliff's foot slides along the cliff
-    /// (`refine`'s `SLIDE_SNAPS`; see [`without_slides`](Self::without_slides)).
-    pub(crate) slides: bool,
+    /// Which of its algorithms this evaluator runs (all of them, but in the baselines the
+    /// tests compare with: [`baselines`]).
+    pub(crate) switches: Switches,
     /// The part's convex hull (counter-clockwise) and the largest |x| + |y| of its
     /// vertices, built on first use: where a finger of each plate lies inside its extent,
     /// no nearby pose escapes ([`touches_escape`](crate::analysis::refine::touches_escape)).
@@ -95,48 +57,9 @@ impl<'a> Exact<'a> {
             rho,
             tree: EdgeTree::new(part.vertices()),
             id: NEXT_ID.fetch_add(1, AtomicOrdering::Relaxed),
-            windows: true,
-            proofs: true,
-            kinks: true,
-            travel: true,
-            slides: true,
+            switches: Switches::all(),
             hull: std::sync::OnceLock::new(),
         }
-    }
-    /// The same evaluator, with every descent halving its pattern's step down to the
-    /// least step (no corner solve, `kink`): the refinement as it was before, which the
-    /// tests compare the corner solve's minima with.
-    pub fn without_kinks(mut self) -> Self {
-        self.kinks = false;
-        self
-    }
-    /// The same evaluator, with a point-finger descent after an unconverged corner solve
-    /// as it was before `refine`'s `descend_or_solve`: its pattern search keeps to its
-    /// first step and crawls on to its end (no slide, no hand-over to the solve), which the
-    /// tests compare the travelling descent's ends with.
-    pub fn without_travel(mut self) -> Self {
-        self.travel = false;
-        self
-    }
-    /// The same evaluator, with a refinement that keeps snapping to a cliff's foot going
-    /// on round by round as it did before `refine`'s `SLIDE_SNAPS` (no slide along the
-    /// cliff), which the tests compare the slide's ends and costs with.
-    pub fn without_slides(mut self) -> Self {
-        self.slides = false;
-        self
-    }
-    /// The same evaluator, with every descent and ring sampling all its points (no
-    /// `floor` proofs): the baseline the proofs are tested against, which must give the
-    /// same refinement bit for bit.
-    pub fn without_proofs(mut self) -> Self {
-        self.proofs = false;
-        self
-    }
-    /// The same evaluator answering every call from the tree (no windows, no memo): the
-    /// baseline the windows are measured and tested against.
-    pub fn without_windows(mut self) -> Self {
-        self.windows = false;
-        self
     }
     /// Names this evaluator in per-thread state (never reused).
     pub(crate) fn id(&self) -> u64 {
@@ -156,7 +79,7 @@ impl<'a> Exact<'a> {
     /// below it and nothing else is evaluated. The descents ask this of most of their
     /// samples, and most are higher.
     pub fn g_below(&self, u: [f64; 2], level: f64) -> Option<f64> {
-        if !self.windows || self.part.vertices().len() <= SMALL {
+        if !self.switches.windows() || self.part.vertices().len() <= SMALL {
             let g = self.g(u);
             return (g < level).then_some(g);
         }
@@ -199,7 +122,7 @@ impl<'a> Exact<'a> {
                 -small_top(poly, f[3], r, true),
             ];
         }
-        if !self.windows {
+        if !self.switches.windows() {
             return self.heights_tree(u, cost);
         }
         LOCAL.with(|l| {
@@ -218,7 +141,7 @@ impl<'a> Exact<'a> {
     /// and rho theta) of u: a window about u, built on the first of them, serves them
     /// all. Speed only: G is the same wherever the calls are.
     pub fn focus(&self, u: [f64; 2], r: f64) {
-        if !self.windows || self.part.vertices().len() <= SMALL {
+        if !self.switches.windows() || self.part.vertices().len() <= SMALL {
             return;
         }
         LOCAL.with(|l| {
