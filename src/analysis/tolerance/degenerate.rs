@@ -11,46 +11,64 @@
 use super::equations::{Eq, System};
 use crate::analysis::closure::{self, Contact, ContactKind};
 
-/// A place of the part a finger touches: (finger 1..=4, on a vertex, vertex or edge index).
-pub(super) type Feature = (usize, bool, usize);
+/// A place of the part a finger touches and how: (finger 1..=4, [`Touch`], vertex or edge
+/// index).
+pub(super) type Feature = (usize, Touch, usize);
+
+/// How a finger touches a place: a point tip on an edge (also a tip inside an edge along
+/// the finger's line), a tip on a vertex, a shaft against a vertex, a disc on an edge or
+/// on a vertex. A shaft vertex coming down to the tip is a change of touch at one place.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub(super) enum Touch {
+    TipOnEdge,
+    TipOnVertex,
+    ShaftOnVertex,
+    DiscOnEdge,
+    DiscOnVertex,
+}
 
 /// The most equations a degenerate minimum may have: the subsets tried grow as their
 /// binomial, and a real minimum has at most two contacts per finger.
 const MOST_EQUATIONS: usize = 12;
 
-/// The places of the part that `contacts` touch (placed as `poly`), sorted, each once.
+/// The places of the part that `contacts` touch (placed as `poly`), and how, sorted,
+/// each once.
 pub(super) fn features_of(poly: &[[f64; 2]], contacts: &[Contact], tol: f64) -> Vec<Feature> {
     let n = poly.len();
     let norm = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
+    // A touched point's vertex, else the edge it lies on (`edge` where that one does).
     let place = |q: [f64; 2], edge: usize| match (0..n).find(|&v| norm(poly[v], q) <= tol) {
-        Some(v) => (true, v),
+        Some(v) => Ok(v),
         None => {
             let on = |e: usize| {
                 let (a, b) = (poly[e], poly[(e + 1) % n]);
                 norm(closure::closest_on_segment(q, a, b), q) <= tol
             };
-            (
-                false,
-                if on(edge) {
-                    edge
-                } else {
-                    (0..n).find(|&e| on(e)).unwrap_or(edge)
-                },
-            )
+            Err(if on(edge) {
+                edge
+            } else {
+                (0..n).find(|&e| on(e)).unwrap_or(edge)
+            })
         }
     };
     let mut out: Vec<Feature> = Vec::new();
     for c in contacts {
-        match c.kind {
-            ContactKind::Edge => out.push((c.finger, false, c.feature)),
-            ContactKind::ConvexVertex | ContactKind::ReflexVertex => {
-                out.push((c.finger, true, c.feature))
+        let (on_vertex, on_edge) = match c.kind {
+            ContactKind::Edge => {
+                out.push((c.finger, Touch::TipOnEdge, c.feature));
+                continue;
             }
-            _ => out.extend(c.points.iter().map(|&q| {
-                let (v, i) = place(q, c.feature);
-                (c.finger, v, i)
-            })),
-        }
+            ContactKind::ConvexVertex | ContactKind::ReflexVertex => {
+                out.push((c.finger, Touch::TipOnVertex, c.feature));
+                continue;
+            }
+            ContactKind::Shaft => (Touch::ShaftOnVertex, Touch::TipOnEdge),
+            ContactKind::Disc | ContactKind::DiscPatch => (Touch::DiscOnVertex, Touch::DiscOnEdge),
+        };
+        out.extend(c.points.iter().map(|&q| match place(q, c.feature) {
+            Ok(v) => (c.finger, on_vertex, v),
+            Err(e) => (c.finger, on_edge, e),
+        }));
     }
     out.sort_unstable();
     out.dedup();

@@ -398,12 +398,7 @@ impl System<'_> {
                 Expect::Among(places) => {
                     let found = features_of(&poly, &fc.contacts, self.tol);
                     match found.iter().find(|f| !places.contains(f)) {
-                        Some(f) => Err(format!(
-                            "a contact appears (f{} at {} {})",
-                            f.0,
-                            if f.1 { "vertex" } else { "edge" },
-                            f.2
-                        )),
+                        Some(f) => Err(format!("a contact appears (f{} {:?} {})", f.0, f.1, f.2)),
                         None => Ok(()),
                     }
                 }

@@ -338,6 +338,14 @@ pub fn finger_tolerance(
     // the least wins.
     let mut best: Option<(f64, [i32; 4])> = None;
     for &(t_lin, dir) in cand.iter().take(if cert.degenerate() { 16 } else { 6 }) {
+        // Without rates every corner is followed; one that holds at the least root so far
+        // cannot lower it.
+        if let (true, Some((bt, _))) = (cert.degenerate(), best) {
+            if !cert.holds(corner(dir, bt)) {
+                best = Some((cert.first_break(dir.map(f64::from), bt), dir));
+            }
+            continue;
+        }
         let mut hi = t_lin * 1.05;
         while cert.holds(corner(dir, hi)) && hi < cap {
             hi *= 2.0;
@@ -550,13 +558,25 @@ fn certifier<'a>(
         let places = degenerate::features_of(&poly, &cs, tol);
         (degenerate::subsystems(&full)?, Expect::Among(places))
     };
-    Ok(Certifier {
+    let mut cert = Certifier {
         full,
         systems,
         z0,
         expect,
         last: Cell::new(0),
-    })
+    };
+    if cert.degenerate() {
+        // Only the choices that continue the minimum itself: the others (equations of
+        // rank below 4, or a solution at another place) continue nothing.
+        let keep: Vec<bool> = cert
+            .systems
+            .iter()
+            .map(|sys| cert.explain_in(sys, [0.0; 4]).is_ok())
+            .collect();
+        let mut k = keep.into_iter();
+        cert.systems.retain(|_| k.next().unwrap_or(false));
+    }
+    Ok(cert)
 }
 
 /// The 16 corners of the box, as signs.
