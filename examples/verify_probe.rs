@@ -45,7 +45,7 @@ fn main() {
         return;
     }
     let t0 = std::time::Instant::now();
-    let run = verify::verify(&report, &surface, &opts, &|_, _| {});
+    let run = verify::verify(&report, &surface, &opts, &|_, _| {}).unwrap();
     let d = part.diameter();
     let s = &run.report.summary;
     let steps: usize = run.report.squeezes.iter().map(|q| q.steps).sum();

@@ -72,6 +72,10 @@ pub enum Error {
     Gpu(String),
     #[error("{0}")]
     Invalid(String),
+    /// A stop asked for through [`crate::cancel`] (Ctrl-C in Python): the computation
+    /// returned early and its results were discarded.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 fn display_path(p: &Option<PathBuf>) -> String {

@@ -18,6 +18,7 @@
 pub mod analysis;
 pub mod batch;
 pub mod bench;
+pub mod cancel;
 pub mod design;
 pub mod error;
 pub mod eval;

@@ -242,11 +242,13 @@ pub fn analyze_verify_job(
     if let Some(v) = verify {
         v.check_memory(&report)?;
     }
-    let checked = verify.map(|v| {
-        let run = crate::verify::verify(&report, &surface, v, tick);
-        report.verification = Some(run.report.summary.clone());
-        run
-    });
+    let checked = verify
+        .map(|v| -> Result<_> {
+            let run = crate::verify::verify(&report, &surface, v, tick)?;
+            report.verification = Some(run.report.summary.clone());
+            Ok(run)
+        })
+        .transpose()?;
     if let (Some(run), Some(v)) = (&checked, verify) {
         crate::verify::stage(&mut set, "", &surface, &report, run, v)?;
     }
@@ -302,7 +304,7 @@ pub fn verify_report_job(
     }
     verify.check_memory(&report)?;
     let mut set = output::AtomicDir::new(out)?;
-    let run = crate::verify::verify(&report, &surface, verify, tick);
+    let run = crate::verify::verify(&report, &surface, verify, tick)?;
     crate::verify::stage(&mut set, "", &surface, &report, &run, verify)?;
     let files = set.commit()?;
     Ok((report, run, files))

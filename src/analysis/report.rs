@@ -164,7 +164,12 @@ pub fn analyze(
     // persistence at one resolution and a large one at another. Candidates down to
     // tol / 16 are refined, and the persistence test proper is on the exact depth
     // (capture level - exact minimum), after merging.
+    // A stop asked for ([`crate::cancel`]) is seen between phases and per basin, cage
+    // squeeze and refinement.
+    let stop = crate::cancel::current();
+    stop.check()?;
     let sw = basins::sweep(surface, tol / 16.0);
+    stop.check()?;
     let ex = Exact::new(part, gripper);
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
     // Every grid minimum is refined before anything is counted or capped (grid copies of
@@ -184,6 +189,7 @@ pub fn analyze(
             sw.basins
                 .par_iter()
                 .map(|b| {
+                    stop.check()?;
                     let refine::Refined {
                         u,
                         g,
@@ -201,11 +207,13 @@ pub fn analyze(
                     // own turn [theta_0, theta_0 + 2 pi).
                     let theta = wrap_theta(theta, ax.theta_0());
                     let escapes = refine::touches_escape(&ex, u);
-                    (PoseG { x, theta, g }, converged && !escapes, escapes, sharp)
+                    Ok((PoseG { x, theta, g }, converged && !escapes, escapes, sharp))
                 })
-                .collect::<Vec<_>>()
+                .collect::<Result<Vec<_>>>()
         },
     );
+    let refined = refined?;
+    stop.check()?;
     let cands: Vec<screen::Candidate> = refined
         .iter()
         .zip(&which)
@@ -332,6 +340,7 @@ pub fn analyze(
             gr.grid = k;
         }
     }
+    stop.check()?;
     let funnels = basins::funnel_levels(&sw.events, &group_of, n_groups);
     // Distinct minima, deepest first; the cap applies to them.
     let depth_of = |g: &Group| sw.basins[g.cage_of].capture as f64 - refined[g.best].g;
@@ -394,6 +403,7 @@ pub fn analyze(
     let details: Vec<_> = kept
         .par_iter()
         .map(|&g| {
+            stop.check()?;
             let gr = &groups[g];
             let min = refined[gr.best];
             let u = ex.from_pose(min.x, min.theta);
@@ -428,9 +438,9 @@ pub fn analyze(
                     cells,
                 }
             });
-            (class, slope, fc, stepped, resolved)
+            Ok((class, slope, fc, stepped, resolved))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let which: Vec<usize> = kept.iter().map(|&g| which[groups[g].cage_of]).collect();
     let holds = cages_hold(
         surface,
@@ -498,6 +508,7 @@ pub fn analyze(
     let runs: Vec<SqueezeRun> = jobs
         .par_iter()
         .map(|&(ci, s)| {
+            stop.check()?;
             let cage = &cages[ci];
             let n = cage.cells.len();
             let m = opts.squeeze_samples.min(n);
@@ -505,7 +516,7 @@ pub fn analyze(
             let (i, j) = (c % ax.nx(), c / ax.nx());
             let from = (ax.x(i), ax.theta(j));
             let h0 = 0.5 * spacing;
-            super::funnel_check::squeeze_run(
+            Ok(super::funnel_check::squeeze_run(
                 &ex,
                 &out,
                 ci,
@@ -514,9 +525,9 @@ pub fn analyze(
                 h0,
                 &opts.bottom,
                 |end| unreached_reason(&ex, end, &omitted_minima, tol),
-            )
+            ))
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let mut per_cage: Vec<Vec<SqueezeRun>> = vec![Vec::new(); cages.len()];
     for (&(ci, _), r) in jobs.iter().zip(runs) {
         per_cage[ci].push(r);
@@ -537,6 +548,7 @@ pub fn analyze(
     };
     let funnel_notes =
         super::funnel_check::check(&funnel_cx, &mut out, &omitted_minima, opts.max_basins);
+    stop.check()?;
     // Deepest first; `reached` names report indices, so re-point it after the sort.
     let mut perm: Vec<usize> = (0..out.len()).collect();
     perm.sort_by(|&a, &b| out[b].depth.total_cmp(&out[a].depth).then(a.cmp(&b)));

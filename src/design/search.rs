@@ -216,7 +216,11 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
         .filter(|&k| cands[k].skipped.is_none())
         .collect();
     let mut backend = ev.info();
+    // A stop asked for ([`crate::cancel`]) is seen per chunk of placements and, through
+    // the scope each analysis runs in, inside every analysis.
+    let stop = crate::cancel::current();
     for chunk in todo.chunks(opts.batch.max(1)) {
+        stop.check()?;
         let grippers: Vec<Gripper> = chunk
             .iter()
             .map(|&k| Gripper::new(cands[k].fingers, opts.finger_radius, opts.stroke))
@@ -234,7 +238,7 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             .par_iter()
             .zip(surfaces.par_iter())
             .map(|(&(p, g), s)| {
-                let rep = analysis::analyze(s, p, g, &aopts)?;
+                let rep = stop.scope(|| analysis::analyze(s, p, g, &aopts))?;
                 let best = grasp_of(&rep.basins, opts.finger_tolerance);
                 Ok(PartResult {
                     part: p.name().to_string(),

@@ -312,8 +312,21 @@ impl Evaluator {
     }
 
     /// Evaluates `jobs` (checked) into `out` (one surface each) on the backend opened, or
-    /// after a fallback on the CPU path; returns what computed them.
+    /// after a fallback on the CPU path; returns what computed them. A stop asked for
+    /// ([`crate::cancel`]) ends it with `Error::Interrupted`.
     fn run_into(
+        &self,
+        jobs: &[(&Part, &Gripper)],
+        axes: &GridAxes,
+        out: &mut [Surface],
+    ) -> Result<BackendInfo> {
+        let info = self.run_uncancelled(jobs, axes, out)?;
+        // The host paths skip their remaining rows when a stop is asked for.
+        crate::cancel::current().check()?;
+        Ok(info)
+    }
+
+    fn run_uncancelled(
         &self,
         jobs: &[(&Part, &Gripper)],
         axes: &GridAxes,

@@ -665,16 +665,21 @@ pub fn evaluate_into(part: &Part, gripper: &Gripper, axes: &GridAxes, out: &mut 
     fill(part, gripper, out);
 }
 
-/// Every cell of `out` (of its own axes).
+/// Every cell of `out` (of its own axes). Under a stop asked for ([`crate::cancel`]) the
+/// rows not yet begun are left as they were; the caller reports the interruption.
 fn fill(part: &Part, gripper: &Gripper, out: &mut Surface) {
     let axes = &out.axes;
     let setup = RowSetup::of(part);
     let unit = setup.frame.unit;
     let params = params_in(gripper, axes, 0, axes.ntheta(), unit);
+    let stop = crate::cancel::current();
     out.data
         .par_chunks_mut(axes.nx())
         .enumerate()
         .for_each_init(RowWork::default, |work, (j, row)| {
+            if stop.stopped() {
+                return;
+            }
             work.row((part, &setup, gripper), axes, j, &params, row);
             to_part_units(row, unit);
         });

@@ -121,11 +121,18 @@ pub fn evaluate(part: &Part, gripper: &Gripper, axes: &GridAxes) -> Surface {
     s
 }
 
-/// [`evaluate`] into `out` (any earlier surface), reusing its buffer.
+/// [`evaluate`] into `out` (any earlier surface), reusing its buffer. Under a stop asked
+/// for ([`crate::cancel`]) the rows not yet begun are NaN; the caller reports the
+/// interruption.
 pub fn evaluate_into(part: &Part, gripper: &Gripper, axes: &GridAxes, out: &mut Surface) {
     out.axes = *axes;
     out.data.clear();
+    let stop = crate::cancel::current();
     for j in 0..axes.ntheta() {
+        if stop.stopped() {
+            out.data.resize(axes.cells(), f32::NAN);
+            return;
+        }
         let th = axes.theta(j);
         for i in 0..axes.nx() {
             out.data.push(g(part, gripper, axes.x(i), th) as f32);

@@ -95,13 +95,14 @@ pub struct VerifyRun {
 
 /// Squeezes from every start (in parallel) and judges each end. `tick(done, total)` is
 /// called once per finished squeeze (the binary's progress bar). The records come in the order of the
-/// starts whatever the thread count, so one seed gives one verify.json.
+/// starts whatever the thread count, so one seed gives one verify.json. The one error is
+/// `Error::Interrupted`, a stop asked for through [`crate::cancel`] (seen per squeeze).
 pub fn verify(
     report: &Report,
     surface: &Surface,
     opts: &VerifyOptions,
     tick: &(dyn Fn(usize, usize) + Sync),
-) -> VerifyRun {
+) -> crate::Result<VerifyRun> {
     let (part, gripper) = (&report.part, &report.gripper);
     let starts = sample::starts(
         report,
@@ -116,20 +117,22 @@ pub fn verify(
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = starts.len();
     let squeezer = Squeezer::new(part, gripper, report.persistence_tolerance, &opts.engine);
+    let stop = crate::cancel::current();
     let ends: Vec<SqueezeEnd> = starts
         .par_iter()
         .map(|s| {
+            stop.check()?;
             let end = squeezer.squeeze(s.x, s.theta, 0);
             tick(
                 done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                 total,
             );
-            end
+            Ok(end)
         })
-        .collect();
+        .collect::<crate::Result<_>>()?;
     let squeeze_s = t0.elapsed().as_secs_f64();
     let squeezes = judge_all(report, part, gripper, &starts, &ends);
-    VerifyRun {
+    Ok(VerifyRun {
         report: VerifyReport {
             schema_version: check::SCHEMA_VERSION,
             engine: engine::ENGINE.to_string(),
@@ -139,7 +142,7 @@ pub fn verify(
         starts,
         ends,
         squeeze_s,
-    }
+    })
 }
 
 /// Judges every end against `report` (the checker alone: a report with a wrong minimum

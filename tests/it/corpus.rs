@@ -114,7 +114,7 @@ fn every_corpus_part_imports_analyses_and_verifies() {
         }
         // Every report analyze writes passes verify's consistency check.
         verify::report_check::check(&report).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let run = verify::verify(&report, &surface, &opts, &|_, _| {});
+        let run = verify::verify(&report, &surface, &opts, &|_, _| {}).unwrap();
         let d = part.diameter();
         let open = OPEN.iter().find(|o| o.0 == name).map(|o| o.1);
         let mut failed = false;
@@ -187,7 +187,7 @@ fn a_dip_between_grid_rows_lowers_the_funnel_and_becomes_a_basin() {
         basins: Some(12),
         ..Default::default()
     };
-    let run = verify::verify(&report, &surface, &opts, &|_, _| {});
+    let run = verify::verify(&report, &surface, &opts, &|_, _| {}).unwrap();
     let missed: Vec<_> = run.report.squeezes.iter().filter(|q| !q.ok).collect();
     assert!(missed.is_empty(), "{missed:?}");
 }

@@ -15,6 +15,7 @@ mod analysis_trust;
 mod batch;
 mod bench;
 mod cad_public;
+mod cancel;
 mod cli;
 mod cliffs;
 mod corpus;

@@ -75,7 +75,7 @@ fn funnel_starts_end_at_their_minimum_on_every_bundled_part() {
     };
     for name in names() {
         let (r, s) = analysed(name);
-        let run = verify::verify(&r, &s, &opts, &|_, _| {});
+        let run = verify::verify(&r, &s, &opts, &|_, _| {}).unwrap();
         let funnel: Vec<_> = run
             .report
             .squeezes
@@ -100,7 +100,7 @@ fn a_shifted_prediction_is_a_miss() {
         basins: Some(3),
         ..Default::default()
     };
-    let run = verify::verify(&r, &s, &opts, &|_, _| {});
+    let run = verify::verify(&r, &s, &opts, &|_, _| {}).unwrap();
     assert!(run.report.squeezes.iter().all(|q| q.ok), "{:?}", run.report);
     let mut wrong = r.clone();
     let b = 0;
@@ -133,7 +133,7 @@ fn a_basin_with_copies_accepts_a_rest_at_another_turn() {
         basins: Some(1),
         ..Default::default()
     };
-    let run = verify::verify(&r, &s, &opts, &|_, _| {});
+    let run = verify::verify(&r, &s, &opts, &|_, _| {}).unwrap();
     assert!(run.report.squeezes.iter().all(|q| q.ok), "{:?}", run.report);
     let b = 0;
     let funnel = |rep: &Report| {

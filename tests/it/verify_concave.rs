@@ -30,7 +30,7 @@ fn verified(part: &Part, g: &Gripper, opts: &VerifyOptions) -> verify::VerifyRun
     let surface = cpu::evaluate(part, g, &axes);
     let report = analyze(&surface, part, g, &AnalyzeOptions::default()).unwrap();
     assert!(!report.basins.is_empty(), "{}: no basin", part.name());
-    verify::verify(&report, &surface, opts, &|_, _| {})
+    verify::verify(&report, &surface, opts, &|_, _| {}).unwrap()
 }
 
 #[test]

@@ -406,8 +406,11 @@ impl GpuEvaluator {
             None => CHUNK_BYTES,
         }
         .min(self.limits.max_buffer_size);
+        // A stop asked for ([`crate::cancel`]) is seen between chunks.
+        let stop = crate::cancel::current();
         let mut k = 0;
         while k < tiles.len() {
+            stop.check()?;
             let mut end = k;
             let mut bytes = 0u64;
             while end < tiles.len() {
