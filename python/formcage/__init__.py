@@ -10,8 +10,10 @@ from a camera image held in a numpy array (``plan``) as plan.json's.
     >>> part = formcage.load_part("assets/parts/triangle.json")   # doctest: +SKIP
     >>> G, axes = formcage.surface(part, fingers=[-10, 10, -10, 10], backend="cpu")  # doctest: +SKIP
 
-Every error formcage reports raises :class:`formcage.Error` (a ``ValueError``) with the
-command line's one-line message; the GIL is released while computing.
+Every error formcage reports, a bad argument's included, raises :class:`formcage.Error`
+(a ``ValueError``) with the command line's one-line message, naming the parameter; the GIL
+is released while computing, and Ctrl-C raises KeyboardInterrupt within a fraction of a
+second.
 """
 
 import os as _os
@@ -20,6 +22,38 @@ import os as _os
 # listed on a headless machine (backend "auto"); it adds nothing here (the CLI sets the same).
 _os.environ.setdefault("NODEVICE_SELECT", "1")
 
-from ._native import Error, Part, __version__, analyze, load_part, plan, surface, verify
+
+def _not_built(error):
+    """The ImportError for a formcage without its native module: this source folder
+    (python/formcage), on sys.path ahead of (or instead of) an installed package."""
+    import importlib.machinery
+    import sys
+
+    here = _os.path.dirname(_os.path.dirname(_os.path.abspath(__file__)))
+    others = [p for p in sys.path if _os.path.abspath(p or _os.curdir) != here]
+    installed = importlib.machinery.PathFinder.find_spec(__name__, others)
+    where = (
+        f" An installed formcage is at {_os.path.dirname(installed.origin)}, but this "
+        f"source folder {here} shadows it: run Python from another folder (for example "
+        "the repository root) to import the installed one."
+        if installed is not None and installed.origin
+        else ""
+    )
+    return ImportError(
+        "formcage's native module (formcage._native) is not built: this is the package's "
+        f"source folder {_os.path.join(here, 'formcage')}.{where} To install formcage, run "
+        "`pip install ./python` from the repository root (it builds the native module: "
+        "a Rust toolchain, a few minutes of CPU) or `pip install` a built wheel; see the "
+        "README's Python section.",
+        name=__name__,
+    )
+
+
+try:
+    from ._native import Error, Part, __version__, analyze, load_part, plan, surface, verify
+except ImportError as _e:
+    if _e.name != __name__ + "._native":
+        raise
+    raise _not_built(_e) from _e
 
 __all__ = ["Error", "Part", "__version__", "analyze", "load_part", "plan", "surface", "verify"]

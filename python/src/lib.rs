@@ -8,7 +8,10 @@
 //! arguments as Python spells them, so its results equal the CLI's files bit for bit on
 //! the deterministic backends. Every error the library reports raises `formcage.Error`, a
 //! `ValueError` whose message is the CLI's one line; the GIL is released while a surface,
-//! an analysis or a verification is computed (and while a part file is read).
+//! an analysis or a verification is computed (and while a part file is read), and Ctrl-C
+//! raises KeyboardInterrupt within a fraction of a second ([`interrupt`]). Integer
+//! arguments are read as any Python object and checked here ([`args`]), so that a bad one
+//! raises `formcage.Error` naming it, as every other bad argument does.
 
 use std::ffi::CString;
 use std::path::PathBuf;
@@ -24,6 +27,8 @@ use formcage::jobs::{self, Need, Style};
 use formcage::verify::VerifyOptions;
 use formcage::{pipeline, BackendChoice, Evaluator, GpuOptions, Origin, Stroke};
 
+mod args;
+mod interrupt;
 mod plan;
 
 pyo3::create_exception!(
@@ -34,8 +39,10 @@ pyo3::create_exception!(
      message is the command line's one-line error."
 );
 
+/// A library error as `formcage.Error`, its message with the command line's flags spelt
+/// as this package's keywords.
 pub(crate) fn lib_err(e: formcage::Error) -> PyErr {
-    Error::new_err(e.to_string())
+    Error::new_err(args::for_python(&e.to_string()))
 }
 
 pub(crate) fn invalid(msg: impl Into<String>) -> PyErr {
@@ -44,6 +51,7 @@ pub(crate) fn invalid(msg: impl Into<String>) -> PyErr {
 
 /// A Python `warnings.warn(message, UserWarning)`: where the CLI prints `warning: ...`.
 pub(crate) fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
+    let message = args::for_python(message);
     let c = CString::new(message.replace('\0', " ")).expect("NULs were replaced");
     PyErr::warn(py, py.get_type::<PyUserWarning>().as_any(), &c, 1)
 }
@@ -131,8 +139,16 @@ pub(crate) fn read_numbers<const N: usize>(
     Ok(std::array::from_fn(|i| a[i]))
 }
 
-pub(crate) fn count(n: i64, what: &str) -> PyResult<usize> {
-    usize::try_from(n).map_err(|_| invalid(format!("{what} = {n} must be a non-negative integer")))
+/// The grid's `nx` and `ntheta` as given (None: the CLI's defaults).
+pub(crate) fn grid_args(
+    nx: Option<&Bound<'_, PyAny>>,
+    ntheta: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(usize, usize)> {
+    let (dx, dt) = pipeline::DEFAULT_GRID;
+    Ok((
+        args::positive(args::int_or(nx, "nx", dx as i128)?, "nx")?,
+        args::positive(args::int_or(ntheta, "ntheta", dt as i128)?, "ntheta")?,
+    ))
 }
 
 /// A polygon with its name and units, validated and normalised as formcage uses it:
@@ -309,8 +325,7 @@ fn job(
     finger_radius: f64,
     stroke: Option<&Bound<'_, PyAny>>,
     x_range: Option<&Bound<'_, PyAny>>,
-    nx: i64,
-    ntheta: i64,
+    (nx, ntheta): (usize, usize),
     backend: &str,
 ) -> PyResult<Job> {
     let py = vertices.py();
@@ -342,9 +357,7 @@ fn job(
             Some((lo, hi))
         }
     };
-    let job = inputs
-        .on_grid(x_range, count(nx, "nx")?, count(ntheta, "ntheta")?)
-        .map_err(lib_err)?;
+    let job = inputs.on_grid(x_range, nx, ntheta).map_err(lib_err)?;
     let choice: BackendChoice = backend.parse().map_err(lib_err)?;
     Ok(Job { job, choice })
 }
@@ -366,19 +379,18 @@ pub(crate) fn evaluator(choice: BackendChoice) -> formcage::Result<Arc<Evaluator
     Ok(ev)
 }
 
-/// Evaluates the job's surface with the GIL released; returns it and the evaluator's
-/// warnings (fallbacks) for the caller to issue.
+/// Evaluates the job's surface with the GIL released and Ctrl-C honoured
+/// ([`interrupt::run`]); returns it and the evaluator's warnings (fallbacks) for the
+/// caller to issue.
 fn evaluate(py: Python<'_>, job: &Job, need: Need) -> PyResult<(formcage::Surface, Vec<String>)> {
-    let (surface, warnings) = py
-        .detach(|| -> formcage::Result<_> {
-            job.job.check_memory(need)?;
-            let ev = evaluator(job.choice)?;
-            let j = &job.job;
-            let result = ev.evaluate(&j.part, &j.gripper, &j.axes);
-            let warnings = ev.take_warnings();
-            Ok((result, warnings))
-        })
-        .map_err(lib_err)?;
+    let (surface, warnings) = interrupt::run(py, || -> formcage::Result<_> {
+        job.job.check_memory(need)?;
+        let ev = evaluator(job.choice)?;
+        let j = &job.job;
+        let result = ev.evaluate(&j.part, &j.gripper, &j.axes);
+        let warnings = ev.take_warnings();
+        Ok((result, warnings))
+    })?;
     for w in &warnings {
         warn(py, w)?;
     }
@@ -405,7 +417,7 @@ fn evaluate(py: Python<'_>, job: &Job, need: Need) -> PyResult<(formcage::Surfac
 /// (a ValueError) with the CLI's message; fallbacks (a GPU fault on "auto") are issued as
 /// UserWarnings.
 #[pyfunction]
-#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = pipeline::DEFAULT_GRID.0 as i64, ntheta = pipeline::DEFAULT_GRID.1 as i64, backend = "auto"))]
+#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = None, ntheta = None, backend = "auto"))]
 #[pyo3(
     text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto')"
 )]
@@ -417,8 +429,8 @@ fn surface<'py>(
     finger_radius: f64,
     stroke: Option<&Bound<'py, PyAny>>,
     x_range: Option<&Bound<'py, PyAny>>,
-    nx: i64,
-    ntheta: i64,
+    nx: Option<&Bound<'py, PyAny>>,
+    ntheta: Option<&Bound<'py, PyAny>>,
     backend: &str,
 ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyAny>)> {
     let job = job(
@@ -427,8 +439,7 @@ fn surface<'py>(
         finger_radius,
         stroke,
         x_range,
-        nx,
-        ntheta,
+        grid_args(nx, ntheta)?,
         backend,
     )?;
     let (surface, _) = evaluate(py, &job, Need::Surface)?;
@@ -453,7 +464,7 @@ fn surface<'py>(
 /// many distinct basins, the deepest. The GIL is released while computing; errors raise
 /// `formcage.Error`.
 #[pyfunction]
-#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = pipeline::DEFAULT_GRID.0 as i64, ntheta = pipeline::DEFAULT_GRID.1 as i64, backend = "auto", dv = None, persistence = None, max_basins = AnalyzeOptions::default().max_basins as i64))]
+#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = None, ntheta = None, backend = "auto", dv = None, persistence = None, max_basins = None))]
 #[pyo3(
     text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto', dv=None, persistence=None, max_basins=100)"
 )]
@@ -465,12 +476,12 @@ fn analyze<'py>(
     finger_radius: f64,
     stroke: Option<&Bound<'py, PyAny>>,
     x_range: Option<&Bound<'py, PyAny>>,
-    nx: i64,
-    ntheta: i64,
+    nx: Option<&Bound<'py, PyAny>>,
+    ntheta: Option<&Bound<'py, PyAny>>,
     backend: &str,
     dv: Option<f64>,
     persistence: Option<f64>,
-    max_basins: i64,
+    max_basins: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let opts = analyze_options(dv, persistence, max_basins)?;
     let job = job(
@@ -479,8 +490,7 @@ fn analyze<'py>(
         finger_radius,
         stroke,
         x_range,
-        nx,
-        ntheta,
+        grid_args(nx, ntheta)?,
         backend,
     )?;
     let (_, report) = evaluate_and_analyze(py, &job, &opts)?;
@@ -491,8 +501,13 @@ fn analyze<'py>(
 fn analyze_options(
     dv: Option<f64>,
     persistence: Option<f64>,
-    max_basins: i64,
+    max_basins: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<AnalyzeOptions> {
+    let default = AnalyzeOptions::default().max_basins as i128;
+    let max_basins = args::small(
+        args::int_or(max_basins, "max_basins", default)?,
+        "max_basins",
+    )?;
     jobs::analyze_options(dv, persistence, max_basins, Style::Keywords).map_err(lib_err)
 }
 
@@ -503,9 +518,9 @@ fn evaluate_and_analyze(
     opts: &AnalyzeOptions,
 ) -> PyResult<(formcage::Surface, formcage::analysis::Report)> {
     let (surface, _) = evaluate(py, job, Need::Analysis)?;
-    let report = py
-        .detach(|| formcage::analysis::analyze(&surface, &job.job.part, &job.job.gripper, opts))
-        .map_err(lib_err)?;
+    let report = interrupt::run(py, || {
+        formcage::analysis::analyze(&surface, &job.job.part, &job.job.gripper, opts)
+    })?;
     Ok((surface, report))
 }
 
@@ -522,7 +537,7 @@ fn evaluate_and_analyze(
 /// (schema_version, engine, squeezes, summary), which `formcage verify --json` prints.
 /// The GIL is released while computing; errors raise `formcage.Error`.
 #[pyfunction]
-#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = pipeline::DEFAULT_GRID.0 as i64, ntheta = pipeline::DEFAULT_GRID.1 as i64, backend = "auto", dv = None, persistence = None, max_basins = AnalyzeOptions::default().max_basins as i64, starts = VerifyOptions::default().starts as i64, seed = VerifyOptions::default().seed, basins = None))]
+#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = None, ntheta = None, backend = "auto", dv = None, persistence = None, max_basins = None, starts = None, seed = None, basins = None))]
 #[pyo3(
     text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto', dv=None, persistence=None, max_basins=100, starts=10, seed=1, basins=None)"
 )]
@@ -534,18 +549,27 @@ fn verify<'py>(
     finger_radius: f64,
     stroke: Option<&Bound<'py, PyAny>>,
     x_range: Option<&Bound<'py, PyAny>>,
-    nx: i64,
-    ntheta: i64,
+    nx: Option<&Bound<'py, PyAny>>,
+    ntheta: Option<&Bound<'py, PyAny>>,
     backend: &str,
     dv: Option<f64>,
     persistence: Option<f64>,
-    max_basins: i64,
-    starts: i64,
-    seed: u64,
-    basins: Option<i64>,
+    max_basins: Option<&Bound<'py, PyAny>>,
+    starts: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
+    basins: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let opts = analyze_options(dv, persistence, max_basins)?;
     // The job layer's checks of --starts and --basins, named as arguments here.
+    let defaults = VerifyOptions::default();
+    let starts = args::small(
+        args::int_or(starts, "starts", defaults.starts as i128)?,
+        "starts",
+    )?;
+    let seed = args::seed(args::int_or(seed, "seed", defaults.seed as i128)?, "seed")?;
+    let basins = basins
+        .map(|b| args::small(args::int(b, "basins")?, "basins"))
+        .transpose()?;
     let vopts = jobs::verify_options(starts, seed, basins, Style::Keywords).map_err(lib_err)?;
     let job = job(
         vertices,
@@ -553,15 +577,16 @@ fn verify<'py>(
         finger_radius,
         stroke,
         x_range,
-        nx,
-        ntheta,
+        grid_args(nx, ntheta)?,
         backend,
     )?;
     let (surface, mut report) = evaluate_and_analyze(py, &job, &opts)?;
     // As pipeline::analyze_verify_job: the report as analysed is checked, then carries
     // the summary.
     vopts.check_memory(&report).map_err(lib_err)?;
-    let run = py.detach(|| formcage::verify::verify(&report, &surface, &vopts, &|_, _| {}));
+    let run = interrupt::run(py, || {
+        formcage::verify::verify(&report, &surface, &vopts, &|_, _| {})
+    })?;
     report.verification = Some(run.report.summary.clone());
     Ok((json_to_py(py, &report)?, json_to_py(py, &run.report)?))
 }

@@ -18,7 +18,10 @@ use formcage::jobs::{self, Style};
 use formcage::plan::{Luma, Scale};
 use formcage::{BackendChoice, Origin};
 
-use crate::{count, evaluator, invalid, json_to_py, lib_err, read_numbers, shape_text, warn, Part};
+use crate::{
+    args, evaluator, grid_args, interrupt, invalid, json_to_py, lib_err, read_numbers, shape_text,
+    warn, Part,
+};
 
 /// The order of a colour image's channels.
 #[derive(Clone, Copy, PartialEq)]
@@ -201,9 +204,9 @@ fn scale(px_mm: Option<f64>, homography: Option<&Bound<'_, PyAny>>) -> PyResult<
 /// CLI's flags. `verify`: also squeeze from the start and this many poses around it (the
 /// dict's "verify" field), seeded by `seed`. `name`: plan.json's image.path and the
 /// contour's part name. Errors raise `formcage.Error`; warnings are UserWarnings. The GIL
-/// is released while planning.
+/// is released while planning, and Ctrl-C raises KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (image, px_mm = None, homography = None, fingers = None, finger_radius = None, stroke = None, gripper = None, part = None, threshold = None, polarity = None, simplify_px = formcage::plan::DEFAULT_SIMPLIFY_PX, fit_px = formcage::plan::DEFAULT_FIT_PX, nx = formcage::pipeline::DEFAULT_GRID.0 as i64, ntheta = formcage::pipeline::DEFAULT_GRID.1 as i64, backend = "auto", verify = None, seed = 1, channels = "rgb", name = "image".to_string()))]
+#[pyo3(signature = (image, px_mm = None, homography = None, fingers = None, finger_radius = None, stroke = None, gripper = None, part = None, threshold = None, polarity = None, simplify_px = formcage::plan::DEFAULT_SIMPLIFY_PX, fit_px = formcage::plan::DEFAULT_FIT_PX, nx = None, ntheta = None, backend = "auto", verify = None, seed = None, channels = "rgb", name = "image".to_string()))]
 #[pyo3(
     text_signature = "(image, px_mm=None, homography=None, fingers=None, finger_radius=None, stroke=None, gripper=None, part=None, threshold=None, polarity=None, simplify_px=0.25, fit_px=2.0, nx=512, ntheta=720, backend='auto', verify=None, seed=1, channels='rgb', name='image')"
 )]
@@ -222,11 +225,11 @@ pub fn plan<'py>(
     polarity: Option<&str>,
     simplify_px: f64,
     fit_px: f64,
-    nx: i64,
-    ntheta: i64,
+    nx: Option<&Bound<'py, PyAny>>,
+    ntheta: Option<&Bound<'py, PyAny>>,
     backend: &str,
-    verify: Option<i64>,
-    seed: u64,
+    verify: Option<&Bound<'py, PyAny>>,
+    seed: Option<&Bound<'py, PyAny>>,
     channels: &str,
     name: String,
 ) -> PyResult<Bound<'py, PyAny>> {
@@ -239,14 +242,18 @@ pub fn plan<'py>(
             )))
         }
     };
-    let verify = verify.map(|n| count(n, "verify")).transpose()?;
+    let verify = verify
+        .map(|n| args::non_negative(args::int(n, "verify")?, "verify"))
+        .transpose()?;
+    let seed = args::seed(args::int_or(seed, "seed", 1)?, "seed")?;
+    let (nx, ntheta) = grid_args(nx, ntheta)?;
     let opts = jobs::plan_options(
         threshold,
         polarity,
         simplify_px,
         fit_px,
-        count(nx, "nx")?,
-        count(ntheta, "ntheta")?,
+        nx,
+        ntheta,
         verify,
         seed,
         Style::Keywords,
@@ -278,14 +285,12 @@ pub fn plan<'py>(
     };
     let choice: BackendChoice = backend.parse().map_err(lib_err)?;
     let img = read_image(image, order)?;
-    let (planned, ev_warnings) = py
-        .detach(|| -> formcage::Result<_> {
-            let ev = evaluator(choice)?;
-            let cad_ref = cad.as_ref().map(|(p, n)| (p, n.as_str()));
-            let r = formcage::plan::plan(&img, &name, &scale, &gripper, cad_ref, &opts, &ev);
-            Ok((r, ev.take_warnings()))
-        })
-        .map_err(lib_err)?;
+    let (planned, ev_warnings) = interrupt::run(py, || -> formcage::Result<_> {
+        let ev = evaluator(choice)?;
+        let cad_ref = cad.as_ref().map(|(p, n)| (p, n.as_str()));
+        let r = formcage::plan::plan(&img, &name, &scale, &gripper, cad_ref, &opts, &ev);
+        Ok((r, ev.take_warnings()))
+    })?;
     for w in &ev_warnings {
         warn(py, w)?;
     }

@@ -306,7 +306,7 @@ BOWTIE = [[0, 0], [1, 1], [1, 0], [0, 1]]
          "x_range must be 2 numbers (MIN, MAX), got shape (3,)"),
         ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(x_range=(1, -1)),
          "invalid grid: x range 1:-1 must be finite with MIN < MAX"),
-        ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(nx=-5), "nx = -5 must be a non-negative"),
+        ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(nx=-5), "nx = -5 must be a positive integer"),
         ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(stroke=[1, 2, 3]),
          "invalid gripper: stroke needs [MIN] or [MIN, MAX], got 3 values"),
         ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(stroke={"a": 1}), "stroke must be"),
@@ -337,7 +337,7 @@ def test_analyze_errors(kw, message):
     "kw, message",
     [
         (dict(starts=0), "starts = 0 must be at least 1"),
-        (dict(basins=-1), "basins = -1 must be a non-negative integer"),
+        (dict(basins=-1), "basins = -1 must be at least 1"),
         (dict(basins=0), "basins = 0 must be at least 1"),
         (dict(max_basins=0), "max_basins = 0 must be at least 1"),
         (dict(backend="bogus"), "unknown backend 'bogus' (auto, cpu, gpu or reference)"),

@@ -59,7 +59,6 @@ where
 
 /// The verification options: at least one start per basin and, when given, at least one
 /// basin (zero of either would check nothing and say ok).
-/// A `basins` that is no count at all (a negative Python int) is named as such.
 pub fn verify_options<T, B>(
     starts: T,
     seed: u64,
@@ -71,16 +70,9 @@ where
     B: Copy + std::fmt::Display + TryInto<usize>,
 {
     let starts = at_least_one(starts, "starts", style)?;
-    let basins = match basins {
-        None => None,
-        Some(k) if k.try_into().is_err() => {
-            return Err(Error::Invalid(format!(
-                "{} must be a non-negative integer",
-                style.name("basins", &k, false)
-            )))
-        }
-        Some(k) => Some(at_least_one(k, "basins", style)?),
-    };
+    let basins = basins
+        .map(|k| at_least_one(k, "basins", style))
+        .transpose()?;
     Ok(VerifyOptions {
         starts,
         seed,
