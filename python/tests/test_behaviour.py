@@ -30,21 +30,26 @@ FINGERS = [-1, 1, -1, 1]
 # checks that the package still works.
 CHILD = textwrap.dedent(
     """
-    import os, sys, time
+    import os, signal, sys, time
     import formcage
+    # Python's own Ctrl-C handler, also where the child was started with SIGINT ignored
+    # (a background job of a non-interactive shell).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     kw = eval(sys.argv[1])
-    formcage.surface({tri}, {fingers}, nx=16, ntheta=16, backend="cpu")  # warm up
+    part = formcage.load_part({part!r})
+    fingers = [-15, 15, -15, 15]
+    formcage.surface(part, fingers, nx=16, ntheta=16, backend="cpu")  # warm up
     print("started", time.monotonic(), flush=True)
     t0 = time.monotonic()
     try:
-        formcage.analyze({tri}, {fingers}, **kw)
+        formcage.analyze(part, fingers, **kw)
         print("finished", time.monotonic() - t0, flush=True)
     except KeyboardInterrupt:
         print("interrupted", time.monotonic(), flush=True)
-    G, _ = formcage.surface({tri}, {fingers}, nx=16, ntheta=16, backend="cpu")
+    G, _ = formcage.surface(part, fingers, nx=16, ntheta=16, backend="cpu")
     print("again", G.shape, sorted(os.listdir(".")), flush=True)
     """
-).format(tri=TRI, fingers=FINGERS)
+).format(part=str(REPO / "assets" / "parts" / "convex39.json"))
 
 
 def interrupt_after(tmp_path, kw, delay=1.0):
@@ -77,17 +82,18 @@ def interrupt_after(tmp_path, kw, delay=1.0):
 
 
 @pytest.mark.parametrize(
-    "where, kw",
+    "where, delay, kw",
     [
-        # The reference evaluator: some 2 M cells/s, so the signal lands in the surface's rows.
-        ("surface rows", dict(nx=2048, ntheta=2048, backend="reference")),
-        # The CPU path evaluates this grid in well under a second: the signal lands in the
-        # analysis (its sweep, refinements, squeezes).
-        ("analysis", dict(nx=6144, ntheta=6144, backend="cpu", max_basins=10000)),
+        # The reference evaluator: 1-2 M cells/s on this part, so the call takes seconds
+        # and the signal lands in the surface's rows.
+        ("surface rows", 1.0, dict(nx=2048, ntheta=2048, backend="reference")),
+        # The CPU path evaluates this grid in about a second, the analysis takes seconds
+        # more: the signal lands in the analysis.
+        ("analysis", 1.5, dict(nx=6144, ntheta=6144, backend="cpu")),
     ],
 )
-def test_ctrl_c_raises_keyboard_interrupt_within_half_a_second(tmp_path, where, kw):
-    latency = interrupt_after(tmp_path, kw)
+def test_ctrl_c_raises_keyboard_interrupt_within_half_a_second(tmp_path, where, delay, kw):
+    latency = interrupt_after(tmp_path, kw, delay)
     print(f"Ctrl-C latency ({where}): {latency * 1000:.0f} ms")
     assert latency < 0.5, f"{where}: KeyboardInterrupt {latency:.3f} s after SIGINT"
 

@@ -53,7 +53,13 @@ pub fn check(
     max_basins: usize,
 ) -> Vec<String> {
     let mut notes = vec![];
+    // Under a stop asked for ([`crate::cancel`]) the check ends early; the caller reports
+    // the interruption.
+    let stop = crate::cancel::current();
     for round in 0..=EXTRA_ROUNDS {
+        if stop.stopped() {
+            break;
+        }
         let found = lower_funnels(cx, out, omitted, &mut notes);
         let mut cages = vec![];
         for (m, k) in found {
@@ -91,8 +97,9 @@ fn lower_funnels(
     let (surface, ex, tol) = (cx.surface, cx.ex, cx.tol);
     let mut found: Vec<(PoseG, usize)> = vec![];
     let mut lowered = vec![];
+    let stop = crate::cancel::current();
     for (k, b) in out.iter().enumerate() {
-        if b.squeeze.is_empty() {
+        if b.squeeze.is_empty() || stop.stopped() {
             continue;
         }
         let seed = (b.grid_min.i, b.grid_min.j);

@@ -130,6 +130,8 @@ pub fn verify(
             Ok(end)
         })
         .collect::<crate::Result<_>>()?;
+    // (The starts' sampling stops early too, and there may be no squeeze left to see it.)
+    stop.check()?;
     let squeeze_s = t0.elapsed().as_secs_f64();
     let squeezes = judge_all(report, part, gripper, &starts, &ends);
     Ok(VerifyRun {

@@ -89,7 +89,8 @@ pub struct GridCage {
 }
 
 /// Labels the cage of every basin (cages of basins that share one are computed once).
-/// Returns the cages and, per basin, its cage index.
+/// Returns the cages and, per basin, its cage index. Under a stop asked for
+/// ([`crate::cancel`]) the cages labelled so far; the caller reports the interruption.
 pub fn cages(surface: &Surface, basins: &[GridBasin]) -> (Vec<GridCage>, Vec<usize>) {
     let nx = surface.axes.nx();
     let nt = surface.axes.ntheta();
@@ -98,7 +99,8 @@ pub fn cages(surface: &Surface, basins: &[GridBasin]) -> (Vec<GridCage>, Vec<usi
     let mut out: Vec<GridCage> = Vec::new();
     let mut which = Vec::with_capacity(basins.len());
     let mut mark = vec![false; nx * nt];
-    for b in basins {
+    let stop = crate::cancel::current();
+    'basins: for b in basins {
         let c0 = (b.j * nx + b.i) as u32;
         if let Some(&k) = label.get(&c0) {
             which.push(k);
@@ -108,7 +110,12 @@ pub fn cages(surface: &Surface, basins: &[GridBasin]) -> (Vec<GridCage>, Vec<usi
         let mut cells = vec![c0];
         mark[c0 as usize] = true;
         let mut q = VecDeque::from([c0]);
+        let mut popped = 0usize;
         while let Some(c) = q.pop_front() {
+            popped += 1;
+            if popped.is_multiple_of(super::region::POLL_CELLS) && stop.stopped() {
+                break 'basins;
+            }
             let (i, j) = (c as usize % nx, c as usize / nx);
             let (rows, nr) = rows_around(j, nt);
             for &jj in &rows[..nr] {

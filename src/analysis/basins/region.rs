@@ -5,8 +5,13 @@ use std::collections::VecDeque;
 
 use crate::eval::Surface;
 
+/// Cells a flood fill visits between two polls of the stop flag (some milliseconds).
+pub(crate) const POLL_CELLS: usize = 1 << 16;
+
 /// The cells (i, j) of the 8-connected component of {G < level} that holds `seed`
 /// (theta wraps, x does not). Empty when the seed cell itself is not below the level.
+/// Under a stop asked for ([`crate::cancel`]) the cells found so far; the caller reports
+/// the interruption.
 pub fn component(surface: &Surface, seed: (usize, usize), level: f64) -> Vec<(usize, usize)> {
     let ax = &surface.axes;
     let (nx, nt) = (ax.nx(), ax.ntheta());
@@ -18,7 +23,11 @@ pub fn component(surface: &Surface, seed: (usize, usize), level: f64) -> Vec<(us
     let mut out = vec![];
     let mut queue = VecDeque::from([seed]);
     seen[seed.1 * nx + seed.0] = true;
+    let stop = crate::cancel::current();
     while let Some((i, j)) = queue.pop_front() {
+        if out.len().is_multiple_of(POLL_CELLS) && stop.stopped() {
+            break;
+        }
         out.push((i, j));
         for dj in [nt - 1, 0, 1] {
             for di in [-1i64, 0, 1] {

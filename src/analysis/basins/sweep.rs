@@ -30,6 +30,8 @@ type EventMap = HashMap<u64, u64, std::hash::BuildHasherDefault<MulHash>>;
 /// Tags of the sweep's pointer array: a resolved block-local region id, and a slot of
 /// `btab` (a chain that left its block); untagged values are cell indices.
 const RES: u32 = 0x8000_0000;
+/// Event cells swept between two polls of the stop flag (some milliseconds).
+const POLL_EVENTS: usize = 1 << 16;
 const SLOT: u32 = 0x4000_0000;
 
 /// The sweep. `tolerance` is the persistence tolerance in units of G.
@@ -47,6 +49,10 @@ const SLOT: u32 = 0x4000_0000;
 /// escape already recorded. Those cells and the minima are swept in order, with a
 /// union-find over regions. Pointers, regions (block by block) and event cells are found
 /// in parallel over blocks of rows.
+///
+/// Under a stop asked for ([`crate::cancel`], polled between the passes and every
+/// [`POLL_EVENTS`] event cells) the sweep returns no basins; the caller reports the
+/// interruption.
 pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
     use rayon::prelude::*;
     let nx = surface.axes.nx();
@@ -73,6 +79,13 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
     if nx < 3 {
         return st.finish(tol);
     }
+    let stop = crate::cancel::current();
+    let stopped = || Sweep {
+        basins: Vec::new(),
+        events: Vec::new(),
+        dropped: 0,
+        tolerance: tol,
+    };
     // Rows per parallel block.
     let rows_per = (nt / (8 * rayon::current_num_threads()).max(1)).clamp(1, 128);
     let nblocks = nt.div_ceil(rows_per);
@@ -103,6 +116,10 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
         .par_chunks_mut(nx * rows_per)
         .enumerate()
         .map(|(blk, out)| {
+            // (A block skipped under a stop is never read: the sweep returns below.)
+            if stop.stopped() {
+                return 0;
+            }
             let j0 = blk * rows_per;
             for (dj, orow) in out.chunks_mut(nx).enumerate() {
                 least_preceding(data, nx, nt, j0 + dj, orow);
@@ -139,6 +156,9 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
             nreg
         })
         .collect();
+    if stop.stopped() {
+        return stopped();
+    }
     let mut off = Vec::with_capacity(nblocks);
     let mut nreg = 0u32;
     for &k in &counts {
@@ -180,6 +200,9 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
             }
         }
     }
+    if stop.stopped() {
+        return stopped();
+    }
     // 2c. Every interior finite cell's global region id, in place.
     low.par_chunks_mut(nx * rows_per)
         .enumerate()
@@ -198,12 +221,18 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
         });
     let lab = low;
 
+    if stop.stopped() {
+        return stopped();
+    }
     // 3. The event cells, as (key << 32 | cell), sorted.
     const INF_TAG: u32 = u32::MAX;
     const BORDER_TAG: u32 = u32::MAX - 1;
     let blocks: Vec<Vec<u64>> = (0..nblocks)
         .into_par_iter()
         .map(|blk| {
+            if stop.stopped() {
+                return Vec::new();
+            }
             let mut first = EventMap::default();
             let mut ev = Vec::new();
             let note = |m: &mut EventMap, own: u32, other: u32, e: u64| {
@@ -272,11 +301,17 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
     }
     order.par_sort_unstable();
     order.dedup();
+    if stop.stopped() {
+        return stopped();
+    }
 
     // 4. The sweep over the event cells, with a union-find over regions.
     let mut parent = vec![UNSET; nreg as usize];
     let mut roots = [0u32; 8];
-    for &e in &order {
+    for (k, &e) in order.iter().enumerate() {
+        if k.is_multiple_of(POLL_EVENTS) && stop.stopped() {
+            return stopped();
+        }
         let c = (e & 0xFFFF_FFFF) as usize;
         let v = data[c];
         let (i, j) = (c % nx, c / nx);
