@@ -234,11 +234,15 @@ def test_bad_polygon_file_raises_the_cli_message(tmp_path):
 
 def test_load_part_takes_the_drawing_options_of_the_cli(tmp_path):
     sheet = REPO / "tests/fixtures/cad/public/ezdxf_forms.dxf"
-    # A sheet of 23 parts: refused without a choice, with the CLI's message.
+    # A sheet of 23 parts: refused without a choice, with the CLI's message, whose advice
+    # names load_part's keyword instead of the flag (and leaves out `import --all`).
     expected = cli_error("surface", "--object", str(sheet), "--fingers=-1,1,-1,1")
     with pytest.raises(formcage.Error) as e:
         formcage.load_part(sheet)
-    assert str(e.value) == expected and "--loop" in expected
+    flags = "--loop largest, --loop N or --loop HANDLE, or import each with import --all"
+    assert flags in expected
+    assert str(e.value) == expected.replace(
+        flags, 'loop="largest", loop=N or loop="HANDLE"')
     out = tmp_path / "largest.json"
     subprocess.run([formcage_bin(), "import", str(sheet), "--loop", "largest",
                     "--chord-tol", "0.05", "--out", str(out)], check=True, capture_output=True)
