@@ -65,5 +65,8 @@ fn a_flag_set_while_evaluating_stops_it_promptly() {
     let r = cancel::with(&flag, || Evaluator::reference().evaluate(&part, &g, &axes));
     let latency = setter.join().unwrap().elapsed();
     assert!(matches!(r, Err(Error::Interrupted)));
-    assert!(latency < Duration::from_millis(500), "{latency:?}");
+    // Uninterrupted the evaluation takes 3-8 s; a row takes a few milliseconds, but the
+    // tests beside this one share the cores, so the bound leaves room for the scheduler
+    // (the Python suite measures the latency itself, alone).
+    assert!(latency < Duration::from_secs(2), "{latency:?}");
 }
