@@ -72,7 +72,7 @@ pub enum Error {
     Gpu(String),
     #[error("{0}")]
     Invalid(String),
-    /// A stop asked for through [`crate::cancel`] (Ctrl-C in Python): the computation
+    /// A stop asked for through the `cancel` module (Ctrl-C in Python): the computation
     /// returned early and its results were discarded.
     #[error("interrupted")]
     Interrupted,
