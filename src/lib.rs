@@ -22,6 +22,7 @@ pub mod cancel;
 pub mod design;
 pub mod error;
 pub mod eval;
+pub mod geometry;
 pub mod input;
 pub mod jobs;
 pub(crate) mod memory;
