@@ -234,11 +234,15 @@ def test_bad_polygon_file_raises_the_cli_message(tmp_path):
 
 def test_load_part_takes_the_drawing_options_of_the_cli(tmp_path):
     sheet = REPO / "tests/fixtures/cad/public/ezdxf_forms.dxf"
-    # A sheet of 23 parts: refused without a choice, with the CLI's message.
+    # A sheet of 23 parts: refused without a choice, with the CLI's message, whose advice
+    # names load_part's keyword instead of the flag (and leaves out `import --all`).
     expected = cli_error("surface", "--object", str(sheet), "--fingers=-1,1,-1,1")
     with pytest.raises(formcage.Error) as e:
         formcage.load_part(sheet)
-    assert str(e.value) == expected and "--loop" in expected
+    flags = "--loop largest, --loop N or --loop HANDLE, or import each with import --all"
+    assert flags in expected
+    assert str(e.value) == expected.replace(
+        flags, 'loop="largest", loop=N or loop="HANDLE"')
     out = tmp_path / "largest.json"
     subprocess.run([formcage_bin(), "import", str(sheet), "--loop", "largest",
                     "--chord-tol", "0.05", "--out", str(out)], check=True, capture_output=True)
@@ -306,7 +310,7 @@ BOWTIE = [[0, 0], [1, 1], [1, 0], [0, 1]]
          "x_range must be 2 numbers (MIN, MAX), got shape (3,)"),
         ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(x_range=(1, -1)),
          "invalid grid: x range 1:-1 must be finite with MIN < MAX"),
-        ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(nx=-5), "nx = -5 must be a non-negative"),
+        ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(nx=-5), "nx = -5 must be a positive integer"),
         ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(stroke=[1, 2, 3]),
          "invalid gripper: stroke needs [MIN] or [MIN, MAX], got 3 values"),
         ([[0, 0], [1, 0], [0, 1]], [-1, 1, -1, 1], dict(stroke={"a": 1}), "stroke must be"),
@@ -337,7 +341,7 @@ def test_analyze_errors(kw, message):
     "kw, message",
     [
         (dict(starts=0), "starts = 0 must be at least 1"),
-        (dict(basins=-1), "basins = -1 must be a non-negative integer"),
+        (dict(basins=-1), "basins = -1 must be at least 1"),
         (dict(basins=0), "basins = 0 must be at least 1"),
         (dict(max_basins=0), "max_basins = 0 must be at least 1"),
         (dict(backend="bogus"), "unknown backend 'bogus' (auto, cpu, gpu or reference)"),

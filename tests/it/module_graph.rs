@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 /// below it (and, by the cycle check, no two modules import each other round a loop).
 const LAYERS: &[&[&str]] = &[
     &["error", "geometry", "memory", "rng"],
-    &["input"],
+    &["cancel", "input"],
     &["model"],
     &["eval"],
     &[

@@ -46,12 +46,16 @@ pub(super) fn basin_reports(
     groups: &[Group],
     kept: &[usize],
     funnels: &[Option<f32>],
-) -> (Vec<BasinReport>, Vec<usize>) {
+) -> crate::Result<(Vec<BasinReport>, Vec<usize>)> {
     // Bottom, closure and the stepped level of each kept basin, in parallel.
+    let stop = crate::cancel::current();
     let details: Vec<Details> = kept
         .par_iter()
-        .map(|&g| details(job, sw, grid, &groups[g]))
-        .collect();
+        .map(|&g| {
+            stop.check()?;
+            Ok(details(job, sw, grid, &groups[g]))
+        })
+        .collect::<crate::Result<_>>()?;
     let which: Vec<usize> = kept
         .iter()
         .map(|&g| grid.cage_of[groups[g].cage_of])
@@ -105,7 +109,7 @@ pub(super) fn basin_reports(
             }
         })
         .collect();
-    (out, which)
+    Ok((out, which))
 }
 
 fn details(job: &Job, sw: &Sweep, grid: &GridMinima, gr: &Group) -> Details {

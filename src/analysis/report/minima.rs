@@ -37,8 +37,9 @@ pub(super) fn refine_grid_minima(
     ex: &Exact,
     spacing: f64,
     opts: &AnalyzeOptions,
-) -> GridMinima {
+) -> crate::Result<GridMinima> {
     let ax = surface.axes;
+    let stop = crate::cancel::current();
     let ((cages, cage_of, cage_reports), refined) = rayon::join(
         || {
             let (cages, cage_of) = basins::cages(surface, &sw.basins);
@@ -53,6 +54,7 @@ pub(super) fn refine_grid_minima(
             sw.basins
                 .par_iter()
                 .map(|b| {
+                    stop.check()?;
                     let refine::Refined {
                         u,
                         g,
@@ -70,11 +72,12 @@ pub(super) fn refine_grid_minima(
                     // own turn [theta_0, theta_0 + 2 pi).
                     let theta = wrap_theta(theta, ax.theta_0());
                     let escapes = refine::touches_escape(ex, u);
-                    (PoseG { x, theta, g }, converged && !escapes, escapes, sharp)
+                    Ok((PoseG { x, theta, g }, converged && !escapes, escapes, sharp))
                 })
-                .collect::<Vec<_>>()
+                .collect::<crate::Result<Vec<_>>>()
         },
     );
+    let refined = refined?;
     let cands: Vec<screen::Candidate> = refined
         .iter()
         .zip(&cage_of)
@@ -87,13 +90,13 @@ pub(super) fn refine_grid_minima(
         })
         .collect();
     let minima: Vec<PoseG> = refined.into_iter().map(|(m, ..)| m).collect();
-    GridMinima {
+    Ok(GridMinima {
         cages,
         cage_of,
         cage_reports,
         cands,
         minima,
-    }
+    })
 }
 
 fn cage_report(surface: &Surface, id: usize, cage: &GridCage) -> Cage {

@@ -82,13 +82,20 @@ pub fn analyze(
     // persistence at one resolution and a large one at another. Candidates down to
     // tol / 16 are refined, and the persistence test proper is on the exact depth
     // (capture level - exact minimum), after merging.
+    // A stop asked for ([`crate::cancel`]) is seen between phases and per basin, cage
+    // squeeze and refinement.
+    let stop = crate::cancel::current();
+    stop.check()?;
     let sw = basins::sweep(surface, tol / 16.0);
+    stop.check()?;
     let ex = Exact::new(part, gripper);
     let ax = surface.axes;
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
-    let grid = minima::refine_grid_minima(surface, &sw, &ex, spacing, opts);
+    let grid = minima::refine_grid_minima(surface, &sw, &ex, spacing, opts)?;
+    stop.check()?;
     let (group_of, n_groups) = minima::group_copies(&grid.cands, &ex, gripper);
     let groups = groups::collect_groups(&group_of, n_groups, &sw, &grid);
+    stop.check()?;
     let funnels = basins::funnel_levels(&sw.events, &group_of, n_groups);
     let ranked = groups::rank_groups(&groups, &sw, &grid, tol, opts.max_basins);
     let screened = groups::screening_record(&group_of, &groups, &ranked.kept, &sw, &grid);
@@ -101,8 +108,8 @@ pub fn analyze(
         spacing,
     };
     let (mut out, which) =
-        basin_report::basin_reports(&job, &sw, &grid, &groups, &ranked.kept, &funnels);
-    squeezes::add_squeezes(&job, &grid, &mut out, &which, &ranked.omitted, tol);
+        basin_report::basin_reports(&job, &sw, &grid, &groups, &ranked.kept, &funnels)?;
+    squeezes::add_squeezes(&job, &grid, &mut out, &which, &ranked.omitted, tol)?;
     let funnel_cx = super::funnel_check::Context {
         surface,
         part,
@@ -116,6 +123,7 @@ pub fn analyze(
     };
     let funnel_notes =
         super::funnel_check::check(&funnel_cx, &mut out, &ranked.omitted, opts.max_basins);
+    stop.check()?;
     let mut out = squeezes::deepest_first(out);
     squeezes::add_tolerances(&job, &mut out);
     let tally = notes::Tally {

@@ -24,8 +24,9 @@ pub(super) fn add_squeezes(
     which: &[usize],
     omitted: &[OmittedBasin],
     tol: f64,
-) {
+) -> crate::Result<()> {
     let (ax, ex, opts) = (job.surface.axes, job.ex, job.opts);
+    let stop = crate::cancel::current();
     let cages = &grid.cages;
     let live: std::collections::BTreeSet<usize> = which.iter().copied().collect();
     let jobs: Vec<(usize, usize)> = live
@@ -39,6 +40,7 @@ pub(super) fn add_squeezes(
     let runs: Vec<SqueezeRun> = jobs
         .par_iter()
         .map(|&(ci, s)| {
+            stop.check()?;
             let cage = &cages[ci];
             let n = cage.cells.len();
             let m = opts.squeeze_samples.min(n);
@@ -46,7 +48,7 @@ pub(super) fn add_squeezes(
             let (i, j) = (c % ax.nx(), c / ax.nx());
             let from = (ax.x(i), ax.theta(j));
             let h0 = 0.5 * job.spacing;
-            funnel_check::squeeze_run(
+            Ok(funnel_check::squeeze_run(
                 ex,
                 reports,
                 ci,
@@ -55,9 +57,9 @@ pub(super) fn add_squeezes(
                 h0,
                 &opts.bottom,
                 |end| unreached_reason(ex, end, omitted, tol),
-            )
+            ))
         })
-        .collect();
+        .collect::<crate::Result<_>>()?;
     let mut per_cage: Vec<Vec<SqueezeRun>> = vec![Vec::new(); cages.len()];
     for (&(ci, _), r) in jobs.iter().zip(runs) {
         per_cage[ci].push(r);
@@ -65,6 +67,7 @@ pub(super) fn add_squeezes(
     for k in 0..out.len() {
         out[k].squeeze = per_cage[which[k]].clone();
     }
+    Ok(())
 }
 
 /// Why a squeeze that reached no reported basin ended where it did.
