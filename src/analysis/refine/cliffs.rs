@@ -251,6 +251,6 @@ pub(super) fn slide_along_cliff(
 
 /// The most legs of a grid spacing a slide along a cliff's foot takes
 /// ([`slide_along_cliff`]): enough for feet some 30 spacings long (a spiral's outline, a
-/// scroll of 1,210 vertices), along which a slide of one spacing a round would not reach
+/// scroll of 1,069 vertices), along which a slide of one spacing a round would not reach
 /// the foot's lowest point within the refinement's rounds.
 const SLIDE_LEGS: usize = 64;
