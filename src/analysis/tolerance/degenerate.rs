@@ -8,8 +8,8 @@
 //! displacement holds where one of them has a solution that rests on the part with every
 //! contact among the minimum's features, in form closure, below the funnel level.
 
-use super::equations::{Eq, System};
-use crate::analysis::closure::{self, Contact, ContactKind};
+use super::equations::{edge_at, vertex_at, Eq, System};
+use crate::analysis::closure::{Contact, ContactKind};
 
 /// A place of the part a finger touches and how: (finger 1..=4, [`Touch`], vertex or edge
 /// index).
@@ -34,22 +34,10 @@ const MOST_EQUATIONS: usize = 12;
 /// The places of the part that `contacts` touch (placed as `poly`), and how, sorted,
 /// each once.
 pub(super) fn features_of(poly: &[[f64; 2]], contacts: &[Contact], tol: f64) -> Vec<Feature> {
-    let n = poly.len();
-    let norm = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).hypot(a[1] - b[1]);
     // A touched point's vertex, else the edge it lies on (`edge` where that one does).
-    let place = |q: [f64; 2], edge: usize| match (0..n).find(|&v| norm(poly[v], q) <= tol) {
+    let place = |q: [f64; 2], edge: usize| match vertex_at(poly, q, tol) {
         Some(v) => Ok(v),
-        None => {
-            let on = |e: usize| {
-                let (a, b) = (poly[e], poly[(e + 1) % n]);
-                norm(closure::closest_on_segment(q, a, b), q) <= tol
-            };
-            Err(if on(edge) {
-                edge
-            } else {
-                (0..n).find(|&e| on(e)).unwrap_or(edge)
-            })
-        }
+        None => Err(edge_at(poly, q, tol, Some(edge)).unwrap_or(edge)),
     };
     let mut out: Vec<Feature> = Vec::new();
     for c in contacts {

@@ -9,6 +9,7 @@ use super::degenerate::{features_of, Feature};
 use crate::analysis::closure::{self, Contact, ContactKind};
 use crate::analysis::refine::MARGINAL_BAND;
 use crate::eval::reference;
+use crate::geometry::{closest_on_segment, cross, dist, norm};
 use crate::model::{Gripper, Part};
 
 /// One scalar (or, for a tip on a vertex, two) gap equation(s).
@@ -95,12 +96,21 @@ fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
     [a[0] - b[0], a[1] - b[1]]
 }
 
-fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
+/// The vertex of the part (placed as `poly`) within `tol` of a touched point `q`.
+pub(super) fn vertex_at(poly: &[[f64; 2]], q: [f64; 2], tol: f64) -> Option<usize> {
+    (0..poly.len()).find(|&v| dist(poly[v], q) <= tol)
 }
 
-fn norm(a: [f64; 2]) -> f64 {
-    a[0].hypot(a[1])
+/// The edge within `tol` of a touched point `q`: `hint` where it is one, else the first.
+pub(super) fn edge_at(
+    poly: &[[f64; 2]],
+    q: [f64; 2],
+    tol: f64,
+    hint: Option<usize>,
+) -> Option<usize> {
+    let n = poly.len();
+    let on = |e: usize| dist(closest_on_segment(q, poly[e], poly[(e + 1) % n]), q) <= tol;
+    hint.filter(|&e| on(e)).or_else(|| (0..n).find(|&e| on(e)))
 }
 
 /// The contact equations of `contacts` (found at the pose, part placed as `poly`), or why
@@ -112,9 +122,8 @@ pub(super) fn equations(
     contacts: &[Contact],
     tol: f64,
 ) -> Result<Vec<Eq>, String> {
-    let n = poly.len();
     let r = gripper.finger_radius();
-    let vertex_at = |p: [f64; 2]| (0..n).find(|&v| norm(sub(poly[v], p)) <= tol);
+    let vertex_at = |p: [f64; 2]| vertex_at(poly, p, tol);
     let mut eqs = Vec::new();
     for c in contacts {
         let finger = c.finger - 1;
@@ -140,11 +149,7 @@ pub(super) fn equations(
                         eqs.push(Eq::DiscVertex { finger, vertex: v });
                         continue;
                     }
-                    let e = (0..n)
-                        .find(|&e| {
-                            let (a, b) = (poly[e], poly[(e + 1) % n]);
-                            norm(sub(closure::closest_on_segment(q, a, b), q)) <= tol
-                        })
+                    let e = edge_at(poly, q, tol, None)
                         .ok_or_else(|| format!("finger {}: touched point on no edge", c.finger))?;
                     eqs.push(Eq::DiscEdge { finger, edge: e });
                 }
@@ -219,7 +224,7 @@ impl System<'_> {
                     out.push(line_dist(edge, self.tip(g, z, finger)) - r)
                 }
                 Eq::DiscVertex { finger, vertex } => {
-                    out.push(norm(sub(poly[vertex], self.tip(g, z, finger))) - r)
+                    out.push(dist(poly[vertex], self.tip(g, z, finger)) - r)
                 }
                 Eq::Shaft {
                     finger,

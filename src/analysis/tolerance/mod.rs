@@ -568,13 +568,11 @@ fn certifier<'a>(
     if cert.degenerate() {
         // Only the choices that continue the minimum itself: the others (equations of
         // rank below 4, or a solution at another place) continue nothing.
-        let keep: Vec<bool> = cert
-            .systems
-            .iter()
-            .map(|sys| cert.explain_in(sys, [0.0; 4]).is_ok())
+        let all = std::mem::take(&mut cert.systems);
+        cert.systems = all
+            .into_iter()
+            .filter(|sys| cert.explain_in(sys, [0.0; 4]).is_ok())
             .collect();
-        let mut k = keep.into_iter();
-        cert.systems.retain(|_| k.next().unwrap_or(false));
     }
     Ok(cert)
 }
