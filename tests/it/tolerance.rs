@@ -41,18 +41,61 @@ fn place_of(poly: &[[f64; 2]], q: [f64; 2], tol: f64) -> Place {
     Place::Edge(e)
 }
 
+/// Where a disc with centre `c` touches the part near its contact point `q`: of the edges
+/// whose nearest point to c lies within `tol` of q, the nearest one's nearest point,
+/// exactly: a vertex where that point is an end of the edge (the projection clamped), else
+/// the edge's inside. Finer than [`place_of`]'s tolerance, which would still call a disc
+/// that has slid off a vertex onto the start of the next edge "on the vertex".
+fn disc_place(poly: &[[f64; 2]], c: [f64; 2], q: [f64; 2], tol: f64) -> Place {
+    let n = poly.len();
+    let nearest = |e: usize| {
+        let (a, b) = (poly[e], poly[(e + 1) % n]);
+        let ab = [b[0] - a[0], b[1] - a[1]];
+        let t = ((c[0] - a[0]) * ab[0] + (c[1] - a[1]) * ab[1]) / (ab[0] * ab[0] + ab[1] * ab[1]);
+        let t = t.clamp(0.0, 1.0);
+        let p = [a[0] + t * ab[0], a[1] + t * ab[1]];
+        (t, p, (p[0] - c[0]).hypot(p[1] - c[1]))
+    };
+    let near_q = |p: [f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) <= tol;
+    let best = (0..n)
+        .map(|e| (e, nearest(e)))
+        .filter(|(_, (_, p, _))| near_q(*p))
+        .min_by(|a, b| a.1 .2.total_cmp(&b.1 .2));
+    match best {
+        Some((e, (t, _, _))) if t <= 0.0 => Place::Vertex(e),
+        Some((e, (t, _, _))) if t >= 1.0 => Place::Vertex((e + 1) % n),
+        Some((e, _)) => Place::Edge(e),
+        None => place_of(poly, q, tol),
+    }
+}
+
 /// Whether the grasp at (x, theta) is securely closed (its spanning margin above the
 /// marginal band, where a closed `round` bottom is reported `marginal`), and its contacts.
 fn keys(part: &Part, g: &Gripper, x: f64, theta: f64) -> (bool, Vec<Key>) {
     let tol = CONTACT_TOL * part.radius();
     let fc = closure::form_closure(part, g, x, theta, tol, DEFAULT_MIN_MARGIN);
     let poly = formcage::eval::reference::place(part, x, theta);
+    let r = g.finger_radius();
     let k = fc
         .contacts
         .iter()
         .map(|c| {
-            let mut places: Vec<Place> =
-                c.points.iter().map(|&q| place_of(&poly, q, tol)).collect();
+            let disc = matches!(
+                c.kind,
+                closure::ContactKind::Disc | closure::ContactKind::DiscPatch
+            );
+            let mut places: Vec<Place> = c
+                .points
+                .iter()
+                .zip(&c.normals)
+                .map(|(&q, n)| {
+                    if disc {
+                        disc_place(&poly, [q[0] + r * n[0], q[1] + r * n[1]], q, tol)
+                    } else {
+                        place_of(&poly, q, tol)
+                    }
+                })
+                .collect();
             places.sort();
             (c.finger, c.kind, places)
         })
@@ -297,23 +340,6 @@ fn bundled_tolerances_hold_inside_and_break_outside() {
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 
-/// Random parts whose certificate the perturbation test still contradicts (issue 32's
-/// open classes), each with what the test sees: seed 14 (point fingers, a spike's vertex
-/// against F3's shaft): at 0.95 delta the claimed continuation is closed with the
-/// minimum's contacts and a local minimum of the exact G (every pose within 1e-4 rho is
-/// higher, by 2.6e-5 rho at 1e-5 rho), at the foot of a cliff 0.76 high; 1e-3 rho away,
-/// beyond that wall, G is 2e-3 lower, and the refinement's descent from the claimed pose
-/// (with first steps of 1e-3 or of 1e-6 rho alike) crosses the wall and ends elsewhere:
-/// the certificate and the refinement disagree on whether a shaft's wall that thin holds;
-/// seed 35 (discs, F1 on a vertex): the continuation ends at "F1 disc leaves
-/// vertex 3" while the descent still finds the same contacts at 1.25 delta (not tight);
-/// seed 11 (discs, a degenerate minimum: F3's disc touches vertex 4 at its equator, as a
-/// disc and as a shaft at once, 5 equations): certified 5.0e-4, limited by the shaft
-/// choice's vertex reaching the tip, while at 1.25 delta the descent finds the disc on
-/// vertex 4 alone, a choice the certificate has but does not find holding there (not
-/// tight).
-const OPEN_SEEDS: [u64; 3] = [11, 14, 35];
-
 /// The perturbation test on the random parts of `seeds` (even seeds point fingers, odd
 /// seeds discs), every basin with a certified tolerance: (certified, failures).
 fn random_parts(seeds: impl Iterator<Item = u64>) -> (usize, Vec<String>) {
@@ -336,19 +362,15 @@ fn random_parts(seeds: impl Iterator<Item = u64>) -> (usize, Vec<String>) {
     (certified, bad)
 }
 
-/// The perturbation test on 50 random parts but the open ones.
+/// The perturbation test on 50 random parts. Seeds that once failed it, each a class:
+/// 14 (point fingers: a spike's vertex against F3's shaft, a minimum behind a wall 1e-3
+/// rho thin that the refinement's ring hopped), 35 (discs: the continuation jumped to the
+/// other root of a disc-on-vertex equation) and 11 (discs: a vertex on F3's shaft just
+/// above its disc's equator, which passes onto the disc as the fingers move).
 #[test]
 fn random_part_tolerances_hold_inside_and_break_outside() {
-    let (certified, bad) = random_parts((0..50u64).filter(|s| !OPEN_SEEDS.contains(s)));
+    let (certified, bad) = random_parts(0..50u64);
     assert!(certified >= 40, "only {certified} basins certified");
-    assert!(bad.is_empty(), "{}", bad.join("\n"));
-}
-
-/// The open random parts ([`OPEN_SEEDS`]): fails until the certificate handles them.
-#[test]
-#[ignore = "reason: issue 32's open classes (a shaft contact, a disc leaving a vertex, a disc on a vertex at its equator); see OPEN_SEEDS"]
-fn random_part_tolerances_of_the_open_seeds() {
-    let (_, bad) = random_parts(OPEN_SEEDS.into_iter());
     assert!(bad.is_empty(), "{}", bad.join("\n"));
 }
 

@@ -295,7 +295,7 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
                 continue;
             }
             let (s, p) = ring(ex, u, g, rr, opts.directions);
-            if s < 0.0 && ex.g(p) < g - settle {
+            if s < 0.0 && ex.g(p) < g - settle && !walled_off(ex, u, p, g, rr) {
                 lower = Some(p);
                 break;
             }
@@ -338,6 +338,31 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
         sharp: sharp && converged,
     }
 }
+
+/// Whether a wall stands between u (G = g) and the lower ring point p at distance r: G
+/// somewhere on the segment between them above g + [`WALL_SLOPE`] r, or infinite (the part
+/// slips out there). A squeeze cannot cross such a wall (the plates would have to open by
+/// its height), so u stays a minimum: p lies in another valley, and the ring's hop, meant
+/// for a valley too narrow for the pattern, must not take it.
+fn walled_off(ex: &Exact, u: [f64; 2], p: [f64; 2], g: f64, r: f64) -> bool {
+    let d = [p[0] - u[0], p[1] - u[1]];
+    let top = g + WALL_SLOPE * r;
+    (1..WALL_SAMPLES).any(|k| {
+        let gk = ex.g(add(u, d, k as f64 / WALL_SAMPLES as f64));
+        gk.is_nan() || gk > top
+    })
+}
+
+/// The rise over the ring's radius above which G between a minimum and a lower ring
+/// point counts as a wall ([`walled_off`]): a slope of 20 held across the whole radius,
+/// far above the slopes of the smooth pieces a narrow valley's side is made of at the
+/// rings' radii, and far below a cliff (a peg beside a spike: G jumps by a fraction of
+/// the part's size).
+const WALL_SLOPE: f64 = 20.0;
+
+/// Samples of the segment in [`walled_off`] (the wall's thickness is at least the
+/// segment over this: a thinner one is not seen).
+const WALL_SAMPLES: usize = 32;
 
 /// Rounds in a row ending in a snap to a cliff's foot after which [`refine`] slides along
 /// the cliff ([`slide_along_cliff`]). Where G falls along the foot of a curved cliff (a

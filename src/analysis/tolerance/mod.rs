@@ -190,29 +190,70 @@ impl Certifier<'_> {
     }
 
     fn explain_in(&self, sys: &System, df: [f64; 4]) -> Result<Vec<Slack>, String> {
-        let (g, z) = self.solve_along(sys, df).ok_or(NO_SOLUTION)?;
-        let (s, same) = sys.slacks(&g, z, &self.expect);
-        same.map(|_| s)
+        // Each solution's slacks as the acceptance test computed them.
+        let mut seen: Vec<([f64; 4], Explained)> = Vec::new();
+        let (_, z) = self
+            .solve_along(sys, df, |g, z| {
+                let (s, same) = sys.slacks(g, z, &self.expect);
+                let verdict = match &same {
+                    Err(_) => Verdict::Elsewhere,
+                    Ok(()) if s.iter().all(|x| x.value > 0.0) => Verdict::Holds,
+                    Ok(()) => Verdict::Breaks,
+                };
+                seen.push((z, same.map(|_| s)));
+                verdict
+            })
+            .ok_or(NO_SOLUTION)?;
+        let k = seen
+            .iter()
+            .position(|(zk, _)| *zk == z)
+            .expect("an evaluated solution");
+        seen.swap_remove(k).1
     }
 
-    /// The continuation at df: Gauss-Newton from the minimum's solution, and where that
-    /// does not converge (a displacement large against the part's curvature of the
-    /// solution), along the ray to df in 4 then 16 equal steps, each started from the
-    /// last: the same branch, followed instead of jumped to.
-    fn solve_along(&self, sys: &System, df: [f64; 4]) -> Option<(Gripper, [f64; 4])> {
-        if let Some(r) = sys.solve(self.z0, df) {
-            return Some(r);
+    /// The continuation at df: Gauss-Newton from the minimum's solution; where that does
+    /// not converge (a displacement large against the part's curvature of the solution),
+    /// or where it lands on a solution with other contacts than the minimum's
+    /// ([`Verdict::Elsewhere`]: a direct step can land on another root of the same
+    /// equations, a disc's distance to a vertex being quadratic), along the ray to df in
+    /// 4 and then 16 equal steps, each started from the last: the same branch, followed
+    /// instead of jumped to. The first solution that `judge` finds holding, else the
+    /// first found. (A degenerate minimum's other choices cover a jump, so its systems
+    /// are not followed again.)
+    fn solve_along(
+        &self,
+        sys: &System,
+        df: [f64; 4],
+        mut judge: impl FnMut(&Gripper, [f64; 4]) -> Verdict,
+    ) -> Option<(Gripper, [f64; 4])> {
+        let mut first = None;
+        if let Some((g, z)) = sys.solve(self.z0, df) {
+            match judge(&g, z) {
+                Verdict::Holds => return Some((g, z)),
+                Verdict::Breaks => return Some((g, z)),
+                Verdict::Elsewhere if self.degenerate() => return Some((g, z)),
+                Verdict::Elsewhere => first = Some((g, z)),
+            }
         }
-        [4u32, 16].into_iter().find_map(|n| {
+        for n in [4u32, 16] {
             let mut z = self.z0;
             let mut last = None;
             for i in 1..=n {
-                let (g, zi) = sys.solve(z, scaled(df, f64::from(i) / f64::from(n)))?;
+                let Some((g, zi)) = sys.solve(z, scaled(df, f64::from(i) / f64::from(n))) else {
+                    last = None;
+                    break;
+                };
                 z = zi;
                 last = Some(g);
             }
-            last.map(|g| (g, z))
-        })
+            if let Some(g) = last {
+                if judge(&g, z) == Verdict::Holds {
+                    return Some((g, z));
+                }
+                first.get_or_insert((g, z));
+            }
+        }
+        first
     }
 
     /// Whether the grasp holds at df: a continuation with every slack positive.
@@ -261,7 +302,7 @@ impl Certifier<'_> {
         let df = scaled(u, t * (1.0 + 1e-6));
         let mut best: Option<(f64, String)> = None;
         for sys in &self.systems {
-            let Some((g, z)) = self.solve_along(sys, df) else {
+            let Some((g, z)) = self.solve_along(sys, df, |_, _| Verdict::Holds) else {
                 continue;
             };
             let (sl, same) = sys.slacks(&g, z, &self.expect);
@@ -291,6 +332,20 @@ impl Certifier<'_> {
         }
         best.map(|b| b.1).unwrap_or_else(|| NO_SOLUTION.into())
     }
+}
+
+/// The slacks at a continued solution, or why its contacts are not the minimum's.
+type Explained = Result<Vec<Slack>, String>;
+
+/// What a continued solution says of the grasp ([`Certifier::solve_along`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Verdict {
+    /// The minimum's contacts, every slack positive.
+    Holds,
+    /// The minimum's contacts, a slack at or below zero: the grasp breaks there.
+    Breaks,
+    /// Other contacts than the minimum's, or a plate resting elsewhere.
+    Elsewhere,
 }
 
 /// The least of the slacks.
@@ -518,7 +573,14 @@ pub fn continued_pose(
         .iter()
         .find(|sys| ok(sys).is_some_and(|s| s.iter().all(|x| x.value > 0.0)))
         .or_else(|| cert.systems.iter().find(|sys| ok(sys).is_some()))?;
-    let (_, z) = cert.solve_along(sys, df)?;
+    let (_, z) = cert.solve_along(sys, df, |g, z| {
+        let (s, same) = sys.slacks(g, z, &cert.expect);
+        match same {
+            Err(_) => Verdict::Elsewhere,
+            Ok(()) if s.iter().all(|x| x.value > 0.0) => Verdict::Holds,
+            Ok(()) => Verdict::Breaks,
+        }
+    })?;
     Some((z[0], z[1]))
 }
 
@@ -566,13 +628,32 @@ fn certifier<'a>(
         last: Cell::new(0),
     };
     if cert.degenerate() {
-        // Only the choices that continue the minimum itself: the others (equations of
-        // rank below 4, or a solution at another place) continue nothing.
+        // Only the choices whose solution is the minimum itself: the others (equations of
+        // rank below 4, or a solution at another place) continue nothing. Those whose
+        // contacts at the minimum are its own come first; then those that solve to within
+        // the contact tolerance of it without resting there (a vertex on a disc's shaft
+        // just above its equator, the disc's choice: the vertex passes onto the disc
+        // once the fingers move, and that choice holds from there).
         let all = std::mem::take(&mut cert.systems);
-        cert.systems = all
-            .into_iter()
-            .filter(|sys| cert.explain_in(sys, [0.0; 4]).is_ok())
-            .collect();
+        let near = |z: [f64; 4]| {
+            let d = [
+                z[0] - z0[0],
+                (z[1] - z0[1]) * part.radius(),
+                z[2] - z0[2],
+                z[3] - z0[3],
+            ];
+            d.iter().all(|v| v.abs() <= tol)
+        };
+        let (mut own, mut close) = (Vec::new(), Vec::new());
+        for sys in all {
+            if cert.explain_in(&sys, [0.0; 4]).is_ok() {
+                own.push(sys);
+            } else if sys.solve(z0, [0.0; 4]).is_some_and(|(_, z)| near(z)) {
+                close.push(sys);
+            }
+        }
+        own.extend(close);
+        cert.systems = own;
     }
     Ok(cert)
 }
