@@ -1,6 +1,6 @@
 //! Prints the exact G along the segment between two poses and on rings about the first (a
 //! development aid): `cargo run --example g_probe -- PART F1,F2,F3,F4 X0,T0 X1,T1 [R]`.
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::{Gripper, Origin, Part, Stroke};
 
 fn pair(s: &str) -> (f64, f64) {
@@ -13,7 +13,7 @@ fn main() {
     let part = Part::load(std::path::Path::new(&a[1]), Origin::Centroid).unwrap();
     let r: f64 = a.get(5).and_then(|s| s.parse().ok()).unwrap_or(0.0);
     let g = Gripper::new(Gripper::parse_fingers(&a[2]).unwrap(), r, Stroke::default()).unwrap();
-    let ex = Exact::new(&part, &g);
+    let ex = ExactEvaluator::new(&part, &g);
     let (p0, p1) = (pair(&a[3]), pair(&a[4]));
     for k in 0..=20 {
         let t = k as f64 / 20.0;

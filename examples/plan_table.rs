@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use formcage::geometry::seg_dist;
 use formcage::plan::{self, PlanOptions, PlanRequest, Scale};
-use formcage::verify::{check::dtheta, squeezer, EngineOptions};
+use formcage::verify::{check::dtheta, rigid_squeeze, EngineOptions};
 use formcage::{Evaluator, Gripper, Origin, Part};
 
 /// One image: its file, scale (mm per px), gripper, and for a render the true part and
@@ -113,7 +113,7 @@ fn pixel_boundary_error(contour: &[[f64; 2]], mask: &[bool], w: usize, h: usize)
 /// Whether `part` squeezed from (x, theta) ends within 2 % of its diameter and 2 degrees
 /// of (gx, gtheta).
 fn ends_at(part: &Part, g: &Gripper, x: f64, theta: f64, gx: f64, gt: f64) -> bool {
-    let end = squeezer::squeeze(part, g, x, theta, &EngineOptions::default(), 0);
+    let end = rigid_squeeze::squeeze(part, g, x, theta, &EngineOptions::default(), 0);
     end.at_rest
         && !end.escaped
         && (end.x - gx).abs() < 0.02 * part.diameter()

@@ -1,8 +1,8 @@
-//! Refines a part's grid minima with and without the corner solve (`analysis::kink`), one
+//! Refines a part's grid minima with and without the corner solve (`analysis::corner_solve`), one
 //! thread, and compares them (a development aid): `cargo run --release --example
 //! refine_probe -- PART [STRIDE [NX NTHETA]]`, PART a bundled part, a part file or `regular-N` /
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper).
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::analysis::{basins, refine, BottomOptions};
 use formcage::eval::Evaluator;
 use formcage::{pipeline, GridAxes};
@@ -22,8 +22,8 @@ fn main() {
     let (surface, _) = Evaluator::cpu().evaluate(&part, &gripper, &axes).unwrap();
     let sw = basins::sweep(&surface, 1e-4 * part.diameter() / 16.0);
     let opts = BottomOptions::default();
-    let new = Exact::new(&part, &gripper);
-    let old = Exact::new(&part, &gripper).without_kinks();
+    let new = ExactEvaluator::new(&part, &gripper);
+    let old = ExactEvaluator::new(&part, &gripper).without_corner_solve();
     let spacing = axes.dx().max(new.rho * axes.dtheta());
     let starts: Vec<[f64; 2]> = sw
         .basins
@@ -31,7 +31,7 @@ fn main() {
         .step_by(stride)
         .map(|b| new.from_pose(axes.x(b.i), axes.theta(b.j)))
         .collect();
-    let run = |ex: &Exact| {
+    let run = |ex: &ExactEvaluator| {
         let t = Instant::now();
         let r: Vec<refine::Refined> = starts
             .iter()

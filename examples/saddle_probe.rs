@@ -1,6 +1,6 @@
 //! Dev aid: how high G must rise from a pose before a lower one is reachable.
 //! `cargo run --example saddle_probe -- PART F1,F2,F3,F4 X,T [FINGER_RADIUS]`
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::verify::rest_check;
 use formcage::{Gripper, Origin, Part, Stroke};
 
@@ -14,7 +14,7 @@ fn main() {
         Stroke::default(),
     )
     .unwrap();
-    let ex = Exact::new(&part, &g);
+    let ex = ExactEvaluator::new(&part, &g);
     let v: Vec<f64> = a[3].split(',').map(|t| t.parse().unwrap()).collect();
     let u = ex.from_pose(v[0], v[1]);
     let g0 = ex.g(u);
@@ -24,7 +24,7 @@ fn main() {
         let r = lower_pose(&ex, u, g0, rise * d);
         println!("rise {rise:e} D: {r:?}");
     }
-    fn lower_pose(ex: &Exact, u: [f64; 2], g0: f64, rise: f64) -> Option<(f64, f64, f64)> {
+    fn lower_pose(ex: &ExactEvaluator, u: [f64; 2], g0: f64, rise: f64) -> Option<(f64, f64, f64)> {
         let d = 1e-4 * 2.0 * ex.rho;
         rest_check::lower_pose(ex, u, g0, rise, d).map(|p| {
             let (x, t) = ex.to_pose(p);

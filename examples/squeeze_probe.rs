@@ -3,8 +3,8 @@
 //! --example squeeze_probe -- PART [R [N]]`, PART a bundled part, a part file or `regular-N` /
 //! `jagged-N` (model::shapes, radius 40, with convex39's gripper), R the finger radius;
 //! `SQUEEZE_AT=x,theta` squeezes from that pose only.
-use formcage::analysis::exact::Exact;
-use formcage::analysis::{refine, squeeze, BottomOptions};
+use formcage::analysis::exact::ExactEvaluator;
+use formcage::analysis::{quasi_static, refine, BottomOptions};
 use formcage::model::Gripper;
 use formcage::{pipeline, GridAxes};
 use std::time::Instant;
@@ -20,7 +20,7 @@ fn main() {
     let gripper = Gripper::new(gripper.fingers(), radius, gripper.stroke()).unwrap();
     let (lo, hi) = pipeline::default_x_range(&part, &gripper);
     let axes = GridAxes::new(lo, hi, 512, 720).unwrap();
-    let ex = Exact::new(&part, &gripper);
+    let ex = ExactEvaluator::new(&part, &gripper);
     let spacing = axes.dx().max(ex.rho * axes.dtheta());
     let opts = BottomOptions::default();
     if let Ok(at) = std::env::var("RINGS_AT") {
@@ -68,7 +68,7 @@ fn main() {
         let theta = 0.37 + 0.71 * k as f64;
         let (x, theta) = at.as_ref().map_or((x, theta), |v| (v[0], v[1]));
         let t1 = Instant::now();
-        let (s, e, steps) = squeeze::squeeze_with(&ex, x, theta, 0.5 * spacing, &opts);
+        let (s, e, steps) = quasi_static::squeeze_with(&ex, x, theta, 0.5 * spacing, &opts);
         println!(
             "start ({:.4}, {:.4}) G {:.9} -> ({:.3e}, {:.6}) G {:.12}: {steps} steps, {:.1} ms",
             s.x,

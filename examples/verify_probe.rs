@@ -36,7 +36,7 @@ fn main() {
     };
     if let Ok(at) = std::env::var("SQUEEZE_AT") {
         let v: Vec<f64> = at.split(',').map(|t| t.parse().unwrap()).collect();
-        let sq = verify::Squeezer::new(&part, &gripper, report.persistence_tolerance, &engine);
+        let sq = verify::RigidSqueezer::new(&part, &gripper, report.persistence_tolerance, &engine);
         let e = sq.squeeze(v[0], v[1], 0);
         println!(
             "{:?} {} shakes, x {} theta {} g {} pen {:.2e} pmg {:.2e}",

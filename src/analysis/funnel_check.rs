@@ -19,11 +19,11 @@ use std::collections::HashSet;
 
 use super::basins::{component, stepped_capture};
 use super::closure;
-use super::exact::Exact;
+use super::exact::ExactEvaluator;
+use super::minima_groups::within;
+use super::quasi_static::{squeeze_with, PoseG, SqueezeRun};
 use super::refine::{self, marginal, reach, Bottom, BottomOptions};
 use super::schema::{BasinReport, GridCell, OmittedBasin, Stepped};
-use super::screen::within;
-use super::squeeze::{squeeze_with, PoseG, SqueezeRun};
 use crate::eval::Surface;
 use crate::model::{Gripper, Part};
 
@@ -32,7 +32,7 @@ pub struct Context<'a> {
     pub surface: &'a Surface,
     pub part: &'a Part,
     pub gripper: &'a Gripper,
-    pub ex: &'a Exact<'a>,
+    pub ex: &'a ExactEvaluator<'a>,
     pub bottom: &'a BottomOptions,
     /// The contact tolerance (in rho) and least spanning margin of form closure.
     pub contact_tol: f64,
@@ -236,7 +236,7 @@ fn extra_squeezes(cx: &Context, out: &mut [BasinReport], cages: &[usize], round:
 /// ([`reached`]); `reason` says where it ended when that is no basin.
 #[allow(clippy::too_many_arguments)]
 pub fn squeeze_run(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     out: &[BasinReport],
     cage: usize,
     from: (f64, f64),
@@ -345,7 +345,12 @@ fn nearest_cell(surface: &Surface, x: f64, theta: f64) -> (usize, usize) {
 /// rho (the end is a minimum, where no ring around it is lower, at another pose: on a
 /// regular 10,000-gon the basin's minima lie one facet apart all along the crease of G,
 /// equal to the last bits, and a squeeze settles in the one nearest its start).
-pub fn reached(ex: &Exact, out: &[BasinReport], cage: usize, end: &PoseG) -> (Option<usize>, bool) {
+pub fn reached(
+    ex: &ExactEvaluator,
+    out: &[BasinReport],
+    cage: usize,
+    end: &PoseG,
+) -> (Option<usize>, bool) {
     let level = |q: usize| (out[q].min.g - end.g).abs() <= 1e-8 * ex.rho;
     let at = (0..out.len())
         .find(|&q| {

@@ -1,13 +1,13 @@
 //! The report.json schema (version 1): the serialisable types [`super::report::analyze`]
 //! fills in, and the screening record it carries. Kept apart from the code that computes
-//! them so that `report` and `screen` both read these types without importing each other,
+//! them so that `report` and `minima_groups` both read these types without importing each other,
 //! and so that a change to the file format is a change to this one file.
 
 use serde::{Deserialize, Serialize};
 
 use super::closure::FormClosure;
+use super::quasi_static::{PoseG, SqueezeRun};
 use super::refine::Bottom;
-use super::squeeze::{PoseG, SqueezeRun};
 use crate::model::{GridAxes, Gripper, Part};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

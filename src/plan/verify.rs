@@ -26,7 +26,7 @@ use crate::error::{Error, Result};
 use crate::model::{Gripper, Origin, Part};
 use crate::verify::check::{self, XTheta};
 use crate::verify::sample::{Rng, StartKind};
-use crate::verify::{EngineOptions, Squeezer, VerifyReport};
+use crate::verify::{EngineOptions, RigidSqueezer, VerifyReport};
 
 /// The options of a plan's verification.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,10 +127,10 @@ pub fn squeeze(
     let (part, gripper): (&Part, &Gripper) = (&report.part, &report.gripper);
     let mut starts = vec![start];
     starts.extend(poses_around(start, margin, opts.around, opts.seed));
-    let squeezer = Squeezer::new(part, gripper, report.persistence_tolerance, &opts.engine);
+    let rigid = RigidSqueezer::new(part, gripper, report.persistence_tolerance, &opts.engine);
     let ends: Vec<_> = starts
         .par_iter()
-        .map(|s| squeezer.squeeze(s[0], s[1], 0))
+        .map(|s| rigid.squeeze(s[0], s[1], 0))
         .collect();
     let squeezes: Vec<_> = starts
         .iter()

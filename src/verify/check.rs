@@ -34,10 +34,10 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::engine::{Ending, SqueezeEnd};
+use super::engine::{Ending, RigidSqueezeEnd};
 use super::rest_check;
 use super::sample::StartKind;
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::analysis::refine::Bottom;
 use crate::analysis::{BasinReport, Report};
 use crate::model::{Gripper, Part};
@@ -103,7 +103,7 @@ pub struct XThetaG {
 
 /// One squeeze in verify.json.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SqueezeRecord {
+pub struct RigidSqueezeRecord {
     /// The basin (index in report.json's `basins`) the start was drawn for.
     pub basin: usize,
     pub start_kind: StartKind,
@@ -135,7 +135,7 @@ pub use crate::analysis::schema::Summary;
 pub struct VerifyReport {
     pub schema_version: u32,
     pub engine: String,
-    pub squeezes: Vec<SqueezeRecord>,
+    pub squeezes: Vec<RigidSqueezeRecord>,
     pub summary: Summary,
 }
 
@@ -152,9 +152,9 @@ pub fn dtheta(a: f64, b: f64) -> f64 {
 
 /// Whether a rest pose matches a basin's minimum within its class's tolerance.
 pub fn matches(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     basin: &BasinReport,
-    end: &SqueezeEnd,
+    end: &RigidSqueezeEnd,
     predicted: &XThetaG,
     diameter: f64,
     persistence: f64,
@@ -221,9 +221,9 @@ pub fn judge(
     basin: usize,
     kind: StartKind,
     start: XTheta,
-    end: &SqueezeEnd,
-) -> SqueezeRecord {
-    let ex = Exact::new(part, gripper);
+    end: &RigidSqueezeEnd,
+) -> RigidSqueezeRecord {
+    let ex = ExactEvaluator::new(part, gripper);
     let d = part.diameter();
     let rho = ex.rho;
     let own = &report.basins[basin];
@@ -255,7 +255,7 @@ pub fn judge(
             }
         }
     };
-    SqueezeRecord {
+    RigidSqueezeRecord {
         basin,
         start_kind: kind,
         start,
@@ -284,18 +284,20 @@ pub fn judge(
 }
 
 /// The summary of a list of squeezes.
-pub fn summarize(squeezes: &[SqueezeRecord]) -> Summary {
-    let held: Vec<&SqueezeRecord> = squeezes
+pub fn summarize(squeezes: &[RigidSqueezeRecord]) -> Summary {
+    let held: Vec<&RigidSqueezeRecord> = squeezes
         .iter()
         .filter(|s| !s.escaped && s.status != Status::EngineFault)
         .collect();
-    let worst = |f: &dyn Fn(&SqueezeRecord) -> f64| held.iter().map(|s| f(s)).fold(0.0, f64::max);
+    let worst =
+        |f: &dyn Fn(&RigidSqueezeRecord) -> f64| held.iter().map(|s| f(s)).fold(0.0, f64::max);
     let count = |st: Status| squeezes.iter().filter(|s| s.status == st).count();
     let mut endings = std::collections::BTreeMap::new();
     for s in squeezes {
         *endings.entry(s.ended.name().to_string()).or_insert(0) += 1;
     }
-    let worst_all = |f: &dyn Fn(&SqueezeRecord) -> f64| squeezes.iter().map(f).fold(0.0, f64::max);
+    let worst_all =
+        |f: &dyn Fn(&RigidSqueezeRecord) -> f64| squeezes.iter().map(f).fold(0.0, f64::max);
     Summary {
         squeezes: squeezes.len(),
         ok: count(Status::Ok),
@@ -318,7 +320,7 @@ impl VerifyReport {
         let mut out = String::new();
         for (k, b) in report.basins.iter().enumerate() {
             let of = |kind: StartKind| {
-                let all: Vec<&SqueezeRecord> = self
+                let all: Vec<&RigidSqueezeRecord> = self
                     .squeezes
                     .iter()
                     .filter(|s| s.basin == k && s.start_kind == kind)

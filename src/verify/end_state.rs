@@ -14,7 +14,7 @@
 //! the segment-to-polygon distance) and by a Lipschitz branch and bound to 1e-9 D where
 //! it crosses into it (sd is 1-Lipschitz along the ray).
 
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::geometry::{closest_on_segment, dist, in_segment_box, orient_exact};
 use crate::model::Gripper;
 
@@ -177,7 +177,7 @@ pub fn max_penetration(vertices: &[[f64; 2]], pose: [f64; 3], pegs: &[Peg]) -> f
 /// `reach` of any consistent pose is. The caller's reach is the fault threshold plus
 /// twice the end's penetration: a peg pressed into the side of the part by p is p from
 /// a pose where it only touches, and there G may be on the cliff's other side.
-pub fn plates_against_g(exacts: &[&Exact], u: [f64; 2], plates: f64, reach: f64) -> f64 {
+pub fn plates_against_g(exacts: &[&ExactEvaluator], u: [f64; 2], plates: f64, reach: f64) -> f64 {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     // `at_u`: G at the end pose itself counts even where it is infinite (the fingers
     // miss there: the plates are below it); around it only finite levels count.
@@ -274,7 +274,10 @@ mod tests {
         let full = Gripper::new(fingers, r, Stroke::default()).unwrap();
         // Pressed 0.6 r into both sides of the slit: a peg of 0.4 r fits.
         let shrunk = Gripper::new(fingers, 0.4 * r, Stroke::default()).unwrap();
-        let (ex_full, ex_shrunk) = (Exact::new(&part, &full), Exact::new(&part, &shrunk));
+        let (ex_full, ex_shrunk) = (
+            ExactEvaluator::new(&part, &full),
+            ExactEvaluator::new(&part, &shrunk),
+        );
         let u = ex_full.from_pose(0.0, 0.0);
         let (g_full, g_shrunk) = (ex_full.g(u), ex_shrunk.g(u));
         // The full peg stands on the slit's edges, the shrunk one at its bottom (G is

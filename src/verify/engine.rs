@@ -14,7 +14,7 @@
 use rapier2d_f64::parry::transformation::hertel_mehlhorn;
 use rapier2d_f64::prelude::*;
 
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::geometry::{self, orient_exact};
 use crate::model::{Gripper, Part};
 
@@ -131,7 +131,7 @@ impl Ending {
 
 /// The end of one squeeze.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SqueezeEnd {
+pub struct RigidSqueezeEnd {
     pub x: f64,
     /// The part's height at rest (the model's y*).
     pub y: f64,
@@ -226,7 +226,7 @@ impl PartShape {
 
 /// The plate distance with the part placed at (x, y*, theta): G's prediction for the
 /// rest of the plates.
-fn start_heights(ex: &Exact, x: f64, theta: f64) -> (f64, f64) {
+fn start_heights(ex: &ExactEvaluator, x: f64, theta: f64) -> (f64, f64) {
     let h = ex.heights(ex.from_pose(x, theta));
     let top = h[0].max(h[1]);
     let bot = h[2].min(h[3]);
@@ -265,7 +265,7 @@ impl World {
         opts: &EngineOptions,
     ) -> World {
         let d = part.diameter();
-        let ex = Exact::new(part, gripper);
+        let ex = ExactEvaluator::new(part, gripper);
         let (top, bot) = start_heights(&ex, x, theta);
         // Centre the part between the plates (the model's y*); with both plates at equal
         // speed they touch it together.

@@ -3,6 +3,7 @@
 //! report's predictions.
 //!
 //! - [`engine`]: the world (part, plates, pegs) and the squeeze loop;
+//! - [`rigid_squeeze`]: the squeezes of one part in one gripper, each end checked;
 //! - [`end_state`]: the exact check of every end (penetration, plates against G), which
 //!   tells an engine fault from a verdict;
 //! - [`rest_check`]: when a stop is a rest (no descent on the exact G beyond the
@@ -17,15 +18,15 @@ pub mod engine;
 pub mod pictures;
 pub mod report_check;
 pub mod rest_check;
+pub mod rigid_squeeze;
 pub mod sample;
-pub mod squeezer;
 
 use rayon::prelude::*;
 
-pub use check::{SqueezeRecord, Summary, VerifyReport};
-pub use engine::{Ending, EngineOptions, SqueezeEnd};
+pub use check::{RigidSqueezeRecord, Summary, VerifyReport};
+pub use engine::{Ending, EngineOptions, RigidSqueezeEnd};
+pub use rigid_squeeze::RigidSqueezer;
 pub use sample::{Start, StartKind};
-pub use squeezer::Squeezer;
 
 use crate::analysis::Report;
 use crate::eval::Surface;
@@ -88,7 +89,7 @@ impl Default for VerifyOptions {
 pub struct VerifyRun {
     pub report: VerifyReport,
     pub starts: Vec<Start>,
-    pub ends: Vec<SqueezeEnd>,
+    pub ends: Vec<RigidSqueezeEnd>,
     /// Wall-clock seconds of the squeezes (all threads together).
     pub squeeze_s: f64,
 }
@@ -116,13 +117,13 @@ pub fn verify(
     let t0 = std::time::Instant::now();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = starts.len();
-    let squeezer = Squeezer::new(part, gripper, report.persistence_tolerance, &opts.engine);
+    let rigid = RigidSqueezer::new(part, gripper, report.persistence_tolerance, &opts.engine);
     let stop = crate::cancel::current();
-    let ends: Vec<SqueezeEnd> = starts
+    let ends: Vec<RigidSqueezeEnd> = starts
         .par_iter()
         .map(|s| {
             stop.check()?;
-            let end = squeezer.squeeze(s.x, s.theta, 0);
+            let end = rigid.squeeze(s.x, s.theta, 0);
             tick(
                 done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
                 total,
@@ -154,8 +155,8 @@ pub fn judge_all(
     part: &Part,
     gripper: &Gripper,
     starts: &[Start],
-    ends: &[SqueezeEnd],
-) -> Vec<SqueezeRecord> {
+    ends: &[RigidSqueezeEnd],
+) -> Vec<RigidSqueezeRecord> {
     starts
         .iter()
         .zip(ends)

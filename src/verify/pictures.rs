@@ -126,12 +126,12 @@ pub fn squeeze_animation(
     // Each squeeze's motion resampled to FRAMES frames (the last held): the steps of each
     // are known from the run, so every squeeze runs once more, recorded.
     let (part, gripper) = (&report.part, &report.gripper);
-    let squeezer = super::Squeezer::new(part, gripper, report.persistence_tolerance, opts);
+    let rigid = super::RigidSqueezer::new(part, gripper, report.persistence_tolerance, opts);
     let movies: Vec<Vec<Frame>> = chosen
         .iter()
         .map(|&(x, theta, steps)| {
             let every = (steps / FRAMES).max(1);
-            squeezer.squeeze(x, theta, every).frames
+            rigid.squeeze(x, theta, every).frames
         })
         .collect();
     let n = movies.len().max(1) as u32;

@@ -9,7 +9,7 @@
 //! one of the stored outlines' (version 2); and the exact G of the report's part and gripper at the
 //! minimum is the minimum's G, which a swapped part, gripper or minimum breaks.
 
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::analysis::{BasinReport, Report};
 
 /// The oldest report.json version `verify` reads.
@@ -28,7 +28,7 @@ pub fn check(report: &Report) -> Result<(), String> {
     if !(tol.is_finite() && tol >= 0.0) {
         return Err(format!("persistence_tolerance {tol} is not a length"));
     }
-    let ex = Exact::new(&report.part, &report.gripper);
+    let ex = ExactEvaluator::new(&report.part, &report.gripper);
     let d = report.part.diameter();
     for (k, b) in report.basins.iter().enumerate() {
         check_basin(report, &ex, d, b).map_err(|m| format!("basin {k}: {m}"))?;
@@ -36,7 +36,12 @@ pub fn check(report: &Report) -> Result<(), String> {
     Ok(())
 }
 
-fn check_basin(report: &Report, ex: &Exact, d: f64, b: &BasinReport) -> Result<(), String> {
+fn check_basin(
+    report: &Report,
+    ex: &ExactEvaluator,
+    d: f64,
+    b: &BasinReport,
+) -> Result<(), String> {
     let (nx, nt) = (report.grid.nx(), report.grid.ntheta());
     if b.grid_min.i >= nx || b.grid_min.j >= nt {
         return Err(format!(

@@ -16,7 +16,7 @@
 //! success and halved after each failure) and then the analysis's descent (which follows
 //! V-shaped valleys) take it on down to the lowest pose they reach.
 
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::analysis::refine;
 use crate::analysis::refine::reach::{lattice_search, LATTICES, MAX_CALLS};
 
@@ -29,7 +29,13 @@ const DIRECTIONS: usize = 16;
 /// how far G may rise on the way (the persistence tolerance) above the stop's level.
 /// Where a descent ends in a dip, the search goes on from there under the same ceiling,
 /// up to [`ROUNDS`] times.
-pub fn lower_pose(ex: &Exact, u: [f64; 2], g: f64, rise: f64, drop: f64) -> Option<[f64; 2]> {
+pub fn lower_pose(
+    ex: &ExactEvaluator,
+    u: [f64; 2],
+    g: f64,
+    rise: f64,
+    drop: f64,
+) -> Option<[f64; 2]> {
     if !g.is_finite() {
         return None;
     }
@@ -58,7 +64,7 @@ pub fn lower_pose(ex: &Exact, u: [f64; 2], g: f64, rise: f64, drop: f64) -> Opti
 const ROUNDS: usize = 4;
 
 /// The pattern search of the module doc: where it ends and G there.
-pub fn descend(ex: &Exact, u: [f64; 2], g: f64) -> ([f64; 2], f64) {
+pub fn descend(ex: &ExactEvaluator, u: [f64; 2], g: f64) -> ([f64; 2], f64) {
     let rho = ex.rho;
     let (mut cur, mut g_cur) = (u, g);
     let mut step = 1e-3 * rho;
@@ -108,7 +114,7 @@ mod tests {
     #[test]
     fn a_stop_on_a_slope_is_no_rest_and_the_minimum_is() {
         let (part, gripper) = v_triangle();
-        let ex = Exact::new(&part, &gripper);
+        let ex = ExactEvaluator::new(&part, &gripper);
         // Somewhere on the bowl's side: the descent finds a lower pose.
         let u = ex.from_pose(0.05, 0.1);
         let g = ex.g(u);

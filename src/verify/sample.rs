@@ -10,7 +10,7 @@ use std::collections::HashSet;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::basins::component;
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::analysis::Report;
 use crate::eval::Surface;
 use crate::model::{Gripper, Part};
@@ -83,7 +83,7 @@ fn in_bbox(
 #[allow(clippy::too_many_arguments)]
 fn draw(
     rng: &mut Rng,
-    ex: &Exact,
+    ex: &ExactEvaluator,
     surface: &Surface,
     cells: &[(usize, usize)],
     level: f64,
@@ -140,7 +140,7 @@ pub fn starts(
     basins: Option<usize>,
     seed: u64,
 ) -> Vec<Start> {
-    let ex = Exact::new(part, gripper);
+    let ex = ExactEvaluator::new(part, gripper);
     let k = basins
         .unwrap_or(report.basins.len())
         .min(report.basins.len());

@@ -1,14 +1,14 @@
-//! The analysis's exact evaluator (`exact::Exact`, on the edge index of
+//! The analysis's exact evaluator (`exact::ExactEvaluator`, on the edge index of
 //! `analysis::edge_tree`) against the reference, bit for bit, on random and jagged parts
 //! with many edges, at poses far apart (far outside the part, across theta's wrap, many
 //! turns away); and its cost per call on 10,000-gons, which the plain loop over every
 //! edge cannot meet. And the windows of candidates the refinement's calls go through
-//! (`Exact::focus`, `EdgeTree::window`): bit for bit the reference inside, at the edges
+//! (`ExactEvaluator::focus`, `EdgeTree::window`): bit for bit the reference inside, at the edges
 //! of and beyond a window, on random, jagged, regular and comb-like parts; a refinement
 //! through them ends where one by the tree alone ends; and they do answer its calls.
 
 use formcage::analysis::edge_tree::Cost;
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 #[cfg(feature = "baselines")]
 use formcage::analysis::refine::{self, BottomOptions};
 use formcage::eval::reference;
@@ -19,7 +19,7 @@ use crate::common::{random_case, Rng};
 
 /// Compares heights and G with the reference at `poses`, bit for bit.
 fn check(part: &Part, g: &Gripper, poses: &[(f64, f64)], what: &str) {
-    let ex = Exact::new(part, g);
+    let ex = ExactEvaluator::new(part, g);
     for &(x, th) in poses {
         let u = ex.from_pose(x, th);
         let (ux, ut) = ex.to_pose(u);
@@ -104,7 +104,7 @@ fn exact_examines_few_edges_per_call_on_a_10000_gon() {
         (shapes::regular(n, 40.0), 16.0),
         (shapes::jagged(n, 40.0), 400.0),
     ] {
-        let ex = Exact::new(&part, &g);
+        let ex = ExactEvaluator::new(&part, &g);
         let mut cost = Cost::default();
         let mut linear = Cost::default();
         let m = 2000;
@@ -183,7 +183,7 @@ fn window_cases(rng: &mut Rng) -> Vec<(Part, Gripper, f64)> {
 fn windowed_exact_equals_reference_bitwise_in_and_at_the_edges_of_windows() {
     let mut rng = Rng(0x0a1d_0b0e);
     for (part, g, scale) in window_cases(&mut rng) {
-        let ex = Exact::new(&part, &g);
+        let ex = ExactEvaluator::new(&part, &g);
         let what = format!("{} {:?} r {}", part.name(), g.fingers(), g.finger_radius());
         let mut calls = 0;
         let mut check = |u: [f64; 2]| {
@@ -265,8 +265,8 @@ fn windowed_exact_equals_reference_bitwise_in_and_at_the_edges_of_windows() {
 fn refinement_through_windows_equals_refinement_by_the_tree() {
     let part = shapes::jagged(4000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
-    let ex = Exact::new(&part, &g);
-    let tree = Exact::new(&part, &g).without_windows();
+    let ex = ExactEvaluator::new(&part, &g);
+    let tree = ExactEvaluator::new(&part, &g).without_windows();
     let opts = BottomOptions::default();
     let mut rng = Rng(0x7e1e);
     for _ in 0..4 {
@@ -294,7 +294,7 @@ fn refinement_through_windows_equals_refinement_by_the_tree() {
 fn refinement_on_a_jagged_part_runs_on_windows() {
     let part = shapes::jagged(10_000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 0.0, Stroke::default()).unwrap();
-    let ex = Exact::new(&part, &g);
+    let ex = ExactEvaluator::new(&part, &g);
     let u0 = ex.from_pose(-15.05, -3.1);
     refine::refine_counted(&ex, u0, 0.35, &BottomOptions::default());
     let st = ex.stats();
@@ -311,12 +311,12 @@ fn refinement_on_a_jagged_part_runs_on_windows() {
     );
     // The same calls by the tree: a hundred-odd node tests each.
     let mut tree = Cost::default();
-    let t = Exact::new(&part, &g).without_windows();
+    let t = ExactEvaluator::new(&part, &g).without_windows();
     t.heights_counted(u0, &mut tree);
     assert!(tree.nodes as f64 > 2.0 * per_call, "{tree:?} vs {per_call}");
 }
 
-/// `Exact::g_below` (the descents' question "is G here below this level?", answered from
+/// `ExactEvaluator::g_below` (the descents' question "is G here below this level?", answered from
 /// bounds on the heights where they decide it) gives the answer of comparing the
 /// reference's G, bit for bit, at levels at, one ulp around and near G, on the window
 /// cases; and windows built from a held window's candidates (a focus shrinking inside
@@ -328,7 +328,7 @@ fn bounded_calls_and_windows_from_windows_equal_the_reference() {
     // Per part (over its grippers): calls decided by bounds, windows built from windows.
     let mut taken: Vec<(String, usize, usize)> = Vec::new();
     for (part, g, scale) in window_cases(&mut rng) {
-        let ex = Exact::new(&part, &g);
+        let ex = ExactEvaluator::new(&part, &g);
         let what = format!("{} {:?} r {}", part.name(), g.fingers(), g.finger_radius());
         for _ in 0..4 {
             let c = ex.from_pose(rng.range(-1.0, 1.0) * scale, rng.range(-7.0, 7.0));
@@ -403,8 +403,8 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
     let part = shapes::regular(10_000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
     // The pattern search throughout (the refinement's own ends with the corner solve,
-    // whose few calls are another mix: `kink::disc_refinement_on_a_fine_round_part_is_quick`).
-    let ex = Exact::new(&part, &g).without_kinks();
+    // whose few calls are another mix: `corner_solve::disc_refinement_on_a_fine_round_part_is_quick`).
+    let ex = ExactEvaluator::new(&part, &g).without_corner_solve();
     let u0 = ex.from_pose(-14.88, 2.57);
     let (u, gu, steps, _) = refine::refine_counted(&ex, u0, 0.06, &BottomOptions::default());
     let st = ex.stats();
@@ -416,7 +416,9 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
         4 * st.bounded >= 3 * st.in_window,
         "few calls bounded: {st:?}"
     );
-    let t = Exact::new(&part, &g).without_windows().without_kinks();
+    let t = ExactEvaluator::new(&part, &g)
+        .without_windows()
+        .without_corner_solve();
     let (ut, gt, steps_t, _) = refine::refine_counted(&t, u0, 0.06, &BottomOptions::default());
     assert_eq!(
         (u[0].to_bits(), u[1].to_bits(), gu.to_bits()),
@@ -435,7 +437,7 @@ fn a_disc_squeeze_on_a_fine_convex_part_computes_few_capsules_per_call() {
 fn tree_walks_for_discs_on_a_fine_convex_part_compute_few_capsules() {
     let part = shapes::regular(20_000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
-    let ex = Exact::new(&part, &g).without_windows();
+    let ex = ExactEvaluator::new(&part, &g).without_windows();
     let mut rng = Rng(5);
     let mut cost = Cost::default();
     let m = 300;
@@ -466,7 +468,7 @@ fn disc_descents_on_a_very_fine_part_run_on_windows() {
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
     // The pattern search throughout, as above.
-    let ex = Exact::new(&part, &g).without_kinks();
+    let ex = ExactEvaluator::new(&part, &g).without_corner_solve();
     let u0 = ex.from_pose(-14.88, 2.57);
     let (u, gu, steps, _) = refine::refine_counted(&ex, u0, 0.06, &opts);
     let st = ex.stats();
@@ -475,7 +477,9 @@ fn disc_descents_on_a_very_fine_part_run_on_windows() {
         st.in_window >= 50 * st.by_tree,
         "the windows were refused: {st:?}"
     );
-    let t = Exact::new(&part, &g).without_windows().without_kinks();
+    let t = ExactEvaluator::new(&part, &g)
+        .without_windows()
+        .without_corner_solve();
     let (ut, gt, steps_t, _) = refine::refine_counted(&t, u0, 0.06, &opts);
     let bits = |u: [f64; 2], g: f64| (u[0].to_bits(), u[1].to_bits(), g.to_bits());
     assert_eq!(bits(u, gu), bits(ut, gt));

@@ -4,7 +4,7 @@
 //! which had made their analysis take minutes. Counted, not timed.
 
 use crate::common::{star, Rng};
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::analysis::{basins, refine, BottomOptions};
 use formcage::eval::Evaluator;
 use formcage::{pipeline, GridAxes, Gripper, Stroke};
@@ -25,7 +25,7 @@ fn spiky_star_refinements_do_not_crawl_along_cliffs() {
     let (surface, _) = Evaluator::cpu().evaluate(&part, &gripper, &axes).unwrap();
     let sw = basins::sweep(&surface, 1e-4 * part.diameter() / 16.0);
     let opts = BottomOptions::default();
-    let ex = Exact::new(&part, &gripper);
+    let ex = ExactEvaluator::new(&part, &gripper);
     let spacing = axes.dx().max(ex.rho * axes.dtheta());
     let mut total = 0;
     // Ends of refinements of at most one step (grid minima at their exact minimum), and
@@ -113,7 +113,7 @@ fn corpus_refinements_do_not_creep_along_cliff_feet() {
         let gripper = crate::corpus::corpus_gripper(&part);
         let (lo, hi) = pipeline::default_x_range(&part, &gripper);
         let axes = GridAxes::new(lo, hi, 512, 720).unwrap();
-        let ex = Exact::new(&part, &gripper);
+        let ex = ExactEvaluator::new(&part, &gripper);
         let spacing = axes.dx().max(ex.rho * axes.dtheta());
         let r = refine::refine(&ex, ex.from_pose(axes.x(i), axes.theta(j)), spacing, &opts);
         assert!(

@@ -81,7 +81,7 @@ enum Class {
     RestElsewhere,
 }
 
-fn in_class(class: Class, q: &verify::SqueezeRecord) -> bool {
+fn in_class(class: Class, q: &verify::RigidSqueezeRecord) -> bool {
     use verify::check::Status;
     match class {
         Class::RestElsewhere => q.status == Status::Miss && q.ended != verify::Ending::StepCap,

@@ -23,10 +23,14 @@ const LAYERS: &[&[&str]] = &[
         "analysis::no_basin",
     ],
     &["analysis::exact"],
-    &["analysis::floor", "analysis::kink"],
+    &["analysis::lower_bounds", "analysis::corner_solve"],
     &["analysis::refine"],
-    &["analysis::squeeze", "analysis::tolerance"],
-    &["analysis::schema", "analysis::screen", "analysis::summary"],
+    &["analysis::quasi_static", "analysis::tolerance"],
+    &[
+        "analysis::schema",
+        "analysis::minima_groups",
+        "analysis::summary",
+    ],
     &["analysis::funnel_check"],
     &["analysis", "analysis::report"],
     &["output"],
@@ -555,13 +559,13 @@ fn an_injected_cycle_or_up_import_is_found() {
 fn paths_are_read_as_the_compiler_reads_them() {
     let n = names();
     let code = code_only(
-        "use crate::analysis::{exact::Exact, refine::{self, Bottom}, Report};\n\
+        "use crate::analysis::{exact::ExactEvaluator, refine::{self, Bottom}, Report};\n\
          use super::closure; // crate::batch\n\
          let s = \"crate::jobs\"; let c = '{';\n\
-         mod tests { use super::*; use super::super::floor; }\n\
+         mod tests { use super::*; use super::super::lower_bounds; }\n\
          fn f() -> crate::Result<()> { crate::model::Part::x() }\n",
     );
-    let module: Vec<String> = vec!["analysis".into(), "kink".into()];
+    let module: Vec<String> = vec!["analysis".into(), "corner_solve".into()];
     let got: BTreeSet<String> = paths_in(&code, &module)
         .into_iter()
         .filter_map(|(p, _)| node_of(&p, &n))
@@ -571,8 +575,8 @@ fn paths_are_read_as_the_compiler_reads_them() {
         "analysis::refine",
         "analysis::report",
         "analysis::closure",
-        "analysis::kink",
-        "analysis::floor",
+        "analysis::corner_solve",
+        "analysis::lower_bounds",
         "error",
         "model",
     ]

@@ -9,7 +9,7 @@ use std::path::Path;
 
 use formcage::geometry::seg_dist;
 use formcage::plan::{self, Luma, PlanOptions, Polarity, Scale};
-use formcage::verify::{squeezer, EngineOptions};
+use formcage::verify::{rigid_squeeze, EngineOptions};
 use formcage::{pipeline, Evaluator, Origin, Part};
 
 use crate::common::Rng;
@@ -202,7 +202,7 @@ fn squeeze_truth(sc: &Scene, planned: &plan::Planned) -> ([f64; 2], [f64; 2]) {
     let d = [sc.pose[0] - gp.x_mm, sc.pose[1] - gp.y_mm];
     let x_true = d[0] * c + d[1] * s;
     let th_true = sc.pose[2] - phi;
-    let end = squeezer::squeeze(
+    let end = rigid_squeeze::squeeze(
         &sc.part,
         &sc.gripper,
         x_true,

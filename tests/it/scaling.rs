@@ -4,7 +4,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::analysis::refine::{along_vertex_lines, snap_to_cliffs};
 use formcage::{Gripper, Origin, Part, Stroke};
 
@@ -28,7 +28,7 @@ pub fn split_square(k: usize) -> Part {
 fn cliff_search_nodes(k: usize) -> usize {
     let part = split_square(k);
     let gripper = Gripper::new([-10.0, 10.0, -10.0, 10.0], 0.0, Stroke::default()).unwrap();
-    let ex = Exact::new(&part, &gripper);
+    let ex = ExactEvaluator::new(&part, &gripper);
     let u = ex.from_pose(40.000000000000875, -FRAC_PI_2);
     let g = ex.g(u);
     let before = ex.stats().cost.nodes;

@@ -3,7 +3,7 @@
 //! the exact evaluator from the basin's minimum and classified, and its contacts compared.
 
 use formcage::analysis::closure::{self, CONTACT_TOL, DEFAULT_MIN_MARGIN};
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::analysis::refine::{self, Bottom, BottomOptions, MARGINAL_BAND};
 use formcage::analysis::{analyze, tolerance, AnalyzeOptions, BasinReport};
 use formcage::eval::cpu;
@@ -76,7 +76,7 @@ fn holds(part: &Part, g0: &Gripper, b: &BasinReport, df: [f64; 4]) -> Result<(),
     let g = g0
         .with(Some(std::array::from_fn(|k| f[k] + df[k])), None, None)
         .unwrap();
-    let ex = Exact::new(part, &g);
+    let ex = ExactEvaluator::new(part, &g);
     let opts = BottomOptions::default();
     let (_, k0) = keys(part, g0, b.min.x, b.min.theta);
     let reach = 2.0 * df.iter().fold(0.0f64, |m, v| m.max(v.abs()));

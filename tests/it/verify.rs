@@ -3,7 +3,7 @@
 //! Few starts per basin on the coarse grid keep this cheap on CI's two cores.
 
 use crate::common::bundled_surface;
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::analysis::{analyze, AnalyzeOptions, Report};
 use formcage::eval::Surface;
 use formcage::verify::{self, engine, StartKind, VerifyOptions};
@@ -28,7 +28,7 @@ fn static_plates_close_to_g_on_every_bundled_part() {
     for name in names() {
         let (part, gripper) =
             formcage::pipeline::bundled_part(name, formcage::Origin::Centroid).unwrap();
-        let ex = Exact::new(&part, &gripper);
+        let ex = ExactEvaluator::new(&part, &gripper);
         let d = part.diameter();
         let mut checked = 0;
         for k in 0..12 {
@@ -38,7 +38,8 @@ fn static_plates_close_to_g_on_every_bundled_part() {
             if !g.is_finite() {
                 continue;
             }
-            let (end, drift) = verify::squeezer::static_check(&part, &gripper, x, theta, &opts);
+            let (end, drift) =
+                verify::rigid_squeeze::static_check(&part, &gripper, x, theta, &opts);
             assert!(
                 end.at_rest && !end.escaped,
                 "{name} at ({x}, {theta}): {end:?}"

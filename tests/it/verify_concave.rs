@@ -108,7 +108,7 @@ fn a_shallow_v_is_squeezed_to_its_minimum() {
     let g = gripper(20.0);
     let d = part.diameter();
     let x0 = 0.2 * d;
-    let end = verify::squeezer::squeeze(&part, &g, x0, 0.0, &EngineOptions::default(), 0);
+    let end = verify::rigid_squeeze::squeeze(&part, &g, x0, 0.0, &EngineOptions::default(), 0);
     assert!(end.at_rest, "{end:?}");
     // The minimum: x = 0 less the centroid's offset (the notch is symmetric: 0), theta 0.
     assert!(end.x.abs() <= 1e-3 * d, "{end:?}");

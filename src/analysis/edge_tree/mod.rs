@@ -6,7 +6,7 @@
 //! (grown by the disc radius and a rounding margin) misses the line or whose highest
 //! possible top is below the best found so far, more promising child first: O(log N) node
 //! tests for a convex part, at most O(k log N) for an outline a line meets k times. Built
-//! once per [`Exact`](super::exact::Exact) in O(N log N), about 2N / LEAF nodes.
+//! once per [`ExactEvaluator`](super::exact::ExactEvaluator) in O(N log N), about 2N / LEAF nodes.
 //!
 //! **Invariant: bit for bit the reference.** The surviving edges are evaluated with
 //! `reference::place`'s formula and `reference::capsule_top`, f64 `max` is exact, and a

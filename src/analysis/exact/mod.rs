@@ -1,14 +1,14 @@
-//! The exact evaluator: [`Exact`], G bit for bit the f64 reference evaluator, on the
+//! The exact evaluator: [`ExactEvaluator`], G bit for bit the f64 reference evaluator, on the
 //! part's [`EdgeTree`] and per-thread windows of candidate edges and a memo
 //! ([`windows`]). Distances are measured in (x, rho * theta), rho the part's radius about
 //! its origin, so both coordinates are lengths. The refinement of minima
-//! ([`refine`](super::refine)), the floor proofs ([`floor`](super::floor)) and the corner
-//! solve ([`kink`](super::kink)) evaluate G through it; it imports none of them.
+//! ([`refine`](super::refine)), the lower-bound proofs ([`lower_bounds`](super::lower_bounds)) and the corner
+//! solve ([`corner_solve`](super::corner_solve)) evaluate G through it; it imports none of them.
 //!
 //! **Invariant.** Nothing here changes a value: a window answers only the poses inside it,
 //! with the tree's bits, a memo answers by the exact bits of the pose, and a bound
-//! ([`Exact::g_below`]) answers only "not below", when that is certain; so G, every
-//! refinement path and report.json are those of the tree alone (`Exact::without_windows`
+//! ([`ExactEvaluator::g_below`]) answers only "not below", when that is certain; so G, every
+//! refinement path and report.json are those of the tree alone (`ExactEvaluator::without_windows`
 //! with the `baselines` feature, which the tests compare with). Which windows are built
 //! and when: [`windows`]; why it pays: docs/architecture.md section 4, BENCHMARKS.md.
 
@@ -29,7 +29,7 @@ use windows::LOCAL;
 /// call for a part of N edges: the finger heights come from an [`EdgeTree`] built once
 /// here (see `edge_tree`'s docs for why the bits are the reference's), or from a window
 /// of candidates and a memo this thread keeps (see the module docs).
-pub struct Exact<'a> {
+pub struct ExactEvaluator<'a> {
     pub part: &'a Part,
     pub gripper: &'a Gripper,
     pub rho: f64,
@@ -45,13 +45,13 @@ pub struct Exact<'a> {
     pub(crate) hull: std::sync::OnceLock<(Vec<[f64; 2]>, f64)>,
 }
 
-/// Hands out [`Exact::id`]s.
+/// Hands out [`ExactEvaluator::id`]s.
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
-impl<'a> Exact<'a> {
+impl<'a> ExactEvaluator<'a> {
     pub fn new(part: &'a Part, gripper: &'a Gripper) -> Self {
         let rho = part.radius().max(f64::MIN_POSITIVE);
-        Exact {
+        ExactEvaluator {
             part,
             gripper,
             rho,
@@ -218,7 +218,7 @@ impl<'a> Exact<'a> {
     }
 }
 
-/// How the windows of one thread did for one evaluator ([`Exact::stats`]), for tests and
+/// How the windows of one thread did for one evaluator ([`ExactEvaluator::stats`]), for tests and
 /// measurements.
 #[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
 pub struct WindowStats {
@@ -228,7 +228,7 @@ pub struct WindowStats {
     pub in_window: usize,
     /// Calls answered by the tree (no window held them, and none was worth building).
     pub by_tree: usize,
-    /// Calls of [`Exact::g_below`] answered "not below" from the bounds alone.
+    /// Calls of [`ExactEvaluator::g_below`] answered "not below" from the bounds alone.
     pub bounded: usize,
     /// Of those, the calls no window held (counted in `by_tree` too), answered from the
     /// tops of the fingers' lead edges (disc fingers, `lead_not_below`).
@@ -317,7 +317,7 @@ mod tests {
                 f.swap(2, 3);
             }
             let g = Gripper::new(f, radius, Stroke::default()).unwrap();
-            let ex = Exact::new(&part, &g);
+            let ex = ExactEvaluator::new(&part, &g);
             for _ in 0..400 {
                 let x = 3.0 * rnd() - 1.5;
                 let th = 8.0 * rnd() - 4.0;

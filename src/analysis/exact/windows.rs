@@ -1,17 +1,17 @@
-//! [`Exact`]'s per-thread state: the memo of repeated points, the windows of candidate
+//! [`ExactEvaluator`]'s per-thread state: the memo of repeated points, the windows of candidate
 //! edges, and the bounds that answer "not below" without the rest of the candidates.
 //!
-//! [`Exact`] answers a part of more than 64 edges from its `EdgeTree`, and, because a
+//! [`ExactEvaluator`] answers a part of more than 64 edges from its `EdgeTree`, and, because a
 //! refinement's calls cluster, mostly from windows of candidate edges (`edge_tree`'s docs:
 //! a box of poses, each finger's few edges that can hold its top there, the same bits as
-//! the tree). `Exact` is shared by the rayon threads that refine the minima, so each
+//! the tree). `ExactEvaluator` is shared by the rayon threads that refine the minima, so each
 //! thread keeps its own state, in a thread-local named by the evaluator's id (never
 //! reused: a state met with another id starts over):
 //! - a memo of 1024 slots keyed by the bits of u: the refinement evaluates the same point
 //!   again (the current point at each round's start, the contact equations' Newton
 //!   steps), and a memo by bits is exact by construction;
 //! - the 3 windows used last. The pattern search and the rings say where their next calls
-//!   lie ([`Exact::focus`]: a circle of radius h about u), so the first of those calls
+//!   lie ([`ExactEvaluator::focus`]: a circle of radius h about u), so the first of those calls
 //!   builds one window about u that holds them all (up to 256 candidates a finger; a
 //!   window held that is more than 8 times wider than the focus is replaced, as it holds
 //!   more candidates than needed). Where that window is refused (too many candidates: a
@@ -21,14 +21,14 @@
 //!   at most 8 candidates a finger. A window whose box lies inside a held window's box
 //!   is built from that window's candidates (`EdgeTree::window_from`) rather than by the
 //!   tree's walk: every other edge is below the top all over the larger box.
-//! - the bounds ([`Exact::g_below`]): where a window answers u, each finger's first
+//! - the bounds ([`ExactEvaluator::g_below`]): where a window answers u, each finger's first
 //!   candidate that meets its line bounds its height (it is one of the terms the
 //!   reference's maximum runs over), and G from those four bounds is often already at
 //!   least the level, without the rest of the candidates.
 
 use std::cell::{Cell, RefCell};
 
-use super::{Exact, WindowStats};
+use super::{ExactEvaluator, WindowStats};
 use crate::analysis::edge_tree::{Candidates, Cost};
 use crate::eval::reference;
 use crate::model::Gripper;
@@ -66,7 +66,7 @@ const FOCUS_SHRINK: f64 = 8.0;
 /// Memo slots (a power of two).
 const MEMO: usize = 1024;
 
-/// One thread's windows and memo for the [`Exact`] named `owner` (see the module docs).
+/// One thread's windows and memo for the [`ExactEvaluator`] named `owner` (see the module docs).
 pub(super) struct Local {
     pub(super) owner: u64,
     rho: f64,
@@ -143,14 +143,19 @@ impl Local {
         self.focus_refused = false;
     }
 
-    pub(super) fn heights(&mut self, ex: &Exact, u: [f64; 2], cost: &mut Cost) -> [f64; 4] {
+    pub(super) fn heights(
+        &mut self,
+        ex: &ExactEvaluator,
+        u: [f64; 2],
+        cost: &mut Cost,
+    ) -> [f64; 4] {
         self.heights_unless_above(ex, u, None, cost)
             .expect("without a level the heights are always computed")
     }
 
     pub(super) fn g_below(
         &mut self,
-        ex: &Exact,
+        ex: &ExactEvaluator,
         u: [f64; 2],
         level: f64,
         cost: &mut Cost,
@@ -165,7 +170,7 @@ impl Local {
     /// (nothing is remembered then).
     fn heights_unless_above(
         &mut self,
-        ex: &Exact,
+        ex: &ExactEvaluator,
         u: [f64; 2],
         level: Option<f64>,
         cost: &mut Cost,
@@ -203,7 +208,15 @@ impl Local {
 
     /// Where the call at (x, theta) is answered: true when by the first window (found,
     /// or built here), false when by the tree.
-    fn locate(&mut self, ex: &Exact, x: f64, theta: f64, s: f64, c: f64, cost: &mut Cost) -> bool {
+    fn locate(
+        &mut self,
+        ex: &ExactEvaluator,
+        x: f64,
+        theta: f64,
+        s: f64,
+        c: f64,
+        cost: &mut Cost,
+    ) -> bool {
         // Windows only where theta's rounding is far below their margins (the refinement
         // stays within a few turns).
         if !(x.is_finite() && theta.abs() <= 64.0) {
@@ -273,7 +286,7 @@ impl Local {
     #[allow(clippy::too_many_arguments)]
     fn build(
         &mut self,
-        ex: &Exact,
+        ex: &ExactEvaluator,
         x: f64,
         theta: f64,
         s: f64,
@@ -342,14 +355,14 @@ fn memo_slot(u: [f64; 2]) -> usize {
 }
 
 /// Whether G at a pose of `w` ((s, c) = theta.sin_cos()) is surely at least `level`, from
-/// bounds on the heights (see [`Exact::g_below`]): each finger's first candidate that meets
+/// bounds on the heights (see [`ExactEvaluator::g_below`]): each finger's first candidate that meets
 /// its line, no higher than an upper finger's height and no lower than a lower finger's.
 /// One finger of each plate is tried first, those in `lead` (the last to hold their
 /// plate), and the other two only when those do not decide it: at a V both fingers of a
 /// plate touch, so one finger of each plate can decide a sample on its own.
 #[allow(clippy::too_many_arguments)]
 fn window_not_below(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     w: &Window,
     theta: f64,
     s: f64,
@@ -404,7 +417,7 @@ fn window_not_below(
 /// of the tree. Point
 /// fingers: false (their tree calls are cheap, and the leads are for discs).
 fn lead_not_below(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     leads: &[Cell<u32>; 4],
     s: f64,
     c: f64,
@@ -447,7 +460,7 @@ fn not_below(b: [f64; 4], level: f64, gripper: &Gripper) -> bool {
 
 /// The four heights at a pose of `w` ((s, c) = theta.sin_cos()) from its candidates.
 fn window_heights(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     w: &Window,
     theta: f64,
     s: f64,

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{add, ring, BottomOptions};
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 
 /// The shape of a basin's bottom (docs/model.md section 4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -35,7 +35,7 @@ impl Bottom {
 
 /// Classifies the bottom at the refined minimum u; returns the class and the least
 /// directional slope measured.
-pub fn classify(ex: &Exact, u: [f64; 2], g0: f64, opts: &BottomOptions) -> (Bottom, f64) {
+pub fn classify(ex: &ExactEvaluator, u: [f64; 2], g0: f64, opts: &BottomOptions) -> (Bottom, f64) {
     let mut min_slope = f64::INFINITY;
     for &r in &opts.radii {
         let (s, _) = ring(ex, u, g0, r * ex.rho, opts.directions);

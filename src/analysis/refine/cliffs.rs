@@ -2,7 +2,7 @@
 //! line: the snap to a cliff's foot, the one-dimensional searches along those curves, and
 //! the slide along a cliff's foot.
 
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::eval::reference;
 use crate::model::Gripper;
 
@@ -66,7 +66,12 @@ fn straight_through(verts: &[[f64; 2]], v: usize) -> bool {
 /// is lower than `g`. Straight-through vertices ([`straight_through`]) are skipped, and of
 /// a run of collinear edges within `reach` only the first is stood upright (the others
 /// give the same pose, to within rounding).
-pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f64; 2], f64)> {
+pub fn snap_to_cliffs(
+    ex: &ExactEvaluator,
+    u: [f64; 2],
+    g: f64,
+    reach: f64,
+) -> Option<([f64; 2], f64)> {
     let (x, theta) = ex.to_pose(u);
     let verts = ex.part.vertices();
     let n = verts.len();
@@ -127,7 +132,7 @@ pub fn snap_to_cliffs(ex: &Exact, u: [f64; 2], g: f64, reach: f64) -> Option<([f
 /// than `g`. Straight-through vertices ([`straight_through`]) have no such kink or cliff
 /// and are skipped.
 pub fn along_vertex_lines(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u: [f64; 2],
     g: f64,
     reach: f64,
@@ -140,7 +145,7 @@ pub fn along_vertex_lines(
 /// from u and taking steps of at most `max_step` (in rho theta; infinity: unbounded, as
 /// `along_vertex_lines`, whose searches stop 1e3 `reach.max(h0)` from u).
 fn along_vertex_lines_within(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u: [f64; 2],
     g: f64,
     reach: f64,
@@ -225,7 +230,7 @@ fn along_vertex_lines_within(
 /// its end, lower than it by more than `settle`, up to [`SLIDE_LEGS`] legs.
 /// Returns the lowest point if it is lower than `g`.
 pub(super) fn slide_along_cliff(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u: [f64; 2],
     g: f64,
     h0: f64,

@@ -1,18 +1,18 @@
 //! The descents of a refinement round: pattern descent (sliding and crawling where it
 //! travels), the contact equations of a four-contact V-bottom, descent along a valley
-//! floor's ridge, and their hand-overs to the corner solve of [`kink`].
+//! floor's ridge, and their hand-overs to the corner solve of [`corner_solve`].
 
 use super::add;
 use super::snap_to_cliffs;
-use crate::analysis::exact::Exact;
-use crate::analysis::{closure, floor, kink};
+use crate::analysis::exact::ExactEvaluator;
+use crate::analysis::{closure, corner_solve, lower_bounds};
 
 /// Pattern descent: from u, steps of length h in `dirs` rotated directions (the set turns
 /// by the golden angle between tries, so a narrow descent cone along a ridge is found),
 /// moving to the lowest strictly lower sample; on failure after `tries` rotations h halves,
 /// down to `h_min`. G never increases. Returns the end point, G there and the step count.
 pub fn pattern_descent(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u0: [f64; 2],
     h0: f64,
     h_min: f64,
@@ -63,12 +63,12 @@ fn pattern_directions() -> &'static [[[f64; 2]; DIRS]] {
 /// it returns with the step it had then (Some). A search that neither slides nor crawls
 /// takes the same path to the same bits as `pattern_descent`.
 fn pattern_descent_or_crawl(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u0: [f64; 2],
     h0: f64,
     h_min: f64,
     max_steps: usize,
-    travel: Option<f64>,
+    slide: Option<f64>,
 ) -> ([f64; 2], f64, usize, Option<f64>) {
     let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
     let table = pattern_directions();
@@ -78,7 +78,7 @@ fn pattern_descent_or_crawl(
     let mut h = h0;
     let mut phase = 0.0f64;
     let mut steps = 0;
-    // The radius up to which G >= g is proven about u (`floor`), once asked.
+    // The radius up to which G >= g is proven about u (`lower_bounds`), once asked.
     let mut proven: Option<f64> = None;
     let mut stuck = 0usize;
     // Steps below CRAWL_STEP of the first; the longest step, and the steps in a row at it.
@@ -119,7 +119,7 @@ fn pattern_descent_or_crawl(
             }
         }
         if moved {
-            if let Some(spacing) = travel {
+            if let Some(spacing) = slide {
                 if h < CRAWL_STEP * h0 {
                     crawled += 1;
                     if crawled >= CRAWL {
@@ -145,7 +145,8 @@ fn pattern_descent_or_crawl(
             // three halvings at a time, where no proof can hold.
             stuck += 1;
             if ex.switches.proofs() && h >= h_min && stuck >= PROVE_AFTER {
-                let r = *proven.get_or_insert_with(|| floor::proven_radius(ex, u, g, h_min, h));
+                let r =
+                    *proven.get_or_insert_with(|| lower_bounds::proven_radius(ex, u, g, h_min, h));
                 if h <= r {
                     break;
                 }
@@ -162,7 +163,7 @@ const PROVE_AFTER: usize = 3;
 
 /// Newton on the contact equations t1 = t2, b3 = b4 (the four-contact V-bottom), with a
 /// finite-difference Jacobian. None when it does not converge.
-pub fn solve_contacts(ex: &Exact, u0: [f64; 2]) -> Option<[f64; 2]> {
+pub fn solve_contacts(ex: &ExactEvaluator, u0: [f64; 2]) -> Option<[f64; 2]> {
     let f = |u: [f64; 2]| {
         let h = ex.heights(u);
         [h[0] - h[1], h[2] - h[3]]
@@ -203,7 +204,7 @@ pub fn solve_contacts(ex: &Exact, u0: [f64; 2]) -> Option<[f64; 2]> {
 /// b3 = b4) and the other plate has one contact: the floor is a sharp ridge whose descent
 /// cone is too narrow for a pattern, so G is minimised along the curve itself (steps
 /// along its tangent, projected back onto it by Newton). G never increases.
-pub fn ridge_descent(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64) {
+pub fn ridge_descent(ex: &ExactEvaluator, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64) {
     let act = 1e-6 * ex.rho;
     let h = ex.heights(u0);
     let upper_pair = (h[0] - h[1]).abs() <= act && h[0].is_finite();
@@ -279,14 +280,14 @@ pub fn ridge_descent(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2]
 
 /// Pattern descent, the contact equations and ridge descent in turn until none of them
 /// lowers G further. G never increases. Returns the end, G there and the pattern steps.
-pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64, usize) {
+pub fn descend(ex: &ExactEvaluator, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64, usize) {
     let (u, g, steps, ..) = descend_or_solve(ex, u0, h0, h_min, None, usize::MAX);
     (u, g, steps)
 }
 
-/// [`descend`]; with `travel` (the grid spacing), the first pattern search slides
+/// [`descend`]; with `slide` (the grid spacing), the first pattern search slides
 /// and crawls ([`pattern_descent_or_crawl`]), and one that crawls ([`CRAWL`] steps below
-/// [`CRAWL_STEP`] of its first step) hands over to the corner solve (`kink::solve`, first
+/// [`CRAWL_STEP`] of its first step) hands over to the corner solve (`corner_solve::solve`, first
 /// region [`KSTART`] of the first step), whose converged corner is the end (true). The
 /// crawl is a search zigzagging down a valley whose floor is a crease far narrower than
 /// its directions' spacing (a finely faceted round part's flat bottom), which the solve
@@ -301,17 +302,17 @@ pub fn descend(ex: &Exact, u0: [f64; 2], h0: f64, h_min: f64) -> ([f64; 2], f64,
 /// once, in a few hundred calls of G, where a search creeping along it takes tens of
 /// thousands of steps; BENCHMARKS.md).
 fn descend_or_solve(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u0: [f64; 2],
     h0: f64,
     h_min: f64,
-    travel: Option<f64>,
+    slide: Option<f64>,
     budget: usize,
 ) -> ([f64; 2], f64, usize, bool, bool) {
     let (mut u, mut g, mut steps, crawling) =
-        pattern_descent_or_crawl(ex, u0, h0, h_min, budget.min(50_000), travel);
-    if let (Some(h), Some(spacing)) = (crawling, travel) {
-        match kink::solve(ex, u, g, KSTART * h0, spacing, h_min) {
+        pattern_descent_or_crawl(ex, u0, h0, h_min, budget.min(50_000), slide);
+    if let (Some(h), Some(spacing)) = (crawling, slide) {
+        match corner_solve::solve(ex, u, g, KSTART * h0, spacing, h_min) {
             Some(s) if s.converged => return (s.u, s.g, steps + 1, true, false),
             Some(s) => {
                 u = s.u;
@@ -378,7 +379,7 @@ const SLIDE: usize = 16;
 /// jagged outline, and a step that long may leave a basin narrower than a spacing.
 const KDIV: f64 = 16.0;
 
-/// The descent of a refinement round: the corner solve (`kink::solve`) from u0, its
+/// The descent of a refinement round: the corner solve (`corner_solve::solve`) from u0, its
 /// trust region starting at h0 / [`KDIV`] and growing to at most a grid spacing; where it
 /// converges, that corner is the descent's end (true: the round's cliff and vertex-line
 /// searches are not needed), else [`descend`] goes on from the lowest point it reached
@@ -387,17 +388,17 @@ const KDIV: f64 = 16.0;
 /// Disc fingers: a disc on a finely faceted round outline rests within reach of hundreds
 /// of facets, so the solve's trust regions (their candidate edges capped) stay far below
 /// a spacing and it travels slowly. The pattern search travels there first, until its
-/// step is [`TRAVEL`] of the first, and the solve goes on from there, its first region
+/// step is [`DISC_HANDOVER`] of the first, and the solve goes on from there, its first region
 /// [`KSTART`] of that step. There G has a crease (each plate's two fingers touching
 /// alike) rippled by the facets: the pattern search stalls against it (its descent cone
 /// along the crease is far narrower than its 16 directions' spacing) and crawled along it
 /// in thousands of steps, where the solve follows the crease to the ripple's corner in a
-/// few (`tests/it/kink.rs`).
+/// few (`tests/it/corner_solve.rs`).
 ///
 /// `budget` caps the pattern steps after the solve, and the last true says the descent
 /// crawled to a cliff's foot ([`descend_or_solve`]).
 pub(super) fn descend_quick(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u0: [f64; 2],
     h0: f64,
     spacing: f64,
@@ -407,23 +408,23 @@ pub(super) fn descend_quick(
     // Where the solve starts, after how many pattern steps, its first region, and the
     // pattern search's first step where it cannot be built.
     let (u1, g1, n1, delta, h_back) = if ex.gripper.finger_radius() > 0.0 {
-        let h_travel = (TRAVEL * h0).max(h_min);
-        let (u1, g1, n1) = pattern_descent(ex, u0, h0, h_travel, 50_000);
-        (u1, g1, n1, KSTART * h0, h_travel)
+        let h_handover = (DISC_HANDOVER * h0).max(h_min);
+        let (u1, g1, n1) = pattern_descent(ex, u0, h0, h_handover, 50_000);
+        (u1, g1, n1, KSTART * h0, h_handover)
     } else {
         (u0, ex.g(u0), 0, h0 / KDIV, h0)
     };
     // Point fingers: the descent after an unconverged solve slides and hands a crawl over
     // to the solve again (discs have travelled first, above).
-    let travel = (ex.switches.travel() && ex.gripper.finger_radius() == 0.0).then_some(spacing);
-    match kink::solve(ex, u1, g1, delta, spacing, h_min) {
+    let slide = (ex.switches.slide() && ex.gripper.finger_radius() == 0.0).then_some(spacing);
+    match corner_solve::solve(ex, u1, g1, delta, spacing, h_min) {
         Some(s) if s.converged => (s.u, s.g, n1 + 1, true, false),
         Some(s) => {
-            let (u, g, n, kinked, foot) = descend_or_solve(ex, s.u, delta, h_min, travel, budget);
+            let (u, g, n, kinked, foot) = descend_or_solve(ex, s.u, delta, h_min, slide, budget);
             (u, g, n1 + n + 1, kinked, foot)
         }
         None => {
-            let (u, g, n, kinked, foot) = descend_or_solve(ex, u1, h_back, h_min, travel, budget);
+            let (u, g, n, kinked, foot) = descend_or_solve(ex, u1, h_back, h_min, slide, budget);
             (u, g, n1 + n, kinked, foot)
         }
     }
@@ -431,6 +432,6 @@ pub(super) fn descend_quick(
 
 /// Where a disc's pattern search hands over to the corner solve: its step, as a share of
 /// the first step.
-const TRAVEL: f64 = 1e-4;
+const DISC_HANDOVER: f64 = 1e-4;
 /// The disc corner solve's first trust region, as a share of the first step.
 const KSTART: f64 = 1e-2;

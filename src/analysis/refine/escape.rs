@@ -2,13 +2,13 @@
 //! answers it without samples where a finger of each plate lies well inside its extent.
 
 use super::add;
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 
 /// Whether the escape set (G = +inf: no finger of a plate touches the part) lies within 1e-4
 /// rho of u. A refinement that ends there found no minimum: G falls all the way to the
 /// place where the part slips out between the fingers, so the grid minimum it started
 /// from holds nothing.
-pub fn touches_escape(ex: &Exact, u: [f64; 2]) -> bool {
+pub fn touches_escape(ex: &ExactEvaluator, u: [f64; 2]) -> bool {
     if ex.switches.proofs() && escape_free(ex, u, 1e-4 * ex.rho) {
         return false;
     }
@@ -31,7 +31,7 @@ pub fn touches_escape(ex: &Exact, u: [f64; 2]) -> bool {
 /// move within r (r in x, |p| r / rho by the turn) and by a bound on the rounding, holds
 /// a finger of each plate (the lower plate's mirror keeps x), none of
 /// [`touches_escape`]'s samples is escape, and its answer is known without them.
-fn escape_free(ex: &Exact, u: [f64; 2], r: f64) -> bool {
+fn escape_free(ex: &ExactEvaluator, u: [f64; 2], r: f64) -> bool {
     if ex.gripper.stroke().max() < f64::INFINITY {
         return false;
     }
@@ -106,8 +106,8 @@ mod tests {
                 6.0 + 6.0 * rnd(),
             ];
             let g = Gripper::new(f, radius, Stroke::default()).unwrap();
-            let ex = Exact::new(&part, &g);
-            let no = Exact::new(&part, &g).without_proofs();
+            let ex = ExactEvaluator::new(&part, &g);
+            let no = ExactEvaluator::new(&part, &g).without_proofs();
             let rho = ex.rho;
             let r = 1e-4 * rho;
             for _ in 0..40 {

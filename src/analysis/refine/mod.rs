@@ -1,5 +1,5 @@
 //! The exact minimum of a basin and the shape of its bottom, on the exact evaluator
-//! [`Exact`]. Distances are measured in (x, rho * theta), rho the part's radius about its
+//! [`ExactEvaluator`]. Distances are measured in (x, rho * theta), rho the part's radius about its
 //! origin, so both coordinates are lengths. [`refine`] (here) drives the descents
 //! (`descent.rs`: pattern descent, the contact equations, ridge descent, the corner solve's
 //! hand-overs), the cliffs' feet and the vertex-on-line curves (`cliffs.rs`) and the rings
@@ -7,7 +7,7 @@
 //! the escape set, `classify.rs` classifies a bottom (`v`, `round`, `flat`).
 //!
 //! **The descent.** With point fingers a refinement descends by the corner solve of
-//! [`kink`](super::kink): G near a pose is a sum of two maxima of the edges' smooth
+//! [`corner_solve`](super::corner_solve): G near a pose is a sum of two maxima of the edges' smooth
 //! heights, so its V-shaped minima are solved for directly (a handful of calls of G). Its
 //! first trust region is a sixteenth of a grid spacing, so it keeps to the basin it
 //! starts in (a pattern search's steps of up to a spacing can leave it). Disc fingers
@@ -15,13 +15,13 @@
 //! disc's solve travels slowly on a finely faceted round outline) and then by the corner
 //! solve. Where it does not converge (a round bottom, a stroke's clamp), the pattern
 //! search, the contact equations, the valley floors and the cliffs' feet take over; with
-//! the `baselines` feature, `Exact::without_kinks` refines that way throughout (the
+//! the `baselines` feature, `ExactEvaluator::without_corner_solve` refines that way throughout (the
 //! tests' baseline). Figures: BENCHMARKS.md.
 
 use serde::{Deserialize, Serialize};
 
-use super::exact::Exact;
-use super::floor;
+use super::exact::ExactEvaluator;
+use super::lower_bounds;
 
 mod classify;
 mod cliffs;
@@ -79,7 +79,7 @@ const RING_ARC: usize = 20;
 /// and the point where it is least. The best of `n` sampled directions is sharpened by a
 /// golden-section search on the angle (the least slope of a V sits at a kink, narrower
 /// than any fixed sampling).
-fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
+fn ring(ex: &ExactEvaluator, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
     let slope = |a: f64| {
         let p = add(u, [a.cos(), a.sin()], r);
         ((ex.g(p) - g0) / r, p)
@@ -159,7 +159,7 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
 }
 
 /// The refined minimum near u0 = (x, rho theta) (a grid minimum, with `spacing` its grid
-/// spacing): the corner solve of `kink` (for disc fingers after a pattern search's
+/// spacing): the corner solve of `corner_solve` (for disc fingers after a pattern search's
 /// travel; where it does not converge, pattern descent, the contact equations where they
 /// hold, descent along vertex-on-line curves and the foot of any
 /// cliff within reach, [`snap_to_cliffs`]), and a check on rings around the result that
@@ -169,7 +169,7 @@ fn ring(ex: &Exact, u: [f64; 2], g0: f64, r: f64, n: usize) -> (f64, [f64; 2]) {
 /// uses it too: a squeeze ends where this refinement ends, at a minimum that no ring
 /// around it can lower.
 pub fn refine_counted(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u0: [f64; 2],
     spacing: f64,
     opts: &BottomOptions,
@@ -195,7 +195,7 @@ pub struct Refined {
 }
 
 /// [`refine_counted`], with whether the end is a sharp minimum.
-pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> Refined {
+pub fn refine(ex: &ExactEvaluator, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> Refined {
     let h_min = opts.min_step * ex.rho;
     let mut u = u0;
     let mut h0 = spacing;
@@ -214,7 +214,7 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
     for _round in 0..120 {
         // A round from a cliff's foot may creep along it ([`FOOT_CRAWL`]).
         let budget = if snapped > 0 { FOOT_CRAWL } else { usize::MAX };
-        let (uc, gc, n, kinked, foot) = if ex.switches.kinks() {
+        let (uc, gc, n, kinked, foot) = if ex.switches.corner_solve() {
             descend_quick(ex, u, h0, spacing, h_min, budget)
         } else {
             let (a, b, c) = descend(ex, u, h0, h_min);
@@ -277,7 +277,7 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
         // (G is above g - settle there), and says the end is a strict minimum.
         let mut lower = None;
         sharp = ex.switches.proofs()
-            && floor::proven_between(
+            && lower_bounds::proven_between(
                 ex,
                 u,
                 g + 3.0 * opts.flat_tol * ex.rho,
@@ -291,7 +291,7 @@ pub fn refine(ex: &Exact, u0: [f64; 2], spacing: f64, opts: &BottomOptions) -> R
             // A ring finds something lower only at a point below g - settle: where G is
             // proven at least that all round, the ring would come back empty.
             let rr = r * ex.rho;
-            if ex.switches.proofs() && floor::proven_between(ex, u, g - settle, rr, rr) {
+            if ex.switches.proofs() && lower_bounds::proven_between(ex, u, g - settle, rr, rr) {
                 continue;
             }
             let (s, p) = ring(ex, u, g, rr, opts.directions);

@@ -5,7 +5,7 @@
 //! ten times finer one that follows valleys narrower than the coarse spacing.
 
 use super::descend;
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 
 /// Calls of G one search may make (each lattice search, and the rest check's descent).
 pub const MAX_CALLS: usize = 4000;
@@ -22,7 +22,13 @@ pub const LATTICES: [(f64, usize); 2] = [(1e-3, MAX_CALLS), (1e-4, 4 * MAX_CALLS
 /// equations and ridge descent; G only falls on it, and it follows a V-shaped valley
 /// narrower than the lattice), or a lattice point of the search ([`lattice_search`]), lowest
 /// first, through lattice points with G <= `ceiling` (it crosses a dip's rim).
-pub fn connected(ex: &Exact, from: [f64; 2], to: [f64; 2], ceiling: f64, near: f64) -> bool {
+pub fn connected(
+    ex: &ExactEvaluator,
+    from: [f64; 2],
+    to: [f64; 2],
+    ceiling: f64,
+    near: f64,
+) -> bool {
     let close = |p: [f64; 2]| (p[0] - to[0]).hypot(p[1] - to[1]) <= near;
     let h = 1e-3 * ex.rho;
     if close(from) || close(descend(ex, from, h, 1e-9 * ex.rho).0) {
@@ -37,7 +43,7 @@ pub fn connected(ex: &Exact, from: [f64; 2], to: [f64; 2], ceiling: f64, near: f
 /// Best-first search from u through lattice points with G <= `ceiling`, lowest first,
 /// until one for which `found(point, G)` holds (returned) or [`MAX_CALLS`] calls.
 pub fn lattice_search(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u: [f64; 2],
     ceiling: f64,
     h: f64,

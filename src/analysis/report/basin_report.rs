@@ -9,10 +9,10 @@ use super::minima::GridMinima;
 use super::AnalyzeOptions;
 use crate::analysis::basins::{self, GridCage, Sweep};
 use crate::analysis::closure::{self, FormClosure};
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
+use crate::analysis::quasi_static::PoseG;
 use crate::analysis::refine::{self, marginal, Bottom};
 use crate::analysis::schema::{BasinReport, GridCell, Stepped};
-use crate::analysis::squeeze::PoseG;
 use crate::eval::Surface;
 use crate::model::{Gripper, Part};
 
@@ -22,7 +22,7 @@ pub(super) struct Job<'a> {
     pub part: &'a Part,
     pub gripper: &'a Gripper,
     pub opts: &'a AnalyzeOptions,
-    pub ex: &'a Exact<'a>,
+    pub ex: &'a ExactEvaluator<'a>,
     /// The grid's spacing in lengths (x and rho theta).
     pub spacing: f64,
 }

@@ -4,8 +4,8 @@
 
 use super::minima::GridMinima;
 use crate::analysis::basins::Sweep;
+use crate::analysis::minima_groups;
 use crate::analysis::schema::{GridCell, OmittedBasin};
-use crate::analysis::screen;
 
 /// One distinct exact minimum: its grid basins, the lowest exact minimum, the grid basin
 /// whose cage is the group's, the lowest grid cell.
@@ -113,13 +113,13 @@ pub(super) fn screening_record(
     kept: &[usize],
     sw: &Sweep,
     grid: &GridMinima,
-) -> screen::Screened {
+) -> minima_groups::Screened {
     // Report position of each kept group.
     let mut pos_of_group = vec![None; groups.len()];
     for (pos, &g) in kept.iter().enumerate() {
         pos_of_group[g] = Some(pos);
     }
-    let mut screened = screen::Screened::default();
+    let mut screened = minima_groups::Screened::default();
     for (k, g) in group_of.iter().enumerate() {
         screened.left_cage += !grid.cands[k].in_cage as usize;
         let grid_min = GridCell {
@@ -129,10 +129,10 @@ pub(super) fn screening_record(
         };
         let Some(g) = *g else {
             screened.dropped += 1;
-            screened.minima.push(screen::ScreenedMinimum {
+            screened.minima.push(minima_groups::ScreenedMinimum {
                 grid_min,
                 exact: grid.minima[k],
-                reason: screen::ScreenReason::LeftCage,
+                reason: minima_groups::ScreenReason::LeftCage,
                 left_cage: true,
                 same_as: None,
             });
@@ -142,10 +142,10 @@ pub(super) fn screening_record(
             continue;
         }
         screened.duplicates += 1;
-        screened.minima.push(screen::ScreenedMinimum {
+        screened.minima.push(minima_groups::ScreenedMinimum {
             grid_min,
             exact: grid.minima[k],
-            reason: screen::ScreenReason::Copy,
+            reason: minima_groups::ScreenReason::Copy,
             left_cage: !grid.cands[k].in_cage,
             same_as: pos_of_group[g],
         });

@@ -7,12 +7,12 @@ use rayon::prelude::*;
 use super::AnalyzeOptions;
 use crate::analysis::basins::{self, GridCage, Sweep};
 use crate::analysis::edge_tree::Cost;
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::analysis::funnel_check::wrap_theta;
+use crate::analysis::minima_groups;
+use crate::analysis::quasi_static::PoseG;
 use crate::analysis::refine;
 use crate::analysis::schema::{BBox, Cage};
-use crate::analysis::screen;
-use crate::analysis::squeeze::PoseG;
 use crate::eval::{reference, Surface};
 use crate::model::Gripper;
 
@@ -24,7 +24,7 @@ pub(super) struct GridMinima {
     /// The report's record of each grid cage.
     pub cage_reports: Vec<Cage>,
     /// Per grid basin: its exact minimum and what the screening reads of it.
-    pub cands: Vec<screen::Candidate>,
+    pub cands: Vec<minima_groups::Candidate>,
     pub minima: Vec<PoseG>,
 }
 
@@ -34,7 +34,7 @@ pub(super) struct GridMinima {
 pub(super) fn refine_grid_minima(
     surface: &Surface,
     sw: &Sweep,
-    ex: &Exact,
+    ex: &ExactEvaluator,
     spacing: f64,
     opts: &AnalyzeOptions,
 ) -> crate::Result<GridMinima> {
@@ -78,16 +78,18 @@ pub(super) fn refine_grid_minima(
         },
     );
     let refined = refined?;
-    let cands: Vec<screen::Candidate> = refined
+    let cands: Vec<minima_groups::Candidate> = refined
         .iter()
         .zip(&cage_of)
-        .map(|((m, converged, escapes, sharp), &ci)| screen::Candidate {
-            exact: *m,
-            cage: ci,
-            in_cage: !escapes && screen::in_box(m, &cage_reports[ci].bbox, &ax, 1.5),
-            converged: *converged,
-            sharp: *sharp && *converged,
-        })
+        .map(
+            |((m, converged, escapes, sharp), &ci)| minima_groups::Candidate {
+                exact: *m,
+                cage: ci,
+                in_cage: !escapes && minima_groups::in_box(m, &cage_reports[ci].bbox, &ax, 1.5),
+                converged: *converged,
+                sharp: *sharp && *converged,
+            },
+        )
         .collect();
     let minima: Vec<PoseG> = refined.into_iter().map(|(m, ..)| m).collect();
     Ok(GridMinima {
@@ -129,8 +131,8 @@ const FLAT_TOL: f64 = 1e-9;
 /// The group of each candidate (None: screened out) and the number of groups: one group a
 /// distinct exact minimum.
 pub(super) fn group_copies(
-    cands: &[screen::Candidate],
-    ex: &Exact,
+    cands: &[minima_groups::Candidate],
+    ex: &ExactEvaluator,
     gripper: &Gripper,
 ) -> (Vec<Option<usize>>, usize) {
     let same_dist = SAME_DIST * ex.rho;
@@ -141,7 +143,7 @@ pub(super) fn group_copies(
     // bottom's two ends lie in one cage at levels within flat_tol.
     let tau = std::f64::consts::TAU;
     let n_turn = (tau * ex.rho / same_dist).floor() as i64;
-    let keys = |c: &screen::Candidate, probe: bool, out: &mut Vec<(i64, i64, usize)>| {
+    let keys = |c: &minima_groups::Candidate, probe: bool, out: &mut Vec<(i64, i64, usize)>| {
         let m = &c.exact;
         let bg = (m.g / flat_tol).floor() as i64;
         let bx = (m.x / same_dist).floor() as i64;
@@ -164,8 +166,8 @@ pub(super) fn group_copies(
             }
         }
     };
-    screen::group(cands, keys, |a, b| {
-        screen::pose_dist(&a.exact, &b.exact, ex.rho) <= same_dist
+    minima_groups::group(cands, keys, |a, b| {
+        minima_groups::pose_dist(&a.exact, &b.exact, ex.rho) <= same_dist
             || one_flat_bottom(a, b, ex, gripper, flat_tol)
     })
 }
@@ -175,9 +177,9 @@ pub(super) fn group_copies(
 /// more than the tolerance all round it, so no segment from it stays at the level (the
 /// samples below could only miss that rise).
 fn one_flat_bottom(
-    a: &screen::Candidate,
-    b: &screen::Candidate,
-    ex: &Exact,
+    a: &minima_groups::Candidate,
+    b: &minima_groups::Candidate,
+    ex: &ExactEvaluator,
     gripper: &Gripper,
     flat_tol: f64,
 ) -> bool {

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use super::basins;
 use super::closure;
-use super::exact::Exact;
+use super::exact::ExactEvaluator;
 use super::refine::BottomOptions;
 use crate::error::{Error, Result};
 use crate::eval::Surface;
@@ -22,9 +22,9 @@ mod squeezes;
 
 // The report.json types are described in `schema`, and reachable here too
 // (`analysis::report::Report`, ...).
+pub use super::minima_groups::within;
 pub use super::refine::{marginal, MARGINAL_BAND};
 pub use super::schema::{BBox, BasinReport, Cage, GridCell, OmittedBasin, Report, Stepped};
-pub use super::screen::within;
 
 /// Options of [`analyze`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -88,7 +88,7 @@ pub fn analyze(
     stop.check()?;
     let sw = basins::sweep(surface, tol / 16.0);
     stop.check()?;
-    let ex = Exact::new(part, gripper);
+    let ex = ExactEvaluator::new(part, gripper);
     let ax = surface.axes;
     let spacing = ax.dx().max(ex.rho * ax.dtheta());
     let grid = minima::refine_grid_minima(surface, &sw, &ex, spacing, opts)?;

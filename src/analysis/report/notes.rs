@@ -4,9 +4,9 @@
 
 use super::AnalyzeOptions;
 use crate::analysis::basins::Sweep;
+use crate::analysis::minima_groups::Screened;
 use crate::analysis::refine::MARGINAL_BAND;
 use crate::analysis::schema::BasinReport;
-use crate::analysis::screen::Screened;
 use crate::eval::Surface;
 
 /// Counts the notes need beside the basins.

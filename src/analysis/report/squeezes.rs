@@ -5,12 +5,12 @@ use rayon::prelude::*;
 
 use super::basin_report::Job;
 use super::minima::GridMinima;
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::analysis::funnel_check;
+use crate::analysis::minima_groups::within;
+use crate::analysis::quasi_static::{PoseG, SqueezeRun};
 use crate::analysis::refine::Bottom;
 use crate::analysis::schema::{BasinReport, OmittedBasin};
-use crate::analysis::screen::within;
-use crate::analysis::squeeze::{PoseG, SqueezeRun};
 
 /// Squeezes from sampled cage cells into each report's `squeeze`; an end counts as
 /// reaching a basin of the same cage when it lies within 1e-4 rho of that basin's refined
@@ -71,7 +71,12 @@ pub(super) fn add_squeezes(
 }
 
 /// Why a squeeze that reached no reported basin ended where it did.
-fn unreached_reason(ex: &Exact, end: &PoseG, omitted: &[OmittedBasin], tol: f64) -> String {
+fn unreached_reason(
+    ex: &ExactEvaluator,
+    end: &PoseG,
+    omitted: &[OmittedBasin],
+    tol: f64,
+) -> String {
     if !end.g.is_finite() {
         return "the part escaped".into();
     }

@@ -5,7 +5,7 @@
 //! converged minimum samples 360 points and more to learn that none is lower. Where the
 //! proof holds those samples are not taken, and nothing else changes: a proof answers
 //! only "no pose there is below the level", which each sample would have answered too,
-//! so every descent takes the same path to the same bits (`Exact::without_proofs`, which
+//! so every descent takes the same path to the same bits (`ExactEvaluator::without_proofs`, which
 //! the tests compare with).
 //!
 //! **The bound.** At a pose q, G(q) = max(T0, T1) + max(T2, T3) in f64, where Tk is finger
@@ -41,7 +41,7 @@
 use std::cell::RefCell;
 
 use super::edge_tree::{Candidates, Cost};
-use super::exact::Exact;
+use super::exact::ExactEvaluator;
 
 const EPS: f64 = f64::EPSILON;
 /// The ratio of a shell's outer radius to its inner one.
@@ -192,7 +192,7 @@ struct Frame {
 }
 
 impl Frame {
-    fn new(ex: &Exact, u: [f64; 2], r: f64) -> Frame {
+    fn new(ex: &ExactEvaluator, u: [f64; 2], r: f64) -> Frame {
         Frame::at(u[0], u[1] / ex.rho, ex.rho, ex.tree.radius(), r)
     }
     /// The frame at pose (x0, th0) for a part of radius `big_r` and the square of
@@ -240,7 +240,7 @@ struct EdgeLine {
 /// `r`), their x distance `dxe`, the slope `m`, the line's offset `lam` past the left end,
 /// the height `y0` of the edge's line on the finger's line, and that height's gradient `w`
 /// in (x, rho theta): d/dx = -m, d/dtheta = ys (l.x + l.y m + lam (1 + m^2)). The bounds
-/// here and the corner solve's pieces (`kink`) are both made from it.
+/// here and the corner solve's pieces (`corner_solve`) are both made from it.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Placed {
     pub bl: [f64; 2],
@@ -369,7 +369,7 @@ fn end_half(fr: &Frame, p: [f64; 2], pr: [f64; 2], f: f64, ys: f64, left: bool) 
 /// Finger `k`'s pieces over the square of `fr` (none when its window was refused: the
 /// finger then bounds nothing, which leaves every other bound valid).
 fn finger_pieces(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     fr: &Frame,
     k: usize,
     cands: &mut Candidates,
@@ -435,7 +435,7 @@ fn finger_pieces(
 
 /// Whether G >= `level` at every pose with r1 <= |q - u| <= r2 (see the module docs).
 /// Point fingers and 0 < r1 <= r2 (see [`proven_radius`]).
-fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch) -> bool {
+fn shell(ex: &ExactEvaluator, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch) -> bool {
     let fr = Frame::new(ex, u, r2);
     sc.pieces.clear();
     for k in 0..4 {
@@ -582,7 +582,7 @@ fn slack(u: [f64; 2], h: f64) -> f64 {
 /// The largest h <= `h_hi` such that G >= `level` at every sample u + h' e the evaluator
 /// can form with `h_lo` <= h' <= h (a direction e, rounding included), or 0 when not even
 /// h = `h_lo` is proven. Shells are proven from the inside out up to the first that fails.
-pub fn proven_radius(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> f64 {
+pub fn proven_radius(ex: &ExactEvaluator, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> f64 {
     if ex.gripper.finger_radius() > 0.0 || !(h_lo > 0.0 && h_hi >= h_lo && level.is_finite()) {
         return 0.0;
     }
@@ -636,7 +636,7 @@ pub fn proven_radius(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) 
 }
 
 /// Whether G >= `level` at every sample at distance h of u with `h_lo` <= h <= `h_hi`.
-pub fn proven_between(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> bool {
+pub fn proven_between(ex: &ExactEvaluator, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> bool {
     proven_radius(ex, u, level, h_lo, h_hi) >= h_hi
 }
 

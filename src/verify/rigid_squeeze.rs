@@ -1,18 +1,18 @@
-//! The squeezes of one part in one gripper ([`Squeezer`]): each squeeze runs the engine's
+//! The rigid-body squeezes of one part in one gripper ([`RigidSqueezer`]): each runs the engine's
 //! [`World`] in segments, checks its end against the exact geometry ([`end_state`]),
 //! decides whether a stop is a rest ([`rest_check`]) and shakes the part on where it is
 //! not; the static check holds the part fixed and closes the plates on it.
 
-use super::engine::{Ending, EngineOptions, Frame, PartShape, RawEnd, SqueezeEnd, World};
+use super::engine::{Ending, EngineOptions, Frame, PartShape, RawEnd, RigidSqueezeEnd, World};
 use super::{end_state, rest_check};
-use crate::analysis::exact::Exact;
+use crate::analysis::exact::ExactEvaluator;
 use crate::analysis::refine;
 use crate::model::{Gripper, Part};
 
 /// The squeezes of one part in one gripper: the part's collision shape built once, and
 /// the geometry the engine simulates (point fingers as balls of `point_radius` D), whose
 /// exact G checks every end.
-pub struct Squeezer<'a> {
+pub struct RigidSqueezer<'a> {
     part: &'a Part,
     gripper: &'a Gripper,
     shape: PartShape,
@@ -35,16 +35,16 @@ const SEGMENTS: usize = 4;
 /// The most shakes one squeeze gets before it is given up as `step_cap`.
 const MAX_SHAKES: usize = 4;
 
-impl<'a> Squeezer<'a> {
+impl<'a> RigidSqueezer<'a> {
     /// `persistence`: the report's persistence tolerance (part units).
     pub fn new(
         part: &'a Part,
         gripper: &'a Gripper,
         persistence: f64,
         opts: &EngineOptions,
-    ) -> Squeezer<'a> {
+    ) -> RigidSqueezer<'a> {
         let simulated = simulated_gripper(part, gripper, opts);
-        Squeezer {
+        RigidSqueezer {
             part,
             gripper,
             shape: PartShape::new(part),
@@ -56,9 +56,9 @@ impl<'a> Squeezer<'a> {
     }
 
     /// Squeezes the part from (x, theta), recording a frame every `record` steps.
-    pub fn squeeze(&self, x: f64, theta: f64, record: usize) -> SqueezeEnd {
+    pub fn squeeze(&self, x: f64, theta: f64, record: usize) -> RigidSqueezeEnd {
         let d = self.part.diameter();
-        let ex = Exact::new(self.part, &self.simulated);
+        let ex = ExactEvaluator::new(self.part, &self.simulated);
         let fault = self.opts.fault_threshold * d;
         let mut frames = Vec::new();
         let (mut steps, mut shakes) = (0, 0);
@@ -89,11 +89,12 @@ impl<'a> Squeezer<'a> {
             let u = ex.from_pose(pose[0], pose[2]);
             // G of the pegs as the soft contacts left them (`plates_against_g`).
             let shrunk = self.shrunk_gripper(penetration);
-            let inner = shrunk.as_ref().map(|g| Exact::new(self.part, g));
+            let inner = shrunk.as_ref().map(|g| ExactEvaluator::new(self.part, g));
             let effective = inner.as_ref().unwrap_or(&ex);
             let plate_minus_g = if held {
                 let reach = fault + 2.0 * penetration;
-                let exacts: Vec<&Exact> = std::iter::once(&ex).chain(inner.as_ref()).collect();
+                let exacts: Vec<&ExactEvaluator> =
+                    std::iter::once(&ex).chain(inner.as_ref()).collect();
                 end_state::plates_against_g(&exacts, u, upper - lower, reach)
             } else {
                 0.0
@@ -134,7 +135,7 @@ impl<'a> Squeezer<'a> {
                     ending = Ending::StepCap;
                 }
             }
-            return SqueezeEnd {
+            return RigidSqueezeEnd {
                 x: pose[0],
                 y: pose[1],
                 theta: pose[2],
@@ -189,7 +190,7 @@ impl<'a> Squeezer<'a> {
         if self.simulated == *self.gripper {
             return None;
         }
-        let real = Exact::new(self.part, self.gripper);
+        let real = ExactEvaluator::new(self.part, self.gripper);
         rest_check::lower_pose(&real, u, real.g(u), self.persistence, self.drop)
     }
 
@@ -201,7 +202,7 @@ impl<'a> Squeezer<'a> {
     /// squeezed again from; otherwise the same world runs on.
     fn run_segments(
         &self,
-        ex: &Exact,
+        ex: &ExactEvaluator,
         w: &mut World,
         record: usize,
         steps: &mut usize,
@@ -240,7 +241,7 @@ impl<'a> Squeezer<'a> {
     /// The static check: the part held fixed at (x, theta), the plates closed on it.
     /// Returns the end (its `g` is the plate distance at rest) and the plates' largest
     /// drift off their line x = 0 (the prismatic joints' residual), in the part's units.
-    pub fn static_check(&self, x: f64, theta: f64) -> (SqueezeEnd, f64) {
+    pub fn static_check(&self, x: f64, theta: f64) -> (RigidSqueezeEnd, f64) {
         let mut w = World::new(
             self.part,
             &self.shape,
@@ -254,11 +255,11 @@ impl<'a> Squeezer<'a> {
         let raw = w.run(0, self.opts.max_steps, &mut frames);
         let drift = w.plate_drift();
         let pose = w.part_pose();
-        let ex = Exact::new(self.part, &self.simulated);
+        let ex = ExactEvaluator::new(self.part, &self.simulated);
         let (upper, lower) = w.tip_lines();
         let u = ex.from_pose(pose[0], pose[2]);
         let plate_minus_g = end_state::plates_against_g(&[&ex], u, upper - lower, 0.0);
-        let end = SqueezeEnd {
+        let end = RigidSqueezeEnd {
             x: pose[0],
             y: pose[1],
             theta: pose[2],
@@ -295,7 +296,7 @@ pub fn simulated_gripper(part: &Part, gripper: &Gripper, opts: &EngineOptions) -
     .unwrap_or_else(|_| gripper.clone())
 }
 
-/// Squeezes the part from (x, theta) (a [`Squeezer`] for one squeeze; the report's
+/// Squeezes the part from (x, theta) (a [`RigidSqueezer`] for one squeeze; the report's
 /// default persistence tolerance, 1e-4 D).
 pub fn squeeze(
     part: &Part,
@@ -304,17 +305,17 @@ pub fn squeeze(
     theta: f64,
     opts: &EngineOptions,
     record: usize,
-) -> SqueezeEnd {
-    Squeezer::new(part, gripper, 1e-4 * part.diameter(), opts).squeeze(x, theta, record)
+) -> RigidSqueezeEnd {
+    RigidSqueezer::new(part, gripper, 1e-4 * part.diameter(), opts).squeeze(x, theta, record)
 }
 
-/// [`Squeezer::static_check`] for one pose.
+/// [`RigidSqueezer::static_check`] for one pose.
 pub fn static_check(
     part: &Part,
     gripper: &Gripper,
     x: f64,
     theta: f64,
     opts: &EngineOptions,
-) -> (SqueezeEnd, f64) {
-    Squeezer::new(part, gripper, 1e-4 * part.diameter(), opts).static_check(x, theta)
+) -> (RigidSqueezeEnd, f64) {
+    RigidSqueezer::new(part, gripper, 1e-4 * part.diameter(), opts).static_check(x, theta)
 }

@@ -205,7 +205,7 @@ fn capture_levels_are_the_lowest_escape_of_the_copies_and_cages_hold_their_minim
 /// candidate probing its buckets' neighbours, against one key for all.
 #[test]
 fn keyed_grouping_matches_the_scan_of_every_founder() {
-    use formcage::analysis::screen::{group, Candidate};
+    use formcage::analysis::minima_groups::{group, Candidate};
     use formcage::analysis::PoseG;
     let mut rng = crate::common::Rng(0x6709);
     let (rho, dist) = (10.0, 0.05);
@@ -232,7 +232,7 @@ fn keyed_grouping_matches_the_scan_of_every_founder() {
         })
         .collect();
     let same = |a: &Candidate, b: &Candidate| {
-        formcage::analysis::screen::pose_dist(&a.exact, &b.exact, rho) <= dist
+        formcage::analysis::minima_groups::pose_dist(&a.exact, &b.exact, rho) <= dist
     };
     let bucket = |m: &PoseG| {
         let t = m.theta.rem_euclid(tau) / tau * n_turn as f64;

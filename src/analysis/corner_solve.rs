@@ -42,8 +42,8 @@
 //! (its rings), as for any descent.
 
 use super::edge_tree::{Candidates, Cost};
-use super::exact::Exact;
-use super::floor;
+use super::exact::ExactEvaluator;
+use super::lower_bounds;
 
 /// One smooth piece of a plate's height near u: its value there and its gradient in
 /// d = q - u (lengths: x and rho theta).
@@ -97,11 +97,11 @@ thread_local! {
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
-/// One candidate edge of a finger at the current pose (`floor::placed`, the geometry the
+/// One candidate edge of a finger at the current pose (`lower_bounds::placed`, the geometry the
 /// proofs bound) and whether it crosses the finger's line there.
 #[derive(Debug, Clone, Copy)]
 struct Edge {
-    at: floor::Placed,
+    at: lower_bounds::Placed,
     spans: bool,
 }
 
@@ -120,7 +120,7 @@ impl Edge {
 /// into its strip |x - f| <= rad (else it lies wholly on one side of it).
 #[allow(clippy::too_many_arguments)]
 fn edges_at(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     cands: &Candidates,
     k: usize,
     x: f64,
@@ -134,7 +134,7 @@ fn edges_at(
     let ys = if k >= 2 { -1.0 } else { 1.0 };
     let tiny = 1e-12 * ex.tree.radius().max(1.0);
     for (a, b) in cands.edges() {
-        let at = floor::placed(s, c, x, ex.rho, a, b, f, ys);
+        let at = lower_bounds::placed(s, c, x, ex.rho, a, b, f, ys);
         // Upright on the line: a wall or a cliff, not a piece (a disc's arcs about its
         // ends come from the edges beside it, which hold the same ends).
         if at.dxe > tiny {
@@ -395,7 +395,7 @@ fn trim(p: &mut Vec<Lin>, delta: f64) {
 /// too many candidates): the caller's descent goes on without it. Where that happens after
 /// a step, the lowest point reached is returned, not converged.
 pub fn solve(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u0: [f64; 2],
     g0: f64,
     delta: f64,

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::exact::Exact;
+use super::exact::ExactEvaluator;
 use super::refine::{refine_counted, BottomOptions};
 use crate::model::{Gripper, Part};
 
@@ -49,13 +49,13 @@ pub fn squeeze(
     h0: f64,
     opts: &BottomOptions,
 ) -> (PoseG, PoseG, usize) {
-    squeeze_with(&Exact::new(part, gripper), x, theta, h0, opts)
+    squeeze_with(&ExactEvaluator::new(part, gripper), x, theta, h0, opts)
 }
 
 /// [`squeeze`] with an exact evaluator already built (its edge index is built once per
 /// analysis, not once per squeeze).
 pub fn squeeze_with(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     x: f64,
     theta: f64,
     h0: f64,

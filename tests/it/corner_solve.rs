@@ -1,12 +1,12 @@
-//! The corner solve (`analysis::kink`) against the refinement without it: where its ends
+//! The corner solve (`analysis::corner_solve`) against the refinement without it: where its ends
 //! are minima (checked independently, on dense rings), how often they are the same
 //! minimum, and that it is what the refinement uses.
 
 use crate::common::axes_for;
 #[cfg(feature = "baselines")]
 use crate::common::{random_case, Rng};
-use formcage::analysis::exact::Exact;
-use formcage::analysis::{basins, kink, refine, BottomOptions};
+use formcage::analysis::exact::ExactEvaluator;
+use formcage::analysis::{basins, corner_solve, refine, BottomOptions};
 use formcage::eval::cpu;
 use formcage::model::shapes;
 use formcage::{Gripper, Stroke};
@@ -16,7 +16,7 @@ const WIDE: [f64; 4] = [1e-7, 1e-5, 1e-4, 1e-3];
 
 /// The least of G - g over dense rings about u (720 directions at each radius, in units
 /// of rho): an independent check that nothing nearby is lower.
-fn ring_dip(ex: &Exact, u: [f64; 2], g: f64, radii: &[f64]) -> f64 {
+fn ring_dip(ex: &ExactEvaluator, u: [f64; 2], g: f64, radii: &[f64]) -> f64 {
     let mut least = f64::INFINITY;
     for &r in radii {
         let rr = r * ex.rho;
@@ -65,8 +65,8 @@ fn compare_refinements(seed: u64, radius: f64) -> Tally {
         let axes = axes_for(&p, &g, 96, 144);
         let s = cpu::evaluate(&p, &g, &axes);
         let sw = basins::sweep(&s, 1e-6 * p.diameter());
-        let new = Exact::new(&p, &g);
-        let old = Exact::new(&p, &g).without_kinks();
+        let new = ExactEvaluator::new(&p, &g);
+        let old = ExactEvaluator::new(&p, &g).without_corner_solve();
         let spacing = axes.dx().max(new.rho * axes.dtheta());
         let tol = 1e-9 * new.rho;
         for b in &sw.basins {
@@ -144,14 +144,14 @@ fn corner_solve_converges_on_the_jagged_part() {
     let axes = axes_for(&part, &g, 256, 360);
     let s = cpu::evaluate(&part, &g, &axes);
     let sw = basins::sweep(&s, 1e-6 * part.diameter());
-    let ex = Exact::new(&part, &g);
+    let ex = ExactEvaluator::new(&part, &g);
     let spacing = axes.dx().max(ex.rho * axes.dtheta());
     let h_min = 1e-12 * ex.rho;
     let (mut tried, mut converged, mut calls) = (0, 0, 0);
     for b in sw.basins.iter().step_by(7) {
         let u0 = ex.from_pose(axes.x(b.i), axes.theta(b.j));
         let g0 = ex.g(u0);
-        let Some(sol) = kink::solve(&ex, u0, g0, spacing / 16.0, spacing, h_min) else {
+        let Some(sol) = corner_solve::solve(&ex, u0, g0, spacing / 16.0, spacing, h_min) else {
             continue;
         };
         tried += 1;
@@ -200,12 +200,12 @@ fn disc_corner_solve_ends_at_minima_and_apart_only_across_ridges() {
 /// evaluator, and the calls of G each took.
 #[cfg(feature = "baselines")]
 fn refine_both(
-    new: &Exact,
-    old: &Exact,
+    new: &ExactEvaluator,
+    old: &ExactEvaluator,
     u0: [f64; 2],
     opts: &BottomOptions,
 ) -> ((refine::Refined, usize), (refine::Refined, usize)) {
-    let calls = |ex: &Exact| ex.stats().calls();
+    let calls = |ex: &ExactEvaluator| ex.stats().calls();
     // Each thread's window statistics follow the evaluator it last served.
     let a = refine::refine(new, u0, 0.11, opts);
     let ca = calls(new);
@@ -227,8 +227,8 @@ fn disc_refinement_on_a_fine_round_part_is_quick() {
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
     let opts = BottomOptions::default();
     for (x, theta) in [(-5.8, 1.08), (5.8, 1.79), (-14.88, 2.57), (9.1, -0.4)] {
-        let new = Exact::new(&part, &g);
-        let old = Exact::new(&part, &g).without_kinks();
+        let new = ExactEvaluator::new(&part, &g);
+        let old = ExactEvaluator::new(&part, &g).without_corner_solve();
         let u0 = new.from_pose(x, theta);
         let ((a, ca), (o, co)) = refine_both(&new, &old, u0, &opts);
         eprintln!("from ({x}, {theta}): {ca} calls, {co} without the corner solve");
@@ -272,8 +272,8 @@ fn point_refinement_on_a_fine_round_part_is_quick() {
         (-12.0, 0.3),
     ];
     for (k, (x, theta)) in starts.into_iter().enumerate() {
-        let new = Exact::new(&part, &g);
-        let old = Exact::new(&part, &g).without_travel();
+        let new = ExactEvaluator::new(&part, &g);
+        let old = ExactEvaluator::new(&part, &g).without_slide();
         let u0 = new.from_pose(x, theta);
         let ((a, ca), (o, co)) = refine_both(&new, &old, u0, &opts);
         let facets = (a.u[1] - o.u[1]) / (new.rho * std::f64::consts::TAU / n as f64);

@@ -13,13 +13,13 @@
 //! so nothing disappears silently. A merged basin takes the capture level and cage of the
 //! member that escapes lowest (report.rs: each member's capture bounds the minimum's).
 
-use super::exact::Exact;
+use super::exact::ExactEvaluator;
+use super::quasi_static::PoseG;
 use super::schema::BBox;
-use super::squeeze::PoseG;
 use crate::model::GridAxes;
 
 // What the screening records is part of report.json, so its types live in `schema`;
-// re-exported here too (`analysis::screen::Screened`, ...).
+// re-exported here too (`analysis::minima_groups::Screened`, ...).
 pub use super::schema::{ScreenReason, Screened, ScreenedMinimum};
 
 /// One grid minimum, refined, as the grouping sees it.
@@ -147,6 +147,6 @@ pub fn group<K: std::hash::Hash + Eq>(
 }
 
 /// Whether two poses are within 1e-4 rho in (x, rho theta), theta taken modulo 2 pi.
-pub fn within(ex: &Exact, m: &PoseG, e: &PoseG) -> bool {
+pub fn within(ex: &ExactEvaluator, m: &PoseG, e: &PoseG) -> bool {
     pose_dist(m, e, ex.rho) <= 1e-4 * ex.rho
 }

@@ -1,13 +1,13 @@
-//! The proofs of `analysis::floor` (G at least a level all over an annulus about a pose):
+//! The proofs of `analysis::lower_bounds` (G at least a level all over an annulus about a pose):
 //! every claim checked by sampling G where it was made, at refined minima, just below
 //! and just above their level, and at poses that are not minima, on jagged, star-shaped,
 //! regular and bundled parts; they are made where they should be (most minima of a
 //! jagged part); and a refinement that skips the samples they answer ends bit for bit
 //! where one that takes them all ends, with fewer calls.
 
-use formcage::analysis::exact::Exact;
+use formcage::analysis::exact::ExactEvaluator;
 use formcage::analysis::refine::{self, BottomOptions};
-use formcage::analysis::{basins, floor};
+use formcage::analysis::{basins, lower_bounds};
 use formcage::eval::cpu;
 use formcage::model::shapes;
 use formcage::{Gripper, Part, Stroke};
@@ -15,7 +15,12 @@ use formcage::{Gripper, Part, Stroke};
 use crate::common::{axes_for, bundled_surface, star, Rng};
 
 /// Refined ends (u, G) of up to `count` grid minima of `part`'s surface on a 128 x 180 grid.
-fn refined_ends(part: &Part, g: &Gripper, count: usize, ex: &Exact) -> Vec<([f64; 2], f64)> {
+fn refined_ends(
+    part: &Part,
+    g: &Gripper,
+    count: usize,
+    ex: &ExactEvaluator,
+) -> Vec<([f64; 2], f64)> {
     refined_ends_on(part, g, count, ex, 128, 180)
 }
 
@@ -24,7 +29,7 @@ fn refined_ends_on(
     part: &Part,
     g: &Gripper,
     count: usize,
-    ex: &Exact,
+    ex: &ExactEvaluator,
     nx: usize,
     nt: usize,
 ) -> Vec<([f64; 2], f64)> {
@@ -51,7 +56,15 @@ fn point_gripper() -> Gripper {
 
 /// Checks a claim of `proven_radius` by sampling: G >= level at `n` poses u + h e with h
 /// from h_lo to the proven radius (both ends included), as the descents form them.
-fn check_claim(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, r: f64, rng: &mut Rng, what: &str) {
+fn check_claim(
+    ex: &ExactEvaluator,
+    u: [f64; 2],
+    level: f64,
+    h_lo: f64,
+    r: f64,
+    rng: &mut Rng,
+    what: &str,
+) {
     for k in 0..600 {
         let h = match k {
             0 => h_lo,
@@ -70,7 +83,7 @@ fn check_claim(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, r: f64, rng: &mut
 
 /// Every claim holds where it is made; returns (claims, ends asked).
 fn claims_hold(part: &Part, g: &Gripper, count: usize, what: &str) -> (usize, usize) {
-    let ex = Exact::new(part, g);
+    let ex = ExactEvaluator::new(part, g);
     let mut rng = Rng(0xf100_7e57);
     let mut claims = 0;
     let ends = refined_ends(part, g, count, &ex);
@@ -80,7 +93,7 @@ fn claims_hold(part: &Part, g: &Gripper, count: usize, what: &str) -> (usize, us
         // (where G near u is lower than the level: a claim there would be false unless
         // G jumps).
         for level in [gu, gu - 1e-10 * ex.rho, gu + 1e-11 * ex.rho] {
-            let r = floor::proven_radius(&ex, u, level, h_lo, 1e-3 * ex.rho);
+            let r = lower_bounds::proven_radius(&ex, u, level, h_lo, 1e-3 * ex.rho);
             if r > 0.0 {
                 claims += 1;
                 check_claim(&ex, u, level, h_lo, r, &mut rng, what);
@@ -95,7 +108,7 @@ fn claims_hold(part: &Part, g: &Gripper, count: usize, what: &str) -> (usize, us
             if !gq.is_finite() {
                 continue;
             }
-            let r = floor::proven_radius(&ex, q, gq, h_lo, 1e-3 * ex.rho);
+            let r = lower_bounds::proven_radius(&ex, q, gq, h_lo, 1e-3 * ex.rho);
             if r > 0.0 {
                 claims += 1;
                 check_claim(&ex, q, gq, h_lo, r, &mut rng, what);
@@ -132,12 +145,13 @@ fn every_proof_holds_where_it_is_made() {
 fn jagged_minima_are_proven() {
     let part = shapes::jagged(4000, 40.0);
     let g = point_gripper();
-    let ex = Exact::new(&part, &g);
+    let ex = ExactEvaluator::new(&part, &g);
     let ends = refined_ends(&part, &g, 40, &ex);
     let proven = ends
         .iter()
         .filter(|(u, gu)| {
-            floor::proven_radius(&ex, *u, *gu, 1e-12 * ex.rho, 1e-3 * ex.rho) >= 1e-7 * ex.rho
+            lower_bounds::proven_radius(&ex, *u, *gu, 1e-12 * ex.rho, 1e-3 * ex.rho)
+                >= 1e-7 * ex.rho
         })
         .count();
     assert!(
@@ -152,11 +166,11 @@ fn jagged_minima_are_proven() {
 fn disc_fingers_get_no_proofs() {
     let part = shapes::jagged(2000, 40.0);
     let g = Gripper::new([-15.0, 15.0, -15.0, 15.0], 1.0, Stroke::default()).unwrap();
-    let ex = Exact::new(&part, &g);
+    let ex = ExactEvaluator::new(&part, &g);
     let u = ex.from_pose(-15.05, -3.1);
     let gu = ex.g(u);
     assert_eq!(
-        floor::proven_radius(&ex, u, gu - 1.0, 1e-12 * ex.rho, 1e-3 * ex.rho),
+        lower_bounds::proven_radius(&ex, u, gu - 1.0, 1e-12 * ex.rho, 1e-3 * ex.rho),
         0.0
     );
 }
@@ -174,10 +188,10 @@ fn refinement_with_proofs_equals_refinement_without() {
     ];
     let g = point_gripper();
     let opts = BottomOptions::default();
-    let calls = |ex: &Exact| ex.stats().calls();
+    let calls = |ex: &ExactEvaluator| ex.stats().calls();
     for (part, what) in &cases {
-        let with = Exact::new(part, &g);
-        let without = Exact::new(part, &g).without_proofs();
+        let with = ExactEvaluator::new(part, &g);
+        let without = ExactEvaluator::new(part, &g).without_proofs();
         let ax = axes_for(part, &g, 128, 180);
         let s = cpu::evaluate(part, &g, &ax);
         let sw = basins::sweep(&s, 1e-4 * part.diameter() / 16.0);
@@ -222,7 +236,7 @@ fn ring_proofs_hold_and_are_made() {
     ];
     let g = point_gripper();
     for (part, what) in &cases {
-        let ex = Exact::new(part, &g);
+        let ex = ExactEvaluator::new(part, &g);
         let ends = refined_ends_on(part, &g, 200, &ex, 512, 720);
         let (mut asked, mut proven) = (0, 0);
         for &(u, gu) in &ends {
@@ -231,7 +245,7 @@ fn ring_proofs_hold_and_are_made() {
                 let h = r * ex.rho;
                 let wide = r == 1e-3;
                 asked += wide as usize;
-                if !floor::proven_between(&ex, u, level, h, h) {
+                if !lower_bounds::proven_between(&ex, u, level, h, h) {
                     continue;
                 }
                 proven += wide as usize;
@@ -276,7 +290,7 @@ fn no_proof_where_a_sample_is_lower() {
     let mut asked = 0;
     let mut refused_by_sample = 0;
     for (part, g, what) in &cases {
-        let ex = Exact::new(part, g);
+        let ex = ExactEvaluator::new(part, g);
         let mut centres: Vec<[f64; 2]> =
             refined_ends(part, g, 12, &ex).iter().map(|e| e.0).collect();
         let verts = part.vertices();
@@ -303,7 +317,7 @@ fn no_proof_where_a_sample_is_lower() {
                 }
                 let level = low.next_up();
                 asked += 1;
-                let claimed = floor::proven_between(&ex, u, level, h, h);
+                let claimed = lower_bounds::proven_between(&ex, u, level, h, h);
                 assert!(
                     !claimed,
                     "{what}: proven G >= {level} at radius {h:e} about {u:?}, but a sample there is {low}"
@@ -311,7 +325,7 @@ fn no_proof_where_a_sample_is_lower() {
                 refused_by_sample += 1;
                 // One step lower the same circle is often provable: the check is sharp,
                 // not vacuous (counted, not asserted: a V at the inner radii is steep).
-                let _ = floor::proven_between(&ex, u, low - 1e-9 * ex.rho, h, h);
+                let _ = lower_bounds::proven_between(&ex, u, low - 1e-9 * ex.rho, h, h);
             }
         }
     }
