@@ -54,7 +54,6 @@ const SLOT: u32 = 0x4000_0000;
 /// [`POLL_EVENTS`] event cells) the sweep returns no basins; the caller reports the
 /// interruption.
 pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
-    use rayon::prelude::*;
     let nx = surface.axes.nx();
     let nt = surface.axes.ntheta();
     let n = nx * nt;
@@ -86,37 +85,108 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
         dropped: 0,
         tolerance: tol,
     };
-    // Rows per parallel block.
-    let rows_per = (nt / (8 * rayon::current_num_threads()).max(1)).clamp(1, 128);
-    let nblocks = nt.div_ceil(rows_per);
+    let blocks = Blocks::new(nx, nt);
 
-    // 1. The least preceding neighbour of every interior finite cell (itself for a grid
-    //    local minimum; UNSET elsewhere). 2a. Within each block, the chains are followed
-    //    to a minimum in the block (RES | local id) or out of the block (the cell there).
-    // Slot in `btab` of a cell on a block's first or last row, and back.
-    let slot = |c: usize| {
+    // 1, 2a: pointers and block-local regions.
+    let mut low = vec![0u32; n];
+    let counts = block_regions(data, blocks, &mut low, &stop);
+    if stop.stopped() {
+        return stopped();
+    }
+    let mut off = Vec::with_capacity(blocks.nblocks);
+    let mut nreg = 0u32;
+    for &k in &counts {
+        off.push(nreg);
+        nreg += k;
+    }
+    // 2b: the global labels of the chains that cross blocks.
+    let btab = boundary_labels(&low, &off, blocks);
+    if stop.stopped() {
+        return stopped();
+    }
+    // 2c: every interior finite cell's global region id, in place.
+    global_labels(&mut low, &off, &btab, blocks);
+    let lab = low;
+
+    if stop.stopped() {
+        return stopped();
+    }
+    // 3: the event cells.
+    let order = event_cells(data, &lab, blocks, &stop);
+    if stop.stopped() {
+        return stopped();
+    }
+    // 4: the sweep over them.
+    if !sweep_events(&mut st, data, &lab, nt, nreg, &order, &stop) {
+        return stopped();
+    }
+    st.finish(tol)
+}
+
+/// The blocks of rows the parallel passes work on, and the slots of `btab`: one per cell
+/// on a block's first or last row.
+#[derive(Clone, Copy)]
+struct Blocks {
+    nx: usize,
+    nt: usize,
+    /// Rows per parallel block.
+    rows_per: usize,
+    nblocks: usize,
+}
+
+impl Blocks {
+    fn new(nx: usize, nt: usize) -> Self {
+        let rows_per = (nt / (8 * rayon::current_num_threads()).max(1)).clamp(1, 128);
+        Blocks {
+            nx,
+            nt,
+            rows_per,
+            nblocks: nt.div_ceil(rows_per),
+        }
+    }
+
+    /// Slot in `btab` of a cell on a block's first or last row.
+    fn slot(&self, c: usize) -> usize {
+        let nx = self.nx;
         let (i, j) = (c % nx, c / nx);
-        let b = j / rows_per;
-        let last = (j != b * rows_per) as usize;
+        let b = j / self.rows_per;
+        let last = (j != b * self.rows_per) as usize;
         (2 * b + last) * nx + i
-    };
-    let slot_cell = |s: usize| {
+    }
+
+    /// The cell of a slot of `btab`.
+    fn slot_cell(&self, s: usize) -> usize {
+        let nx = self.nx;
         let (r, i) = (s / nx, s % nx);
         let b = r / 2;
         let j = if r % 2 == 0 {
-            b * rows_per
+            b * self.rows_per
         } else {
-            ((b + 1) * rows_per).min(nt) - 1
+            ((b + 1) * self.rows_per).min(self.nt) - 1
         };
         j * nx + i
-    };
-    // Zeroed (untouched pages until the parallel pass writes every cell of its rows).
-    let mut low = vec![0u32; n];
-    let counts: Vec<u32> = low
-        .par_chunks_mut(nx * rows_per)
+    }
+}
+
+/// Steps 1 and 2a, into `low` (zeroed: untouched pages until the parallel pass writes
+/// every cell of its rows): the least preceding neighbour of every interior finite cell
+/// (itself for a grid local minimum; UNSET elsewhere), then, within each block, the chains
+/// followed to a minimum in the block (RES | local id) or out of the block (SLOT | the
+/// cell's slot there). Returns the number of regions of each block.
+fn block_regions(
+    data: &[f32],
+    blocks: Blocks,
+    low: &mut [u32],
+    stop: &crate::cancel::Check,
+) -> Vec<u32> {
+    use rayon::prelude::*;
+    let Blocks {
+        nx, nt, rows_per, ..
+    } = blocks;
+    low.par_chunks_mut(nx * rows_per)
         .enumerate()
         .map(|(blk, out)| {
-            // (A block skipped under a stop is never read: the sweep returns below.)
+            // (A block skipped under a stop is never read: the sweep returns.)
             if stop.stopped() {
                 return 0;
             }
@@ -145,7 +215,7 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
                     }
                     stack.push(x);
                     if !(lo..hi).contains(&p) {
-                        break SLOT | slot(p as usize) as u32;
+                        break SLOT | blocks.slot(p as usize) as u32;
                     }
                     x = p;
                 };
@@ -155,56 +225,57 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
             }
             nreg
         })
-        .collect();
-    if stop.stopped() {
-        return stopped();
-    }
-    let mut off = Vec::with_capacity(nblocks);
-    let mut nreg = 0u32;
-    for &k in &counts {
-        off.push(nreg);
-        nreg += k;
-    }
-    // 2b. Global labels of the cells on every block's first and last row (the chains
-    //     that cross blocks end there), by the same chain following.
+        .collect()
+}
+
+/// Step 2b: the global labels of the cells on every block's first and last row (the
+/// chains that cross blocks end there), by the same chain following; `off` is each
+/// block's first global region id.
+fn boundary_labels(low: &[u32], off: &[u32], blocks: Blocks) -> Vec<u32> {
+    let Blocks {
+        nx,
+        nt,
+        rows_per,
+        nblocks,
+    } = blocks;
     let mut btab = vec![UNSET; 2 * nblocks * nx];
-    {
-        let mut stack: Vec<usize> = Vec::new();
-        for blk in 0..nblocks {
-            let j0 = blk * rows_per;
-            let j1 = ((blk + 1) * rows_per).min(nt) - 1;
-            for j in [j0, j1] {
-                for i in 1..nx - 1 {
-                    let c = j * nx + i;
-                    if low[c] == UNSET || btab[slot(c)] != UNSET {
-                        continue;
+    let mut stack: Vec<usize> = Vec::new();
+    for blk in 0..nblocks {
+        let j0 = blk * rows_per;
+        let j1 = ((blk + 1) * rows_per).min(nt) - 1;
+        for j in [j0, j1] {
+            for i in 1..nx - 1 {
+                let c = j * nx + i;
+                if low[c] == UNSET || btab[blocks.slot(c)] != UNSET {
+                    continue;
+                }
+                let mut x = c;
+                let label = loop {
+                    let p = low[x];
+                    if p & RES != 0 {
+                        break (p & !RES) + off[x / nx / rows_per];
                     }
-                    let mut x = c;
-                    let label = loop {
-                        let p = low[x];
-                        if p & RES != 0 {
-                            break (p & !RES) + off[x / nx / rows_per];
-                        }
-                        let t = btab[(p & !SLOT) as usize];
-                        if t != UNSET {
-                            break t;
-                        }
-                        stack.push(slot(x));
-                        x = slot_cell((p & !SLOT) as usize);
-                    };
-                    btab[slot(x)] = label;
-                    for s in stack.drain(..) {
-                        btab[s] = label;
+                    let t = btab[(p & !SLOT) as usize];
+                    if t != UNSET {
+                        break t;
                     }
+                    stack.push(blocks.slot(x));
+                    x = blocks.slot_cell((p & !SLOT) as usize);
+                };
+                btab[blocks.slot(x)] = label;
+                for s in stack.drain(..) {
+                    btab[s] = label;
                 }
             }
         }
     }
-    if stop.stopped() {
-        return stopped();
-    }
-    // 2c. Every interior finite cell's global region id, in place.
-    low.par_chunks_mut(nx * rows_per)
+    btab
+}
+
+/// Step 2c: every interior finite cell's global region id, in place.
+fn global_labels(low: &mut [u32], off: &[u32], btab: &[u32], blocks: Blocks) {
+    use rayon::prelude::*;
+    low.par_chunks_mut(blocks.nx * blocks.rows_per)
         .enumerate()
         .for_each(|(blk, out)| {
             let o = off[blk];
@@ -219,98 +290,120 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
                 }
             }
         });
-    let lab = low;
+}
 
-    if stop.stopped() {
-        return stopped();
-    }
-    // 3. The event cells, as (key << 32 | cell), sorted.
-    const INF_TAG: u32 = u32::MAX;
-    const BORDER_TAG: u32 = u32::MAX - 1;
-    let blocks: Vec<Vec<u64>> = (0..nblocks)
+/// Tag of an event "first next to an escape cell" in the event maps.
+const INF_TAG: u32 = u32::MAX;
+/// Tag of an event "first next to a border column" in the event maps.
+const BORDER_TAG: u32 = u32::MAX - 1;
+
+/// Step 3: the event cells, as (key << 32 | cell), sorted and without repeats: the grid
+/// local minima and, per region, the first cell to meet each neighbouring region, an
+/// escape cell or a border column.
+fn event_cells(data: &[f32], lab: &[u32], blocks: Blocks, stop: &crate::cancel::Check) -> Vec<u64> {
+    use rayon::prelude::*;
+    let per_block: Vec<Vec<u64>> = (0..blocks.nblocks)
         .into_par_iter()
         .map(|blk| {
             if stop.stopped() {
                 return Vec::new();
             }
-            let mut first = EventMap::default();
-            let mut ev = Vec::new();
-            let note = |m: &mut EventMap, own: u32, other: u32, e: u64| {
-                let k = ((own as u64) << 32) | other as u64;
-                m.entry(k).and_modify(|v| *v = (*v).min(e)).or_insert(e);
-            };
-            let mut flags = vec![0u8; nx];
-            for j in blk * rows_per..((blk + 1) * rows_per).min(nt) {
-                quiet_cells(data, &lab, nx, nt, j, &mut flags);
-                let (rows, nr) = rows_around(j, nt);
-                for (i, &fl) in flags.iter().enumerate().take(nx - 1).skip(1) {
-                    let c = j * nx + i;
-                    let v = data[c];
-                    if !v.is_finite() || fl == QUIET {
-                        continue;
-                    }
-                    let e = ((key(v) as u64) << 32) | c as u64;
-                    let own = lab[c];
-                    let mut preceded = false;
-                    let mut touch_inf = false;
-                    let mut others = [0u32; 8];
-                    let mut no = 0;
-                    for &jj in &rows[..nr] {
-                        let base = jj * nx;
-                        for ii in [i - 1, i, i + 1] {
-                            if (ii == i && jj == j) || ii == 0 || ii == nx - 1 {
-                                continue;
-                            }
-                            let nb = base + ii;
-                            let w = data[nb];
-                            if !w.is_finite() {
-                                touch_inf = true;
-                                continue;
-                            }
-                            if w < v || (w == v && nb < c) {
-                                preceded = true;
-                                let l = lab[nb];
-                                if l != own && !others[..no].contains(&l) {
-                                    others[no] = l;
-                                    no += 1;
-                                }
-                            }
-                        }
-                    }
-                    if !preceded {
-                        ev.push(e);
-                    }
-                    for &o in &others[..no] {
-                        note(&mut first, own, o, e);
-                    }
-                    if touch_inf {
-                        note(&mut first, own, INF_TAG, e);
-                    }
-                    if i == 1 || i == nx - 2 {
-                        note(&mut first, own, BORDER_TAG, e);
-                    }
-                }
-            }
-            ev.extend(first.into_values());
-            ev
+            block_events(data, lab, blocks, blk)
         })
         .collect();
-    let mut order: Vec<u64> = Vec::with_capacity(blocks.iter().map(Vec::len).sum());
-    for b in blocks {
+    let mut order: Vec<u64> = Vec::with_capacity(per_block.iter().map(Vec::len).sum());
+    for b in per_block {
         order.extend_from_slice(&b);
     }
     order.par_sort_unstable();
     order.dedup();
-    if stop.stopped() {
-        return stopped();
-    }
+    order
+}
 
-    // 4. The sweep over the event cells, with a union-find over regions.
+/// The event cells of one block of rows (step 3), unsorted.
+fn block_events(data: &[f32], lab: &[u32], blocks: Blocks, blk: usize) -> Vec<u64> {
+    let Blocks {
+        nx, nt, rows_per, ..
+    } = blocks;
+    let mut first = EventMap::default();
+    let mut ev = Vec::new();
+    let note = |m: &mut EventMap, own: u32, other: u32, e: u64| {
+        let k = ((own as u64) << 32) | other as u64;
+        m.entry(k).and_modify(|v| *v = (*v).min(e)).or_insert(e);
+    };
+    let mut flags = vec![0u8; nx];
+    for j in blk * rows_per..((blk + 1) * rows_per).min(nt) {
+        quiet_cells(data, lab, nx, nt, j, &mut flags);
+        let (rows, nr) = rows_around(j, nt);
+        for (i, &fl) in flags.iter().enumerate().take(nx - 1).skip(1) {
+            let c = j * nx + i;
+            let v = data[c];
+            if !v.is_finite() || fl == QUIET {
+                continue;
+            }
+            let e = ((key(v) as u64) << 32) | c as u64;
+            let own = lab[c];
+            let mut preceded = false;
+            let mut touch_inf = false;
+            let mut others = [0u32; 8];
+            let mut no = 0;
+            for &jj in &rows[..nr] {
+                let base = jj * nx;
+                for ii in [i - 1, i, i + 1] {
+                    if (ii == i && jj == j) || ii == 0 || ii == nx - 1 {
+                        continue;
+                    }
+                    let nb = base + ii;
+                    let w = data[nb];
+                    if !w.is_finite() {
+                        touch_inf = true;
+                        continue;
+                    }
+                    if w < v || (w == v && nb < c) {
+                        preceded = true;
+                        let l = lab[nb];
+                        if l != own && !others[..no].contains(&l) {
+                            others[no] = l;
+                            no += 1;
+                        }
+                    }
+                }
+            }
+            if !preceded {
+                ev.push(e);
+            }
+            for &o in &others[..no] {
+                note(&mut first, own, o, e);
+            }
+            if touch_inf {
+                note(&mut first, own, INF_TAG, e);
+            }
+            if i == 1 || i == nx - 2 {
+                note(&mut first, own, BORDER_TAG, e);
+            }
+        }
+    }
+    ev.extend(first.into_values());
+    ev
+}
+
+/// Step 4: the sweep over the event cells in order, with a union-find over the `nreg`
+/// regions. False when a stop was asked for (polled every [`POLL_EVENTS`] cells).
+fn sweep_events(
+    st: &mut State,
+    data: &[f32],
+    lab: &[u32],
+    nt: usize,
+    nreg: u32,
+    order: &[u64],
+    stop: &crate::cancel::Check,
+) -> bool {
+    let nx = st.nx;
     let mut parent = vec![UNSET; nreg as usize];
     let mut roots = [0u32; 8];
     for (k, &e) in order.iter().enumerate() {
         if k.is_multiple_of(POLL_EVENTS) && stop.stopped() {
-            return stopped();
+            return false;
         }
         let c = (e & 0xFFFF_FFFF) as usize;
         let v = data[c];
@@ -344,35 +437,10 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
                 }
             }
         }
-        let root: u32 = if nroots == 0 {
-            let r = st.recs.len();
-            st.recs.push(Rec {
-                min: v,
-                cell: c as u32,
-                head: NONE,
-                tail: NONE,
-                escaped: false,
-                border_only: false,
-                own_pending: true,
-            });
-            let own = lab[c];
-            parent[own as usize] = ROOT | r as u32;
-            own
+        let root = if nroots == 0 {
+            new_region(st, &mut parent, lab[c], v, c)
         } else {
-            let mut root = roots[0];
-            let mut rec = (parent[root as usize] & !ROOT) as usize;
-            for &r2 in &roots[1..nroots] {
-                let rec2 = (parent[r2 as usize] & !ROOT) as usize;
-                let keep = st.join(rec, rec2, v);
-                if keep == rec {
-                    parent[r2 as usize] = root;
-                } else {
-                    parent[root as usize] = r2;
-                    root = r2;
-                    rec = rec2;
-                }
-            }
-            root
+            join_regions(st, &mut parent, &roots[..nroots], v)
         };
         if touch_inf || touch_border {
             let rec = (parent[root as usize] & !ROOT) as usize;
@@ -385,7 +453,43 @@ pub fn sweep(surface: &Surface, tolerance: f64) -> Sweep {
             }
         }
     }
-    st.finish(tol)
+    true
+}
+
+/// A grid local minimum at cell `c` (G `v`) opens the record of its region `own`, the
+/// root of its own set. Returns the root.
+fn new_region(st: &mut State, parent: &mut [u32], own: u32, v: f32, c: usize) -> u32 {
+    let r = st.recs.len();
+    st.recs.push(Rec {
+        min: v,
+        cell: c as u32,
+        head: NONE,
+        tail: NONE,
+        escaped: false,
+        border_only: false,
+        own_pending: true,
+    });
+    parent[own as usize] = ROOT | r as u32;
+    own
+}
+
+/// An event cell at G `v` joins the sets of `roots` (at least one), their records merged
+/// by [`State::join`]. Returns the root of the joined set.
+fn join_regions(st: &mut State, parent: &mut [u32], roots: &[u32], v: f32) -> u32 {
+    let mut root = roots[0];
+    let mut rec = (parent[root as usize] & !ROOT) as usize;
+    for &r2 in &roots[1..] {
+        let rec2 = (parent[r2 as usize] & !ROOT) as usize;
+        let keep = st.join(rec, rec2, v);
+        if keep == rec {
+            parent[r2 as usize] = root;
+        } else {
+            parent[root as usize] = r2;
+            root = r2;
+            rec = rec2;
+        }
+    }
+    root
 }
 
 /// `flags` value of a cell that changes nothing in the sweep.

@@ -1,7 +1,7 @@
 //! Point fingers: a row's upper envelope, over the whole boundary or pocket by pocket on
 //! the part's convex hull.
 
-use super::levels::{dx_sign, edge_line, GAP_LINE, NONE};
+use super::levels::{dx_sign, edge_line, Level, GAP_LINE, NONE};
 use super::UProfile;
 
 /// Which way an outline turns (the sign of its signed area).
@@ -169,11 +169,8 @@ impl UProfile {
         self.r = 0.0;
         self.leaves = 0;
         let mut lv = std::mem::take(&mut self.levels);
-        let (n, m) = (poly.len(), hull.len());
-        let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
+        let m = hull.len();
         let hu = |p: usize| poly[hull[p] as usize][0];
-        // Only edges with the part below them (see build_top_turning) can be the top.
-        let want = turning.kept_dx();
         // The envelope, left to right: breaks, and each interval's member (NONE: a gap,
         // which only rounding can leave between lids).
         // (Taken out of self for the walk, which builds and merges the longer chains' leaves
@@ -192,152 +189,197 @@ impl UProfile {
         };
         // Along the upper hull from its left end: a counter-clockwise outline's upper hull
         // runs right to left in the boundary's order, a clockwise one's left to right.
-        let step = |p: usize| match turning {
-            Turning::Ccw => {
-                if p == 0 {
-                    m - 1
-                } else {
-                    p - 1
-                }
-            }
-            Turning::Cw => {
-                if p + 1 == m {
-                    0
-                } else {
-                    p + 1
-                }
-            }
-        };
+        let step = |p: usize| hull_step(turning, m, p);
         let mut p = il;
         while p != ir {
-            // A run of one-edge pockets (a convex stretch of the outline; all of a regular
-            // polygon) is one chain: its lines, breaks and members are written in a pass
-            // each, as the whole-boundary envelope writes a chain.
-            let (mut run, mut pp, mut u_end) = (0usize, p, cur);
-            while pp != ir {
-                let qq = step(pp);
-                let (a, b) = (hull[pp] as usize, hull[qq] as usize);
-                let single = match turning {
-                    Turning::Ccw => next(b) == a,
-                    Turning::Cw => next(a) == b,
-                };
-                let ub = poly[b][0];
-                if !(single && ub > u_end) {
-                    break;
-                }
-                (run, pp, u_end) = (run + 1, qq, ub);
-            }
-            if run > 1 {
-                let a0 = hull[p] as usize;
-                // Edge t of the run and the vertex at its right end.
-                let at = |t: usize| match turning {
-                    Turning::Ccw => {
-                        let e = if a0 > t { a0 - 1 - t } else { a0 + n - 1 - t };
-                        (e, e)
-                    }
-                    Turning::Cw => {
-                        let e = if a0 + t >= n { a0 + t - n } else { a0 + t };
-                        (e, next(e))
-                    }
-                };
-                let first = self.lines.len() as u32;
-                self.lines
-                    .extend((0..run).map(|t| edge_line(poly, at(t).0)));
-                out.breaks.extend((0..run).map(|t| poly[at(t).1][0]));
-                let c0 = out.members.len() as u32;
-                out.members.extend(first..first + run as u32);
-                out.starts.extend((1..=run as u32).map(|t| c0 + t));
-                out.last = first + run as u32 - 1;
-                (p, cur) = (pp, u_end);
+            if let Some(run) = self.convex_run(poly, hull, turning, (p, ir), cur, &mut out) {
+                (p, cur) = run;
                 continue;
             }
             let q = step(p);
             let (a, b) = (hull[p] as usize, hull[q] as usize);
             p = q;
-            // The pocket's chain, edges first..first + count of the boundary.
-            let (first, end) = match turning {
-                Turning::Ccw => (b, a),
-                Turning::Cw => (a, b),
-            };
-            let count = if end > first {
-                end - first
-            } else {
-                end + n - first
-            };
             // The lid's span, kept from going back where rounding turned a steep lid.
             let (lo, hi) = (poly[a][0].max(cur), poly[b][0]);
             if !(hi > lo) {
                 continue;
             }
             cur = hi;
-            let kept = |e: usize| dx_sign(poly[next(e)][0] - poly[e][0]) == want;
-            let mut line = |e: usize| {
-                self.lines.push(edge_line(poly, e));
-                self.lines.len() as u32 - 1
-            };
-            if count == 1 {
-                let mm = if kept(first) { line(first) } else { NONE };
-                out.put(hi, mm);
-                continue;
-            }
-            if count == 2 {
-                let (e1, e2) = (first, next(first));
-                match (kept(e1), kept(e2)) {
-                    (true, true) => {
-                        // One chain, monotone in x: left to right, e2 then e1 when it runs
-                        // leftwards (counter-clockwise), e1 then e2 otherwise.
-                        let (l1, l2) = (line(e1), line(e2));
-                        let (left, right) = match turning {
-                            Turning::Ccw => (l2, l1),
-                            Turning::Cw => (l1, l2),
-                        };
-                        let uv = poly[e2][0];
-                        if uv > lo {
-                            out.put(uv.min(hi), left);
-                        }
-                        if uv < hi {
-                            out.put(hi, right);
-                        }
-                    }
-                    // The other edge turns back under the lid's neighbour: this one spans
-                    // the whole lid.
-                    (true, false) => out.put(hi, line(e1)),
-                    (false, true) => out.put(hi, line(e2)),
-                    (false, false) => out.put(hi, NONE),
-                }
-                continue;
-            }
-            let (mut w, nodes) = lv[0].lines(2 * count + 1, count);
-            self.line_leaves(poly, (first, count), want, &mut w, nodes);
-            self.lines.push(GAP_LINE);
-            let c = self.merge_all_lines(&mut lv);
-            self.lines.pop();
-            let Some(&node) = lv[c].nodes.first() else {
-                out.put(hi, NONE);
-                continue;
-            };
-            // The chain's envelope on the lid's span (the chain may reach past it, under
-            // the neighbouring lids, where other chains are higher).
-            let (xs, ms) = (lv[c].xs_of(node), lv[c].ms_of(node));
-            if xs[0] > lo {
-                out.put(xs[0].min(hi), NONE);
-            }
-            for (k, &mm) in ms.iter().enumerate() {
-                if xs[k + 1] <= lo {
-                    continue;
-                }
-                if xs[k] >= hi {
-                    break;
-                }
-                out.put(xs[k + 1].min(hi), mm);
-            }
-            if xs[xs.len() - 1] < hi {
-                out.put(hi, NONE);
-            }
+            self.pocket(poly, turning, (a, b), (lo, hi), &mut lv, &mut out);
         }
         self.lines.push(GAP_LINE);
         self.levels = lv;
         (self.breaks, self.members, self.starts) = (breaks, members, starts);
+    }
+
+    /// A run of one-edge pockets from hull position `p` towards `ir` (a convex stretch of
+    /// the outline; all of a regular polygon) is one chain: its lines, breaks and members
+    /// are written in a pass each, as the whole-boundary envelope writes a chain. Returns
+    /// the hull position and x at the run's end; None (nothing written) for a run of one
+    /// or none.
+    fn convex_run(
+        &mut self,
+        poly: &[[f64; 2]],
+        hull: &[u32],
+        turning: Turning,
+        (p, ir): (usize, usize),
+        cur: f64,
+        out: &mut Envelope,
+    ) -> Option<(usize, f64)> {
+        let n = poly.len();
+        let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
+        let (mut run, mut pp, mut u_end) = (0usize, p, cur);
+        while pp != ir {
+            let qq = hull_step(turning, hull.len(), pp);
+            let (a, b) = (hull[pp] as usize, hull[qq] as usize);
+            let single = match turning {
+                Turning::Ccw => next(b) == a,
+                Turning::Cw => next(a) == b,
+            };
+            let ub = poly[b][0];
+            if !(single && ub > u_end) {
+                break;
+            }
+            (run, pp, u_end) = (run + 1, qq, ub);
+        }
+        if run <= 1 {
+            return None;
+        }
+        let a0 = hull[p] as usize;
+        // Edge t of the run and the vertex at its right end.
+        let at = |t: usize| match turning {
+            Turning::Ccw => {
+                let e = if a0 > t { a0 - 1 - t } else { a0 + n - 1 - t };
+                (e, e)
+            }
+            Turning::Cw => {
+                let e = if a0 + t >= n { a0 + t - n } else { a0 + t };
+                (e, next(e))
+            }
+        };
+        let first = self.lines.len() as u32;
+        self.lines
+            .extend((0..run).map(|t| edge_line(poly, at(t).0)));
+        out.breaks.extend((0..run).map(|t| poly[at(t).1][0]));
+        let c0 = out.members.len() as u32;
+        out.members.extend(first..first + run as u32);
+        out.starts.extend((1..=run as u32).map(|t| c0 + t));
+        out.last = first + run as u32 - 1;
+        Some((pp, u_end))
+    }
+
+    /// The pocket under the hull edge from vertex `a` to `b` (the chain of the boundary
+    /// between them), on the lid's span (lo, hi): its envelope written to `out`, one edge
+    /// and two directly, a longer chain by merging its leaves (`lv`).
+    fn pocket(
+        &mut self,
+        poly: &[[f64; 2]],
+        turning: Turning,
+        (a, b): (usize, usize),
+        (lo, hi): (f64, f64),
+        lv: &mut [Level; 2],
+        out: &mut Envelope,
+    ) {
+        let n = poly.len();
+        let next = |k: usize| if k + 1 == n { 0 } else { k + 1 };
+        // Only edges with the part below them (see build_top_turning) can be the top.
+        let want = turning.kept_dx();
+        // The pocket's chain, edges first..first + count of the boundary.
+        let (first, end) = match turning {
+            Turning::Ccw => (b, a),
+            Turning::Cw => (a, b),
+        };
+        let count = if end > first {
+            end - first
+        } else {
+            end + n - first
+        };
+        let kept = |e: usize| dx_sign(poly[next(e)][0] - poly[e][0]) == want;
+        let mut line = |e: usize| {
+            self.lines.push(edge_line(poly, e));
+            self.lines.len() as u32 - 1
+        };
+        if count == 1 {
+            let mm = if kept(first) { line(first) } else { NONE };
+            out.put(hi, mm);
+            return;
+        }
+        if count == 2 {
+            let (e1, e2) = (first, next(first));
+            match (kept(e1), kept(e2)) {
+                (true, true) => {
+                    // One chain, monotone in x: left to right, e2 then e1 when it runs
+                    // leftwards (counter-clockwise), e1 then e2 otherwise.
+                    let (l1, l2) = (line(e1), line(e2));
+                    let (left, right) = match turning {
+                        Turning::Ccw => (l2, l1),
+                        Turning::Cw => (l1, l2),
+                    };
+                    let uv = poly[e2][0];
+                    if uv > lo {
+                        out.put(uv.min(hi), left);
+                    }
+                    if uv < hi {
+                        out.put(hi, right);
+                    }
+                }
+                // The other edge turns back under the lid's neighbour: this one spans
+                // the whole lid.
+                (true, false) => out.put(hi, line(e1)),
+                (false, true) => out.put(hi, line(e2)),
+                (false, false) => out.put(hi, NONE),
+            }
+            return;
+        }
+        let (mut w, nodes) = lv[0].lines(2 * count + 1, count);
+        self.line_leaves(poly, (first, count), want, &mut w, nodes);
+        self.lines.push(GAP_LINE);
+        let c = self.merge_all_lines(lv);
+        self.lines.pop();
+        let Some(&node) = lv[c].nodes.first() else {
+            out.put(hi, NONE);
+            return;
+        };
+        // The chain's envelope on the lid's span (the chain may reach past it, under
+        // the neighbouring lids, where other chains are higher).
+        let (xs, ms) = (lv[c].xs_of(node), lv[c].ms_of(node));
+        if xs[0] > lo {
+            out.put(xs[0].min(hi), NONE);
+        }
+        for (k, &mm) in ms.iter().enumerate() {
+            if xs[k + 1] <= lo {
+                continue;
+            }
+            if xs[k] >= hi {
+                break;
+            }
+            out.put(xs[k + 1].min(hi), mm);
+        }
+        if xs[xs.len() - 1] < hi {
+            out.put(hi, NONE);
+        }
+    }
+}
+
+/// The next position along the upper hull (of `m` vertices) from its left end: a
+/// counter-clockwise outline's upper hull runs right to left in the boundary's order, a
+/// clockwise one's left to right.
+fn hull_step(turning: Turning, m: usize, p: usize) -> usize {
+    match turning {
+        Turning::Ccw => {
+            if p == 0 {
+                m - 1
+            } else {
+                p - 1
+            }
+        }
+        Turning::Cw => {
+            if p + 1 == m {
+                0
+            } else {
+                p + 1
+            }
+        }
     }
 }
 

@@ -148,6 +148,40 @@ enum Prim {
     Dot(P3),
 }
 
+/// The window drawn: x range, first and last theta (degrees), G range.
+type View = (Range<f64>, f64, f64, f64, f64);
+
+/// Paints `prims` back to front onto the chart's plotting area.
+fn paint<DB: DrawingBackend, CT: CoordTranslate<From = P3>>(
+    area: &DrawingArea<DB, CT>,
+    mut prims: Vec<(f64, Prim)>,
+) -> DrawResult {
+    // Back to front: larger projected depth is farther from the viewer.
+    prims.sort_by(|a, b| b.0.total_cmp(&a.0));
+    for (_, p) in prims {
+        match p {
+            Prim::Patch(q, c) => {
+                // Filled, and outlined in its own colour so no seams show.
+                let mut ring = q.clone();
+                ring.push(q[0]);
+                area.draw(&Polygon::new(q, c.filled())).map_err(de)?;
+                area.draw(&PathElement::new(ring, c.stroke_width(1)))
+                    .map_err(de)?;
+            }
+            Prim::Segment(p, q) => {
+                area.draw(&PathElement::new(vec![p, q], CAGE_RED.stroke_width(3)))
+                    .map_err(de)?;
+            }
+            Prim::Dot(p) => {
+                area.draw(&Circle::new(p, 8, WHITE.filled())).map_err(de)?;
+                area.draw(&Circle::new(p, 5, CAGE_RED.filled()))
+                    .map_err(de)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 impl Bowl<'_> {
     /// G under (x, theta), nearest cell; +inf outside the grid or at escape.
     fn g_at(&self, x: f64, theta: f64) -> f64 {
@@ -160,68 +194,31 @@ impl Bowl<'_> {
         let j = (j as i64).rem_euclid(ax.ntheta() as i64) as usize;
         self.s.get(i as usize, j) as f64
     }
-}
 
-impl Figure for Bowl<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _vector: bool) -> DrawResult {
-        let s = self.s;
-        root.fill(&WHITE).map_err(de)?;
-        let body = root.titled(self.title, (FAMILY, TITLE_PT)).map_err(de)?;
-        let (w, h) = body.dim_in_pixel();
-        let (main, side) = body.split_horizontally(w.saturating_sub(180));
-        let win = &self.window;
-        // The surface, reduced to at most MESH_3D x MESH_3D nodes (least G per block,
-        // placed at the block's centre).
-        let red = Reduced::window(
-            s,
-            win.cols.clone(),
-            win.rows.iter().map(|r| r.0).collect(),
-            MESH_3D + 1,
-            MESH_3D + 1,
-        );
-        let range = if win.whole {
-            colour_range(s)
+    /// The colour range: the whole surface's, or in a zoomed window the range of its
+    /// reduced nodes.
+    fn g_range(&self, red: &Reduced) -> (f64, f64) {
+        if self.window.whole {
+            colour_range(self.s)
         } else {
             match red.finite_range() {
                 Some((lo, hi)) if hi > lo => (lo, hi),
                 Some((lo, _)) => (lo - 0.5, lo + 0.5),
                 None => (0.0, 1.0),
             }
-        };
-        let (glo, ghi) = range;
-        let xs = s.axes.x(win.cols.start)..s.axes.x(win.cols.end - 1);
-        let (tlo, thi) = (win.t_lo, win.t_hi);
+        }
+    }
 
-        let mut chart = ChartBuilder::on(&main)
-            .margin(20)
-            .build_cartesian_3d(xs.clone(), glo..ghi, DegreeAxis::new(tlo..thi))
-            .map_err(de)?;
-        // One fixed view: the axis titles below assume the tick edges it gives (a steeper
-        // pitch moves plotters' tick labels to the back edges).
-        chart.with_projection(|mut p| {
-            p.yaw = 0.62;
-            p.pitch = 0.42;
-            p.scale = 0.78;
-            p.into_matrix()
-        });
-        let xfmt = tick_formatter(xs.end - xs.start);
-        let gfmt = tick_formatter(ghi - glo);
-        chart
-            .configure_axes()
-            .label_style((FAMILY, TICK_PT - 2))
-            .light_grid_style(BLACK.mix(0.08))
-            .bold_grid_style(BLACK.mix(0.25))
-            .max_light_lines(2)
-            .x_labels(6)
-            .y_labels(6)
-            .z_labels(9)
-            .x_formatter(&xfmt)
-            .y_formatter(&gfmt)
-            .z_formatter(&|v| format!("{v:.0}"))
-            .draw()
-            .map_err(de)?;
-
-        // One quad per four finite neighbouring nodes.
+    /// One quad per four finite neighbouring nodes of `red` (a triangle at the escape
+    /// rim), with its projected depth.
+    fn patches(
+        &self,
+        red: &Reduced,
+        range: (f64, f64),
+        depth: &dyn Fn(&P3) -> f64,
+    ) -> Vec<(f64, Prim)> {
+        let s = self.s;
+        let win = &self.window;
         let node_x = |a: usize| {
             let (i0, i1) = red.col_cells(a);
             0.5 * (s.axes.x(i0) + s.axes.x(i1))
@@ -230,8 +227,6 @@ impl Figure for Bowl<'_> {
             let (p0, p1) = red.row_pos(b);
             0.5 * (win.rows[p0].1 + win.rows[p1].1)
         };
-        let coord = chart.as_coord_spec();
-        let depth = |p: &P3| coord.projected_depth(&p.0, &p.1, &p.2) as f64;
         let mut prims: Vec<(f64, Prim)> = Vec::new();
         for b in 0..red.rows().saturating_sub(1) {
             for a in 0..red.cols().saturating_sub(1) {
@@ -257,9 +252,19 @@ impl Figure for Bowl<'_> {
                 prims.push((d, Prim::Patch(q, c)));
             }
         }
-        // Cage curves and minima ride a little in front of the quads they lie on.
-        let (_, ph) = chart.plotting_area().dim_in_pixel();
-        let bias = 0.012 * ph as f64;
+        prims
+    }
+
+    /// The overlay's cage curves (segments) and minima (dots) inside the window `view`
+    /// (x range, theta range, G range), `bias` in front of the quads they lie on.
+    fn overlay_prims(
+        &self,
+        view: &View,
+        depth: &dyn Fn(&P3) -> f64,
+        bias: f64,
+        prims: &mut Vec<(f64, Prim)>,
+    ) {
+        let (xs, tlo, thi, glo, ghi) = (&view.0, view.1, view.2, view.3, view.4);
         for (k, curve) in self.overlay.curves.iter().enumerate() {
             let level = self
                 .overlay
@@ -297,34 +302,18 @@ impl Figure for Bowl<'_> {
                 prims.push((depth(&p) - 2.0 * bias, Prim::Dot(p)));
             }
         }
-        // Back to front: larger projected depth is farther from the viewer.
-        prims.sort_by(|a, b| b.0.total_cmp(&a.0));
-        let area = chart.plotting_area();
-        for (_, p) in prims {
-            match p {
-                Prim::Patch(q, c) => {
-                    // Filled, and outlined in its own colour so no seams show.
-                    let mut ring = q.clone();
-                    ring.push(q[0]);
-                    area.draw(&Polygon::new(q, c.filled())).map_err(de)?;
-                    area.draw(&PathElement::new(ring, c.stroke_width(1)))
-                        .map_err(de)?;
-                }
-                Prim::Segment(p, q) => {
-                    area.draw(&PathElement::new(vec![p, q], CAGE_RED.stroke_width(3)))
-                        .map_err(de)?;
-                }
-                Prim::Dot(p) => {
-                    area.draw(&Circle::new(p, 8, WHITE.filled())).map_err(de)?;
-                    area.draw(&Circle::new(p, 5, CAGE_RED.filled()))
-                        .map_err(de)?;
-                }
-            }
-        }
+    }
 
-        // Axis titles, set off outward from the middle of the edge that carries each
-        // axis's ticks (with this projection: x along the largest theta and theta along
-        // x_max, both at the floor G_min; G up the (x_min, largest theta) corner).
+    /// The axis titles, set off outward from the middle of the edge that carries each
+    /// axis's ticks (with this projection: x along the largest theta and theta along
+    /// x_max, both at the floor G_min; G up the (x_min, largest theta) corner).
+    fn axis_titles<DB: DrawingBackend, CT: CoordTranslate<From = P3>>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        area: &DrawingArea<DB, CT>,
+        view: &View,
+    ) -> DrawResult {
+        let (xs, tlo, thi, glo, ghi) = (&view.0, view.1, view.2, view.3, view.4);
         let desc = TextStyle::from((FAMILY, DESC_PT).into_font()).color(&BLACK);
         let xmid = 0.5 * (xs.start + xs.end);
         let gmid = 0.5 * (glo + ghi);
@@ -377,6 +366,73 @@ impl Figure for Bowl<'_> {
             }
             root.draw(&Text::new(text, at, st)).map_err(de)?;
         }
+        Ok(())
+    }
+}
+
+impl Figure for Bowl<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>, _vector: bool) -> DrawResult {
+        let s = self.s;
+        root.fill(&WHITE).map_err(de)?;
+        let body = root.titled(self.title, (FAMILY, TITLE_PT)).map_err(de)?;
+        let (w, h) = body.dim_in_pixel();
+        let (main, side) = body.split_horizontally(w.saturating_sub(180));
+        let win = &self.window;
+        // The surface, reduced to at most MESH_3D x MESH_3D nodes (least G per block,
+        // placed at the block's centre).
+        let red = Reduced::window(
+            s,
+            win.cols.clone(),
+            win.rows.iter().map(|r| r.0).collect(),
+            MESH_3D + 1,
+            MESH_3D + 1,
+        );
+        let range = self.g_range(&red);
+        let (glo, ghi) = range;
+        let xs = s.axes.x(win.cols.start)..s.axes.x(win.cols.end - 1);
+        let (tlo, thi) = (win.t_lo, win.t_hi);
+
+        let mut chart = ChartBuilder::on(&main)
+            .margin(20)
+            .build_cartesian_3d(xs.clone(), glo..ghi, DegreeAxis::new(tlo..thi))
+            .map_err(de)?;
+        // One fixed view: the axis titles below assume the tick edges it gives (a steeper
+        // pitch moves plotters' tick labels to the back edges).
+        chart.with_projection(|mut p| {
+            p.yaw = 0.62;
+            p.pitch = 0.42;
+            p.scale = 0.78;
+            p.into_matrix()
+        });
+        let xfmt = tick_formatter(xs.end - xs.start);
+        let gfmt = tick_formatter(ghi - glo);
+        chart
+            .configure_axes()
+            .label_style((FAMILY, TICK_PT - 2))
+            .light_grid_style(BLACK.mix(0.08))
+            .bold_grid_style(BLACK.mix(0.25))
+            .max_light_lines(2)
+            .x_labels(6)
+            .y_labels(6)
+            .z_labels(9)
+            .x_formatter(&xfmt)
+            .y_formatter(&gfmt)
+            .z_formatter(&|v| format!("{v:.0}"))
+            .draw()
+            .map_err(de)?;
+
+        let coord = chart.as_coord_spec();
+        let depth = |p: &P3| coord.projected_depth(&p.0, &p.1, &p.2) as f64;
+        let mut prims = self.patches(&red, range, &depth);
+        // Cage curves and minima ride a little in front of the quads they lie on.
+        let (_, ph) = chart.plotting_area().dim_in_pixel();
+        let bias = 0.012 * ph as f64;
+        let view = (xs.clone(), tlo, thi, glo, ghi);
+        self.overlay_prims(&view, &depth, bias, &mut prims);
+        let area = chart.plotting_area();
+        paint(area, prims)?;
+
+        self.axis_titles(root, area, &view)?;
 
         let (bar, key) = side.split_vertically(h * 62 / 100);
         colour_bar(&bar, range, self.units, 60, 0)?;
