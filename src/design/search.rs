@@ -163,6 +163,50 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
     if parts.is_empty() {
         return Err(Error::Invalid("design needs at least one part".into()));
     }
+    let mut cands = candidates(opts);
+    let axes = search_grid(parts, &cands, opts)?;
+    let aopts = AnalyzeOptions {
+        squeeze_samples: 0,
+        max_basins: 6,
+        ..Default::default()
+    };
+    let todo: Vec<usize> = (0..cands.len())
+        .filter(|&k| cands[k].skipped.is_none())
+        .collect();
+    let mut backend = ev.info();
+    // A stop asked for ([`crate::cancel`]) is seen per chunk of placements and, through
+    // the scope each analysis runs in, inside every analysis.
+    let stop = crate::cancel::current();
+    for chunk in todo.chunks(opts.batch.max(1)) {
+        stop.check()?;
+        backend =
+            evaluate_chunk(ev, parts, &axes, &aopts, opts, chunk, &mut cands)?.unwrap_or(backend);
+    }
+    let ranking = rank(&cands, opts);
+    let evaluated = todo.len();
+    let feasible = ranking.len();
+    let names: Vec<String> = parts.iter().map(|p| p.name().to_string()).collect();
+    let message = summary_message(&cands, &ranking, parts.len(), evaluated, opts);
+    Ok(DesignReport {
+        parts: names,
+        spacing: opts.spacing,
+        offset: opts.offset,
+        independent_plates: opts.independent_plates,
+        finger_tolerance: opts.finger_tolerance,
+        grid: axes,
+        backend,
+        evaluated,
+        feasible,
+        ranking,
+        candidates: cands,
+        found: feasible > 0,
+        message,
+    })
+}
+
+/// Every placement of the search space (spacing x offset, for each plate or for both), its
+/// fingers, and why it is skipped where it is outside the finger limits.
+fn candidates(opts: &DesignOptions) -> Vec<Candidate> {
     let plates: Vec<(f64, f64)> = opts
         .spacing
         .values()
@@ -192,8 +236,12 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             });
         }
     }
-    // One grid for every candidate (a batch shares its grid): wide enough for the widest
-    // placement and the largest part.
+    cands
+}
+
+/// One grid for every candidate (a batch shares its grid): wide enough for the widest
+/// placement and the largest part.
+fn search_grid(parts: &[Part], cands: &[Candidate], opts: &DesignOptions) -> Result<GridAxes> {
     let reach = parts.iter().map(|p| p.radius()).fold(0.0, f64::max) + opts.finger_radius;
     let fx: Vec<f64> = cands
         .iter()
@@ -206,69 +254,72 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
         ));
     }
     let (lo, hi) = crate::pipeline::x_range_for(fx.iter().copied(), reach);
-    let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
-    let aopts = AnalyzeOptions {
-        squeeze_samples: 0,
-        max_basins: 6,
-        ..Default::default()
-    };
-    let todo: Vec<usize> = (0..cands.len())
-        .filter(|&k| cands[k].skipped.is_none())
-        .collect();
-    let mut backend = ev.info();
-    // A stop asked for ([`crate::cancel`]) is seen per chunk of placements and, through
-    // the scope each analysis runs in, inside every analysis.
+    GridAxes::new(lo, hi, opts.nx, opts.ntheta)
+}
+
+/// One chunk of placements (the candidates `chunk`): their surfaces evaluated in one
+/// batch, every part analysed on each, and each candidate's results and worst values
+/// filled in. Returns the backend that evaluated the batch.
+fn evaluate_chunk(
+    ev: &Evaluator,
+    parts: &[Part],
+    axes: &GridAxes,
+    aopts: &AnalyzeOptions,
+    opts: &DesignOptions,
+    chunk: &[usize],
+    cands: &mut [Candidate],
+) -> Result<Option<BackendInfo>> {
     let stop = crate::cancel::current();
-    for chunk in todo.chunks(opts.batch.max(1)) {
-        stop.check()?;
-        let grippers: Vec<Gripper> = chunk
-            .iter()
-            .map(|&k| Gripper::new(cands[k].fingers, opts.finger_radius, opts.stroke))
-            .collect::<Result<_>>()?;
-        let pairs: Vec<(&Part, &Gripper)> = grippers
-            .iter()
-            .flat_map(|g| parts.iter().map(move |p| (p, g)))
-            .collect();
-        let (surfaces, infos): (Vec<_>, Vec<_>) =
-            ev.evaluate_many(&pairs, &axes)?.into_iter().unzip();
-        if let Some(info) = infos.into_iter().last() {
-            backend = info;
-        }
-        let results: Vec<Result<PartResult>> = pairs
-            .par_iter()
-            .zip(surfaces.par_iter())
-            .map(|(&(p, g), s)| {
-                let rep = stop.scope(|| analysis::analyze(s, p, g, &aopts))?;
-                let best = grasp_of(&rep.basins, opts.finger_tolerance);
-                Ok(PartResult {
-                    part: p.name().to_string(),
-                    v_depth: best.map(|b| b.depth),
-                    v_cage_area: best.map(|b| b.cage.area),
-                    v_min: best.map(|b| (b.min.x, b.min.theta)),
-                    finger_tolerance: best.and_then(tolerance_mm),
-                    basins: rep.basins.len(),
-                })
+    let grippers: Vec<Gripper> = chunk
+        .iter()
+        .map(|&k| Gripper::new(cands[k].fingers, opts.finger_radius, opts.stroke))
+        .collect::<Result<_>>()?;
+    let pairs: Vec<(&Part, &Gripper)> = grippers
+        .iter()
+        .flat_map(|g| parts.iter().map(move |p| (p, g)))
+        .collect();
+    let (surfaces, infos): (Vec<_>, Vec<_>) = ev.evaluate_many(&pairs, axes)?.into_iter().unzip();
+    let backend = infos.into_iter().last();
+    let results: Vec<Result<PartResult>> = pairs
+        .par_iter()
+        .zip(surfaces.par_iter())
+        .map(|(&(p, g), s)| {
+            let rep = stop.scope(|| analysis::analyze(s, p, g, aopts))?;
+            let best = grasp_of(&rep.basins, opts.finger_tolerance);
+            Ok(PartResult {
+                part: p.name().to_string(),
+                v_depth: best.map(|b| b.depth),
+                v_cage_area: best.map(|b| b.cage.area),
+                v_min: best.map(|b| (b.min.x, b.min.theta)),
+                finger_tolerance: best.and_then(tolerance_mm),
+                basins: rep.basins.len(),
             })
-            .collect();
-        let mut it = results.into_iter();
-        for &k in chunk {
-            let prs: Vec<PartResult> = (0..parts.len())
-                .map(|_| it.next().unwrap())
-                .collect::<Result<_>>()?;
-            let c = &mut cands[k];
-            c.feasible = prs.iter().all(|r| r.v_depth.is_some());
-            if c.feasible {
-                c.worst_depth = prs.iter().filter_map(|r| r.v_depth).reduce(f64::min);
-                c.worst_area = prs.iter().filter_map(|r| r.v_cage_area).reduce(f64::min);
-                c.worst_tolerance = prs
-                    .iter()
-                    .map(|r| r.finger_tolerance)
-                    .collect::<Option<Vec<f64>>>()
-                    .and_then(|t| t.into_iter().reduce(f64::min));
-            }
-            c.parts = prs;
+        })
+        .collect();
+    let mut it = results.into_iter();
+    for &k in chunk {
+        let prs: Vec<PartResult> = (0..parts.len())
+            .map(|_| it.next().unwrap())
+            .collect::<Result<_>>()?;
+        let c = &mut cands[k];
+        c.feasible = prs.iter().all(|r| r.v_depth.is_some());
+        if c.feasible {
+            c.worst_depth = prs.iter().filter_map(|r| r.v_depth).reduce(f64::min);
+            c.worst_area = prs.iter().filter_map(|r| r.v_cage_area).reduce(f64::min);
+            c.worst_tolerance = prs
+                .iter()
+                .map(|r| r.finger_tolerance)
+                .collect::<Option<Vec<f64>>>()
+                .and_then(|t| t.into_iter().reduce(f64::min));
         }
+        c.parts = prs;
     }
+    Ok(backend)
+}
+
+/// The feasible candidates, best first: by worst certified tolerance where one is
+/// required, then worst capture depth, then worst cage area.
+fn rank(cands: &[Candidate], opts: &DesignOptions) -> Vec<usize> {
     let mut ranking: Vec<usize> = (0..cands.len()).filter(|&k| cands[k].feasible).collect();
     let by = |a: Option<f64>, b: Option<f64>| {
         b.unwrap_or(f64::NEG_INFINITY)
@@ -284,14 +335,24 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             .then(by(ca.worst_depth, cb.worst_depth))
             .then(by(ca.worst_area, cb.worst_area))
     });
-    let evaluated = todo.len();
+    ranking
+}
+
+/// The one-line outcome: how many placements serve every part and the best one, or how
+/// far the best placements got.
+fn summary_message(
+    cands: &[Candidate],
+    ranking: &[usize],
+    nparts: usize,
+    evaluated: usize,
+    opts: &DesignOptions,
+) -> String {
     let feasible = ranking.len();
-    let names: Vec<String> = parts.iter().map(|p| p.name().to_string()).collect();
     let wanted = match opts.finger_tolerance {
         Some(t) => format!(" with finger tolerance >= {t}"),
         None => String::new(),
     };
-    let message = if feasible > 0 {
+    if feasible > 0 {
         let b = &cands[ranking[0]];
         let tol = match b.worst_tolerance {
             Some(t) => format!(", worst finger tolerance {t:.5}"),
@@ -310,24 +371,9 @@ pub fn design(ev: &Evaluator, parts: &[Part], opts: &DesignOptions) -> Result<De
             .unwrap_or(0);
         format!(
             "no placement in the search space gives every part a V-bottom in form closure{wanted} (the best placements serve {most} of {} parts); widen the spacing or offset range, or refine the step",
-            parts.len()
+            nparts
         )
-    };
-    Ok(DesignReport {
-        parts: names,
-        spacing: opts.spacing,
-        offset: opts.offset,
-        independent_plates: opts.independent_plates,
-        finger_tolerance: opts.finger_tolerance,
-        grid: axes,
-        backend,
-        evaluated,
-        feasible,
-        ranking,
-        candidates: cands,
-        found: feasible > 0,
-        message,
-    })
+    }
 }
 
 /// A part's grasp among its basins: the deepest V-bottom in form closure the analysis

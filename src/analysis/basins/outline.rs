@@ -12,6 +12,18 @@ use crate::geometry::{closest_on_segment, dist2};
 /// polylines. theta runs up to theta_0 + 2 pi inside the last row's squares; a curve that
 /// crosses the wrap is split there, so no polyline jumps across the picture.
 pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
+    chain(&segments(surface, cage))
+}
+
+/// One segment of the outline, in one grid square: its two ends, each on a grid edge
+/// (`e`: the edge's id, 2 x its first corner's cell + 1 for a vertical edge).
+struct Seg {
+    e: [u64; 2],
+    p: [[f64; 2]; 2],
+}
+
+/// Marching squares over the cage's squares (its cells and a ring around them).
+fn segments(surface: &Surface, cage: &GridCage) -> Vec<Seg> {
     let ax = surface.axes;
     let (nx, nt) = (ax.nx(), ax.ntheta());
     let data = &surface.data;
@@ -38,10 +50,6 @@ pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
         let tb = ax.theta_0() + jb * ax.dtheta();
         [xa + t * (xb - xa), ta + t * (tb - ta)]
     };
-    struct Seg {
-        e: [u64; 2],
-        p: [[f64; 2]; 2],
-    }
     let mut segs: Vec<Seg> = Vec::new();
     let i_lo = cage.i_range.0.saturating_sub(1);
     let i_hi = cage.i_range.1.min(nx - 2);
@@ -114,7 +122,12 @@ pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
             }
         }
     }
-    // Chain the segments through their shared grid edges.
+    segs
+}
+
+/// The segments chained through their shared grid edges into polylines, split at the
+/// theta wrap.
+fn chain(segs: &[Seg]) -> Vec<Vec<[f64; 2]>> {
     let mut at: HashMap<u64, Vec<(usize, usize)>> = HashMap::new();
     for (k, s) in segs.iter().enumerate() {
         at.entry(s.e[0]).or_default().push((k, 0));
@@ -147,32 +160,37 @@ pub fn outline(surface: &Surface, cage: &GridCage) -> Vec<Vec<[f64; 2]>> {
                 None => break,
             }
         }
-        // Split where consecutive steps do not meet (the theta wrap).
-        let jump =
-            |a: [f64; 2], b: [f64; 2]| (a[1] - b[1]).abs() > 1e-12 || (a[0] - b[0]).abs() > 1e-12;
-        let n = steps.len();
-        let breaks: Vec<usize> = (1..n)
-            .filter(|&q| jump(steps[q - 1].1, steps[q].0))
-            .collect();
-        let loop_jump = !open_chain && jump(steps[n - 1].1, steps[0].0);
-        // Rotate a loop that crosses the wrap so it starts at a break.
-        let rot = if open_chain || loop_jump || breaks.is_empty() {
-            0
-        } else {
-            breaks[0]
-        };
-        let seq: Vec<([f64; 2], [f64; 2])> = (0..n).map(|q| steps[(q + rot) % n]).collect();
-        let mut line = vec![seq[0].0];
-        for q in 0..n {
-            if q > 0 && jump(seq[q - 1].1, seq[q].0) {
-                lines.push(std::mem::take(&mut line));
-                line.push(seq[q].0);
-            }
-            line.push(seq[q].1);
-        }
-        lines.push(line);
+        split_at_wrap(&steps, open_chain, &mut lines);
     }
     lines
+}
+
+/// Appends the polylines of one chain of `steps` (open or a loop) to `lines`, split where
+/// consecutive steps do not meet (the theta wrap).
+fn split_at_wrap(steps: &[([f64; 2], [f64; 2])], open_chain: bool, lines: &mut Vec<Vec<[f64; 2]>>) {
+    let jump =
+        |a: [f64; 2], b: [f64; 2]| (a[1] - b[1]).abs() > 1e-12 || (a[0] - b[0]).abs() > 1e-12;
+    let n = steps.len();
+    let breaks: Vec<usize> = (1..n)
+        .filter(|&q| jump(steps[q - 1].1, steps[q].0))
+        .collect();
+    let loop_jump = !open_chain && jump(steps[n - 1].1, steps[0].0);
+    // Rotate a loop that crosses the wrap so it starts at a break.
+    let rot = if open_chain || loop_jump || breaks.is_empty() {
+        0
+    } else {
+        breaks[0]
+    };
+    let seq: Vec<([f64; 2], [f64; 2])> = (0..n).map(|q| steps[(q + rot) % n]).collect();
+    let mut line = vec![seq[0].0];
+    for q in 0..n {
+        if q > 0 && jump(seq[q - 1].1, seq[q].0) {
+            lines.push(std::mem::take(&mut line));
+            line.push(seq[q].0);
+        }
+        line.push(seq[q].1);
+    }
+    lines.push(line);
 }
 
 /// Simplifies each polyline of an outline to within half a grid cell (Douglas-Peucker,
