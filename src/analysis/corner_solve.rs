@@ -386,6 +386,107 @@ fn trim(p: &mut Vec<Lin>, delta: f64) {
     }
 }
 
+/// Builds the candidate edges of the four fingers for the box of half-width `w` about
+/// (x, theta) into `sc.cands`; false where a finger has more than [`CAP`] of them.
+fn candidates_fit(ex: &ExactEvaluator, sc: &mut Scratch, x: f64, theta: f64, w: f64) -> bool {
+    let rad = ex.gripper.finger_radius();
+    let big_r = ex.tree.radius();
+    let (s0, c0) = theta.sin_cos();
+    let m = w + big_r * w / ex.rho;
+    let mut cost = Cost::default();
+    (0..4).all(|k| {
+        ex.tree.window(
+            s0,
+            c0,
+            x,
+            m,
+            ex.gripper.fingers()[k],
+            rad,
+            k >= 2,
+            CAP,
+            &mut sc.cands[k],
+            &mut cost,
+        )
+    })
+}
+
+/// The model at (x, theta) for a trust region of radius `delta`: each plate's pieces
+/// (trimmed) and the walls, into `sc`. False where a plate has no piece.
+fn build_model(ex: &ExactEvaluator, sc: &mut Scratch, x: f64, theta: f64, delta: f64) -> bool {
+    let rad = ex.gripper.finger_radius();
+    let (s, c) = theta.sin_cos();
+    for p in &mut sc.plates {
+        p.clear();
+    }
+    sc.walls.clear();
+    let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + 1.0 + ex.rho));
+    for k in 0..4 {
+        edges_at(ex, &sc.cands[k], k, x, s, c, rad, &mut sc.edges[k]);
+        if rad > 0.0 {
+            let ys = if k >= 2 { -1.0 } else { 1.0 };
+            let f = ex.gripper.fingers()[k];
+            let plate = &mut sc.plates[k / 2];
+            disc_pieces(&sc.edges[k], f, x, rad, ex.rho, ys, plate);
+        } else {
+            pieces(&sc.edges[k], &mut sc.plates[k / 2]);
+        }
+    }
+    for k in 0..4 {
+        let ys = if k >= 2 { -1.0 } else { 1.0 };
+        walls(
+            &sc.edges[k],
+            ex.gripper.fingers()[k],
+            rad,
+            x,
+            ys,
+            ex.rho,
+            delta,
+            eta,
+            &sc.plates[k / 2],
+            &mut sc.walls,
+        );
+    }
+    if sc.plates.iter().any(|p| p.is_empty()) {
+        return false;
+    }
+    for p in &mut sc.plates {
+        trim(p, delta);
+    }
+    true
+}
+
+/// The trial step d from u (G there g, the model's predicted decrease `pred`): taken where
+/// G is lower at its end and halfway (the region grown where the model was nearly right,
+/// so that a slide along a valley stays cheap), else the region shrunk to a quarter of the
+/// step. Returns the new (u, g, delta); `calls` counts the evaluations of G.
+fn try_step(
+    ex: &ExactEvaluator,
+    (u, g): ([f64; 2], f64),
+    d: [f64; 2],
+    pred: f64,
+    (delta, delta_max): (f64, f64),
+    calls: &mut usize,
+) -> ([f64; 2], f64, f64) {
+    let step = d[0].hypot(d[1]);
+    let q = [u[0] + d[0], u[1] + d[1]];
+    *calls += 1;
+    let lower = ex.g_below(q, g).filter(|_| {
+        *calls += 1;
+        ex.g([u[0] + 0.5 * d[0], u[1] + 0.5 * d[1]]) <= g
+    });
+    match lower {
+        Some(gq) => {
+            let delta = if g - gq >= 0.5 * pred {
+                delta.max(2.0 * step).min(delta_max.max(delta))
+            } else {
+                delta
+            };
+            (q, gq, delta)
+        }
+        None => (u, g, 0.25 * step),
+    }
+}
+
 /// From u0 (G(u0) = g0), the corner of G's pieces that the model leads to, with trust
 /// regions (16-gons about circles) starting at radius `delta`, grown to at most
 /// `delta_max` while the model predicts well (a slide along a valley or a cliff's foot:
@@ -412,7 +513,6 @@ pub fn solve(
         sc.built = None;
         let (mut u, mut g, mut delta) = (u0, g0, delta);
         let mut calls = 0;
-        let big_r = ex.tree.radius();
         // Giving up: nothing where no step was taken, else the lowest point reached.
         let stop = |u: [f64; 2], g: f64, calls: usize| {
             (u != u0).then_some(Solved {
@@ -433,24 +533,7 @@ pub fn solve(
             });
             if !inside {
                 let w = 2.0 * delta;
-                let (s0, c0) = theta.sin_cos();
-                let m = w + big_r * w / ex.rho;
-                let mut cost = Cost::default();
-                let fits = (0..4).all(|k| {
-                    ex.tree.window(
-                        s0,
-                        c0,
-                        x,
-                        m,
-                        ex.gripper.fingers()[k],
-                        rad,
-                        k >= 2,
-                        CAP,
-                        &mut sc.cands[k],
-                        &mut cost,
-                    )
-                });
-                if !fits {
+                if !candidates_fit(ex, sc, x, theta, w) {
                     // A disc on a finely faceted round outline rests within reach of
                     // many facets: a smaller region holds fewer.
                     if rad > 0.0 && delta > 64.0 * h_min {
@@ -462,43 +545,8 @@ pub fn solve(
                 }
                 sc.built = Some((x, theta, w));
             }
-            let (s, c) = theta.sin_cos();
-            for p in &mut sc.plates {
-                p.clear();
-            }
-            sc.walls.clear();
-            let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + 1.0 + ex.rho));
-            for k in 0..4 {
-                edges_at(ex, &sc.cands[k], k, x, s, c, rad, &mut sc.edges[k]);
-                if rad > 0.0 {
-                    let ys = if k >= 2 { -1.0 } else { 1.0 };
-                    let f = ex.gripper.fingers()[k];
-                    let plate = &mut sc.plates[k / 2];
-                    disc_pieces(&sc.edges[k], f, x, rad, ex.rho, ys, plate);
-                } else {
-                    pieces(&sc.edges[k], &mut sc.plates[k / 2]);
-                }
-            }
-            for k in 0..4 {
-                let ys = if k >= 2 { -1.0 } else { 1.0 };
-                walls(
-                    &sc.edges[k],
-                    ex.gripper.fingers()[k],
-                    rad,
-                    x,
-                    ys,
-                    ex.rho,
-                    delta,
-                    eta,
-                    &sc.plates[k / 2],
-                    &mut sc.walls,
-                );
-            }
-            if sc.plates.iter().any(|p| p.is_empty()) {
+            if !build_model(ex, sc, x, theta, delta) {
                 return stop(u, g, calls);
-            }
-            for p in &mut sc.plates {
-                trim(p, delta);
             }
             let (d, mv) = model_min(&sc.plates[0], &sc.plates[1], &sc.walls, delta);
             let m0: f64 = sc
@@ -526,24 +574,7 @@ pub fn solve(
                     calls,
                 });
             }
-            let q = [u[0] + d[0], u[1] + d[1]];
-            calls += 1;
-            let lower = ex.g_below(q, g).filter(|_| {
-                calls += 1;
-                ex.g([u[0] + 0.5 * d[0], u[1] + 0.5 * d[1]]) <= g
-            });
-            match lower {
-                Some(gq) => {
-                    u = q;
-                    // Grow the region when the model was nearly right, so that a slide
-                    // along a valley stays cheap.
-                    if g - gq >= 0.5 * pred {
-                        delta = delta.max(2.0 * step).min(delta_max.max(delta));
-                    }
-                    g = gq;
-                }
-                None => delta = 0.25 * step,
-            }
+            (u, g, delta) = try_step(ex, (u, g), d, pred, (delta, delta_max), &mut calls);
             if delta < h_min {
                 break;
             }
