@@ -249,6 +249,174 @@ pub struct World {
     opts: EngineOptions,
 }
 
+/// Where the squeeze starts: the part's y (centred between the plates, the model's y*),
+/// the pegs' ball radius and the point fingers' tip offset, and each plate's distance
+/// from the centre line (`opts.open_gap` D beyond touching, within the stroke).
+fn start_placement(
+    part: &Part,
+    gripper: &Gripper,
+    x: f64,
+    theta: f64,
+    opts: &EngineOptions,
+) -> (f64, f64, f64, f64) {
+    let d = part.diameter();
+    let ex = ExactEvaluator::new(part, gripper);
+    let (top, bot) = start_heights(&ex, x, theta);
+    // Centre the part between the plates (the model's y*); with both plates at equal
+    // speed they touch it together.
+    let y = if top.is_finite() && bot.is_finite() {
+        -(top + bot) / 2.0
+    } else {
+        0.0
+    };
+    let g0 = if top.is_finite() && bot.is_finite() {
+        top - bot
+    } else {
+        d
+    };
+    let r = gripper.finger_radius();
+    let (ball, tip_offset) = if r > 0.0 {
+        (r, 0.0)
+    } else {
+        let e = opts.point_radius * d;
+        (e, e)
+    };
+    let mut open = (g0 + opts.open_gap * d) / 2.0 + tip_offset;
+    let smax = gripper.stroke().max();
+    if smax.is_finite() {
+        open = open.min(smax / 2.0 + tip_offset);
+    }
+    (y, ball, tip_offset, open)
+}
+
+/// The engine's settings for a part of diameter `d`.
+fn configure(world: &mut PhysicsWorld, d: f64, opts: &EngineOptions) {
+    world.gravity = Vector::ZERO;
+    let ip = &mut world.integration_parameters;
+    ip.length_unit = d;
+    ip.dt = opts.dt;
+    ip.num_solver_iterations = opts.iterations;
+    // The engine's slop and corrective limits are fractions of length_unit; its game
+    // defaults (half a percent of the part) are far coarser than the check needs.
+    ip.normalized_allowed_linear_error = 1e-7;
+    ip.normalized_prediction_distance = 0.01;
+    // Recycled contacts would keep a stale manifold while the part slides along a
+    // peg; each step's contacts are recomputed.
+    ip.contact_recycling = false;
+    // Stiffer contacts than the engine's 30 Hz: at rest each contact is a spring
+    // compressed by its share of the push, so the pegs sink into the part by about
+    // push / frequency^2; the defaults keep that near 1e-5 D, a tenth of the tip
+    // balls' radius (BENCHMARKS.md has the settings tried).
+    ip.contact_softness.natural_frequency = opts.contact_hz;
+}
+
+/// The part's body (fixed for the static check) at pose (x, y, theta) and its collider.
+fn insert_part(
+    world: &mut PhysicsWorld,
+    part: &Part,
+    shape: &PartShape,
+    [x, y, theta]: [f64; 3],
+    fixed: bool,
+    opts: &EngineOptions,
+) -> (RigidBodyHandle, ColliderHandle) {
+    let part_body = if fixed {
+        RigidBodyBuilder::fixed()
+    } else {
+        RigidBodyBuilder::dynamic()
+    }
+    .translation(Vector::new(x, y))
+    .rotation(theta)
+    .linear_damping(PART_LIN_DAMPING)
+    .angular_damping(PART_ANG_DAMPING)
+    .can_sleep(false)
+    .ccd_enabled(opts.ccd);
+    let part_h = world.bodies.insert(part_body);
+    let area: f64 = part.area();
+    let part_col = ColliderBuilder::compound(shape.pieces.clone())
+        .density(PART_MASS / area)
+        .friction(0.0)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .restitution(0.0)
+        .collision_groups(InteractionGroups::new(
+            GROUP_PART,
+            GROUP_PEGS,
+            InteractionTestMode::And,
+        ));
+    let part_collider = world
+        .colliders
+        .insert_with_parent(part_col, part_h, &mut world.bodies);
+
+    (part_h, part_collider)
+}
+
+/// The pegs' size and the plates' start: ball radius, each plate's distance from the
+/// centre line, the part's diameter.
+#[derive(Clone, Copy)]
+struct Pegs {
+    ball: f64,
+    open: f64,
+    d: f64,
+}
+
+/// One plate (sign +1: the upper plate, its pegs reaching down to their tips; -1: the
+/// lower) with its pegs at `xs`, on a prismatic joint to the ground along y, pushed
+/// towards the part.
+fn insert_plate(
+    world: &mut PhysicsWorld,
+    ground: RigidBodyHandle,
+    sign: f64,
+    xs: [f64; 2],
+    pegs: Pegs,
+    opts: &EngineOptions,
+) -> RigidBodyHandle {
+    let Pegs { ball, open, d } = pegs;
+    // Shafts long enough that the part never reaches their far end (the plate).
+    let shaft = 2.0 * d;
+    let body = RigidBodyBuilder::dynamic()
+        .translation(Vector::new(0.0, sign * open))
+        .linear_damping(PLATE_DAMPING)
+        // The joint alone is a soft constraint: a sharp corner pressing a shaft
+        // sideways moved a plate by a fifth of D. Locking x and the turn on the
+        // body itself makes "only y" exact; the joint stays as the slide.
+        .enabled_translations(false, true)
+        .lock_rotations()
+        .can_sleep(false)
+        .ccd_enabled(opts.ccd);
+    let h = world.bodies.insert(body);
+    let groups = InteractionGroups::new(GROUP_PEGS, GROUP_PART, InteractionTestMode::And);
+    let n_col = 4.0;
+    for &fx in &xs {
+        let tip = ColliderBuilder::ball(ball)
+            .translation(Vector::new(fx, 0.0))
+            .friction(0.0)
+            .restitution(0.0)
+            .mass(PLATE_MASS / n_col)
+            .collision_groups(groups);
+        world
+            .colliders
+            .insert_with_parent(tip, h, &mut world.bodies);
+        let sh = ColliderBuilder::cuboid(ball, shaft / 2.0)
+            .translation(Vector::new(fx, sign * shaft / 2.0))
+            .friction(0.0)
+            .restitution(0.0)
+            .mass(PLATE_MASS / n_col)
+            .collision_groups(groups);
+        world.colliders.insert_with_parent(sh, h, &mut world.bodies);
+    }
+    // Only y motion: a prismatic joint to the ground along y through the plate's
+    // own origin.
+    let joint = PrismaticJointBuilder::new(Vector::Y)
+        .local_anchor1(Vector::new(0.0, sign * open))
+        .local_anchor2(Vector::ZERO)
+        // The plates may pass each other (that is an escape), but not fly off.
+        .limits([-(open + 2.0 * d), 2.0 * d]);
+    world.impulse_joints.insert(ground, h, joint, true);
+    if let Some(b) = world.bodies.get_mut(h) {
+        b.add_force(Vector::new(0.0, -sign * opts.push * d), true);
+    }
+    h
+}
+
 const GROUP_PART: Group = Group::GROUP_1;
 const GROUP_PEGS: Group = Group::GROUP_2;
 
@@ -265,131 +433,16 @@ impl World {
         opts: &EngineOptions,
     ) -> World {
         let d = part.diameter();
-        let ex = ExactEvaluator::new(part, gripper);
-        let (top, bot) = start_heights(&ex, x, theta);
-        // Centre the part between the plates (the model's y*); with both plates at equal
-        // speed they touch it together.
-        let y = if top.is_finite() && bot.is_finite() {
-            -(top + bot) / 2.0
-        } else {
-            0.0
-        };
-        let g0 = if top.is_finite() && bot.is_finite() {
-            top - bot
-        } else {
-            d
-        };
-        let r = gripper.finger_radius();
-        let (ball, tip_offset) = if r > 0.0 {
-            (r, 0.0)
-        } else {
-            let e = opts.point_radius * d;
-            (e, e)
-        };
-        let mut open = (g0 + opts.open_gap * d) / 2.0 + tip_offset;
-        let smax = gripper.stroke().max();
-        if smax.is_finite() {
-            open = open.min(smax / 2.0 + tip_offset);
-        }
-
+        let (y, ball, tip_offset, open) = start_placement(part, gripper, x, theta, opts);
         let mut world = PhysicsWorld::new();
-        world.gravity = Vector::ZERO;
-        let ip = &mut world.integration_parameters;
-        ip.length_unit = d;
-        ip.dt = opts.dt;
-        ip.num_solver_iterations = opts.iterations;
-        // The engine's slop and corrective limits are fractions of length_unit; its game
-        // defaults (half a percent of the part) are far coarser than the check needs.
-        ip.normalized_allowed_linear_error = 1e-7;
-        ip.normalized_prediction_distance = 0.01;
-        // Recycled contacts would keep a stale manifold while the part slides along a
-        // peg; each step's contacts are recomputed.
-        ip.contact_recycling = false;
-        // Stiffer contacts than the engine's 30 Hz: at rest each contact is a spring
-        // compressed by its share of the push, so the pegs sink into the part by about
-        // push / frequency^2; the defaults keep that near 1e-5 D, a tenth of the tip
-        // balls' radius (BENCHMARKS.md has the settings tried).
-        ip.contact_softness.natural_frequency = opts.contact_hz;
-
+        configure(&mut world, d, opts);
         let ground = world.bodies.insert(RigidBodyBuilder::fixed());
-        let part_body = if fixed {
-            RigidBodyBuilder::fixed()
-        } else {
-            RigidBodyBuilder::dynamic()
-        }
-        .translation(Vector::new(x, y))
-        .rotation(theta)
-        .linear_damping(PART_LIN_DAMPING)
-        .angular_damping(PART_ANG_DAMPING)
-        .can_sleep(false)
-        .ccd_enabled(opts.ccd);
-        let part_h = world.bodies.insert(part_body);
-        let area: f64 = part.area();
-        let part_col = ColliderBuilder::compound(shape.pieces.clone())
-            .density(PART_MASS / area)
-            .friction(0.0)
-            .friction_combine_rule(CoefficientCombineRule::Min)
-            .restitution(0.0)
-            .collision_groups(InteractionGroups::new(
-                GROUP_PART,
-                GROUP_PEGS,
-                InteractionTestMode::And,
-            ));
-        let part_collider = world
-            .colliders
-            .insert_with_parent(part_col, part_h, &mut world.bodies);
-
+        let (part_h, part_collider) =
+            insert_part(&mut world, part, shape, [x, y, theta], fixed, opts);
         let f = gripper.fingers();
-        // Shafts long enough that the part never reaches their far end (the plate).
-        let shaft = 2.0 * d;
-        let mut plate = |sign: f64, xs: [f64; 2]| {
-            // sign +1: the upper plate (pegs reach down to their tips), -1: the lower.
-            let body = RigidBodyBuilder::dynamic()
-                .translation(Vector::new(0.0, sign * open))
-                .linear_damping(PLATE_DAMPING)
-                // The joint alone is a soft constraint: a sharp corner pressing a shaft
-                // sideways moved a plate by a fifth of D. Locking x and the turn on the
-                // body itself makes "only y" exact; the joint stays as the slide.
-                .enabled_translations(false, true)
-                .lock_rotations()
-                .can_sleep(false)
-                .ccd_enabled(opts.ccd);
-            let h = world.bodies.insert(body);
-            let groups = InteractionGroups::new(GROUP_PEGS, GROUP_PART, InteractionTestMode::And);
-            let n_col = 4.0;
-            for &fx in &xs {
-                let tip = ColliderBuilder::ball(ball)
-                    .translation(Vector::new(fx, 0.0))
-                    .friction(0.0)
-                    .restitution(0.0)
-                    .mass(PLATE_MASS / n_col)
-                    .collision_groups(groups);
-                world
-                    .colliders
-                    .insert_with_parent(tip, h, &mut world.bodies);
-                let sh = ColliderBuilder::cuboid(ball, shaft / 2.0)
-                    .translation(Vector::new(fx, sign * shaft / 2.0))
-                    .friction(0.0)
-                    .restitution(0.0)
-                    .mass(PLATE_MASS / n_col)
-                    .collision_groups(groups);
-                world.colliders.insert_with_parent(sh, h, &mut world.bodies);
-            }
-            // Only y motion: a prismatic joint to the ground along y through the plate's
-            // own origin.
-            let joint = PrismaticJointBuilder::new(Vector::Y)
-                .local_anchor1(Vector::new(0.0, sign * open))
-                .local_anchor2(Vector::ZERO)
-                // The plates may pass each other (that is an escape), but not fly off.
-                .limits([-(open + 2.0 * d), 2.0 * d]);
-            world.impulse_joints.insert(ground, h, joint, true);
-            if let Some(b) = world.bodies.get_mut(h) {
-                b.add_force(Vector::new(0.0, -sign * opts.push * d), true);
-            }
-            h
-        };
-        let upper = plate(1.0, [f[0], f[1]]);
-        let lower = plate(-1.0, [f[2], f[3]]);
+        let pegs = Pegs { ball, open, d };
+        let upper = insert_plate(&mut world, ground, 1.0, [f[0], f[1]], pegs, opts);
+        let lower = insert_plate(&mut world, ground, -1.0, [f[2], f[3]], pegs, opts);
         World {
             world,
             part: part_h,
