@@ -275,49 +275,11 @@ pub fn refine(ex: &ExactEvaluator, u0: [f64; 2], spacing: f64, opts: &BottomOpti
         // Anything lower nearby? First whether G rises by more than the flat tolerance all
         // round from 1e-8 rho out to the first radius: that answers the two inner rings
         // (G is above g - settle there), and says the end is a strict minimum.
-        let mut lower = None;
-        sharp = ex.switches.proofs()
-            && lower_bounds::proven_between(
-                ex,
-                u,
-                g + 3.0 * opts.flat_tol * ex.rho,
-                1e-8 * ex.rho,
-                opts.radii[0] * ex.rho,
-            );
-        for &r in &[1e-8, opts.radii[0], opts.radii[1], 1e-3] {
-            if sharp && r <= opts.radii[0] {
-                continue;
-            }
-            // A ring finds something lower only at a point below g - settle: where G is
-            // proven at least that all round, the ring would come back empty.
-            let rr = r * ex.rho;
-            if ex.switches.proofs() && lower_bounds::proven_between(ex, u, g - settle, rr, rr) {
-                continue;
-            }
-            let (s, p) = ring(ex, u, g, rr, opts.directions);
-            if s < 0.0 && ex.g(p) < g - settle {
-                lower = Some(p);
-                break;
-            }
-        }
+        let lower;
+        (lower, sharp) = lower_nearby(ex, u, g, settle, opts);
         match lower {
             Some(p) => {
-                // The ring found the way down a valley too narrow for the pattern: follow
-                // that direction with doubling steps while G keeps falling.
-                let d = [p[0] - u[0], p[1] - u[1]];
-                let mut best = (ex.g(p), p);
-                let mut t = 2.0;
-                while t < 1e9 {
-                    let q = add(u, d, t);
-                    let gq = ex.g(q);
-                    let mid = add(u, d, 0.5 * (t + t / 2.0));
-                    if gq < best.0 && ex.g(mid) <= best.0 {
-                        best = (gq, q);
-                        t *= 2.0;
-                    } else {
-                        break;
-                    }
-                }
+                let best = follow_ring(ex, u, p);
                 u = best.1;
                 g = best.0;
                 anchor = None;
@@ -337,6 +299,67 @@ pub fn refine(ex: &ExactEvaluator, u0: [f64; 2], spacing: f64, opts: &BottomOpti
         converged,
         sharp: sharp && converged,
     }
+}
+
+/// Anything lower nearby? First whether G rises by more than the flat tolerance all
+/// round from 1e-8 rho out to the first radius: that answers the two inner rings (G is
+/// above g - settle there), and says the end is a strict minimum (the second value). Then
+/// the rings of [`BottomOptions::radii`] and 1e-3 rho; the first point of one below
+/// g - settle is the first value.
+fn lower_nearby(
+    ex: &ExactEvaluator,
+    u: [f64; 2],
+    g: f64,
+    settle: f64,
+    opts: &BottomOptions,
+) -> (Option<[f64; 2]>, bool) {
+    let mut lower = None;
+    let sharp = ex.switches.proofs()
+        && lower_bounds::proven_between(
+            ex,
+            u,
+            g + 3.0 * opts.flat_tol * ex.rho,
+            1e-8 * ex.rho,
+            opts.radii[0] * ex.rho,
+        );
+    for &r in &[1e-8, opts.radii[0], opts.radii[1], 1e-3] {
+        if sharp && r <= opts.radii[0] {
+            continue;
+        }
+        // A ring finds something lower only at a point below g - settle: where G is
+        // proven at least that all round, the ring would come back empty.
+        let rr = r * ex.rho;
+        if ex.switches.proofs() && lower_bounds::proven_between(ex, u, g - settle, rr, rr) {
+            continue;
+        }
+        let (s, p) = ring(ex, u, g, rr, opts.directions);
+        if s < 0.0 && ex.g(p) < g - settle {
+            lower = Some(p);
+            break;
+        }
+    }
+    (lower, sharp)
+}
+
+/// The ring found the way down a valley too narrow for the pattern (towards p from u):
+/// follows that direction with doubling steps while G keeps falling. Returns G at the
+/// end and the end.
+fn follow_ring(ex: &ExactEvaluator, u: [f64; 2], p: [f64; 2]) -> (f64, [f64; 2]) {
+    let d = [p[0] - u[0], p[1] - u[1]];
+    let mut best = (ex.g(p), p);
+    let mut t = 2.0;
+    while t < 1e9 {
+        let q = add(u, d, t);
+        let gq = ex.g(q);
+        let mid = add(u, d, 0.5 * (t + t / 2.0));
+        if gq < best.0 && ex.g(mid) <= best.0 {
+            best = (gq, q);
+            t *= 2.0;
+        } else {
+            break;
+        }
+    }
+    best
 }
 
 /// Rounds in a row ending in a snap to a cliff's foot after which [`refine`] slides along
