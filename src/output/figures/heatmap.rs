@@ -142,35 +142,7 @@ impl Figure for Heatmap<'_> {
         } else {
             (pw as usize, ph as usize)
         };
-        let red = Reduced::new(s, mx, mt);
-        let (dx, dt) = (s.axes.dx(), deg(s.axes.dtheta()));
-        let mut rects: Vec<(f64, f64, f64, f64, RGBColor)> = Vec::new();
-        for b in 0..red.rows() {
-            let (j0, j1) = red.row_pos(b);
-            let t0 = deg(s.axes.theta(j0)) - 0.5 * dt;
-            let t1 = deg(s.axes.theta(j1)) + 0.5 * dt;
-            let mut a = 0;
-            while a < red.cols() {
-                let c = cell_colour(red.get(a, b), range);
-                let mut e = a + 1;
-                while e < red.cols() && cell_colour(red.get(e, b), range) == c {
-                    e += 1;
-                }
-                let x0 = s.axes.x(red.col_cells(a).0) - 0.5 * dx;
-                let x1 = s.axes.x(red.col_cells(e - 1).1) + 0.5 * dx;
-                // theta is periodic: what hangs below -180 is drawn at the top.
-                if t0 < -180.0 {
-                    rects.push((x0, x1, -180.0, t1.min(180.0), c));
-                    rects.push((x0, x1, t0 + 360.0, 180.0, c));
-                } else if t1 > 180.0 {
-                    rects.push((x0, x1, t0, 180.0, c));
-                    rects.push((x0, x1, -180.0, t1 - 360.0, c));
-                } else {
-                    rects.push((x0, x1, t0, t1, c));
-                }
-                a = e;
-            }
-        }
+        let rects = cell_rects(&Reduced::new(s, mx, mt), s, range);
         chart
             .draw_series(
                 rects
@@ -204,9 +176,70 @@ impl Figure for Heatmap<'_> {
                     .map_err(de)?;
             }
         }
-        // Minima with their labels (drawn on the root in absolute pixels; a label goes
-        // on the side of its marker that has room in the plot).
-        let area = chart.plotting_area();
+        // Minima with their labels (drawn on the root in absolute pixels).
+        self.minima(root, chart.plotting_area())?;
+
+        // The colour bar and the legend beside the plot.
+        let (_, sh) = side.dim_in_pixel();
+        let (bar, key) = side.split_vertically(sh * 66 / 100);
+        colour_bar(&bar, range, self.units, 14, 0)?;
+        let key = key.margin(24, 0, 0, 0);
+        legend(
+            &key,
+            s.escape_cells() > 0,
+            self.overlay.curves.iter().any(|c| c.len() >= 2),
+            !self.overlay.minima.is_empty(),
+        )?;
+        Ok(())
+    }
+}
+
+/// The cells of `red` as rectangles in data coordinates (x0, x1, theta0, theta1 in
+/// degrees, colour), equal neighbours in a row merged, split at the theta wrap.
+fn cell_rects(
+    red: &Reduced,
+    s: &Surface,
+    range: (f64, f64),
+) -> Vec<(f64, f64, f64, f64, RGBColor)> {
+    let (dx, dt) = (s.axes.dx(), deg(s.axes.dtheta()));
+    let mut rects: Vec<(f64, f64, f64, f64, RGBColor)> = Vec::new();
+    for b in 0..red.rows() {
+        let (j0, j1) = red.row_pos(b);
+        let t0 = deg(s.axes.theta(j0)) - 0.5 * dt;
+        let t1 = deg(s.axes.theta(j1)) + 0.5 * dt;
+        let mut a = 0;
+        while a < red.cols() {
+            let c = cell_colour(red.get(a, b), range);
+            let mut e = a + 1;
+            while e < red.cols() && cell_colour(red.get(e, b), range) == c {
+                e += 1;
+            }
+            let x0 = s.axes.x(red.col_cells(a).0) - 0.5 * dx;
+            let x1 = s.axes.x(red.col_cells(e - 1).1) + 0.5 * dx;
+            // theta is periodic: what hangs below -180 is drawn at the top.
+            if t0 < -180.0 {
+                rects.push((x0, x1, -180.0, t1.min(180.0), c));
+                rects.push((x0, x1, t0 + 360.0, 180.0, c));
+            } else if t1 > 180.0 {
+                rects.push((x0, x1, t0, 180.0, c));
+                rects.push((x0, x1, -180.0, t1 - 360.0, c));
+            } else {
+                rects.push((x0, x1, t0, t1, c));
+            }
+            a = e;
+        }
+    }
+    rects
+}
+
+impl Heatmap<'_> {
+    /// The minima's markers and labels, drawn on the root in absolute pixels; a label
+    /// goes on the side of its marker that has room in the plot.
+    fn minima<DB: DrawingBackend, CT: CoordTranslate<From = (f64, f64)>>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+        area: &DrawingArea<DB, CT>,
+    ) -> DrawResult {
         let (rx, ry) = area.get_pixel_range();
         let label_style = TextStyle::from((FAMILY, LEGEND_PT).into_font()).color(&BLACK);
         for (k, &(x, t)) in self.overlay.minima.iter().enumerate() {
@@ -238,17 +271,6 @@ impl Figure for Heatmap<'_> {
             }
         }
 
-        // The colour bar and the legend beside the plot.
-        let (_, sh) = side.dim_in_pixel();
-        let (bar, key) = side.split_vertically(sh * 66 / 100);
-        colour_bar(&bar, range, self.units, 14, 0)?;
-        let key = key.margin(24, 0, 0, 0);
-        legend(
-            &key,
-            s.escape_cells() > 0,
-            self.overlay.curves.iter().any(|c| c.len() >= 2),
-            !self.overlay.minima.is_empty(),
-        )?;
         Ok(())
     }
 }
