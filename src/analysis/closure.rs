@@ -229,7 +229,6 @@ fn disc_contacts(poly: &[[f64; 2]], c: [f64; 2], r: f64, tol: f64, finger: usize
 /// sits on its slip-off line), and closure must hold for every choice.
 pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) -> Vec<Contact> {
     let poly = reference::place(part, x, theta);
-    let n = poly.len();
     let h = reference::finger_heights(part, gripper, x, theta);
     let upper = h[0].max(h[1]);
     let lower = h[2].min(h[3]);
@@ -245,123 +244,142 @@ pub fn contacts(part: &Part, gripper: &Gripper, x: f64, theta: f64, tol: f64) ->
         let c = [f, plate];
         // Direction from the tip back along the shaft: +y for the upper plate.
         let up = if is_upper { 1.0 } else { -1.0 };
-        let mut tip: Option<Contact> = None;
         if r > 0.0 {
             out.extend(disc_contacts(&poly, c, r, tol, k + 1));
-        } else if let Some(v) =
-            (0..n).find(|&v| !far(poly[v], poly[v], c, tol) && dist(poly[v], c) <= tol)
-        {
-            let prev = poly[(v + n - 1) % n];
-            let next = poly[(v + 1) % n];
-            let (d1, d2) = edges_at(&poly, v);
-            let convex = cross(d1, d2) > 0.0;
-            let (kind, normals) = if convex {
-                vertex_alternatives(prev, poly[v], next, [0.0, -up])
-            } else {
-                (
-                    ContactKind::ReflexVertex,
-                    vec![outward(prev, poly[v]), outward(poly[v], next)],
-                )
-            };
-            tip = Some(Contact {
-                finger: k + 1,
-                kind,
-                points: vec![poly[v]],
-                normals,
-                feature: v,
-            });
         } else {
-            let mut best = (f64::INFINITY, 0);
-            for e in 0..n {
-                let (a, b) = (poly[e], poly[(e + 1) % n]);
-                // An edge farther than the tolerance cannot hold the contact (nor come
-                // nearest when one is within it): skipped without its distance.
-                if far(a, b, c, tol) {
-                    continue;
-                }
-                let d = dist(closest_on_segment(c, a, b), c);
-                if d < best.0 {
-                    best = (d, e);
-                }
-            }
-            if best.0 <= tol {
-                let e = best.1;
-                let nrm = outward(poly[e], poly[(e + 1) % n]);
-                // An edge along the finger's line passing the tip: the part leans on the
-                // peg from the side there.
-                let kind = if nrm[1].abs() <= 1e-9 {
-                    ContactKind::Shaft
-                } else {
-                    ContactKind::Edge
-                };
-                tip = Some(Contact {
-                    finger: k + 1,
-                    kind,
-                    points: vec![c],
-                    normals: vec![if kind == ContactKind::Shaft {
-                        [nrm[0].signum(), 0.0]
-                    } else {
-                        nrm
-                    }],
-                    feature: e,
-                });
-            }
+            out.extend(point_tip(&poly, c, up, tol, k + 1));
         }
-        // The shaft: vertices on the line (the strip's edges for a disc) beyond the tip.
-        let mut shaft_points: Vec<[f64; 2]> = Vec::new();
-        let mut shaft_normals: Vec<[f64; 2]> = Vec::new();
-        let mut shaft_feature = 0;
-        let sides: &[f64] = if r > 0.0 { &[-1.0, 1.0] } else { &[0.0] };
-        for &side in sides {
-            let s = f + side * r;
-            for v in 0..n {
-                let p = poly[v];
-                if (p[0] - s).abs() > tol || up * (p[1] - plate) <= tol {
-                    continue;
-                }
-                let prev = poly[(v + n - 1) % n];
-                let next = poly[(v + 1) % n];
-                let (d1, d2) = edges_at(&poly, v);
-                let convex = cross(d1, d2) > 0.0;
-                if !convex {
-                    continue;
-                }
-                // Which side of the line the part lies on: both neighbours there (one may
-                // lie on the line: an edge along it).
-                let (a, b) = (prev[0] - s, next[0] - s);
-                let dir = if a >= -tol && b >= -tol && (a > tol || b > tol) {
-                    1.0
-                } else if a <= tol && b <= tol && (a < -tol || b < -tol) {
-                    -1.0
-                } else {
-                    continue;
-                };
-                // A disc's strip: the part must lie outside it.
-                if r > 0.0 && dir != side {
-                    continue;
-                }
-                if shaft_points.is_empty() {
-                    shaft_feature = v;
-                }
-                shaft_points.push(p);
-                // The part's outward normal there points at the shaft.
-                shaft_normals.push([-dir, 0.0]);
-            }
-        }
-        if let Some(t) = tip {
-            out.push(t);
-        }
-        if !shaft_points.is_empty() {
-            out.push(Contact {
-                finger: k + 1,
-                kind: ContactKind::Shaft,
-                points: shaft_points,
-                normals: shaft_normals,
-                feature: shaft_feature,
-            });
-        }
+        out.extend(shaft_contact(&poly, c, r, up, tol, k + 1));
     }
     out
+}
+
+/// The contact of a point finger's tip at `c` (its direction back along the shaft `up`:
+/// +1 for the upper plate): on a vertex within `tol` (convex: the alternatives of
+/// [`vertex_alternatives`]; reflex: both edge normals), else on the nearest edge within
+/// `tol` (a shaft contact where the edge runs along the finger's line).
+fn point_tip(poly: &[[f64; 2]], c: [f64; 2], up: f64, tol: f64, finger: usize) -> Option<Contact> {
+    let n = poly.len();
+    if let Some(v) = (0..n).find(|&v| !far(poly[v], poly[v], c, tol) && dist(poly[v], c) <= tol) {
+        let prev = poly[(v + n - 1) % n];
+        let next = poly[(v + 1) % n];
+        let (d1, d2) = edges_at(poly, v);
+        let convex = cross(d1, d2) > 0.0;
+        let (kind, normals) = if convex {
+            vertex_alternatives(prev, poly[v], next, [0.0, -up])
+        } else {
+            (
+                ContactKind::ReflexVertex,
+                vec![outward(prev, poly[v]), outward(poly[v], next)],
+            )
+        };
+        return Some(Contact {
+            finger,
+            kind,
+            points: vec![poly[v]],
+            normals,
+            feature: v,
+        });
+    }
+    let mut best = (f64::INFINITY, 0);
+    for e in 0..n {
+        let (a, b) = (poly[e], poly[(e + 1) % n]);
+        // An edge farther than the tolerance cannot hold the contact (nor come
+        // nearest when one is within it): skipped without its distance.
+        if far(a, b, c, tol) {
+            continue;
+        }
+        let d = dist(closest_on_segment(c, a, b), c);
+        if d < best.0 {
+            best = (d, e);
+        }
+    }
+    if best.0 <= tol {
+        let e = best.1;
+        let nrm = outward(poly[e], poly[(e + 1) % n]);
+        // An edge along the finger's line passing the tip: the part leans on the
+        // peg from the side there.
+        let kind = if nrm[1].abs() <= 1e-9 {
+            ContactKind::Shaft
+        } else {
+            ContactKind::Edge
+        };
+        return Some(Contact {
+            finger,
+            kind,
+            points: vec![c],
+            normals: vec![if kind == ContactKind::Shaft {
+                [nrm[0].signum(), 0.0]
+            } else {
+                nrm
+            }],
+            feature: e,
+        });
+    }
+    None
+}
+
+/// The shaft of a finger at `c` (tip point; a disc's strip of radius r about it): the
+/// convex vertices on the line (the strip's edges for a disc) beyond the tip with the part
+/// on one side, pushing horizontally; None where there are none.
+fn shaft_contact(
+    poly: &[[f64; 2]],
+    c: [f64; 2],
+    r: f64,
+    up: f64,
+    tol: f64,
+    finger: usize,
+) -> Option<Contact> {
+    let n = poly.len();
+    let (f, plate) = (c[0], c[1]);
+    // The shaft: vertices on the line (the strip's edges for a disc) beyond the tip.
+    let mut shaft_points: Vec<[f64; 2]> = Vec::new();
+    let mut shaft_normals: Vec<[f64; 2]> = Vec::new();
+    let mut shaft_feature = 0;
+    let sides: &[f64] = if r > 0.0 { &[-1.0, 1.0] } else { &[0.0] };
+    for &side in sides {
+        let s = f + side * r;
+        for v in 0..n {
+            let p = poly[v];
+            if (p[0] - s).abs() > tol || up * (p[1] - plate) <= tol {
+                continue;
+            }
+            let prev = poly[(v + n - 1) % n];
+            let next = poly[(v + 1) % n];
+            let (d1, d2) = edges_at(poly, v);
+            let convex = cross(d1, d2) > 0.0;
+            if !convex {
+                continue;
+            }
+            // Which side of the line the part lies on: both neighbours there (one may
+            // lie on the line: an edge along it).
+            let (a, b) = (prev[0] - s, next[0] - s);
+            let dir = if a >= -tol && b >= -tol && (a > tol || b > tol) {
+                1.0
+            } else if a <= tol && b <= tol && (a < -tol || b < -tol) {
+                -1.0
+            } else {
+                continue;
+            };
+            // A disc's strip: the part must lie outside it.
+            if r > 0.0 && dir != side {
+                continue;
+            }
+            if shaft_points.is_empty() {
+                shaft_feature = v;
+            }
+            shaft_points.push(p);
+            // The part's outward normal there points at the shaft.
+            shaft_normals.push([-dir, 0.0]);
+        }
+    }
+    (!shaft_points.is_empty()).then(|| Contact {
+        finger,
+        kind: ContactKind::Shaft,
+        points: shaft_points,
+        normals: shaft_normals,
+        feature: shaft_feature,
+    })
 }
 
 /// The alternative outward normals of a convex vertex `v` (neighbours `prev`, `next`,
