@@ -50,39 +50,7 @@ pub fn write(manifest: &Manifest, jobs: &[Job]) -> Result<()> {
             }
         }
     }
-    let mut csv = String::from("part,gripper,job,status,seconds");
-    for c in &cols {
-        csv.push(',');
-        csv.push_str(&csv_field(c));
-    }
-    csv.push_str(",error\n");
-    let num = |v: Option<&serde_json::Value>| match v {
-        Some(serde_json::Value::String(s)) => s.clone(),
-        Some(v) => v.to_string(),
-        None => String::new(),
-    };
-    for (job, (_, r)) in jobs.iter().zip(&rows) {
-        let (status, secs) = r
-            .as_ref()
-            .map(|r| (r.status.as_str(), format!("{:.3}", r.seconds)))
-            .unwrap_or(("pending", String::new()));
-        let _ = write!(
-            csv,
-            "{},{},{},{status},{secs}",
-            csv_field(&job.part_name),
-            csv_field(&job.gripper_name),
-            job.kind.name()
-        );
-        for c in &cols {
-            csv.push(',');
-            csv.push_str(&csv_field(&num(r.as_ref().and_then(|r| r.numbers.get(c)))));
-        }
-        csv.push(',');
-        csv.push_str(&csv_field(
-            r.as_ref().and_then(|r| r.error.as_deref()).unwrap_or(""),
-        ));
-        csv.push('\n');
-    }
+    let csv = summary_csv(jobs, &rows, &cols);
     let json: Vec<serde_json::Value> = jobs
         .iter()
         .zip(&rows)
@@ -99,6 +67,70 @@ pub fn write(manifest: &Manifest, jobs: &[Job]) -> Result<()> {
     let (done, failed) = (counts("done"), counts("failed"));
     let pending = rows.len() - done - failed;
 
+    let html = index_html(manifest, jobs, &rows, (done, failed, pending));
+
+    let out = &manifest.out;
+    write_atomic(&out.join("summary.csv"), |w| w.write_all(csv.as_bytes()))?;
+    write_atomic(&out.join("summary.json"), |w| {
+        serde_json::to_writer_pretty(
+            &mut *w,
+            &serde_json::json!({"jobs": json, "done": done, "failed": failed, "pending": pending}),
+        )
+        .map_err(std::io::Error::other)
+    })?;
+    write_atomic(&out.join("index.html"), |w| w.write_all(html.as_bytes()))?;
+    Ok(())
+}
+
+/// A number of a job's record as a table cell: a string as it is, anything else as JSON.
+fn num(v: Option<&serde_json::Value>) -> String {
+    match v {
+        Some(serde_json::Value::String(s)) => s.clone(),
+        Some(v) => v.to_string(),
+        None => String::new(),
+    }
+}
+
+/// summary.csv: a row per job, a column per number any job reported.
+fn summary_csv(jobs: &[Job], rows: &[(String, Option<JobRecord>)], cols: &[String]) -> String {
+    let mut csv = String::from("part,gripper,job,status,seconds");
+    for c in cols {
+        csv.push(',');
+        csv.push_str(&csv_field(c));
+    }
+    csv.push_str(",error\n");
+    for (job, (_, r)) in jobs.iter().zip(rows) {
+        let (status, secs) = r
+            .as_ref()
+            .map(|r| (r.status.as_str(), format!("{:.3}", r.seconds)))
+            .unwrap_or(("pending", String::new()));
+        let _ = write!(
+            csv,
+            "{},{},{},{status},{secs}",
+            csv_field(&job.part_name),
+            csv_field(&job.gripper_name),
+            job.kind.name()
+        );
+        for c in cols {
+            csv.push(',');
+            csv.push_str(&csv_field(&num(r.as_ref().and_then(|r| r.numbers.get(c)))));
+        }
+        csv.push(',');
+        csv.push_str(&csv_field(
+            r.as_ref().and_then(|r| r.error.as_deref()).unwrap_or(""),
+        ));
+        csv.push('\n');
+    }
+    csv
+}
+
+/// index.html: a figure per job with its pictures and numbers, or why it failed.
+fn index_html(
+    manifest: &Manifest,
+    jobs: &[Job],
+    rows: &[(String, Option<JobRecord>)],
+    (done, failed, pending): (usize, usize, usize),
+) -> String {
     let mut html = String::new();
     let _ = write!(
         html,
@@ -106,7 +138,7 @@ pub fn write(manifest: &Manifest, jobs: &[Job]) -> Result<()> {
         esc(&manifest.path.display().to_string()),
         rows.len()
     );
-    for (job, (key, r)) in jobs.iter().zip(&rows) {
+    for (job, (key, r)) in jobs.iter().zip(rows) {
         let rel = job
             .dir
             .strip_prefix(&manifest.out)
@@ -151,16 +183,5 @@ pub fn write(manifest: &Manifest, jobs: &[Job]) -> Result<()> {
         html.push_str("</figcaption></figure>\n");
     }
     html.push_str("</div></body></html>\n");
-
-    let out = &manifest.out;
-    write_atomic(&out.join("summary.csv"), |w| w.write_all(csv.as_bytes()))?;
-    write_atomic(&out.join("summary.json"), |w| {
-        serde_json::to_writer_pretty(
-            &mut *w,
-            &serde_json::json!({"jobs": json, "done": done, "failed": failed, "pending": pending}),
-        )
-        .map_err(std::io::Error::other)
-    })?;
-    write_atomic(&out.join("index.html"), |w| w.write_all(html.as_bytes()))?;
-    Ok(())
+    html
 }
