@@ -30,7 +30,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::eval::gpu::{GpuOptions, GpuTiming};
+use crate::eval::gpu::{GpuEvaluator, GpuOptions, GpuTiming};
 use crate::eval::{Backend, Evaluator};
 use crate::model::{GridAxes, Gripper, Part};
 use crate::output::figures::{self, Series};
@@ -232,13 +232,7 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
             return Err(Error::Invalid(format!("bench size {n}: needs n >= 2")));
         }
     }
-    let reps = |cells: usize| {
-        if opts.quick || cells > 2048 * 2048 {
-            1
-        } else {
-            3
-        }
-    };
+    let reps = |cells: usize| reps_for(opts, cells);
     for &b in &backends {
         let ev = match Evaluator::open(b.into(), &opts.gpu) {
             Ok(ev) => ev,
@@ -259,7 +253,6 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
         }
         for n in sizes {
             let axes = bench_axes(&opts.part, &opts.gripper, n)?;
-            let cells = axes.cells() as f64;
             if !report.store_floor.iter().any(|f| f.nx == n) {
                 report
                     .store_floor
@@ -271,82 +264,118 @@ pub fn run(opts: &BenchOptions) -> Result<BenchReport> {
                 ));
                 continue;
             }
-            let Some(g) = ev.gpu() else {
-                // A host backend: no transfers, kernel = total. The CPU path is timed three
-                // times up to 4096^2 (a fresh output's page faults vary from run to run).
-                let fresh_reps = if b == Backend::Cpu && !opts.quick && n <= 4096 {
-                    3
-                } else {
-                    reps(axes.cells())
-                };
-                let mut fault = None;
-                let best = best_of(fresh_reps, || {
-                    if let Err(e) = ev.evaluate(&opts.part, &opts.gripper, &axes) {
-                        fault.get_or_insert(e);
-                    }
-                });
-                if let Some(e) = fault {
-                    return Err(e);
-                }
-                let reused = if b == Backend::Reference {
-                    None
-                } else {
-                    // Into the buffer of a surface just evaluated (its pages already
-                    // written), the best of at least three.
-                    let mut s = ev.evaluate(&opts.part, &opts.gripper, &axes)?.0;
-                    let t = best_of(reps(axes.cells()).max(3), || {
-                        if let Err(e) = ev.evaluate_into(&opts.part, &opts.gripper, &axes, &mut s) {
-                            fault.get_or_insert(e);
-                        }
-                    });
-                    if let Some(e) = fault {
-                        return Err(e);
-                    }
-                    Some(t)
-                };
-                report.results.push(host_result(b, n, best, reused));
-                continue;
+            let result = match ev.gpu() {
+                Some(g) => time_gpu(g, &axes, opts, &mut report.notes)?,
+                None => time_host(&ev, b, &axes, opts)?,
             };
-            let mut best: Option<GpuTiming> = None;
-            for _ in 0..reps(axes.cells()) {
-                let (s, t) = g.evaluate(&opts.part, &opts.gripper, &axes)?;
-                drop(s);
-                if best.is_none_or(|b| t.total_s < b.total_s) {
-                    best = Some(t);
-                }
-            }
-            let t = best.unwrap();
-            let mut s = g.evaluate(&opts.part, &opts.gripper, &axes)?.0;
-            let mut reused_s = f64::INFINITY;
-            for _ in 0..reps(axes.cells()).max(3) {
-                reused_s = reused_s.min(
-                    g.evaluate_into(&opts.part, &opts.gripper, &axes, &mut s)?
-                        .total_s,
-                );
-            }
-            drop(s);
-            if !t.kernel_from_timestamps
-                && !report.notes.iter().any(|n| n.starts_with("gpu kernel"))
-            {
-                report.notes.push(
-                    "gpu kernel_s is submit-to-done wall time (no timestamp queries on this adapter)".into(),
-                );
-            }
-            report.results.push(BenchResult {
-                backend: Backend::Gpu,
-                adapter: Some(g.info().name.clone()),
-                nx: n,
-                ntheta: n,
-                points_per_s: cells / t.total_s,
-                kernel_s: t.kernel_s,
-                transfer_s: t.upload_s + t.readback_s,
-                total_s: t.total_s,
-                reused_points_per_s: Some(cells / reused_s),
-                reused_s: Some(reused_s),
-            });
+            report.results.push(result);
         }
     }
     Ok(report)
+}
+
+/// Timings repeated per grid: one in a quick run and above 2048^2 cells, else three.
+fn reps_for(opts: &BenchOptions, cells: usize) -> usize {
+    if opts.quick || cells > 2048 * 2048 {
+        1
+    } else {
+        3
+    }
+}
+
+/// A host backend's timing on `axes`: no transfers, kernel = total.
+fn time_host(
+    ev: &Evaluator,
+    b: Backend,
+    axes: &GridAxes,
+    opts: &BenchOptions,
+) -> Result<BenchResult> {
+    let n = axes.nx();
+    let reps = |cells: usize| reps_for(opts, cells);
+    let axes = *axes;
+    // The CPU path is timed three
+    // times up to 4096^2 (a fresh output's page faults vary from run to run).
+    let fresh_reps = if b == Backend::Cpu && !opts.quick && n <= 4096 {
+        3
+    } else {
+        reps(axes.cells())
+    };
+    let mut fault = None;
+    let best = best_of(fresh_reps, || {
+        if let Err(e) = ev.evaluate(&opts.part, &opts.gripper, &axes) {
+            fault.get_or_insert(e);
+        }
+    });
+    if let Some(e) = fault {
+        return Err(e);
+    }
+    let reused = if b == Backend::Reference {
+        None
+    } else {
+        // Into the buffer of a surface just evaluated (its pages already
+        // written), the best of at least three.
+        let mut s = ev.evaluate(&opts.part, &opts.gripper, &axes)?.0;
+        let t = best_of(reps(axes.cells()).max(3), || {
+            if let Err(e) = ev.evaluate_into(&opts.part, &opts.gripper, &axes, &mut s) {
+                fault.get_or_insert(e);
+            }
+        });
+        if let Some(e) = fault {
+            return Err(e);
+        }
+        Some(t)
+    };
+    Ok(host_result(b, n, best, reused))
+}
+
+/// The GPU's timing on `axes`: the best total of fresh evaluations, and of evaluations
+/// into a surface already written; a note where the kernel time is wall time.
+fn time_gpu(
+    g: &GpuEvaluator,
+    axes: &GridAxes,
+    opts: &BenchOptions,
+    notes: &mut Vec<String>,
+) -> Result<BenchResult> {
+    let n = axes.nx();
+    let cells = axes.cells() as f64;
+    let reps = |cells: usize| reps_for(opts, cells);
+    let axes = *axes;
+    let mut best: Option<GpuTiming> = None;
+    for _ in 0..reps(axes.cells()) {
+        let (s, t) = g.evaluate(&opts.part, &opts.gripper, &axes)?;
+        drop(s);
+        if best.is_none_or(|b| t.total_s < b.total_s) {
+            best = Some(t);
+        }
+    }
+    let t = best.unwrap();
+    let mut s = g.evaluate(&opts.part, &opts.gripper, &axes)?.0;
+    let mut reused_s = f64::INFINITY;
+    for _ in 0..reps(axes.cells()).max(3) {
+        reused_s = reused_s.min(
+            g.evaluate_into(&opts.part, &opts.gripper, &axes, &mut s)?
+                .total_s,
+        );
+    }
+    drop(s);
+    if !t.kernel_from_timestamps && !notes.iter().any(|n| n.starts_with("gpu kernel")) {
+        notes.push(
+            "gpu kernel_s is submit-to-done wall time (no timestamp queries on this adapter)"
+                .into(),
+        );
+    }
+    Ok(BenchResult {
+        backend: Backend::Gpu,
+        adapter: Some(g.info().name.clone()),
+        nx: n,
+        ntheta: n,
+        points_per_s: cells / t.total_s,
+        kernel_s: t.kernel_s,
+        transfer_s: t.upload_s + t.readback_s,
+        total_s: t.total_s,
+        reused_points_per_s: Some(cells / reused_s),
+        reused_s: Some(reused_s),
+    })
 }
 
 fn si(v: f64) -> String {
