@@ -442,11 +442,45 @@ fn shell(ex: &ExactEvaluator, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mu
         finger_pieces(ex, &fr, k, &mut sc.cands, &mut sc.lines, &mut sc.pieces);
     }
     let sq = Poly::square(r2);
-    // Drop pieces never valid on the square; collect the half-planes that cut it, each
-    // kept piece noting (a bit per cut) the cuts on whose holding side it is valid.
+    let Some((cuts, kept)) = kept_pieces(&sc.pieces, &sq) else {
+        return false;
+    };
+    if !kept.iter().any(|p| p.0.plate == 0) || !kept.iter().any(|p| p.0.plate == 1) {
+        return false;
+    }
+    let inner = r1 * (1.0 - 1e-9);
+    let outer = r2 * (1.0 + 1e-9);
+    let Some(cells) = cells_of(sq, &cuts, fr.rs, inner, outer) else {
+        return false;
+    };
+    let mut up: Vec<&Piece> = Vec::new();
+    let mut low: Vec<&Piece> = Vec::new();
+    for (c, holds) in &cells {
+        up.clear();
+        low.clear();
+        for (p, need) in &kept {
+            if holds & need == *need {
+                if p.plate == 0 {
+                    up.push(p);
+                } else {
+                    low.push(p);
+                }
+            }
+        }
+        if !cell_proven(c, &mut up, &mut low, level, fr.rs, inner) {
+            return false;
+        }
+    }
+    true
+}
+
+/// Drops the pieces never valid on the square `sq` and collects the half-planes that cut
+/// it, each kept piece noting (a bit per cut) the cuts on whose holding side it is valid.
+/// None where there are more than [`MAX_LINES`] cuts.
+fn kept_pieces(pieces: &[Piece], sq: &Poly) -> Option<(Vec<Half>, Vec<(Piece, u32)>)> {
     let mut cuts: Vec<Half> = Vec::new();
-    let mut kept: Vec<(Piece, u32)> = Vec::with_capacity(sc.pieces.len());
-    for p in &sc.pieces {
+    let mut kept: Vec<(Piece, u32)> = Vec::with_capacity(pieces.len());
+    for p in pieces {
         let ranges = [sq.range(&p.valid[0]), sq.range(&p.valid[1])];
         if ranges.iter().any(|r| r.0 > 0.0) {
             continue;
@@ -455,7 +489,7 @@ fn shell(ex: &ExactEvaluator, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mu
         for (h, r) in p.valid.iter().zip(ranges) {
             if r.1 > 0.0 {
                 if cuts.len() == MAX_LINES {
-                    return false;
+                    return None;
                 }
                 need |= 1 << cuts.len();
                 cuts.push(*h);
@@ -463,22 +497,22 @@ fn shell(ex: &ExactEvaluator, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mu
         }
         kept.push((*p, need));
     }
-    if !kept.iter().any(|p| p.0.plate == 0) || !kept.iter().any(|p| p.0.plate == 1) {
-        return false;
-    }
-    // The cells: each cut splits the cells it crosses into the side where it holds (with a
-    // margin, so the bound is valid all over) and the rest (overlapping the first); each
-    // cell carries the cuts on whose holding side it lies, so a piece is valid on it when
-    // its cuts are among them (a test of bits, not of every vertex against every piece).
-    // A cell wholly inside the inner disc or wholly beyond the outer circle holds no pose
-    // to prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
-    // cells along the circle are kept, a few of the square's arrangement's many.
-    let inner = r1 * (1.0 - 1e-9);
-    let outer = r2 * (1.0 + 1e-9);
+    Some((cuts, kept))
+}
+
+/// The cells: each cut splits the cells it crosses into the side where it holds (with a
+/// margin, so the bound is valid all over) and the rest (overlapping the first); each
+/// cell carries the cuts on whose holding side it lies, so a piece is valid on it when
+/// its cuts are among them (a test of bits, not of every vertex against every piece).
+/// A cell wholly inside the inner disc or wholly beyond the outer circle holds no pose
+/// to prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
+/// cells along the circle are kept, a few of the square's arrangement's many. None where
+/// a clip overflows or the cells exceed [`MAX_CELLS`].
+fn cells_of(sq: Poly, cuts: &[Half], rs: f64, inner: f64, outer: f64) -> Option<Vec<(Poly, u32)>> {
     let mut cells = vec![(sq, 0u32)];
     for (k, h) in cuts.iter().enumerate() {
         let bit = 1u32 << k;
-        let eta = 64.0 * EPS * (h.k0.abs() + (h.k[0].abs() + h.k[1].abs()) * fr.rs) + 1e-300;
+        let eta = 64.0 * EPS * (h.k0.abs() + (h.k[0].abs() + h.k[1].abs()) * rs) + 1e-300;
         let mut next = Vec::with_capacity(cells.len() * 2);
         for &(c, holds) in &cells {
             let (lo, hi) = c.range(h);
@@ -498,66 +532,62 @@ fn shell(ex: &ExactEvaluator, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mu
                     Clip::Poly(p) if p.off_annulus(inner, outer) => {}
                     Clip::Poly(p) => next.push((p, m)),
                     Clip::Empty => {}
-                    Clip::Overflow => return false,
+                    Clip::Overflow => return None,
                 }
             }
         }
         cells = next;
         if cells.len() > MAX_CELLS {
-            return false;
+            return None;
         }
     }
+    Some(cells)
+}
+
+/// Whether G >= `level` on cell `c` outside the inner disc, by the pieces of each plate
+/// valid on it (`up`, `low`; the best few kept): the part of the cell where some pair's
+/// bound may be negative lies inside the inner disc or is empty.
+fn cell_proven<'a>(
+    c: &Poly,
+    up: &mut Vec<&'a Piece>,
+    low: &mut Vec<&'a Piece>,
+    level: f64,
+    rs: f64,
+    inner: f64,
+) -> bool {
     let inside = |p: &Poly| p.verts().iter().all(|d| d[0].hypot(d[1]) < inner);
-    let mut up: Vec<&Piece> = Vec::new();
-    let mut low: Vec<&Piece> = Vec::new();
-    for (c, holds) in &cells {
-        up.clear();
-        low.clear();
-        for (p, need) in &kept {
-            if holds & need == *need {
-                if p.plate == 0 {
-                    up.push(p);
-                } else {
-                    low.push(p);
+    // The best few bounds of each plate on this cell (any subset gives a valid bound;
+    // the highest at the cell's centre decide it).
+    let n = c.n as f64;
+    let mid = c
+        .verts()
+        .iter()
+        .fold([0.0, 0.0], |m, d| [m[0] + d[0] / n, m[1] + d[1] / n]);
+    let at_mid = |p: &&Piece| p.c + p.w[0] * mid[0] + p.w[1] * mid[1];
+    for v in [&mut *up, &mut *low] {
+        v.sort_by(|p, q| at_mid(q).total_cmp(&at_mid(p)));
+        v.truncate(PER_PLATE);
+    }
+    let mut bad = *c;
+    'pairs: for a in up.iter() {
+        for b in low.iter() {
+            let c0 = a.c + b.c - level;
+            let w = [a.w[0] + b.w[0], a.w[1] + b.w[1]];
+            let tau = 4.0 * EPS * (a.c.abs() + b.c.abs() + level.abs())
+                + 16.0 * EPS * rs * (w[0].abs() + w[1].abs())
+                + 1e-300;
+            // Where this pair's bound on G - level may be negative.
+            match bad.clip(|d| c0 + w[0] * d[0] + w[1] * d[1] - tau) {
+                Clip::Poly(p) => bad = p,
+                Clip::Empty => {
+                    bad.n = 0;
+                    break 'pairs;
                 }
+                Clip::Overflow => return false,
             }
-        }
-        // The best few bounds of each plate on this cell (any subset gives a valid bound;
-        // the highest at the cell's centre decide it).
-        let n = c.n as f64;
-        let mid = c
-            .verts()
-            .iter()
-            .fold([0.0, 0.0], |m, d| [m[0] + d[0] / n, m[1] + d[1] / n]);
-        let at_mid = |p: &&Piece| p.c + p.w[0] * mid[0] + p.w[1] * mid[1];
-        for v in [&mut up, &mut low] {
-            v.sort_by(|p, q| at_mid(q).total_cmp(&at_mid(p)));
-            v.truncate(PER_PLATE);
-        }
-        let mut bad = *c;
-        'pairs: for a in &up {
-            for b in &low {
-                let c0 = a.c + b.c - level;
-                let w = [a.w[0] + b.w[0], a.w[1] + b.w[1]];
-                let tau = 4.0 * EPS * (a.c.abs() + b.c.abs() + level.abs())
-                    + 16.0 * EPS * fr.rs * (w[0].abs() + w[1].abs())
-                    + 1e-300;
-                // Where this pair's bound on G - level may be negative.
-                match bad.clip(|d| c0 + w[0] * d[0] + w[1] * d[1] - tau) {
-                    Clip::Poly(p) => bad = p,
-                    Clip::Empty => {
-                        bad.n = 0;
-                        break 'pairs;
-                    }
-                    Clip::Overflow => return false,
-                }
-            }
-        }
-        if bad.n > 0 && !inside(&bad) {
-            return false;
         }
     }
-    true
+    !(bad.n > 0 && !inside(&bad))
 }
 
 /// Per-thread buffers and the last proofs (keyed by u, the level and the inner radius).
