@@ -115,6 +115,77 @@ struct PartFile {
     vertices: Vec<[f64; 2]>,
 }
 
+/// Every coordinate finite and within [`MAX_COORDINATE`] (beyond it the checks after
+/// would overflow (area, span^2) and name the wrong fault, "zero area").
+fn check_coordinates(raw: &[[f64; 2]]) -> std::result::Result<(), PartFault> {
+    for (index, p) in raw.iter().enumerate() {
+        if !p[0].is_finite() || !p[1].is_finite() {
+            return Err(PartFault::NonFinite {
+                index,
+                x: p[0],
+                y: p[1],
+            });
+        }
+    }
+    // The magnitude is refused after finiteness, before the other checks.
+    for (index, p) in raw.iter().enumerate() {
+        if p[0].abs() > MAX_COORDINATE || p[1].abs() > MAX_COORDINATE {
+            return Err(PartFault::CoordinateTooLarge {
+                index,
+                x: p[0],
+                y: p[1],
+                limit: MAX_COORDINATE,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The vertices without repeated consecutive ones (and a closing vertex equal to the
+/// first), each with its index in the file so faults name the file's own indices, and a
+/// warning per vertex dropped. At least three remain.
+#[allow(clippy::type_complexity)]
+fn without_repeats(
+    raw: &[[f64; 2]],
+) -> std::result::Result<(Vec<([f64; 2], usize)>, Vec<String>), PartFault> {
+    let mut warnings = Vec::new();
+    let mut kept: Vec<([f64; 2], usize)> = Vec::with_capacity(raw.len());
+    for (i, &p) in raw.iter().enumerate() {
+        if kept.last().is_some_and(|&(q, _)| q == p) {
+            warnings.push(format!(
+                "vertex {i} repeats vertex {} and was dropped",
+                i - 1
+            ));
+            continue;
+        }
+        kept.push((p, i));
+    }
+    while kept.len() > 1 && kept[0].0 == kept[kept.len() - 1].0 {
+        let (_, i) = kept.pop().unwrap();
+        warnings.push(format!("vertex {i} repeats vertex 0 and was dropped"));
+    }
+    if kept.len() < 3 {
+        return Err(PartFault::TooFewVertices { count: kept.len() });
+    }
+    Ok((kept, warnings))
+}
+
+/// Whether the points leave a line: the largest distance of one from the line through
+/// the first and the one farthest from it is above 1e-12 of the span.
+fn off_a_line(pts: &[[f64; 2]], span: f64) -> bool {
+    let far = pts
+        .iter()
+        .copied()
+        .max_by(|a, b| dist2(pts[0], *a).total_cmp(&dist2(pts[0], *b)))
+        .unwrap();
+    let off_line = pts
+        .iter()
+        .map(|&q| orient(pts[0], far, q).abs())
+        .fold(0.0, f64::max)
+        / dist2(pts[0], far).sqrt().max(f64::MIN_POSITIVE);
+    !(off_line.is_nan() || off_line <= 1e-12 * span)
+}
+
 impl Part {
     /// Validates raw vertices (in file order) and builds the part.
     pub fn from_vertices(
@@ -129,48 +200,8 @@ impl Part {
                 limit: MAX_PART_VERTICES,
             });
         }
-        for (index, p) in raw.iter().enumerate() {
-            if !p[0].is_finite() || !p[1].is_finite() {
-                return Err(PartFault::NonFinite {
-                    index,
-                    x: p[0],
-                    y: p[1],
-                });
-            }
-        }
-        // Beyond the representable range the checks below would overflow (area, span^2) and
-        // name the wrong fault ("zero area"), so the magnitude is refused first.
-        for (index, p) in raw.iter().enumerate() {
-            if p[0].abs() > MAX_COORDINATE || p[1].abs() > MAX_COORDINATE {
-                return Err(PartFault::CoordinateTooLarge {
-                    index,
-                    x: p[0],
-                    y: p[1],
-                    limit: MAX_COORDINATE,
-                });
-            }
-        }
-        // Drop repeated consecutive vertices (and a closing vertex equal to the first),
-        // keeping the index map so faults name the file's own indices.
-        let mut warnings = Vec::new();
-        let mut kept: Vec<([f64; 2], usize)> = Vec::with_capacity(raw.len());
-        for (i, &p) in raw.iter().enumerate() {
-            if kept.last().is_some_and(|&(q, _)| q == p) {
-                warnings.push(format!(
-                    "vertex {i} repeats vertex {} and was dropped",
-                    i - 1
-                ));
-                continue;
-            }
-            kept.push((p, i));
-        }
-        while kept.len() > 1 && kept[0].0 == kept[kept.len() - 1].0 {
-            let (_, i) = kept.pop().unwrap();
-            warnings.push(format!("vertex {i} repeats vertex 0 and was dropped"));
-        }
-        if kept.len() < 3 {
-            return Err(PartFault::TooFewVertices { count: kept.len() });
-        }
+        check_coordinates(raw)?;
+        let (kept, warnings) = without_repeats(raw)?;
         let pts: Vec<[f64; 2]> = kept.iter().map(|k| k.0).collect();
         let idx: Vec<usize> = kept.iter().map(|k| k.1).collect();
 
@@ -184,17 +215,7 @@ impl Part {
                 limit: MIN_PART_SIZE,
             });
         }
-        let far = pts
-            .iter()
-            .copied()
-            .max_by(|a, b| dist2(pts[0], *a).total_cmp(&dist2(pts[0], *b)))
-            .unwrap();
-        let off_line = pts
-            .iter()
-            .map(|&q| orient(pts[0], far, q).abs())
-            .fold(0.0, f64::max)
-            / dist2(pts[0], far).sqrt().max(f64::MIN_POSITIVE);
-        if off_line.is_nan() || off_line <= 1e-12 * span {
+        if !off_a_line(&pts, span) {
             return Err(PartFault::ZeroArea);
         }
         check_simple(&pts, &idx)?;
