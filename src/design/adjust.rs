@@ -216,6 +216,55 @@ fn hold_pose(part: &Part, gripper: &Gripper, b: &BasinReport) -> (f64, f64) {
     (x0 + 0.5 * (reach(1.0) - reach(-1.0)), th0)
 }
 
+/// The fingers at plate heights (hu, hl) (at `opening`): each plate's two fingers slid
+/// from `f` until they touch the part (`heights`: the part's top and its negated bottom
+/// under a finger), within the finger limits and the stroke; Err says why no placement
+/// is left.
+fn fingers_at(
+    f: [f64; 4],
+    (top, nbot): (&dyn Fn(f64) -> f64, &dyn Fn(f64) -> f64),
+    (hu, hl): (f64, f64),
+    step: f64,
+    opening: f64,
+    opts: &AdjustOptions,
+    gripper: &Gripper,
+) -> std::result::Result<[f64; 4], String> {
+    let (l1, r2) = if f[0] <= f[1] { (0, 1) } else { (1, 0) };
+    let (l3, r4) = if f[2] <= f[3] { (2, 3) } else { (3, 2) };
+    let mut nf = f;
+    let mut fail = None;
+    for (a, b, height, hh, plate) in [(l1, r2, top, hu, "upper"), (l3, r4, nbot, -hl, "lower")] {
+        match (
+            slide(height, f[a], f[b], hh, step),
+            slide(height, f[b], f[a], hh, step),
+        ) {
+            (Some(p), Some(q)) if p <= q => {
+                nf[a] = p;
+                nf[b] = q;
+            }
+            _ => fail = Some(format!(
+                "the {plate} plate's fingers meet before touching the part at opening {opening:.6}"
+            )),
+        }
+    }
+    if fail.is_none() {
+        if let Err(why) = opts.limits.check(&nf) {
+            fail = Some(why);
+        }
+    }
+    if fail.is_none() && hu - hl > gripper.stroke().max() {
+        fail = Some(format!(
+            "the plate distance {:.6} exceeds the stroke's maximum {}",
+            hu - hl,
+            gripper.stroke().max()
+        ));
+    }
+    match fail {
+        Some(why) => Err(why),
+        None => Ok(nf),
+    }
+}
+
 /// Runs Algorithm 1 from `gripper`, every step evaluated with `ev` (opened once for the
 /// whole adjustment). `initial` may carry an evaluation already made.
 pub fn adjust(
@@ -265,46 +314,21 @@ pub fn adjust(
         // Step 0 is the paper's Step 1: slide a finger that does not touch until it does,
         // the plates where they are; then each step opens them by dl more.
         let (hu, hl) = (up0 + k as f64 * dl, lo0 - k as f64 * dl);
-        let (l1, r2) = if f[0] <= f[1] { (0, 1) } else { (1, 0) };
-        let (l3, r4) = if f[2] <= f[3] { (2, 3) } else { (3, 2) };
-        let mut nf = f;
-        let mut fail = None;
-        for (a, b, height, hh, plate) in [
-            (l1, r2, &top as &dyn Fn(f64) -> f64, hu, "upper"),
-            (l3, r4, &nbot as &dyn Fn(f64) -> f64, -hl, "lower"),
-        ] {
-            match (
-                slide(height, f[a], f[b], hh, step),
-                slide(height, f[b], f[a], hh, step),
-            ) {
-                (Some(p), Some(q)) if p <= q => {
-                    nf[a] = p;
-                    nf[b] = q;
-                }
-                _ => {
-                    fail = Some(format!(
-                    "the {plate} plate's fingers meet before touching the part at opening {:.6}",
-                    k as f64 * dl
-                ))
-                }
+        let nf = match fingers_at(
+            f,
+            (&top, &nbot),
+            (hu, hl),
+            step,
+            k as f64 * dl,
+            opts,
+            gripper,
+        ) {
+            Ok(nf) => nf,
+            Err(why) => {
+                rep.outcome = format!("no placement left after {} step(s): {why}", rep.steps.len());
+                return Ok((rep, first, last));
             }
-        }
-        if fail.is_none() {
-            if let Err(why) = opts.limits.check(&nf) {
-                fail = Some(why);
-            }
-        }
-        if fail.is_none() && hu - hl > gripper.stroke().max() {
-            fail = Some(format!(
-                "the plate distance {:.6} exceeds the stroke's maximum {}",
-                hu - hl,
-                gripper.stroke().max()
-            ));
-        }
-        if let Some(why) = fail {
-            rep.outcome = format!("no placement left after {} step(s): {why}", rep.steps.len());
-            return Ok((rep, first, last));
-        }
+        };
         if k > 0 && nf == rep.steps.last().map(|s| s.fingers).unwrap_or(f) {
             continue;
         }
