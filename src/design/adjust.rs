@@ -242,9 +242,11 @@ fn fingers_at(
                 nf[a] = p;
                 nf[b] = q;
             }
-            _ => fail = Some(format!(
+            _ => {
+                fail = Some(format!(
                 "the {plate} plate's fingers meet before touching the part at opening {opening:.6}"
-            )),
+            ))
+            }
         }
     }
     if fail.is_none() {

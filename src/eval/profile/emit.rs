@@ -108,7 +108,6 @@ impl UProfile {
         let (nx, dx, inv_unit) = (cells.nx, cells.dx, cells.inv_unit);
         let u = |i: usize| cells.u(i);
         let first = |from: usize, b: f64, strict: bool| cells.first(from, b, strict);
-        let r = self.r;
         let mut push = |start: usize, end: usize, ps: &[Prim]| {
             if end > start {
                 run(start, end, ps);
@@ -131,35 +130,7 @@ impl UProfile {
             while cur < nx {
                 let uc = u(cur);
                 // The smallest t <= s with b[t] >= uc.
-                let t = {
-                    let mut hi = s; // b[hi] >= uc
-                    let mut step = 1;
-                    let mut lo = loop {
-                        if hi < step {
-                            break 0;
-                        }
-                        let probe = hi - step;
-                        if b[probe] < uc {
-                            break probe;
-                        }
-                        hi = probe;
-                        step *= 2;
-                    };
-                    // b[lo] < uc <= b[hi], or lo = 0 (b[0] may be >= uc).
-                    if lo == 0 && b[0] >= uc {
-                        0
-                    } else {
-                        while hi - lo > 1 {
-                            let mid = lo + (hi - lo) / 2;
-                            if b[mid] < uc {
-                                lo = mid;
-                            } else {
-                                hi = mid;
-                            }
-                        }
-                        hi
-                    }
-                };
+                let t = gallop_down(b, s, uc);
                 s = t;
                 if b[t] == uc {
                     // Cells exactly on a breakpoint: its point value.
@@ -184,31 +155,7 @@ impl UProfile {
                 }
                 // Cells inside slab t - 1, up to its left breakpoint.
                 let end = first(cur, b[t - 1], false);
-                tmp.clear();
-                let (ia, ib) = (cur, end - 1);
-                let (ua, ub) = (u(ia), u(ib));
-                let (p0, p1) = (self.starts[t - 1] as usize, self.starts[t] as usize);
-                for &pi in &self.members[p0..p1] {
-                    let piece = self.piece(pi);
-                    tmp.push(match piece {
-                        Piece::Line { slope, .. } => Prim {
-                            kind: PRIM_LINE,
-                            a: (sign * piece.at(ua, r)) as f32,
-                            b: (-sign * slope * dx * inv_unit) as f32,
-                            c: 0.0,
-                        },
-                        Piece::Arc { cx, cy } => Prim {
-                            kind: if sign > 0.0 {
-                                PRIM_ARC_UP
-                            } else {
-                                PRIM_ARC_DOWN
-                            },
-                            a: (sign * cy) as f32,
-                            b: (r - (ua - cx)).max(0.0) as f32,
-                            c: (r + (ub - cx)).max(0.0) as f32,
-                        },
-                    });
-                }
+                self.slab_prims(t - 1, (u(cur), u(end - 1)), sign, (dx, inv_unit), &mut tmp);
                 push(cur, end, &tmp);
                 cur = end;
                 s = t - 1;
@@ -217,6 +164,43 @@ impl UProfile {
         push(cur, nx, &[]);
         tmp.clear();
         *self.tmp.borrow_mut() = tmp;
+    }
+
+    /// The primitives of slab `slab` for a run of cells whose first and last cells are at
+    /// u = ua and ub, anchored at the first (`inv_unit`: one over the unit of the slope),
+    /// into `tmp`.
+    fn slab_prims(
+        &self,
+        slab: usize,
+        (ua, ub): (f64, f64),
+        sign: f64,
+        (dx, inv_unit): (f64, f64),
+        tmp: &mut Vec<Prim>,
+    ) {
+        tmp.clear();
+        let r = self.r;
+        let (p0, p1) = (self.starts[slab] as usize, self.starts[slab + 1] as usize);
+        for &pi in &self.members[p0..p1] {
+            let piece = self.piece(pi);
+            tmp.push(match piece {
+                Piece::Line { slope, .. } => Prim {
+                    kind: PRIM_LINE,
+                    a: (sign * piece.at(ua, r)) as f32,
+                    b: (-sign * slope * dx * inv_unit) as f32,
+                    c: 0.0,
+                },
+                Piece::Arc { cx, cy } => Prim {
+                    kind: if sign > 0.0 {
+                        PRIM_ARC_UP
+                    } else {
+                        PRIM_ARC_DOWN
+                    },
+                    a: (sign * cy) as f32,
+                    b: (r - (ua - cx)).max(0.0) as f32,
+                    c: (r + (ub - cx)).max(0.0) as f32,
+                },
+            });
+        }
     }
 
     /// Point fingers (a profile built with r = 0, whose slabs hold at most one line
@@ -362,5 +346,37 @@ impl Cells {
                 break i;
             }
         }
+    }
+}
+
+/// The smallest t <= s with b[t] >= uc, b increasing and b[s] >= uc: a galloping search
+/// down from s, then bisection (0 where b[0] >= uc).
+fn gallop_down(b: &[f64], s: usize, uc: f64) -> usize {
+    let mut hi = s; // b[hi] >= uc
+    let mut step = 1;
+    let mut lo = loop {
+        if hi < step {
+            break 0;
+        }
+        let probe = hi - step;
+        if b[probe] < uc {
+            break probe;
+        }
+        hi = probe;
+        step *= 2;
+    };
+    // b[lo] < uc <= b[hi], or lo = 0 (b[0] may be >= uc).
+    if lo == 0 && b[0] >= uc {
+        0
+    } else {
+        while hi - lo > 1 {
+            let mid = lo + (hi - lo) / 2;
+            if b[mid] < uc {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        hi
     }
 }
