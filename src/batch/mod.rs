@@ -145,101 +145,13 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
     let mut pictures = Vec::new();
     match job.kind {
         JobKind::Surface => {
-            let run = pipeline::surface_job(ev, part, gripper, axes, &job.dir, job.outputs)?;
-            let (range, escapes) = run.surface.range_and_escapes();
-            if let Some((lo, hi)) = range {
-                numbers.insert("g_min".into(), lo.into());
-                numbers.insert("g_max".into(), hi.into());
-            }
-            numbers.insert("escape_cells".into(), escapes.into());
-            numbers.insert("evaluate_s".into(), run.evaluate_s.into());
-            numbers.insert(
-                "backend".into(),
-                serde_json::to_value(run.backend.backend).unwrap_or_default(),
-            );
-            if job.outputs.png {
-                pictures.push(crate::output::names::SURFACE_PNG.to_string());
-            }
+            surface_job(ev, job, (part, gripper, axes), &mut numbers, &mut pictures)?
         }
         JobKind::Analyze => {
-            let opts = crate::analysis::AnalyzeOptions::default();
-            let run = pipeline::analyze_job(
-                part,
-                gripper,
-                axes,
-                SurfaceSource::Evaluate(ev),
-                &opts,
-                &job.dir,
-            )?;
-            let r = &run.report;
-            numbers.insert("basins".into(), r.basins.len().into());
-            if let Some(b) = r.basins.first() {
-                numbers.insert("min_x".into(), b.min.x.into());
-                numbers.insert("min_theta_deg".into(), b.min.theta.to_degrees().into());
-                numbers.insert("min_g".into(), b.min.g.into());
-                numbers.insert("depth".into(), b.depth.into());
-                numbers.insert("bottom".into(), b.bottom.name().into());
-                numbers.insert("form_closure".into(), b.form_closure.closed.into());
-                numbers.insert("cage_area".into(), b.cage.area.into());
-            }
-            numbers.insert(
-                "v_basins".into(),
-                r.basins
-                    .iter()
-                    .filter(|b| b.bottom == crate::analysis::Bottom::V)
-                    .count()
-                    .into(),
-            );
-            numbers.insert("analyze_s".into(), run.analyze_s.into());
-            pictures.push(crate::output::names::CAGES_PNG.to_string());
-            if !r.basins.is_empty() {
-                pictures.push(crate::output::names::pose_png(1));
-            }
+            analyze_job(ev, job, (part, gripper, axes), &mut numbers, &mut pictures)?
         }
-        JobKind::Verify => {
-            let opts = crate::analysis::AnalyzeOptions::default();
-            let vopts = crate::verify::VerifyOptions::default();
-            let (run, checked) = pipeline::analyze_verify_job(
-                part,
-                gripper,
-                axes,
-                SurfaceSource::Evaluate(ev),
-                &opts,
-                Some(&vopts),
-                &|_, _| {},
-                &job.dir,
-            )?;
-            numbers.insert("basins".into(), run.report.basins.len().into());
-            if let Some(c) = checked {
-                let s = &c.report.summary;
-                numbers.insert("squeezes".into(), s.squeezes.into());
-                numbers.insert("ok".into(), s.ok.into());
-                numbers.insert("escaped".into(), s.escaped.into());
-                numbers.insert("worst_dx".into(), s.worst_dx.into());
-                numbers.insert("worst_dtheta_deg".into(), s.worst_dtheta_deg.into());
-                numbers.insert("worst_dg".into(), s.worst_dg.into());
-            }
-            pictures.push(crate::output::names::VERIFY_PNG.to_string());
-        }
-        JobKind::Adjust => {
-            use crate::design::adjust;
-            let opts = adjust::AdjustOptions {
-                nx: axes.nx(),
-                ntheta: axes.ntheta(),
-                ..Default::default()
-            };
-            let (rep, files) = adjust::run(ev, part, gripper, &opts, &job.dir)?;
-            numbers.insert("outcome".into(), rep.outcome.clone().into());
-            numbers.insert("steps".into(), rep.steps.len().into());
-            numbers.insert("v_bottom".into(), rep.result.is_some().into());
-            if let Some(g) = &rep.result {
-                numbers.insert("fingers".into(), format!("{:?}", g.fingers()).into());
-            }
-            pictures.push(format!("before/{}", crate::output::names::CAGES_PNG));
-            if files.iter().any(|f| f.starts_with(job.dir.join("after"))) {
-                pictures.push(format!("after/{}", crate::output::names::CAGES_PNG));
-            }
-        }
+        JobKind::Verify => verify_job(ev, job, (part, gripper, axes), &mut numbers, &mut pictures)?,
+        JobKind::Adjust => adjust_job(ev, job, (part, gripper, axes), &mut numbers, &mut pictures)?,
     }
     Ok(JobRecord {
         key: job.key(),
@@ -253,6 +165,141 @@ fn run_job(ev: &Evaluator, job: &Job) -> Result<JobRecord> {
         pictures,
         error: None,
     })
+}
+
+/// The numbers a job reports (summary.csv's columns).
+type Numbers = serde_json::Map<String, serde_json::Value>;
+
+/// A surface job: its range of G, escape cells, evaluation time and backend.
+fn surface_job(
+    ev: &Evaluator,
+    job: &Job,
+    (part, gripper, axes): (&Part, &Gripper, &GridAxes),
+    numbers: &mut Numbers,
+    pictures: &mut Vec<String>,
+) -> Result<()> {
+    let run = pipeline::surface_job(ev, part, gripper, axes, &job.dir, job.outputs)?;
+    let (range, escapes) = run.surface.range_and_escapes();
+    if let Some((lo, hi)) = range {
+        numbers.insert("g_min".into(), lo.into());
+        numbers.insert("g_max".into(), hi.into());
+    }
+    numbers.insert("escape_cells".into(), escapes.into());
+    numbers.insert("evaluate_s".into(), run.evaluate_s.into());
+    numbers.insert(
+        "backend".into(),
+        serde_json::to_value(run.backend.backend).unwrap_or_default(),
+    );
+    if job.outputs.png {
+        pictures.push(crate::output::names::SURFACE_PNG.to_string());
+    }
+    Ok(())
+}
+
+/// An analysis job: its basin count, the deepest basin and the V-bottoms.
+fn analyze_job(
+    ev: &Evaluator,
+    job: &Job,
+    (part, gripper, axes): (&Part, &Gripper, &GridAxes),
+    numbers: &mut Numbers,
+    pictures: &mut Vec<String>,
+) -> Result<()> {
+    let opts = crate::analysis::AnalyzeOptions::default();
+    let run = pipeline::analyze_job(
+        part,
+        gripper,
+        axes,
+        SurfaceSource::Evaluate(ev),
+        &opts,
+        &job.dir,
+    )?;
+    let r = &run.report;
+    numbers.insert("basins".into(), r.basins.len().into());
+    if let Some(b) = r.basins.first() {
+        numbers.insert("min_x".into(), b.min.x.into());
+        numbers.insert("min_theta_deg".into(), b.min.theta.to_degrees().into());
+        numbers.insert("min_g".into(), b.min.g.into());
+        numbers.insert("depth".into(), b.depth.into());
+        numbers.insert("bottom".into(), b.bottom.name().into());
+        numbers.insert("form_closure".into(), b.form_closure.closed.into());
+        numbers.insert("cage_area".into(), b.cage.area.into());
+    }
+    numbers.insert(
+        "v_basins".into(),
+        r.basins
+            .iter()
+            .filter(|b| b.bottom == crate::analysis::Bottom::V)
+            .count()
+            .into(),
+    );
+    numbers.insert("analyze_s".into(), run.analyze_s.into());
+    pictures.push(crate::output::names::CAGES_PNG.to_string());
+    if !r.basins.is_empty() {
+        pictures.push(crate::output::names::pose_png(1));
+    }
+    Ok(())
+}
+
+/// An analysis with verification: the basin count and the squeezes' summary.
+fn verify_job(
+    ev: &Evaluator,
+    job: &Job,
+    (part, gripper, axes): (&Part, &Gripper, &GridAxes),
+    numbers: &mut Numbers,
+    pictures: &mut Vec<String>,
+) -> Result<()> {
+    let opts = crate::analysis::AnalyzeOptions::default();
+    let vopts = crate::verify::VerifyOptions::default();
+    let (run, checked) = pipeline::analyze_verify_job(
+        part,
+        gripper,
+        axes,
+        SurfaceSource::Evaluate(ev),
+        &opts,
+        Some(&vopts),
+        &|_, _| {},
+        &job.dir,
+    )?;
+    numbers.insert("basins".into(), run.report.basins.len().into());
+    if let Some(c) = checked {
+        let s = &c.report.summary;
+        numbers.insert("squeezes".into(), s.squeezes.into());
+        numbers.insert("ok".into(), s.ok.into());
+        numbers.insert("escaped".into(), s.escaped.into());
+        numbers.insert("worst_dx".into(), s.worst_dx.into());
+        numbers.insert("worst_dtheta_deg".into(), s.worst_dtheta_deg.into());
+        numbers.insert("worst_dg".into(), s.worst_dg.into());
+    }
+    pictures.push(crate::output::names::VERIFY_PNG.to_string());
+    Ok(())
+}
+
+/// An adjustment (Algorithm 1): its outcome, steps and the fingers found.
+fn adjust_job(
+    ev: &Evaluator,
+    job: &Job,
+    (part, gripper, axes): (&Part, &Gripper, &GridAxes),
+    numbers: &mut Numbers,
+    pictures: &mut Vec<String>,
+) -> Result<()> {
+    use crate::design::adjust;
+    let opts = adjust::AdjustOptions {
+        nx: axes.nx(),
+        ntheta: axes.ntheta(),
+        ..Default::default()
+    };
+    let (rep, files) = adjust::run(ev, part, gripper, &opts, &job.dir)?;
+    numbers.insert("outcome".into(), rep.outcome.clone().into());
+    numbers.insert("steps".into(), rep.steps.len().into());
+    numbers.insert("v_bottom".into(), rep.result.is_some().into());
+    if let Some(g) = &rep.result {
+        numbers.insert("fingers".into(), format!("{:?}", g.fingers()).into());
+    }
+    pictures.push(format!("before/{}", crate::output::names::CAGES_PNG));
+    if files.iter().any(|f| f.starts_with(job.dir.join("after"))) {
+        pictures.push(format!("after/{}", crate::output::names::CAGES_PNG));
+    }
+    Ok(())
 }
 
 fn write_record(path: &Path, rec: &JobRecord) -> Result<()> {
