@@ -313,3 +313,39 @@ impl State {
         old
     }
 }
+
+/// A grid local minimum at cell `c` (G `v`) opens the record of its region `own`, the
+/// root of its own set. Returns the root.
+fn new_region(st: &mut State, parent: &mut [u32], own: u32, v: f32, c: usize) -> u32 {
+    let r = st.recs.len();
+    st.recs.push(Rec {
+        min: v,
+        cell: c as u32,
+        head: NONE,
+        tail: NONE,
+        escaped: false,
+        border_only: false,
+        own_pending: true,
+    });
+    parent[own as usize] = ROOT | r as u32;
+    own
+}
+
+/// An event cell at G `v` joins the sets of `roots` (at least one), their records merged
+/// by [`State::join`]. Returns the root of the joined set.
+fn join_regions(st: &mut State, parent: &mut [u32], roots: &[u32], v: f32) -> u32 {
+    let mut root = roots[0];
+    let mut rec = (parent[root as usize] & !ROOT) as usize;
+    for &r2 in &roots[1..] {
+        let rec2 = (parent[r2 as usize] & !ROOT) as usize;
+        let keep = st.join(rec, rec2, v);
+        if keep == rec {
+            parent[r2 as usize] = root;
+        } else {
+            parent[root as usize] = r2;
+            root = r2;
+            rec = rec2;
+        }
+    }
+    root
+}

@@ -3,7 +3,7 @@
 //! tested against it (tests/it/analysis_sweep_fast.rs) and falls back to it on grids too
 //! large for its tagged pointers.
 
-use super::{find, key, rows_around, Rec, State, Sweep, NONE, ROOT, UNSET};
+use super::{find, join_regions, key, new_region, rows_around, State, Sweep, ROOT, UNSET};
 use crate::eval::Surface;
 
 /// Stable LSD radix sort of (key << 32 | cell) on the key half, 11-bit digits; passes
@@ -50,19 +50,7 @@ pub fn sweep_by_cells(surface: &Surface, tolerance: f64) -> Sweep {
     let data = &surface.data;
     let tol = tolerance as f32;
 
-    // Interior, finite cells in order of G (ties by cell index).
-    let mut order: Vec<u64> = Vec::with_capacity(n);
-    if nx >= 3 {
-        for j in 0..nt {
-            let row = &data[j * nx..(j + 1) * nx];
-            for (i, &v) in row.iter().enumerate().take(nx - 1).skip(1) {
-                if v.is_finite() {
-                    order.push(((key(v) as u64) << 32) | (j * nx + i) as u64);
-                }
-            }
-        }
-    }
-    radix_sort(&mut order);
+    let order = interior_order(data, nx, nt);
 
     let mut parent = vec![UNSET; n];
     let mut st = State {
@@ -106,33 +94,10 @@ pub fn sweep_by_cells(surface: &Surface, tolerance: f64) -> Sweep {
                 }
             }
         }
-        let root: u32 = if nroots == 0 {
-            let r = st.recs.len();
-            st.recs.push(Rec {
-                min: v,
-                cell: c as u32,
-                head: NONE,
-                tail: NONE,
-                escaped: false,
-                border_only: false,
-                own_pending: true,
-            });
-            parent[c] = ROOT | r as u32;
-            c as u32
+        let root = if nroots == 0 {
+            new_region(&mut st, &mut parent, c as u32, v, c)
         } else {
-            let mut root = roots[0];
-            let mut rec = (parent[root as usize] & !ROOT) as usize;
-            for &r2 in &roots[1..nroots] {
-                let rec2 = (parent[r2 as usize] & !ROOT) as usize;
-                let keep = st.join(rec, rec2, v);
-                if keep == rec {
-                    parent[r2 as usize] = root;
-                } else {
-                    parent[root as usize] = r2;
-                    root = r2;
-                    rec = rec2;
-                }
-            }
+            let root = join_regions(&mut st, &mut parent, &roots[..nroots], v);
             parent[c] = root;
             root
         };
@@ -148,4 +113,22 @@ pub fn sweep_by_cells(surface: &Surface, tolerance: f64) -> Sweep {
         }
     }
     st.finish(tol)
+}
+
+/// The interior, finite cells in order of G (ties by cell index), as (key << 32 | cell).
+fn interior_order(data: &[f32], nx: usize, nt: usize) -> Vec<u64> {
+    let n = nx * nt;
+    let mut order: Vec<u64> = Vec::with_capacity(n);
+    if nx >= 3 {
+        for j in 0..nt {
+            let row = &data[j * nx..(j + 1) * nx];
+            for (i, &v) in row.iter().enumerate().take(nx - 1).skip(1) {
+                if v.is_finite() {
+                    order.push(((key(v) as u64) << 32) | (j * nx + i) as u64);
+                }
+            }
+        }
+    }
+    radix_sort(&mut order);
+    order
 }
