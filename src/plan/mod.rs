@@ -212,22 +212,9 @@ pub fn trace(img: &Luma, scale: &Scale, opts: &PlanOptions) -> Result<Traced> {
     }
 }
 
-/// Plans from an image in memory: `part` is the CAD outline to register (None: the
-/// contour is the part). Writes nothing.
-pub fn plan(
-    img: &Luma,
-    image_name: &str,
-    scale: &Scale,
-    gripper: &Gripper,
-    part: Option<(&Part, &str)>,
-    opts: &PlanOptions,
-    ev: &Evaluator,
-) -> Result<Planned> {
-    opts.check()?;
-    let mut timing = Timing::default();
-    let t0 = Instant::now();
-    let traced = trace(img, scale, opts)?;
-    timing.segment_contour_s = t0.elapsed().as_secs_f64();
+/// The warnings of a trace: other components and holes ignored, a coarser
+/// simplification than asked for.
+fn trace_warnings(traced: &Traced, opts: &PlanOptions) -> Vec<String> {
     let mut warnings = Vec::new();
     if traced.seg.ignored_components > 0 {
         warnings.push(format!(
@@ -247,6 +234,37 @@ pub fn plan(
             opts.simplify_px, traced.simplify_px
         ));
     }
+    warnings
+}
+
+/// The analysis grid for the part in the gripper: the default x range, checked for the
+/// pictures and for memory.
+fn plan_grid(analysed: &Part, gripper: &Gripper, opts: &PlanOptions) -> Result<GridAxes> {
+    crate::eval::check_representable(analysed, gripper, None)?;
+    let (lo, hi) = crate::pipeline::default_x_range(analysed, gripper);
+    let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
+    output::figures::check_grid(axes.nx(), axes.ntheta())?;
+    axes.check_memory(crate::model::grid::ANALYZE_BYTES_PER_CELL)?;
+    Ok(axes)
+}
+
+/// Plans from an image in memory: `part` is the CAD outline to register (None: the
+/// contour is the part). Writes nothing.
+pub fn plan(
+    img: &Luma,
+    image_name: &str,
+    scale: &Scale,
+    gripper: &Gripper,
+    part: Option<(&Part, &str)>,
+    opts: &PlanOptions,
+    ev: &Evaluator,
+) -> Result<Planned> {
+    opts.check()?;
+    let mut timing = Timing::default();
+    let t0 = Instant::now();
+    let traced = trace(img, scale, opts)?;
+    timing.segment_contour_s = t0.elapsed().as_secs_f64();
+    let warnings = trace_warnings(&traced, opts);
     let stem = Path::new(image_name)
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
@@ -265,11 +283,7 @@ pub fn plan(
         }
     };
     timing.register_s = t1.elapsed().as_secs_f64();
-    crate::eval::check_representable(&analysed, gripper, None)?;
-    let (lo, hi) = crate::pipeline::default_x_range(&analysed, gripper);
-    let axes = GridAxes::new(lo, hi, opts.nx, opts.ntheta)?;
-    output::figures::check_grid(axes.nx(), axes.ntheta())?;
-    axes.check_memory(crate::model::grid::ANALYZE_BYTES_PER_CELL)?;
+    let axes = plan_grid(&analysed, gripper, opts)?;
     let (surface, _backend, evaluate_s) =
         crate::pipeline::evaluate_timed(ev, &analysed, gripper, &axes)?;
     timing.evaluate_s = evaluate_s;
