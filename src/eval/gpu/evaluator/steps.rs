@@ -150,23 +150,10 @@ impl GpuEvaluator {
         up
     }
 
-    /// Dispatch: binds each tile (one bind group per tile, built from [`BINDINGS`]),
-    /// records every tile's dispatch in one compute pass, submits it and waits. The
-    /// workgroup counts are the tile's cells over [`WORKGROUP_SIZE`], folded into two
-    /// dimensions to stay under the per-dimension limit (the shader unfolds them). Then
-    /// pops `scopes` (pushed before the upload) and adds the kernel time to `timing`:
-    /// from GPU timestamps when the device has them and they are plausible, otherwise
-    /// the wall time of the submission.
-    pub(super) fn dispatch(
-        &self,
-        chunk: &Uploaded,
-        tiles: &[Tile],
-        nx: usize,
-        scopes: Scopes,
-        timing: &mut GpuTiming,
-    ) -> Result<()> {
+    /// One bind group per tile, built from [`BINDINGS`].
+    fn bind_groups(&self, chunk: &Uploaded, tiles: &[Tile], nx: usize) -> Vec<wgpu::BindGroup> {
         let dev = &self.device;
-        let groups: Vec<wgpu::BindGroup> = tiles
+        tiles
             .iter()
             .enumerate()
             .map(|(n, t)| {
@@ -183,26 +170,50 @@ impl GpuEvaluator {
                     entries: &entries,
                 })
             })
-            .collect();
-        let query = self.timestamps.then(|| {
-            (
-                dev.create_query_set(&wgpu::QuerySetDescriptor {
-                    label: Some("kernel"),
-                    ty: wgpu::QueryType::Timestamp,
-                    count: TIMESTAMPS,
-                }),
-                self.buffer(
-                    "timestamps",
-                    TIMESTAMP_BYTES,
-                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-                ),
-                self.buffer(
-                    "timestamps read",
-                    TIMESTAMP_BYTES,
-                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-                ),
-            )
-        });
+            .collect()
+    }
+
+    /// The kernel's timestamp queries: the query set, the buffer they resolve into and
+    /// its mappable copy.
+    fn timestamp_query(&self) -> (wgpu::QuerySet, wgpu::Buffer, wgpu::Buffer) {
+        let dev = &self.device;
+        (
+            dev.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("kernel"),
+                ty: wgpu::QueryType::Timestamp,
+                count: TIMESTAMPS,
+            }),
+            self.buffer(
+                "timestamps",
+                TIMESTAMP_BYTES,
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            ),
+            self.buffer(
+                "timestamps read",
+                TIMESTAMP_BYTES,
+                wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            ),
+        )
+    }
+
+    /// Dispatch: binds each tile (one bind group per tile, built from [`BINDINGS`]),
+    /// records every tile's dispatch in one compute pass, submits it and waits. The
+    /// workgroup counts are the tile's cells over [`WORKGROUP_SIZE`], folded into two
+    /// dimensions to stay under the per-dimension limit (the shader unfolds them). Then
+    /// pops `scopes` (pushed before the upload) and adds the kernel time to `timing`:
+    /// from GPU timestamps when the device has them and they are plausible, otherwise
+    /// the wall time of the submission.
+    pub(super) fn dispatch(
+        &self,
+        chunk: &Uploaded,
+        tiles: &[Tile],
+        nx: usize,
+        scopes: Scopes,
+        timing: &mut GpuTiming,
+    ) -> Result<()> {
+        let dev = &self.device;
+        let groups = self.bind_groups(chunk, tiles, nx);
+        let query = self.timestamps.then(|| self.timestamp_query());
 
         // Every tile's dispatch in one compute pass, one submission.
         let mut enc = dev.create_command_encoder(&wgpu::CommandEncoderDescriptor {
