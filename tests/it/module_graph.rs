@@ -4,7 +4,8 @@
 //! (`analysis` itself is the facade `analysis/mod.rs` and its re-exports). The graph has no
 //! cycle and no import points up a layer of [`LAYERS`]; the root's re-exports (`Error`,
 //! `Result`, `Part`, ...) count as imports of the module that defines them.
-//! docs/architecture.md section 2 states the same layers (checked here too).
+//! docs/architecture.md section 2 states the same layers (checked here too). Inside
+//! `model::cad` the files' own graph has no cycle either ([`cad_graph`]).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -584,4 +585,70 @@ fn paths_are_read_as_the_compiler_reads_them() {
     .map(|s| s.to_string())
     .collect();
     assert_eq!(got, want);
+}
+
+/// The graph of the files of `model::cad`, drawn from their `super::` and `crate::` paths
+/// that land in `model::cad`: a node per file, `cad` for the facade (mod.rs, which declares
+/// and uses every file; a name it re-exports counts as its defining file's).
+fn cad_graph() -> Graph {
+    let dir = src_dir().join("model/cad");
+    let code_of = |f: &str| code_only(&std::fs::read_to_string(dir.join(f)).unwrap());
+    let facade = code_of("mod.rs");
+    let files = declared_modules(&facade);
+    let cad = vec!["model".to_string(), "cad".to_string()];
+    let uses = re_exports(&facade, &cad);
+    let node = |p: &[String]| -> Option<String> {
+        if p.len() < 3 || p[0] != "model" || p[1] != "cad" {
+            return None;
+        }
+        if files.contains(&p[2]) {
+            return Some(p[2].clone());
+        }
+        match uses.get(&p[2]) {
+            Some(t) if t.len() >= 3 && files.contains(&t[2]) => Some(t[2].clone()),
+            _ => Some("cad".into()),
+        }
+    };
+    let mut g = Graph::new();
+    for f in &files {
+        g.entry("cad".into())
+            .or_default()
+            .entry(f.clone())
+            .or_default()
+            .insert("model/cad/mod.rs".into());
+    }
+    for f in &files {
+        let file = format!("{f}.rs");
+        let mut module = cad.clone();
+        module.push(f.clone());
+        let deps = g.entry(f.clone()).or_default();
+        for (path, line) in paths_in(&code_of(&file), &module) {
+            if let Some(to) = node(&path) {
+                if &to != f {
+                    let place = format!("model/cad/{file}:{line}");
+                    deps.entry(to).or_default().insert(place);
+                }
+            }
+        }
+    }
+    g
+}
+
+/// Inside `model::cad` too the imports form no loop: no file imports the facade, and no
+/// two files import each other round a loop.
+#[test]
+fn model_cad_files_have_no_cycle() {
+    let mut g = cad_graph();
+    assert!(
+        g.get("dxf").is_some_and(|d| d.contains_key("dxf_walk")),
+        "{g:?}"
+    );
+    let c = cycles(&g);
+    assert!(c.is_empty(), "cycles inside model::cad: {c:#?}");
+    // The check can fail: a file importing the facade closes a loop.
+    g.entry("flatten".into())
+        .or_default()
+        .entry("cad".into())
+        .or_default();
+    assert!(!cycles(&g).is_empty());
 }

@@ -9,7 +9,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::f64::consts::PI;
 
-use super::dxf::{arc, facing, vertices_to_segs};
+use super::dxf_entities::{arc, facing, vertices_to_segs};
 use super::flatten::{BSpline, Seg};
 
 /// Records that belong to the entity before them (a POLYLINE's vertices, an INSERT's

@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, HashMap};
 use ::dxf::entities::{Entity, EntityType, Insert};
 use ::dxf::Block;
 
-use super::dxf::{entity_segs, facing, kind};
+use super::dxf_entities::{entity_segs, facing, kind};
 use super::dxf_raw::Raw;
 use super::flatten::{Affine, Piece};
 

@@ -1,7 +1,7 @@
 //! The fault of an imported outline's polygon said in the drawing's terms: the entities
 //! whose edges cross, touch or overlap, and where, instead of the polygon's edge numbers.
 
-use super::{short, Outline};
+use super::outline::{short, Outline};
 use crate::error::PartFault;
 
 /// One sentence: what is wrong with the outer loop of `outline`, naming its entities.

@@ -7,6 +7,17 @@
 
 use crate::geometry::{norm, seg_dist};
 
+/// The most vertices one outline may be flattened into (a part file of this size is
+/// ~50 MiB; the evaluators' cost grows with the vertex count).
+pub const MAX_VERTICES: usize = 1_000_000;
+
+/// The fault of a chord tolerance that makes more than [`MAX_VERTICES`] vertices.
+pub(super) fn too_many(tol: f64) -> String {
+    format!(
+        "the chord tolerance {tol:e} makes more than {MAX_VERTICES} vertices; give a larger --chord-tol"
+    )
+}
+
 /// One curve, in the drawing's units, y up.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Seg {
@@ -375,7 +386,7 @@ impl Seg {
     fn flatten(&self, tol: f64, out: &mut Vec<[f64; 2]>, budget: usize) -> Result<(), String> {
         let room = |n: usize| {
             if n > budget {
-                Err(super::too_many(tol))
+                Err(too_many(tol))
             } else {
                 Ok(n)
             }
@@ -507,7 +518,7 @@ impl Piece {
             let left = budget.saturating_sub(out.len());
             s.flatten(tol, &mut out, left)?;
             if out.len() > budget {
-                return Err(super::too_many(tol));
+                return Err(too_many(tol));
             }
         }
         out.dedup();
@@ -584,7 +595,7 @@ fn adaptive_probed(
         if e <= tol || depth >= 40 {
             out.push(p1);
             if out.len() - start > budget {
-                return Err(super::too_many(tol));
+                return Err(too_many(tol));
             }
             continue;
         }

@@ -6,7 +6,9 @@
 //! entities.
 
 use super::flatten::Piece;
-use super::{fmt_pt, nesting, too_many, MAX_VERTICES};
+use super::flatten::{too_many, MAX_VERTICES};
+use super::nesting;
+use super::outline::fmt_pt;
 use crate::geometry::{dist, seg_dist};
 
 /// A loop: pieces in order, each possibly reversed.

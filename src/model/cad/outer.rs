@@ -2,11 +2,12 @@
 //! loops: the one outer loop of a part drawing, the one `--loop` names on a sheet of
 //! parts, or every one of them (`import --all`, a manifest's `loops = "all"`).
 
+use super::cleanup;
 use super::flatten::Piece;
 use super::join::{join_loops, Loop};
 use super::nesting::{self, box_within, relation, Relation, Slabs};
-use super::{
-    cleanup, extent, signed_area, Drawing, LoopChoice, Outline, DEFAULT_CHORD_TOL, JOIN_TOL,
+use super::outline::{
+    extent, short, signed_area, Drawing, LoopChoice, Outline, DEFAULT_CHORD_TOL, JOIN_TOL,
 };
 use crate::geometry::bbox;
 
@@ -73,8 +74,8 @@ impl Sheet {
                 "{} gap{} of up to {} between entity ends closed (below the chord tolerance {})",
                 nesting::thousands(gaps.count),
                 if gaps.count == 1 { "" } else { "s" },
-                super::short(gaps.widest),
-                super::short(gap_tol)
+                short(gaps.widest),
+                short(gap_tol)
             ));
         }
         // Classify on polygons flattened at the default tolerance of the whole drawing:

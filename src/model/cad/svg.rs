@@ -10,7 +10,7 @@ use usvg::tiny_skia_path::PathSegment;
 use usvg::{Node, Transform};
 
 use super::flatten::{Piece, Seg};
-use super::Drawing;
+use super::outline::Drawing;
 
 /// CSS pixels per inch, as usvg resolves lengths.
 const PX_PER_IN: f64 = 96.0;
