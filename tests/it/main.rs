@@ -6,6 +6,7 @@
 mod common;
 
 mod analysis_basins;
+mod analysis_contacts;
 mod analysis_exact;
 mod analysis_minima_groups;
 mod analysis_parts;
