@@ -16,7 +16,7 @@ use crate::lib_err;
 /// How often the calling thread runs the signal handlers while the work goes on.
 pub(crate) const POLL: Duration = Duration::from_millis(50);
 
-/// The worker's stack: as large as a main thread's (the work ran there before).
+/// The worker's stack: as large as a main thread's (the work it runs is written for one).
 const STACK: usize = 8 << 20;
 
 /// Runs `work` with the GIL released and Ctrl-C honoured (see the module's notes); a

@@ -1,45 +1,18 @@
-//! The minimum of G where its smooth pieces meet, found directly instead of by halving a
-//! pattern's step some thirty times.
+//! The corner solve ([`solve`]): the minimum of G where its smooth pieces meet, found
+//! directly instead of by halving a pattern's step. Near a pose each finger's top is the
+//! highest of the few edges crossing its line (for a disc: the capsules' pieces, an end's
+//! disc or the edge moved out by r), so G is a sum of two maxima of smooth pieces and a
+//! V-shaped minimum is where three or four are equal. Each round linearises the pieces,
+//! minimises the model over a trust region (vertices of the pieces' arrangement), and
+//! moves there when the exact G is lower there and not higher halfway. A cliff (a vertex
+//! the part would push into a shaft) is a wall: a half-plane 1e-13 rho clear of the line.
 //!
-//! Near a pose u each finger's top is the highest of the few edges of the part that cross
-//! its line there, and each such height is a smooth function of the pose. With point
-//! fingers, G = max(T0, T1) + max(T2, T3) (the lower plate's tops seen in the mirrored
-//! part), so near u G is a sum of two maxima of smooth pieces, and a V-shaped minimum (a
-//! form-closure bottom) is where three or four of them are equal. A pattern search closes
-//! in on such a point linearly, one halving of its step at a time (BENCHMARKS.md: some 28
-//! step sizes between a grid spacing and 1e-12 rho, 12,800 calls of G per minimum on a
-//! jagged 10,000-gon). Here each round linearises the pieces at u (their value and
-//! gradient from the edges' own geometry), minimises the model max + max over a trust
-//! region (a tiny linear program in two variables, solved by visiting the vertices of
-//! the pieces' arrangement), and moves there when G, evaluated exactly, is lower there and
-//! not higher halfway (the descent's rule against crossing a wall). The pieces are
-//! nearly linear at the scale of the last rounds, so the rounds converge quadratically
-//! onto the corner: a handful of calls of G instead of thousands.
-//!
-//! A cliff of G (a vertex the part would push into a finger's shaft) is a wall: the
-//! half-plane that keeps that vertex 1e-13 rho clear of the finger's line (for a disc,
-//! of the edge of its strip |x - f| <= r), the cliff's foot, where minima often lie.
-//!
-//! **Disc fingers.** A disc's height is the highest of the candidates' capsules (each
-//! edge swept by the disc) on its line, and a capsule's top there is one of three smooth
-//! pieces: the disc about either end (within r of the line), or the edge's line moved
-//! out by r (where the disc's foot on it falls within the edge). Those are the pieces;
-//! each end's disc is given once. They are curved (an end's disc rises like a square root
-//! where the end enters the strip), so a model right to first order may be rejected at
-//! every step while its region shrinks: a disc's solve is stationary only where the
-//! model's least point lies well inside the region, not merely where the decrease it
-//! predicts has fallen to rounding. On a finely faceted round outline a disc rests within
-//! reach of hundreds of facets, so its regions stay small (their candidates are capped)
-//! and the solve travels slowly: the refinement lets the pattern search travel first
-//! (`refine`'s `descend_quick`). Where even the smallest region holds too many candidates,
-//! the solve shrinks it a quarter at a time before giving up.
-//!
-//! The model only proposes; every accepted point is lower by the exact evaluator, so G
-//! never increases and the answer is a point the exact evaluator agrees is lower. Where
-//! the model does not describe G (a round bottom, a stroke's clamp, a wall the candidates
-//! do not show) the rounds stall and the caller goes on with the pattern search from the
-//! lowest point found. Whether the end is a minimum is decided by the caller's checks
-//! (its rings), as for any descent.
+//! **Invariant.** The model only proposes: every accepted point is lower by the exact
+//! evaluator, so G never increases. Where the model does not describe G the rounds stall
+//! and the caller's descent goes on from the lowest point found; whether the end is a
+//! minimum is the caller's rings' decision. A disc's solve is stationary only where the
+//! model's least point lies well inside the region (its pieces are curved). More, and the
+//! figures: docs/architecture.md ("`analysis/corner_solve.rs`"), BENCHMARKS.md.
 
 use super::edge_tree::{Candidates, Cost};
 use super::exact::ExactEvaluator;

@@ -1,42 +1,18 @@
-//! Proofs that G stays at or above a level all over an annulus of poses about a point u:
-//! what lets the refinement skip samples whose answer is already known. A pattern search
-//! stuck at a minimum halves its step some thirty times down to 1e-12 rho, sampling 64
-//! points at each step, and every one of them comes back "not lower"; a ring around a
-//! converged minimum samples 360 points and more to learn that none is lower. Where the
-//! proof holds those samples are not taken, and nothing else changes: a proof answers
-//! only "no pose there is below the level", which each sample would have answered too,
-//! so every descent takes the same path to the same bits (`ExactEvaluator::without_proofs`, which
-//! the tests compare with).
+//! Proofs that G stays at or above a level all over an annulus of poses about a point u
+//! ([`proven_radius`], [`proven_between`]): what lets a stuck descent and an empty ring
+//! skip samples whose answer is already known.
 //!
-//! **The bound.** At a pose q, G(q) = max(T0, T1) + max(T2, T3) in f64, where Tk is finger
-//! k's top over the edges of the placed part that cross its line (the lower plate's
-//! fingers see the part mirrored in y): any edge that crosses the line at q bounds Tk
-//! from below, and G is monotone in each Tk, rounding included. Near u, an edge's height
-//! on a finger's line is a smooth function of d = q - u (in lengths: x and rho theta):
-//! here it is bounded below by an affine function of d (its value and gradient at u,
-//! less a bound on the second-order remainder over the region and on every rounding of
-//! the placements and of `segment_at`, from the evaluator's own formulas), valid where
-//! the edge surely crosses the line (both ends beyond it by more than those errors: two
-//! half-planes in d). At a reflex corner (a notch, seen from the finger's side) the line
-//! of either edge stays below the other edge beyond the corner, so each edge's bound
-//! holds over both edges' span.
-//!
-//! **The check.** The square |dx|, |dw| <= r2 is cut along every half-plane boundary that
-//! crosses it into cells on which each bound is valid or not throughout (neighbouring
-//! cells overlap by a margin far above the rounding of the cuts, so the cells cover the
-//! square). On a cell the bound on G - level is the maximum over pairs (an upper plate's
-//! bound plus a lower plate's) of affine functions, so where it is negative is the
-//! intersection of half-planes: the cell clipped by each pair's. The annulus
-//! r1 <= |d| <= r2 is proven when every cell's negative part lies inside the disc of
-//! radius r1. A cell wholly inside that disc or wholly beyond the circle of radius r2 holds
-//! no pose of the annulus and is dropped as soon as a cut makes it: for a ring (r1 close to
-//! r2, the refinement's "anything lower at this radius?") only the cells along the circle
-//! are kept and clipped, fewer than the whole square's arrangement holds. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`], each with
-//! the remainder and candidates for its own size.
-//!
-//! Point fingers only (a disc finger's arcs are not bounded here: no proof, every sample
-//! is taken). The candidate edges of each finger come from the tree's windows
-//! (`EdgeTree::window`: every edge that can hold the top somewhere in the box).
+//! **Invariant.** A proof answers only "no pose there is below the level", which each
+//! sample would have answered too, so every descent takes the same path to the same bits
+//! (`ExactEvaluator::without_proofs`, which the tests compare with). The bound: each edge
+//! that surely crosses a finger's line bounds that finger's top from below by an affine
+//! function of d = q - u (less the second-order remainder and every rounding of the
+//! evaluator's formulas), valid on two half-planes; the square |d| <= r2 is cut into cells
+//! on which each bound is valid or not throughout, and the annulus is proven when, on every
+//! cell, where some pair's bound on G - level may be negative lies inside the disc of
+//! radius r1. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`]. Point
+//! fingers only; the candidate edges come from the tree's windows (`EdgeTree::window`).
+//! The derivation: docs/architecture.md ("`analysis/lower_bounds.rs` proves ...").
 
 use std::cell::RefCell;
 

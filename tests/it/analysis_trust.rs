@@ -264,7 +264,7 @@ fn basins_are_found_again_on_finer_grids() {
 }
 
 /// The case: a random convex 6-gon with fingers at +-0.45 of its radius. At
-/// 128 x 180 and at 512 x 720 (where the old cap on grid copies lost them all) the
+/// 128 x 180 and at 512 x 720 (where a cap on grid copies would lose them all) the
 /// V-bottoms in form closure are reported.
 #[test]
 fn hexagon_keeps_its_form_closure_grasps_at_the_default_grid() {

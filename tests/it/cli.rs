@@ -524,7 +524,7 @@ fn analyze_surface_refuses_tampered_folders() {
         std::fs::create_dir_all(&surf).unwrap();
         std::fs::copy(good.join("surface.json"), surf.join("surface.json")).unwrap();
         let mut data = cells.clone();
-        // The deepest cell: a NaN there used to delete the deepest basin silently.
+        // The deepest cell: a NaN there must not delete the deepest basin silently.
         let deepest = (0..data.len())
             .min_by(|&a, &b| data[a].total_cmp(&data[b]))
             .unwrap();

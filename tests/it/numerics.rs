@@ -161,7 +161,8 @@ fn check_fast_paths(what: &str, part: &Part, g: &Gripper, axes: &GridAxes) {
 #[test]
 fn parts_beyond_the_range_are_refused_naming_the_value() {
     // Every scale the issue lists: f32 cannot hold these, f64's squares overflow or
-    // underflow, and each used to give G = 0, all escape, an x-range error or "zero area".
+    // underflow; each is refused by name, not read as G = 0, all escape, an x-range error
+    // or "zero area".
     for s in [1e-45, 1e-100, 1e-150, 1e-300] {
         let v: Vec<[f64; 2]> = [[0.0, 0.0], [s, 0.0], [0.0, s]].to_vec();
         let e = Part::from_vertices("t", "mm", &v, Origin::Centroid).unwrap_err();
@@ -237,7 +238,7 @@ fn grippers_and_grids_beyond_the_range_are_refused_naming_the_value() {
         }
     }
     assert!(check_representable(&part, &gripper(f, 1e6 * size), None).is_ok());
-    // Fingers at +-1e308 used to overflow the cell spacing.
+    // Fingers at +-1e308 must not overflow the cell spacing.
     let g = gripper([-1e308, 1e308, -1e308, 1e308], 0.0);
     let msg = check_representable(&part, &g, None)
         .unwrap_err()
@@ -360,7 +361,7 @@ fn far_parts_on_a_full_grid_match_the_reference() {
 
 // ---- Item 12: exact orientation in the validation --------------------------------------
 
-/// Plain f64 (b - a) x (c - a), as the validation used to decide with.
+/// Plain f64 (b - a) x (c - a): the naive test the exact predicates must not agree with.
 fn naive_orient(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 }

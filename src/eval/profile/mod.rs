@@ -25,18 +25,10 @@
 //!   primitives neither overflow nor underflow; the evaluators multiply G back.
 //!
 //! *The envelope.* A row's point-finger top is the concatenation of its pockets' envelopes
-//! on the upper convex hull, each cut to its lid's span ([`UProfile::build_top_hull`]; the
-//! hull is found once per part, [`RowSetup`]); one- and two-edge pockets are written
-//! directly, longer chains enveloped by divide and conquer over x-monotone chains (a
-//! level's merges write by index into room made once, `LineWriter`). Where two envelopes
-//! overlap, the piece higher at the middle of a sub-interval is higher across it: every
-//! slab holds one member. Disc fingers sweep that point top by the disc
-//! ([`UProfile::dilate`]): each stretch becomes a capsule, and since two discs of one
-//! radius cross at most once, one pass with a stack keeps their envelope. Cost per row, N
-//! vertices: O(h + sum of c log c) over the upper hull's h pockets of c edges (O(N) for a
-//! convex or zig-zag outline), O(S) more for a disc's S stretches; O(N) slabs; emitting a
-//! finger's slabs O(min(slabs, n_x log slabs)). The reasoning: docs/architecture.md
-//! section 4 (`eval/cpu.rs`); the figures: BENCHMARKS.md.
+//! on the upper convex hull, each cut to its lid's span ([`UProfile::build_top_hull`]);
+//! disc fingers sweep that top by the disc ([`UProfile::dilate`]). Every slab holds one
+//! member. The reasoning and the costs: docs/architecture.md section 4 (`eval/cpu.rs`);
+//! the figures: BENCHMARKS.md.
 
 mod dilate;
 mod emit;
