@@ -373,7 +373,7 @@ fn shaft_contact(
             shaft_normals.push([-dir, 0.0]);
         }
     }
-    (!shaft_points.is_empty()).then(|| Contact {
+    (!shaft_points.is_empty()).then_some(Contact {
         finger,
         kind: ContactKind::Shaft,
         points: shaft_points,

@@ -450,10 +450,13 @@ fn shell(ex: &ExactEvaluator, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mu
     true
 }
 
+/// The half-planes that cut the square, and the pieces kept with the bits of their cuts.
+type Cuts = (Vec<Half>, Vec<(Piece, u32)>);
+
 /// Drops the pieces never valid on the square `sq` and collects the half-planes that cut
 /// it, each kept piece noting (a bit per cut) the cuts on whose holding side it is valid.
 /// None where there are more than [`MAX_LINES`] cuts.
-fn kept_pieces(pieces: &[Piece], sq: &Poly) -> Option<(Vec<Half>, Vec<(Piece, u32)>)> {
+fn kept_pieces(pieces: &[Piece], sq: &Poly) -> Option<Cuts> {
     let mut cuts: Vec<Half> = Vec::new();
     let mut kept: Vec<(Piece, u32)> = Vec::with_capacity(pieces.len());
     for p in pieces {
@@ -563,7 +566,7 @@ fn cell_proven<'a>(
             }
         }
     }
-    !(bad.n > 0 && !inside(&bad))
+    bad.n == 0 || inside(&bad)
 }
 
 /// Per-thread buffers and the last proofs (keyed by u, the level and the inner radius).
