@@ -1,49 +1,22 @@
-//! The minimum of G where its smooth pieces meet, found directly instead of by halving a
-//! pattern's step some thirty times.
+//! The corner solve ([`solve`]): the minimum of G where its smooth pieces meet, found
+//! directly instead of by halving a pattern's step. Near a pose each finger's top is the
+//! highest of the few edges crossing its line (for a disc: the capsules' pieces, an end's
+//! disc or the edge moved out by r), so G is a sum of two maxima of smooth pieces and a
+//! V-shaped minimum is where three or four are equal. Each round linearises the pieces,
+//! minimises the model over a trust region (vertices of the pieces' arrangement), and
+//! moves there when the exact G is lower there and not higher halfway. A cliff (a vertex
+//! the part would push into a shaft) is a wall: a half-plane 1e-13 rho clear of the line.
 //!
-//! Near a pose u each finger's top is the highest of the few edges of the part that cross
-//! its line there, and each such height is a smooth function of the pose. With point
-//! fingers, G = max(T0, T1) + max(T2, T3) (the lower plate's tops seen in the mirrored
-//! part), so near u G is a sum of two maxima of smooth pieces, and a V-shaped minimum (a
-//! form-closure bottom) is where three or four of them are equal. A pattern search closes
-//! in on such a point linearly, one halving of its step at a time (BENCHMARKS.md: some 28
-//! step sizes between a grid spacing and 1e-12 rho, 12,800 calls of G per minimum on a
-//! jagged 10,000-gon). Here each round linearises the pieces at u (their value and
-//! gradient from the edges' own geometry), minimises the model max + max over a trust
-//! region (a tiny linear program in two variables, solved by visiting the vertices of
-//! the pieces' arrangement), and moves there when G, evaluated exactly, is lower there and
-//! not higher halfway (the descent's rule against crossing a wall). The pieces are
-//! nearly linear at the scale of the last rounds, so the rounds converge quadratically
-//! onto the corner: a handful of calls of G instead of thousands.
-//!
-//! A cliff of G (a vertex the part would push into a finger's shaft) is a wall: the
-//! half-plane that keeps that vertex 1e-13 rho clear of the finger's line (for a disc,
-//! of the edge of its strip |x - f| <= r), the cliff's foot, where minima often lie.
-//!
-//! **Disc fingers.** A disc's height is the highest of the candidates' capsules (each
-//! edge swept by the disc) on its line, and a capsule's top there is one of three smooth
-//! pieces: the disc about either end (within r of the line), or the edge's line moved
-//! out by r (where the disc's foot on it falls within the edge). Those are the pieces;
-//! each end's disc is given once. They are curved (an end's disc rises like a square root
-//! where the end enters the strip), so a model right to first order may be rejected at
-//! every step while its region shrinks: a disc's solve is stationary only where the
-//! model's least point lies well inside the region, not merely where the decrease it
-//! predicts has fallen to rounding. On a finely faceted round outline a disc rests within
-//! reach of hundreds of facets, so its regions stay small (their candidates are capped)
-//! and the solve travels slowly: the refinement lets the pattern search travel first
-//! (`refine`'s `descend_quick`). Where even the smallest region holds too many candidates,
-//! the solve shrinks it a quarter at a time before giving up.
-//!
-//! The model only proposes; every accepted point is lower by the exact evaluator, so G
-//! never increases and the answer is a point the exact evaluator agrees is lower. Where
-//! the model does not describe G (a round bottom, a stroke's clamp, a wall the candidates
-//! do not show) the rounds stall and the caller goes on with the pattern search from the
-//! lowest point found. Whether the end is a minimum is decided by the caller's checks
-//! (its rings), as for any descent.
+//! **Invariant.** The model only proposes: every accepted point is lower by the exact
+//! evaluator, so G never increases. Where the model does not describe G the rounds stall
+//! and the caller's descent goes on from the lowest point found; whether the end is a
+//! minimum is the caller's rings' decision. A disc's solve is stationary only where the
+//! model's least point lies well inside the region (its pieces are curved). More, and the
+//! figures: docs/architecture.md ("`analysis/corner_solve.rs`"), BENCHMARKS.md.
 
 use super::edge_tree::{Candidates, Cost};
-use super::exact::Exact;
-use super::floor;
+use super::exact::ExactEvaluator;
+use super::lower_bounds;
 
 /// One smooth piece of a plate's height near u: its value there and its gradient in
 /// d = q - u (lengths: x and rho theta).
@@ -97,11 +70,11 @@ thread_local! {
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
 
-/// One candidate edge of a finger at the current pose (`floor::placed`, the geometry the
+/// One candidate edge of a finger at the current pose (`lower_bounds::placed`, the geometry the
 /// proofs bound) and whether it crosses the finger's line there.
 #[derive(Debug, Clone, Copy)]
 struct Edge {
-    at: floor::Placed,
+    at: lower_bounds::Placed,
     spans: bool,
 }
 
@@ -120,7 +93,7 @@ impl Edge {
 /// into its strip |x - f| <= rad (else it lies wholly on one side of it).
 #[allow(clippy::too_many_arguments)]
 fn edges_at(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     cands: &Candidates,
     k: usize,
     x: f64,
@@ -134,7 +107,7 @@ fn edges_at(
     let ys = if k >= 2 { -1.0 } else { 1.0 };
     let tiny = 1e-12 * ex.tree.radius().max(1.0);
     for (a, b) in cands.edges() {
-        let at = floor::placed(s, c, x, ex.rho, a, b, f, ys);
+        let at = lower_bounds::placed(s, c, x, ex.rho, a, b, f, ys);
         // Upright on the line: a wall or a cliff, not a piece (a disc's arcs about its
         // ends come from the edges beside it, which hold the same ends).
         if at.dxe > tiny {
@@ -386,6 +359,107 @@ fn trim(p: &mut Vec<Lin>, delta: f64) {
     }
 }
 
+/// Builds the candidate edges of the four fingers for the box of half-width `w` about
+/// (x, theta) into `sc.cands`; false where a finger has more than [`CAP`] of them.
+fn candidates_fit(ex: &ExactEvaluator, sc: &mut Scratch, x: f64, theta: f64, w: f64) -> bool {
+    let rad = ex.gripper.finger_radius();
+    let big_r = ex.tree.radius();
+    let (s0, c0) = theta.sin_cos();
+    let m = w + big_r * w / ex.rho;
+    let mut cost = Cost::default();
+    (0..4).all(|k| {
+        ex.tree.window(
+            s0,
+            c0,
+            x,
+            m,
+            ex.gripper.fingers()[k],
+            rad,
+            k >= 2,
+            CAP,
+            &mut sc.cands[k],
+            &mut cost,
+        )
+    })
+}
+
+/// The model at (x, theta) for a trust region of radius `delta`: each plate's pieces
+/// (trimmed) and the walls, into `sc`. False where a plate has no piece.
+fn build_model(ex: &ExactEvaluator, sc: &mut Scratch, x: f64, theta: f64, delta: f64) -> bool {
+    let rad = ex.gripper.finger_radius();
+    let (s, c) = theta.sin_cos();
+    for p in &mut sc.plates {
+        p.clear();
+    }
+    sc.walls.clear();
+    let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + 1.0 + ex.rho));
+    for k in 0..4 {
+        edges_at(ex, &sc.cands[k], k, x, s, c, rad, &mut sc.edges[k]);
+        if rad > 0.0 {
+            let ys = if k >= 2 { -1.0 } else { 1.0 };
+            let f = ex.gripper.fingers()[k];
+            let plate = &mut sc.plates[k / 2];
+            disc_pieces(&sc.edges[k], f, x, rad, ex.rho, ys, plate);
+        } else {
+            pieces(&sc.edges[k], &mut sc.plates[k / 2]);
+        }
+    }
+    for k in 0..4 {
+        let ys = if k >= 2 { -1.0 } else { 1.0 };
+        walls(
+            &sc.edges[k],
+            ex.gripper.fingers()[k],
+            rad,
+            x,
+            ys,
+            ex.rho,
+            delta,
+            eta,
+            &sc.plates[k / 2],
+            &mut sc.walls,
+        );
+    }
+    if sc.plates.iter().any(|p| p.is_empty()) {
+        return false;
+    }
+    for p in &mut sc.plates {
+        trim(p, delta);
+    }
+    true
+}
+
+/// The trial step d from u (G there g, the model's predicted decrease `pred`): taken where
+/// G is lower at its end and halfway (the region grown where the model was nearly right,
+/// so that a slide along a valley stays cheap), else the region shrunk to a quarter of the
+/// step. Returns the new (u, g, delta); `calls` counts the evaluations of G.
+fn try_step(
+    ex: &ExactEvaluator,
+    (u, g): ([f64; 2], f64),
+    d: [f64; 2],
+    pred: f64,
+    (delta, delta_max): (f64, f64),
+    calls: &mut usize,
+) -> ([f64; 2], f64, f64) {
+    let step = d[0].hypot(d[1]);
+    let q = [u[0] + d[0], u[1] + d[1]];
+    *calls += 1;
+    let lower = ex.g_below(q, g).filter(|_| {
+        *calls += 1;
+        ex.g([u[0] + 0.5 * d[0], u[1] + 0.5 * d[1]]) <= g
+    });
+    match lower {
+        Some(gq) => {
+            let delta = if g - gq >= 0.5 * pred {
+                delta.max(2.0 * step).min(delta_max.max(delta))
+            } else {
+                delta
+            };
+            (q, gq, delta)
+        }
+        None => (u, g, 0.25 * step),
+    }
+}
+
 /// From u0 (G(u0) = g0), the corner of G's pieces that the model leads to, with trust
 /// regions (16-gons about circles) starting at radius `delta`, grown to at most
 /// `delta_max` while the model predicts well (a slide along a valley or a cliff's foot:
@@ -395,7 +469,7 @@ fn trim(p: &mut Vec<Lin>, delta: f64) {
 /// too many candidates): the caller's descent goes on without it. Where that happens after
 /// a step, the lowest point reached is returned, not converged.
 pub fn solve(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     u0: [f64; 2],
     g0: f64,
     delta: f64,
@@ -412,7 +486,6 @@ pub fn solve(
         sc.built = None;
         let (mut u, mut g, mut delta) = (u0, g0, delta);
         let mut calls = 0;
-        let big_r = ex.tree.radius();
         // Giving up: nothing where no step was taken, else the lowest point reached.
         let stop = |u: [f64; 2], g: f64, calls: usize| {
             (u != u0).then_some(Solved {
@@ -433,24 +506,7 @@ pub fn solve(
             });
             if !inside {
                 let w = 2.0 * delta;
-                let (s0, c0) = theta.sin_cos();
-                let m = w + big_r * w / ex.rho;
-                let mut cost = Cost::default();
-                let fits = (0..4).all(|k| {
-                    ex.tree.window(
-                        s0,
-                        c0,
-                        x,
-                        m,
-                        ex.gripper.fingers()[k],
-                        rad,
-                        k >= 2,
-                        CAP,
-                        &mut sc.cands[k],
-                        &mut cost,
-                    )
-                });
-                if !fits {
+                if !candidates_fit(ex, sc, x, theta, w) {
                     // A disc on a finely faceted round outline rests within reach of
                     // many facets: a smaller region holds fewer.
                     if rad > 0.0 && delta > 64.0 * h_min {
@@ -462,43 +518,8 @@ pub fn solve(
                 }
                 sc.built = Some((x, theta, w));
             }
-            let (s, c) = theta.sin_cos();
-            for p in &mut sc.plates {
-                p.clear();
-            }
-            sc.walls.clear();
-            let eta = (1e-13 * ex.rho).max(64.0 * f64::EPSILON * (x.abs() + 1.0 + ex.rho));
-            for k in 0..4 {
-                edges_at(ex, &sc.cands[k], k, x, s, c, rad, &mut sc.edges[k]);
-                if rad > 0.0 {
-                    let ys = if k >= 2 { -1.0 } else { 1.0 };
-                    let f = ex.gripper.fingers()[k];
-                    let plate = &mut sc.plates[k / 2];
-                    disc_pieces(&sc.edges[k], f, x, rad, ex.rho, ys, plate);
-                } else {
-                    pieces(&sc.edges[k], &mut sc.plates[k / 2]);
-                }
-            }
-            for k in 0..4 {
-                let ys = if k >= 2 { -1.0 } else { 1.0 };
-                walls(
-                    &sc.edges[k],
-                    ex.gripper.fingers()[k],
-                    rad,
-                    x,
-                    ys,
-                    ex.rho,
-                    delta,
-                    eta,
-                    &sc.plates[k / 2],
-                    &mut sc.walls,
-                );
-            }
-            if sc.plates.iter().any(|p| p.is_empty()) {
+            if !build_model(ex, sc, x, theta, delta) {
                 return stop(u, g, calls);
-            }
-            for p in &mut sc.plates {
-                trim(p, delta);
             }
             let (d, mv) = model_min(&sc.plates[0], &sc.plates[1], &sc.walls, delta);
             let m0: f64 = sc
@@ -526,24 +547,7 @@ pub fn solve(
                     calls,
                 });
             }
-            let q = [u[0] + d[0], u[1] + d[1]];
-            calls += 1;
-            let lower = ex.g_below(q, g).filter(|_| {
-                calls += 1;
-                ex.g([u[0] + 0.5 * d[0], u[1] + 0.5 * d[1]]) <= g
-            });
-            match lower {
-                Some(gq) => {
-                    u = q;
-                    // Grow the region when the model was nearly right, so that a slide
-                    // along a valley stays cheap.
-                    if g - gq >= 0.5 * pred {
-                        delta = delta.max(2.0 * step).min(delta_max.max(delta));
-                    }
-                    g = gq;
-                }
-                None => delta = 0.25 * step,
-            }
+            (u, g, delta) = try_step(ex, (u, g), d, pred, (delta, delta_max), &mut calls);
             if delta < h_min {
                 break;
             }

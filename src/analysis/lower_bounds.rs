@@ -1,47 +1,23 @@
-//! Proofs that G stays at or above a level all over an annulus of poses about a point u:
-//! what lets the refinement skip samples whose answer is already known. A pattern search
-//! stuck at a minimum halves its step some thirty times down to 1e-12 rho, sampling 64
-//! points at each step, and every one of them comes back "not lower"; a ring around a
-//! converged minimum samples 360 points and more to learn that none is lower. Where the
-//! proof holds those samples are not taken, and nothing else changes: a proof answers
-//! only "no pose there is below the level", which each sample would have answered too,
-//! so every descent takes the same path to the same bits (`Exact::without_proofs`, which
-//! the tests compare with).
+//! Proofs that G stays at or above a level all over an annulus of poses about a point u
+//! ([`proven_radius`], [`proven_between`]): what lets a stuck descent and an empty ring
+//! skip samples whose answer is already known.
 //!
-//! **The bound.** At a pose q, G(q) = max(T0, T1) + max(T2, T3) in f64, where Tk is finger
-//! k's top over the edges of the placed part that cross its line (the lower plate's
-//! fingers see the part mirrored in y): any edge that crosses the line at q bounds Tk
-//! from below, and G is monotone in each Tk, rounding included. Near u, an edge's height
-//! on a finger's line is a smooth function of d = q - u (in lengths: x and rho theta):
-//! here it is bounded below by an affine function of d (its value and gradient at u,
-//! less a bound on the second-order remainder over the region and on every rounding of
-//! the placements and of `segment_at`, from the evaluator's own formulas), valid where
-//! the edge surely crosses the line (both ends beyond it by more than those errors: two
-//! half-planes in d). At a reflex corner (a notch, seen from the finger's side) the line
-//! of either edge stays below the other edge beyond the corner, so each edge's bound
-//! holds over both edges' span.
-//!
-//! **The check.** The square |dx|, |dw| <= r2 is cut along every half-plane boundary that
-//! crosses it into cells on which each bound is valid or not throughout (neighbouring
-//! cells overlap by a margin far above the rounding of the cuts, so the cells cover the
-//! square). On a cell the bound on G - level is the maximum over pairs (an upper plate's
-//! bound plus a lower plate's) of affine functions, so where it is negative is the
-//! intersection of half-planes: the cell clipped by each pair's. The annulus
-//! r1 <= |d| <= r2 is proven when every cell's negative part lies inside the disc of
-//! radius r1. A cell wholly inside that disc or wholly beyond the circle of radius r2 holds
-//! no pose of the annulus and is dropped as soon as a cut makes it: for a ring (r1 close to
-//! r2, the refinement's "anything lower at this radius?") only the cells along the circle
-//! are kept and clipped, fewer than the whole square's arrangement holds. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`], each with
-//! the remainder and candidates for its own size.
-//!
-//! Point fingers only (a disc finger's arcs are not bounded here: no proof, every sample
-//! is taken). The candidate edges of each finger come from the tree's windows
-//! (`EdgeTree::window`: every edge that can hold the top somewhere in the box).
+//! **Invariant.** A proof answers only "no pose there is below the level", which each
+//! sample would have answered too, so every descent takes the same path to the same bits
+//! (`ExactEvaluator::without_proofs`, which the tests compare with). The bound: each edge
+//! that surely crosses a finger's line bounds that finger's top from below by an affine
+//! function of d = q - u (less the second-order remainder and every rounding of the
+//! evaluator's formulas), valid on two half-planes; the square |d| <= r2 is cut into cells
+//! on which each bound is valid or not throughout, and the annulus is proven when, on every
+//! cell, where some pair's bound on G - level may be negative lies inside the disc of
+//! radius r1. Radii from 1e-12 rho up are handled as shells of ratio [`SHELL`]. Point
+//! fingers only; the candidate edges come from the tree's windows (`EdgeTree::window`).
+//! The derivation: docs/architecture.md ("`analysis/lower_bounds.rs` proves ...").
 
 use std::cell::RefCell;
 
 use super::edge_tree::{Candidates, Cost};
-use super::exact::Exact;
+use super::exact::ExactEvaluator;
 
 const EPS: f64 = f64::EPSILON;
 /// The ratio of a shell's outer radius to its inner one.
@@ -192,7 +168,7 @@ struct Frame {
 }
 
 impl Frame {
-    fn new(ex: &Exact, u: [f64; 2], r: f64) -> Frame {
+    fn new(ex: &ExactEvaluator, u: [f64; 2], r: f64) -> Frame {
         Frame::at(u[0], u[1] / ex.rho, ex.rho, ex.tree.radius(), r)
     }
     /// The frame at pose (x0, th0) for a part of radius `big_r` and the square of
@@ -240,7 +216,7 @@ struct EdgeLine {
 /// `r`), their x distance `dxe`, the slope `m`, the line's offset `lam` past the left end,
 /// the height `y0` of the edge's line on the finger's line, and that height's gradient `w`
 /// in (x, rho theta): d/dx = -m, d/dtheta = ys (l.x + l.y m + lam (1 + m^2)). The bounds
-/// here and the corner solve's pieces (`kink`) are both made from it.
+/// here and the corner solve's pieces (`corner_solve`) are both made from it.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Placed {
     pub bl: [f64; 2],
@@ -369,7 +345,7 @@ fn end_half(fr: &Frame, p: [f64; 2], pr: [f64; 2], f: f64, ys: f64, left: bool) 
 /// Finger `k`'s pieces over the square of `fr` (none when its window was refused: the
 /// finger then bounds nothing, which leaves every other bound valid).
 fn finger_pieces(
-    ex: &Exact,
+    ex: &ExactEvaluator,
     fr: &Frame,
     k: usize,
     cands: &mut Candidates,
@@ -435,18 +411,55 @@ fn finger_pieces(
 
 /// Whether G >= `level` at every pose with r1 <= |q - u| <= r2 (see the module docs).
 /// Point fingers and 0 < r1 <= r2 (see [`proven_radius`]).
-fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch) -> bool {
+fn shell(ex: &ExactEvaluator, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch) -> bool {
     let fr = Frame::new(ex, u, r2);
     sc.pieces.clear();
     for k in 0..4 {
         finger_pieces(ex, &fr, k, &mut sc.cands, &mut sc.lines, &mut sc.pieces);
     }
     let sq = Poly::square(r2);
-    // Drop pieces never valid on the square; collect the half-planes that cut it, each
-    // kept piece noting (a bit per cut) the cuts on whose holding side it is valid.
+    let Some((cuts, kept)) = kept_pieces(&sc.pieces, &sq) else {
+        return false;
+    };
+    if !kept.iter().any(|p| p.0.plate == 0) || !kept.iter().any(|p| p.0.plate == 1) {
+        return false;
+    }
+    let inner = r1 * (1.0 - 1e-9);
+    let outer = r2 * (1.0 + 1e-9);
+    let Some(cells) = cells_of(sq, &cuts, fr.rs, inner, outer) else {
+        return false;
+    };
+    let mut up: Vec<&Piece> = Vec::new();
+    let mut low: Vec<&Piece> = Vec::new();
+    for (c, holds) in &cells {
+        up.clear();
+        low.clear();
+        for (p, need) in &kept {
+            if holds & need == *need {
+                if p.plate == 0 {
+                    up.push(p);
+                } else {
+                    low.push(p);
+                }
+            }
+        }
+        if !cell_proven(c, &mut up, &mut low, level, fr.rs, inner) {
+            return false;
+        }
+    }
+    true
+}
+
+/// The half-planes that cut the square, and the pieces kept with the bits of their cuts.
+type Cuts = (Vec<Half>, Vec<(Piece, u32)>);
+
+/// Drops the pieces never valid on the square `sq` and collects the half-planes that cut
+/// it, each kept piece noting (a bit per cut) the cuts on whose holding side it is valid.
+/// None where there are more than [`MAX_LINES`] cuts.
+fn kept_pieces(pieces: &[Piece], sq: &Poly) -> Option<Cuts> {
     let mut cuts: Vec<Half> = Vec::new();
-    let mut kept: Vec<(Piece, u32)> = Vec::with_capacity(sc.pieces.len());
-    for p in &sc.pieces {
+    let mut kept: Vec<(Piece, u32)> = Vec::with_capacity(pieces.len());
+    for p in pieces {
         let ranges = [sq.range(&p.valid[0]), sq.range(&p.valid[1])];
         if ranges.iter().any(|r| r.0 > 0.0) {
             continue;
@@ -455,7 +468,7 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
         for (h, r) in p.valid.iter().zip(ranges) {
             if r.1 > 0.0 {
                 if cuts.len() == MAX_LINES {
-                    return false;
+                    return None;
                 }
                 need |= 1 << cuts.len();
                 cuts.push(*h);
@@ -463,22 +476,22 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
         }
         kept.push((*p, need));
     }
-    if !kept.iter().any(|p| p.0.plate == 0) || !kept.iter().any(|p| p.0.plate == 1) {
-        return false;
-    }
-    // The cells: each cut splits the cells it crosses into the side where it holds (with a
-    // margin, so the bound is valid all over) and the rest (overlapping the first); each
-    // cell carries the cuts on whose holding side it lies, so a piece is valid on it when
-    // its cuts are among them (a test of bits, not of every vertex against every piece).
-    // A cell wholly inside the inner disc or wholly beyond the outer circle holds no pose
-    // to prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
-    // cells along the circle are kept, a few of the square's arrangement's many.
-    let inner = r1 * (1.0 - 1e-9);
-    let outer = r2 * (1.0 + 1e-9);
+    Some((cuts, kept))
+}
+
+/// The cells: each cut splits the cells it crosses into the side where it holds (with a
+/// margin, so the bound is valid all over) and the rest (overlapping the first); each
+/// cell carries the cuts on whose holding side it lies, so a piece is valid on it when
+/// its cuts are among them (a test of bits, not of every vertex against every piece).
+/// A cell wholly inside the inner disc or wholly beyond the outer circle holds no pose
+/// to prove and is dropped as soon as it appears: for a ring (r1 close to r2) only the
+/// cells along the circle are kept, a few of the square's arrangement's many. None where
+/// a clip overflows or the cells exceed [`MAX_CELLS`].
+fn cells_of(sq: Poly, cuts: &[Half], rs: f64, inner: f64, outer: f64) -> Option<Vec<(Poly, u32)>> {
     let mut cells = vec![(sq, 0u32)];
     for (k, h) in cuts.iter().enumerate() {
         let bit = 1u32 << k;
-        let eta = 64.0 * EPS * (h.k0.abs() + (h.k[0].abs() + h.k[1].abs()) * fr.rs) + 1e-300;
+        let eta = 64.0 * EPS * (h.k0.abs() + (h.k[0].abs() + h.k[1].abs()) * rs) + 1e-300;
         let mut next = Vec::with_capacity(cells.len() * 2);
         for &(c, holds) in &cells {
             let (lo, hi) = c.range(h);
@@ -498,66 +511,62 @@ fn shell(ex: &Exact, u: [f64; 2], level: f64, r1: f64, r2: f64, sc: &mut Scratch
                     Clip::Poly(p) if p.off_annulus(inner, outer) => {}
                     Clip::Poly(p) => next.push((p, m)),
                     Clip::Empty => {}
-                    Clip::Overflow => return false,
+                    Clip::Overflow => return None,
                 }
             }
         }
         cells = next;
         if cells.len() > MAX_CELLS {
-            return false;
+            return None;
         }
     }
+    Some(cells)
+}
+
+/// Whether G >= `level` on cell `c` outside the inner disc, by the pieces of each plate
+/// valid on it (`up`, `low`; the best few kept): the part of the cell where some pair's
+/// bound may be negative lies inside the inner disc or is empty.
+fn cell_proven<'a>(
+    c: &Poly,
+    up: &mut Vec<&'a Piece>,
+    low: &mut Vec<&'a Piece>,
+    level: f64,
+    rs: f64,
+    inner: f64,
+) -> bool {
     let inside = |p: &Poly| p.verts().iter().all(|d| d[0].hypot(d[1]) < inner);
-    let mut up: Vec<&Piece> = Vec::new();
-    let mut low: Vec<&Piece> = Vec::new();
-    for (c, holds) in &cells {
-        up.clear();
-        low.clear();
-        for (p, need) in &kept {
-            if holds & need == *need {
-                if p.plate == 0 {
-                    up.push(p);
-                } else {
-                    low.push(p);
+    // The best few bounds of each plate on this cell (any subset gives a valid bound;
+    // the highest at the cell's centre decide it).
+    let n = c.n as f64;
+    let mid = c
+        .verts()
+        .iter()
+        .fold([0.0, 0.0], |m, d| [m[0] + d[0] / n, m[1] + d[1] / n]);
+    let at_mid = |p: &&Piece| p.c + p.w[0] * mid[0] + p.w[1] * mid[1];
+    for v in [&mut *up, &mut *low] {
+        v.sort_by(|p, q| at_mid(q).total_cmp(&at_mid(p)));
+        v.truncate(PER_PLATE);
+    }
+    let mut bad = *c;
+    'pairs: for a in up.iter() {
+        for b in low.iter() {
+            let c0 = a.c + b.c - level;
+            let w = [a.w[0] + b.w[0], a.w[1] + b.w[1]];
+            let tau = 4.0 * EPS * (a.c.abs() + b.c.abs() + level.abs())
+                + 16.0 * EPS * rs * (w[0].abs() + w[1].abs())
+                + 1e-300;
+            // Where this pair's bound on G - level may be negative.
+            match bad.clip(|d| c0 + w[0] * d[0] + w[1] * d[1] - tau) {
+                Clip::Poly(p) => bad = p,
+                Clip::Empty => {
+                    bad.n = 0;
+                    break 'pairs;
                 }
+                Clip::Overflow => return false,
             }
-        }
-        // The best few bounds of each plate on this cell (any subset gives a valid bound;
-        // the highest at the cell's centre decide it).
-        let n = c.n as f64;
-        let mid = c
-            .verts()
-            .iter()
-            .fold([0.0, 0.0], |m, d| [m[0] + d[0] / n, m[1] + d[1] / n]);
-        let at_mid = |p: &&Piece| p.c + p.w[0] * mid[0] + p.w[1] * mid[1];
-        for v in [&mut up, &mut low] {
-            v.sort_by(|p, q| at_mid(q).total_cmp(&at_mid(p)));
-            v.truncate(PER_PLATE);
-        }
-        let mut bad = *c;
-        'pairs: for a in &up {
-            for b in &low {
-                let c0 = a.c + b.c - level;
-                let w = [a.w[0] + b.w[0], a.w[1] + b.w[1]];
-                let tau = 4.0 * EPS * (a.c.abs() + b.c.abs() + level.abs())
-                    + 16.0 * EPS * fr.rs * (w[0].abs() + w[1].abs())
-                    + 1e-300;
-                // Where this pair's bound on G - level may be negative.
-                match bad.clip(|d| c0 + w[0] * d[0] + w[1] * d[1] - tau) {
-                    Clip::Poly(p) => bad = p,
-                    Clip::Empty => {
-                        bad.n = 0;
-                        break 'pairs;
-                    }
-                    Clip::Overflow => return false,
-                }
-            }
-        }
-        if bad.n > 0 && !inside(&bad) {
-            return false;
         }
     }
-    true
+    bad.n == 0 || inside(&bad)
 }
 
 /// Per-thread buffers and the last proofs (keyed by u, the level and the inner radius).
@@ -582,7 +591,7 @@ fn slack(u: [f64; 2], h: f64) -> f64 {
 /// The largest h <= `h_hi` such that G >= `level` at every sample u + h' e the evaluator
 /// can form with `h_lo` <= h' <= h (a direction e, rounding included), or 0 when not even
 /// h = `h_lo` is proven. Shells are proven from the inside out up to the first that fails.
-pub fn proven_radius(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> f64 {
+pub fn proven_radius(ex: &ExactEvaluator, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> f64 {
     if ex.gripper.finger_radius() > 0.0 || !(h_lo > 0.0 && h_hi >= h_lo && level.is_finite()) {
         return 0.0;
     }
@@ -636,7 +645,7 @@ pub fn proven_radius(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) 
 }
 
 /// Whether G >= `level` at every sample at distance h of u with `h_lo` <= h <= `h_hi`.
-pub fn proven_between(ex: &Exact, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> bool {
+pub fn proven_between(ex: &ExactEvaluator, u: [f64; 2], level: f64, h_lo: f64, h_hi: f64) -> bool {
     proven_radius(ex, u, level, h_lo, h_hi) >= h_hi
 }
 
