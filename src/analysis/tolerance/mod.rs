@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::eval::reference;
 use crate::model::{Gripper, Part};
-use equations::{keys_of, Expect, Slack, System};
+use equations::{keys_of, Eq, Expect, Slack, System};
 
 /// What breaks first when the tolerance grows, and along which corner of the box.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -231,7 +231,9 @@ impl Certifier<'_> {
             match judge(&g, z) {
                 Verdict::Holds => return Some((g, z)),
                 Verdict::Breaks => return Some((g, z)),
-                Verdict::Elsewhere if self.degenerate() => return Some((g, z)),
+                Verdict::Elsewhere if self.degenerate() || !self.jumped(sys, df, z) => {
+                    return Some((g, z))
+                }
                 Verdict::Elsewhere => first = Some((g, z)),
             }
         }
@@ -254,6 +256,26 @@ impl Certifier<'_> {
             }
         }
         first
+    }
+
+    /// Whether the direct solution z at df is off the branch through the minimum: the
+    /// path through df / 2 ends elsewhere (two solves, no contact search; only a jump
+    /// found so is followed in steps).
+    fn jumped(&self, sys: &System, df: [f64; 4], z: [f64; 4]) -> bool {
+        let Some((_, zh)) = sys.solve(self.z0, scaled(df, 0.5)) else {
+            return true;
+        };
+        let Some((_, zf)) = sys.solve(zh, df) else {
+            return true;
+        };
+        let rho = sys.part.radius();
+        let d = [
+            zf[0] - z[0],
+            (zf[1] - z[1]) * rho,
+            zf[2] - z[2],
+            zf[3] - z[3],
+        ];
+        d.iter().any(|v| v.abs() > 1e-9 * rho)
     }
 
     /// Whether the grasp holds at df: a continuation with every slack positive.
@@ -648,7 +670,9 @@ fn certifier<'a>(
         for sys in all {
             if cert.explain_in(&sys, [0.0; 4]).is_ok() {
                 own.push(sys);
-            } else if sys.solve(z0, [0.0; 4]).is_some_and(|(_, z)| near(z)) {
+            } else if shaft_onto_disc(&cert.full, &sys)
+                && sys.solve(z0, [0.0; 4]).is_some_and(|(_, z)| near(z))
+            {
                 close.push(sys);
             }
         }
@@ -656,6 +680,20 @@ fn certifier<'a>(
         cert.systems = own;
     }
     Ok(cert)
+}
+
+/// Whether `choice` holds a disc on a vertex that the minimum's equations (`full`) also
+/// have against the same finger's shaft: the vertex near the disc's equator, which the
+/// fingers' displacement may move from the shaft onto the disc.
+fn shaft_onto_disc(full: &System, choice: &System) -> bool {
+    choice.eqs.iter().any(|e| {
+        match *e {
+        Eq::DiscVertex { finger, vertex } => full.eqs.iter().any(|f| {
+            matches!(*f, Eq::Shaft { finger: sf, vertex: sv, .. } if sf == finger && sv == vertex)
+        }),
+        _ => false,
+    }
+    })
 }
 
 /// The 16 corners of the box, as signs.
