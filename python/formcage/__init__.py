@@ -10,10 +10,12 @@ from a camera image held in a numpy array (``plan``) as plan.json's.
     >>> part = formcage.load_part("assets/parts/triangle.json")   # doctest: +SKIP
     >>> G, axes = formcage.surface(part, fingers=[-10, 10, -10, 10], backend="cpu")  # doctest: +SKIP
 
-Every error formcage reports, a bad argument's included, raises :class:`formcage.Error`
-(a ``ValueError``) with the command line's one-line message, naming the parameter; the GIL
-is released while computing, and Ctrl-C raises KeyboardInterrupt within a fraction of a
-second.
+Every error formcage reports, a bad argument's included, raises :class:`formcage.Error`,
+a subclass of both ``ValueError`` and ``TypeError``: a bad argument (its type, range or
+choice, or a file that cannot be opened) names the parameter, other faults give the
+command line's one-line message. Every optional parameter may be given as None for its
+default. The GIL is released while computing, and Ctrl-C raises KeyboardInterrupt within a
+fraction of a second.
 """
 
 import os as _os

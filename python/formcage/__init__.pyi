@@ -1,4 +1,8 @@
-"""Type stubs of the formcage package (the native module formcage._native)."""
+"""Type stubs of the formcage package (the native module formcage._native).
+
+Every optional parameter also takes None, meaning its default (the value shown), hence the
+Optional[...] hints. A bad argument (a wrong type included) raises formcage.Error, which is
+both a ValueError and a TypeError."""
 
 import os
 from typing import Any, Literal, Optional, Sequence, Tuple, TypedDict, Union
@@ -8,8 +12,9 @@ import numpy.typing as npt
 
 __version__: str
 
-class Error(ValueError):
-    """Anything formcage refuses or fails at; the message is the CLI's one-line error."""
+class Error(ValueError, TypeError):
+    """Anything formcage refuses or fails at, a bad argument's type, range or choice
+    included (the message names the parameter); otherwise the CLI's one-line error."""
 
 class Part:
     """A validated polygon as formcage uses it: counter-clockwise, repeats dropped, in the
@@ -18,9 +23,9 @@ class Part:
     def __init__(
         self,
         vertices: npt.ArrayLike,
-        name: str = "part",
-        units: str = "mm",
-        origin: Literal["centroid", "file"] = "centroid",
+        name: Optional[str] = "part",
+        units: Optional[str] = "mm",
+        origin: Optional[Literal["centroid", "file"]] = "centroid",
     ) -> None: ...
     @property
     def name(self) -> str: ...
@@ -54,7 +59,7 @@ Stroke = Union[None, str, Tuple[float], Tuple[float, Optional[float]], Sequence[
 
 def load_part(
     path: Union[str, "os.PathLike[str]"],
-    origin: Literal["centroid", "file"] = "centroid",
+    origin: Optional[Literal["centroid", "file"]] = "centroid",
     layer: Optional[str] = None,
     loop: Union[None, int, str] = None,
     chord_tol: Optional[float] = None,
@@ -66,44 +71,44 @@ def load_part(
 def surface(
     vertices: Union[Part, npt.ArrayLike],
     fingers: npt.ArrayLike,
-    finger_radius: float = 0.0,
+    finger_radius: Optional[float] = 0.0,
     stroke: Stroke = None,
     x_range: Optional[Tuple[float, float]] = None,
-    nx: int = 512,
-    ntheta: int = 720,
-    backend: Backend = "auto",
+    nx: Optional[int] = 512,
+    ntheta: Optional[int] = 720,
+    backend: Optional[Backend] = "auto",
 ) -> Tuple[npt.NDArray[np.float32], Axes]:
     """G(x, theta) as a (ntheta, nx) float32 array (no copy; +inf = escape) and its axes."""
 
 def analyze(
     vertices: Union[Part, npt.ArrayLike],
     fingers: npt.ArrayLike,
-    finger_radius: float = 0.0,
+    finger_radius: Optional[float] = 0.0,
     stroke: Stroke = None,
     x_range: Optional[Tuple[float, float]] = None,
-    nx: int = 512,
-    ntheta: int = 720,
-    backend: Backend = "auto",
+    nx: Optional[int] = 512,
+    ntheta: Optional[int] = 720,
+    backend: Optional[Backend] = "auto",
     dv: Optional[float] = None,
     persistence: Optional[float] = None,
-    max_basins: int = 100,
+    max_basins: Optional[int] = 100,
 ) -> dict[str, Any]:
     """report.json's content: part, gripper, grid, basins, notes..."""
 
 def verify(
     vertices: Union[Part, npt.ArrayLike],
     fingers: npt.ArrayLike,
-    finger_radius: float = 0.0,
+    finger_radius: Optional[float] = 0.0,
     stroke: Stroke = None,
     x_range: Optional[Tuple[float, float]] = None,
-    nx: int = 512,
-    ntheta: int = 720,
-    backend: Backend = "auto",
+    nx: Optional[int] = 512,
+    ntheta: Optional[int] = 720,
+    backend: Optional[Backend] = "auto",
     dv: Optional[float] = None,
     persistence: Optional[float] = None,
-    max_basins: int = 100,
-    starts: int = 10,
-    seed: int = 1,
+    max_basins: Optional[int] = 100,
+    starts: Optional[int] = 10,
+    seed: Optional[int] = 1,
     basins: Optional[int] = None,
 ) -> Tuple[dict[str, Any], dict[str, Any]]:
     """`analyze`, then the rigid-body squeezes of `formcage verify`: `starts` per basin
@@ -123,20 +128,26 @@ def plan(
     part: Union[None, Part, str, "os.PathLike[str]"] = None,
     threshold: Optional[float] = None,
     polarity: Optional[Literal["auto", "dark", "light"]] = None,
-    simplify_px: float = 0.25,
-    fit_px: float = 2.0,
-    nx: int = 512,
-    ntheta: int = 720,
-    backend: Backend = "auto",
+    simplify_px: Optional[float] = 0.25,
+    fit_px: Optional[float] = 2.0,
+    nx: Optional[int] = 512,
+    ntheta: Optional[int] = 720,
+    backend: Optional[Backend] = "auto",
     verify: Optional[int] = None,
-    seed: int = 1,
-    channels: Literal["rgb", "bgr"] = "rgb",
-    name: str = "image",
+    seed: Optional[int] = 1,
+    channels: Optional[Literal["rgb", "bgr"]] = "rgb",
+    name: Optional[str] = "image",
+    layer: Optional[str] = None,
+    loop: Union[None, int, str] = None,
+    chord_tol: Optional[float] = None,
+    units: Optional[str] = None,
 ) -> dict[str, Any]:
     """`formcage plan` on an image in memory: plan.json's content (no files written).
     `image`: (H, W), (H, W, 3) or (H, W, 4), uint8, uint16, or float32/float64 on 0..1
     (floats outside 0..1 are refused), read in place; colour in `channels` order (OpenCV:
     "bgr"). Exactly one of `px_mm` and `homography` (3 x 3, (u, v, 1) to table mm); the
     gripper from `fingers` (+ `finger_radius`, default 0, `stroke`) and/or a `gripper`
-    file; `part`: a CAD outline to register. `verify=N`: squeeze from the start and N poses
+    file; `part`: a CAD outline to register, a Part or a path read as load_part reads it
+    with `layer`, `loop`, `chord_tol` and `units` (those four apply to a path only).
+    `verify=N`: squeeze from the start and N poses
     around it (the "verify" field)."""

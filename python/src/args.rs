@@ -1,10 +1,16 @@
 //! Arguments as Python gives them, checked here so that every fault is a `formcage.Error`
-//! naming the parameter: integers taken as any Python object (pyo3's own conversion would
-//! raise OverflowError for `seed=-1` and TypeError for `nx=2.5`), and the library's
-//! messages with the command line's flags spelt as this package's keywords.
+//! naming the parameter: integers, numbers, strs and paths taken as any Python object
+//! (pyo3's own conversions would raise OverflowError for `seed=-1` and TypeError for
+//! `nx=2.5` or `finger_radius="1"`, naming no parameter), and the library's messages with
+//! the command line's flags spelt as this package's keywords. A value's range (NaN, a
+//! negative radius) is the library's check where it names the quantity (the CLI's message),
+//! this module's otherwise.
 
+use std::path::PathBuf;
+
+use pyo3::exceptions::PyOverflowError;
 use pyo3::prelude::*;
-use pyo3::types::PyBool;
+use pyo3::types::{PyBool, PyBytes, PyString};
 
 use crate::invalid;
 
@@ -41,6 +47,110 @@ fn repr(obj: &Bound<'_, PyAny>) -> String {
     obj.repr()
         .map(|r| r.to_string())
         .unwrap_or_else(|_| "?".into())
+}
+
+/// `obj`'s type and repr, "str 'abc'", for a message.
+pub(crate) fn what(obj: &Bound<'_, PyAny>) -> String {
+    let ty = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "?".into());
+    format!("{ty} {}", repr(obj))
+}
+
+/// The real number `obj` (a Python int or float, a numpy scalar, anything with
+/// `__float__`; not a bool, not a str) given for the parameter `name`. Its range (NaN,
+/// infinities, sign) is the caller's check.
+pub(crate) fn number(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    if obj.is_instance_of::<PyBool>() {
+        return Err(invalid(format!("{name} must be a number, got a bool")));
+    }
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return Err(invalid(format!(
+            "{name} must be a number, got {}",
+            what(obj)
+        )));
+    }
+    obj.extract::<f64>().map_err(|e| {
+        if e.is_instance_of::<PyOverflowError>(obj.py()) {
+            invalid(format!("{name} = {} is out of range", repr(obj)))
+        } else {
+            invalid(format!("{name} must be a number, got {}", what(obj)))
+        }
+    })
+}
+
+/// An optional number: None stays None (the parameter's default).
+pub(crate) fn number_opt(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<f64>> {
+    obj.filter(|o| !o.is_none())
+        .map(|o| number(o, name))
+        .transpose()
+}
+
+/// A number whose None is `default`.
+pub(crate) fn number_or(obj: Option<&Bound<'_, PyAny>>, name: &str, default: f64) -> PyResult<f64> {
+    Ok(number_opt(obj, name)?.unwrap_or(default))
+}
+
+/// The str `obj` given for the parameter `name`.
+pub(crate) fn text(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<String> {
+    let s = obj
+        .cast::<PyString>()
+        .map_err(|_| invalid(format!("{name} must be a str, got {}", what(obj))))?;
+    s.to_cow()
+        .map(|c| c.into_owned())
+        .map_err(|_| invalid(format!("{name} is not valid text (a lone surrogate)")))
+}
+
+/// An optional str: None stays None (the parameter's default).
+pub(crate) fn text_opt(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<String>> {
+    obj.filter(|o| !o.is_none())
+        .map(|o| text(o, name))
+        .transpose()
+}
+
+/// A str whose None is `default`.
+pub(crate) fn text_or(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    default: &str,
+) -> PyResult<String> {
+    Ok(text_opt(obj, name)?.unwrap_or_else(|| default.to_string()))
+}
+
+/// The file path `obj` (a str or an `os.PathLike` such as pathlib.Path; bytes as
+/// os.fsdecode reads them) given for the parameter `name`. An empty path and a folder are
+/// refused here; a file that cannot be opened is the library's error (`file_err` puts the
+/// parameter's name first).
+pub(crate) fn path(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<PathBuf> {
+    let bad = || {
+        invalid(format!(
+            "{name} must be a path (a str or os.PathLike), got {}",
+            what(obj)
+        ))
+    };
+    let os = obj.py().import("os")?;
+    let fs = os.call_method1("fspath", (obj,)).map_err(|_| bad())?;
+    let text = os.call_method1("fsdecode", (&fs,)).map_err(|_| bad())?;
+    let p: PathBuf = text.extract().map_err(|_| bad())?;
+    if p.as_os_str().is_empty() {
+        return Err(invalid(format!("{name} is an empty path")));
+    }
+    if p.is_dir() {
+        return Err(invalid(format!(
+            "{name}: {} is a folder, not a file",
+            p.display()
+        )));
+    }
+    Ok(p)
+}
+
+/// An optional path: None stays None.
+pub(crate) fn path_opt(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Option<PathBuf>> {
+    obj.filter(|o| !o.is_none())
+        .map(|o| path(o, name))
+        .transpose()
 }
 
 /// An optional integer argument, `default` when None.

@@ -7,19 +7,19 @@
 //! CLI does (same constructors, default x range, checks), with messages that name the
 //! arguments as Python spells them, so its results equal the CLI's files bit for bit on
 //! the deterministic backends. Every error the library reports raises `formcage.Error`, a
-//! `ValueError` whose message is the CLI's one line; the GIL is released while a surface,
-//! an analysis or a verification is computed (and while a part file is read), and Ctrl-C
-//! raises KeyboardInterrupt within a fraction of a second ([`interrupt`]). Integer
-//! arguments are read as any Python object and checked here ([`args`]), so that a bad one
-//! raises `formcage.Error` naming it, as every other bad argument does.
+//! `ValueError` and `TypeError` ([`error`]) whose message is the CLI's one line; the GIL is
+//! released while a surface, an analysis or a verification is computed (and while a part
+//! file is read), and Ctrl-C raises KeyboardInterrupt within a fraction of a second
+//! ([`interrupt`]). Every argument but the array-likes is read as any Python object and
+//! checked here ([`args`]: integers, numbers, strs, paths), so that a bad one raises
+//! `formcage.Error` naming the parameter; None for an optional parameter is its default.
 
 use std::ffi::CString;
-use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
 use numpy::ndarray::Array2;
 use numpy::{PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyUserWarning, PyValueError};
+use pyo3::exceptions::PyUserWarning;
 use pyo3::prelude::*;
 
 use formcage::analysis::AnalyzeOptions;
@@ -28,26 +28,11 @@ use formcage::verify::VerifyOptions;
 use formcage::{pipeline, BackendChoice, Evaluator, GpuOptions, Origin, Stroke};
 
 mod args;
+mod error;
 mod interrupt;
 mod plan;
 
-pyo3::create_exception!(
-    formcage,
-    Error,
-    PyValueError,
-    "Anything formcage refuses or fails at: a bad polygon, gripper, grid or file. The \
-     message is the command line's one-line error."
-);
-
-/// A library error as `formcage.Error`, its message with the command line's flags spelt
-/// as this package's keywords.
-pub(crate) fn lib_err(e: formcage::Error) -> PyErr {
-    Error::new_err(args::for_python(&e.to_string()))
-}
-
-pub(crate) fn invalid(msg: impl Into<String>) -> PyErr {
-    Error::new_err(msg.into())
-}
+pub(crate) use error::{file_err, invalid, lib_err};
 
 /// A Python `warnings.warn(message, UserWarning)`: where the CLI prints `warning: ...`.
 pub(crate) fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
@@ -56,8 +41,17 @@ pub(crate) fn warn(py: Python<'_>, message: &str) -> PyResult<()> {
     PyErr::warn(py, py.get_type::<PyUserWarning>().as_any(), &c, 1)
 }
 
-fn parse_origin(origin: &str) -> PyResult<Origin> {
-    jobs::parse_origin(origin).map_err(lib_err)
+/// `origin` ("centroid", the default, or "file").
+fn parse_origin(origin: Option<&Bound<'_, PyAny>>) -> PyResult<Origin> {
+    jobs::parse_origin(&args::text_or(origin, "origin", "centroid")?).map_err(lib_err)
+}
+
+/// `backend` ("auto", the default, "cpu", "gpu" or "reference").
+pub(crate) fn parse_backend(backend: Option<&Bound<'_, PyAny>>) -> PyResult<BackendChoice> {
+    let name = args::text_or(backend, "backend", "auto")?;
+    let choice: BackendChoice = name.parse().map_err(lib_err)?;
+    check_backend(choice)?;
+    Ok(choice)
 }
 
 /// A shape as Python prints it: `(3,)`, `(4, 3)`.
@@ -157,7 +151,8 @@ pub(crate) fn grid_args(
 ///
 /// ``Part(vertices, name="part", units="mm", origin="centroid")`` validates `vertices`
 /// (an (N, 2) array-like of x, y in either orientation); faults raise `formcage.Error`
-/// naming the vertex or edges. `load_part` reads one from a file.
+/// naming the vertex or edges (or the parameter). None for `name`, `units` or `origin`:
+/// its default. `load_part` reads one from a file.
 #[pyclass(frozen, name = "Part", module = "formcage")]
 pub(crate) struct Part {
     pub(crate) inner: formcage::Part,
@@ -175,14 +170,17 @@ impl Part {
 #[pymethods]
 impl Part {
     #[new]
-    #[pyo3(signature = (vertices, name = "part".to_string(), units = "mm".to_string(), origin = "centroid"))]
+    #[pyo3(signature = (vertices, name = None, units = None, origin = None))]
+    #[pyo3(text_signature = "(vertices, name='part', units='mm', origin='centroid')")]
     fn new(
         py: Python<'_>,
         vertices: &Bound<'_, PyAny>,
-        name: String,
-        units: String,
-        origin: &str,
+        name: Option<&Bound<'_, PyAny>>,
+        units: Option<&Bound<'_, PyAny>>,
+        origin: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Part> {
+        let name = args::text_or(name, "name", "part")?;
+        let units = args::text_or(units, "units", "mm")?;
         let origin = parse_origin(origin)?;
         let raw = read_vertices(vertices)?;
         let inner = formcage::Part::from_vertices(name, units, &raw, origin)
@@ -260,45 +258,79 @@ pub(crate) fn json_to_py<'py, T: serde::Serialize + ?Sized>(
 /// Reads a part file, or a DXF or SVG drawing of its outline (as `--object` does), and
 /// validates it.
 ///
-/// `origin`: "centroid" (the default, as the CLI) puts the area centroid at the origin,
-/// "file" keeps the file's own origin. A drawing is read with `layer` (a DXF layer, an SVG
-/// group or element id), `loop` (on a drawing of several outer loops: "largest", a number
-/// from 1, or a DXF handle or SVG id), `chord_tol` (in the drawing's units) and `units`
-/// (of a drawing that has none), as the CLI's --layer, --loop, --chord-tol, --units; a part
-/// file ignores them. Returns a `Part`; its warnings (dropped repeated vertices, ignored
-/// entities) are issued as UserWarnings prefixed with the path. A missing or unreadable
-/// file, a file that is not a part, or an invalid polygon raises `formcage.Error`.
+/// `path`: a str or os.PathLike. `origin`: "centroid" (the default, as the CLI) puts the
+/// area centroid at the origin, "file" keeps the file's own origin. A drawing is read with
+/// `layer` (a DXF layer, an SVG group or element id), `loop` (on a drawing of several
+/// outer loops: "largest", a number from 1, or a DXF handle or SVG id), `chord_tol` (in
+/// the drawing's units) and `units` (of a drawing that has none), as the CLI's --layer,
+/// --loop, --chord-tol, --units; a part file ignores them. Each left out or None: the
+/// default (origin "centroid"; no layer filter, the one outer loop, a chord tolerance of
+/// 1e-4 of the outline's diameter, the drawing's own units). Returns a `Part`; its
+/// warnings (dropped repeated vertices, ignored entities) are issued as UserWarnings
+/// prefixed with the path. A bad argument, a missing or unreadable file, a file that is
+/// not a part, or an invalid polygon raises `formcage.Error`.
 #[pyfunction]
-#[pyo3(signature = (path, origin = "centroid", layer = None, r#loop = None, chord_tol = None, units = None))]
+#[pyo3(signature = (path, origin = None, layer = None, r#loop = None, chord_tol = None, units = None))]
+#[pyo3(
+    text_signature = "(path, origin='centroid', layer=None, loop=None, chord_tol=None, units=None)"
+)]
 fn load_part(
     py: Python<'_>,
-    path: PathBuf,
-    origin: &str,
-    layer: Option<String>,
-    r#loop: Option<Bound<'_, PyAny>>,
-    chord_tol: Option<f64>,
-    units: Option<String>,
+    path: &Bound<'_, PyAny>,
+    origin: Option<&Bound<'_, PyAny>>,
+    layer: Option<&Bound<'_, PyAny>>,
+    r#loop: Option<&Bound<'_, PyAny>>,
+    chord_tol: Option<&Bound<'_, PyAny>>,
+    units: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Part> {
+    let path = args::path(path, "path")?;
     let origin = parse_origin(origin)?;
-    // loop=3 or loop="3" pick the third loop; loop="2F" the loop of handle 2F.
-    let choice: Option<String> = match r#loop {
-        None => None,
-        Some(v) => Some(match v.extract::<usize>() {
-            Ok(n) => n.to_string(),
-            Err(_) => v.extract::<String>().map_err(|_| {
-                invalid("loop must be 'largest', a number from 1, or a handle or id (a str)")
-            })?,
-        }),
-    };
-    let drawing = jobs::drawing_options(layer, choice.as_deref(), chord_tol, units)
-        .map_err(|e| invalid(format!("loop: {e}")))?;
+    let drawing = drawing_options(layer, r#loop, chord_tol, units)?;
     let (inner, warnings) = py
         .detach(|| jobs::load_part(&path, origin, &drawing))
-        .map_err(lib_err)?;
+        .map_err(file_err("path"))?;
     for w in &warnings {
         warn(py, w)?;
     }
     Ok(Part { inner })
+}
+
+/// The drawing options `layer`, `loop`, `chord_tol` and `units` of `load_part` and `plan`
+/// (None: each one's default).
+pub(crate) fn drawing_options(
+    layer: Option<&Bound<'_, PyAny>>,
+    choice: Option<&Bound<'_, PyAny>>,
+    chord_tol: Option<&Bound<'_, PyAny>>,
+    units: Option<&Bound<'_, PyAny>>,
+) -> PyResult<formcage::model::cad::ImportOptions> {
+    let layer = args::text_opt(layer, "layer")?;
+    // loop=3 or loop="3" pick the third loop; loop="2F" the loop of handle 2F.
+    let choice = match choice.filter(|c| !c.is_none()) {
+        None => None,
+        Some(c) if c.is_instance_of::<pyo3::types::PyString>() => Some(args::text(c, "loop")?),
+        Some(c) => {
+            let n = args::int(c, "loop").map_err(|_| {
+                invalid(format!(
+                    "loop must be 'largest', a number from 1, or a DXF handle or SVG id (a \
+                     str), got {}",
+                    args::what(c)
+                ))
+            })?;
+            if n < 1 {
+                return Err(invalid(format!("loop = {n}: loops are numbered from 1")));
+            }
+            Some(n.to_string())
+        }
+    };
+    let chord_tol = args::number_opt(chord_tol, "chord_tol")?;
+    if let Some(t) = chord_tol.filter(|t| !(t.is_finite() && *t > 0.0)) {
+        return Err(invalid(format!(
+            "chord_tol = {t} must be a positive number (in the drawing's units)"
+        )));
+    }
+    let units = args::text_opt(units, "units")?;
+    jobs::drawing_options(layer, choice.as_deref(), chord_tol, units)
+        .map_err(|e| invalid(format!("loop: {}", args::for_python(&e.to_string()))))
 }
 
 /// A stroke as Python gives it: (MIN, MAX), (MIN,) or "MIN:MAX"; MAX None is unbounded.
@@ -322,22 +354,23 @@ struct Job {
 fn job(
     vertices: &Bound<'_, PyAny>,
     fingers: &Bound<'_, PyAny>,
-    finger_radius: f64,
+    finger_radius: Option<&Bound<'_, PyAny>>,
     stroke: Option<&Bound<'_, PyAny>>,
     x_range: Option<&Bound<'_, PyAny>>,
     (nx, ntheta): (usize, usize),
-    backend: &str,
+    backend: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<Job> {
     let py = vertices.py();
     let part = match vertices.cast::<Part>() {
         Ok(p) => p.get().inner.clone(),
-        Err(_) => Part::new(py, vertices, "part".into(), "mm".into(), "centroid")?.inner,
+        Err(_) => Part::new(py, vertices, None, None, None)?.inner,
     };
     let fingers = read_numbers::<4>(
         fingers,
         "fingers",
         "F1, F2 (upper plate), F3, F4 (lower plate)",
     )?;
+    let finger_radius = args::number_or(finger_radius, "finger_radius", 0.0)?;
     let stroke = match stroke {
         None => Stroke::default(),
         Some(s) => read_stroke(s)?,
@@ -358,8 +391,13 @@ fn job(
         }
     };
     let job = inputs.on_grid(x_range, nx, ntheta).map_err(lib_err)?;
-    let choice: BackendChoice = backend.parse().map_err(lib_err)?;
+    let choice = parse_backend(backend)?;
     Ok(Job { job, choice })
+}
+
+/// Refuses a backend this build cannot run (see `check_backend`'s note in `gpu`).
+fn check_backend(_choice: BackendChoice) -> PyResult<()> {
+    Ok(())
 }
 
 /// One evaluator per backend choice for the life of the process: opening one finds and
@@ -403,21 +441,23 @@ fn evaluate(py: Python<'_>, job: &Job, need: Need) -> PyResult<(formcage::Surfac
 /// `vertices`: a `Part` (from `load_part` or `Part(...)`, used as it is) or an (N, 2)
 /// array-like of x, y (validated as `Part(vertices)`: centroid origin). `fingers`: F1, F2
 /// (upper plate), F3, F4 (lower plate). `finger_radius`: the finger discs' radius (0:
-/// point fingers). `stroke`: None (unbounded), (MIN, MAX), (MIN,) or "MIN:MAX"; G never
-/// goes below MIN and above MAX is escape. `x_range`: (MIN, MAX), default wide enough to
-/// reach escape on both sides (the CLI's). `nx`, `ntheta`: samples along x (both ends
-/// included) and along theta over one turn (from -pi, periodic). `backend`: "auto" (a
-/// hardware GPU if there is one, else the CPU path), "cpu", "gpu" or "reference".
+/// point fingers; the default). `stroke`: None (unbounded), (MIN, MAX), (MIN,) or
+/// "MIN:MAX"; G never goes below MIN and above MAX is escape. `x_range`: (MIN, MAX),
+/// default wide enough to reach escape on both sides (the CLI's). `nx`, `ntheta`: samples
+/// along x (both ends included; 512) and along theta over one turn (from -pi, periodic;
+/// 720). `backend`: "auto" (the default: a hardware GPU if there is one, else the CPU
+/// path), "cpu", "gpu" or "reference". Every optional parameter may be left out or given
+/// as None for its default (the value in the signature).
 ///
 /// Returns `(G, axes)`: G a float32 array of shape (ntheta, nx), row j = theta_j, column
 /// i = x_i, +inf = escape, whose memory is the Rust result's own (no copy: `G.base` holds
 /// it, `G.flags.owndata` is False; writeable). axes: surface.json's "axes" (x_min, x_max,
 /// nx, theta_0, ntheta) with its "dx" and "dtheta". x_i = x_min + i dx, theta_j = theta_0 +
-/// j dtheta. The GIL is released while computing. Errors raise `formcage.Error`
-/// (a ValueError) with the CLI's message; fallbacks (a GPU fault on "auto") are issued as
-/// UserWarnings.
+/// j dtheta. The GIL is released while computing. Errors raise `formcage.Error` (a
+/// ValueError and a TypeError): a bad argument's name the parameter, the others are the
+/// CLI's message; fallbacks (a GPU fault on "auto") are issued as UserWarnings.
 #[pyfunction]
-#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = None, ntheta = None, backend = "auto"))]
+#[pyo3(signature = (vertices, fingers, finger_radius = None, stroke = None, x_range = None, nx = None, ntheta = None, backend = None))]
 #[pyo3(
     text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto')"
 )]
@@ -426,12 +466,12 @@ fn surface<'py>(
     py: Python<'py>,
     vertices: &Bound<'py, PyAny>,
     fingers: &Bound<'py, PyAny>,
-    finger_radius: f64,
+    finger_radius: Option<&Bound<'py, PyAny>>,
     stroke: Option<&Bound<'py, PyAny>>,
     x_range: Option<&Bound<'py, PyAny>>,
     nx: Option<&Bound<'py, PyAny>>,
     ntheta: Option<&Bound<'py, PyAny>>,
-    backend: &str,
+    backend: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyAny>)> {
     let job = job(
         vertices,
@@ -461,10 +501,10 @@ fn surface<'py>(
 /// The arguments before `dv` are `surface`'s. `dv`: also run the paper's stepped
 /// Algorithm 2 with this level step. `persistence`: drop minima shallower than this
 /// (units of G; default 1e-4 of the part's diameter). `max_basins`: report at most this
-/// many distinct basins, the deepest. The GIL is released while computing; errors raise
-/// `formcage.Error`.
+/// many distinct basins, the deepest (100). None for any of them: its default. The GIL is
+/// released while computing; errors raise `formcage.Error`.
 #[pyfunction]
-#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = None, ntheta = None, backend = "auto", dv = None, persistence = None, max_basins = None))]
+#[pyo3(signature = (vertices, fingers, finger_radius = None, stroke = None, x_range = None, nx = None, ntheta = None, backend = None, dv = None, persistence = None, max_basins = None))]
 #[pyo3(
     text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto', dv=None, persistence=None, max_basins=100)"
 )]
@@ -473,14 +513,14 @@ fn analyze<'py>(
     py: Python<'py>,
     vertices: &Bound<'py, PyAny>,
     fingers: &Bound<'py, PyAny>,
-    finger_radius: f64,
+    finger_radius: Option<&Bound<'py, PyAny>>,
     stroke: Option<&Bound<'py, PyAny>>,
     x_range: Option<&Bound<'py, PyAny>>,
     nx: Option<&Bound<'py, PyAny>>,
     ntheta: Option<&Bound<'py, PyAny>>,
-    backend: &str,
-    dv: Option<f64>,
-    persistence: Option<f64>,
+    backend: Option<&Bound<'py, PyAny>>,
+    dv: Option<&Bound<'py, PyAny>>,
+    persistence: Option<&Bound<'py, PyAny>>,
     max_basins: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let opts = analyze_options(dv, persistence, max_basins)?;
@@ -499,10 +539,12 @@ fn analyze<'py>(
 
 /// The job layer's checks of --dv, --persistence and --max-basins, named as arguments here.
 fn analyze_options(
-    dv: Option<f64>,
-    persistence: Option<f64>,
+    dv: Option<&Bound<'_, PyAny>>,
+    persistence: Option<&Bound<'_, PyAny>>,
     max_basins: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<AnalyzeOptions> {
+    let dv = args::number_opt(dv, "dv")?;
+    let persistence = args::number_opt(persistence, "persistence")?;
     let default = AnalyzeOptions::default().max_basins as i128;
     let max_basins = args::small(
         args::int_or(max_basins, "max_basins", default)?,
@@ -529,15 +571,16 @@ fn evaluate_and_analyze(
 /// verify` does (no files are written).
 ///
 /// The arguments before `starts` are `analyze`'s. `starts`: starts per basin (half in its
-/// funnel, half in its cage outside the funnel), at least 1. `seed`: the starts' seed (one
-/// seed gives one result). `basins`: only the K deepest basins (None: all).
+/// funnel, half in its cage outside the funnel), at least 1 (10). `seed`: the starts' seed
+/// (one seed gives one result; 1). `basins`: only the K deepest basins (None: all). None
+/// for `starts` or `seed`: its default.
 ///
 /// Returns `(report, verification)`: report.json's dict as `formcage verify` writes it
 /// (analyze's, with the summary under "verification") and verify.json's dict
 /// (schema_version, engine, squeezes, summary), which `formcage verify --json` prints.
 /// The GIL is released while computing; errors raise `formcage.Error`.
 #[pyfunction]
-#[pyo3(signature = (vertices, fingers, finger_radius = 0.0, stroke = None, x_range = None, nx = None, ntheta = None, backend = "auto", dv = None, persistence = None, max_basins = None, starts = None, seed = None, basins = None))]
+#[pyo3(signature = (vertices, fingers, finger_radius = None, stroke = None, x_range = None, nx = None, ntheta = None, backend = None, dv = None, persistence = None, max_basins = None, starts = None, seed = None, basins = None))]
 #[pyo3(
     text_signature = "(vertices, fingers, finger_radius=0.0, stroke=None, x_range=None, nx=512, ntheta=720, backend='auto', dv=None, persistence=None, max_basins=100, starts=10, seed=1, basins=None)"
 )]
@@ -546,14 +589,14 @@ fn verify<'py>(
     py: Python<'py>,
     vertices: &Bound<'py, PyAny>,
     fingers: &Bound<'py, PyAny>,
-    finger_radius: f64,
+    finger_radius: Option<&Bound<'py, PyAny>>,
     stroke: Option<&Bound<'py, PyAny>>,
     x_range: Option<&Bound<'py, PyAny>>,
     nx: Option<&Bound<'py, PyAny>>,
     ntheta: Option<&Bound<'py, PyAny>>,
-    backend: &str,
-    dv: Option<f64>,
-    persistence: Option<f64>,
+    backend: Option<&Bound<'py, PyAny>>,
+    dv: Option<&Bound<'py, PyAny>>,
+    persistence: Option<&Bound<'py, PyAny>>,
     max_basins: Option<&Bound<'py, PyAny>>,
     starts: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
@@ -602,7 +645,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(analyze, m)?)?;
     m.add_function(wrap_pyfunction!(verify, m)?)?;
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
-    m.add("Error", m.py().get_type::<Error>())?;
+    m.add("Error", error::error_type(m.py())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

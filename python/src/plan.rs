@@ -16,7 +16,7 @@ use pyo3::prelude::*;
 
 use formcage::jobs::{self, Style};
 use formcage::plan::{Luma, Scale};
-use formcage::{BackendChoice, Origin};
+use formcage::Origin;
 
 use crate::{
     args, evaluator, grid_args, interrupt, invalid, json_to_py, lib_err, read_numbers, shape_text,
@@ -146,10 +146,12 @@ fn read_image(obj: &Bound<'_, PyAny>, order: Order) -> PyResult<Luma> {
 /// The gripper from a file and/or inline values, as `--gripper` and `--fingers` give it.
 fn gripper(
     fingers: Option<&Bound<'_, PyAny>>,
-    finger_radius: Option<f64>,
+    finger_radius: Option<&Bound<'_, PyAny>>,
     stroke: Option<&Bound<'_, PyAny>>,
-    file: Option<PathBuf>,
+    file: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<formcage::Gripper> {
+    let finger_radius = args::number_opt(finger_radius, "finger_radius")?;
+    let file = args::path_opt(file, "gripper")?;
     let fingers = fingers
         .map(|f| read_numbers::<4>(f, "fingers", "F1, F2 (upper plate), F3, F4 (lower plate)"))
         .transpose()?;
@@ -160,12 +162,16 @@ fn gripper(
         stroke: stroke.map(crate::read_stroke).transpose()?,
     };
     spec.resolve("give the fingers (fingers=[F1, F2, F3, F4]) or a gripper file (gripper=PATH)")
-        .map_err(lib_err)
+        .map_err(crate::file_err("gripper"))
 }
 
 /// The image's scale: exactly one of px_mm and homography.
-fn scale(px_mm: Option<f64>, homography: Option<&Bound<'_, PyAny>>) -> PyResult<Scale> {
-    match (px_mm, homography) {
+fn scale(
+    px_mm: Option<&Bound<'_, PyAny>>,
+    homography: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Scale> {
+    let px_mm = args::number_opt(px_mm, "px_mm")?;
+    match (px_mm, homography.filter(|h| !h.is_none())) {
         (Some(s), None) => Scale::px_mm(s).map_err(lib_err),
         (None, Some(h)) => {
             let arr = crate::float_array(h, "homography")?;
@@ -198,42 +204,51 @@ fn scale(px_mm: Option<f64>, homography: Option<&Bound<'_, PyAny>>) -> PyResult<
 /// (any strides); the one buffer made is the plan's f32 luma grid. `px_mm` (mm per pixel)
 /// or `homography` (3 x 3, (u, v, 1) to table mm): exactly one. The gripper: `fingers`
 /// (F1, F2, F3, F4), `finger_radius` (default 0) and `stroke`, or a `gripper` file whose
-/// values those override. `part`: the CAD outline to register (a `Part`, or a part file,
-/// DXF or SVG path). `threshold` (0-255; None: Otsu's), `polarity` ("dark", "light";
-/// None: the border decides), `simplify_px`, `fit_px`, `nx`, `ntheta`, `backend`: as the
-/// CLI's flags. `verify`: also squeeze from the start and this many poses around it (the
-/// dict's "verify" field), seeded by `seed`. `name`: plan.json's image.path and the
-/// contour's part name. Errors raise `formcage.Error`; warnings are UserWarnings. The GIL
-/// is released while planning, and Ctrl-C raises KeyboardInterrupt.
+/// values those override. `part`: the CAD outline to register: a `Part` (from `load_part`,
+/// used as it is), or a path to a part file, DXF or SVG, read as `load_part(part, layer=,
+/// loop=, chord_tol=, units=)` reads it (those four apply to a path only: with a `Part`
+/// they raise `formcage.Error`, load the part with them instead). `threshold` (0-255;
+/// None: Otsu's), `polarity` ("auto", "dark", "light"; None or "auto": the border
+/// decides), `simplify_px` (0.25), `fit_px` (2.0), `nx` (512), `ntheta` (720), `backend`
+/// ("auto"): as the CLI's flags. `verify`: also squeeze from the start and this many poses
+/// around it (the dict's "verify" field), seeded by `seed` (1). `name`: plan.json's
+/// image.path and the contour's part name ("image"). Every optional parameter may be left
+/// out or given as None for its default. Errors, a bad argument's included, raise
+/// `formcage.Error` naming the parameter; warnings are UserWarnings. The GIL is released
+/// while planning, and Ctrl-C raises KeyboardInterrupt.
 #[pyfunction]
-#[pyo3(signature = (image, px_mm = None, homography = None, fingers = None, finger_radius = None, stroke = None, gripper = None, part = None, threshold = None, polarity = None, simplify_px = formcage::plan::DEFAULT_SIMPLIFY_PX, fit_px = formcage::plan::DEFAULT_FIT_PX, nx = None, ntheta = None, backend = "auto", verify = None, seed = None, channels = "rgb", name = "image".to_string()))]
+#[pyo3(signature = (image, px_mm = None, homography = None, fingers = None, finger_radius = None, stroke = None, gripper = None, part = None, threshold = None, polarity = None, simplify_px = None, fit_px = None, nx = None, ntheta = None, backend = None, verify = None, seed = None, channels = None, name = None, layer = None, r#loop = None, chord_tol = None, units = None))]
 #[pyo3(
-    text_signature = "(image, px_mm=None, homography=None, fingers=None, finger_radius=None, stroke=None, gripper=None, part=None, threshold=None, polarity=None, simplify_px=0.25, fit_px=2.0, nx=512, ntheta=720, backend='auto', verify=None, seed=1, channels='rgb', name='image')"
+    text_signature = "(image, px_mm=None, homography=None, fingers=None, finger_radius=None, stroke=None, gripper=None, part=None, threshold=None, polarity=None, simplify_px=0.25, fit_px=2.0, nx=512, ntheta=720, backend='auto', verify=None, seed=1, channels='rgb', name='image', layer=None, loop=None, chord_tol=None, units=None)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub fn plan<'py>(
     py: Python<'py>,
     image: &Bound<'py, PyAny>,
-    px_mm: Option<f64>,
+    px_mm: Option<&Bound<'py, PyAny>>,
     homography: Option<&Bound<'py, PyAny>>,
     fingers: Option<&Bound<'py, PyAny>>,
-    finger_radius: Option<f64>,
+    finger_radius: Option<&Bound<'py, PyAny>>,
     stroke: Option<&Bound<'py, PyAny>>,
-    gripper: Option<PathBuf>,
+    gripper: Option<&Bound<'py, PyAny>>,
     part: Option<&Bound<'py, PyAny>>,
-    threshold: Option<f64>,
-    polarity: Option<&str>,
-    simplify_px: f64,
-    fit_px: f64,
+    threshold: Option<&Bound<'py, PyAny>>,
+    polarity: Option<&Bound<'py, PyAny>>,
+    simplify_px: Option<&Bound<'py, PyAny>>,
+    fit_px: Option<&Bound<'py, PyAny>>,
     nx: Option<&Bound<'py, PyAny>>,
     ntheta: Option<&Bound<'py, PyAny>>,
-    backend: &str,
+    backend: Option<&Bound<'py, PyAny>>,
     verify: Option<&Bound<'py, PyAny>>,
     seed: Option<&Bound<'py, PyAny>>,
-    channels: &str,
-    name: String,
+    channels: Option<&Bound<'py, PyAny>>,
+    name: Option<&Bound<'py, PyAny>>,
+    layer: Option<&Bound<'py, PyAny>>,
+    r#loop: Option<&Bound<'py, PyAny>>,
+    chord_tol: Option<&Bound<'py, PyAny>>,
+    units: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let order = match channels {
+    let order = match args::text_or(channels, "channels", "rgb")?.as_str() {
         "rgb" => Order::Rgb,
         "bgr" => Order::Bgr,
         c => {
@@ -242,48 +257,21 @@ pub fn plan<'py>(
             )))
         }
     };
-    let verify = verify
-        .map(|n| args::non_negative(args::int(n, "verify")?, "verify"))
-        .transpose()?;
-    let seed = args::seed(args::int_or(seed, "seed", 1)?, "seed")?;
-    let (nx, ntheta) = grid_args(nx, ntheta)?;
-    let opts = jobs::plan_options(
+    let name = args::text_or(name, "name", "image")?;
+    let opts = options(
         threshold,
         polarity,
         simplify_px,
         fit_px,
-        nx,
-        ntheta,
+        grid_args(nx, ntheta)?,
         verify,
         seed,
-        Style::Keywords,
-    )
-    .map_err(lib_err)?;
+    )?;
     let scale = scale(px_mm, homography)?;
     let gripper = self::gripper(fingers, finger_radius, stroke, gripper)?;
-    let cad = match part {
-        None => None,
-        Some(p) => match p.cast::<Part>() {
-            Ok(p) => {
-                let inner = p.get().inner.clone();
-                let n = inner.name().to_string();
-                Some((inner, n))
-            }
-            Err(_) => {
-                let path: PathBuf = p.extract().map_err(|_| {
-                    invalid("part must be a formcage.Part or a path to a part file, DXF or SVG")
-                })?;
-                let (inner, warnings) = py
-                    .detach(|| jobs::load_part(&path, Origin::Centroid, &Default::default()))
-                    .map_err(lib_err)?;
-                for w in &warnings {
-                    warn(py, w)?;
-                }
-                Some((inner, path.display().to_string()))
-            }
-        },
-    };
-    let choice: BackendChoice = backend.parse().map_err(lib_err)?;
+    let drawing = [layer, r#loop, chord_tol, units];
+    let cad = cad_part(py, part, drawing)?;
+    let choice = crate::parse_backend(backend)?;
     let img = read_image(image, order)?;
     let (planned, ev_warnings) = interrupt::run(py, || -> formcage::Result<_> {
         let ev = evaluator(choice)?;
@@ -299,4 +287,93 @@ pub fn plan<'py>(
         warn(py, w)?;
     }
     json_to_py(py, &planned.plan)
+}
+
+/// The plan options, named as `plan`'s arguments.
+fn options(
+    threshold: Option<&Bound<'_, PyAny>>,
+    polarity: Option<&Bound<'_, PyAny>>,
+    simplify_px: Option<&Bound<'_, PyAny>>,
+    fit_px: Option<&Bound<'_, PyAny>>,
+    (nx, ntheta): (usize, usize),
+    verify: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+) -> PyResult<formcage::plan::PlanOptions> {
+    let verify = verify
+        .map(|n| args::non_negative(args::int(n, "verify")?, "verify"))
+        .transpose()?;
+    let seed = args::seed(args::int_or(seed, "seed", 1)?, "seed")?;
+    let threshold = args::number_opt(threshold, "threshold")?;
+    let polarity = args::text_opt(polarity, "polarity")?;
+    let simplify_px = args::number_or(
+        simplify_px,
+        "simplify_px",
+        formcage::plan::DEFAULT_SIMPLIFY_PX,
+    )?;
+    let fit_px = args::number_or(fit_px, "fit_px", formcage::plan::DEFAULT_FIT_PX)?;
+    jobs::plan_options(
+        threshold,
+        polarity.as_deref(),
+        simplify_px,
+        fit_px,
+        nx,
+        ntheta,
+        verify,
+        seed,
+        Style::Keywords,
+    )
+    .map_err(lib_err)
+}
+
+/// The CAD outline `part` (a `Part`, or a path read with the drawing options `layer`,
+/// `loop`, `chord_tol`, `units`) and its name in plan.json; None without one.
+fn cad_part(
+    py: Python<'_>,
+    part: Option<&Bound<'_, PyAny>>,
+    [layer, choice, chord_tol, units]: [Option<&Bound<'_, PyAny>>; 4],
+) -> PyResult<Option<(formcage::Part, String)>> {
+    let given = [
+        ("layer", layer),
+        ("loop", choice),
+        ("chord_tol", chord_tol),
+        ("units", units),
+    ]
+    .into_iter()
+    .filter(|(_, v)| v.is_some_and(|v| !v.is_none()))
+    .map(|(k, _)| k)
+    .collect::<Vec<_>>();
+    let Some(part) = part.filter(|p| !p.is_none()) else {
+        if let Some(first) = given.first() {
+            return Err(invalid(format!(
+                "{first}: a drawing option, for a part given as a path (part=PATH); no part \
+                 was given"
+            )));
+        }
+        return Ok(None);
+    };
+    if let Ok(p) = part.cast::<Part>() {
+        if let Some(first) = given.first() {
+            return Err(invalid(format!(
+                "{first}: a drawing option, for a part given as a path; this part is a \
+                 loaded formcage.Part (give the option to load_part, or pass the path)"
+            )));
+        }
+        let inner = p.get().inner.clone();
+        let n = inner.name().to_string();
+        return Ok(Some((inner, n)));
+    }
+    let path: PathBuf = args::path(part, "part").map_err(|_| {
+        invalid(format!(
+            "part must be a formcage.Part or a path to a part file, DXF or SVG, got {}",
+            args::what(part)
+        ))
+    })?;
+    let drawing = crate::drawing_options(layer, choice, chord_tol, units)?;
+    let (inner, warnings) = py
+        .detach(|| jobs::load_part(&path, Origin::Centroid, &drawing))
+        .map_err(crate::file_err("part"))?;
+    for w in &warnings {
+        warn(py, w)?;
+    }
+    Ok(Some((inner, path.display().to_string())))
 }

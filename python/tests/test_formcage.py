@@ -256,12 +256,13 @@ def test_load_part_takes_the_drawing_options_of_the_cli(tmp_path):
         formcage.load_part(sheet, loop=0)
 
 
-def test_missing_file_raises_the_cli_message(tmp_path):
+def test_missing_file_raises_the_cli_message_naming_the_parameter(tmp_path):
     path = tmp_path / "missing.json"
     expected = cli_error("surface", "--object", str(path), "--fingers=-1,1,-1,1")
     with pytest.raises(ValueError) as e:
         formcage.load_part(str(path))
-    assert str(e.value) == expected
+    # A file that cannot be opened names the parameter first.
+    assert str(e.value) == f"path: {expected}"
 
 
 def test_bad_gripper_and_grid_raise_the_cli_messages(tmp_path):
