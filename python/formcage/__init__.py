@@ -14,7 +14,8 @@ Every error formcage reports, a bad argument's included, raises :class:`formcage
 a subclass of both ``ValueError`` and ``TypeError``: a bad argument (its type, range or
 choice, or a file that cannot be opened) names the parameter, other faults give the
 command line's one-line message. Every optional parameter may be given as None for its
-default. The GIL is released while computing, and Ctrl-C raises KeyboardInterrupt within a
+default. ``HAS_GPU`` says whether this build has the GPU backend (``backend="gpu"``; a
+source install leaves it out unless asked for, see the README). The GIL is released while computing, and Ctrl-C raises KeyboardInterrupt within a
 fraction of a second.
 """
 
@@ -52,10 +53,30 @@ def _not_built(error):
 
 
 try:
-    from ._native import Error, Part, __version__, analyze, load_part, plan, surface, verify
+    from ._native import (
+        HAS_GPU,
+        Error,
+        Part,
+        __version__,
+        analyze,
+        load_part,
+        plan,
+        surface,
+        verify,
+    )
 except ImportError as _e:
     if _e.name != __name__ + "._native":
         raise
     raise _not_built(_e) from _e
 
-__all__ = ["Error", "Part", "__version__", "analyze", "load_part", "plan", "surface", "verify"]
+__all__ = [
+    "HAS_GPU",
+    "Error",
+    "Part",
+    "__version__",
+    "analyze",
+    "load_part",
+    "plan",
+    "surface",
+    "verify",
+]

@@ -11,6 +11,9 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+HAS_GPU: bool
+"""Whether this build has the GPU backend (backend="gpu"); without it "auto" computes on
+the CPU path and "gpu" raises Error."""
 
 class Error(ValueError, TypeError):
     """Anything formcage refuses or fails at, a bad argument's type, range or choice

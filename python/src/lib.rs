@@ -395,8 +395,18 @@ fn job(
     Ok(Job { job, choice })
 }
 
-/// Refuses a backend this build cannot run (see `check_backend`'s note in `gpu`).
-fn check_backend(_choice: BackendChoice) -> PyResult<()> {
+/// What `backend="gpu"` raises in a build without the `gpu` feature (python/Cargo.toml).
+pub(crate) const NO_GPU: &str = "backend = 'gpu': this build of the formcage package has no \
+    GPU backend (it was compiled without its gpu feature, as `pip install ./python` builds \
+    it); use backend=\"auto\" or \"cpu\", which compute the same surfaces on the CPU, or \
+    install a build with it: MATURIN_PEP517_ARGS=\"--features gpu\" pip install ./python";
+
+/// Refuses a backend this build cannot run: "gpu" without the `gpu` feature ("auto" then
+/// computes on the CPU path, quietly, as on a machine without a GPU).
+fn check_backend(choice: BackendChoice) -> PyResult<()> {
+    if !cfg!(feature = "gpu") && choice == BackendChoice::Gpu {
+        return Err(invalid(NO_GPU));
+    }
     Ok(())
 }
 
@@ -446,7 +456,9 @@ fn evaluate(py: Python<'_>, job: &Job, need: Need) -> PyResult<(formcage::Surfac
 /// default wide enough to reach escape on both sides (the CLI's). `nx`, `ntheta`: samples
 /// along x (both ends included; 512) and along theta over one turn (from -pi, periodic;
 /// 720). `backend`: "auto" (the default: a hardware GPU if there is one, else the CPU
-/// path), "cpu", "gpu" or "reference". Every optional parameter may be left out or given
+/// path), "cpu", "gpu" or "reference"; a build without the GPU backend
+/// (`formcage.HAS_GPU` False, as `pip install ./python` builds it) computes "auto" on the
+/// CPU path and raises `formcage.Error` for "gpu". Every optional parameter may be left out or given
 /// as None for its default (the value in the signature).
 ///
 /// Returns `(G, axes)`: G a float32 array of shape (ntheta, nx), row j = theta_j, column
@@ -647,5 +659,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan::plan, m)?)?;
     m.add("Error", error::error_type(m.py())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // Whether backend="gpu" exists in this build (the extension's `gpu` feature).
+    m.add("HAS_GPU", cfg!(feature = "gpu"))?;
     Ok(())
 }

@@ -267,3 +267,23 @@ def test_plan_reads_a_drawing_with_load_parts_options(tmp_path):
         formcage.plan(img, px_mm=PLAN_PX_MM, chord_tol=0.1, **PLAN_KW)
     with pytest.raises(formcage.Error, match="^units must be a str"):
         formcage.plan(img, px_mm=PLAN_PX_MM, part=svg, loop="tri", units=1, **PLAN_KW)
+
+
+# --- a build without the GPU backend ------------------------------------------------------
+
+
+@pytest.mark.skipif(formcage.HAS_GPU, reason="this build has the GPU backend")
+def test_a_build_without_the_gpu_backend_says_so():
+    for call in (
+        lambda: formcage.surface(TRI, FINGERS, nx=24, ntheta=24, backend="gpu"),
+        lambda: formcage.analyze(TRI, FINGERS, nx=24, ntheta=24, backend="GPU"),
+        lambda: formcage.plan(IMAGE, px_mm=1.0, fingers=FINGERS, backend="gpu"),
+    ):
+        check(call, "backend = 'gpu': this build of the formcage package has no GPU backend")
+    with pytest.raises(formcage.Error) as e:
+        formcage.verify(TRI, FINGERS, nx=24, ntheta=24, backend="gpu")
+    assert 'MATURIN_PEP517_ARGS="--features gpu" pip install ./python' in str(e.value)
+    # "auto" computes on the CPU path, quietly: the CPU backend's surface.
+    auto, _ = formcage.surface(TRI, FINGERS, nx=24, ntheta=24, backend="auto")
+    cpu, _ = formcage.surface(TRI, FINGERS, nx=24, ntheta=24, backend="cpu")
+    assert np.array_equal(auto, cpu)

@@ -2,10 +2,16 @@
 //! oracle), the fast multi-threaded CPU path and the WGSL path through wgpu. All of them
 //! fill a [`Surface`] with the same layout and the same conventions. A run opens one
 //! [`Evaluator`] from a [`BackendChoice`] (see `backend.rs`) and evaluates every surface
-//! through it; [`BackendInfo`] says what computed each one.
+//! through it; [`BackendInfo`] says what computed each one. The WGSL path is the `gpu`
+//! feature (on by default); without it `gpu` is `gpu_off.rs`, whose types are the same
+//! and which finds no adapter.
 
 pub mod backend;
 pub mod cpu;
+#[cfg(feature = "gpu")]
+pub mod gpu;
+#[cfg(not(feature = "gpu"))]
+#[path = "gpu_off.rs"]
 pub mod gpu;
 pub mod params;
 pub mod profile;

@@ -3,29 +3,7 @@
 //! and surface.json say about one ([`AdapterSummary`]). Kept apart from the evaluator so
 //! the choice (by name, by type, software or not) can be read and changed on its own.
 
-use serde::Serialize;
-
-use super::GpuOptions;
-
-/// What `formcage gpu-info` shows of an adapter, and what surface.json records.
-#[derive(Debug, Clone, Serialize)]
-pub struct AdapterSummary {
-    pub name: String,
-    pub driver: String,
-    pub driver_info: String,
-    pub backend: String,
-    pub device_type: String,
-    /// A CPU rasteriser (llvmpipe, lavapipe, SwiftShader...).
-    pub software: bool,
-    /// Whether kernel times come from GPU timestamp queries.
-    pub timestamp_query: bool,
-    pub max_storage_buffer_binding_size: u64,
-    pub max_buffer_size: u64,
-    pub max_compute_workgroups_per_dimension: u32,
-    pub max_compute_invocations_per_workgroup: u32,
-    pub min_storage_buffer_offset_alignment: u32,
-    pub min_uniform_buffer_offset_alignment: u32,
-}
+use super::{AdapterSummary, GpuOptions};
 
 impl AdapterSummary {
     /// What wgpu reports of `adapter`.
@@ -46,18 +24,6 @@ impl AdapterSummary {
             max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,
             min_storage_buffer_offset_alignment: l.min_storage_buffer_offset_alignment,
             min_uniform_buffer_offset_alignment: l.min_uniform_buffer_offset_alignment,
-        }
-    }
-
-    /// "name (driver driver_info, backend)" for messages.
-    pub fn label(&self) -> String {
-        let drv = format!("{} {}", self.driver, self.driver_info)
-            .trim()
-            .to_string();
-        if drv.is_empty() {
-            format!("{} ({})", self.name, self.backend)
-        } else {
-            format!("{} ({}, {})", self.name, drv, self.backend)
         }
     }
 }

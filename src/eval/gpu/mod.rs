@@ -29,12 +29,12 @@
 
 mod adapter;
 mod evaluator;
-
-use serde::Serialize;
+mod types;
 
 pub(crate) use adapter::SelectError;
-pub use adapter::{backend_env_warning, gpu_info_text, list_adapters, AdapterSummary};
+pub use adapter::{backend_env_warning, gpu_info_text, list_adapters};
 pub use evaluator::GpuEvaluator;
+pub use types::{AdapterSummary, GpuOptions, GpuTiming};
 
 /// The WGSL source, validated by tests/naga_validate.rs.
 pub const EVAL_WGSL: &str = include_str!("../../../shaders/eval.wgsl");
@@ -106,34 +106,3 @@ pub const OUT_BITS: Binding = Binding {
 /// each tile's bind group are built from, and that tests/naga_validate.rs checks against
 /// the shader's global variables (binding numbers, address spaces and access, names).
 pub const BINDINGS: &[Binding] = &[PARAMS, OFFSETS, SLABS, PRIMS, OUT_BITS];
-
-/// Options for the GPU path.
-#[derive(Debug, Clone, Default)]
-pub struct GpuOptions {
-    /// Case-insensitive substring of the adapter's name; None: the best adapter.
-    pub adapter: Option<String>,
-    /// Whether an unnamed choice may take a software adapter (llvmpipe, lavapipe). An
-    /// adapter picked by name is taken whatever its type.
-    pub allow_software: bool,
-    /// Upper bound on the cells of one tile (forces small tiles for tests and
-    /// debugging); a tile always holds at least one whole row. It also caps a submission
-    /// at four such tiles.
-    pub max_tile_cells: Option<usize>,
-}
-
-/// Time spent in one GPU evaluation, seconds.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
-pub struct GpuTiming {
-    /// The compute passes: from GPU timestamps when `kernel_from_timestamps`, otherwise the
-    /// wall time from submit to completion (which then includes the upload's transfer).
-    pub kernel_s: f64,
-    /// Writing the profiles into device buffers (host side of the upload).
-    pub upload_s: f64,
-    /// Copying the results to mappable memory, mapping and copying into the surface.
-    pub readback_s: f64,
-    /// Building the row profiles on the host (f64).
-    pub host_s: f64,
-    /// Everything, from the call to the surface in host memory.
-    pub total_s: f64,
-    pub kernel_from_timestamps: bool,
-}

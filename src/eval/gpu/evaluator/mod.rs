@@ -21,10 +21,10 @@ use crate::model::{GridAxes, Gripper, Part};
 
 mod steps;
 
-use super::adapter::{instance, select_adapter, AdapterSummary, SelectError};
+use super::adapter::{instance, select_adapter, SelectError};
 use super::{
-    Binding, BindingKind, GpuOptions, GpuTiming, BINDINGS, BIND_GROUP, ENTRY_POINT, EVAL_WGSL,
-    OFFSETS, OUT_BITS, PARAMS, PRIMS, SLABS, WORKGROUP_SIZE,
+    AdapterSummary, Binding, BindingKind, GpuOptions, GpuTiming, BINDINGS, BIND_GROUP, ENTRY_POINT,
+    EVAL_WGSL, OFFSETS, OUT_BITS, PARAMS, PRIMS, SLABS, WORKGROUP_SIZE,
 };
 
 /// The largest tile by default (cells): 64 Mi cells = 256 MiB of output per dispatch.
