@@ -10,10 +10,13 @@ from a camera image held in a numpy array (``plan``) as plan.json's.
     >>> part = formcage.load_part("assets/parts/triangle.json")   # doctest: +SKIP
     >>> G, axes = formcage.surface(part, fingers=[-10, 10, -10, 10], backend="cpu")  # doctest: +SKIP
 
-Every error formcage reports, a bad argument's included, raises :class:`formcage.Error`
-(a ``ValueError``) with the command line's one-line message, naming the parameter; the GIL
-is released while computing, and Ctrl-C raises KeyboardInterrupt within a fraction of a
-second.
+Every error formcage reports, a bad argument's included, raises :class:`formcage.Error`,
+a subclass of both ``ValueError`` and ``TypeError``: a bad argument (its type, range or
+choice, or a file that cannot be opened) names the parameter, other faults give the
+command line's one-line message. Every optional parameter may be given as None for its
+default. ``HAS_GPU`` says whether this build has the GPU backend (``backend="gpu"``; a
+source install leaves it out unless asked for, see the README). The GIL is released while computing, and Ctrl-C raises KeyboardInterrupt within a
+fraction of a second.
 """
 
 import os as _os
@@ -50,10 +53,30 @@ def _not_built(error):
 
 
 try:
-    from ._native import Error, Part, __version__, analyze, load_part, plan, surface, verify
+    from ._native import (
+        HAS_GPU,
+        Error,
+        Part,
+        __version__,
+        analyze,
+        load_part,
+        plan,
+        surface,
+        verify,
+    )
 except ImportError as _e:
     if _e.name != __name__ + "._native":
         raise
     raise _not_built(_e) from _e
 
-__all__ = ["Error", "Part", "__version__", "analyze", "load_part", "plan", "surface", "verify"]
+__all__ = [
+    "HAS_GPU",
+    "Error",
+    "Part",
+    "__version__",
+    "analyze",
+    "load_part",
+    "plan",
+    "surface",
+    "verify",
+]
