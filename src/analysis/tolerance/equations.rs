@@ -380,14 +380,11 @@ impl System<'_> {
             what: "the bottom rises to the funnel level".into(),
             value: self.funnel_level - (z[2] - z[3]),
         });
-        // The plates rest on the part at z: no other place of it is beyond a tip by more
-        // than the contact tolerance (the tolerance contacts are found within: at a
-        // degenerate minimum, a disc on a vertex at its equator, a choice's solution lies
-        // a hair from the refined minimum, the vertex 1e-8 above the equator, and the
-        // evaluator's height there differs by about that).
+        // The plates rest on the part at z: no other place of it is beyond a tip.
         let h = reference::finger_heights(self.part, g, z[0], z[1]);
-        let rests =
-            (h[0].max(h[1]) - z[2]).abs() <= self.tol && (h[2].min(h[3]) - z[3]).abs() <= self.tol;
+        let rho = self.part.radius();
+        let rests = (h[0].max(h[1]) - z[2]).abs() <= 1e-9 * rho
+            && (h[2].min(h[3]) - z[3]).abs() <= 1e-9 * rho;
         let same = if !rests {
             Err(
                 "a plate rests on another place of the part (the continuation passes through it)"

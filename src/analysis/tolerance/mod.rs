@@ -213,9 +213,9 @@ impl Certifier<'_> {
 
     /// The continuation at df: Gauss-Newton from the minimum's solution; where that does
     /// not converge (a displacement large against the part's curvature of the solution),
-    /// or where it lands on a solution with other contacts than the minimum's
-    /// ([`Verdict::Elsewhere`]: a direct step can land on another root of the same
-    /// equations, a disc's distance to a vertex being quadratic), along the ray to df in
+    /// or where it lands on a solution that does not hold and is off the branch (a direct
+    /// step can land on another root of the same equations, a disc's distance to a vertex
+    /// being quadratic: the disc on the vertex's far side), along the ray to df in
     /// 4 and then 16 equal steps, each started from the last: the same branch, followed
     /// instead of jumped to. The first solution that `judge` finds holding, else the
     /// first found. (A degenerate minimum's other choices cover a jump, so its systems
@@ -230,11 +230,8 @@ impl Certifier<'_> {
         if let Some((g, z)) = sys.solve(self.z0, df) {
             match judge(&g, z) {
                 Verdict::Holds => return Some((g, z)),
-                Verdict::Breaks => return Some((g, z)),
-                Verdict::Elsewhere if self.degenerate() || !self.jumped(sys, df, z) => {
-                    return Some((g, z))
-                }
-                Verdict::Elsewhere => first = Some((g, z)),
+                _ if self.degenerate() || !self.jumped(sys, df, z) => return Some((g, z)),
+                _ => first = Some((g, z)),
             }
         }
         for n in [4u32, 16] {
